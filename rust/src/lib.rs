@@ -1,0 +1,20 @@
+//! bikerider: linear bicycle–rider models, their stability analysis and a
+//! human-like rider that balances the bicycle and tracks a path, after Edelmann,
+//! Haudum & Plöchl, "Bicycle Rider Control Modelling for Path Tracking" (2015).
+//!
+//! The crate is plain Rust; the Python bindings live in [`python`], compiled only
+//! with the `python` feature that maturin enables.
+
+pub mod eigen;
+pub mod error;
+pub mod models;
+pub mod params;
+pub mod roots;
+pub mod stability;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use error::{Error, Result};
+pub use models::{LinearModel, StateSpace, WhippleModel};
+pub use params::WhippleParameters;

@@ -1,0 +1,101 @@
+//! Linear bicycle(-rider) models behind one interface, so that analysis and
+//! simulation never branch on the model type.
+
+pub mod whipple;
+
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+
+use crate::error::{Error, Result};
+
+pub use whipple::{CanonicalMatrices, WhippleModel};
+
+/// A continuous-time linear model x' = A x + B u at one speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateSpace {
+    /// System matrix, n x n.
+    pub a: DMatrix<f64>,
+    /// Input matrix, n x m.
+    pub b: DMatrix<f64>,
+}
+
+/// What every model offers: names of its states and inputs, its state space at a
+/// speed, and names for the modes of a set of eigenvalues.
+pub trait LinearModel: Send + Sync {
+    /// Short name, as on the command line (`whipple`, `extended`, `detailed`).
+    fn name(&self) -> &'static str;
+    /// State names, in state order.
+    fn state_names(&self) -> &'static [&'static str];
+    /// Input names, in input-column order.
+    fn input_names(&self) -> &'static [&'static str];
+    /// The linearised state space at forward speed `speed` [m/s].
+    fn state_space(&self, speed: f64) -> Result<StateSpace>;
+    /// Names the modes of `eigenvalues` (sorted by real part, then imaginary
+    /// part), one name per eigenvalue.
+    fn mode_names(&self, eigenvalues: &[Complex64]) -> Vec<&'static str>;
+    /// Rejects speeds the model cannot represent; by default any finite speed.
+    fn check_speed(&self, speed: f64) -> Result<()> {
+        if speed.is_finite() {
+            Ok(())
+        } else {
+            Err(Error::InvalidSpeed {
+                value: speed,
+                reason: "must be finite".into(),
+            })
+        }
+    }
+    /// The model's coefficient matrices by name (e.g. M, C1, K0, K2), for
+    /// inspection and cross-checks.
+    fn coefficient_matrices(&self) -> Vec<(&'static str, DMatrix<f64>)>;
+    /// Number of states.
+    fn n_states(&self) -> usize {
+        self.state_names().len()
+    }
+}
+
+/// Ratio of the smallest to the largest eigenvalue of a mass matrix below which
+/// it counts as singular.
+const SINGULAR_MASS_RATIO: f64 = 1e-12;
+
+/// A mass matrix must be symmetric positive definite and not nearly singular.
+pub(crate) fn check_mass_matrix(mass: &DMatrix<f64>) -> Result<()> {
+    let eigenvalues = mass.clone().symmetric_eigenvalues();
+    let largest = eigenvalues.max();
+    let smallest = eigenvalues.min();
+    if smallest.is_nan() || smallest <= SINGULAR_MASS_RATIO * largest {
+        return Err(Error::SingularMassMatrix(format!(
+            "eigenvalues of M range from {smallest:e} to {largest:e} (M = {:?})",
+            mass.as_slice()
+        )));
+    }
+    Ok(())
+}
+
+/// State space of M q'' + C q' + K q = F u with x = [q, q'].
+// The Whipple model builds its A(v) from cached products; this general form is
+// its test oracle and the builder for the models with a torso.
+#[cfg_attr(not(test), allow(dead_code))]
+pub(crate) fn second_order_state_space(
+    mass: &DMatrix<f64>,
+    damping: &DMatrix<f64>,
+    stiffness: &DMatrix<f64>,
+    input: &DMatrix<f64>,
+) -> Result<StateSpace> {
+    let n = mass.nrows();
+    let m = input.ncols();
+    let lu = mass.clone().lu();
+    let solve = |rhs: &DMatrix<f64>| {
+        lu.solve(rhs)
+            .ok_or_else(|| Error::SingularMassMatrix("the mass matrix cannot be inverted".into()))
+    };
+    let minv_k = solve(stiffness)?;
+    let minv_c = solve(damping)?;
+    let minv_f = solve(input)?;
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    a.view_mut((0, n), (n, n)).fill_with_identity();
+    a.view_mut((n, 0), (n, n)).copy_from(&(-minv_k));
+    a.view_mut((n, n), (n, n)).copy_from(&(-minv_c));
+    let mut b = DMatrix::zeros(2 * n, m);
+    b.view_mut((n, 0), (n, m)).copy_from(&minv_f);
+    Ok(StateSpace { a, b })
+}

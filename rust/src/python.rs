@@ -1,0 +1,238 @@
+//! The PyO3 bindings: the only module that knows about Python. Compiled with the
+//! `python` feature, which maturin enables. Every core error becomes a Python
+//! exception here, in one place; long computations release the GIL.
+
+use std::collections::BTreeMap;
+
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::{PyArithmeticError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::eigen::eigen;
+use crate::error::Error;
+use crate::models::{LinearModel, WhippleModel};
+use crate::params::{WhippleParameters, WHIPPLE_NAMES};
+use crate::stability::{self, CriticalSpeeds, Direction, SpeedSearch};
+
+impl From<Error> for PyErr {
+    fn from(error: Error) -> PyErr {
+        match error {
+            Error::Numerical(_) => PyArithmeticError::new_err(error.to_string()),
+            _ => PyValueError::new_err(error.to_string()),
+        }
+    }
+}
+
+fn matrix_to_array(m: &DMatrix<f64>) -> Array2<f64> {
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)])
+}
+
+fn complex_matrix_to_array(m: &DMatrix<Complex64>) -> Array2<Complex64> {
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)])
+}
+
+/// A pair of matrices handed to Python, e.g. (A, B).
+type ArrayPair<'py, A> = (Bound<'py, A>, Bound<'py, A>);
+
+/// A linear bicycle(-rider) model of the core.
+#[pyclass(module = "bikerider._core", frozen)]
+struct Model {
+    inner: Box<dyn LinearModel>,
+}
+
+#[pymethods]
+impl Model {
+    /// The Whipple benchmark model from a mapping of the 26 benchmark names.
+    #[staticmethod]
+    fn whipple(parameters: BTreeMap<String, f64>) -> PyResult<Self> {
+        let parameters = WhippleParameters::from_map(&parameters)?;
+        Ok(Model {
+            inner: Box::new(WhippleModel::new(parameters)?),
+        })
+    }
+
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+
+    #[getter]
+    fn state_names(&self) -> Vec<&'static str> {
+        self.inner.state_names().to_vec()
+    }
+
+    #[getter]
+    fn input_names(&self) -> Vec<&'static str> {
+        self.inner.input_names().to_vec()
+    }
+
+    fn coefficient_matrices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(py);
+        for (name, matrix) in self.inner.coefficient_matrices() {
+            dict.set_item(name, matrix_to_array(&matrix).into_pyarray(py))?;
+        }
+        Ok(dict)
+    }
+
+    fn state_space<'py>(
+        &self,
+        py: Python<'py>,
+        speed: f64,
+    ) -> PyResult<ArrayPair<'py, PyArray2<f64>>> {
+        let ss = self.inner.state_space(speed)?;
+        Ok((
+            matrix_to_array(&ss.a).into_pyarray(py),
+            matrix_to_array(&ss.b).into_pyarray(py),
+        ))
+    }
+
+    fn state_space_many<'py>(
+        &self,
+        py: Python<'py>,
+        speeds: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<ArrayPair<'py, PyArray3<f64>>> {
+        let speeds = speeds.as_array().to_vec();
+        let model = &*self.inner;
+        let (n, m) = (model.n_states(), model.input_names().len());
+        let (a, b) = py.detach(|| -> Result<_, Error> {
+            let mut a = Array3::<f64>::zeros((speeds.len(), n, n));
+            let mut b = Array3::<f64>::zeros((speeds.len(), n, m));
+            for (k, &v) in speeds.iter().enumerate() {
+                let ss = model.state_space(v)?;
+                for i in 0..n {
+                    for j in 0..n {
+                        a[(k, i, j)] = ss.a[(i, j)];
+                    }
+                    for j in 0..m {
+                        b[(k, i, j)] = ss.b[(i, j)];
+                    }
+                }
+            }
+            Ok((a, b))
+        })?;
+        Ok((a.into_pyarray(py), b.into_pyarray(py)))
+    }
+
+    fn eigenvalues<'py>(
+        &self,
+        py: Python<'py>,
+        speeds: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<Complex64>>> {
+        let speeds = speeds.as_array().to_vec();
+        let model = &*self.inner;
+        let n = model.n_states();
+        let rows = py.detach(|| stability::eigenvalue_sweep(model, &speeds))?;
+        let out = Array2::from_shape_fn((rows.len(), n), |(i, j)| rows[i][j]);
+        Ok(out.into_pyarray(py))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn eigen<'py>(
+        &self,
+        py: Python<'py>,
+        speed: f64,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<Complex64>>,
+        Bound<'py, PyArray2<Complex64>>,
+        Bound<'py, PyArray2<Complex64>>,
+    )> {
+        let e = eigen(&self.inner.state_space(speed)?.a)?;
+        Ok((
+            Array1::from_vec(e.values).into_pyarray(py),
+            complex_matrix_to_array(&e.right).into_pyarray(py),
+            complex_matrix_to_array(&e.left).into_pyarray(py),
+        ))
+    }
+
+    fn mode_names<'py>(
+        &self,
+        eigenvalues: PyReadonlyArray2<'py, Complex64>,
+    ) -> Vec<Vec<&'static str>> {
+        eigenvalues
+            .as_array()
+            .rows()
+            .into_iter()
+            .map(|row| self.inner.mode_names(&row.to_vec()))
+            .collect()
+    }
+
+    fn critical_speeds<'py>(
+        &self,
+        py: Python<'py>,
+        min_speed: f64,
+        max_speed: f64,
+        step: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let search = SpeedSearch {
+            min: min_speed,
+            max: max_speed,
+            step,
+        };
+        let model = &*self.inner;
+        let found = py.detach(|| stability::critical_speeds(model, &search))?;
+        critical_speeds_to_dict(py, &found)
+    }
+}
+
+fn critical_speeds_to_dict<'py>(
+    py: Python<'py>,
+    found: &CriticalSpeeds,
+) -> PyResult<Bound<'py, PyDict>> {
+    let crossings = |list: &[stability::Crossing]| -> Vec<(f64, f64, &'static str)> {
+        list.iter()
+            .map(|c| {
+                let direction = match c.direction {
+                    Direction::Stabilising => "stabilising",
+                    Direction::Destabilising => "destabilising",
+                };
+                (c.speed, c.frequency, direction)
+            })
+            .collect()
+    };
+    let dict = PyDict::new(py);
+    dict.set_item("weave_speed", found.weave)?;
+    dict.set_item("capsize_speed", found.capsize)?;
+    dict.set_item(
+        "oscillatory_crossings",
+        crossings(&found.oscillatory_crossings),
+    )?;
+    dict.set_item("real_crossings", crossings(&found.real_crossings))?;
+    let merges: Vec<(f64, f64, bool)> = found
+        .merges
+        .iter()
+        .map(|m| (m.speed, m.eigenvalue, m.forms_pair))
+        .collect();
+    dict.set_item("merges", merges)?;
+    let ranges: Vec<(f64, Option<f64>)> =
+        found.stable_ranges.iter().map(|r| (r.from, r.to)).collect();
+    dict.set_item("stable_ranges", ranges)?;
+    Ok(dict)
+}
+
+/// Checks a mapping of the 26 benchmark names; raises ValueError naming the bad value.
+#[pyfunction]
+fn validate_whipple_parameters(parameters: BTreeMap<String, f64>) -> PyResult<()> {
+    let parameters = WhippleParameters::from_map(&parameters)?;
+    WhippleModel::new(parameters)?;
+    Ok(())
+}
+
+/// The published benchmark bicycle as a name → value mapping.
+#[pyfunction]
+fn benchmark_parameters() -> BTreeMap<String, f64> {
+    WhippleParameters::benchmark().to_map()
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("WHIPPLE_PARAMETER_NAMES", WHIPPLE_NAMES.to_vec())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<Model>()?;
+    m.add_function(wrap_pyfunction!(validate_whipple_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(benchmark_parameters, m)?)?;
+    Ok(())
+}

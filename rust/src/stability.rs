@@ -1,0 +1,379 @@
+//! Stability of a linear model over speed: eigenvalue sweeps, named modes, the
+//! speeds where a mode crosses the imaginary axis (weave, capsize) or where two
+//! real roots merge into an oscillatory pair, and the stable speed ranges.
+
+use num_complex::Complex64;
+
+use crate::eigen::eigenvalues;
+use crate::error::{Error, Result};
+use crate::models::LinearModel;
+use crate::roots::{bisect_predicate, brent};
+
+/// Absolute tolerance of every critical speed [m/s].
+pub const SPEED_TOLERANCE: f64 = 1e-12;
+
+/// How far a refined root may be from zero before it counts as a jump of the
+/// tracked quantity (a mode changing type) rather than a crossing [1/s].
+const CONTINUITY_TOLERANCE: f64 = 1e-6;
+
+/// Relative size (to the largest eigenvalue magnitude) below which a real part
+/// at the start of the search counts as zero: a mode that is marginal there
+/// (e.g. an undamped steer oscillation at v = 0 without trail) is not a crossing.
+const MARGINAL_RTOL: f64 = 1e-9;
+
+/// Eigenvalues of `model` at `speed`, sorted by real part, then imaginary part.
+pub fn eigenvalues_at(model: &dyn LinearModel, speed: f64) -> Result<Vec<Complex64>> {
+    eigenvalues(&model.state_space(speed)?.a)
+}
+
+/// Eigenvalues at each speed, one sorted row per speed.
+pub fn eigenvalue_sweep(model: &dyn LinearModel, speeds: &[f64]) -> Result<Vec<Vec<Complex64>>> {
+    speeds.iter().map(|&v| eigenvalues_at(model, v)).collect()
+}
+
+/// The grid on which crossings are bracketed before they are refined.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedSearch {
+    /// Lowest speed searched [m/s].
+    pub min: f64,
+    /// Highest speed searched [m/s].
+    pub max: f64,
+    /// Grid step [m/s]; two crossings closer than this may be missed.
+    pub step: f64,
+}
+
+impl Default for SpeedSearch {
+    fn default() -> Self {
+        SpeedSearch {
+            min: 0.0,
+            max: 20.0,
+            step: 0.01,
+        }
+    }
+}
+
+impl SpeedSearch {
+    fn validate(&self) -> Result<()> {
+        if !(self.min.is_finite() && self.max.is_finite() && self.min < self.max) {
+            return Err(Error::argument(
+                "speed search range",
+                format!("{}..{}", self.min, self.max),
+                "needs finite bounds with min < max",
+            ));
+        }
+        let count = (self.max - self.min) / self.step;
+        if !(self.step > 0.0 && count.is_finite() && count <= 1e7) {
+            return Err(Error::argument(
+                "speed search step",
+                self.step,
+                "must be positive and give at most 1e7 grid points",
+            ));
+        }
+        Ok(())
+    }
+
+    fn grid(&self) -> Vec<f64> {
+        let n = ((self.max - self.min) / self.step).ceil() as usize;
+        (0..=n)
+            .map(|i| (self.min + i as f64 * self.step).min(self.max))
+            .collect()
+    }
+}
+
+/// Whether a crossing makes the motion stable or unstable as speed grows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// The mode turns stable with increasing speed.
+    Stabilising,
+    /// The mode turns unstable with increasing speed.
+    Destabilising,
+}
+
+/// A speed where an eigenvalue (or a pair) crosses the imaginary axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    /// Speed of the crossing [m/s].
+    pub speed: f64,
+    /// Imaginary part at the crossing (0 for a real root) [rad/s].
+    pub frequency: f64,
+    /// Stabilising or destabilising with increasing speed.
+    pub direction: Direction,
+}
+
+/// A speed where two real eigenvalues meet and leave as a complex pair (or the
+/// reverse).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Merge {
+    /// Speed of the double root [m/s].
+    pub speed: f64,
+    /// The double root [1/s].
+    pub eigenvalue: f64,
+    /// True when, with increasing speed, two real roots become a complex pair;
+    /// false when a pair splits into two real roots.
+    pub forms_pair: bool,
+}
+
+/// A speed interval in which every eigenvalue has a negative real part.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StableRange {
+    /// Lower end [m/s].
+    pub from: f64,
+    /// Upper end [m/s]; `None` when still stable at the top of the search.
+    pub to: Option<f64>,
+}
+
+/// The characteristic speeds of a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CriticalSpeeds {
+    /// First speed at which an oscillatory mode turns stable (weave) [m/s].
+    pub weave: Option<f64>,
+    /// First speed at which a real mode turns unstable (capsize) [m/s].
+    pub capsize: Option<f64>,
+    /// Every crossing of an oscillatory pair.
+    pub oscillatory_crossings: Vec<Crossing>,
+    /// Every crossing of a real root.
+    pub real_crossings: Vec<Crossing>,
+    /// Every speed where two real roots merge into a complex pair or split.
+    pub merges: Vec<Merge>,
+    /// Speed ranges of asymptotic stability.
+    pub stable_ranges: Vec<StableRange>,
+}
+
+/// Largest real part among eigenvalues that are oscillatory (`true`) or real.
+fn max_real_part(values: &[Complex64], oscillatory: bool) -> Option<f64> {
+    values
+        .iter()
+        .filter(|z| (z.im != 0.0) == oscillatory)
+        .map(|z| z.re)
+        .max_by(f64::total_cmp)
+}
+
+fn count_real(values: &[Complex64]) -> usize {
+    values.iter().filter(|z| z.im == 0.0).count()
+}
+
+fn max_real(values: &[Complex64]) -> f64 {
+    values
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Refines a sign change of `quantity` between `a` and `b`; keeps it only when
+/// the quantity really passes through zero there (not a jump from one mode to
+/// another).
+fn refine<Q>(model: &dyn LinearModel, quantity: Q, a: f64, b: f64) -> Option<f64>
+where
+    Q: Fn(&[Complex64]) -> Option<f64>,
+{
+    let f = |v: f64| {
+        eigenvalues_at(model, v)
+            .ok()
+            .and_then(|values| quantity(&values))
+            .unwrap_or(f64::NAN)
+    };
+    let root = brent(f, a, b, SPEED_TOLERANCE)?;
+    (f(root).abs() < CONTINUITY_TOLERANCE).then_some(root)
+}
+
+/// Finds weave and capsize speeds, all crossings, merges and stable ranges on
+/// `search`, each bracketed on the grid and refined to [`SPEED_TOLERANCE`].
+pub fn critical_speeds(model: &dyn LinearModel, search: &SpeedSearch) -> Result<CriticalSpeeds> {
+    search.validate()?;
+    model.check_speed(search.min)?;
+    let speeds = search.grid();
+    let samples = eigenvalue_sweep(model, &speeds)?;
+
+    let mut oscillatory_crossings = Vec::new();
+    let mut real_crossings = Vec::new();
+    let mut merges = Vec::new();
+    let mut stable_ranges = Vec::new();
+    let mut stable_from = (max_real(&samples[0]) < 0.0).then_some(speeds[0]);
+
+    for i in 1..speeds.len() {
+        let (a, b) = (speeds[i - 1], speeds[i]);
+        let (left, right) = (&samples[i - 1], &samples[i]);
+        for oscillatory in [true, false] {
+            let (Some(fa), Some(fb)) = (
+                max_real_part(left, oscillatory),
+                max_real_part(right, oscillatory),
+            ) else {
+                continue;
+            };
+            if (fa < 0.0) == (fb < 0.0) {
+                continue;
+            }
+            let scale = left.iter().map(|z| z.norm()).fold(1.0, f64::max);
+            if i == 1 && fa.abs() <= MARGINAL_RTOL * scale {
+                continue;
+            }
+            let quantity = move |values: &[Complex64]| max_real_part(values, oscillatory);
+            if let Some(speed) = refine(model, quantity, a, b) {
+                let at_root = eigenvalues_at(model, speed)?;
+                let frequency = if oscillatory {
+                    at_root
+                        .iter()
+                        .filter(|z| z.im != 0.0)
+                        .max_by(|x, y| x.re.total_cmp(&y.re))
+                        .map_or(0.0, |z| z.im.abs())
+                } else {
+                    0.0
+                };
+                let direction = if fa > 0.0 {
+                    Direction::Stabilising
+                } else {
+                    Direction::Destabilising
+                };
+                let crossing = Crossing {
+                    speed,
+                    frequency,
+                    direction,
+                };
+                if oscillatory {
+                    oscillatory_crossings.push(crossing);
+                } else {
+                    real_crossings.push(crossing);
+                }
+            }
+        }
+        if count_real(left) != count_real(right) {
+            let n_left = count_real(left);
+            let predicate = |v: f64| {
+                eigenvalues_at(model, v)
+                    .map(|values| count_real(&values) == n_left)
+                    .unwrap_or(false)
+            };
+            let speed = bisect_predicate(predicate, a, b, SPEED_TOLERANCE);
+            let eigenvalue = closest_pair_mean(&eigenvalues_at(model, speed)?);
+            merges.push(Merge {
+                speed,
+                eigenvalue,
+                forms_pair: count_real(right) < n_left,
+            });
+        }
+        let (ga, gb) = (max_real(left), max_real(right));
+        if (ga < 0.0) != (gb < 0.0) {
+            let root = brent(
+                |v| eigenvalues_at(model, v).map_or(f64::NAN, |values| max_real(&values)),
+                a,
+                b,
+                SPEED_TOLERANCE,
+            )
+            .unwrap_or(0.5 * (a + b));
+            match stable_from.take() {
+                Some(from) => stable_ranges.push(StableRange {
+                    from,
+                    to: Some(root),
+                }),
+                None => stable_from = Some(root),
+            }
+        }
+    }
+    if let Some(from) = stable_from {
+        stable_ranges.push(StableRange { from, to: None });
+    }
+    let first = |crossings: &[Crossing], direction| {
+        crossings
+            .iter()
+            .find(|c| c.direction == direction)
+            .map(|c| c.speed)
+    };
+    Ok(CriticalSpeeds {
+        weave: first(&oscillatory_crossings, Direction::Stabilising),
+        capsize: first(&real_crossings, Direction::Destabilising),
+        oscillatory_crossings,
+        real_crossings,
+        merges,
+        stable_ranges,
+    })
+}
+
+/// Mean of the two eigenvalues closest to each other: the double root at a merge.
+fn closest_pair_mean(values: &[Complex64]) -> f64 {
+    let mut best = (f64::INFINITY, 0.0);
+    for (i, x) in values.iter().enumerate() {
+        for y in &values[i + 1..] {
+            let distance = (x - y).norm();
+            if distance < best.0 {
+                best = (distance, 0.5 * (x.re + y.re));
+            }
+        }
+    }
+    best.1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::WhippleModel;
+
+    #[test]
+    fn benchmark_critical_speeds_match_meijaard_2007() {
+        let model = WhippleModel::benchmark();
+        let speeds = critical_speeds(&model, &SpeedSearch::default()).expect("speeds");
+        let weave = speeds.weave.expect("weave");
+        let capsize = speeds.capsize.expect("capsize");
+        assert!((weave - 4.29238253634111).abs() < 1e-9, "weave {weave}");
+        assert!(
+            (capsize - 6.02426201538837).abs() < 1e-9,
+            "capsize {capsize}"
+        );
+        assert_eq!(speeds.merges.len(), 1);
+        assert!((speeds.merges[0].speed - 0.68428307889246).abs() < 1e-9);
+        assert!((speeds.merges[0].eigenvalue - 3.78290405129320).abs() < 1e-6);
+        assert!(speeds.merges[0].forms_pair);
+        assert_eq!(
+            speeds.stable_ranges,
+            vec![StableRange {
+                from: weave,
+                to: Some(capsize)
+            }]
+        );
+        let weave_crossing = speeds.oscillatory_crossings[0];
+        assert!((weave_crossing.frequency - 3.43503384866144).abs() < 1e-8);
+    }
+
+    #[test]
+    fn a_mode_marginal_at_the_start_is_no_crossing() {
+        // A trail-free design (found by the property tests) whose steer
+        // oscillation is undamped at standstill and damped as soon as it moves:
+        // that is no weave speed of 0.
+        let p = crate::WhippleParameters::from_array([
+            1.0, 0.0, 0.25, 9.81, 0.25, 1.0, 0.03125, 0.03125, 0.5, -1.0, 30.0, 10.0, 10.0, 10.0,
+            0.0, 0.75, -0.5, 1.0, 0.2, 0.2, 0.2, 0.0, 0.25, 1.0, 0.03125, 0.03125,
+        ]);
+        let model = WhippleModel::new(p).expect("model");
+        let at_rest = eigenvalues_at(&model, 0.0).expect("eigenvalues");
+        assert!(
+            at_rest.iter().any(|z| z.im != 0.0 && z.re.abs() < 1e-9),
+            "precondition: a marginal pair at v = 0, got {at_rest:?}"
+        );
+        let speeds = critical_speeds(&model, &SpeedSearch::default()).expect("speeds");
+        assert!(speeds.oscillatory_crossings.iter().all(|c| c.speed > 1e-6));
+        assert_eq!(speeds.weave, None);
+    }
+
+    #[test]
+    fn bad_searches_are_rejected() {
+        let model = WhippleModel::benchmark();
+        for search in [
+            SpeedSearch {
+                min: 5.0,
+                max: 1.0,
+                step: 0.1,
+            },
+            SpeedSearch {
+                min: 0.0,
+                max: 1.0,
+                step: 0.0,
+            },
+            SpeedSearch {
+                min: 0.0,
+                max: f64::NAN,
+                step: 0.1,
+            },
+        ] {
+            assert!(critical_speeds(&model, &search).is_err());
+        }
+    }
+}
