@@ -1,0 +1,42 @@
+"""bikerider: bicycle–rider dynamics and a human-like rider model.
+
+Implements the system of Edelmann, Haudum & Plöchl, "Bicycle Rider Control
+Modelling for Path Tracking" (IFAC-PapersOnLine 48-1, 2015) on a Rust core.
+
+>>> import bikerider
+>>> model = bikerider.WhippleModel()          # the benchmark bicycle
+>>> round(model.critical_speeds().weave, 6)
+4.292383
+"""
+
+from . import _core
+from .models import (
+    CanonicalMatrices,
+    CriticalSpeeds,
+    Crossing,
+    Eigen,
+    LinearModel,
+    Merge,
+    StableRange,
+    StateSpace,
+    WhippleModel,
+)
+from .parameters import PARAMETER_NAMES, WhippleParameters, read_parameter_file
+
+__version__: str = _core.__version__
+
+__all__ = [
+    "PARAMETER_NAMES",
+    "CanonicalMatrices",
+    "CriticalSpeeds",
+    "Crossing",
+    "Eigen",
+    "LinearModel",
+    "Merge",
+    "StableRange",
+    "StateSpace",
+    "WhippleModel",
+    "WhippleParameters",
+    "__version__",
+    "read_parameter_file",
+]

@@ -1,0 +1,180 @@
+"""The ``bikerider`` command line.
+
+Every subcommand prints a readable summary, or JSON on stdout with ``--json``;
+``--plot FILE`` writes a figure. Bad input ends the program with one line on
+stderr naming the bad value and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any, NoReturn
+
+import numpy as np
+
+from .models import LinearModel, WhippleModel
+
+__all__ = ["main", "parse_speeds"]
+
+MODELS: dict[str, Callable[[str | None], LinearModel]] = {
+    "whipple": lambda path: WhippleModel(path),
+}
+
+#: Most speeds one sweep may ask for.
+MAX_SPEEDS = 1_000_000
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, like every other error here."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"bikerider: error: {message}\n")
+
+
+def parse_speeds(text: str) -> np.ndarray:
+    """``START:STOP:N`` → N evenly spaced speeds from START to STOP [m/s]."""
+    parts = text.split(":")
+    bad = f"invalid speeds '{text}': expected START:STOP:N, e.g. 0:10:11"
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(bad)
+    try:
+        start, stop = float(parts[0]), float(parts[1])
+        count = int(parts[2])
+    except ValueError:
+        raise argparse.ArgumentTypeError(bad) from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise argparse.ArgumentTypeError(f"invalid speeds '{text}': START and STOP must be finite")
+    if not 1 <= count <= MAX_SPEEDS:
+        raise argparse.ArgumentTypeError(
+            f"invalid speeds '{text}': N must be an integer from 1 to {MAX_SPEEDS}"
+        )
+    return np.linspace(start, stop, count)
+
+
+def _add_model_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--model", choices=sorted(MODELS), default="whipple", help="model (default: whipple)"
+    )
+    parser.add_argument(
+        "--parameters",
+        metavar="FILE",
+        help="parameter file (JSON, YAML, TOML or BicycleParameters *Benchmark.txt); "
+        "default: the benchmark bicycle",
+    )
+    parser.add_argument("--json", action="store_true", help="print JSON on stdout")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="bikerider",
+        description="Bicycle-rider dynamics and a human-like rider (Edelmann et al. 2015).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    eig = sub.add_parser("eig", help="eigenvalues vs speed")
+    _add_model_options(eig)
+    eig.add_argument(
+        "--speeds",
+        type=parse_speeds,
+        default=parse_speeds("0:10:101"),
+        metavar="START:STOP:N",
+        help="speeds [m/s] (default: 0:10:101)",
+    )
+    eig.add_argument("--plot", metavar="FILE", help="write the eigenvalue plot to FILE")
+    eig.set_defaults(run=_run_eig)
+
+    speeds = sub.add_parser("speeds", help="weave and capsize speeds, stable speed range")
+    _add_model_options(speeds)
+    speeds.add_argument(
+        "--max-speed", type=float, default=20.0, help="top of the search [m/s] (default: 20)"
+    )
+    speeds.set_defaults(run=_run_speeds)
+    return parser
+
+
+def _pair(z: complex) -> list[float]:
+    return [float(z.real), float(z.imag)]
+
+
+def _run_eig(args: argparse.Namespace) -> None:
+    model = MODELS[args.model](args.parameters)
+    speeds: np.ndarray = args.speeds
+    values = model.eigenvalues(speeds)
+    if args.plot:
+        _save_plot(args.plot, lambda ax: model.plot_eigenvalues(speeds, ax=ax))
+    if args.json:
+        out = {
+            "model": model.name,
+            "speeds": [float(v) for v in speeds],
+            "eigenvalues": [[_pair(z) for z in row] for row in values],
+            "modes": model.mode_names(speeds),
+        }
+        print(json.dumps(out))
+        return
+    print(f"eigenvalues of the {model.name} model [1/s]")
+    for v, row in zip(speeds, values):
+        cells = "  ".join(f"{z.real:+10.5f}{z.imag:+10.5f}j" for z in row)
+        print(f"v = {v:7.3f} m/s  {cells}")
+    if args.plot:
+        print(f"plot written to {args.plot}")
+
+
+def _run_speeds(args: argparse.Namespace) -> None:
+    model = MODELS[args.model](args.parameters)
+    found = model.critical_speeds(max_speed=args.max_speed)
+    if args.json:
+        out: dict[str, Any] = {
+            "model": model.name,
+            "weave_speed": found.weave,
+            "capsize_speed": found.capsize,
+            "stable_speed_ranges": [[r.start, r.stop] for r in found.stable_ranges],
+            "merge_speeds": [m.speed for m in found.merges if m.forms_pair],
+        }
+        print(json.dumps(out))
+        return
+
+    def show(speed: float | None) -> str:
+        return "none found" if speed is None else f"{speed:.10f} m/s"
+
+    print(f"{model.name} model")
+    print(f"  weave speed:   {show(found.weave)}")
+    print(f"  capsize speed: {show(found.capsize)}")
+    for r in found.stable_ranges:
+        stop = f"{r.stop:.6f}" if r.stop is not None else f">= {args.max_speed:g}"
+        print(f"  stable from {r.start:.6f} to {stop} m/s")
+
+
+def _save_plot(path: str, draw: Callable[[Any], Any]) -> None:
+    try:
+        import matplotlib
+    except ImportError:
+        raise ValueError("--plot needs matplotlib: pip install 'bikerider[plot]'") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8.0, 5.0))
+    draw(ax)
+    fig.tight_layout()
+    try:
+        fig.savefig(path, dpi=130)
+    finally:
+        plt.close(fig)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Runs the command line; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        args.run(args)
+    except (ValueError, ArithmeticError, OSError) as error:
+        print(f"bikerider: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

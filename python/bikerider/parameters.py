@@ -1,0 +1,275 @@
+"""Parameter sets and parameter files.
+
+The Whipple bicycle is described by the 26 benchmark parameters of Meijaard et
+al. (2007), under the names BicycleParameters uses::
+
+    w c lam g rR mR IRxx IRyy xB zB mB IBxx IByy IBzz IBxz
+    xH zH mH IHxx IHyy IHzz IHxz rF mF IFxx IFyy
+
+SI units, benchmark axes (x forward, y right, z down, origin at the rear contact).
+
+Parameter files are JSON, YAML or TOML, holding either a flat mapping of the 26
+names or tables ``{"bicycle": {...}, "torso": {...}, "tyres": {...}}``;
+BicycleParameters' ``*Benchmark.txt`` files (``name = value+/-uncertainty``
+lines) are read as well.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any, Union
+
+from . import _core
+
+__all__ = [
+    "PARAMETER_NAMES",
+    "TABLES",
+    "WhippleParameters",
+    "read_parameter_file",
+]
+
+PathLike = Union[str, Path]
+
+#: The 26 benchmark names, in canonical order.
+PARAMETER_NAMES: tuple[str, ...] = tuple(_core.WHIPPLE_PARAMETER_NAMES)
+
+#: The tables a structured parameter file may hold.
+TABLES: tuple[str, ...] = ("bicycle", "torso", "tyres")
+
+
+def _as_float(name: str, value: Any) -> float:
+    """One parameter value as a float; a clear ValueError when it is not a number."""
+    if isinstance(value, bool):
+        raise ValueError(f"parameter '{name}' must be a number, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"parameter '{name}' must be a number, got {value!r}") from None
+
+
+class WhippleParameters(Mapping[str, float]):
+    """The 26 benchmark parameters of the Whipple bicycle, validated.
+
+    Behaves as a read-only mapping from benchmark name to value (SI units).
+    Validation happens in the Rust core: every name present, every value finite,
+    masses non-negative, lengths positive, inertia tensors positive definite and
+    obeying the triangle inequality, a non-singular mass matrix. A failure raises
+    ``ValueError`` naming the bad value.
+
+    Parameters
+    ----------
+    values
+        Mapping of the 26 benchmark names to numbers.
+    """
+
+    __slots__ = ("_values",)
+
+    def __init__(self, values: Mapping[str, Any]) -> None:
+        floats = {str(name): _as_float(str(name), value) for name, value in values.items()}
+        _core.validate_whipple_parameters(floats)
+        self._values = {name: floats[name] for name in PARAMETER_NAMES}
+
+    @classmethod
+    def benchmark(cls) -> WhippleParameters:
+        """The benchmark bicycle of Meijaard et al. (2007), Table 1."""
+        return cls(_core.benchmark_parameters())
+
+    @classmethod
+    def from_file(cls, path: PathLike) -> WhippleParameters:
+        """Reads the ``bicycle`` table (or the flat mapping) of a parameter file."""
+        tables = read_parameter_file(path)
+        if "bicycle" not in tables:
+            raise ValueError(f"parameter file '{path}' has no 'bicycle' table")
+        return cls(tables["bicycle"])
+
+    def to_file(self, path: PathLike) -> None:
+        """Writes the set as a flat mapping; the format follows the file suffix
+        (``.json``, ``.yaml``/``.yml``, ``.toml`` or BicycleParameters' ``.txt``)."""
+        write_parameter_file(path, {"bicycle": dict(self._values)}, flat=True)
+
+    def replace(self, **changes: float) -> WhippleParameters:
+        """A copy with some values changed (validated again)."""
+        return type(self)({**self._values, **changes})
+
+    def as_dict(self) -> dict[str, float]:
+        """The values as a plain dict in canonical order."""
+        return dict(self._values)
+
+    def __getitem__(self, name: str) -> float:
+        return self._values[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{k}={v!r}" for k, v in self._values.items())
+        return f"WhippleParameters({inner})"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self._values,))
+
+
+def _parse_benchmark_txt(text: str, path: PathLike) -> dict[str, float]:
+    """BicycleParameters' ``name = value+/-uncertainty`` lines; uncertainties are dropped."""
+    values: dict[str, float] = {}
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        name, sep, rest = line.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ValueError(f"bad parameter file '{path}': line {number}: expected 'name = value'")
+        nominal = rest.split("+/-", 1)[0].strip().strip("()")
+        try:
+            values[name] = float(nominal)
+        except ValueError:
+            raise ValueError(
+                f"bad parameter file '{path}': line {number}: '{nominal}' is not a number"
+            ) from None
+    return values
+
+
+def _load_mapping(path: Path) -> Any:
+    suffix = path.suffix.lower()
+    text = path.read_text(encoding="utf-8")
+    try:
+        if suffix == ".json":
+            return json.loads(text)
+        if suffix in (".yaml", ".yml"):
+            try:
+                import yaml
+            except ImportError:  # pragma: no cover - depends on the environment
+                raise ValueError(
+                    "reading YAML parameter files needs PyYAML: pip install 'bikerider[yaml]'"
+                ) from None
+            return yaml.safe_load(text)
+        if suffix == ".toml":
+            try:
+                import tomllib
+            except ImportError:  # Python 3.10
+                import tomli as tomllib
+
+            return tomllib.loads(text)
+        if suffix == ".txt":
+            return _parse_benchmark_txt(text, path)
+    except ValueError as error:
+        if str(error).startswith("bad parameter file"):
+            raise
+        message = " ".join(str(error).split())
+        raise ValueError(f"bad parameter file '{path}': {message}") from None
+    except Exception as error:  # YAML errors do not derive from ValueError
+        message = " ".join(str(error).split())
+        raise ValueError(f"bad parameter file '{path}': {message}") from None
+    raise ValueError(
+        f"parameter file '{path}' has unknown format '{path.suffix}' "
+        "(use .json, .yaml, .yml, .toml or a BicycleParameters .txt)"
+    )
+
+
+def read_parameter_file(path: PathLike) -> dict[str, dict[str, float]]:
+    """Reads a parameter file into tables of floats.
+
+    A flat mapping of numbers becomes ``{"bicycle": mapping}``; a structured file
+    keeps its ``bicycle``, ``torso`` and ``tyres`` tables (nested tables such as
+    ``tyres.rear`` stay nested). Values are converted to float; names are checked
+    by the models that use them.
+
+    Raises
+    ------
+    ValueError
+        When the file is missing, malformed, or not a mapping of numbers.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"parameter file '{path}' does not exist")
+    data = _load_mapping(path)
+    if not isinstance(data, Mapping) or not data:
+        raise ValueError(f"bad parameter file '{path}': expected a mapping of parameters")
+    if all(not isinstance(value, Mapping) for value in data.values()):
+        return {"bicycle": _floats(data, path, "")}
+    unknown = [str(key) for key in data if key not in TABLES]
+    if unknown:
+        raise ValueError(
+            f"bad parameter file '{path}': unknown table '{unknown[0]}' "
+            f"(expected {', '.join(TABLES)} or a flat mapping)"
+        )
+    tables: dict[str, Any] = {}
+    for table, content in data.items():
+        if not isinstance(content, Mapping):
+            raise ValueError(f"bad parameter file '{path}': table '{table}' must be a mapping")
+        tables[str(table)] = _floats(content, path, f"{table}.")
+    return tables
+
+
+def _floats(mapping: Mapping[Any, Any], path: Path, prefix: str) -> Any:
+    """Converts the leaves of a (possibly nested) mapping to float."""
+    out: dict[str, Any] = {}
+    for key, value in mapping.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out[str(key)] = _floats(value, path, f"{name}.")
+        else:
+            try:
+                out[str(key)] = _as_float(name, value)
+            except ValueError as error:
+                raise ValueError(f"bad parameter file '{path}': {error}") from None
+    return out
+
+
+def _format_toml(tables: Mapping[str, Mapping[str, Any]], flat: bool) -> str:
+    def lines(mapping: Mapping[str, Any]) -> list[str]:
+        return [f"{k} = {_toml_float(v)}" for k, v in mapping.items()]
+
+    if flat:
+        return "\n".join(lines(tables["bicycle"])) + "\n"
+    parts = []
+    for table, content in tables.items():
+        parts.append(f"[{table}]")
+        parts.extend(lines(content))
+        parts.append("")
+    return "\n".join(parts)
+
+
+def _toml_float(value: float) -> str:
+    if math.isnan(value) or math.isinf(value):  # pragma: no cover - validated before
+        raise ValueError(f"cannot write non-finite value {value} to TOML")
+    return repr(float(value))
+
+
+def write_parameter_file(
+    path: PathLike, tables: Mapping[str, Mapping[str, Any]], flat: bool = False
+) -> None:
+    """Writes tables of parameters; with ``flat`` only the ``bicycle`` table, as a
+    flat mapping. The format follows the suffix of ``path``."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    content: Any = dict(tables["bicycle"]) if flat else {k: dict(v) for k, v in tables.items()}
+    if suffix == ".json":
+        text = json.dumps(content, indent=2) + "\n"
+    elif suffix in (".yaml", ".yml"):
+        try:
+            import yaml
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ValueError(
+                "writing YAML parameter files needs PyYAML: pip install 'bikerider[yaml]'"
+            ) from None
+        text = yaml.safe_dump(content, sort_keys=False)
+    elif suffix == ".toml":
+        text = _format_toml(tables, flat)
+    elif suffix == ".txt":
+        if not flat:
+            raise ValueError("BicycleParameters .txt files hold only the bicycle table")
+        text = "".join(f"{k} = {v!r}+/-0.0\n" for k, v in content.items())
+    else:
+        raise ValueError(
+            f"parameter file '{path}' has unknown format '{path.suffix}' "
+            "(use .json, .yaml, .yml, .toml or .txt)"
+        )
+    path.write_text(text, encoding="utf-8")
