@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from bikerider import WhippleModel, WhippleParameters
 
 
@@ -77,7 +76,7 @@ def test_mode_names(model):
     assert names[0] == ["caster", "capsize", "weave", "weave"]
     assert sorted(names[1]) == ["capsize", "caster", "weave", "weave"]
     values = model.eigenvalues(5.0)
-    by_name = dict(zip(names[2], values))
+    by_name = dict(zip(names[2], values, strict=True))
     assert by_name["caster"].real < -10
     assert by_name["capsize"].real == pytest.approx(-0.32286642900409, abs=1e-10)
     assert abs(by_name["weave"].imag) == pytest.approx(4.46486771378823, abs=1e-10)

@@ -6,13 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
+from bikerider import WhippleModel
+from bikerider.reference import whipple as ref
 from conftest import whipple_parameters
 from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
-
-from bikerider import WhippleModel
-from bikerider.reference import whipple as ref
 
 SPEEDS = np.linspace(0.0, 10.0, 21)
 
@@ -25,7 +24,7 @@ def _model(p):
 @given(whipple_parameters())
 def test_canonical_matrices_equal_reference(p):
     got = _model(p).canonical_matrices()
-    for name, want in zip(("M", "C1", "K0", "K2"), ref.canonical_matrices(p)):
+    for name, want in zip(("M", "C1", "K0", "K2"), ref.canonical_matrices(p), strict=True):
         np.testing.assert_allclose(
             getattr(got, name), want, rtol=1e-12, atol=1e-12 * np.abs(want).max(), err_msg=name
         )
@@ -45,7 +44,8 @@ def condition_numbers(a: np.ndarray, values: np.ndarray) -> np.ndarray:
     lam, left, right = scipy.linalg.eig(a, left=True, right=True)
     kappa = np.array(
         [
-            np.linalg.norm(left[:, i]) * np.linalg.norm(right[:, i])
+            np.linalg.norm(left[:, i])
+            * np.linalg.norm(right[:, i])
             / max(abs(np.vdot(left[:, i], right[:, i])), 1e-300)
             for i in range(len(lam))
         ]
@@ -66,7 +66,7 @@ def test_eigenvalues_equal_reference(p):
     model = _model(p)
     got = model.eigenvalues(SPEEDS)
     want = ref.eigenvalues(p, SPEEDS)
-    for v, g, w in zip(SPEEDS, got, want):
+    for v, g, w in zip(SPEEDS, got, want, strict=True):
         a, _ = ref.state_space(p, v)
         rows, cols = linear_sum_assignment(np.abs(g[:, None] - w[None, :]))
         kappa = condition_numbers(a, g[rows])

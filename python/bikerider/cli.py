@@ -116,7 +116,7 @@ def _run_eig(args: argparse.Namespace) -> None:
         print(json.dumps(out))
         return
     print(f"eigenvalues of the {model.name} model [1/s]")
-    for v, row in zip(speeds, values):
+    for v, row in zip(speeds, values, strict=True):
         cells = "  ".join(f"{z.real:+10.5f}{z.imag:+10.5f}j" for z in row)
         print(f"v = {v:7.3f} m/s  {cells}")
     if args.plot:

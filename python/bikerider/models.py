@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple, Union
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -237,7 +237,7 @@ class LinearModel:
         return f"{type(self).__name__}(states={self.state_names}, inputs={self.input_names})"
 
 
-ParametersLike = Union[WhippleParameters, Mapping[str, Any], str, Path, None]
+ParametersLike = WhippleParameters | Mapping[str, Any] | str | Path | None
 
 
 class WhippleModel(LinearModel):

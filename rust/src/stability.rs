@@ -21,6 +21,10 @@ const CONTINUITY_TOLERANCE: f64 = 1e-6;
 /// (e.g. an undamped steer oscillation at v = 0 without trail) is not a crossing.
 const MARGINAL_RTOL: f64 = 1e-9;
 
+/// Distance from a merge speed at which the two sides are sampled [m/s]: well
+/// above the bisection tolerance, well below any grid step.
+const MERGE_OFFSET: f64 = 1e-9;
+
 /// Eigenvalues of `model` at `speed`, sorted by real part, then imaginary part.
 pub fn eigenvalues_at(model: &dyn LinearModel, speed: f64) -> Result<Vec<Complex64>> {
     eigenvalues(&model.state_space(speed)?.a)
@@ -181,12 +185,45 @@ where
 pub fn critical_speeds(model: &dyn LinearModel, search: &SpeedSearch) -> Result<CriticalSpeeds> {
     search.validate()?;
     model.check_speed(search.min)?;
-    let speeds = search.grid();
-    let samples = eigenvalue_sweep(model, &speeds)?;
+    let grid = search.grid();
+    let grid_values = eigenvalue_sweep(model, &grid)?;
+
+    // Where two real roots merge into a pair (or a pair splits), the tracked
+    // quantities jump; sampling just either side of each merge lets a crossing
+    // that lies between a grid point and a merge still be bracketed.
+    let mut merges = Vec::new();
+    let mut speeds = vec![grid[0]];
+    let mut samples = vec![grid_values[0].clone()];
+    for i in 1..grid.len() {
+        let (a, b) = (grid[i - 1], grid[i]);
+        let n_left = count_real(&grid_values[i - 1]);
+        let n_right = count_real(&grid_values[i]);
+        if n_left != n_right {
+            let predicate = |v: f64| {
+                eigenvalues_at(model, v)
+                    .map(|values| count_real(&values) == n_left)
+                    .unwrap_or(false)
+            };
+            let speed = bisect_predicate(predicate, a, b, SPEED_TOLERANCE);
+            let eigenvalue = closest_pair_mean(&eigenvalues_at(model, speed)?);
+            merges.push(Merge {
+                speed,
+                eigenvalue,
+                forms_pair: n_right < n_left,
+            });
+            for side in [speed - MERGE_OFFSET, speed + MERGE_OFFSET] {
+                if side > a && side < b {
+                    speeds.push(side);
+                    samples.push(eigenvalues_at(model, side)?);
+                }
+            }
+        }
+        speeds.push(b);
+        samples.push(grid_values[i].clone());
+    }
 
     let mut oscillatory_crossings = Vec::new();
     let mut real_crossings = Vec::new();
-    let mut merges = Vec::new();
     let mut stable_ranges = Vec::new();
     let mut stable_from = (max_real(&samples[0]) < 0.0).then_some(speeds[0]);
 
@@ -235,21 +272,6 @@ pub fn critical_speeds(model: &dyn LinearModel, search: &SpeedSearch) -> Result<
                     real_crossings.push(crossing);
                 }
             }
-        }
-        if count_real(left) != count_real(right) {
-            let n_left = count_real(left);
-            let predicate = |v: f64| {
-                eigenvalues_at(model, v)
-                    .map(|values| count_real(&values) == n_left)
-                    .unwrap_or(false)
-            };
-            let speed = bisect_predicate(predicate, a, b, SPEED_TOLERANCE);
-            let eigenvalue = closest_pair_mean(&eigenvalues_at(model, speed)?);
-            merges.push(Merge {
-                speed,
-                eigenvalue,
-                forms_pair: count_real(right) < n_left,
-            });
         }
         let (ga, gb) = (max_real(left), max_real(right));
         if (ga < 0.0) != (gb < 0.0) {
@@ -351,6 +373,50 @@ mod tests {
         let speeds = critical_speeds(&model, &SpeedSearch::default()).expect("speeds");
         assert!(speeds.oscillatory_crossings.iter().all(|c| c.speed > 1e-6));
         assert_eq!(speeds.weave, None);
+    }
+
+    #[test]
+    fn a_crossing_next_to_a_merge_is_found() {
+        // A design (found by the property tests) whose weave pair turns stable at
+        // 4.3807 m/s and splits into two real roots at 4.3888 m/s, both within
+        // one grid step; the reference (Hurwitz determinant) puts weave at
+        // 4.380676573852627 m/s.
+        let p = crate::WhippleParameters::from_array([
+            1.0625,
+            0.0,
+            0.40625,
+            9.81,
+            0.25,
+            1.25,
+            0.0390625,
+            0.078125,
+            0.1015625,
+            -1.296875,
+            73.0,
+            10.0,
+            10.0,
+            10.0,
+            0.0,
+            1.09375,
+            -0.875,
+            5.0,
+            0.15,
+            0.2,
+            0.15,
+            0.0,
+            0.44009269838947024,
+            4.9453125,
+            0.3591809828620139,
+            0.7183619657240278,
+        ]);
+        let model = WhippleModel::new(p).expect("model");
+        let speeds = critical_speeds(&model, &SpeedSearch::default()).expect("speeds");
+        let weave = speeds.weave.expect("weave speed");
+        assert!((weave - 4.380676573852627).abs() < 1e-9, "weave {weave}");
+        assert!(speeds
+            .merges
+            .iter()
+            .any(|m| !m.forms_pair && (m.speed - 4.3888).abs() < 1e-3));
     }
 
     #[test]

@@ -211,7 +211,7 @@ def characteristic_coefficients(p: Mapping[str, float]) -> list[Polynomial]:
 
     d1 = times(entry(0, 0), entry(1, 1))
     d2 = times(entry(0, 1), entry(1, 0))
-    return [x - y for x, y in zip(d1, d2)]
+    return [x - y for x, y in zip(d1, d2, strict=True)]
 
 
 def _polished_roots(poly: Polynomial, lo: float, hi: float) -> list[float]:
