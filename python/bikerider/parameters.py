@@ -20,7 +20,7 @@ import json
 import math
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
 from . import _core
 
@@ -31,7 +31,7 @@ __all__ = [
     "read_parameter_file",
 ]
 
-PathLike = Union[str, Path]
+PathLike = str | Path
 
 #: The 26 benchmark names, in canonical order.
 PARAMETER_NAMES: tuple[str, ...] = tuple(_core.WHIPPLE_PARAMETER_NAMES)
