@@ -3,7 +3,7 @@
 
 pub mod whipple;
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
@@ -50,6 +50,40 @@ pub trait LinearModel: Send + Sync {
     /// Number of states.
     fn n_states(&self) -> usize {
         self.state_names().len()
+    }
+    /// Position of a state by name.
+    fn state_index(&self, name: &str) -> Option<usize> {
+        self.state_names().iter().position(|s| *s == name)
+    }
+    /// Position of an input column by name.
+    fn input_index(&self, name: &str) -> Option<usize> {
+        self.input_names().iter().position(|s| *s == name)
+    }
+    /// Yaw rate of the rear frame, linearised, as a row: r = row . x [rad/s]
+    /// (ground-plane kinematics, SPEC §3.4). By default the state `yaw_rate`;
+    /// models without one derive it from their no-slip kinematics.
+    fn yaw_rate_row(&self, speed: f64) -> Result<DVector<f64>> {
+        self.check_speed(speed)?;
+        let index = self
+            .state_index("yaw_rate")
+            .ok_or_else(|| Error::Numerical(format!("model {} has no yaw rate", self.name())))?;
+        Ok(DVector::from_fn(self.n_states(), |i, _| {
+            if i == index {
+                1.0
+            } else {
+                0.0
+            }
+        }))
+    }
+    /// Lateral velocity of the rear frame at the rear contact point, as a row:
+    /// u = row . x [m/s]; the state `lateral_velocity` where the tyres slip,
+    /// zero for models that roll without slip.
+    fn lateral_velocity_row(&self) -> DVector<f64> {
+        let n = self.n_states();
+        match self.state_index("lateral_velocity") {
+            Some(index) => DVector::from_fn(n, |i, _| if i == index { 1.0 } else { 0.0 }),
+            None => DVector::zeros(n),
+        }
     }
 }
 

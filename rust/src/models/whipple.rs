@@ -5,7 +5,7 @@
 //!
 //! In the paper this is the rider's internal model.
 
-use nalgebra::{DMatrix, Matrix2};
+use nalgebra::{DMatrix, DVector, Matrix2};
 use num_complex::Complex64;
 
 use super::{check_mass_matrix, LinearModel, StateSpace};
@@ -223,6 +223,19 @@ impl LinearModel for WhippleModel {
         ]
     }
 
+    /// r = (v delta + c delta') cos(lam) / w.
+    fn yaw_rate_row(&self, speed: f64) -> Result<DVector<f64>> {
+        self.check_speed(speed)?;
+        let p = &self.parameters;
+        let scale = p.lam.cos() / p.w;
+        Ok(DVector::from_column_slice(&[
+            0.0,
+            speed * scale,
+            0.0,
+            p.c * scale,
+        ]))
+    }
+
     /// Weave is the oscillatory pair (or, below the speed where it forms, the two
     /// largest real roots that merge into it); of the other two real roots the
     /// more negative is caster, the other capsize.
@@ -326,6 +339,15 @@ mod tests {
             assert!((general.a - fast.a).norm() < 1e-12);
             assert!((general.b - fast.b).norm() < 1e-14);
         }
+    }
+
+    #[test]
+    fn yaw_rate_row_is_the_kinematic_yaw_rate() {
+        let m = WhippleModel::benchmark();
+        let row = m.yaw_rate_row(4.0).expect("row");
+        let x = DVector::from_column_slice(&[0.1, 0.02, -0.3, 0.5]);
+        assert!((row.dot(&x) - m.kinematic_yaw_rate(4.0, 0.02, 0.5)).abs() < 1e-15);
+        assert_eq!(m.lateral_velocity_row(), DVector::zeros(4));
     }
 
     #[test]

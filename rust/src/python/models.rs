@@ -1,6 +1,4 @@
-//! The PyO3 bindings: the only module that knows about Python. Compiled with the
-//! `python` feature, which maturin enables. Every core error becomes a Python
-//! exception here, in one place; long computations release the GIL.
+//! Python bindings of the linear models and their stability analysis.
 
 use std::collections::BTreeMap;
 
@@ -8,7 +6,6 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::{PyArithmeticError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -18,16 +15,7 @@ use crate::models::{LinearModel, WhippleModel};
 use crate::params::{WhippleParameters, WHIPPLE_NAMES};
 use crate::stability::{self, CriticalSpeeds, Direction, SpeedSearch};
 
-impl From<Error> for PyErr {
-    fn from(error: Error) -> PyErr {
-        match error {
-            Error::Numerical(_) => PyArithmeticError::new_err(error.to_string()),
-            _ => PyValueError::new_err(error.to_string()),
-        }
-    }
-}
-
-fn matrix_to_array(m: &DMatrix<f64>) -> Array2<f64> {
+pub(crate) fn matrix_to_array(m: &DMatrix<f64>) -> Array2<f64> {
     Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)])
 }
 
@@ -40,8 +28,8 @@ type ArrayPair<'py, A> = (Bound<'py, A>, Bound<'py, A>);
 
 /// A linear bicycle(-rider) model of the core.
 #[pyclass(module = "bikerider._core", frozen)]
-struct Model {
-    inner: Box<dyn LinearModel>,
+pub(crate) struct Model {
+    pub(crate) inner: Box<dyn LinearModel>,
 }
 
 #[pymethods]
@@ -227,10 +215,9 @@ fn benchmark_parameters() -> BTreeMap<String, f64> {
     WhippleParameters::benchmark().to_map()
 }
 
-#[pymodule]
-fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+/// Registers the classes and functions of this file.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("WHIPPLE_PARAMETER_NAMES", WHIPPLE_NAMES.to_vec())?;
-    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(validate_whipple_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(benchmark_parameters, m)?)?;
