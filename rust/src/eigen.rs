@@ -57,6 +57,7 @@ pub fn eigen(a: &DMatrix<f64>) -> Result<Eigen> {
     let ac: DMatrix<Complex64> = a.map(|x| Complex64::new(x, 0.0));
     let mut right = DMatrix::zeros(n, n);
     let mut left = DMatrix::zeros(n, n);
+    let a_norm = a.norm().max(1.0);
     for (k, &lambda) in values.iter().enumerate() {
         let shifted = &ac - DMatrix::from_diagonal_element(n, n, lambda);
         let svd = SVD::try_new(shifted, true, true, f64::EPSILON, 10_000)
@@ -68,14 +69,44 @@ pub fn eigen(a: &DMatrix<f64>) -> Result<Eigen> {
         let smallest = svd.singular_values.imin();
         let x: Vec<Complex64> = v_t.row(smallest).iter().map(|z| z.conj()).collect();
         let q: Vec<Complex64> = u.column(smallest).iter().copied().collect();
-        right.set_column(k, &normalise(&x));
-        left.set_column(k, &normalise(&q));
+        // The SVD's null vectors can be off by sqrt(eps) when the smallest singular
+        // value is at rounding level; inverse iteration with a shift a hair away
+        // from lambda converges to the eigenvector in one or two steps.
+        let shift = lambda + Complex64::new(INVERSE_ITERATION_SHIFT * a_norm, 0.0);
+        let shifted = &ac - DMatrix::from_diagonal_element(n, n, shift);
+        let x = inverse_iteration(&shifted, normalise(&x));
+        let q = inverse_iteration(&shifted.adjoint(), normalise(&q));
+        right.set_column(k, &x);
+        left.set_column(k, &q);
     }
     Ok(Eigen {
         values,
         right,
         left,
     })
+}
+
+/// Relative distance of the inverse-iteration shift from the eigenvalue.
+const INVERSE_ITERATION_SHIFT: f64 = 1e-10;
+
+/// Two steps of inverse iteration with a fixed, nearly singular matrix; keeps
+/// the start vector if a solve fails.
+fn inverse_iteration(
+    shifted: &DMatrix<Complex64>,
+    start: nalgebra::DVector<Complex64>,
+) -> nalgebra::DVector<Complex64> {
+    let lu = shifted.clone().lu();
+    let mut x = start;
+    for _ in 0..2 {
+        match lu.solve(&x) {
+            Some(y) if y.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => {
+                let values: Vec<Complex64> = y.iter().copied().collect();
+                x = normalise(&values);
+            }
+            _ => break,
+        }
+    }
+    x
 }
 
 /// Unit 2-norm, with the largest-magnitude component rotated onto the positive

@@ -5,12 +5,14 @@
 //! The crate is plain Rust; the Python bindings live in [`python`], compiled only
 //! with the `python` feature that maturin enables.
 
+pub mod controllability;
 pub mod eigen;
 pub mod error;
 pub mod models;
 pub mod params;
 pub mod roots;
 pub mod stability;
+pub mod transfer;
 
 #[cfg(feature = "python")]
 mod python;

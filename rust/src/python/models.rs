@@ -3,17 +3,20 @@
 use std::collections::BTreeMap;
 
 use nalgebra::DMatrix;
+use nalgebra::DVector;
 use num_complex::Complex64;
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::controllability::{gramian, kalman_rank, minimum_energy, modal_controllability};
 use crate::eigen::eigen;
 use crate::error::Error;
 use crate::models::{LinearModel, WhippleModel};
 use crate::params::{WhippleParameters, WHIPPLE_NAMES};
 use crate::stability::{self, CriticalSpeeds, Direction, SpeedSearch};
+use crate::transfer::{output_names, siso};
 
 pub(crate) fn matrix_to_array(m: &DMatrix<f64>) -> Array2<f64> {
     Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)])
@@ -163,6 +166,166 @@ impl Model {
         let model = &*self.inner;
         let found = py.detach(|| stability::critical_speeds(model, &search))?;
         critical_speeds_to_dict(py, &found)
+    }
+
+    // Transfer functions and controllability.
+
+    /// Every output a transfer function can go to.
+    fn output_names(&self) -> Vec<String> {
+        output_names(&*self.inner)
+    }
+
+    /// The realisation (A, b, c) from `input` to `output` at `speed`.
+    #[allow(clippy::type_complexity)]
+    fn siso<'py>(
+        &self,
+        py: Python<'py>,
+        input: &str,
+        output: &str,
+        speed: f64,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+    )> {
+        let s = siso(&*self.inner, speed, input, output)?;
+        Ok((
+            matrix_to_array(&s.a).into_pyarray(py),
+            Array1::from_iter(s.b.iter().copied()).into_pyarray(py),
+            Array1::from_iter(s.c.iter().copied()).into_pyarray(py),
+        ))
+    }
+
+    /// Poles, zeros, gain and relative degree from `input` to `output` at `speed`.
+    fn transfer_function<'py>(
+        &self,
+        py: Python<'py>,
+        input: &str,
+        output: &str,
+        speed: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let tf = siso(&*self.inner, speed, input, output)?.transfer_function()?;
+        let dict = PyDict::new(py);
+        dict.set_item("poles", Array1::from_vec(tf.poles).into_pyarray(py))?;
+        dict.set_item("zeros", Array1::from_vec(tf.zeros).into_pyarray(py))?;
+        dict.set_item("gain", tf.gain)?;
+        dict.set_item("relative_degree", tf.relative_degree)?;
+        Ok(dict)
+    }
+
+    /// G(i omega) at each angular frequency [rad/s].
+    fn frequency_response<'py>(
+        &self,
+        py: Python<'py>,
+        input: &str,
+        output: &str,
+        speed: f64,
+        omegas: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        let s = siso(&*self.inner, speed, input, output)?;
+        let omegas = omegas.as_array().to_vec();
+        let response = py.detach(|| s.frequency_response(&omegas))?;
+        Ok(Array1::from_vec(response).into_pyarray(py))
+    }
+
+    /// Kalman rank, condition number and singular values for the named inputs.
+    fn kalman_rank<'py>(
+        &self,
+        py: Python<'py>,
+        speed: f64,
+        inputs: Vec<String>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let ss = self.inner.state_space(speed)?;
+        let b = self.input_columns(&ss.b, &inputs)?;
+        let k = kalman_rank(&ss.a, &b)?;
+        let dict = PyDict::new(py);
+        dict.set_item("rank", k.rank)?;
+        dict.set_item("condition", k.condition)?;
+        dict.set_item("singular_values", k.singular_values)?;
+        Ok(dict)
+    }
+
+    /// The controllability Gramian of one input over `horizon` [s], and the least
+    /// energy to reach `target` from rest within it.
+    fn gramian<'py>(
+        &self,
+        py: Python<'py>,
+        speed: f64,
+        input: String,
+        horizon: f64,
+        target: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64)> {
+        let ss = self.inner.state_space(speed)?;
+        let b = self.input_columns(&ss.b, &[input])?;
+        let target = DVector::from_iterator(target.len()?, target.as_array().iter().copied());
+        if target.len() != ss.a.nrows() {
+            return Err(Error::argument(
+                "target",
+                format!("{} values", target.len()),
+                &format!("needs one value per state ({})", ss.a.nrows()),
+            )
+            .into());
+        }
+        let w = gramian(&ss.a, &b, horizon)?;
+        let energy = minimum_energy(&w, &target)?;
+        Ok((matrix_to_array(&w).into_pyarray(py), energy))
+    }
+
+    /// Modal controllability over speeds: eigenvalues (n_speeds, n), angles in
+    /// degrees and modal gains (n_speeds, n, n_inputs), for all input columns.
+    #[allow(clippy::type_complexity)]
+    fn modal_controllability<'py>(
+        &self,
+        py: Python<'py>,
+        speeds: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<Complex64>>,
+        Bound<'py, PyArray3<f64>>,
+        Bound<'py, PyArray3<f64>>,
+    )> {
+        let speeds = speeds.as_array().to_vec();
+        let model = &*self.inner;
+        let (n, m) = (model.n_states(), model.input_names().len());
+        let rows = py.detach(|| -> Result<Vec<_>, Error> {
+            speeds
+                .iter()
+                .map(|&v| {
+                    let ss = model.state_space(v)?;
+                    modal_controllability(&ss.a, &ss.b)
+                })
+                .collect()
+        })?;
+        let values = Array2::from_shape_fn((rows.len(), n), |(k, i)| rows[k].eigenvalues[i]);
+        let angles =
+            Array3::from_shape_fn((rows.len(), n, m), |(k, i, j)| rows[k].angles_deg[i][j]);
+        let gains = Array3::from_shape_fn((rows.len(), n, m), |(k, i, j)| rows[k].gains[i][j]);
+        Ok((
+            values.into_pyarray(py),
+            angles.into_pyarray(py),
+            gains.into_pyarray(py),
+        ))
+    }
+}
+
+impl Model {
+    /// The columns of B for the named inputs, in the given order.
+    fn input_columns(&self, b: &DMatrix<f64>, inputs: &[String]) -> Result<DMatrix<f64>, Error> {
+        let mut out = DMatrix::zeros(b.nrows(), inputs.len());
+        for (k, name) in inputs.iter().enumerate() {
+            let j = self.inner.input_index(name).ok_or_else(|| {
+                Error::argument(
+                    "input",
+                    name,
+                    &format!(
+                        "unknown for the {} model; expected one of {}",
+                        self.inner.name(),
+                        self.inner.input_names().join(", ")
+                    ),
+                )
+            })?;
+            out.set_column(k, &b.column(j));
+        }
+        Ok(out)
     }
 }
 

@@ -1,0 +1,239 @@
+//! Single-input single-output transfer functions of any linear model: from one
+//! input column (steer torque, lean torque, a disturbance) to one output (a
+//! state such as roll, steer or torso lean, the yaw rate, the heading or the
+//! lateral position of the rear contact point).
+//!
+//! Heading and lateral position are not states of the models; they follow from
+//! the linearised ground-plane kinematics (SPEC §3.4), psi' = r and
+//! y' = v psi + u, appended as integrator states when asked for.
+
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+use crate::eigen::eigenvalues;
+use crate::error::{Error, Result};
+use crate::models::LinearModel;
+
+/// Outputs that are not states of a model.
+pub const KINEMATIC_OUTPUTS: [&str; 3] = ["yaw_rate", "heading", "lateral_position"];
+
+/// Relative size below which a Markov parameter c A^k b counts as zero.
+const MARKOV_RTOL: f64 = 1e-10;
+
+/// A realisation x' = A x + b u, y = c x of one input–output pair.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Siso {
+    /// System matrix, with heading/lateral-position integrators appended when needed.
+    pub a: DMatrix<f64>,
+    /// Input column.
+    pub b: DVector<f64>,
+    /// Output row.
+    pub c: DVector<f64>,
+}
+
+/// Poles, zeros and high-frequency gain: G(s) = gain prod(s - z) / prod(s - p).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TransferFunction {
+    /// Poles (eigenvalues of the realisation), sorted by real then imaginary part.
+    pub poles: Vec<Complex64>,
+    /// Finite (invariant) zeros, sorted by real then imaginary part.
+    pub zeros: Vec<Complex64>,
+    /// The first non-zero Markov parameter c A^(r-1) b; 0 for a zero transfer function.
+    pub gain: f64,
+    /// Number of poles minus number of zeros.
+    pub relative_degree: usize,
+}
+
+/// Every output name a model offers: its states, then the kinematic outputs
+/// it does not have as states.
+pub fn output_names(model: &dyn LinearModel) -> Vec<String> {
+    let mut names: Vec<String> = model.state_names().iter().map(|s| s.to_string()).collect();
+    for extra in KINEMATIC_OUTPUTS {
+        if !names.iter().any(|n| n == extra) {
+            names.push(extra.to_string());
+        }
+    }
+    names
+}
+
+/// The realisation from `input` to `output` at `speed`; names are checked.
+pub fn siso(model: &dyn LinearModel, speed: f64, input: &str, output: &str) -> Result<Siso> {
+    let j = model.input_index(input).ok_or_else(|| {
+        Error::argument(
+            "input",
+            input,
+            &format!(
+                "unknown for the {} model; expected one of {}",
+                model.name(),
+                model.input_names().join(", ")
+            ),
+        )
+    })?;
+    let ss = model.state_space(speed)?;
+    let n = ss.a.nrows();
+    let b = ss.b.column(j).into_owned();
+    let unit =
+        |k: usize, size: usize| DVector::from_fn(size, |i, _| if i == k { 1.0 } else { 0.0 });
+    if let Some(k) = model.state_index(output) {
+        return Ok(Siso {
+            a: ss.a,
+            b,
+            c: unit(k, n),
+        });
+    }
+    match output {
+        "yaw_rate" => Ok(Siso {
+            a: ss.a,
+            b,
+            c: model.yaw_rate_row(speed)?,
+        }),
+        "heading" | "lateral_position" => {
+            let extra = if output == "heading" { 1 } else { 2 };
+            let size = n + extra;
+            let mut a = DMatrix::zeros(size, size);
+            a.view_mut((0, 0), (n, n)).copy_from(&ss.a);
+            // psi' = r(x)
+            a.view_mut((n, 0), (1, n))
+                .copy_from(&model.yaw_rate_row(speed)?.transpose());
+            if extra == 2 {
+                // y' = v psi + u(x)
+                a.view_mut((n + 1, 0), (1, n))
+                    .copy_from(&model.lateral_velocity_row().transpose());
+                a[(n + 1, n)] = speed;
+            }
+            let mut b_aug = DVector::zeros(size);
+            b_aug.rows_mut(0, n).copy_from(&b);
+            Ok(Siso {
+                a,
+                b: b_aug,
+                c: unit(size - 1, size),
+            })
+        }
+        _ => Err(Error::argument(
+            "output",
+            output,
+            &format!(
+                "unknown for the {} model; expected one of {}",
+                model.name(),
+                output_names(model).join(", ")
+            ),
+        )),
+    }
+}
+
+impl Siso {
+    /// Poles, zeros and gain. The zeros are the eigenvalues of the output-zeroing
+    /// closed loop A - b (c A^(r-1) b)^-1 c A^r, less the r eigenvalues it has
+    /// at the origin (the chain of integrators y, y', ..., y^(r-1)); r is the
+    /// relative degree, the first k with c A^(k-1) b != 0.
+    pub fn transfer_function(&self) -> Result<TransferFunction> {
+        let n = self.a.nrows();
+        let poles = eigenvalues(&self.a)?;
+        let a_norm = self.a.norm().max(1.0);
+        let scale = self.b.norm() * self.c.norm();
+        // row_k = c A^k, built up so that c A^(r-1) b and c A^r are at hand.
+        let mut row = self.c.transpose();
+        let mut found = None;
+        for k in 0..n {
+            let markov = (&row * &self.b)[(0, 0)];
+            if markov.abs() > MARKOV_RTOL * scale * a_norm.powi(k as i32) {
+                found = Some((k + 1, markov));
+                break;
+            }
+            row = &row * &self.a;
+        }
+        let Some((relative_degree, gain)) = found else {
+            return Ok(TransferFunction {
+                poles,
+                zeros: Vec::new(),
+                gain: 0.0,
+                relative_degree: n,
+            });
+        };
+        // row is now c A^(r-1); one more product gives c A^r.
+        let row_r = &row * &self.a;
+        let closed = &self.a - &self.b * (row_r / gain);
+        let mut candidates = eigenvalues(&closed)?;
+        candidates.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
+        let mut zeros: Vec<Complex64> = candidates.into_iter().skip(relative_degree).collect();
+        crate::eigen::sort_eigenvalues(&mut zeros);
+        Ok(TransferFunction {
+            poles,
+            zeros,
+            gain,
+            relative_degree,
+        })
+    }
+
+    /// G(i omega) at each angular frequency [rad/s].
+    pub fn frequency_response(&self, omegas: &[f64]) -> Result<Vec<Complex64>> {
+        let n = self.a.nrows();
+        let a = self.a.map(|x| Complex64::new(x, 0.0));
+        let b = self.b.map(|x| Complex64::new(x, 0.0));
+        let c = self.c.map(|x| Complex64::new(x, 0.0));
+        omegas
+            .iter()
+            .map(|&omega| {
+                if !omega.is_finite() {
+                    return Err(Error::argument("frequency", omega, "must be finite"));
+                }
+                let shifted = DMatrix::from_diagonal_element(n, n, Complex64::new(0.0, omega)) - &a;
+                let x = shifted.lu().solve(&b).ok_or_else(|| {
+                    Error::Numerical(format!(
+                        "the response is infinite at {omega} rad/s (a pole)"
+                    ))
+                })?;
+                Ok(c.dot(&x))
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::WhippleModel;
+
+    #[test]
+    fn steer_torque_to_steer_has_the_speed_independent_zeros() {
+        let model = WhippleModel::benchmark();
+        for speed in [1.0, 3.0, 5.0, 8.0] {
+            let tf = siso(&model, speed, "steer_torque", "steer")
+                .and_then(|s| s.transfer_function())
+                .expect("transfer function");
+            assert_eq!(tf.relative_degree, 2);
+            assert_eq!(tf.zeros.len(), 2);
+            // P11(s) = M11 s^2 + g K0_11: zeros at +-sqrt(-g K0_11 / M11).
+            let c = model.canonical();
+            let z = (-9.81 * c.k0[(0, 0)] / c.m[(0, 0)]).sqrt();
+            assert!((z - 3.1347).abs() < 1e-4);
+            assert!((tf.zeros[0].re + z).abs() < 1e-9 && (tf.zeros[1].re - z).abs() < 1e-9);
+            assert!(tf.zeros.iter().all(|x| x.im.abs() < 1e-9));
+        }
+    }
+
+    #[test]
+    fn response_matches_poles_zeros_and_gain() {
+        let model = WhippleModel::benchmark();
+        for output in ["roll", "steer", "yaw_rate", "heading", "lateral_position"] {
+            let s = siso(&model, 4.0, "steer_torque", output).expect("siso");
+            let tf = s.transfer_function().expect("tf");
+            let omega = 2.7;
+            let g = s.frequency_response(&[omega]).expect("response")[0];
+            let jw = Complex64::new(0.0, omega);
+            let num: Complex64 = tf.zeros.iter().map(|z| jw - z).product();
+            let den: Complex64 = tf.poles.iter().map(|p| jw - p).product();
+            let zpk = num / den * tf.gain;
+            assert!((g - zpk).norm() < 1e-8 * g.norm(), "{output}: {g} vs {zpk}");
+        }
+    }
+
+    #[test]
+    fn unknown_names_are_named() {
+        let model = WhippleModel::benchmark();
+        let err = siso(&model, 4.0, "lean_torque", "roll").expect_err("no lean torque");
+        assert!(err.to_string().contains("lean_torque"));
+        let err = siso(&model, 4.0, "steer_torque", "pitch").expect_err("no pitch");
+        assert!(err.to_string().contains("pitch") && err.to_string().contains("heading"));
+    }
+}

@@ -1,0 +1,134 @@
+"""Transfer functions, bandwidth bounds and controllability against published
+values, python-control and an independent NumPy/SciPy computation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import whipple_parameters
+from hypothesis import assume, given
+from hypothesis import strategies as st
+from scipy.optimize import linear_sum_assignment
+
+from bikerider import WhippleModel, analysis
+from bikerider.reference import analysis as ref
+from bikerider.reference import whipple as ref_whipple
+
+OUTPUTS = ["roll", "steer", "roll_rate", "steer_rate", "yaw_rate", "heading", "lateral_position"]
+
+
+def matched_relative_error(got: np.ndarray, want: np.ndarray) -> float:
+    assert got.size == want.size, (got, want)
+    if got.size == 0:
+        return 0.0
+    rows, cols = linear_sum_assignment(np.abs(got[:, None] - want[None, :]))
+    return float(np.max(np.abs(got[rows] - want[cols]) / np.maximum(1.0, np.abs(want[cols]))))
+
+
+@pytest.mark.parametrize("speed", [0.5, 2.0, 4.0, 6.0, 9.0])
+def test_steer_torque_to_steer_zeros_are_speed_independent(speed):
+    tf = analysis.transfer_function(WhippleModel(), "steer_torque", "steer", speed)
+    np.testing.assert_allclose(np.sort(tf.zeros.real), [-3.1347, 3.1347], atol=5e-5)
+    np.testing.assert_allclose(tf.zeros.imag, 0.0, atol=1e-9)
+    assert not tf.minimum_phase
+
+
+@pytest.mark.parametrize("output", ["heading", "lateral_position"])
+@pytest.mark.parametrize("speed", [1.0, 4.0, 8.0])
+def test_heading_and_lateral_position_are_non_minimum_phase(output, speed):
+    tf = analysis.transfer_function(WhippleModel(), "steer_torque", output, speed)
+    assert tf.rhp_zeros.size == 1
+    assert tf.rhp_zeros[0].real == pytest.approx(3.1347, abs=5e-5)
+
+
+@pytest.mark.parametrize("output", OUTPUTS)
+@pytest.mark.parametrize("speed", [1.0, 5.0])
+def test_poles_and_zeros_agree_with_python_control(output, speed):
+    control = pytest.importorskip("control")
+    model = WhippleModel()
+    a, b, c = analysis.siso_state_space(model, "steer_torque", output, speed)
+    sys = control.ss(a, b.reshape(-1, 1), c.reshape(1, -1), 0.0)
+    tf = analysis.transfer_function(model, "steer_torque", output, speed)
+    assert matched_relative_error(tf.poles, np.asarray(control.poles(sys))) < 1e-6
+    assert matched_relative_error(tf.zeros, np.asarray(control.zeros(sys))) < 1e-6
+
+
+@given(whipple_parameters(), st.floats(0.5, 10.0), st.sampled_from(OUTPUTS))
+def test_zeros_agree_with_the_rosenbrock_pencil(p, speed, output):
+    assume(ref_whipple.is_physical(p))
+    model = WhippleModel(p)
+    a, b, c = analysis.siso_state_space(model, "steer_torque", output, speed)
+    tf = analysis.transfer_function(model, "steer_torque", output, speed)
+    want = ref.invariant_zeros(a, b, c)
+    # Zeros are roots of a polynomial: as sensitive as the pencil's eigenvalues;
+    # 1e-6 relative leaves room for near-double zeros while catching any error.
+    assert matched_relative_error(tf.zeros, want) < 1e-6
+
+
+def test_frequency_response_equals_zpk_form():
+    model = WhippleModel()
+    tf = analysis.transfer_function(model, "steer_torque", "roll", 3.0)
+    bode = analysis.bode(model, "steer_torque", "roll", 3.0, np.logspace(-1, 2, 50))
+    np.testing.assert_allclose(bode.response, tf(1j * bode.omega), rtol=1e-9)
+    assert np.all(np.isfinite(bode.phase_deg))
+
+
+def test_bandwidth_limits_of_the_benchmark():
+    limits = analysis.bandwidth_limits(WhippleModel(), [1.0, 5.0])
+    by_key = {(lim.output, lim.speed): lim for lim in limits}
+    # Below the weave speed the unstable weave pair bounds the crossover from below
+    # and the 3.13 rad/s zero from above: the heading loop cannot be closed alone.
+    low = by_key[("heading", 1.0)]
+    assert low.upper == pytest.approx(3.1347 / 2, abs=1e-4)
+    assert low.lower > low.upper and low.conflict
+    # In the self-stable range only the zero remains.
+    stable = by_key[("heading", 5.0)]
+    assert stable.lower == 0.0 and not stable.conflict
+    assert by_key[("roll", 5.0)].upper == np.inf
+
+
+@given(whipple_parameters(), st.floats(0.5, 10.0))
+def test_modal_controllability_equals_reference(p, speed):
+    assume(ref_whipple.is_physical(p))
+    model = WhippleModel(p)
+    result = analysis.controllability(model, [speed])
+    a, b = ref_whipple.state_space(p, speed)
+    values, angles = ref.modal_angles(a, b)
+    rows, cols = linear_sum_assignment(np.abs(result.eigenvalues[0][:, None] - values[None, :]))
+    # Angles near 0 or 90 deg come from arccos near 1 or 0; compare cosines, whose
+    # error follows the eigenvector error (small unless modes nearly coincide).
+    got = np.cos(np.radians(result.angles_deg[0][rows]))
+    want = np.cos(np.radians(angles[cols]))
+    gap = np.min(np.abs(values[:, None] - values[None, :]) + np.eye(4) * 1e300)
+    assume(gap > 1e-3)
+    np.testing.assert_allclose(got, want, atol=1e-7)
+
+
+def test_kalman_rank_and_gramian_against_reference():
+    model = WhippleModel()
+    result = analysis.controllability(model, [2.0], horizon=0.8)
+    a, b = ref_whipple.state_space(ref_whipple.BENCHMARK, 2.0)
+    for j in range(2):
+        assert result.kalman_rank[0, j] == ref.kalman_rank(a, b[:, [j]]) == 4
+        w = ref.gramian(a, b[:, [j]], 0.8)
+        target = np.array([1.0, 0.0, 0.0, 0.0])
+        energy = target @ np.linalg.solve(w, target)
+        assert result.minimum_energy[0, j] == pytest.approx(energy, rel=1e-6)
+
+
+def test_controllability_json_shape():
+    result = analysis.controllability(WhippleModel(), [1.0, 2.0])
+    out = result.to_json()
+    assert out["inputs"] == ["roll_torque", "steer_torque"]
+    assert len(out["modes"]) == 2 and len(out["modes"][0]) == 4
+    assert len(out["modes"][0][0]["angles_deg"]) == 2
+
+
+def test_bad_names_raise_value_error():
+    model = WhippleModel()
+    with pytest.raises(ValueError, match="input = lean_torque: unknown for the whipple model"):
+        analysis.transfer_function(model, "lean_torque", "roll", 3.0)
+    with pytest.raises(ValueError, match="output = pitch: unknown"):
+        analysis.transfer_function(model, "steer_torque", "pitch", 3.0)
+    with pytest.raises(ValueError, match="horizon"):
+        analysis.controllability(model, [2.0], horizon=-1.0)
