@@ -150,3 +150,53 @@ def test_bad_parameter_files_exit_non_zero_with_one_line(tmp_path, name, content
         lines = result.stderr.strip().splitlines()
         assert len(lines) == 1 and needle in lines[0], result.stderr
         assert "Traceback" not in result.stderr and "panicked" not in result.stderr
+
+
+def test_tf_json_has_the_published_zero():
+    result = run("tf", "--input", "steer_torque", "--output", "steer", "--speed", "4", "--json")
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    assert set(out) >= {"poles", "zeros", "gain"}
+    zeros = sorted(re for re, _ in out["zeros"])
+    assert zeros == pytest.approx([-3.1347, 3.1347], abs=5e-5)
+    assert len(out["poles"]) == 4 and out["minimum_phase"] is False
+
+
+def test_controllability_json_shape():
+    result = run("controllability", "--speeds", "1:5:3", "--json")
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    assert out["speeds"] == [1.0, 3.0, 5.0]
+    assert out["inputs"] == ["roll_torque", "steer_torque"]
+    assert len(out["modes"]) == 3
+    for row in out["modes"]:
+        assert len(row) == 4
+        for mode in row:
+            assert len(mode["eigenvalue"]) == 2 and len(mode["angles_deg"]) == 2
+            assert all(0.0 <= a <= 90.0 for a in mode["angles_deg"])
+
+
+def test_report_writes_figures_and_summary(tmp_path):
+    pytest.importorskip("matplotlib")
+    result = run("report", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    text = (tmp_path / "report.md").read_text()
+    assert "weave speed: 4.292383 m/s" in text and "**3.1347**" in text
+    for name in ("eigenvalues", "zeros", "bode", "bandwidth", "controllability"):
+        assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["tf", "--input", "lean_torque", "--output", "roll", "--speed", "4"], "lean_torque"),
+        (["tf", "--input", "steer_torque", "--output", "pitch", "--speed", "4"], "pitch"),
+        (["tf", "--input", "steer_torque", "--output", "roll", "--speed", "nan"], "speed"),
+        (["controllability", "--horizon", "0"], "horizon"),
+    ],
+)
+def test_analysis_commands_reject_bad_input(args, needle):
+    result = run(*args)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], result.stderr

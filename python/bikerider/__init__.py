@@ -9,7 +9,7 @@ Modelling for Path Tracking" (IFAC-PapersOnLine 48-1, 2015) on a Rust core.
 4.292383
 """
 
-from . import _core
+from . import _core, analysis
 from .models import (
     CanonicalMatrices,
     CriticalSpeeds,
@@ -38,5 +38,6 @@ __all__ = [
     "WhippleModel",
     "WhippleParameters",
     "__version__",
+    "analysis",
     "read_parameter_file",
 ]

@@ -96,7 +96,9 @@ class TransferFunction:
         return self.gain * num / den
 
 
-def transfer_function(model: LinearModel, input: str, output: str, speed: float) -> TransferFunction:
+def transfer_function(
+    model: LinearModel, input: str, output: str, speed: float
+) -> TransferFunction:
     """Poles, zeros and gain from ``input`` to ``output`` of ``model`` at ``speed`` [m/s].
 
     Outputs are the model's states (``roll``, ``steer``, ``lean``, ...) and the

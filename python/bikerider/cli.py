@@ -93,6 +93,35 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-speed", type=float, default=20.0, help="top of the search [m/s] (default: 20)"
     )
     speeds.set_defaults(run=_run_speeds)
+
+    tf = sub.add_parser("tf", help="transfer function: poles, zeros, gain")
+    _add_model_options(tf)
+    tf.add_argument("--input", required=True, help="input name, e.g. steer_torque")
+    tf.add_argument("--output", required=True, help="output name, e.g. roll, heading")
+    tf.add_argument("--speed", type=float, required=True, help="forward speed [m/s]")
+    tf.add_argument("--plot", metavar="FILE", help="write the Bode plot to FILE")
+    tf.set_defaults(run=_run_tf)
+
+    ctrb = sub.add_parser("controllability", help="modal controllability vs speed")
+    _add_model_options(ctrb)
+    ctrb.add_argument(
+        "--speeds",
+        type=parse_speeds,
+        default=parse_speeds("0.5:10:20"),
+        metavar="START:STOP:N",
+        help="speeds [m/s] (default: 0.5:10:20)",
+    )
+    ctrb.add_argument("--horizon", type=float, default=1.0, help="Gramian horizon [s] (default: 1)")
+    ctrb.add_argument("--plot", metavar="FILE", help="write the angle plot to FILE")
+    ctrb.set_defaults(run=_run_controllability)
+
+    report = sub.add_parser("report", help="analysis report: figures and a Markdown summary")
+    report.add_argument(
+        "--model", choices=sorted(MODELS), default="whipple", help="model (default: whipple)"
+    )
+    report.add_argument("--parameters", metavar="FILE", help="parameter file")
+    report.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    report.set_defaults(run=_run_report)
     return parser
 
 
@@ -105,7 +134,7 @@ def _run_eig(args: argparse.Namespace) -> None:
     speeds: np.ndarray = args.speeds
     values = model.eigenvalues(speeds)
     if args.plot:
-        _save_plot(args.plot, lambda ax: model.plot_eigenvalues(speeds, ax=ax))
+        _save_plot(args.plot, lambda fig: model.plot_eigenvalues(speeds, ax=fig.subplots()))
     if args.json:
         out = {
             "model": model.name,
@@ -148,7 +177,88 @@ def _run_speeds(args: argparse.Namespace) -> None:
         print(f"  stable from {r.start:.6f} to {stop} m/s")
 
 
-def _save_plot(path: str, draw: Callable[[Any], Any]) -> None:
+def _run_tf(args: argparse.Namespace) -> None:
+    from .analysis import transfer_function
+
+    model = MODELS[args.model](args.parameters)
+    tf = transfer_function(model, args.input, args.output, args.speed)
+    if args.plot:
+        from .plotting import plot_bode
+
+        _save_plot(
+            args.plot,
+            lambda fig: plot_bode(
+                model, args.input, args.output, [args.speed], axes=fig.subplots(2, 1, sharex=True)
+            ),
+            figsize=(8.0, 6.0),
+        )
+    if args.json:
+        out = {
+            "model": model.name,
+            "input": args.input,
+            "output": args.output,
+            "speed": args.speed,
+            "poles": [_pair(z) for z in tf.poles],
+            "zeros": [_pair(z) for z in tf.zeros],
+            "gain": tf.gain,
+            "relative_degree": tf.relative_degree,
+            "rhp_zeros": [_pair(z) for z in tf.rhp_zeros],
+            "rhp_poles": [_pair(z) for z in tf.rhp_poles],
+            "minimum_phase": tf.minimum_phase,
+        }
+        print(json.dumps(out))
+        return
+
+    def show(values: np.ndarray) -> str:
+        return ", ".join(f"{z.real:+.6g}{z.imag:+.6g}j" for z in values) or "none"
+
+    print(f"{args.input} -> {args.output} of the {model.name} model at {args.speed:g} m/s")
+    print(f"  gain: {tf.gain:.6g} (relative degree {tf.relative_degree})")
+    print(f"  poles: {show(tf.poles)}")
+    print(f"  zeros: {show(tf.zeros)}")
+    print(f"  minimum phase: {'yes' if tf.minimum_phase else 'no'}")
+
+
+def _run_controllability(args: argparse.Namespace) -> None:
+    from .analysis import controllability
+
+    model = MODELS[args.model](args.parameters)
+    result = controllability(model, args.speeds, horizon=args.horizon)
+    if args.plot:
+        from .plotting import plot_controllability
+
+        _save_plot(
+            args.plot,
+            lambda fig: plot_controllability(
+                result, axes=fig.subplots(1, len(result.inputs), sharey=True)
+            ),
+            figsize=(4.5 * len(result.inputs), 4.5),
+        )
+    if args.json:
+        print(json.dumps(result.to_json()))
+        return
+    print(f"modal controllability of the {model.name} model: angle [deg] per input")
+    print("  speed  mode          " + "  ".join(f"{n:>14}" for n in result.inputs))
+    for k, v in enumerate(result.speeds):
+        for i, name in enumerate(result.mode_names[k]):
+            if result.eigenvalues[k, i].imag < 0:
+                continue
+            cells = "  ".join(f"{a:14.2f}" for a in result.angles_deg[k, i])
+            print(f"  {v:5.2f}  {name:<12}  {cells}")
+
+
+def _run_report(args: argparse.Namespace) -> None:
+    from .report import write_report
+
+    model = MODELS[args.model](args.parameters)
+    path = write_report(model, args.out)
+    print(f"report written to {path}")
+
+
+def _save_plot(
+    path: str, draw: Callable[[Any], Any], figsize: tuple[float, float] = (8.0, 5.0)
+) -> None:
+    """Draws on a new figure (``draw`` receives it) and writes it to ``path``."""
     try:
         import matplotlib
     except ImportError:
@@ -156,10 +266,10 @@ def _save_plot(path: str, draw: Callable[[Any], Any]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8.0, 5.0))
-    draw(ax)
-    fig.tight_layout()
+    fig = plt.figure(figsize=figsize)
     try:
+        draw(fig)
+        fig.tight_layout()
         fig.savefig(path, dpi=130)
     finally:
         plt.close(fig)

@@ -95,3 +95,122 @@ def plot_eigenvalues(
     ax.legend(loc="lower left", fontsize="small", ncol=2)
     ax.grid(True, alpha=0.3)
     return ax
+
+
+def _new_axes(ax: Axes | None, figsize: tuple[float, float] = (7.0, 4.5)) -> Axes:
+    if ax is not None:
+        return ax
+    _, ax = _pyplot().subplots(figsize=figsize)
+    return ax
+
+
+def plot_zeros_vs_speed(
+    model: LinearModel,
+    input: str,
+    output: str,
+    speeds: ArrayLike | None = None,
+    ax: Axes | None = None,
+) -> Axes:
+    """Real (dots) and imaginary (crosses) parts of the zeros from ``input`` to
+    ``output`` against speed; right-half-plane zeros in red."""
+    from .analysis import zeros_vs_speed
+
+    v = np.linspace(0.5, 10.0, 96) if speeds is None else np.asarray(speeds, dtype=float)
+    ax = _new_axes(ax)
+    zeros = zeros_vs_speed(model, input, output, v)
+    for column in zeros.T:
+        rhp = column.real > 0
+        ax.plot(v[~rhp], column.real[~rhp], ".", color="tab:blue", ms=3)
+        ax.plot(v[rhp], column.real[rhp], ".", color="tab:red", ms=3)
+        ax.plot(v, np.abs(column.imag), "x", color="0.5", ms=3)
+    ax.plot([], [], ".", color="tab:blue", label="real part, left half plane")
+    ax.plot([], [], ".", color="tab:red", label="real part, right half plane")
+    ax.plot([], [], "x", color="0.5", label="|imaginary part|")
+    ax.axhline(0.0, color="black", lw=0.6)
+    ax.set_xlabel("speed v [m/s]")
+    ax.set_ylabel("zero [rad/s]")
+    ax.set_title(f"Zeros of {input} → {output} ({model.name})")
+    ax.legend(fontsize="small")
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def plot_bode(
+    model: LinearModel,
+    input: str,
+    output: str,
+    speeds: ArrayLike = (2.0, 4.0, 6.0),
+    axes: Any = None,
+) -> Any:
+    """Bode magnitude and phase from ``input`` to ``output`` at a few speeds."""
+    from .analysis import bode
+
+    plt = _pyplot()
+    if axes is None:
+        _, axes = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True)
+    for v in np.atleast_1d(np.asarray(speeds, dtype=float)):
+        data = bode(model, input, output, float(v))
+        axes[0].semilogx(data.omega, data.magnitude_db, label=f"{v:g} m/s")
+        axes[1].semilogx(data.omega, data.phase_deg)
+    axes[0].set_ylabel("magnitude [dB]")
+    axes[1].set_ylabel("phase [deg]")
+    axes[1].set_xlabel("angular frequency [rad/s]")
+    axes[0].set_title(f"{input} → {output} ({model.name})")
+    axes[0].legend(fontsize="small")
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+    return axes
+
+
+def plot_bandwidth(limits: Any, ax: Axes | None = None) -> Axes:
+    """Crossover bounds per loop against speed: solid the lower bound from
+    unstable poles (2p), dashed the upper bound from RHP zeros (z/2); a marker
+    where the two conflict."""
+    ax = _new_axes(ax)
+    loops = list(dict.fromkeys((lim.input, lim.output) for lim in limits))
+    for k, loop in enumerate(loops):
+        rows = [lim for lim in limits if (lim.input, lim.output) == loop]
+        v = np.array([lim.speed for lim in rows])
+        lower = np.array([lim.lower for lim in rows])
+        upper = np.array([lim.upper for lim in rows])
+        colour = f"C{k}"
+        label = f"{loop[0]} → {loop[1]}"
+        ax.plot(v, lower, "-", color=colour, label=f"{label}: lower 2p")
+        if np.isfinite(upper).any():
+            ax.plot(
+                v,
+                np.where(np.isfinite(upper), upper, np.nan),
+                "--",
+                color=colour,
+                label=f"{label}: upper z/2",
+            )
+        conflict = lower > upper
+        ax.plot(v[conflict], lower[conflict], "o", color=colour, ms=4, mfc="none")
+    ax.set_xlabel("speed v [m/s]")
+    ax.set_ylabel("crossover frequency bound [rad/s]")
+    ax.set_title("Bandwidth limits (circles: bounds conflict)")
+    ax.legend(fontsize="x-small")
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def plot_controllability(result: Any, modes: Any = None, axes: Any = None) -> Any:
+    """Hamdan–Nayfeh modal controllability angles against speed, one panel per
+    input, one line per mode (0°: fully controllable, 90°: not at all)."""
+    plt = _pyplot()
+    inputs = result.inputs
+    if axes is None:
+        _, axes = plt.subplots(1, len(inputs), figsize=(4.5 * len(inputs), 4.0), sharey=True)
+    axes = np.atleast_1d(axes)
+    names = modes or list(dict.fromkeys(n for row in result.mode_names for n in row))
+    for j, (ax, name) in enumerate(zip(axes, inputs, strict=True)):
+        for mode in names:
+            angles = result.mode_angles(mode)[:, j]
+            ax.plot(result.speeds, angles, color=MODE_COLOURS.get(mode, "black"), label=mode)
+        ax.set_title(name)
+        ax.set_xlabel("speed v [m/s]")
+        ax.set_ylim(0, 90)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("angle between mode and input [deg]")
+    axes[0].legend(fontsize="small")
+    return axes
