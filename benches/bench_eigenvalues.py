@@ -46,11 +46,12 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 
-import bikerider
 import numpy as np
+from numpy.typing import NDArray
+
+import bikerider
 from bikerider import WhippleModel
 from bikerider.reference import whipple as reference
-from numpy.typing import NDArray
 
 ComplexArray = NDArray[np.complex128]
 FloatArray = NDArray[np.float64]

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import whipple_parameters
 from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
@@ -13,6 +12,8 @@ from scipy.optimize import linear_sum_assignment
 from bikerider import WhippleModel, analysis
 from bikerider.reference import analysis as ref
 from bikerider.reference import whipple as ref_whipple
+
+from conftest import whipple_parameters
 
 OUTPUTS = ["roll", "steer", "roll_rate", "steer_rate", "yaw_rate", "heading", "lateral_position"]
 

@@ -8,7 +8,9 @@ import subprocess
 import sys
 
 import pytest
+
 from bikerider import WhippleParameters
+
 from conftest import DATA
 
 

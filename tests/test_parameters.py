@@ -8,7 +8,9 @@ import pickle
 
 import numpy as np
 import pytest
+
 from bikerider import PARAMETER_NAMES, WhippleModel, WhippleParameters, read_parameter_file
+
 from conftest import DATA
 
 BENCH = WhippleParameters.benchmark().as_dict()

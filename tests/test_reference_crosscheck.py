@@ -6,12 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
-from bikerider import WhippleModel
-from bikerider.reference import whipple as ref
-from conftest import whipple_parameters
 from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
+
+from bikerider import WhippleModel
+from bikerider.reference import whipple as ref
+
+from conftest import whipple_parameters
 
 SPEEDS = np.linspace(0.0, 10.0, 21)
 
