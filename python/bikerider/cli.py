@@ -68,6 +68,16 @@ def _add_model_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print JSON on stdout")
 
 
+def _add_speeds_option(parser: argparse.ArgumentParser, default: str) -> None:
+    parser.add_argument(
+        "--speeds",
+        type=parse_speeds,
+        default=parse_speeds(default),
+        metavar="START:STOP:N",
+        help=f"speeds [m/s] (default: {default})",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="bikerider",
@@ -77,13 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     eig = sub.add_parser("eig", help="eigenvalues vs speed")
     _add_model_options(eig)
-    eig.add_argument(
-        "--speeds",
-        type=parse_speeds,
-        default=parse_speeds("0:10:101"),
-        metavar="START:STOP:N",
-        help="speeds [m/s] (default: 0:10:101)",
-    )
+    _add_speeds_option(eig, "0:10:101")
     eig.add_argument("--plot", metavar="FILE", help="write the eigenvalue plot to FILE")
     eig.set_defaults(run=_run_eig)
 
@@ -104,13 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     ctrb = sub.add_parser("controllability", help="modal controllability vs speed")
     _add_model_options(ctrb)
-    ctrb.add_argument(
-        "--speeds",
-        type=parse_speeds,
-        default=parse_speeds("0.5:10:20"),
-        metavar="START:STOP:N",
-        help="speeds [m/s] (default: 0.5:10:20)",
-    )
+    _add_speeds_option(ctrb, "0.5:10:20")
     ctrb.add_argument("--horizon", type=float, default=1.0, help="Gramian horizon [s] (default: 1)")
     ctrb.add_argument("--plot", metavar="FILE", help="write the angle plot to FILE")
     ctrb.set_defaults(run=_run_controllability)

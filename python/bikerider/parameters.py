@@ -136,6 +136,17 @@ def _parse_benchmark_txt(text: str, path: PathLike) -> dict[str, float]:
     return values
 
 
+def _yaml() -> Any:
+    """PyYAML, or a clear error naming the extra that brings it."""
+    try:
+        import yaml
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise ValueError(
+            "YAML parameter files need PyYAML: pip install 'bikerider[yaml]'"
+        ) from None
+    return yaml
+
+
 def _load_mapping(path: Path) -> Any:
     suffix = path.suffix.lower()
     text = path.read_text(encoding="utf-8")
@@ -143,13 +154,7 @@ def _load_mapping(path: Path) -> Any:
         if suffix == ".json":
             return json.loads(text)
         if suffix in (".yaml", ".yml"):
-            try:
-                import yaml
-            except ImportError:  # pragma: no cover - depends on the environment
-                raise ValueError(
-                    "reading YAML parameter files needs PyYAML: pip install 'bikerider[yaml]'"
-                ) from None
-            return yaml.safe_load(text)
+            return _yaml().safe_load(text)
         if suffix == ".toml":
             try:
                 import tomllib
@@ -254,13 +259,7 @@ def write_parameter_file(
     if suffix == ".json":
         text = json.dumps(content, indent=2) + "\n"
     elif suffix in (".yaml", ".yml"):
-        try:
-            import yaml
-        except ImportError:  # pragma: no cover - depends on the environment
-            raise ValueError(
-                "writing YAML parameter files needs PyYAML: pip install 'bikerider[yaml]'"
-            ) from None
-        text = yaml.safe_dump(content, sort_keys=False)
+        text = _yaml().safe_dump(content, sort_keys=False)
     elif suffix == ".toml":
         text = _format_toml(tables, flat)
     elif suffix == ".txt":
