@@ -13,7 +13,7 @@ trap 'rm -rf "$wheels"' EXIT
 echo "== fresh virtual environment in $venv"
 python3 -m venv --clear "$venv"
 "$venv/bin/python" -m pip install --quiet --upgrade pip
-"$venv/bin/python" -m pip install --quiet "maturin>=1.7,<2" "ruff>=0.5"
+"$venv/bin/python" -m pip install --quiet "maturin>=1.7,<2"
 
 echo "== building the release wheel"
 "$venv/bin/maturin" build --release --out "$wheels"

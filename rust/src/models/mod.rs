@@ -1,6 +1,11 @@
 //! Linear bicycle(-rider) models behind one interface, so that analysis and
 //! simulation never branch on the model type.
 
+pub mod detailed;
+pub mod extended;
+mod generated;
+pub mod torso;
+pub mod tyres;
 pub mod whipple;
 
 use nalgebra::{DMatrix, DVector};
@@ -8,6 +13,10 @@ use num_complex::Complex64;
 
 use crate::error::{Error, Result};
 
+pub use detailed::DetailedModel;
+pub use extended::{ExtendedModel, SteerReaction};
+pub use torso::{merge_torso, split_torso, TorsoParameters};
+pub use tyres::{Tyre, TyreParameters};
 pub use whipple::{CanonicalMatrices, WhippleModel};
 
 /// A continuous-time linear model x' = A x + B u at one speed.
@@ -108,7 +117,6 @@ pub(crate) fn check_mass_matrix(mass: &DMatrix<f64>) -> Result<()> {
 /// State space of M q'' + C q' + K q = F u with x = [q, q'].
 // The Whipple model builds its A(v) from cached products; this general form is
 // its test oracle and the builder for the models with a torso.
-#[cfg_attr(not(test), allow(dead_code))]
 pub(crate) fn second_order_state_space(
     mass: &DMatrix<f64>,
     damping: &DMatrix<f64>,

@@ -1,0 +1,423 @@
+//! The detailed bicycle-rider model with laterally slipping tyres (SPEC 3.3): the
+//! bodies of the extended model, but without the lateral no-slip constraint. The
+//! rear frame moves laterally (velocity u of the rear contact point, in the yaw
+//! frame) and yaws (rate r) freely; the wheels still roll without longitudinal slip
+//! and the front wheel stays on the ground. Each tyre's lateral force F follows
+//!
+//! (sigma / v) F' + F = Fz (C_alpha alpha + C_gamma gamma),
+//!
+//! with slip angle alpha = -(lateral slip velocity of the contact) / v (a positive
+//! alpha gives a positive, rightward force), camber gamma (the wheel's lean, positive
+//! to the right), the static vertical load Fz from the mass distribution (moment
+//! balance about the rear contact; Fz_rear + Fz_front = m g), load-normalised
+//! stiffnesses and relaxation length sigma. The self-aligning torque is omitted.
+//! The lateral disturbance force acts horizontally at the torso's hinge point (the
+//! seat: on the hinge axis below the torso's centre of mass), on the rear frame.
+//!
+//! Mx x' = (A0 + v A1 + v^2 A2) x + B f,
+//! x = [u, r, roll, roll rate, lean, lean rate, steer, steer rate, F_rear, F_front],
+//! f = [steer torque, lean torque, lateral force].
+//!
+//! The matrices are generated from the symbolic derivation in
+//! `derivation/derive_models.py`.
+
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+
+use super::extended::{reproduces, to_dmatrix, ExtendedModel, SteerReaction};
+use super::generated::detailed_matrices::{detailed_coefficients, DetailedCoefficients};
+use super::torso::{split_torso, TorsoParameters};
+use super::tyres::TyreParameters;
+use super::{check_mass_matrix, LinearModel, StateSpace};
+use crate::error::{Error, Result};
+use crate::params::WhippleParameters;
+
+const STATES: [&str; 10] = [
+    "lateral_velocity",
+    "yaw_rate",
+    "roll",
+    "roll_rate",
+    "lean",
+    "lean_rate",
+    "steer",
+    "steer_rate",
+    "rear_lateral_force",
+    "front_lateral_force",
+];
+const INPUTS: [&str; 3] = ["steer_torque", "lean_torque", "lateral_force"];
+
+/// Rows and columns of the generalised accelerations in the state: the mass matrix
+/// of the mechanical part is Mx restricted to these.
+const MECHANICAL: [usize; 5] = [0, 1, 3, 5, 7];
+
+/// The detailed bicycle-rider model with inputs [steer torque, lean torque,
+/// lateral force].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DetailedModel {
+    tyres: TyreParameters,
+    /// The same bodies on no-slip wheels: the limit of stiff tyres, and the
+    /// reference for naming the modes.
+    rigid: ExtendedModel,
+    mx: DMatrix<f64>,
+    a0: DMatrix<f64>,
+    a1: DMatrix<f64>,
+    a2: DMatrix<f64>,
+    b: DMatrix<f64>,
+    v0: DMatrix<f64>,
+    v1: DMatrix<f64>,
+}
+
+impl DetailedModel {
+    /// Builds the model from the rear frame (rear body without the torso), the torso
+    /// and the tyres, with the steer torque reacted on the torso.
+    pub fn new(
+        rear_frame: WhippleParameters,
+        torso: TorsoParameters,
+        tyres: TyreParameters,
+    ) -> Result<Self> {
+        Self::with_steer_reaction(rear_frame, torso, tyres, SteerReaction::Torso)
+    }
+
+    /// As [`DetailedModel::new`], choosing the body the steer torque is reacted on.
+    pub fn with_steer_reaction(
+        rear_frame: WhippleParameters,
+        torso: TorsoParameters,
+        tyres: TyreParameters,
+        steer_reaction: SteerReaction,
+    ) -> Result<Self> {
+        tyres.validate()?;
+        let rigid = ExtendedModel::with_steer_reaction(rear_frame, torso, steer_reaction)?;
+        let on_torso = match steer_reaction {
+            SteerReaction::Torso => 1.0,
+            SteerReaction::RearFrame => 0.0,
+        };
+        let DetailedCoefficients {
+            mx,
+            a0,
+            a1,
+            a2,
+            b,
+            v0,
+            v1,
+        } = detailed_coefficients(&rear_frame, &torso, &tyres, on_torso);
+        let mx = to_dmatrix(&mx);
+        check_mass_matrix(&mx.select_rows(&MECHANICAL).select_columns(&MECHANICAL))?;
+        Ok(DetailedModel {
+            tyres,
+            rigid,
+            mx,
+            a0: to_dmatrix(&a0),
+            a1: to_dmatrix(&a1),
+            a2: to_dmatrix(&a2),
+            b: to_dmatrix(&b),
+            v0: to_dmatrix(&v0),
+            v1: to_dmatrix(&v1),
+        })
+    }
+
+    /// The benchmark bicycle with the default rider torso split off its rear body and
+    /// the default tyres.
+    pub fn benchmark_with_rider() -> Self {
+        let torso = TorsoParameters::default_rider();
+        split_torso(&WhippleParameters::benchmark(), &torso)
+            .and_then(|rear| Self::new(rear, torso, TyreParameters::default()))
+            .expect("the default detailed model is valid (tested)") // ok: constant input
+    }
+
+    /// The tyres.
+    pub fn tyres(&self) -> &TyreParameters {
+        &self.tyres
+    }
+
+    /// The model with the same bodies on wheels that do not slip.
+    pub fn rigid(&self) -> &ExtendedModel {
+        &self.rigid
+    }
+
+    /// Static vertical loads [rear, front] [N].
+    pub fn static_loads(&self) -> [f64; 2] {
+        let p = self.rigid.rear_frame();
+        let t = self.rigid.torso();
+        let moment = p.m_b * p.x_b + p.m_h * p.x_h + p.m_f * p.w + t.mass * t.x;
+        let front = p.g * moment / p.w;
+        let total = p.g * (p.m_r + p.m_b + p.m_h + p.m_f + t.mass);
+        [total - front, front]
+    }
+
+    /// Lateral slip velocities [rear, front] [m/s] of the contacts as rows acting on
+    /// the state, at a speed [m/s]; the slip angle is minus this over the speed.
+    pub fn slip_velocity_rows(&self, speed: f64) -> DMatrix<f64> {
+        &self.v0 + &self.v1 * speed
+    }
+
+    /// Names the modes of the eigenvalues at `speed`: each mode of the no-slip
+    /// (extended) model at that speed, in ascending order, takes the nearest unnamed
+    /// eigenvalue and its name (lean, weave, capsize, caster); the four left over are
+    /// the fast tyre modes, "tyre".
+    pub fn mode_names_at(
+        &self,
+        speed: f64,
+        eigenvalues: &[Complex64],
+    ) -> Result<Vec<&'static str>> {
+        let rigid_values = crate::stability::eigenvalues_at(&self.rigid, speed)?;
+        let rigid_names = self.rigid.mode_names_at(speed, &rigid_values)?;
+        let mut names = vec!["tyre"; eigenvalues.len()];
+        let mut taken = vec![false; eigenvalues.len()];
+        for (z, name) in rigid_values.iter().zip(rigid_names) {
+            let nearest = (0..eigenvalues.len())
+                .filter(|&k| !taken[k])
+                .min_by(|&a, &b| {
+                    (eigenvalues[a] - z)
+                        .norm()
+                        .total_cmp(&(eigenvalues[b] - z).norm())
+                });
+            if let Some(k) = nearest {
+                taken[k] = true;
+                names[k] = name;
+            }
+        }
+        Ok(names)
+    }
+
+    /// Speeds v > 0 at which tr A(v) equals the eigenvalues' sum and the model
+    /// reproduces them.
+    fn recover_speed(&self, eigenvalues: &[Complex64]) -> Option<f64> {
+        let lu = self.mx.clone().lu();
+        let t0 = lu.solve(&self.a0)?.trace();
+        let t1 = lu.solve(&self.a1)?.trace();
+        let t2 = lu.solve(&self.a2)?.trace();
+        let sum: f64 = eigenvalues.iter().map(|z| z.re).sum();
+        let candidates: Vec<f64> = if t2.abs() > f64::EPSILON * (t0.abs() + t1.abs()) {
+            let disc = t1 * t1 - 4.0 * t2 * (t0 - sum);
+            if disc < 0.0 {
+                return None;
+            }
+            let root = disc.sqrt();
+            vec![(-t1 + root) / (2.0 * t2), (-t1 - root) / (2.0 * t2)]
+        } else if t1 != 0.0 {
+            vec![(sum - t0) / t1]
+        } else {
+            return None;
+        };
+        candidates
+            .into_iter()
+            .find(|&v| v > 0.0 && reproduces(self, v, eigenvalues))
+    }
+}
+
+impl LinearModel for DetailedModel {
+    fn name(&self) -> &'static str {
+        "detailed"
+    }
+
+    fn state_names(&self) -> &'static [&'static str] {
+        &STATES
+    }
+
+    fn input_names(&self) -> &'static [&'static str] {
+        &INPUTS
+    }
+
+    /// Speeds must be finite and positive.
+    fn check_speed(&self, speed: f64) -> Result<()> {
+        if speed.is_finite() && speed > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::InvalidSpeed {
+                value: speed,
+                reason: "must be positive for the detailed model: its tyre lag \
+                         (sigma / v) F' scales with 1/v"
+                    .into(),
+            })
+        }
+    }
+
+    fn state_space(&self, speed: f64) -> Result<StateSpace> {
+        self.check_speed(speed)?;
+        let lu = self.mx.clone().lu();
+        let system = &self.a0 + &self.a1 * speed + &self.a2 * speed.powi(2);
+        let singular =
+            || Error::SingularMassMatrix("the descriptor matrix Mx cannot be inverted".into());
+        let a = lu.solve(&system).ok_or_else(singular)?;
+        let b = lu.solve(&self.b).ok_or_else(singular)?;
+        Ok(StateSpace { a, b })
+    }
+
+    fn coefficient_matrices(&self) -> Vec<(&'static str, DMatrix<f64>)> {
+        vec![
+            ("Mx", self.mx.clone()),
+            ("A0", self.a0.clone()),
+            ("A1", self.a1.clone()),
+            ("A2", self.a2.clone()),
+            ("B", self.b.clone()),
+            ("V0", self.v0.clone()),
+            ("V1", self.v1.clone()),
+        ]
+    }
+
+    /// The speed is recovered from the eigenvalues' sum (the trace of A(v)) and
+    /// [`DetailedModel::mode_names_at`] applied; failing that, the four eigenvalues of
+    /// largest magnitude are "tyre" and the rest are named as by the extended model.
+    fn mode_names(&self, eigenvalues: &[Complex64]) -> Vec<&'static str> {
+        if let Some(speed) = self.recover_speed(eigenvalues) {
+            if let Ok(names) = self.mode_names_at(speed, eigenvalues) {
+                return names;
+            }
+        }
+        let mut order: Vec<usize> = (0..eigenvalues.len()).collect();
+        order.sort_by(|&a, &b| eigenvalues[b].norm().total_cmp(&eigenvalues[a].norm()));
+        // `order` is by descending magnitude: skip the four fastest (the tyres).
+        let mut slow = order[4.min(order.len())..].to_vec();
+        slow.sort_unstable();
+        let slow_values: Vec<Complex64> = slow.iter().map(|&k| eigenvalues[k]).collect();
+        let slow_names = self.rigid.mode_names(&slow_values);
+        let mut names = vec!["tyre"; eigenvalues.len()];
+        for (&k, name) in slow.iter().zip(slow_names) {
+            names[k] = name;
+        }
+        names
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::tyres::Tyre;
+    use crate::stability::{critical_speeds, eigenvalues_at, SpeedSearch};
+
+    fn rear_frame() -> WhippleParameters {
+        split_torso(
+            &WhippleParameters::benchmark(),
+            &TorsoParameters::default_rider(),
+        )
+        .expect("split")
+    }
+
+    /// Largest distance from each of `subset` to the nearest of `superset`.
+    fn subset_error(subset: &[Complex64], superset: &[Complex64]) -> f64 {
+        subset
+            .iter()
+            .map(|z| {
+                superset
+                    .iter()
+                    .map(|w| (z - w).norm())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Tyres with cornering stiffness `ca` and relaxation length shrinking as 1/ca.
+    /// The camber stiffness is held: were C_gamma / C_alpha held instead, the stiff
+    /// tyre would force the slip angle to -(C_gamma / C_alpha) gamma rather than to
+    /// zero, and the wheel would not tend to roll without slip.
+    fn stiff_tyres(ca: f64) -> TyreParameters {
+        TyreParameters::both(Tyre {
+            cornering_stiffness: ca,
+            camber_stiffness: 0.57,
+            relaxation_length: 0.175 * 11.5 / ca,
+        })
+    }
+
+    #[test]
+    fn loads_balance_the_weight() {
+        let model = DetailedModel::benchmark_with_rider();
+        let [rear, front] = model.static_loads();
+        let p = WhippleParameters::benchmark();
+        let weight = p.g * (p.m_r + p.m_b + p.m_h + p.m_f);
+        assert!((rear + front - weight).abs() < 1e-9);
+        assert!((front - 309.3035294117647).abs() < 1e-9, "{front}");
+    }
+
+    #[test]
+    fn stiff_tyres_converge_to_the_extended_model() {
+        let rigid = ExtendedModel::benchmark_with_rider();
+        for speed in [2.0, 4.0, 6.0] {
+            let want = eigenvalues_at(&rigid, speed).expect("eig");
+            let mut previous = f64::INFINITY;
+            // Beyond 1e4 the fast tyre roots (-v / sigma) make A so badly scaled that
+            // the unbalanced Schur iteration loses the slow roots' digits (the NumPy
+            // reference test, with LAPACK's balancing, goes on to 1e6).
+            for exponent in 2..=4 {
+                let ca = 10f64.powi(exponent);
+                let model = DetailedModel::new(
+                    rear_frame(),
+                    TorsoParameters::default_rider(),
+                    stiff_tyres(ca),
+                )
+                .expect("model");
+                let got = eigenvalues_at(&model, speed).expect("eig");
+                let error = subset_error(&want, &got);
+                assert!(
+                    error < previous,
+                    "v {speed} Ca 1e{exponent}: {error} !< {previous}"
+                );
+                previous = error;
+            }
+            assert!(previous < 1e-2, "v {speed}: {previous}");
+        }
+    }
+
+    #[test]
+    fn stiff_tyres_give_the_kinematic_yaw_rate() {
+        // The weave eigenvector's yaw rate against (v delta + c delta') cos(lam) / w.
+        let speed = 5.0;
+        let mut previous = f64::INFINITY;
+        for exponent in 2..=6 {
+            let model = DetailedModel::new(
+                rear_frame(),
+                TorsoParameters::default_rider(),
+                stiff_tyres(10f64.powi(exponent)),
+            )
+            .expect("model");
+            let a = model.state_space(speed).expect("ss").a;
+            let e = crate::eigen::eigen(&a).expect("eigen");
+            let names = model.mode_names_at(speed, &e.values).expect("names");
+            let k = names.iter().position(|&n| n == "weave").expect("weave");
+            let x = e.right.column(k);
+            let kinematic = model.rigid().kinematic_yaw_rate(speed, 1.0, 0.0) * x[6]
+                + model.rigid().kinematic_yaw_rate(0.0, 0.0, 1.0) * x[7];
+            let error = (x[1] - kinematic).norm() / x[6].norm();
+            assert!(error < previous, "Ca 1e{exponent}: {error}");
+            previous = error;
+        }
+        assert!(previous < 1e-3, "{previous}");
+    }
+
+    #[test]
+    fn default_modes_are_named_with_tyre_modes() {
+        let model = DetailedModel::benchmark_with_rider();
+        for speed in [1.0, 2.0, 4.0, 6.0, 8.0] {
+            let values = eigenvalues_at(&model, speed).expect("eig");
+            let names = model.mode_names(&values);
+            assert_eq!(names, model.mode_names_at(speed, &values).expect("names"));
+            let count = |n: &str| names.iter().filter(|&&m| m == n).count();
+            assert_eq!(count("tyre"), 4, "v {speed}: {names:?}");
+            assert_eq!(count("lean"), 2, "v {speed}: {names:?}");
+            assert!(count("weave") == 2, "v {speed}: {names:?}");
+            // The tyre modes are the fast oscillations on the tyres' lateral stiffness.
+            for (z, n) in values.iter().zip(&names) {
+                if *n == "tyre" {
+                    assert!(z.im.abs() > 40.0, "v {speed}: {z}");
+                }
+            }
+        }
+        let speeds = critical_speeds(
+            &model,
+            &SpeedSearch {
+                min: 0.1,
+                ..SpeedSearch::default()
+            },
+        )
+        .expect("speeds");
+        assert!(speeds.weave.is_some() && speeds.capsize.is_some());
+    }
+
+    #[test]
+    fn speed_must_be_positive() {
+        let model = DetailedModel::benchmark_with_rider();
+        for speed in [0.0, -1.0, f64::NAN] {
+            let message = model.state_space(speed).expect_err("bad speed").to_string();
+            assert!(message.contains("1/v"), "{message}");
+        }
+    }
+}
