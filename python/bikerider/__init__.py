@@ -14,14 +14,25 @@ from .models import (
     CanonicalMatrices,
     CriticalSpeeds,
     Crossing,
+    DetailedModel,
     Eigen,
+    ExtendedModel,
     LinearModel,
     Merge,
     StableRange,
     StateSpace,
     WhippleModel,
+    merge_torso,
+    split_torso,
 )
-from .parameters import PARAMETER_NAMES, WhippleParameters, read_parameter_file
+from .parameters import (
+    PARAMETER_NAMES,
+    TorsoParameters,
+    Tyre,
+    TyreParameters,
+    WhippleParameters,
+    read_parameter_file,
+)
 
 __version__: str = _core.__version__
 
@@ -30,14 +41,21 @@ __all__ = [
     "CanonicalMatrices",
     "CriticalSpeeds",
     "Crossing",
+    "DetailedModel",
     "Eigen",
+    "ExtendedModel",
     "LinearModel",
     "Merge",
     "StableRange",
     "StateSpace",
+    "TorsoParameters",
+    "Tyre",
+    "TyreParameters",
     "WhippleModel",
     "WhippleParameters",
     "__version__",
     "analysis",
+    "merge_torso",
     "read_parameter_file",
+    "split_torso",
 ]

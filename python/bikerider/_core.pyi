@@ -11,6 +11,18 @@ __version__: str
 class Model:
     @staticmethod
     def whipple(parameters: dict[str, float]) -> Model: ...
+    @staticmethod
+    def extended(
+        rear_frame: dict[str, float], torso: dict[str, float], steer_reaction: str
+    ) -> Model: ...
+    @staticmethod
+    def detailed(
+        rear_frame: dict[str, float],
+        torso: dict[str, float],
+        rear_tyre: dict[str, float],
+        front_tyre: dict[str, float],
+        steer_reaction: str,
+    ) -> Model: ...
     @property
     def name(self) -> str: ...
     @property
@@ -26,7 +38,9 @@ class Model:
     def eigen(
         self, speed: float
     ) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]: ...
-    def mode_names(self, eigenvalues: NDArray[np.complex128]) -> list[list[str]]: ...
+    def modes(
+        self, speeds: NDArray[np.float64]
+    ) -> tuple[NDArray[np.complex128], list[list[str]]]: ...
     def critical_speeds(
         self, min_speed: float, max_speed: float, step: float
     ) -> dict[str, Any]: ...
@@ -48,3 +62,53 @@ class Model:
 
 def validate_whipple_parameters(parameters: dict[str, float]) -> None: ...
 def benchmark_parameters() -> dict[str, float]: ...
+
+# Paths, rider design and closed-loop simulation (rust/src/python/simulation.rs).
+
+INTEGRATORS: list[str]
+TORSO_PARAMETER_NAMES: list[str]
+TYRE_PARAMETER_NAMES: list[str]
+
+class Path:
+    @staticmethod
+    def from_segments(
+        start: tuple[float, float, float], segments: list[tuple[str, float, float, float]]
+    ) -> Path: ...
+    @staticmethod
+    def from_waypoints(points: list[tuple[float, float]], spacing: float) -> Path: ...
+    @property
+    def length(self) -> float: ...
+    def curvature(self, s: NDArray[np.float64]) -> NDArray[np.float64]: ...
+    def pose(
+        self, s: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
+    def project(
+        self, x: float, y: float, heading: float, hint: float
+    ) -> tuple[float, float, float, float, float, float]: ...
+
+def default_rider_properties() -> dict[str, Any]: ...
+def rider_design(internal: Model, properties: dict[str, Any], speed: float) -> dict[str, Any]: ...
+def simulate(
+    plant: Model,
+    internal: Model,
+    properties: dict[str, Any],
+    path: Path,
+    speed: float,
+    duration: float,
+    plant_step: float,
+    integrator: str,
+    fall_limit: float,
+    disturbance: tuple[str, float, float, float] | None = None,
+    initial_state: list[float] | None = None,
+    system_lean: list[float] | None = None,
+) -> tuple[dict[str, Any], dict[str, Any]]: ...
+def merge_torso_parameters(
+    bicycle: dict[str, float], torso: dict[str, float]
+) -> dict[str, float]: ...
+def split_torso_parameters(
+    bicycle: dict[str, float], torso: dict[str, float]
+) -> dict[str, float]: ...
+def validate_torso_parameters(torso: dict[str, float]) -> None: ...
+def validate_tyre_parameters(tyre: dict[str, float], wheel: str) -> None: ...
+def default_torso_parameters() -> dict[str, float]: ...
+def default_tyre_parameters() -> dict[str, float]: ...

@@ -322,7 +322,7 @@ def controllability(
         speeds=v,
         inputs=inputs,
         eigenvalues=np.asarray(values),
-        mode_names=model._core.mode_names(values),
+        mode_names=model.mode_names(v),
         angles_deg=np.asarray(angles),
         gains=np.asarray(gains),
         kalman_rank=ranks,

@@ -16,7 +16,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .parameters import WhippleParameters
+from .parameters import (
+    TorsoParameters,
+    TyreParameters,
+    WhippleParameters,
+    read_parameter_file,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -25,12 +30,18 @@ __all__ = [
     "CanonicalMatrices",
     "CriticalSpeeds",
     "Crossing",
+    "DetailedModel",
     "Eigen",
+    "ExtendedModel",
     "LinearModel",
+    "MODELS",
     "Merge",
     "StableRange",
     "StateSpace",
     "WhippleModel",
+    "load_model",
+    "merge_torso",
+    "split_torso",
 ]
 
 
@@ -128,6 +139,9 @@ def _speeds_array(speeds: ArrayLike) -> tuple[NDArray[np.float64], bool]:
 class LinearModel:
     """Base of all models: a thin typed layer over a core model."""
 
+    #: Lowest speed of default speed searches and plots [m/s].
+    min_speed: float = 0.0
+
     def __init__(self, core: _core.Model) -> None:
         self._core = core
 
@@ -171,16 +185,17 @@ class LinearModel:
     def mode_names(self, speeds: ArrayLike) -> list[list[str]]:
         """A mode name for every eigenvalue of :meth:`eigenvalues`, per speed."""
         array, scalar = _speeds_array(speeds)
-        names = self._core.mode_names(self._core.eigenvalues(array))
+        _, names = self._core.modes(array)
         return names[0] if scalar else names
 
     def critical_speeds(
-        self, min_speed: float = 0.0, max_speed: float = 20.0, step: float = 0.01
+        self, min_speed: float | None = None, max_speed: float = 20.0, step: float = 0.01
     ) -> CriticalSpeeds:
         """Weave and capsize speeds, every crossing of the imaginary axis, merges of
         real roots and the stable speed ranges, searched on a grid of ``step`` from
         ``min_speed`` to ``max_speed`` and refined to 1e-12 m/s."""
-        raw = self._core.critical_speeds(float(min_speed), float(max_speed), float(step))
+        low = self.min_speed if min_speed is None else float(min_speed)
+        raw = self._core.critical_speeds(low, float(max_speed), float(step))
         return CriticalSpeeds(
             weave=raw["weave_speed"],
             capsize=raw["capsize_speed"],
@@ -199,6 +214,25 @@ class LinearModel:
         from .plotting import plot_eigenvalues
 
         return plot_eigenvalues(self, speeds, ax=ax, **kwargs)
+
+    def _gravity_row(self) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+        """The roll equation's gravitational stiffness over the configuration
+        coordinates it names."""
+        raise NotImplementedError  # pragma: no cover - every model defines it
+
+    def system_lean_row(self) -> NDArray[np.float64]:
+        """Row over the states giving the lean of the combined centre of mass of
+        bicycle and rider, to first order: the roll equation's gravitational moment
+        divided by its roll coefficient. For the Whipple model phi + S_A delta /
+        (m_T h_T): steering shifts the front assembly sideways; with a torso also
+        m_t (h_t - h_hinge) phi_r / (m h). This is the lean that atan(v^2/(gR))
+        predicts in a steady turn."""
+        gravity, names = self._gravity_row()
+        roll = names.index("roll")
+        row = np.zeros(len(self.state_names))
+        for name, value in zip(names, gravity, strict=True):
+            row[self.state_names.index(name)] = value / gravity[roll]
+        return row
 
     def to_scipy(self, speed: float) -> Any:
         """The state space at ``speed`` as ``scipy.signal.StateSpace`` with every
@@ -269,6 +303,9 @@ class WhippleModel(LinearModel):
         """The benchmark parameters of this model."""
         return self._parameters
 
+    def _gravity_row(self) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+        return self.canonical_matrices().K0[0], ("roll", "steer")
+
     def canonical_matrices(self) -> CanonicalMatrices:
         """M, C1, K0, K2 of M q'' + v C1 q' + (g K0 + v^2 K2) q = f."""
         m = self.coefficient_matrices()
@@ -276,3 +313,221 @@ class WhippleModel(LinearModel):
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (type(self), (self._parameters,))
+
+
+def _torso_tables(
+    rear_frame: ParametersLike,
+    torso: TorsoParameters | Mapping[str, Any] | None,
+) -> tuple[WhippleParameters, TorsoParameters]:
+    """The rear frame and torso of a rider model: with no rear frame given, the
+    benchmark bicycle with the torso split off its rear body."""
+    torso = TorsoParameters.default() if torso is None else TorsoParameters(torso)
+    if rear_frame is None:
+        rear = split_torso(WhippleParameters.benchmark(), torso)
+    elif isinstance(rear_frame, WhippleParameters):
+        rear = rear_frame
+    elif isinstance(rear_frame, (str, Path)):
+        raise TypeError("give a parameter file to from_file(), not to the constructor")
+    else:
+        rear = WhippleParameters(rear_frame)
+    return rear, torso
+
+
+def split_torso(
+    bicycle: WhippleParameters | Mapping[str, Any], torso: TorsoParameters | Mapping[str, Any]
+) -> WhippleParameters:
+    """The rear frame left when ``torso`` is split off the rear body of ``bicycle``
+    (parallel-axis theorem); ValueError when the remainder is not physical."""
+    bicycle = WhippleParameters(bicycle)
+    torso = TorsoParameters(torso)
+    return WhippleParameters(_core.split_torso_parameters(bicycle.as_dict(), torso.as_dict()))
+
+
+def merge_torso(
+    rear_frame: WhippleParameters | Mapping[str, Any], torso: TorsoParameters | Mapping[str, Any]
+) -> WhippleParameters:
+    """Rear frame and torso merged into one rigid rear body: the Whipple model of
+    the bicycle with a rigid rider."""
+    rear = WhippleParameters(rear_frame)
+    torso = TorsoParameters(torso)
+    return WhippleParameters(_core.merge_torso_parameters(rear.as_dict(), torso.as_dict()))
+
+
+def _read_rider_tables(
+    path: str | Path,
+) -> tuple[WhippleParameters, TorsoParameters, dict[str, Any]]:
+    """Tables of a rider-model file. With a ``torso`` table the ``bicycle`` table's
+    rear body is the rear frame without the torso; without one, the bicycle (or the
+    benchmark, if absent too) carries a rigid rider and the default torso is split
+    off it."""
+    tables = read_parameter_file(path)
+    if "torso" in tables:
+        torso = TorsoParameters(tables["torso"])
+        bicycle = tables.get("bicycle")
+        rear = (
+            split_torso(WhippleParameters.benchmark(), torso)
+            if bicycle is None
+            else WhippleParameters(bicycle)
+        )
+    else:
+        torso = TorsoParameters.default()
+        whole = WhippleParameters(tables.get("bicycle", WhippleParameters.benchmark()))
+        rear = split_torso(whole, torso)
+    return rear, torso, tables
+
+
+class _RiderBodyModel(LinearModel):
+    """Shared by the two models with an upper torso."""
+
+    _rear_frame: WhippleParameters
+    _torso: TorsoParameters
+
+    @property
+    def rear_frame(self) -> WhippleParameters:
+        """Benchmark parameters of the bicycle whose rear body excludes the torso."""
+        return self._rear_frame
+
+    @property
+    def torso(self) -> TorsoParameters:
+        """The rider's upper torso."""
+        return self._torso
+
+    def merged(self) -> WhippleModel:
+        """The Whipple model of the same bicycle with the torso locked to the rear
+        frame (the rider's internal model)."""
+        return WhippleModel(merge_torso(self._rear_frame, self._torso))
+
+
+class ExtendedModel(_RiderBodyModel):
+    """The Whipple bicycle with the rider's upper torso as an inverted pendulum on
+    a spring–damper hinge (Edelmann et al. 2015, eq. 2–3).
+
+    States ``[roll, lean, steer, roll_rate, lean_rate, steer_rate]`` (``lean`` is
+    the torso's roll relative to the rear frame); inputs ``[lean_torque,
+    steer_torque]``: M q'' + (C0 + v C1) q' + (K0 + v^2 K2) q = E f. Unlike the
+    Whipple canonical form, gravity and the hinge spring are inside K0.
+
+    Parameters
+    ----------
+    rear_frame
+        Benchmark parameters whose rear body is the rear frame *without* the torso;
+        None for the benchmark bicycle with ``torso`` split off its rear body.
+    torso
+        :class:`TorsoParameters`, or None for the default rider.
+    steer_reaction
+        ``"torso"`` (the paper: hands on the handlebar) or ``"rear_frame"``: the body
+        on which the steer torque is reacted.
+    """
+
+    def __init__(
+        self,
+        rear_frame: ParametersLike = None,
+        torso: TorsoParameters | Mapping[str, Any] | None = None,
+        steer_reaction: str = "torso",
+    ) -> None:
+        self._rear_frame, self._torso = _torso_tables(rear_frame, torso)
+        self._steer_reaction = steer_reaction
+        super().__init__(
+            _core.Model.extended(self._rear_frame.as_dict(), self._torso.as_dict(), steer_reaction)
+        )
+
+    def _gravity_row(self) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+        # The hinge spring acts on the lean coordinate only; the roll row of K0
+        # holds gravity alone.
+        return self.coefficient_matrices()["K0"][0], ("roll", "lean", "steer")
+
+    @classmethod
+    def from_file(cls, path: str | Path, steer_reaction: str = "torso") -> ExtendedModel:
+        """From a file with ``bicycle`` and ``torso`` tables (see
+        :func:`read_parameter_file`); absent tables take the defaults."""
+        rear, torso, _ = _read_rider_tables(path)
+        return cls(rear, torso, steer_reaction)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self._rear_frame, self._torso, self._steer_reaction))
+
+
+class DetailedModel(_RiderBodyModel):
+    """The bicycle–rider model with laterally slipping tyres and first-order tyre
+    lag (sigma/v) F' + F = Fz (C_alpha alpha + C_gamma gamma).
+
+    States ``[lateral_velocity, yaw_rate, roll, roll_rate, lean, lean_rate, steer,
+    steer_rate, rear_lateral_force, front_lateral_force]``; inputs ``[steer_torque,
+    lean_torque, lateral_force]`` (a lateral disturbance force at the hinge). Speed
+    must be positive.
+    """
+
+    #: Lowest speed searched for critical speeds [m/s]: the tyre lag grows as 1/v.
+    min_speed: float = 0.1
+
+    def __init__(
+        self,
+        rear_frame: ParametersLike = None,
+        torso: TorsoParameters | Mapping[str, Any] | None = None,
+        tyres: TyreParameters | Mapping[str, Any] | None = None,
+        steer_reaction: str = "torso",
+    ) -> None:
+        self._rear_frame, self._torso = _torso_tables(rear_frame, torso)
+        if tyres is None:
+            self._tyres = TyreParameters.default()
+        elif isinstance(tyres, TyreParameters):
+            self._tyres = tyres
+        else:
+            self._tyres = TyreParameters.from_table(tyres)
+        self._steer_reaction = steer_reaction
+        super().__init__(
+            _core.Model.detailed(
+                self._rear_frame.as_dict(),
+                self._torso.as_dict(),
+                self._tyres.rear.as_dict(),
+                self._tyres.front.as_dict(),
+                steer_reaction,
+            )
+        )
+
+    @property
+    def tyres(self) -> TyreParameters:
+        """Rear and front tyre."""
+        return self._tyres
+
+    def _gravity_row(self) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+        return self.rigid()._gravity_row()
+
+    def rigid(self) -> ExtendedModel:
+        """The extended model of the same bicycle and rider: tyres that do not slip."""
+        return ExtendedModel(self._rear_frame, self._torso, self._steer_reaction)
+
+    @classmethod
+    def from_file(cls, path: str | Path, steer_reaction: str = "torso") -> DetailedModel:
+        """From a file with ``bicycle``, ``torso`` and ``tyres`` tables; absent tables
+        take the defaults."""
+        rear, torso, tables = _read_rider_tables(path)
+        tyres = TyreParameters.from_table(tables["tyres"]) if "tyres" in tables else None
+        return cls(rear, torso, tyres, steer_reaction)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (
+            type(self),
+            (self._rear_frame, self._torso, self._tyres, self._steer_reaction),
+        )
+
+
+#: Every model by its command-line name.
+MODELS: dict[str, type[LinearModel]] = {
+    "whipple": WhippleModel,
+    "extended": ExtendedModel,
+    "detailed": DetailedModel,
+}
+
+
+def load_model(name: str, parameters: str | Path | None = None) -> LinearModel:
+    """The model called ``name`` (``whipple``, ``extended``, ``detailed``) from a
+    parameter file, or with its defaults when ``parameters`` is None."""
+    if name not in MODELS:
+        raise ValueError(f"unknown model '{name}' (expected one of {', '.join(MODELS)})")
+    cls = MODELS[name]
+    if parameters is None:
+        return cls()
+    if cls is WhippleModel:
+        return WhippleModel(parameters)
+    return cls.from_file(parameters)  # type: ignore[attr-defined]

@@ -20,13 +20,16 @@ import json
 import math
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar, NamedTuple, TypeVar
 
 from . import _core
 
 __all__ = [
     "PARAMETER_NAMES",
     "TABLES",
+    "TorsoParameters",
+    "Tyre",
+    "TyreParameters",
     "WhippleParameters",
     "read_parameter_file",
 ]
@@ -50,7 +53,50 @@ def _as_float(name: str, value: Any) -> float:
         raise ValueError(f"parameter '{name}' must be a number, got {value!r}") from None
 
 
-class WhippleParameters(Mapping[str, float]):
+_Set = TypeVar("_Set", bound="_ParameterSet")
+
+
+class _ParameterSet(Mapping[str, float]):
+    """A validated, read-only mapping of named parameters in canonical order."""
+
+    __slots__ = ("_values",)
+    NAMES: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, values: Mapping[str, Any]) -> None:
+        floats = {str(name): _as_float(str(name), value) for name, value in values.items()}
+        self._validate(floats)
+        self._values = {name: floats[name] for name in self.NAMES}
+
+    @classmethod
+    def _validate(cls, floats: dict[str, float]) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def replace(self: _Set, **changes: float) -> _Set:
+        """A copy with some values changed (validated again)."""
+        return type(self)({**self._values, **changes})
+
+    def as_dict(self) -> dict[str, float]:
+        """The values as a plain dict in canonical order."""
+        return dict(self._values)
+
+    def __getitem__(self, name: str) -> float:
+        return self._values[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{k}={v!r}" for k, v in self._values.items())
+        return f"{type(self).__name__}({inner})"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self._values,))
+
+
+class WhippleParameters(_ParameterSet):
     """The 26 benchmark parameters of the Whipple bicycle, validated.
 
     Behaves as a read-only mapping from benchmark name to value (SI units).
@@ -65,12 +111,12 @@ class WhippleParameters(Mapping[str, float]):
         Mapping of the 26 benchmark names to numbers.
     """
 
-    __slots__ = ("_values",)
+    __slots__ = ()
+    NAMES = PARAMETER_NAMES
 
-    def __init__(self, values: Mapping[str, Any]) -> None:
-        floats = {str(name): _as_float(str(name), value) for name, value in values.items()}
+    @classmethod
+    def _validate(cls, floats: dict[str, float]) -> None:
         _core.validate_whipple_parameters(floats)
-        self._values = {name: floats[name] for name in PARAMETER_NAMES}
 
     @classmethod
     def benchmark(cls) -> WhippleParameters:
@@ -90,29 +136,71 @@ class WhippleParameters(Mapping[str, float]):
         (``.json``, ``.yaml``/``.yml``, ``.toml`` or BicycleParameters' ``.txt``)."""
         write_parameter_file(path, {"bicycle": dict(self._values)}, flat=True)
 
-    def replace(self, **changes: float) -> WhippleParameters:
-        """A copy with some values changed (validated again)."""
-        return type(self)({**self._values, **changes})
 
-    def as_dict(self) -> dict[str, float]:
-        """The values as a plain dict in canonical order."""
-        return dict(self._values)
+class TorsoParameters(_ParameterSet):
+    """The rider's upper torso of the extended and detailed models (table ``torso``):
+    ``mass`` [kg]; centre of mass ``x``, ``z`` [m] in benchmark axes (z < 0 above the
+    ground); inertia about the centre of mass ``Ixx``, ``Ixz``, ``Izz`` [kg m^2] (Ixz
+    with the sign convention of IBxz); ``hinge_height`` [m] of the lean hinge above
+    the ground; hinge ``stiffness`` [N m/rad] and ``damping`` [N m s/rad]."""
 
-    def __getitem__(self, name: str) -> float:
-        return self._values[name]
+    __slots__ = ()
+    NAMES: ClassVar[tuple[str, ...]] = tuple(_core.TORSO_PARAMETER_NAMES)
 
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._values)
+    @classmethod
+    def _validate(cls, floats: dict[str, float]) -> None:
+        _core.validate_torso_parameters(floats)
 
-    def __len__(self) -> int:
-        return len(self._values)
+    @classmethod
+    def default(cls) -> TorsoParameters:
+        """The default rider torso for the benchmark bicycle (SPEC §3.2)."""
+        return cls(_core.default_torso_parameters())
 
-    def __repr__(self) -> str:
-        inner = ", ".join(f"{k}={v!r}" for k, v in self._values.items())
-        return f"WhippleParameters({inner})"
 
-    def __reduce__(self) -> tuple[Any, ...]:
-        return (type(self), (self._values,))
+class Tyre(_ParameterSet):
+    """One tyre's lateral force law (sigma/v) F' + F = Fz (C_alpha alpha + C_gamma gamma):
+    load-normalised ``cornering_stiffness`` and ``camber_stiffness`` [1/rad] and
+    ``relaxation_length`` [m]."""
+
+    __slots__ = ()
+    NAMES: ClassVar[tuple[str, ...]] = tuple(_core.TYRE_PARAMETER_NAMES)
+
+    @classmethod
+    def _validate(cls, floats: dict[str, float]) -> None:
+        _core.validate_tyre_parameters(floats, "tyre")
+
+    @classmethod
+    def default(cls) -> Tyre:
+        """11.5 /rad, 0.57 /rad, 0.175 m (SPEC §3.3)."""
+        return cls(_core.default_tyre_parameters())
+
+
+class TyreParameters(NamedTuple):
+    """Rear and front tyre."""
+
+    rear: Tyre
+    front: Tyre
+
+    @classmethod
+    def default(cls) -> TyreParameters:
+        return cls(Tyre.default(), Tyre.default())
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any]) -> TyreParameters:
+        """From a ``tyres`` table: one tyre for both wheels, or ``rear``/``front``
+        sub-tables (a missing one takes the default tyre)."""
+        if any(isinstance(v, Mapping) for v in table.values()):
+            unknown = [k for k in table if k not in ("rear", "front")]
+            if unknown:
+                raise ValueError(
+                    f"tyres table has unknown entry '{unknown[0]}' "
+                    "(expected the tyre names, or 'rear' and 'front' tables)"
+                )
+            rear = Tyre(table["rear"]) if "rear" in table else Tyre.default()
+            front = Tyre(table["front"]) if "front" in table else Tyre.default()
+            return cls(rear, front)
+        tyre = Tyre(table)
+        return cls(tyre, tyre)
 
 
 def _parse_benchmark_txt(text: str, path: PathLike) -> dict[str, float]:

@@ -12,7 +12,15 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from .models import LinearModel
 
-__all__ = ["MODE_COLOURS", "plot_eigenvalues"]
+__all__ = [
+    "MODE_COLOURS",
+    "plot_bandwidth",
+    "plot_bode",
+    "plot_controllability",
+    "plot_eigenvalue_comparison",
+    "plot_eigenvalues",
+    "plot_zeros_vs_speed",
+]
 
 #: One colour per mode name, shared by every figure.
 MODE_COLOURS: dict[str, str] = {
@@ -51,7 +59,7 @@ def plot_eigenvalues(
     model
         Any :class:`~bikerider.models.LinearModel`.
     speeds
-        Speeds [m/s]; default 0–10 m/s in 501 points.
+        Speeds [m/s]; default from the model's ``min_speed`` to 10 m/s in 501 points.
     ax
         Axes to draw on; a new figure when None.
     ylim
@@ -59,7 +67,10 @@ def plot_eigenvalues(
         paper's figure); None for automatic.
     """
     plt = _pyplot()
-    v = np.linspace(0.0, 10.0, 501) if speeds is None else np.asarray(speeds, dtype=float)
+    if speeds is None:
+        v = np.linspace(model.min_speed, 10.0, 501)
+    else:
+        v = np.asarray(speeds, dtype=float)
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 4.5))
     values = model.eigenvalues(v)
@@ -93,6 +104,42 @@ def plot_eigenvalues(
     ax.set_ylabel("eigenvalue [1/s]")
     ax.set_title(f"Eigenvalues of the {model.name} model (stable range shaded)")
     ax.legend(loc="lower left", fontsize="small", ncol=2)
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def plot_eigenvalue_comparison(
+    models: Any,
+    speeds: ArrayLike | None = None,
+    ax: Axes | None = None,
+    ylim: tuple[float, float] = (-10.0, 10.0),
+) -> Axes:
+    """Real (solid) and imaginary (dashed) parts of the eigenvalues of several
+    models against speed on shared axes, one colour per model (as Fig. 2 of
+    Edelmann et al. 2015); fast modes fall outside ``ylim``."""
+    plt = _pyplot()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8.0, 5.0))
+    for k, model in enumerate(models):
+        low = max(model.min_speed, 0.0)
+        v = np.linspace(low, 10.0, 401) if speeds is None else np.asarray(speeds, dtype=float)
+        v = v[v >= low]
+        values = model.eigenvalues(v)
+        colour = f"C{k}"
+        for column in values.T:
+            ax.plot(v, column.real, ".", color=colour, ms=1.5)
+            positive = np.where(column.imag > 0, column.imag, np.nan)
+            ax.plot(v, positive, "x", color=colour, ms=2.0, alpha=0.6)
+        ax.plot([], [], "-", color=colour, lw=3, label=model.name)
+    ax.plot([], [], "k.", label="real part")
+    ax.plot([], [], "kx", label="imaginary part")
+    ax.axhline(0.0, color="black", lw=0.6)
+    ax.set_ylim(*ylim)
+    ax.set_xlim(0.0, 10.0 if speeds is None else float(np.max(speeds)))
+    ax.set_xlabel("speed v [m/s]")
+    ax.set_ylabel("eigenvalue [1/s]")
+    ax.set_title("Eigenvalues of the bicycle–rider models")
+    ax.legend(fontsize="small", loc="lower left")
     ax.grid(True, alpha=0.3)
     return ax
 

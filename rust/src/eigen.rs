@@ -1,5 +1,6 @@
 //! Eigenvalues and left/right eigenvectors of real square matrices.
 
+use nalgebra::linalg::balancing::balance_parlett_reinsch;
 use nalgebra::{DMatrix, Schur, SVD};
 use num_complex::Complex64;
 
@@ -42,7 +43,12 @@ fn check_square_finite(a: &DMatrix<f64>) -> Result<()> {
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
     check_square_finite(a)?;
     let max_iterations = 1000 * a.nrows().max(1);
-    let schur = Schur::try_new(a.clone(), f64::EPSILON, max_iterations)
+    // Balancing (a diagonal similarity) leaves the eigenvalues unchanged and keeps
+    // the small ones accurate when rows differ in scale by orders of magnitude,
+    // as with stiff tyres next to the slow bicycle modes.
+    let mut balanced = a.clone();
+    balance_parlett_reinsch(&mut balanced);
+    let schur = Schur::try_new(balanced, f64::EPSILON, max_iterations)
         .ok_or_else(|| Error::Numerical("the Schur iteration did not converge".into()))?;
     let mut values: Vec<Complex64> = schur.complex_eigenvalues().iter().copied().collect();
     sort_eigenvalues(&mut values);

@@ -24,7 +24,7 @@
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-use super::extended::{reproduces, to_dmatrix, ExtendedModel, SteerReaction};
+use super::extended::{to_dmatrix, ExtendedModel, SteerReaction};
 use super::generated::detailed_matrices::{detailed_coefficients, DetailedCoefficients};
 use super::torso::{split_torso, TorsoParameters};
 use super::tyres::TyreParameters;
@@ -178,31 +178,6 @@ impl DetailedModel {
         }
         Ok(names)
     }
-
-    /// Speeds v > 0 at which tr A(v) equals the eigenvalues' sum and the model
-    /// reproduces them.
-    fn recover_speed(&self, eigenvalues: &[Complex64]) -> Option<f64> {
-        let lu = self.mx.clone().lu();
-        let t0 = lu.solve(&self.a0)?.trace();
-        let t1 = lu.solve(&self.a1)?.trace();
-        let t2 = lu.solve(&self.a2)?.trace();
-        let sum: f64 = eigenvalues.iter().map(|z| z.re).sum();
-        let candidates: Vec<f64> = if t2.abs() > f64::EPSILON * (t0.abs() + t1.abs()) {
-            let disc = t1 * t1 - 4.0 * t2 * (t0 - sum);
-            if disc < 0.0 {
-                return None;
-            }
-            let root = disc.sqrt();
-            vec![(-t1 + root) / (2.0 * t2), (-t1 - root) / (2.0 * t2)]
-        } else if t1 != 0.0 {
-            vec![(sum - t0) / t1]
-        } else {
-            return None;
-        };
-        candidates
-            .into_iter()
-            .find(|&v| v > 0.0 && reproduces(self, v, eigenvalues))
-    }
 }
 
 impl LinearModel for DetailedModel {
@@ -255,27 +230,9 @@ impl LinearModel for DetailedModel {
         ]
     }
 
-    /// The speed is recovered from the eigenvalues' sum (the trace of A(v)) and
-    /// [`DetailedModel::mode_names_at`] applied; failing that, the four eigenvalues of
-    /// largest magnitude are "tyre" and the rest are named as by the extended model.
-    fn mode_names(&self, eigenvalues: &[Complex64]) -> Vec<&'static str> {
-        if let Some(speed) = self.recover_speed(eigenvalues) {
-            if let Ok(names) = self.mode_names_at(speed, eigenvalues) {
-                return names;
-            }
-        }
-        let mut order: Vec<usize> = (0..eigenvalues.len()).collect();
-        order.sort_by(|&a, &b| eigenvalues[b].norm().total_cmp(&eigenvalues[a].norm()));
-        // `order` is by descending magnitude: skip the four fastest (the tyres).
-        let mut slow = order[4.min(order.len())..].to_vec();
-        slow.sort_unstable();
-        let slow_values: Vec<Complex64> = slow.iter().map(|&k| eigenvalues[k]).collect();
-        let slow_names = self.rigid.mode_names(&slow_values);
-        let mut names = vec!["tyre"; eigenvalues.len()];
-        for (&k, name) in slow.iter().zip(slow_names) {
-            names[k] = name;
-        }
-        names
+    /// See [`DetailedModel::mode_names_at`].
+    fn mode_names(&self, speed: f64, eigenvalues: &[Complex64]) -> Result<Vec<&'static str>> {
+        self.mode_names_at(speed, eigenvalues)
     }
 }
 
@@ -388,8 +345,7 @@ mod tests {
         let model = DetailedModel::benchmark_with_rider();
         for speed in [1.0, 2.0, 4.0, 6.0, 8.0] {
             let values = eigenvalues_at(&model, speed).expect("eig");
-            let names = model.mode_names(&values);
-            assert_eq!(names, model.mode_names_at(speed, &values).expect("names"));
+            let names = model.mode_names(speed, &values).expect("names");
             let count = |n: &str| names.iter().filter(|&&m| m == n).count();
             assert_eq!(count("tyre"), 4, "v {speed}: {names:?}");
             assert_eq!(count("lean"), 2, "v {speed}: {names:?}");

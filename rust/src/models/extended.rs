@@ -46,10 +46,6 @@ impl SteerReaction {
     }
 }
 
-/// Relative agreement of the eigenvalues recomputed at a speed recovered from their
-/// sum, below which the recovered speed is trusted for mode naming.
-const SPEED_RECOVERY_RTOL: f64 = 1e-6;
-
 pub(crate) fn to_dmatrix<const R: usize, const C: usize>(a: &[[f64; C]; R]) -> DMatrix<f64> {
     DMatrix::from_fn(R, C, |i, j| a[i][j])
 }
@@ -213,33 +209,6 @@ impl ExtendedModel {
             .collect();
         Ok(name_with_lean(eigenvalues, &given))
     }
-
-    /// Recovers the speed at which `eigenvalues` were computed from their sum (the
-    /// trace of A(v) = -tr(M^-1 C0) - v tr(M^-1 C1)), if the model reproduces them there.
-    fn recover_speed(&self, eigenvalues: &[Complex64]) -> Option<f64> {
-        let lu = self.m.clone().lu();
-        let t0 = -lu.solve(&self.c0)?.trace();
-        let t1 = -lu.solve(&self.c1)?.trace();
-        let sum: f64 = eigenvalues.iter().map(|z| z.re).sum();
-        if t1.abs() < f64::EPSILON * t0.abs().max(1.0) {
-            return None;
-        }
-        let speed = (sum - t0) / t1;
-        reproduces(self, speed, eigenvalues).then_some(speed)
-    }
-}
-
-/// Whether `model` at `speed` has (to [`SPEED_RECOVERY_RTOL`]) the given eigenvalues.
-pub(crate) fn reproduces(model: &dyn LinearModel, speed: f64, eigenvalues: &[Complex64]) -> bool {
-    let Ok(values) = crate::stability::eigenvalues_at(model, speed) else {
-        return false;
-    };
-    let scale = values.iter().map(|z| z.norm()).fold(1.0, f64::max);
-    values.len() == eigenvalues.len()
-        && values
-            .iter()
-            .zip(eigenvalues)
-            .all(|(a, b)| (a - b).norm() <= SPEED_RECOVERY_RTOL * scale)
 }
 
 /// "lean" for the pair of eigenvalues (complex conjugates, or two real roots) with the
@@ -304,36 +273,20 @@ impl LinearModel for ExtendedModel {
         ]
     }
 
-    /// The trait gives no speed, so it is recovered from the eigenvalues' sum and the
-    /// naming of [`ExtendedModel::mode_names_at`] applied; should that fail (eigenvalues
-    /// not of this model), the two eigenvalues nearest the roots of the torso on a
-    /// fixed rear frame are called "lean".
-    fn mode_names(&self, eigenvalues: &[Complex64]) -> Vec<&'static str> {
-        if let Some(speed) = self.recover_speed(eigenvalues) {
-            if let Ok(names) = self.mode_names_at(speed, eigenvalues) {
-                return names;
-            }
-        }
-        let t = &self.torso;
-        let arm = -t.z - t.hinge_height;
-        let inertia = t.i_xx + t.mass * arm * arm;
-        let k = t.stiffness - t.mass * self.rear_frame.g * arm;
-        let roots = [
-            (Complex64::new(t.damping * t.damping - 4.0 * inertia * k, 0.0)).sqrt(),
-            -(Complex64::new(t.damping * t.damping - 4.0 * inertia * k, 0.0)).sqrt(),
-        ]
-        .map(|d| (-t.damping + d) / (2.0 * inertia));
-        let content: Vec<f64> = eigenvalues
-            .iter()
-            .map(|z| {
-                let d = roots
-                    .iter()
-                    .map(|r| (r - z).norm())
-                    .fold(f64::INFINITY, f64::min);
-                1.0 / (1.0 + d)
-            })
-            .collect();
-        name_with_lean(eigenvalues, &content)
+    /// See [`ExtendedModel::mode_names_at`].
+    fn mode_names(&self, speed: f64, eigenvalues: &[Complex64]) -> Result<Vec<&'static str>> {
+        self.mode_names_at(speed, eigenvalues)
+    }
+
+    /// No-slip kinematics of the rear frame: r = (v delta + c delta') cos(lam) / w.
+    fn yaw_rate_row(&self, speed: f64) -> Result<nalgebra::DVector<f64>> {
+        self.check_speed(speed)?;
+        let p = &self.rear_frame;
+        let scale = p.lam.cos() / p.w;
+        let mut row = nalgebra::DVector::zeros(STATES.len());
+        row[2] = speed * scale;
+        row[5] = p.c * scale;
+        Ok(row)
     }
 }
 
@@ -484,8 +437,7 @@ mod tests {
             let speed = 0.5 * i as f64;
             for (m, oscillatory) in [(&model, false), (&light, true)] {
                 let values = eigenvalues_at(m, speed).expect("eig");
-                let names = m.mode_names(&values);
-                assert_eq!(names, m.mode_names_at(speed, &values).expect("names"));
+                let names = m.mode_names(speed, &values).expect("names");
                 let lean: Vec<_> = values
                     .iter()
                     .zip(&names)
@@ -502,10 +454,19 @@ mod tests {
     }
 
     #[test]
+    fn yaw_rate_row_is_the_kinematic_yaw_rate() {
+        let model = ExtendedModel::benchmark_with_rider();
+        let row = model.yaw_rate_row(3.0).expect("row");
+        let x = nalgebra::DVector::from_column_slice(&[0.1, -0.2, 0.03, 0.4, 0.5, -0.6]);
+        let want = model.kinematic_yaw_rate(3.0, 0.03, -0.6);
+        assert!((row.dot(&x) - want).abs() < 1e-15);
+    }
+
+    #[test]
     fn names_cover_every_mode_and_the_critical_speeds_are_found() {
         let model = ExtendedModel::benchmark_with_rider();
         let values = eigenvalues_at(&model, 6.0).expect("eig");
-        let mut names = model.mode_names(&values);
+        let mut names = model.mode_names(6.0, &values).expect("names");
         names.sort_unstable();
         assert_eq!(
             names,

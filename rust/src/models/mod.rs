@@ -39,9 +39,9 @@ pub trait LinearModel: Send + Sync {
     fn input_names(&self) -> &'static [&'static str];
     /// The linearised state space at forward speed `speed` [m/s].
     fn state_space(&self, speed: f64) -> Result<StateSpace>;
-    /// Names the modes of `eigenvalues` (sorted by real part, then imaginary
-    /// part), one name per eigenvalue.
-    fn mode_names(&self, eigenvalues: &[Complex64]) -> Vec<&'static str>;
+    /// Names the modes of `eigenvalues` of the model at `speed` (sorted by real
+    /// part, then imaginary part), one name per eigenvalue.
+    fn mode_names(&self, speed: f64, eigenvalues: &[Complex64]) -> Result<Vec<&'static str>>;
     /// Rejects speeds the model cannot represent; by default any finite speed.
     fn check_speed(&self, speed: f64) -> Result<()> {
         if speed.is_finite() {

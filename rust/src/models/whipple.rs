@@ -239,8 +239,8 @@ impl LinearModel for WhippleModel {
     /// Weave is the oscillatory pair (or, below the speed where it forms, the two
     /// largest real roots that merge into it); of the other two real roots the
     /// more negative is caster, the other capsize.
-    fn mode_names(&self, eigenvalues: &[Complex64]) -> Vec<&'static str> {
-        name_whipple_modes(eigenvalues)
+    fn mode_names(&self, _speed: f64, eigenvalues: &[Complex64]) -> Result<Vec<&'static str>> {
+        Ok(name_whipple_modes(eigenvalues))
     }
 }
 

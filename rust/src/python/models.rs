@@ -6,14 +6,19 @@ use nalgebra::DMatrix;
 use nalgebra::DVector;
 use num_complex::Complex64;
 use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::controllability::{gramian, kalman_rank, minimum_energy, modal_controllability};
 use crate::eigen::eigen;
 use crate::error::Error;
-use crate::models::{LinearModel, WhippleModel};
+use crate::models::torso::TORSO_NAMES;
+use crate::models::tyres::{Tyre, TYRE_NAMES};
+use crate::models::{
+    merge_torso, split_torso, DetailedModel, ExtendedModel, LinearModel, SteerReaction,
+    TorsoParameters, TyreParameters, WhippleModel,
+};
 use crate::params::{WhippleParameters, WHIPPLE_NAMES};
 use crate::stability::{self, CriticalSpeeds, Direction, SpeedSearch};
 use crate::transfer::{output_names, siso};
@@ -43,6 +48,46 @@ impl Model {
         let parameters = WhippleParameters::from_map(&parameters)?;
         Ok(Model {
             inner: Box::new(WhippleModel::new(parameters)?),
+        })
+    }
+
+    /// The extended model (upper-torso lean) from the rear frame's benchmark
+    /// parameters (rear body without the torso) and the torso's.
+    #[staticmethod]
+    fn extended(
+        rear_frame: BTreeMap<String, f64>,
+        torso: BTreeMap<String, f64>,
+        steer_reaction: &str,
+    ) -> PyResult<Self> {
+        Ok(Model {
+            inner: Box::new(ExtendedModel::with_steer_reaction(
+                WhippleParameters::from_map(&rear_frame)?,
+                TorsoParameters::from_map(&torso)?,
+                parse_steer_reaction(steer_reaction)?,
+            )?),
+        })
+    }
+
+    /// The detailed model (slipping tyres) from the rear frame, torso and tyres.
+    #[staticmethod]
+    fn detailed(
+        rear_frame: BTreeMap<String, f64>,
+        torso: BTreeMap<String, f64>,
+        rear_tyre: BTreeMap<String, f64>,
+        front_tyre: BTreeMap<String, f64>,
+        steer_reaction: &str,
+    ) -> PyResult<Self> {
+        let tyres = TyreParameters {
+            rear: Tyre::from_map(&rear_tyre, "rear")?,
+            front: Tyre::from_map(&front_tyre, "front")?,
+        };
+        Ok(Model {
+            inner: Box::new(DetailedModel::with_steer_reaction(
+                WhippleParameters::from_map(&rear_frame)?,
+                TorsoParameters::from_map(&torso)?,
+                tyres,
+                parse_steer_reaction(steer_reaction)?,
+            )?),
         })
     }
 
@@ -139,16 +184,27 @@ impl Model {
         ))
     }
 
-    fn mode_names<'py>(
+    /// Eigenvalues (n_speeds, n) and a mode name for each.
+    #[allow(clippy::type_complexity)]
+    fn modes<'py>(
         &self,
-        eigenvalues: PyReadonlyArray2<'py, Complex64>,
-    ) -> Vec<Vec<&'static str>> {
-        eigenvalues
-            .as_array()
-            .rows()
-            .into_iter()
-            .map(|row| self.inner.mode_names(&row.to_vec()))
-            .collect()
+        py: Python<'py>,
+        speeds: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray2<Complex64>>, Vec<Vec<&'static str>>)> {
+        let speeds = speeds.as_array().to_vec();
+        let model = &*self.inner;
+        let n = model.n_states();
+        let (rows, names) = py.detach(|| -> Result<_, Error> {
+            let rows = stability::eigenvalue_sweep(model, &speeds)?;
+            let names = speeds
+                .iter()
+                .zip(&rows)
+                .map(|(&v, row)| model.mode_names(v, row))
+                .collect::<Result<Vec<_>, Error>>()?;
+            Ok((rows, names))
+        })?;
+        let out = Array2::from_shape_fn((rows.len(), n), |(i, j)| rows[i][j]);
+        Ok((out.into_pyarray(py), names))
     }
 
     fn critical_speeds<'py>(
@@ -364,6 +420,73 @@ fn critical_speeds_to_dict<'py>(
     Ok(dict)
 }
 
+fn parse_steer_reaction(name: &str) -> Result<SteerReaction, Error> {
+    match name {
+        "torso" => Ok(SteerReaction::Torso),
+        "rear_frame" => Ok(SteerReaction::RearFrame),
+        _ => Err(Error::argument(
+            "steer_reaction",
+            name,
+            "must be 'torso' (the paper's) or 'rear_frame'",
+        )),
+    }
+}
+
+/// Rear body of `bicycle` and `torso` merged into one rigid rear body.
+#[pyfunction]
+fn merge_torso_parameters(
+    bicycle: BTreeMap<String, f64>,
+    torso: BTreeMap<String, f64>,
+) -> PyResult<BTreeMap<String, f64>> {
+    let rear = WhippleParameters::from_map(&bicycle)?;
+    let torso = TorsoParameters::from_map(&torso)?;
+    let merged = merge_torso(&rear, &torso);
+    merged.validate()?;
+    Ok(merged.to_map())
+}
+
+/// The rear frame left when `torso` is split off the rear body of `bicycle`.
+#[pyfunction]
+fn split_torso_parameters(
+    bicycle: BTreeMap<String, f64>,
+    torso: BTreeMap<String, f64>,
+) -> PyResult<BTreeMap<String, f64>> {
+    let whole = WhippleParameters::from_map(&bicycle)?;
+    let torso = TorsoParameters::from_map(&torso)?;
+    Ok(split_torso(&whole, &torso)?.to_map())
+}
+
+/// Checks a torso mapping; raises ValueError naming the bad value.
+#[pyfunction]
+fn validate_torso_parameters(torso: BTreeMap<String, f64>) -> PyResult<()> {
+    TorsoParameters::from_map(&torso)?;
+    Ok(())
+}
+
+/// Checks one tyre mapping; raises ValueError naming the bad value.
+#[pyfunction]
+fn validate_tyre_parameters(tyre: BTreeMap<String, f64>, wheel: &str) -> PyResult<()> {
+    Tyre::from_map(&tyre, wheel)?;
+    Ok(())
+}
+
+/// The default rider torso of SPEC 3.2.
+#[pyfunction]
+fn default_torso_parameters() -> BTreeMap<String, f64> {
+    TorsoParameters::default_rider().to_map()
+}
+
+/// The default tyre of SPEC 3.3.
+#[pyfunction]
+fn default_tyre_parameters() -> BTreeMap<String, f64> {
+    let t = Tyre::default();
+    BTreeMap::from([
+        ("cornering_stiffness".to_string(), t.cornering_stiffness),
+        ("camber_stiffness".to_string(), t.camber_stiffness),
+        ("relaxation_length".to_string(), t.relaxation_length),
+    ])
+}
+
 /// Checks a mapping of the 26 benchmark names; raises ValueError naming the bad value.
 #[pyfunction]
 fn validate_whipple_parameters(parameters: BTreeMap<String, f64>) -> PyResult<()> {
@@ -381,6 +504,14 @@ fn benchmark_parameters() -> BTreeMap<String, f64> {
 /// Registers the classes and functions of this file.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("WHIPPLE_PARAMETER_NAMES", WHIPPLE_NAMES.to_vec())?;
+    m.add("TORSO_PARAMETER_NAMES", TORSO_NAMES.to_vec())?;
+    m.add("TYRE_PARAMETER_NAMES", TYRE_NAMES.to_vec())?;
+    m.add_function(wrap_pyfunction!(merge_torso_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(split_torso_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_torso_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_tyre_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(default_torso_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(default_tyre_parameters, m)?)?;
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(validate_whipple_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(benchmark_parameters, m)?)?;
