@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import assume, given
+from hypothesis import assume, example, given
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
@@ -77,7 +77,21 @@ def test_eigenvalues_equal_reference(p):
         assert np.all(error <= tolerance), (v, error, tolerance)
 
 
+#: Found by hypothesis: the weave pair splits into two real roots 7e-8 m/s before
+#: one of them passes through zero (no capsize: the positive root never crosses).
+SPLIT_NEXT_TO_ZERO = {
+    **ref.BENCHMARK,
+    **dict(w=1.05859375, c=0.0, lam=0.41796875, rR=0.25, rF=0.439453125, mR=1.25, mF=5.0),
+    **dict(xB=0.1015625, zB=-1.296875, mB=82.0, xH=1.09375, zH=-0.875, mH=5.0),
+    **dict(IRxx=0.0341796875, IRyy=0.068359375, IFxx=0.3696419298648834),
+    **dict(IFyy=0.7392838597297668, IBxx=10.0, IByy=10.0, IBzz=10.0, IBxz=0.0),
+    **dict(IHxx=0.11098866352994476, IHyy=0.125, IHzz=0.15151133647005527),
+    **dict(IHxz=-0.03155516193029612),
+}
+
+
 @given(whipple_parameters())
+@example(SPLIT_NEXT_TO_ZERO)
 def test_critical_speeds_equal_reference(p):
     model = _model(p)
     got = model.critical_speeds(max_speed=20.0)

@@ -255,14 +255,23 @@ def critical_speeds(p: Mapping[str, float], max_speed: float = 20.0) -> dict[str
             weave = v
             break
 
-    def real_max(v: float) -> float:
+    def crossing_root(v: float) -> tuple[float, bool]:
+        """The eigenvalue nearest zero, if real, and whether it is the largest real one."""
         lam = eig(v)
-        real = lam[np.abs(lam.imag) <= 1e-9]
-        return float(real.real.max()) if real.size else math.nan
+        nearest = lam[np.argmin(np.abs(lam))]
+        if abs(nearest.imag) > 1e-9:
+            return math.nan, False
+        real = lam[np.abs(lam.imag) <= 1e-9].real
+        return float(nearest.real), bool(nearest.real >= real.max())
 
+    # Capsize: det K(v) = 0 puts a real root at zero; it counts where that root
+    # is real on both sides, goes from negative to positive and is then the
+    # largest real root (a weave pair splitting right next to zero is no capsize).
     capsize = None
     for v in _polished_roots(a0, 2 * probe, max_speed):
-        if real_max(v - probe) < 0 < real_max(v + probe):
+        before, _ = crossing_root(v - probe)
+        after, largest = crossing_root(v + probe)
+        if before < 0 < after and largest:
             capsize = v
             break
 
