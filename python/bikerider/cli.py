@@ -16,13 +16,13 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from .models import LinearModel, WhippleModel
+from .cli_simulate import add_simulate_parser
+from .models import MODELS as MODEL_CLASSES
+from .models import load_model
 
 __all__ = ["main", "parse_speeds"]
 
-MODELS: dict[str, Callable[[str | None], LinearModel]] = {
-    "whipple": lambda path: WhippleModel(path),
-}
+MODELS = tuple(MODEL_CLASSES)
 
 #: Most speeds one sweep may ask for.
 MAX_SPEEDS = 1_000_000
@@ -89,6 +89,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_options(eig)
     _add_speeds_option(eig, "0:10:101")
     eig.add_argument("--plot", metavar="FILE", help="write the eigenvalue plot to FILE")
+    eig.add_argument(
+        "--compare",
+        action="store_true",
+        help="plot all three models on shared axes (as the paper's Fig. 2)",
+    )
     eig.set_defaults(run=_run_eig)
 
     speeds = sub.add_parser("speeds", help="weave and capsize speeds, stable speed range")
@@ -120,6 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--parameters", metavar="FILE", help="parameter file")
     report.add_argument("--out", required=True, metavar="DIR", help="output folder")
     report.set_defaults(run=_run_report)
+
+    add_simulate_parser(sub)
     return parser
 
 
@@ -128,10 +135,18 @@ def _pair(z: complex) -> list[float]:
 
 
 def _run_eig(args: argparse.Namespace) -> None:
-    model = MODELS[args.model](args.parameters)
+    model = load_model(args.model, args.parameters)
     speeds: np.ndarray = args.speeds
     values = model.eigenvalues(speeds)
-    if args.plot:
+    if args.plot and args.compare:
+        from .plotting import plot_eigenvalue_comparison
+
+        others = [load_model(name) for name in MODELS if name != args.model]
+        _save_plot(
+            args.plot,
+            lambda fig: plot_eigenvalue_comparison([model, *others], speeds, ax=fig.subplots()),
+        )
+    elif args.plot:
         _save_plot(args.plot, lambda fig: model.plot_eigenvalues(speeds, ax=fig.subplots()))
     if args.json:
         out = {
@@ -151,7 +166,7 @@ def _run_eig(args: argparse.Namespace) -> None:
 
 
 def _run_speeds(args: argparse.Namespace) -> None:
-    model = MODELS[args.model](args.parameters)
+    model = load_model(args.model, args.parameters)
     found = model.critical_speeds(max_speed=args.max_speed)
     if args.json:
         out: dict[str, Any] = {
@@ -178,7 +193,7 @@ def _run_speeds(args: argparse.Namespace) -> None:
 def _run_tf(args: argparse.Namespace) -> None:
     from .analysis import transfer_function
 
-    model = MODELS[args.model](args.parameters)
+    model = load_model(args.model, args.parameters)
     tf = transfer_function(model, args.input, args.output, args.speed)
     if args.plot:
         from .plotting import plot_bode
@@ -220,7 +235,7 @@ def _run_tf(args: argparse.Namespace) -> None:
 def _run_controllability(args: argparse.Namespace) -> None:
     from .analysis import controllability
 
-    model = MODELS[args.model](args.parameters)
+    model = load_model(args.model, args.parameters)
     result = controllability(model, args.speeds, horizon=args.horizon)
     if args.plot:
         from .plotting import plot_controllability
@@ -248,7 +263,7 @@ def _run_controllability(args: argparse.Namespace) -> None:
 def _run_report(args: argparse.Namespace) -> None:
     from .report import write_report
 
-    model = MODELS[args.model](args.parameters)
+    model = load_model(args.model, args.parameters)
     path = write_report(model, args.out)
     print(f"report written to {path}")
 

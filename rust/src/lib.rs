@@ -8,9 +8,15 @@
 pub mod controllability;
 pub mod eigen;
 pub mod error;
+pub mod integrate;
 pub mod models;
 pub mod params;
+pub mod path;
+pub mod riccati;
+pub mod rider;
+pub mod rng;
 pub mod roots;
+pub mod simulate;
 pub mod stability;
 pub mod transfer;
 

@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 use crate::error::Error;
 
 mod models;
+mod simulation;
 
 impl From<Error> for PyErr {
     fn from(error: Error) -> PyErr {
@@ -23,5 +24,6 @@ impl From<Error> for PyErr {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     models::register(m)?;
+    simulation::register(m)?;
     Ok(())
 }

@@ -1,0 +1,315 @@
+"""Reference paths and manoeuvres in the ground plane (SPEC §6).
+
+Conventions (SPEC §2): X forward, Y to the right, heading ψ positive to the right;
+curvature κ = dψ/ds is positive for a right-hand curve, so a left turn has κ < 0.
+The lateral deviation of a point is positive to the right of the path.
+
+>>> from bikerider import paths
+>>> m = paths.curve_entry()               # 20 m straight, 10 m clothoid, R = 15 m, left
+>>> round(m.path.curvature(40.0), 6)
+-0.066667
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+
+__all__ = [
+    "Arc",
+    "Clothoid",
+    "LateralImpulse",
+    "Manoeuvre",
+    "Path",
+    "Projection",
+    "Straight",
+    "curve_entry",
+    "lane_change",
+    "s_bend",
+    "straight_with_impulse",
+]
+
+
+@dataclass(frozen=True)
+class Straight:
+    """A straight line of ``length`` [m]."""
+
+    length: float
+
+
+@dataclass(frozen=True)
+class Arc:
+    """A circular arc of ``length`` [m] and ``curvature`` [1/m] (> 0 turns right)."""
+
+    length: float
+    curvature: float
+
+
+@dataclass(frozen=True)
+class Clothoid:
+    """A clothoid of ``length`` [m], curvature linear from ``start_curvature`` to
+    ``end_curvature`` [1/m]."""
+
+    length: float
+    start_curvature: float
+    end_curvature: float
+
+
+Segment = Straight | Arc | Clothoid
+
+
+class Projection(NamedTuple):
+    """A point relative to the path."""
+
+    arc_length: float
+    """Arc length of the foot point [m]."""
+    lateral_deviation: float
+    """Signed lateral deviation [m], positive right of the path."""
+    heading_error: float
+    """Heading minus path heading [rad], wrapped to (−π, π]."""
+    reference_x: float
+    reference_y: float
+    curvature: float
+    """Path curvature at the foot point [1/m]."""
+
+
+def _as_tuple(segment: Segment) -> tuple[str, float, float, float]:
+    if isinstance(segment, Straight):
+        return ("straight", float(segment.length), 0.0, 0.0)
+    if isinstance(segment, Arc):
+        return ("arc", float(segment.length), float(segment.curvature), float(segment.curvature))
+    if isinstance(segment, Clothoid):
+        return (
+            "clothoid",
+            float(segment.length),
+            float(segment.start_curvature),
+            float(segment.end_curvature),
+        )
+    raise TypeError(f"not a path segment: {segment!r}")
+
+
+class Path:
+    """A path: a start pose and a curvature profile, from segments or waypoints.
+
+    Use :meth:`from_segments` or :meth:`from_waypoints`. Positions are
+    integrated from the curvature (8-point Gauss–Legendre on cells of at most
+    0.25 m), so the geometry and the curvature the rider previews agree exactly.
+    """
+
+    def __init__(self, core: _core.Path, description: str = "") -> None:
+        self._core = core
+        self.description = description
+
+    @classmethod
+    def from_segments(
+        cls, segments: Sequence[Segment], start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    ) -> Path:
+        """Chain ``segments`` from ``start`` = (X [m], Y [m], heading [rad])."""
+        core = _core.Path.from_segments(
+            tuple(float(v) for v in start), [_as_tuple(s) for s in segments]
+        )
+        return cls(core, ", ".join(type(s).__name__.lower() for s in segments))
+
+    @classmethod
+    def from_waypoints(cls, points: ArrayLike, spacing: float = 0.25) -> Path:
+        """A smooth path through waypoints (N x 2 array of X, Y [m]): a natural
+        cubic spline in chord length gives the curvature, sampled every
+        ``spacing`` metres; the path is the clothoid chain through those
+        curvatures from the first waypoint (it passes within millimetres of
+        smooth waypoints)."""
+        array = np.asarray(points, dtype=float)
+        if array.ndim != 2 or array.shape[1] != 2:
+            raise ValueError(f"waypoints must be an N x 2 array, got shape {array.shape}")
+        core = _core.Path.from_waypoints([(float(x), float(y)) for x, y in array], float(spacing))
+        return cls(core, f"spline through {len(array)} waypoints")
+
+    @property
+    def length(self) -> float:
+        """Total arc length [m]."""
+        return self._core.length
+
+    def curvature(self, s: ArrayLike) -> NDArray[np.float64] | float:
+        """Curvature κ(s) [1/m]; s is clamped to the path."""
+        array = np.atleast_1d(np.asarray(s, dtype=float))
+        out = self._core.curvature(np.ascontiguousarray(array.reshape(-1)))
+        return float(out[0]) if np.ndim(s) == 0 else out.reshape(array.shape)
+
+    def pose(
+        self, s: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(X, Y, heading) at arc lengths s."""
+        array = np.ascontiguousarray(np.atleast_1d(np.asarray(s, dtype=float)).reshape(-1))
+        return self._core.pose(array)
+
+    def project(self, x: float, y: float, heading: float = 0.0, hint: float = 0.0) -> Projection:
+        """Projects a point (and heading) onto the path, searching near arc length
+        ``hint`` (Newton's method on the foot-point condition)."""
+        return Projection(*self._core.project(float(x), float(y), float(heading), float(hint)))
+
+    def points(self, spacing: float = 0.1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """X, Y of points every ``spacing`` metres, for plotting."""
+        s = np.linspace(0.0, self.length, max(2, int(self.length / spacing) + 1))
+        x, y, _ = self.pose(s)
+        return x, y
+
+    def __repr__(self) -> str:
+        return f"Path(length={self.length:.3f} m, {self.description})"
+
+
+@dataclass(frozen=True)
+class LateralImpulse:
+    """A rectangular lateral force pulse at the seat. On a plant with a
+    ``lateral_force`` input it drives that input; otherwise it enters as the
+    roll torque ``force * height`` (a lateral force at the seat does work only
+    through roll in the no-slip models)."""
+
+    force: float = 50.0
+    """Force [N], positive to the right."""
+    start: float = 1.0
+    """Start time [s]."""
+    duration: float = 0.1
+    """Duration [s]."""
+    height: float = 1.0
+    """Height of the seat above the ground [m]."""
+
+
+@dataclass(frozen=True)
+class Manoeuvre:
+    """A path with the speed and duration it is ridden at, and an optional
+    disturbance."""
+
+    name: str
+    path: Path
+    speed: float
+    """Forward speed [m/s]."""
+    duration: float
+    """Length of the run [s]."""
+    disturbance: LateralImpulse | None = None
+    steady_curvature: float = 0.0
+    """Curvature of the final arc [1/m] (0 if none), for the expected steady lean."""
+
+    @property
+    def expected_steady_roll(self) -> float:
+        """atan(v² κ / g), the lean of the whole system in the final arc [rad], signed."""
+        return math.atan(self.speed**2 * self.steady_curvature / 9.81)
+
+
+#: Extra path beyond the end of a run, covering the rider's delay and preview [s].
+PATH_MARGIN_TIME = 6.0
+
+
+def _turn(direction: str) -> float:
+    if direction not in ("left", "right"):
+        raise ValueError(f"direction = '{direction}': must be 'left' or 'right'")
+    return 1.0 if direction == "right" else -1.0
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{name} = {value}: must be positive and finite")
+    return value
+
+
+def curve_entry(
+    speed: float = 4.0,
+    radius: float = 15.0,
+    direction: str = "left",
+    straight: float = 20.0,
+    clothoid: float = 10.0,
+    arc_time: float = 10.0,
+) -> Manoeuvre:
+    """The curve-entering manoeuvre of Edelmann et al. (2015), SPEC §6.
+
+    ``straight`` metres straight, a clothoid of ``clothoid`` metres into an arc
+    of ``radius`` metres, turning ``direction``; the run lasts until
+    ``arc_time`` seconds after the arc begins. The arc is long enough for the
+    rider's preview beyond the end of the run.
+    """
+    speed = _positive("speed", speed)
+    radius = _positive("radius", radius)
+    kappa = _turn(direction) / radius
+    duration = (straight + clothoid) / speed + arc_time
+    arc = speed * (arc_time + PATH_MARGIN_TIME)
+    path = Path.from_segments([Straight(straight), Clothoid(clothoid, 0.0, kappa), Arc(arc, kappa)])
+    return Manoeuvre("curve_entry", path, speed, duration, steady_curvature=kappa)
+
+
+def lane_change(
+    speed: float = 4.0,
+    offset: float = 2.0,
+    direction: str = "left",
+    straight: float = 20.0,
+    length: float = 20.0,
+    after: float = 20.0,
+) -> Manoeuvre:
+    """A lane change of ``offset`` metres to the ``direction`` over ``length``
+    metres (a cosine lateral profile, as a waypoint spline), between straights."""
+    speed = _positive("speed", speed)
+    sign = _turn(direction)
+    xs = np.concatenate(
+        [
+            np.linspace(0.0, straight, 5, endpoint=False),
+            straight + np.linspace(0.0, length, 21, endpoint=False),
+            straight + length + np.linspace(0.0, after + speed * PATH_MARGIN_TIME, 10),
+        ]
+    )
+    ys = np.where(
+        xs <= straight,
+        0.0,
+        np.where(
+            xs >= straight + length,
+            sign * offset,
+            sign * offset * 0.5 * (1.0 - np.cos(math.pi * (xs - straight) / length)),
+        ),
+    )
+    path = Path.from_waypoints(np.column_stack([xs, ys]), spacing=0.25)
+    duration = (straight + length + after) / speed
+    return Manoeuvre("lane_change", path, speed, duration)
+
+
+def s_bend(
+    speed: float = 4.0,
+    radius: float = 15.0,
+    direction: str = "left",
+    straight: float = 20.0,
+    clothoid: float = 10.0,
+    arc: float = 10.0,
+    after: float = 20.0,
+) -> Manoeuvre:
+    """An S-bend: straight, clothoid into an arc turning ``direction``, a
+    clothoid reversing the curvature, an arc the other way, a clothoid out and a
+    straight of ``after`` metres."""
+    speed = _positive("speed", speed)
+    kappa = _turn(direction) / _positive("radius", radius)
+    segments: list[Segment] = [
+        Straight(straight),
+        Clothoid(clothoid, 0.0, kappa),
+        Arc(arc, kappa),
+        Clothoid(2.0 * clothoid, kappa, -kappa),
+        Arc(arc, -kappa),
+        Clothoid(clothoid, -kappa, 0.0),
+        Straight(after + speed * PATH_MARGIN_TIME),
+    ]
+    length = straight + 4.0 * clothoid + 2.0 * arc + after
+    return Manoeuvre("s_bend", Path.from_segments(segments), speed, length / speed)
+
+
+def straight_with_impulse(
+    speed: float = 4.0,
+    duration: float = 10.0,
+    impulse: LateralImpulse | None = None,
+) -> Manoeuvre:
+    """Straight running with a lateral force pulse at the seat (stabilisation)."""
+    speed = _positive("speed", speed)
+    path = Path.from_segments([Straight(speed * (duration + PATH_MARGIN_TIME))])
+    return Manoeuvre(
+        "straight_with_impulse", path, speed, float(duration), impulse or LateralImpulse()
+    )

@@ -1,0 +1,286 @@
+"""NumPy/SciPy reference of the rider design and of the closed-loop simulation,
+written from SPEC §5–6 independently of the Rust core (scipy's expm and
+solve_discrete_are instead of the core's matrix exponential and doubling
+algorithm; plain Python loops), for cross-checks.
+
+The algorithm is the one documented in ``bikerider.rider`` and
+``bikerider.simulate``; noise-free riders only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from scipy.linalg import expm, lu_factor, lu_solve, solve_discrete_are
+
+from .paths import ReferencePath
+
+__all__ = ["design", "shift_register_gains", "simulate"]
+
+
+def _discretise(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n] = a * dt
+    block[:n, n:] = b * dt
+    e = expm(block)
+    return e[:n, :n], e[:n, n:]
+
+
+def design(
+    a_m: np.ndarray,
+    b_m: np.ndarray,
+    yaw_row: np.ndarray,
+    lateral_row: np.ndarray,
+    state_names: Sequence[str],
+    input_columns: Sequence[int],
+    speed: float,
+    props: Mapping[str, Any],
+) -> dict[str, Any]:
+    """The LQ preview design of SPEC §5 on the internal model (a_m, b_m)."""
+    n_m = a_m.shape[0]
+    m = len(input_columns)
+    nm = bool(props["neuromuscular_model"])
+    n_s = n_m + 2
+    n = n_s + 2 * m if nm else n_s
+    w, z = props["neuromuscular_frequency"], props["neuromuscular_damping"]
+    a = np.zeros((n, n))
+    a[0, 1] = speed
+    a[0, 2:n_s] = lateral_row
+    a[1, 2:n_s] = yaw_row
+    a[2:n_s, 2:n_s] = a_m
+    b = np.zeros((n, m))
+    for k, col in enumerate(input_columns):
+        if nm:
+            t = n_s + 2 * k
+            a[2:n_s, t] = b_m[:, col]
+            a[t, t + 1] = 1.0
+            a[t + 1, t] = -w * w
+            a[t + 1, t + 1] = -2.0 * z * w
+            b[t + 1, k] = w * w
+        else:
+            b[2:n_s, k] = b_m[:, col]
+    e = np.zeros((n, 1))
+    e[1, 0] = -speed
+    ts = props["sample_time"]
+    a_d, be = _discretise(a, np.hstack([b, e]), ts)
+    b_d, e_d = be[:, :m], be[:, m:]
+    names = ["lateral_deviation", "heading_error", *state_names]
+    if nm:
+        for name in props["inputs"]:
+            names += [f"applied_{name}", f"applied_{name}_rate"]
+
+    def weight(scale: float) -> float:
+        return 0.0 if math.isinf(scale) else 1.0 / scale**2
+
+    q = np.zeros((n, n))
+    q[0, 0] = weight(props["lateral_deviation_scale"])
+    q[1, 1] = weight(props["heading_error_scale"])
+    for j, name in enumerate(names[2:], start=2):
+        if name in props["state_scales"]:
+            q[j, j] = weight(props["state_scales"][name])
+    r = np.eye(m) * weight(props["torque_scale"])
+    p = solve_discrete_are(a_d, b_d, q, r)
+    s = np.linalg.inv(r + b_d.T @ p @ b_d)
+    k_fb = s @ b_d.T @ p @ a_d
+    a_cl_t = (a_d - b_d @ k_fb).T
+    horizon = int(round(props["preview_time"] / ts))
+    gains = []
+    col = p @ e_d
+    for _ in range(horizon):
+        gains.append((s @ b_d.T @ col)[:, 0])
+        col = a_cl_t @ col
+    return {
+        "A": a,
+        "B": b,
+        "E": e,
+        "A_d": a_d,
+        "B_d": b_d,
+        "E_d": e_d,
+        "Q": q,
+        "R": r,
+        "P": p,
+        "K": k_fb,
+        "preview_gains": np.array(gains).reshape(horizon, m),
+        "n_sensed": n_s,
+        "state_names": names,
+    }
+
+
+def shift_register_gains(
+    a_d: np.ndarray, b_d: np.ndarray, e_d: np.ndarray, q: np.ndarray, r: np.ndarray, horizon: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Feedback and preview gains from the DARE of the state augmented with a
+    shift register of the previewed curvature [x, κ_k, ..., κ_{k+N−1}]."""
+    n, m = b_d.shape
+    na = n + horizon
+    aa = np.zeros((na, na))
+    aa[:n, :n] = a_d
+    aa[:n, n] = e_d[:, 0]
+    for j in range(horizon - 1):
+        aa[n + j, n + j + 1] = 1.0
+    ba = np.zeros((na, m))
+    ba[:n] = b_d
+    qa = np.zeros((na, na))
+    qa[:n, :n] = q
+    pa = solve_discrete_are(aa, ba, qa, r)
+    ka = np.linalg.solve(r + ba.T @ pa @ ba, ba.T @ pa @ aa)
+    return ka[:, :n], ka[:, n:].T
+
+
+def simulate(
+    plant_a: np.ndarray,
+    plant_b: np.ndarray,
+    plant_states: Sequence[str],
+    plant_inputs: Sequence[str],
+    plant_yaw_row: np.ndarray,
+    plant_lateral_row: np.ndarray,
+    rider: dict[str, Any],
+    internal_states: Sequence[str],
+    props: Mapping[str, Any],
+    segments: Sequence[tuple[str, float, float, float]],
+    speed: float,
+    duration: float,
+    dt: float,
+    integrator: str,
+    fall_limit: float = 1.0,
+) -> dict[str, np.ndarray]:
+    """The closed loop of SPEC §6, step by step as documented in
+    ``bikerider.simulate`` (no noise, no disturbance)."""
+    path = ReferencePath(segments)
+    v, h = speed, dt
+    n_p = plant_a.shape[0]
+    inputs = list(props["inputs"])
+    m = len(inputs)
+    n_z = n_p + 2 * m + 1
+    ipsi = n_z - 1
+    w, zeta = props["neuromuscular_frequency"], props["neuromuscular_damping"]
+    a = np.zeros((n_z, n_z))
+    b = np.zeros((n_z, m))
+    a[:n_p, :n_p] = plant_a
+    for k, name in enumerate(inputs):
+        t = n_p + 2 * k
+        a[:n_p, t] += plant_b[:, list(plant_inputs).index(name)]
+        a[t, t + 1] = 1.0
+        a[t + 1, t] = -w * w
+        a[t + 1, t + 1] = -2.0 * zeta * w
+        b[t + 1, k] = w * w
+    a[ipsi, :n_p] = plant_yaw_row
+
+    def rate(z: np.ndarray) -> np.ndarray:
+        u = float(plant_lateral_row @ z[:n_p])
+        return np.array(
+            [
+                v * math.cos(z[ipsi]) - u * math.sin(z[ipsi]),
+                v * math.sin(z[ipsi]) + u * math.cos(z[ipsi]),
+            ]
+        )
+
+    if integrator == "trapezoidal":
+        lu = lu_factor(np.eye(n_z) - 0.5 * h * a)
+        explicit = np.eye(n_z) + 0.5 * h * a
+    elif integrator == "exact":
+        phi, gam = _discretise(a, b, h)
+        phi2, gam2 = _discretise(a, b, 0.5 * h)
+
+    def step(z: np.ndarray, q: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if integrator == "rk4":
+            bw = b @ u
+            k1 = a @ z + bw
+            z2 = z + 0.5 * h * k1
+            k2 = a @ z2 + bw
+            z3 = z + 0.5 * h * k2
+            k3 = a @ z3 + bw
+            z4 = z + h * k3
+            k4 = a @ z4 + bw
+            q = q + h / 6.0 * (rate(z) + 2.0 * rate(z2) + 2.0 * rate(z3) + rate(z4))
+            return z + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), q
+        if integrator == "trapezoidal":
+            nxt = lu_solve(lu, explicit @ z + h * (b @ u))
+            return nxt, q + 0.5 * h * (rate(z) + rate(nxt))
+        mid = phi2 @ z + gam2 @ u
+        nxt = phi @ z + gam @ u
+        return nxt, q + h / 6.0 * (rate(z) + 4.0 * rate(mid) + rate(nxt))
+
+    rows = [list(plant_states).index(name) for name in internal_states]
+    iroll = list(plant_states).index("roll")
+    ts = props["sample_time"]
+    per_sample = int(round(ts / h))
+    n_delay = int(round(props["perception_delay"] / ts))
+    a_d, b_d, e_d = rider["A_d"], rider["B_d"], rider["E_d"][:, 0]
+    k_fb, k_pre = rider["K"], rider["preview_gains"]
+    n_s = rider["n_sensed"]
+    n_nm = a_d.shape[0] - n_s
+    limit = props["torque_limit"]
+
+    z = np.zeros(n_z)
+    q = np.zeros(2)
+    steps = int(round(duration / h))
+
+    def measure(z: np.ndarray, e_y: float, e_psi: float) -> np.ndarray:
+        return np.concatenate([[e_y, e_psi], z[rows]])
+
+    first = path.project(q[0], q[1], z[ipsi], 0.0)
+    efference = np.zeros(n_nm)
+    init = np.concatenate([measure(z, first[1], first[2]), efference])
+    buffer = deque([(init, first[0])] * n_delay)
+    commands = deque([np.zeros(m)] * n_delay)
+    u = np.zeros(m)
+    hint = 0.0
+    out: dict[str, list[Any]] = {
+        k: []
+        for k in (
+            "time",
+            "states",
+            "applied",
+            "commanded",
+            "x",
+            "y",
+            "heading",
+            "lateral_deviation",
+        )
+    }
+    fell = False
+    ds = v * ts
+    for k in range(steps + 1):
+        t = k * h
+        proj = path.project(q[0], q[1], z[ipsi], hint)
+        hint = proj[0]
+        if k % per_sample == 0 and not fell:
+            buffer.append((np.concatenate([measure(z, proj[1], proj[2]), efference]), proj[0]))
+            x_meas, s_meas = buffer.popleft()
+            if props["prediction"] and n_delay > 0:
+                x = x_meas
+                for j, uc in enumerate(commands):
+                    x = a_d @ x + b_d @ uc + e_d * path.curvature(s_meas + ds * j)
+                s0 = s_meas + ds * n_delay
+            else:
+                x, s0 = x_meas, s_meas
+            u = -(k_fb @ x)
+            for j in range(k_pre.shape[0]):
+                u = u - k_pre[j] * path.curvature(s0 + ds * j)
+            u = np.clip(u, -limit, limit)
+            if n_nm:
+                efference = a_d[n_s:, n_s:] @ efference + b_d[n_s:] @ u
+            if n_delay:
+                commands.append(u.copy())
+                commands.popleft()
+        out["time"].append(t)
+        out["states"].append(z[:n_p].copy())
+        out["applied"].append(z[n_p : n_p + 2 * m : 2].copy())
+        out["commanded"].append(u.copy())
+        out["x"].append(q[0])
+        out["y"].append(q[1])
+        out["heading"].append(z[ipsi])
+        out["lateral_deviation"].append(proj[1])
+        if fell or k == steps:
+            break
+        z, q = step(z, q, u)
+        hint += v * h
+        if abs(z[iroll]) > fall_limit:
+            fell = True
+    return {key: np.array(val) for key, val in out.items()}

@@ -1,0 +1,383 @@
+"""Closed-loop simulation of a rider riding a bicycle model along a path (SPEC §6).
+
+The loop runs in Rust: the plant x' = A x + B u at constant speed with the
+rider's neuromuscular states appended and the heading ψ' = r, the rear contact
+point by the nonlinear kinematics X' = v cos ψ − u sin ψ, Y' = v sin ψ + u cos ψ;
+fixed plant step ``dt``; the rider samples every ``rider.sample_time`` and holds
+its command. Integrators (one step t → t + h, input held):
+
+- ``rk4``: classical Runge–Kutta on the whole state (order 4);
+- ``trapezoidal``: implicit trapezoidal rule for the linear part with a cached
+  LU of I − h/2 A, X, Y by the trapezoidal rule (order 2, A-stable);
+- ``exact``: zero-order-hold discretisation e^{Ah} of the linear part, X, Y by
+  Simpson's rule with the exact midpoint state.
+
+A fall (|roll| > ``fall_limit``) ends the run with status ``"fell"``; a
+non-finite state with ``"diverged"``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .models import LinearModel, WhippleModel
+from .paths import LateralImpulse, Manoeuvre, Path, curve_entry
+from .rider import Rider
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "INTEGRATORS",
+    "Metrics",
+    "SimulationResult",
+    "compare_lean_and_steer",
+    "plot_tolerable_delay",
+    "simulate",
+    "tolerable_delay",
+]
+
+INTEGRATORS: tuple[str, ...] = tuple(_core.INTEGRATORS)
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Summary of a run (SPEC §6). Angles [rad], torques [N m], lengths [m]."""
+
+    status: str
+    """``"completed"``, ``"fell"`` or ``"diverged"``."""
+    fell: bool
+    fall_time: float | None
+    max_lateral_deviation: float
+    rms_lateral_deviation: float
+    peak_steer_torque: float
+    """max |applied steer torque| (0 when the rider does not steer)."""
+    peak_lean_torque: float
+    peak_roll: float
+    steady_roll: float
+    """Mean lean of the whole bicycle–rider system over the last 3 s, signed
+    (the roll for the Whipple plant; see ``system_lean`` of :func:`simulate`)."""
+    turn_direction: float
+    """+1 right, −1 left (first non-zero curvature met), 0 straight."""
+    counter_steer: bool | None
+    """True when the first steer torque beyond 10 % of its peak opposes the turn."""
+    counter_steer_torque: float
+    """Extreme steer torque opposing the turn before the first significant torque
+    into the turn [N m] (0 if none)."""
+    counter_steer_angle: bool | None
+    """The same test on the steer angle."""
+
+    def as_dict(self) -> dict[str, Any]:
+        """The metrics as a JSON-ready dict."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Histories of a run (one row per plant step) and its metrics."""
+
+    time: NDArray[np.float64]
+    state_names: list[str]
+    states: NDArray[np.float64]
+    """Plant states, (N x n_states)."""
+    input_names: list[str]
+    commanded_torque: NDArray[np.float64]
+    """Rider commands, (N x channels) [N m]."""
+    applied_torque: NDArray[np.float64]
+    """Torques after the neuromuscular low pass, (N x channels) [N m]."""
+    disturbance: NDArray[np.float64]
+    x: NDArray[np.float64]
+    """Rear contact point X [m]."""
+    y: NDArray[np.float64]
+    heading: NDArray[np.float64]
+    lateral_deviation: NDArray[np.float64]
+    heading_error: NDArray[np.float64]
+    arc_length: NDArray[np.float64]
+    reference_x: NDArray[np.float64]
+    """Foot point of the projection on the path [m]."""
+    reference_y: NDArray[np.float64]
+    curvature: NDArray[np.float64]
+    system_lean: NDArray[np.float64]
+    metrics: Metrics
+    path: Path
+    speed: float
+    integrator: str
+
+    def state(self, name: str) -> NDArray[np.float64]:
+        """History of the plant state ``name``."""
+        if name not in self.state_names:
+            raise KeyError(f"no state '{name}' (states: {', '.join(self.state_names)})")
+        return self.states[:, self.state_names.index(name)]
+
+    def torque(self, name: str, applied: bool = True) -> NDArray[np.float64]:
+        """History of rider channel ``name`` (zeros if the rider does not use it)."""
+        if name not in self.input_names:
+            return np.zeros_like(self.time)
+        data = self.applied_torque if applied else self.commanded_torque
+        return data[:, self.input_names.index(name)]
+
+    def plot(self, fig: Figure | None = None) -> Figure:
+        """The path in the ground plane with the reference, and steer torque,
+        steer angle, roll, torso lean and lateral deviation vs time. Needs
+        matplotlib (``bikerider[plot]``)."""
+        import matplotlib.pyplot as plt
+
+        if fig is None:
+            fig = plt.figure(figsize=(11.0, 7.5))
+        grid = fig.add_gridspec(3, 2, width_ratios=[1.2, 1.0])
+        ax_path = fig.add_subplot(grid[:, 0])
+        px, py = self.path.points()
+        end = self.arc_length[-1] + 2.0  # the path up to just beyond the run
+        s = np.linspace(0.0, self.path.length, len(px))
+        keep = s <= end
+        # Ground plane seen from above with Y to the right: plot (Y, X).
+        ax_path.plot(py[keep], px[keep], "k--", lw=1.0, label="reference path")
+        ax_path.plot(self.y, self.x, "C0", lw=1.5, label="rear contact point")
+        ax_path.set_xlabel("Y (right) [m]")
+        ax_path.set_ylabel("X (forward) [m]")
+        ax_path.set_aspect("equal", adjustable="datalim")
+        ax_path.legend(loc="best")
+        m = self.metrics
+        ax_path.set_title(
+            f"v = {self.speed:g} m/s, {m.status}; "
+            f"max |e_y| = {100 * m.max_lateral_deviation:.1f} cm"
+        )
+        t = self.time
+        ax = fig.add_subplot(grid[0, 1])
+        ax.plot(t, self.torque("steer_torque"), label="steer torque")
+        if "lean_torque" in self.input_names:
+            ax.plot(t, self.torque("lean_torque"), label="lean torque")
+        ax.set_ylabel("torque [N m]")
+        ax.legend(loc="best")
+        ax2 = fig.add_subplot(grid[1, 1], sharex=ax)
+        for name, label in (("steer", "steer"), ("roll", "roll"), ("lean", "torso lean")):
+            if name in self.state_names:
+                ax2.plot(t, np.degrees(self.state(name)), label=label)
+        ax2.set_ylabel("angle [deg]")
+        ax2.legend(loc="best")
+        ax3 = fig.add_subplot(grid[2, 1], sharex=ax)
+        ax3.plot(t, 100.0 * self.lateral_deviation, "C3")
+        ax3.set_ylabel("lateral deviation [cm]")
+        ax3.set_xlabel("time [s]")
+        for a in (ax, ax2, ax3):
+            a.grid(True, alpha=0.3)
+        fig.tight_layout()
+        return fig
+
+
+def _system_lean_row(plant: LinearModel) -> list[float]:
+    """Row giving the lean of the combined centre of mass of bicycle and rider
+    (:meth:`LinearModel.system_lean_row`)."""
+    return [float(v) for v in plant.system_lean_row()]
+
+
+def _disturbance(plant: LinearModel, impulse: LateralImpulse) -> tuple[str, float, float, float]:
+    if "lateral_force" in plant.input_names:
+        return ("lateral_force", impulse.start, impulse.duration, impulse.force)
+    if "roll_torque" in plant.input_names:
+        return ("roll_torque", impulse.start, impulse.duration, impulse.force * impulse.height)
+    raise ValueError(
+        f"the {plant.name} plant has neither a lateral_force nor a roll_torque input "
+        "for the lateral impulse"
+    )
+
+
+def simulate(
+    plant: LinearModel | None = None,
+    rider: Rider | None = None,
+    path: Path | Manoeuvre | None = None,
+    speed: float | None = None,
+    duration: float | None = None,
+    dt: float = 0.001,
+    integrator: str = "rk4",
+    fall_limit: float = 1.0,
+    disturbance: LateralImpulse | None = None,
+    initial_state: ArrayLike | None = None,
+    system_lean: ArrayLike | None = None,
+) -> SimulationResult:
+    """Rides ``plant`` with ``rider`` along ``path`` at constant ``speed``.
+
+    Parameters
+    ----------
+    plant
+        The simulated bicycle(-rider) model (default: Whipple benchmark).
+    rider
+        The rider (default: :class:`Rider` with the defaults of SPEC §5).
+    path
+        A :class:`Path` or a :class:`Manoeuvre` (default: :func:`curve_entry`);
+        a manoeuvre supplies speed, duration and disturbance unless given.
+    speed
+        Forward speed [m/s].
+    duration
+        Length of the run [s], rounded to whole plant steps.
+    dt
+        Plant step h [s] (1 ms); the rider sample time must be a whole multiple.
+    integrator
+        ``"rk4"``, ``"trapezoidal"`` or ``"exact"``.
+    fall_limit
+        |roll| beyond which the run ends with status ``"fell"`` [rad] (1).
+    disturbance
+        A lateral force pulse at the seat.
+    initial_state
+        Initial plant state (default zero).
+    system_lean
+        Row over the plant states whose product with the state is the lean of the
+        whole system, for ``steady_roll`` (default: the roll state).
+
+    Raises
+    ------
+    ValueError
+        For bad input, e.g. a negative delay, a path shorter than the distance
+        ridden plus delay and preview, a plant step out of range, or a rider
+        sample time that is not a multiple of the plant step.
+    """
+    plant = WhippleModel() if plant is None else plant
+    rider = Rider() if rider is None else rider
+    if path is None:
+        path = curve_entry(speed=4.0 if speed is None else speed)
+    if isinstance(path, Manoeuvre):
+        speed = path.speed if speed is None else speed
+        duration = path.duration if duration is None else duration
+        disturbance = path.disturbance if disturbance is None else disturbance
+        path = path.path
+    if speed is None or duration is None:
+        raise ValueError("speed and duration are needed when path is a Path")
+    if system_lean is None:
+        system_lean = _system_lean_row(plant)
+    arrays, metrics = _core.simulate(
+        plant._core,
+        rider.internal_model._core,
+        rider.properties(),
+        path._core,
+        float(speed),
+        float(duration),
+        float(dt),
+        str(integrator),
+        float(fall_limit),
+        None if disturbance is None else _disturbance(plant, disturbance),
+        None if initial_state is None else [float(v) for v in np.ravel(initial_state)],
+        None if system_lean is None else [float(v) for v in np.ravel(system_lean)],
+    )
+    return SimulationResult(
+        time=arrays["time"],
+        state_names=list(arrays["state_names"]),
+        states=arrays["states"],
+        input_names=list(arrays["input_names"]),
+        commanded_torque=arrays["commanded"],
+        applied_torque=arrays["applied"],
+        disturbance=arrays["disturbance"],
+        x=arrays["x"],
+        y=arrays["y"],
+        heading=arrays["heading"],
+        lateral_deviation=arrays["lateral_deviation"],
+        heading_error=arrays["heading_error"],
+        arc_length=arrays["arc_length"],
+        reference_x=arrays["reference_x"],
+        reference_y=arrays["reference_y"],
+        curvature=arrays["curvature"],
+        system_lean=arrays["system_lean"],
+        metrics=Metrics(**metrics),
+        path=path,
+        speed=float(speed),
+        integrator=str(integrator),
+    )
+
+
+def tolerable_delay(
+    speeds: ArrayLike = (2.0, 4.0, 6.0, 8.0),
+    prediction: bool = True,
+    plant: LinearModel | None = None,
+    rider: Rider | None = None,
+    max_delay: float = 1.0,
+    radius: float = 15.0,
+    direction: str = "left",
+    dt: float = 0.002,
+) -> NDArray[np.float64]:
+    """Largest perception delay [s] at which the rider completes the curve entry
+    without falling, per speed, searched by bisection on whole rider samples up
+    to ``max_delay`` (returned when even that delay is tolerated). Assumes the
+    rider that copes with a delay copes with every shorter one (checked at the
+    lower end: a rider that falls with no delay gives 0 — not a negative)."""
+    rider = Rider() if rider is None else rider
+    ts = rider.sample_time
+    out = []
+    for v in np.asarray(speeds, dtype=float).reshape(-1):
+        manoeuvre = curve_entry(speed=float(v), radius=radius, direction=direction)
+
+        def upright(samples: int, v: float = float(v), m: Manoeuvre = manoeuvre) -> bool:
+            r = Rider(
+                **{**_fields(rider), "perception_delay": samples * ts, "prediction": prediction}
+            )
+            return not simulate(plant, r, m, dt=dt).metrics.fell
+
+        lo, hi = 0, int(round(max_delay / ts))
+        if not upright(lo):
+            out.append(0.0)
+            continue
+        if upright(hi):
+            out.append(hi * ts)
+            continue
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if upright(mid):
+                lo = mid
+            else:
+                hi = mid
+        out.append(lo * ts)
+    return np.asarray(out)
+
+
+def _fields(rider: Rider) -> dict[str, Any]:
+    return {name: getattr(rider, name) for name in rider.__dataclass_fields__}
+
+
+def plot_tolerable_delay(
+    speeds: ArrayLike = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0), ax: Any = None, **kwargs: Any
+) -> Any:
+    """Tolerable delay vs speed with and without prediction (matplotlib)."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.0, 4.5))
+    speeds = np.asarray(speeds, dtype=float)
+    for prediction, label in ((True, "with prediction"), (False, "without prediction")):
+        delays = tolerable_delay(speeds, prediction=prediction, **kwargs)
+        ax.plot(speeds, delays, "o-", label=label)
+    ax.set_xlabel("speed [m/s]")
+    ax.set_ylabel("tolerable perception delay [s]")
+    ax.set_title("Curve entry: largest delay without a fall")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    return ax
+
+
+def compare_lean_and_steer(
+    plant: LinearModel,
+    internal_model: LinearModel,
+    speed: float = 4.0,
+    radius: float = 15.0,
+    direction: str = "left",
+    dt: float = 0.001,
+    **rider_properties: Any,
+) -> dict[str, Metrics]:
+    """The curve entry ridden with steer torque and with lean torque only
+    (hands-free), on the same plant, with an internal model that has a lean
+    torque input (e.g. the extended model); the torque limit is lifted so that
+    the lean rider is not saturated. Returns the metrics of both."""
+    manoeuvre = curve_entry(speed=speed, radius=radius, direction=direction)
+    out = {}
+    for name, inputs in (("steer", ("steer_torque",)), ("lean", ("lean_torque",))):
+        rider = Rider(
+            internal_model=internal_model,
+            inputs=inputs,
+            torque_limit=math.inf,
+            **rider_properties,
+        )
+        out[name] = simulate(plant, rider, manoeuvre, dt=dt).metrics
+    return out

@@ -1,0 +1,103 @@
+"""Paths and manoeuvres (SPEC §6) against the NumPy reference and geometry."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bikerider import paths
+from bikerider.reference.paths import ReferencePath
+
+
+def test_curve_entry_defaults() -> None:
+    m = paths.curve_entry()
+    assert m.speed == 4.0
+    assert m.duration == pytest.approx(30.0 / 4.0 + 10.0)
+    assert m.path.curvature(10.0) == 0.0
+    assert m.path.curvature(25.0) == pytest.approx(-0.5 / 15.0)
+    assert m.path.curvature(35.0) == pytest.approx(-1.0 / 15.0)
+    assert m.expected_steady_roll == pytest.approx(-math.atan(16.0 / (9.81 * 15.0)))
+
+
+def test_arc_is_a_circle_turning_right() -> None:
+    path = paths.Path.from_segments([paths.Arc(20.0, 1.0 / 10.0)])
+    x, y, heading = path.pose(np.linspace(0.0, 20.0, 11))
+    assert np.allclose(np.hypot(x, y - 10.0), 10.0, atol=1e-12)
+    assert np.all(np.diff(heading) > 0)  # right turn: heading grows
+
+
+@settings(max_examples=30)
+@given(
+    straight=st.floats(0.0, 30.0),
+    clothoid=st.floats(0.1, 20.0),
+    radius=st.floats(5.0, 50.0),
+    direction=st.sampled_from(["left", "right"]),
+    s=st.floats(0.0, 1.0),
+    offset=st.floats(-1.0, 1.0),
+)
+def test_pose_and_projection_equal_the_reference(
+    straight: float, clothoid: float, radius: float, direction: str, s: float, offset: float
+) -> None:
+    kappa = (1.0 if direction == "right" else -1.0) / radius
+    segments = [
+        paths.Straight(straight),
+        paths.Clothoid(clothoid, 0.0, kappa),
+        paths.Arc(15.0, kappa),
+    ]
+    path = paths.Path.from_segments(segments)
+    ref = ReferencePath(
+        [
+            ("straight", straight, 0, 0),
+            ("clothoid", clothoid, 0, kappa),
+            ("arc", 15.0, kappa, kappa),
+        ]
+    )
+    assert path.length == pytest.approx(ref.length, rel=1e-14)
+    s *= path.length
+    x, y, h = (float(a[0]) for a in path.pose(s))
+    assert np.allclose((x, y, h), ref.pose(s), atol=1e-12)
+    px, py = x - offset * math.sin(h), y + offset * math.cos(h)
+    got = path.project(px, py, h, s + 0.5)
+    want = ref.project(px, py, h, s + 0.5)
+    assert np.allclose(got, want, atol=1e-10)
+    if 0.0 < s < path.length:
+        assert got.lateral_deviation == pytest.approx(offset, abs=1e-9)
+
+
+def test_waypoint_spline_passes_near_its_waypoints() -> None:
+    xs = np.linspace(0.0, 40.0, 11)
+    pts = np.column_stack([xs, 2.0 * np.sin(xs / 8.0)])
+    path = paths.Path.from_waypoints(pts, spacing=0.1)
+    hint = 0.0
+    for px, py in pts:
+        p = path.project(px, py, 0.0, hint)
+        hint = p.arc_length
+        assert math.hypot(p.reference_x - px, p.reference_y - py) < 5e-3
+
+
+@pytest.mark.parametrize("direction", ["left", "right"])
+def test_lane_change_and_s_bend(direction: str) -> None:
+    sign = 1.0 if direction == "right" else -1.0
+    lc = paths.lane_change(direction=direction)
+    x, y, _ = lc.path.pose(lc.path.length)
+    assert y[0] == pytest.approx(2.0 * sign, abs=0.02)
+    sb = paths.s_bend(direction=direction)
+    assert np.sign(sb.path.curvature(25.0)) == sign
+    assert np.sign(sb.path.curvature(60.0)) == -sign
+    _, _, heading = sb.path.pose(sb.path.length)
+    assert heading[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_bad_paths_are_rejected() -> None:
+    with pytest.raises(ValueError, match="segment length"):
+        paths.Path.from_segments([paths.Straight(-1.0)])
+    with pytest.raises(ValueError, match="direction"):
+        paths.curve_entry(direction="up")
+    with pytest.raises(ValueError, match="radius"):
+        paths.curve_entry(radius=0.0)
+    with pytest.raises(ValueError, match="waypoint"):
+        paths.Path.from_waypoints([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]])

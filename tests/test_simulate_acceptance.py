@@ -1,0 +1,77 @@
+"""Issue 5 acceptance: curve entry with the defaults, speeds, directions, radii,
+delay with and without prediction, lean-torque-only riding."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bikerider import models, paths
+from bikerider.rider import Rider
+from bikerider.simulate import compare_lean_and_steer, simulate, tolerable_delay
+
+
+def _plants() -> list:
+    return [
+        pytest.param(models.WhippleModel, id="whipple"),
+        pytest.param(models.ExtendedModel, id="extended"),
+        pytest.param(models.DetailedModel, id="detailed"),
+    ]
+
+
+def _check_curve_entry(plant, speed: float, radius: float, direction: str) -> None:
+    m = simulate(plant, Rider(), paths.curve_entry(speed=speed, radius=radius, direction=direction))
+    metrics = m.metrics
+    expected = math.atan(speed**2 / (9.81 * radius))
+    assert not metrics.fell, metrics
+    assert metrics.counter_steer is True, metrics
+    assert abs(abs(metrics.steady_roll) - expected) < 0.1 * expected, (metrics, expected)
+    assert np.sign(metrics.steady_roll) == (1.0 if direction == "right" else -1.0)
+    assert metrics.max_lateral_deviation < 0.15, metrics
+
+
+@pytest.mark.parametrize("plant_class", _plants())
+def test_curve_entry_with_the_defaults(plant_class) -> None:
+    _check_curve_entry(plant_class(), 4.0, 15.0, "left")
+
+
+#: Speeds, radii and directions of the acceptance sweep, wherever the steady lean
+#: atan(v^2/(gR)) stays below 20 degrees.
+SWEEP = [
+    (speed, radius, direction)
+    for speed in (2.0, 4.0, 6.0, 8.0)
+    for radius in (8.0, 10.0, 12.0, 15.0, 20.0, 25.0, 30.0, 40.0)
+    for direction in ("left", "right")
+    if math.atan(speed**2 / (9.81 * radius)) < math.radians(20.0)
+]
+
+
+@pytest.mark.parametrize("plant_class", _plants())
+@pytest.mark.parametrize(("speed", "radius", "direction"), SWEEP)
+def test_curve_entry_over_speeds_radii_directions(
+    plant_class, speed: float, radius: float, direction: str
+) -> None:
+    _check_curve_entry(plant_class(), speed, radius, direction)
+
+
+def test_prediction_tolerates_longer_delays_than_no_prediction() -> None:
+    speeds = (2.0, 4.0, 6.0, 8.0)
+    with_prediction = tolerable_delay(speeds, prediction=True, max_delay=0.5)
+    without = tolerable_delay(speeds, prediction=False, max_delay=0.5)
+    # Measured: >= 0.5 s (search cap; exact internal model) with prediction,
+    # 0.04-0.06 s without.
+    assert np.all(with_prediction >= 0.5)
+    assert np.all(without < with_prediction)
+    assert np.all(without < 0.1)
+    # The default rider (0.1 s) without prediction falls.
+    assert simulate(rider=Rider(prediction=False)).metrics.fell
+
+
+def test_lean_torque_only_needs_far_larger_torques() -> None:
+    plant = models.ExtendedModel()
+    out = compare_lean_and_steer(plant, plant)
+    assert not out["steer"].fell
+    if not out["lean"].fell:
+        assert out["lean"].peak_lean_torque > 5.0 * out["steer"].peak_steer_torque
