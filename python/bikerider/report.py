@@ -55,7 +55,7 @@ def write_report(model: LinearModel, out: str | Path) -> Path:
         return name
 
     fig, ax = plt.subplots(figsize=(8, 5))
-    model.plot_eigenvalues(np.linspace(0.0, 10.0, 401), ax=ax)
+    model.plot_eigenvalues(np.linspace(model.min_speed, 10.0, 401), ax=ax)
     eig_png = save("eigenvalues.png", fig)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
