@@ -112,9 +112,11 @@ def test_kalman_rank_and_gramian_against_reference():
     for j in range(2):
         assert result.kalman_rank[0, j] == ref.kalman_rank(a, b[:, [j]]) == 4
         w = ref.gramian(a, b[:, [j]], 0.8)
+        assert result.minimum_energy[0, j] == pytest.approx(1.0 / w[0, 0], rel=1e-8)
+        # The core's energy to a full target state, x_f^T W^-1 x_f, on the same W.
         target = np.array([1.0, 0.0, 0.0, 0.0])
-        energy = target @ np.linalg.solve(w, target)
-        assert result.minimum_energy[0, j] == pytest.approx(energy, rel=1e-6)
+        _, full = model._core.gramian(2.0, model.input_names[j], 0.8, target)
+        assert full == pytest.approx(target @ np.linalg.solve(w, target), rel=1e-6)
 
 
 def test_controllability_json_shape():

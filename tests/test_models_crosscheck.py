@@ -208,3 +208,53 @@ def test_cli_rejects_bad_rider_input(tmp_path, args, needle):
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], result.stderr
+
+
+@given(rider_sets(), st.floats(0.5, 10.0))
+def test_modal_controllability_of_the_extended_model_equals_reference(sets, speed):
+    from bikerider import analysis
+    from bikerider.reference import analysis as ref_analysis
+
+    rear, torso, _ = sets
+    model = ExtendedModel(rear, torso)
+    result = analysis.controllability(model, [speed])
+    a, b = ref_extended.state_space(rear, torso, speed)
+    values, angles = ref_analysis.modal_angles(a, b)
+    gaps = np.abs(values[:, None] - values[None, :]) + np.eye(values.size) * 1e300
+    assume(gaps.min() > 1e-3)
+    rows, cols = linear_sum_assignment(np.abs(result.eigenvalues[0][:, None] - values[None, :]))
+    got = np.cos(np.radians(result.angles_deg[0][rows]))
+    np.testing.assert_allclose(got, np.cos(np.radians(angles[cols])), atol=1e-7)
+
+
+def test_steer_torque_beats_lean_torque_on_the_rider_models():
+    """The paper's controllability finding, on the same footing: reaching a unit
+    roll angle in 1 s with lean torque alone takes far more energy than with steer
+    torque, for both rider models over 0.5-10 m/s."""
+    from bikerider import analysis
+
+    speeds = np.linspace(0.5, 10.0, 8)
+    for model in (ExtendedModel(), DetailedModel()):
+        result = analysis.controllability(model, speeds)
+        ratio = analysis.compare_inputs(result)["unit_roll"]["energy_ratio"]
+        assert np.all(ratio > 10.0), (model.name, ratio)
+
+
+def test_tf_rejects_speeds_out_of_range_for_the_model():
+    result = run(
+        "tf", "--model", "detailed", "--input", "steer_torque", "--output", "roll", "--speed", "0"
+    )
+    assert result.returncode == 2 and "must be positive" in result.stderr
+    result = run(
+        "tf",
+        "--model",
+        "extended",
+        "--input",
+        "lean_torque",
+        "--output",
+        "lean",
+        "--speed",
+        "4",
+        "--json",
+    )
+    assert result.returncode == 0, result.stderr

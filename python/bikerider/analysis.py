@@ -232,7 +232,10 @@ class Controllability:
     the mode, 90° when it cannot excite it. ``gains`` holds the unnormalised modal
     input gains |q_iᴴ b_j| / |q_i| (per unit torque). ``minimum_energy[k, j]`` is the
     least integral of u_j² over ``horizon`` that brings the bicycle from rest to a
-    unit roll angle (all other states zero) using input j alone.
+    unit roll angle (the other states free) using input j alone: 1 / W_rr with W the
+    controllability Gramian. Asking for the other states to be zero as well needs
+    W⁻¹, whose condition number reaches 1e12 and more for these models; the result
+    then swings by orders of magnitude between neighbouring speeds.
     """
 
     model: str
@@ -301,8 +304,9 @@ def controllability(
     inputs = model.input_names
     values, angles, gains = model._core.modal_controllability(v)
     n = len(model.state_names)
+    roll = model.state_names.index("roll")
     target = np.zeros(n)
-    target[model.state_names.index("roll")] = 1.0
+    target[roll] = 1.0
     ranks = np.zeros((v.size, len(inputs)), dtype=np.int64)
     conditions = np.zeros((v.size, len(inputs)))
     energy = np.zeros((v.size, len(inputs)))
@@ -312,7 +316,8 @@ def controllability(
             ranks[k, j] = kal["rank"]
             conditions[k, j] = kal["condition"]
             try:
-                _, energy[k, j] = model._core.gramian(float(speed), name, float(horizon), target)
+                w, _ = model._core.gramian(float(speed), name, float(horizon), target)
+                energy[k, j] = 1.0 / w[roll, roll]
             except ArithmeticError:
                 energy[k, j] = np.inf
     torques = dict(TYPICAL_TORQUES)

@@ -13,7 +13,7 @@ from .models import LinearModel
 __all__ = ["REPORT_SPEEDS", "write_report"]
 
 #: Speeds of the report's tables [m/s].
-REPORT_SPEEDS: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+REPORT_SPEEDS: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 
 
 def _fmt(z: complex) -> str:
@@ -162,7 +162,7 @@ def write_report(model: LinearModel, out: str | Path) -> Path:
         "",
         f"Hamdan–Nayfeh angles [deg] between each mode and each input (0°: fully "
         f"controllable, 90°: not at all), and the least energy ∫u² dt over "
-        f"{ctrb.horizon:g} s to reach a unit roll angle from rest:",
+        f"{ctrb.horizon:g} s to reach a unit roll angle from rest (other states free):",
         "",
     ]
     table = analysis.controllability(model, speeds)
