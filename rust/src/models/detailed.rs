@@ -239,30 +239,9 @@ impl LinearModel for DetailedModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::models::test_support::{rear_frame, subset_error};
     use crate::models::tyres::Tyre;
     use crate::stability::{critical_speeds, eigenvalues_at, SpeedSearch};
-
-    fn rear_frame() -> WhippleParameters {
-        split_torso(
-            &WhippleParameters::benchmark(),
-            &TorsoParameters::default_rider(),
-        )
-        .expect("split")
-    }
-
-    /// Largest distance from each of `subset` to the nearest of `superset`.
-    fn subset_error(subset: &[Complex64], superset: &[Complex64]) -> f64 {
-        subset
-            .iter()
-            .map(|z| {
-                superset
-                    .iter()
-                    .map(|w| (z - w).norm())
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .fold(0.0, f64::max)
-    }
-
     /// Tyres with cornering stiffness `ca` and relaxation length shrinking as 1/ca.
     /// The camber stiffness is held: were C_gamma / C_alpha held instead, the stiff
     /// tyre would force the slip angle to -(C_gamma / C_alpha) gamma rather than to

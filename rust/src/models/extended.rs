@@ -293,31 +293,10 @@ impl LinearModel for ExtendedModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::models::test_support::{rear_frame, subset_error};
     use crate::models::whipple::CanonicalMatrices;
     use crate::models::WhippleModel;
     use crate::stability::{critical_speeds, eigenvalues_at, SpeedSearch};
-
-    fn rear_frame() -> WhippleParameters {
-        split_torso(
-            &WhippleParameters::benchmark(),
-            &TorsoParameters::default_rider(),
-        )
-        .expect("split")
-    }
-
-    /// Largest distance from each of `subset` to the nearest of `superset`.
-    fn subset_error(subset: &[Complex64], superset: &[Complex64]) -> f64 {
-        subset
-            .iter()
-            .map(|z| {
-                superset
-                    .iter()
-                    .map(|w| (z - w).norm())
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .fold(0.0, f64::max)
-    }
-
     #[test]
     fn locked_torso_is_exactly_the_whipple_model_of_the_merged_body() {
         // Locking the hinge (deleting the lean row and column) leaves the Whipple

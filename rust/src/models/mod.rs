@@ -8,6 +8,37 @@ pub mod torso;
 pub mod tyres;
 pub mod whipple;
 
+/// Helpers shared by the models' unit tests.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use num_complex::Complex64;
+
+    use super::torso::{split_torso, TorsoParameters};
+    use crate::params::WhippleParameters;
+
+    /// The benchmark bicycle's rear body less the default rider torso.
+    pub(crate) fn rear_frame() -> WhippleParameters {
+        split_torso(
+            &WhippleParameters::benchmark(),
+            &TorsoParameters::default_rider(),
+        )
+        .expect("split")
+    }
+
+    /// Largest distance from each of `subset` to the nearest of `superset`.
+    pub(crate) fn subset_error(subset: &[Complex64], superset: &[Complex64]) -> f64 {
+        subset
+            .iter()
+            .map(|z| {
+                superset
+                    .iter()
+                    .map(|w| (z - w).norm())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
