@@ -270,10 +270,9 @@ mod tests {
         for speed in [2.0, 4.0, 6.0] {
             let want = eigenvalues_at(&rigid, speed).expect("eig");
             let mut previous = f64::INFINITY;
-            // Beyond 1e4 the fast tyre roots (-v / sigma) make A so badly scaled that
-            // the unbalanced Schur iteration loses the slow roots' digits (the NumPy
-            // reference test, with LAPACK's balancing, goes on to 1e6).
-            for exponent in 2..=4 {
+            // The fast tyre roots (-v / sigma) make A badly scaled as the tyres
+            // stiffen; the balanced Schur iteration keeps the slow roots to 1e6.
+            for exponent in 2..=6 {
                 let ca = 10f64.powi(exponent);
                 let model = DetailedModel::new(
                     rear_frame(),
@@ -289,7 +288,7 @@ mod tests {
                 );
                 previous = error;
             }
-            assert!(previous < 1e-2, "v {speed}: {previous}");
+            assert!(previous < 1e-4, "v {speed}: {previous}");
         }
     }
 
