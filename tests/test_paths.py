@@ -101,3 +101,20 @@ def test_bad_paths_are_rejected() -> None:
         paths.curve_entry(radius=0.0)
     with pytest.raises(ValueError, match="waypoint"):
         paths.Path.from_waypoints([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]])
+
+
+def test_paths_and_manoeuvres_pickle() -> None:
+    import pickle
+
+    from bikerider import paths as p
+
+    for path in (
+        p.curve_entry().path,
+        p.Path.from_waypoints([(0.0, 0.0), (10.0, 1.0), (20.0, 0.0), (30.0, -2.0)]),
+    ):
+        clone = pickle.loads(pickle.dumps(path))
+        s = np.linspace(0.0, path.length, 7)
+        np.testing.assert_array_equal(clone.curvature(s), path.curvature(s))
+        np.testing.assert_array_equal(np.asarray(clone.pose(s)), np.asarray(path.pose(s)))
+    manoeuvre = pickle.loads(pickle.dumps(p.curve_entry(speed=6.0)))
+    assert manoeuvre.speed == 6.0

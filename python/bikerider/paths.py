@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -103,9 +103,23 @@ class Path:
     0.25 m), so the geometry and the curvature the rider previews agree exactly.
     """
 
-    def __init__(self, core: _core.Path, description: str = "") -> None:
+    def __init__(
+        self, core: _core.Path, description: str = "", recipe: tuple[Any, ...] = ()
+    ) -> None:
         self._core = core
         self.description = description
+        # How the path was built, so that it pickles (Dask, process pools) by
+        # building it again: ("segments", start, segments) or ("waypoints", points,
+        # spacing).
+        self._recipe = recipe
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        if not self._recipe:
+            raise TypeError("this Path was not built by from_segments or from_waypoints")
+        kind, first, second = self._recipe
+        if kind == "segments":
+            return (type(self).from_segments, (second, first))
+        return (type(self).from_waypoints, (first, second))
 
     @classmethod
     def from_segments(
@@ -115,7 +129,11 @@ class Path:
         core = _core.Path.from_segments(
             tuple(float(v) for v in start), [_as_tuple(s) for s in segments]
         )
-        return cls(core, ", ".join(type(s).__name__.lower() for s in segments))
+        return cls(
+            core,
+            ", ".join(type(s).__name__.lower() for s in segments),
+            ("segments", tuple(start), list(segments)),
+        )
 
     @classmethod
     def from_waypoints(cls, points: ArrayLike, spacing: float = 0.25) -> Path:
@@ -128,7 +146,9 @@ class Path:
         if array.ndim != 2 or array.shape[1] != 2:
             raise ValueError(f"waypoints must be an N x 2 array, got shape {array.shape}")
         core = _core.Path.from_waypoints([(float(x), float(y)) for x, y in array], float(spacing))
-        return cls(core, f"spline through {len(array)} waypoints")
+        return cls(
+            core, f"spline through {len(array)} waypoints", ("waypoints", array, float(spacing))
+        )
 
     @property
     def length(self) -> float:
