@@ -272,13 +272,9 @@ def _save_plot(
     path: str, draw: Callable[[Any], Any], figsize: tuple[float, float] = (8.0, 5.0)
 ) -> None:
     """Draws on a new figure (``draw`` receives it) and writes it to ``path``."""
-    try:
-        import matplotlib
-    except ImportError:
-        raise ValueError("--plot needs matplotlib: pip install 'bikerider[plot]'") from None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import headless_pyplot
 
+    plt = headless_pyplot()
     fig = plt.figure(figsize=figsize)
     try:
         draw(fig)

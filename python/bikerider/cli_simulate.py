@@ -128,13 +128,9 @@ def _run_curve_entry(args: argparse.Namespace) -> None:
 
 
 def _save(path: str, result: Any) -> None:
-    try:
-        import matplotlib
-    except ImportError:
-        raise ValueError("--plot needs matplotlib: pip install 'bikerider[plot]'") from None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import headless_pyplot
 
+    plt = headless_pyplot()
     fig = result.plot()
     try:
         fig.savefig(path, dpi=130)

@@ -14,6 +14,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "MODE_COLOURS",
+    "headless_pyplot",
     "plot_bandwidth",
     "plot_bode",
     "plot_controllability",
@@ -38,6 +39,20 @@ def _pyplot() -> Any:
         import matplotlib.pyplot as plt
     except ImportError:  # pragma: no cover - depends on the environment
         raise ImportError("plotting needs matplotlib: pip install 'bikerider[plot]'") from None
+    return plt
+
+
+def headless_pyplot() -> Any:
+    """matplotlib.pyplot on the non-interactive Agg backend, for writing figures
+    to files (the command line); ValueError naming the extra when matplotlib is
+    missing, which the command line reports as one line."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise ValueError("--plot needs matplotlib: pip install 'bikerider[plot]'") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     return plt
 
 

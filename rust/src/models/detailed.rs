@@ -87,10 +87,6 @@ impl DetailedModel {
     ) -> Result<Self> {
         tyres.validate()?;
         let rigid = ExtendedModel::with_steer_reaction(rear_frame, torso, steer_reaction)?;
-        let on_torso = match steer_reaction {
-            SteerReaction::Torso => 1.0,
-            SteerReaction::RearFrame => 0.0,
-        };
         let DetailedCoefficients {
             mx,
             a0,
@@ -99,7 +95,7 @@ impl DetailedModel {
             b,
             v0,
             v1,
-        } = detailed_coefficients(&rear_frame, &torso, &tyres, on_torso);
+        } = detailed_coefficients(&rear_frame, &torso, &tyres, steer_reaction.on_torso());
         let mx = to_dmatrix(&mx);
         check_mass_matrix(&mx.select_rows(&MECHANICAL).select_columns(&MECHANICAL))?;
         Ok(DetailedModel {

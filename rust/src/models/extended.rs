@@ -38,7 +38,9 @@ pub enum SteerReaction {
 }
 
 impl SteerReaction {
-    fn on_torso(self) -> f64 {
+    /// 1 when the torso takes the reaction, 0 for the rear frame: the factor the
+    /// generated coefficients take.
+    pub(crate) fn on_torso(self) -> f64 {
         match self {
             SteerReaction::Torso => 1.0,
             SteerReaction::RearFrame => 0.0,
