@@ -125,17 +125,23 @@ def test_free_torso_has_an_unstable_real_root_at_every_speed(rear_frame, speed):
 
 
 @pytest.mark.parametrize("speed", np.linspace(0.0, 10.0, 11))
-def test_lean_mode_is_stable_and_oscillatory_with_a_light_damper(rear_frame, speed):
-    """With the default hinge every root is stable where the bicycle's modes are and
-    the torso-dominated roots are stable at every speed. The default damper (50 N m
-    s/rad) overdamps the lean mode (damping ratio about 1.2 on a fixed frame), so the
-    oscillatory lean mode of the paper's figure shows with a lighter damper."""
+def test_lean_mode_is_stable_and_oscillatory_with_the_default_hinge(rear_frame, speed):
+    """With the default hinge (128 N m/rad, 10 N m s/rad) every torso-dominated root
+    is stable, and the lean mode is an oscillation (as in the paper's Fig. 2) at
+    every speed from 0 to 10 m/s."""
     values, content = torso_content(rear_frame, ext.DEFAULT_TORSO, speed)
     assert np.all(values[content > 0.4].real < 0)
-    light = dict(ext.DEFAULT_TORSO, damping=10.0)
-    values, content = torso_content(rear_frame, light, speed)
     best = np.argmax(np.where(values.imag != 0, content, 0))
     assert values[best].real < 0 and abs(values[best].imag) > 3.0, (values, content)
+    assert content[best] > 0.4, (values, content)
+
+
+def test_a_heavy_damper_overdamps_the_lean_mode(rear_frame):
+    """50 N m s/rad (damping ratio about 1.3 on a fixed frame) leaves no
+    torso-dominated oscillation at 2 m/s: the default must be lighter."""
+    heavy = dict(ext.DEFAULT_TORSO, damping=50.0)
+    values, content = torso_content(rear_frame, heavy, 2.0)
+    assert not np.any((values.imag != 0) & (content > 0.4)), (values, content)
 
 
 def test_steer_torque_reaction(rear_frame):

@@ -46,7 +46,7 @@ DEFAULT_TORSO: dict[str, float] = {
     "Ixz": 1.444,
     "hinge_height": 0.9,
     "stiffness": 128.0,
-    "damping": 50.0,
+    "damping": 10.0,
 }
 
 

@@ -55,7 +55,10 @@ pub struct TorsoParameters {
 impl TorsoParameters {
     /// The rider's torso on the benchmark bicycle (SPEC 3.2): 51 kg at x 0.27 m,
     /// z -0.99 m, Ixx 4.299, Izz 1.413, Ixz 1.444 kg m^2, hinge 0.9 m above the
-    /// ground, 128 N m/rad, 50 N m s/rad.
+    /// ground, 128 N m/rad, 10 N m s/rad. The damping makes the lean mode an
+    /// oscillatory, stable mode at every speed, as the paper's Fig. 2 shows
+    /// (about -1.3 ± 4.5i at 0 m/s, -1.5 ± 4.1i at 8 m/s); 50 N m s/rad would
+    /// overdamp it (damping ratio about 1.3 on a fixed frame).
     pub fn default_rider() -> Self {
         TorsoParameters {
             mass: 51.0,
@@ -66,7 +69,7 @@ impl TorsoParameters {
             i_zz: 1.413,
             hinge_height: 0.9,
             stiffness: 128.0,
-            damping: 50.0,
+            damping: 10.0,
         }
     }
 
