@@ -109,9 +109,12 @@ def test_massless_torso_leaves_the_rear_frame_and_a_decoupled_hinge(rear_frame, 
         torso = dict(base, **{k: base[k] * scale for k in ("mass", "Ixx", "Ixz", "Izz")})
         got = ext.eigenvalues(rear_frame, torso, speed)[0]
         errors.append(subset_error(want, got))
-        # The decoupled hinge: a slow root -k/c and a fast one ~ -c/I.
-        assert np.abs(got - (-base["stiffness"] / base["damping"])).min() < 0.5
-        assert got.real.min() < -0.5 * base["damping"] / (base["Ixx"] * scale)
+        # The decoupled hinge I θ'' + c θ' + k θ = 0 has a slow root -k/c and a fast
+        # one ~ -c/I once it is strongly overdamped, I k / c² << 1 (from 1e-3 of the
+        # torso's inertia on with the default hinge).
+        if base["Ixx"] * scale * base["stiffness"] / base["damping"] ** 2 < 1e-2:
+            assert np.abs(got - (-base["stiffness"] / base["damping"])).min() < 0.5
+            assert got.real.min() < -0.5 * base["damping"] / (base["Ixx"] * scale)
     assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), errors
     assert errors[-1] < 1e-4
 

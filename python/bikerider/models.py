@@ -215,24 +215,20 @@ class LinearModel:
 
         return plot_eigenvalues(self, speeds, ax=ax, **kwargs)
 
-    def _gravity_row(self) -> tuple[NDArray[np.float64], tuple[str, ...]]:
-        """The roll equation's gravitational stiffness over the configuration
-        coordinates it names."""
-        raise NotImplementedError  # pragma: no cover - every model defines it
-
     def system_lean_row(self) -> NDArray[np.float64]:
-        """Row over the states giving the lean of the combined centre of mass of
-        bicycle and rider, to first order: the roll equation's gravitational moment
-        divided by its roll coefficient. For the Whipple model phi + S_A delta /
-        (m_T h_T): steering shifts the front assembly sideways; with a torso also
-        m_t (h_t - h_hinge) phi_r / (m h). This is the lean that atan(v^2/(gR))
-        predicts in a steady turn."""
-        gravity, names = self._gravity_row()
-        roll = names.index("roll")
-        row = np.zeros(len(self.state_names))
-        for name, value in zip(names, gravity, strict=True):
-            row[self.state_names.index(name)] = value / gravity[roll]
-        return row
+        """Row over the states giving, to first order, the lean of the combined
+        centre of mass of bicycle and rider: the roll equation's gravitational
+        moment divided by its roll coefficient. For the Whipple model
+        phi + S_A delta / (m_T h_T) (steering shifts the front assembly sideways);
+        with a torso also m_t (h_t - h_hinge) phi_r / (m h). This is the lean that
+        atan(v^2/(gR)) predicts in a steady turn."""
+        return _core.system_lean_row(self._core)
+
+    def whipple_reduction(self) -> WhippleModel:
+        """The Whipple model of the same bicycle with any torso locked to the rear
+        frame and tyres that do not slip: the rider's default internal model of
+        this plant."""
+        return WhippleModel(_core.whipple_reduction(self._core))
 
     def to_scipy(self, speed: float) -> Any:
         """The state space at ``speed`` as ``scipy.signal.StateSpace`` with every
@@ -303,8 +299,6 @@ class WhippleModel(LinearModel):
         """The benchmark parameters of this model."""
         return self._parameters
 
-    def _gravity_row(self) -> tuple[NDArray[np.float64], tuple[str, ...]]:
-        return self.canonical_matrices().K0[0], ("roll", "steer")
 
     def canonical_matrices(self) -> CanonicalMatrices:
         """M, C1, K0, K2 of M q'' + v C1 q' + (g K0 + v^2 K2) q = f."""
@@ -431,10 +425,6 @@ class ExtendedModel(_RiderBodyModel):
             _core.Model.extended(self._rear_frame.as_dict(), self._torso.as_dict(), steer_reaction)
         )
 
-    def _gravity_row(self) -> tuple[NDArray[np.float64], tuple[str, ...]]:
-        # The hinge spring acts on the lean coordinate only; the roll row of K0
-        # holds gravity alone.
-        return self.coefficient_matrices()["K0"][0], ("roll", "lean", "steer")
 
     @classmethod
     def from_file(cls, path: str | Path, steer_reaction: str = "torso") -> ExtendedModel:
@@ -490,8 +480,6 @@ class DetailedModel(_RiderBodyModel):
         """Rear and front tyre."""
         return self._tyres
 
-    def _gravity_row(self) -> tuple[NDArray[np.float64], tuple[str, ...]]:
-        return self.rigid()._gravity_row()
 
     def rigid(self) -> ExtendedModel:
         """The extended model of the same bicycle and rider: tyres that do not slip."""

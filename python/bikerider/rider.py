@@ -1,9 +1,11 @@
-"""The rider control model (SPEC §5): a discrete LQ preview controller with human
-properties, designed in Rust on an internal model.
+"""The rider control model of Edelmann, Haudum & Plöchl (2015): a discrete LQ
+preview controller with human properties, designed in Rust on an internal model.
 
-The internal model is the Whipple benchmark by default (the rider's own belief
-about the bicycle, which may differ from the plant), augmented with the path
-errors: x_i = [e_y, e_ψ, φ, δ, φ', δ'] with e_y' = v e_ψ and
+The internal model is, by default, the Whipple model of the bicycle being ridden
+(the plant's own bicycle, with the torso locked to the rear frame and rigid
+tyres: :meth:`bikerider.models.LinearModel.whipple_reduction`); a deliberately
+different model describes a rider who does not know the bicycle. It is augmented
+with the path errors: x_i = [e_y, e_ψ, φ, δ, φ', δ'] with e_y' = v e_ψ and
 e_ψ' = (v δ + c δ') cos λ / w − v κ; with ``neuromuscular_model`` (default) the
 rider's own neuromuscular low pass [T, T'] per channel is appended, its state
 known from an efference copy of the rider's commands.
@@ -12,17 +14,21 @@ Design at speed v: exact zero-order-hold discretisation at the sample time Ts;
 Bryson weights Q_ii = 1/scale_i², R = I/torque_scale²; P from the discrete
 algebraic Riccati equation (structure-preserving doubling);
 u_k = −K x_k − Σ_j K_j κ_{k+j} with K = (R + BᵀPB)⁻¹BᵀPA and
-K_j = (R + BᵀPB)⁻¹Bᵀ(A_clᵀ)^j P E over the preview horizon Tp/Ts.
+K_j = (R + BᵀPB)⁻¹Bᵀ(A_clᵀ)^j P E over the preview horizon Tp/Ts (Tomizuka 1975;
+Sharp 2007).
 
 At run time (see :func:`bikerider.simulate.simulate`) every measured signal is
 delayed by τ; with ``prediction`` the rider propagates the delayed measurement
 over τ with its internal model and its own past commands; the command is
 clipped at ``torque_limit``, motor noise is added, and the neuromuscular low
 pass T'' = ω²(u − T) − 2ζωT' turns it into the applied torque.
+
+Every default is defined once, in the Rust core (``_core.rider_defaults()``).
 """
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,18 +38,38 @@ from numpy.typing import NDArray
 from . import _core
 from .models import LinearModel, WhippleModel
 
-__all__ = ["DEFAULT_STATE_SCALES", "Rider", "RiderDesign"]
+__all__ = ["RIDER_DEFAULTS", "Rider", "RiderDesign"]
 
-#: Bryson scales of the internal-model states (rad, rad/s): the deviation of each
-#: that costs as much as ``torque_scale`` of torque.
-DEFAULT_STATE_SCALES: dict[str, float] = {
-    "roll": 0.1,
-    "steer": 0.1,
-    "roll_rate": 0.5,
-    "steer_rate": 1.0,
-    "lean": 0.1,
-    "lean_rate": 0.5,
-}
+#: The default of every rider property, read from the core.
+RIDER_DEFAULTS: dict[str, Any] = dict(_core.rider_defaults())
+
+
+def _default(name: str) -> Any:
+    value = RIDER_DEFAULTS[name]
+    if isinstance(value, dict):
+        return field(default_factory=lambda: dict(value))
+    if isinstance(value, list):
+        return tuple(value)
+    return value
+
+
+def _plain(value: Any) -> Any:
+    """NumPy scalars as the Python number of the same kind (no other coercion:
+    the core refuses a string for a number, a number for a bool, a float for a
+    seed)."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        return float(value)
+    return value
+
+
+def _identifier(text: str) -> str:
+    """A Python identifier made of ``text`` (python-control signal names)."""
+    out = "".join(c if c.isalnum() else "_" for c in text)
+    return out if out[:1].isalpha() else f"s_{out}"
 
 
 @dataclass(frozen=True)
@@ -51,9 +77,12 @@ class RiderDesign:
     """The rider's controller at one speed (arrays from the Rust design)."""
 
     speed: float
+    sample_time: float
+    """Ts [s] of the discrete model."""
     state_names: list[str]
     """Internal states: lateral_deviation, heading_error, the internal model's
     states and (with a neuromuscular model) applied torque and its rate per channel."""
+    input_names: list[str]
     A: NDArray[np.float64]
     """Continuous augmented model x' = A x + B u + E κ."""
     B: NDArray[np.float64]
@@ -75,16 +104,43 @@ class RiderDesign:
         """Eigenvalues of A_d − B_d K (all inside the unit circle)."""
         return np.linalg.eigvals(self.A_d - self.B_d @ self.K)
 
+    def to_control(self) -> Any:
+        """The rider's discrete design model x_{k+1} = A_d x_k + [B_d E_d] [u; κ]
+        with every internal state as an output, as a python-control
+        ``StateSpace`` with ``dt`` = Ts and identifier-safe names (needs
+        python-control, ``bikerider[interop]``)."""
+        try:
+            import control
+        except ImportError as error:  # pragma: no cover - depends on the environment
+            raise ImportError(
+                "RiderDesign.to_control needs python-control: pip install 'bikerider[interop]'"
+            ) from error
+        n = self.A_d.shape[0]
+        return control.ss(
+            self.A_d,
+            np.hstack([self.B_d, self.E_d]),
+            np.eye(n),
+            np.zeros((n, self.B_d.shape[1] + 1)),
+            dt=self.sample_time,
+            inputs=[*self.input_names, "curvature"],
+            outputs=list(self.state_names),
+            states=[f"x_{name}" for name in self.state_names],
+            name=_identifier(f"rider_design_v{self.speed:g}"),
+        )
+
 
 @dataclass(frozen=True)
 class Rider:
-    """A human-like rider: every property has the default of SPEC §5.
+    """A human-like rider; every property defaults to the core's default.
 
     Parameters
     ----------
     internal_model
-        The rider's internal model of the bicycle (default: the Whipple
-        benchmark bicycle); any model with the inputs in ``inputs``.
+        The rider's internal model of the bicycle; None (default) is the Whipple
+        model of the bicycle being ridden (the plant's
+        :meth:`~bikerider.models.LinearModel.whipple_reduction`). Any model with
+        the inputs in ``inputs``: a different one is a rider who does not know the
+        bicycle.
     perception_delay
         Delay τ on every measured signal [s] (0.1); a whole multiple of
         ``sample_time``.
@@ -103,73 +159,88 @@ class Rider:
     torque_limit
         Largest commanded torque per channel [N m] (50; ``inf`` for none).
     sensory_noise, motor_noise
-        Standard deviations of white noise on every delayed measured signal (SI
-        units) and on every commanded torque [N m] (0, 0).
+        Standard deviations of white noise on every measured signal (SI units) and
+        on every commanded torque [N m] (0, 0).
     seed
-        Seed of the noise generator (xoshiro256**).
+        Seed of the noise generator (xoshiro256**), an integer 0 ≤ seed < 2**64.
     inputs
         Rider channels by input name: ``("steer_torque",)``; ``("lean_torque",)``
         is hands-free riding (needs a lean-torque internal model).
     lateral_deviation_scale, heading_error_scale
         Bryson scales [m] (0.1) and [rad] (0.1).
     state_scales
-        Bryson scales of internal-model states by name (DEFAULT_STATE_SCALES).
+        Bryson scales of internal-model states by name (roll and steer 0.1 rad,
+        roll rate 0.5 rad/s, steer rate 1 rad/s, torso lean 0.1 rad and its rate
+        0.5 rad/s); each name must be a state of the internal model.
     torque_scale
-        Bryson scale of the torques [N m] (5).
+        Bryson scale of the torques [N m] (2).
+
+    Raises
+    ------
+    ValueError
+        When a property is out of its range or of the wrong kind (the message
+        names it).
     """
 
-    internal_model: LinearModel = field(default_factory=WhippleModel)
-    perception_delay: float = 0.1
-    prediction: bool = True
-    neuromuscular_frequency: float = 30.0
-    neuromuscular_damping: float = 0.707
-    neuromuscular_model: bool = True
-    preview_time: float = 2.0
-    sample_time: float = 0.01
-    torque_limit: float = 50.0
-    sensory_noise: float = 0.0
-    motor_noise: float = 0.0
-    seed: int = 0
-    inputs: tuple[str, ...] = ("steer_torque",)
-    lateral_deviation_scale: float = 0.1
-    heading_error_scale: float = 0.1
-    state_scales: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_STATE_SCALES))
-    torque_scale: float = 5.0
+    internal_model: LinearModel | None = None
+    perception_delay: float = _default("perception_delay")
+    prediction: bool = _default("prediction")
+    neuromuscular_frequency: float = _default("neuromuscular_frequency")
+    neuromuscular_damping: float = _default("neuromuscular_damping")
+    neuromuscular_model: bool = _default("neuromuscular_model")
+    preview_time: float = _default("preview_time")
+    sample_time: float = _default("sample_time")
+    torque_limit: float = _default("torque_limit")
+    sensory_noise: float = _default("sensory_noise")
+    motor_noise: float = _default("motor_noise")
+    seed: int = _default("seed")
+    inputs: tuple[str, ...] = _default("inputs")
+    lateral_deviation_scale: float = _default("lateral_deviation_scale")
+    heading_error_scale: float = _default("heading_error_scale")
+    state_scales: dict[str, float] = _default("state_scales")
+    torque_scale: float = _default("torque_scale")
+
+    def __post_init__(self) -> None:
+        if self.internal_model is not None and not isinstance(self.internal_model, LinearModel):
+            raise TypeError(
+                f"internal_model = {self.internal_model!r:.80}: must be a bikerider model "
+                "(WhippleModel, ExtendedModel, DetailedModel) or None"
+            )
+        _core.validate_rider_properties(self.properties())
 
     def properties(self) -> dict[str, Any]:
         """The properties the Rust core reads (everything but the internal model)."""
-        # Not dataclasses.asdict: it would deep-copy the internal model.
-        out = {name: getattr(self, name) for name in self.__dataclass_fields__}
-        out.pop("internal_model")
-        out["inputs"] = list(self.inputs)
-        out["state_scales"] = {k: float(v) for k, v in self.state_scales.items()}
-        out["seed"] = int(self.seed)
-        for name in (
-            "perception_delay",
-            "neuromuscular_frequency",
-            "neuromuscular_damping",
-            "preview_time",
-            "sample_time",
-            "torque_limit",
-            "sensory_noise",
-            "motor_noise",
-            "lateral_deviation_scale",
-            "heading_error_scale",
-            "torque_scale",
-        ):
-            out[name] = float(out[name])
-        out["prediction"] = bool(out["prediction"])
-        out["neuromuscular_model"] = bool(out["neuromuscular_model"])
-        if out["seed"] < 0:
-            raise ValueError(f"seed = {out['seed']}: must be non-negative")
+        out: dict[str, Any] = {}
+        for name in _core.RIDER_PROPERTIES:
+            value = getattr(self, name)
+            if name == "inputs" and not isinstance(value, str):
+                value = list(value) if isinstance(value, (list, tuple)) else value
+            elif name == "state_scales" and isinstance(value, dict):
+                value = {k: _plain(v) for k, v in value.items()}
+            else:
+                value = _plain(value)
+            out[name] = value
         return out
 
-    def design(self, speed: float) -> RiderDesign:
-        """The LQ preview design at ``speed`` [m/s]."""
-        raw = _core.rider_design(self.internal_model._core, self.properties(), float(speed))
+    def internal_model_for(self, plant: LinearModel | None = None) -> LinearModel:
+        """The internal model this rider rides ``plant`` with: its own, or the
+        plant's Whipple reduction (the benchmark bicycle without a plant)."""
+        if self.internal_model is not None:
+            return self.internal_model
+        if plant is None:
+            return WhippleModel()
+        return plant.whipple_reduction()
+
+    def design(self, speed: float, plant: LinearModel | None = None) -> RiderDesign:
+        """The LQ preview design at ``speed`` [m/s] on the internal model the
+        rider uses for ``plant`` (see :meth:`internal_model_for`)."""
+        internal = self.internal_model_for(plant)
+        raw = _core.rider_design(internal._core, self.properties(), float(speed))
         return RiderDesign(
             speed=raw["speed"],
+            sample_time=raw["sample_time"],
             state_names=list(raw["state_names"]),
+            input_names=list(self.inputs),
             A=raw["A"],
             B=raw["B"],
             E=raw["E"],
@@ -183,12 +254,14 @@ class Rider:
             preview_gains=raw["preview_gains"],
         )
 
-    def gain_schedule(self, speeds: Any) -> dict[str, NDArray[np.float64]]:
+    def gain_schedule(
+        self, speeds: Any, plant: LinearModel | None = None
+    ) -> dict[str, NDArray[np.float64]]:
         """Feedback and preview gains designed at each of ``speeds``: arrays
         ``speeds``, ``K`` (n_speeds x inputs x states) and ``preview_gains``
         (n_speeds x horizon x inputs); interpolate linearly in speed."""
         speeds = np.asarray(speeds, dtype=float).reshape(-1)
-        designs = [self.design(v) for v in speeds]
+        designs = [self.design(v, plant) for v in speeds]
         return {
             "speeds": speeds,
             "K": np.stack([d.K for d in designs]),

@@ -1,4 +1,4 @@
-"""Closed-loop simulation of a rider riding a bicycle model along a path (SPEC §6).
+"""Closed-loop simulation of a rider riding a bicycle model along a path.
 
 The loop runs in Rust: the plant x' = A x + B u at constant speed with the
 rider's neuromuscular states appended and the heading ψ' = r, the rear contact
@@ -12,8 +12,14 @@ its command. Integrators (one step t → t + h, input held):
 - ``exact``: zero-order-hold discretisation e^{Ah} of the linear part, X, Y by
   Simpson's rule with the exact midpoint state.
 
-A fall (|roll| > ``fall_limit``) ends the run with status ``"fell"``; a
+RK4 refuses a step beyond its stability limit for the fastest stable mode of
+the loop (stiff tyres, a fast neuromuscular system), naming the largest stable
+step. A fall (|roll| > ``fall_limit``) ends the run with status ``"fell"``; a
 non-finite state with ``"diverged"``.
+
+The rider's internal model is the Whipple model of the plant's own bicycle
+unless the rider brings one (:class:`~bikerider.rider.Rider`); each result says
+which it used.
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ __all__ = [
     "compare_lean_and_steer",
     "plot_tolerable_delay",
     "simulate",
+    "simulate_metrics",
     "tolerable_delay",
 ]
 
@@ -48,7 +55,12 @@ INTEGRATORS: tuple[str, ...] = tuple(_core.INTEGRATORS)
 
 @dataclass(frozen=True)
 class Metrics:
-    """Summary of a run (SPEC §6). Angles [rad], torques [N m], lengths [m]."""
+    """Summary of a run. Angles [rad], torques [N m], lengths [m].
+
+    Signs: d = :attr:`turn_direction` is +1 when the path's first turn is to the
+    right, −1 to the left; "out of the turn" means of sign −d (steer angle and
+    steer torque > 0 to the right, lateral deviation > 0 right of the path).
+    """
 
     status: str
     """``"completed"``, ``"fell"`` or ``"diverged"``."""
@@ -60,18 +72,35 @@ class Metrics:
     """max |applied steer torque| (0 when the rider does not steer)."""
     peak_lean_torque: float
     peak_roll: float
-    steady_roll: float
-    """Mean lean of the whole bicycle–rider system over the last 3 s, signed
-    (the roll for the Whipple plant; see ``system_lean`` of :func:`simulate`)."""
+    steady_roll: float | None
+    """Mean lean of the whole bicycle–rider system (the plant's
+    ``system_lean_row``) over the last 3 s, signed; None unless the run completed."""
+    expected_steady_roll: float
+    """atan(v² κ / g) on the path's final curvature with the plant's g, signed
+    like the roll."""
     turn_direction: float
-    """+1 right, −1 left (first non-zero curvature met), 0 straight."""
+    """d: +1 when the path's first turn is to the right, −1 left, 0 straight."""
     counter_steer: bool | None
-    """True when the first steer torque beyond 10 % of its peak opposes the turn."""
+    """Whether the run shows the counter-steering signature: the steer angle goes
+    out of the turn and the rear contact point moves outward before they turn in
+    (``counter_steer_angle > 0`` and ``outward_excursion > 0``); None on a
+    straight path."""
+    counter_steer_angle: float
+    """Largest out-of-turn steer angle, max(−d δ), before d δ first exceeds 10 %
+    of its peak [rad] (≥ 0)."""
+    outward_excursion: float
+    """Largest outward excursion of the rear contact point from the path,
+    max(−d e_y), before d e_y first exceeds 10 % of its peak [m] (≥ 0): the
+    non-minimum-phase signature."""
     counter_steer_torque: float
-    """Extreme steer torque opposing the turn before the first significant torque
-    into the turn [N m] (0 if none)."""
-    counter_steer_angle: bool | None
-    """The same test on the steer angle."""
+    """Transient counter-steer torque: the largest out-of-turn applied steer
+    torque, max(−d T_δ), beyond the out-of-turn part of the steady-turn torque
+    [N m] (≥ 0). Below the capsize speed the steady-turn torque itself points out
+    of the turn; this is what the rider applies on top of it."""
+    steady_steer_torque: float | None
+    """Steady-turn steer torque, d × the mean applied steer torque over the last
+    3 s [N m]: positive into the turn, negative out of it (below the capsize
+    speed). None unless the run completed with a steer channel on a turning path."""
 
     def as_dict(self) -> dict[str, Any]:
         """The metrics as a JSON-ready dict."""
@@ -108,6 +137,11 @@ class SimulationResult:
     path: Path
     speed: float
     integrator: str
+    internal_model: LinearModel
+    """The rider's internal model in this run."""
+    internal_model_source: str
+    """``"plant"`` (the Whipple reduction of the plant's own bicycle) or
+    ``"rider"`` (the model the rider brought)."""
 
     def state(self, name: str) -> NDArray[np.float64]:
         """History of the plant state ``name``."""
@@ -124,12 +158,17 @@ class SimulationResult:
 
     def plot(self, fig: Figure | None = None) -> Figure:
         """The path in the ground plane with the reference, and steer torque,
-        steer angle, roll, torso lean and lateral deviation vs time. Needs
-        matplotlib (``bikerider[plot]``)."""
-        import matplotlib.pyplot as plt
-
+        steer angle, roll, torso lean and lateral deviation vs time, drawn on
+        ``fig`` or on a new :class:`matplotlib.figure.Figure` (pyplot and the
+        backend are left alone). Needs matplotlib (``bikerider[plot]``)."""
         if fig is None:
-            fig = plt.figure(figsize=(11.0, 7.5))
+            try:
+                from matplotlib.figure import Figure
+            except ImportError as error:
+                raise ImportError(
+                    "SimulationResult.plot needs matplotlib: pip install 'bikerider[plot]'"
+                ) from error
+            fig = Figure(figsize=(11.0, 7.5))
         grid = fig.add_gridspec(3, 2, width_ratios=[1.2, 1.0])
         ax_path = fig.add_subplot(grid[:, 0])
         px, py = self.path.points()
@@ -171,21 +210,57 @@ class SimulationResult:
         return fig
 
 
-def _system_lean_row(plant: LinearModel) -> list[float]:
-    """Row giving the lean of the combined centre of mass of bicycle and rider
-    (:meth:`LinearModel.system_lean_row`)."""
-    return [float(v) for v in plant.system_lean_row()]
-
-
-def _disturbance(plant: LinearModel, impulse: LateralImpulse) -> tuple[str, float, float, float]:
-    if "lateral_force" in plant.input_names:
-        return ("lateral_force", impulse.start, impulse.duration, impulse.force)
-    if "roll_torque" in plant.input_names:
-        return ("roll_torque", impulse.start, impulse.duration, impulse.force * impulse.height)
-    raise ValueError(
-        f"the {plant.name} plant has neither a lateral_force nor a roll_torque input "
-        "for the lateral impulse"
+def _run(
+    plant: LinearModel | None,
+    rider: Rider | None,
+    path: Path | Manoeuvre | None,
+    speed: float | None,
+    duration: float | None,
+    dt: float,
+    integrator: str,
+    fall_limit: float,
+    disturbance: LateralImpulse | None,
+    initial_state: ArrayLike | None,
+    system_lean: ArrayLike | None,
+    record_every: int,
+) -> tuple[dict[str, Any], Metrics, LinearModel, Rider, Path, float]:
+    plant = WhippleModel() if plant is None else plant
+    rider = Rider() if rider is None else rider
+    if not isinstance(plant, LinearModel):
+        raise TypeError(f"plant = {plant!r:.80}: must be a bikerider model or None")
+    if not isinstance(rider, Rider):
+        raise TypeError(f"rider = {rider!r:.80}: must be a Rider or None")
+    if path is None:
+        path = curve_entry(speed=4.0 if speed is None else speed)
+    if isinstance(path, Manoeuvre):
+        speed = path.speed if speed is None else speed
+        duration = path.duration if duration is None else duration
+        disturbance = path.disturbance if disturbance is None else disturbance
+        path = path.path
+    if not isinstance(path, Path):
+        raise TypeError(f"path = {path!r:.80}: must be a Path, a Manoeuvre or None")
+    if speed is None or duration is None:
+        raise ValueError("speed and duration are needed when path is a Path")
+    if isinstance(integrator, str) is False:
+        raise TypeError(f"integrator = {integrator!r:.80}: must be one of {INTEGRATORS}")
+    arrays, metrics = _core.simulate(
+        plant._core,
+        None if rider.internal_model is None else rider.internal_model._core,
+        rider.properties(),
+        path._core,
+        float(speed),
+        float(duration),
+        float(dt),
+        integrator,
+        float(fall_limit),
+        None
+        if disturbance is None
+        else (disturbance.start, disturbance.duration, disturbance.force, disturbance.height),
+        None if initial_state is None else [float(v) for v in np.ravel(initial_state)],
+        None if system_lean is None else [float(v) for v in np.ravel(system_lean)],
+        int(record_every),
     )
+    return arrays, Metrics(**metrics), plant, rider, path, float(speed)
 
 
 def simulate(
@@ -200,6 +275,7 @@ def simulate(
     disturbance: LateralImpulse | None = None,
     initial_state: ArrayLike | None = None,
     system_lean: ArrayLike | None = None,
+    record_every: int = 1,
 ) -> SimulationResult:
     """Rides ``plant`` with ``rider`` along ``path`` at constant ``speed``.
 
@@ -208,7 +284,8 @@ def simulate(
     plant
         The simulated bicycle(-rider) model (default: Whipple benchmark).
     rider
-        The rider (default: :class:`Rider` with the defaults of SPEC §5).
+        The rider (default: :class:`Rider` with the core's defaults, riding with
+        the plant's own bicycle as its internal model).
     path
         A :class:`Path` or a :class:`Manoeuvre` (default: :func:`curve_entry`);
         a manoeuvre supplies speed, duration and disturbance unless given.
@@ -228,41 +305,37 @@ def simulate(
         Initial plant state (default zero).
     system_lean
         Row over the plant states whose product with the state is the lean of the
-        whole system, for ``steady_roll`` (default: the roll state).
+        whole system, for ``steady_roll`` (default: the plant's
+        :meth:`~bikerider.models.LinearModel.system_lean_row`).
+    record_every
+        Keep the histories every k-th plant step (and the last); the metrics
+        always see every step.
 
     Raises
     ------
     ValueError
         For bad input, e.g. a negative delay, a path shorter than the distance
-        ridden plus delay and preview, a plant step out of range, or a rider
-        sample time that is not a multiple of the plant step.
+        ridden plus delay and preview, a plant step out of range or beyond RK4's
+        stability limit, a rider sample time that is not a multiple of the plant
+        step, or histories beyond the size budget.
+    KeyboardInterrupt
+        When interrupted (Ctrl-C) during a long run.
     """
-    plant = WhippleModel() if plant is None else plant
-    rider = Rider() if rider is None else rider
-    if path is None:
-        path = curve_entry(speed=4.0 if speed is None else speed)
-    if isinstance(path, Manoeuvre):
-        speed = path.speed if speed is None else speed
-        duration = path.duration if duration is None else duration
-        disturbance = path.disturbance if disturbance is None else disturbance
-        path = path.path
-    if speed is None or duration is None:
-        raise ValueError("speed and duration are needed when path is a Path")
-    if system_lean is None:
-        system_lean = _system_lean_row(plant)
-    arrays, metrics = _core.simulate(
-        plant._core,
-        rider.internal_model._core,
-        rider.properties(),
-        path._core,
-        float(speed),
-        float(duration),
-        float(dt),
-        str(integrator),
-        float(fall_limit),
-        None if disturbance is None else _disturbance(plant, disturbance),
-        None if initial_state is None else [float(v) for v in np.ravel(initial_state)],
-        None if system_lean is None else [float(v) for v in np.ravel(system_lean)],
+    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
+        raise ValueError(f"record_every = {record_every!r:.80}: must be an integer >= 1")
+    arrays, metrics, plant, rider, path, speed = _run(
+        plant,
+        rider,
+        path,
+        speed,
+        duration,
+        dt,
+        integrator,
+        fall_limit,
+        disturbance,
+        initial_state,
+        system_lean,
+        record_every,
     )
     return SimulationResult(
         time=arrays["time"],
@@ -282,11 +355,44 @@ def simulate(
         reference_y=arrays["reference_y"],
         curvature=arrays["curvature"],
         system_lean=arrays["system_lean"],
-        metrics=Metrics(**metrics),
+        metrics=metrics,
         path=path,
-        speed=float(speed),
+        speed=speed,
         integrator=str(integrator),
+        internal_model=rider.internal_model_for(plant),
+        internal_model_source="plant" if rider.internal_model is None else "rider",
     )
+
+
+def simulate_metrics(
+    plant: LinearModel | None = None,
+    rider: Rider | None = None,
+    path: Path | Manoeuvre | None = None,
+    speed: float | None = None,
+    duration: float | None = None,
+    dt: float = 0.001,
+    integrator: str = "rk4",
+    fall_limit: float = 1.0,
+    disturbance: LateralImpulse | None = None,
+    initial_state: ArrayLike | None = None,
+    system_lean: ArrayLike | None = None,
+) -> Metrics:
+    """:func:`simulate` keeping only the metrics (no histories): the same numbers,
+    at a fraction of the cost and memory."""
+    return _run(
+        plant,
+        rider,
+        path,
+        speed,
+        duration,
+        dt,
+        integrator,
+        fall_limit,
+        disturbance,
+        initial_state,
+        system_lean,
+        0,
+    )[1]
 
 
 def tolerable_delay(
@@ -314,7 +420,7 @@ def tolerable_delay(
             r = Rider(
                 **{**_fields(rider), "perception_delay": samples * ts, "prediction": prediction}
             )
-            return not simulate(plant, r, m, dt=dt).metrics.fell
+            return not simulate_metrics(plant, r, m, dt=dt).fell
 
         lo, hi = 0, int(round(max_delay / ts))
         if not upright(lo):
@@ -340,11 +446,16 @@ def _fields(rider: Rider) -> dict[str, Any]:
 def plot_tolerable_delay(
     speeds: ArrayLike = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0), ax: Any = None, **kwargs: Any
 ) -> Any:
-    """Tolerable delay vs speed with and without prediction (matplotlib)."""
-    import matplotlib.pyplot as plt
-
+    """Tolerable delay vs speed with and without prediction, on ``ax`` or on the
+    axes of a new :class:`matplotlib.figure.Figure` (needs ``bikerider[plot]``)."""
     if ax is None:
-        _, ax = plt.subplots(figsize=(7.0, 4.5))
+        try:
+            from matplotlib.figure import Figure
+        except ImportError as error:
+            raise ImportError(
+                "plot_tolerable_delay needs matplotlib: pip install 'bikerider[plot]'"
+            ) from error
+        ax = Figure(figsize=(7.0, 4.5)).add_subplot()
     speeds = np.asarray(speeds, dtype=float)
     for prediction, label in ((True, "with prediction"), (False, "without prediction")):
         delays = tolerable_delay(speeds, prediction=prediction, **kwargs)
@@ -379,5 +490,5 @@ def compare_lean_and_steer(
             torque_limit=math.inf,
             **rider_properties,
         )
-        out[name] = simulate(plant, rider, manoeuvre, dt=dt).metrics
+        out[name] = simulate_metrics(plant, rider, manoeuvre, dt=dt)
     return out

@@ -36,6 +36,9 @@ pub enum Error {
         value: String,
         reason: String,
     },
+    /// A long computation was stopped from outside (Ctrl-C).
+    #[error("interrupted")]
+    Interrupted,
     /// A numerical algorithm did not converge.
     #[error("numerical failure: {0}")]
     Numerical(String),

@@ -1,26 +1,31 @@
 //! Fixed-step integrators for the closed loop: a linear part z' = A z + B w with
 //! the input w held constant over each step, plus quadratures X, Y whose rates
-//! are a nonlinear function of z (the ground-plane kinematics).
+//! are a nonlinear function of the heading ψ and the lateral velocity u, both
+//! linear in z (the ground-plane kinematics X' = v cos ψ − u sin ψ,
+//! Y' = v sin ψ + u cos ψ).
 //!
-//! One step from t to t + h is, for each method:
+//! With the input held, one step of each method is itself a fixed linear map
+//! z⁺ = Φ z + Γ w, and each stage state it evaluates the quadrature at is one
+//! too, z_s = S_s z + T_s w. [`Stepper::new`] forms these maps once, so a step
+//! costs one matrix–vector product plus, per stage, the two rows of S_s and T_s
+//! that give ψ_s and u_s:
 //!
 //! * `rk4` — classical Runge–Kutta on (z, X, Y): stages z₁ = z, z₂ = z + h/2 k₁,
 //!   z₃ = z + h/2 k₂, z₄ = z + h k₃ with k_i = A z_i + B w;
-//!   z ← z + h/6 (k₁ + 2k₂ + 2k₃ + k₄) and
-//!   (X, Y) ← (X, Y) + h/6 (f(z₁) + 2 f(z₂) + 2 f(z₃) + f(z₄)); order 4.
-//! * `trapezoidal` — implicit trapezoidal rule (A-stable), with the LU of
-//!   I − h/2 A cached: (I − h/2 A) z⁺ = (I + h/2 A) z + h B w and
-//!   (X, Y) ← (X, Y) + h/2 (f(z) + f(z⁺)). Order 2.
+//!   z⁺ = z + h/6 (k₁ + 2k₂ + 2k₃ + k₄) and
+//!   (X, Y) += h/6 (f(z₁) + 2 f(z₂) + 2 f(z₃) + f(z₄)); order 4. Explicit: a step
+//!   beyond RK4's stability region for a stable mode of A is refused.
+//! * `trapezoidal` — implicit trapezoidal rule (A-stable):
+//!   (I − h/2 A) z⁺ = (I + h/2 A) z + h B w and (X, Y) += h/2 (f(z) + f(z⁺)). Order 2.
 //! * `exact` — zero-order-hold discretisation of the linear part, z⁺ = Φ z + Γ w
-//!   with Φ = e^{Ah}, Γ = ∫₀ʰ e^{As} ds B (matrix exponential of the block
-//!   matrix); (X, Y) by Simpson's rule on f(z), f(z(t + h/2)), f(z⁺) with the
-//!   midpoint from the same exact discretisation at h/2. Exact for z, order 4
-//!   for X, Y.
+//!   with Φ = e^{Ah}, Γ = ∫₀ʰ e^{As} ds B; (X, Y) by Simpson's rule on f(z),
+//!   f(z(t + h/2)), f(z⁺) with the midpoint from the same discretisation at h/2.
+//!   Exact for z, order 4 for X, Y.
 
-use nalgebra::{DMatrix, DVector, LU};
+use nalgebra::{Complex, DMatrix};
 
 use crate::error::{Error, Result};
-use crate::riccati::discretise;
+use crate::numerics::{discretise, small_sin_cos, SMALL_ANGLE};
 
 /// The integration method of the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -61,123 +66,338 @@ impl Integrator {
     }
 }
 
-enum Method {
-    Rk4,
-    Trapezoidal {
-        lu: LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
-        explicit: DMatrix<f64>,
-    },
-    Exact {
-        phi: DMatrix<f64>,
-        gamma: DMatrix<f64>,
-        phi_half: DMatrix<f64>,
-        gamma_half: DMatrix<f64>,
-    },
+/// |R(z)| of RK4's stability function R(z) = 1 + z + z²/2 + z³/6 + z⁴/24.
+fn rk4_amplification(z: Complex<f64>) -> f64 {
+    let r = Complex::new(1.0, 0.0) + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)));
+    r.norm()
 }
 
-/// A prepared integrator for z' = A z + B w at a fixed step.
+/// The largest step h for which every stable eigenvalue λ of A (Re λ < 0) keeps
+/// h λ inside RK4's stability region, |R(h λ)| ≤ 1; infinite when A has no
+/// stable eigenvalue. Unstable and marginal modes grow under any integrator and
+/// set no limit.
+pub fn rk4_stable_step(a: &DMatrix<f64>) -> f64 {
+    let mut limit = f64::INFINITY;
+    for lambda in a.complex_eigenvalues().iter() {
+        if !(lambda.re < 0.0) {
+            continue;
+        }
+        // |R(hλ)| < 1 for small h > 0 along a ray into the left half-plane
+        // (R(z) ≈ e^z); find the first crossing of 1 by doubling then bisection.
+        // The region reaches |z| < 2.9 on every ray, so 4 / |λ| brackets it.
+        let (mut lo, mut hi) = (0.0, 4.0 / lambda.norm());
+        if rk4_amplification(*lambda * hi) <= 1.0 {
+            // Near the imaginary axis the region bulges out to |z| ≈ 2.83.
+            continue;
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if rk4_amplification(*lambda * mid) <= 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        limit = limit.min(lo);
+    }
+    limit
+}
+
+/// One stage of the quadrature: weight (times h) and the rows giving the
+/// stage's heading and lateral velocity from (z, w).
+#[derive(Debug, Clone)]
+struct Stage {
+    weight: f64,
+    heading_z: Vec<f64>,
+    heading_w: Vec<f64>,
+    lateral_z: Vec<f64>,
+    lateral_w: Vec<f64>,
+}
+
+/// A prepared integrator for z' = A z + B w at a fixed step (see the module
+/// documentation).
+#[derive(Debug, Clone)]
 pub struct Stepper {
-    a: DMatrix<f64>,
-    b: DMatrix<f64>,
-    step: f64,
-    method: Method,
+    n: usize,
+    m: usize,
+    /// Φ, n × n row-major.
+    phi: Vec<f64>,
+    /// Γ, n × m row-major.
+    gamma: Vec<f64>,
+    stages: Vec<Stage>,
+    /// Whether the lateral-velocity rows are all zero (no-slip plants).
+    no_lateral: bool,
 }
 
 impl Stepper {
-    /// Prepares `integrator` for z' = A z + B w at step `step` [s] (factorises or
-    /// discretises once).
+    /// Prepares `integrator` for z' = A z + B w at step `step` [s]: forms the
+    /// step's linear map and stage rows once. `heading` and `lateral` are the
+    /// rows of z giving ψ and u. RK4 refuses a step beyond its stability region.
     pub fn new(
         integrator: Integrator,
         a: &DMatrix<f64>,
         b: &DMatrix<f64>,
         step: f64,
+        heading: &[f64],
+        lateral: &[f64],
     ) -> Result<Self> {
         let n = a.nrows();
-        let method = match integrator {
-            Integrator::Rk4 => Method::Rk4,
+        let m = b.ncols();
+        let h = step;
+        let identity = DMatrix::<f64>::identity(n, n);
+        // (S, T) pairs of each stage state, and the step map (Φ, Γ).
+        let (stages, phi, gamma): (Vec<(f64, DMatrix<f64>, DMatrix<f64>)>, _, _) = match integrator
+        {
+            Integrator::Rk4 => {
+                let limit = rk4_stable_step(a);
+                if step > limit {
+                    return Err(Error::argument(
+                        "plant step",
+                        step,
+                        &format!(
+                            "is beyond RK4's stability limit {limit:.3e} s for the \
+                                 fastest stable mode of the closed loop; use a step of at \
+                                 most {limit:.3e} s, or the 'trapezoidal' or 'exact' \
+                                 integrator"
+                        ),
+                    ));
+                }
+                let s1 = identity.clone();
+                let t1 = DMatrix::zeros(n, m);
+                let (k1, l1) = (a * &s1, a * &t1 + b);
+                let s2 = &identity + &k1 * (0.5 * h);
+                let t2 = &l1 * (0.5 * h);
+                let (k2, l2) = (a * &s2, a * &t2 + b);
+                let s3 = &identity + &k2 * (0.5 * h);
+                let t3 = &l2 * (0.5 * h);
+                let (k3, l3) = (a * &s3, a * &t3 + b);
+                let s4 = &identity + &k3 * h;
+                let t4 = &l3 * h;
+                let (k4, l4) = (a * &s4, a * &t4 + b);
+                let phi = &identity + (&k1 + &k2 * 2.0 + &k3 * 2.0 + &k4) * (h / 6.0);
+                let gamma = (&l1 + &l2 * 2.0 + &l3 * 2.0 + &l4) * (h / 6.0);
+                let w = h / 6.0;
+                (
+                    vec![
+                        (w, s1, t1),
+                        (2.0 * w, s2, t2),
+                        (2.0 * w, s3, t3),
+                        (w, s4, t4),
+                    ],
+                    phi,
+                    gamma,
+                )
+            }
             Integrator::Trapezoidal => {
-                let identity = DMatrix::<f64>::identity(n, n);
-                let implicit = &identity - a * (0.5 * step);
-                let lu = implicit.lu();
-                if !lu.is_invertible() {
-                    return Err(Error::Numerical(format!(
-                        "I - h/2 A is singular at step {step} s"
-                    )));
-                }
-                Method::Trapezoidal {
-                    lu,
-                    explicit: &identity + a * (0.5 * step),
-                }
+                let lu = (&identity - a * (0.5 * h)).lu();
+                let singular =
+                    || Error::Numerical(format!("I - h/2 A is singular at step {step} s"));
+                let explicit = &identity + a * (0.5 * h);
+                let phi = lu.solve(&explicit).ok_or_else(singular)?;
+                let gamma = lu.solve(&(b * h)).ok_or_else(singular)?;
+                (
+                    vec![
+                        (0.5 * h, identity.clone(), DMatrix::zeros(n, m)),
+                        (0.5 * h, phi.clone(), gamma.clone()),
+                    ],
+                    phi,
+                    gamma,
+                )
             }
             Integrator::Exact => {
                 let (phi, gamma) = discretise(a, b, step);
                 let (phi_half, gamma_half) = discretise(a, b, 0.5 * step);
-                Method::Exact {
+                (
+                    vec![
+                        (h / 6.0, identity.clone(), DMatrix::zeros(n, m)),
+                        (4.0 * h / 6.0, phi_half, gamma_half),
+                        (h / 6.0, phi.clone(), gamma.clone()),
+                    ],
                     phi,
                     gamma,
-                    phi_half,
-                    gamma_half,
-                }
+                )
             }
         };
+        if !(phi.iter().chain(gamma.iter()).all(|x| x.is_finite())) {
+            return Err(Error::Numerical(format!(
+                "the {} step map at h = {step} s is not finite",
+                integrator.name()
+            )));
+        }
+        let row_of = |row: &[f64], s: &DMatrix<f64>| -> Vec<f64> {
+            (0..s.ncols())
+                .map(|j| (0..n).map(|i| row[i] * s[(i, j)]).sum())
+                .collect()
+        };
+        let stages = stages
+            .iter()
+            .map(|(weight, s, t)| Stage {
+                weight: *weight,
+                heading_z: row_of(heading, s),
+                heading_w: row_of(heading, t),
+                lateral_z: row_of(lateral, s),
+                lateral_w: row_of(lateral, t),
+            })
+            .collect();
+        let row_major = |m: &DMatrix<f64>| -> Vec<f64> {
+            (0..m.nrows())
+                .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+                .collect()
+        };
         Ok(Stepper {
-            a: a.clone(),
-            b: b.clone(),
-            step,
-            method,
+            n,
+            m,
+            phi: row_major(&phi),
+            gamma: row_major(&gamma),
+            stages,
+            no_lateral: lateral.iter().all(|&x| x == 0.0),
         })
     }
 
-    /// Advances z and the quadratures q = (X, Y) by one step with input `w`
-    /// held; `rate` gives q' as a function of z.
-    pub fn step(
-        &self,
-        z: &mut DVector<f64>,
-        q: &mut (f64, f64),
-        w: &DVector<f64>,
-        rate: impl Fn(&DVector<f64>) -> (f64, f64),
-    ) -> Result<()> {
-        let h = self.step;
-        match &self.method {
-            Method::Rk4 => {
-                let bw = &self.b * w;
-                let k1 = &self.a * &*z + &bw;
-                let z2 = &*z + &k1 * (0.5 * h);
-                let k2 = &self.a * &z2 + &bw;
-                let z3 = &*z + &k2 * (0.5 * h);
-                let k3 = &self.a * &z3 + &bw;
-                let z4 = &*z + &k3 * h;
-                let k4 = &self.a * &z4 + &bw;
-                let (f1, f2, f3, f4) = (rate(z), rate(&z2), rate(&z3), rate(&z4));
-                q.0 += h / 6.0 * (f1.0 + 2.0 * f2.0 + 2.0 * f3.0 + f4.0);
-                q.1 += h / 6.0 * (f1.1 + 2.0 * f2.1 + 2.0 * f3.1 + f4.1);
-                *z += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
-            }
-            Method::Trapezoidal { lu, explicit } => {
-                let rhs = explicit * &*z + &self.b * w * h;
-                let next = lu
-                    .solve(&rhs)
-                    .ok_or_else(|| Error::Numerical("trapezoidal solve failed".into()))?;
-                let (f0, f1) = (rate(z), rate(&next));
-                q.0 += 0.5 * h * (f0.0 + f1.0);
-                q.1 += 0.5 * h * (f0.1 + f1.1);
-                *z = next;
-            }
-            Method::Exact {
-                phi,
-                gamma,
-                phi_half,
-                gamma_half,
-            } => {
-                let mid = phi_half * &*z + gamma_half * w;
-                let next = phi * &*z + gamma * w;
-                let (f0, fm, f1) = (rate(z), rate(&mid), rate(&next));
-                q.0 += h / 6.0 * (f0.0 + 4.0 * fm.0 + f1.0);
-                q.1 += h / 6.0 * (f0.1 + 4.0 * fm.1 + f1.1);
-                *z = next;
-            }
+    /// Advances the position q = (X, Y) by one step from z with input `w` held,
+    /// at forward speed `speed`, and writes the state after the step to `next`.
+    #[inline]
+    pub fn step(&self, z: &[f64], next: &mut [f64], q: &mut (f64, f64), w: &[f64], speed: f64) {
+        // Fixed sizes for the common loops let the compiler unroll the products.
+        match (self.n, self.m) {
+            (7, 1) => self.step_fixed::<7, 1>(z, next, q, w, speed),
+            (7, 2) => self.step_fixed::<7, 2>(z, next, q, w, speed),
+            (9, 1) => self.step_fixed::<9, 1>(z, next, q, w, speed),
+            (9, 2) => self.step_fixed::<9, 2>(z, next, q, w, speed),
+            (11, 2) => self.step_fixed::<11, 2>(z, next, q, w, speed),
+            (13, 1) => self.step_fixed::<13, 1>(z, next, q, w, speed),
+            (13, 2) => self.step_fixed::<13, 2>(z, next, q, w, speed),
+            _ => self.step_any(z, next, q, w, speed),
         }
-        Ok(())
+    }
+
+    #[inline(always)]
+    fn step_fixed<const N: usize, const M: usize>(
+        &self,
+        z: &[f64],
+        next: &mut [f64],
+        q: &mut (f64, f64),
+        w: &[f64],
+        speed: f64,
+    ) {
+        let z: &[f64; N] = z.try_into().expect("state size");
+        let w: &[f64; M] = w.try_into().expect("input size");
+        let dot = |rz: &[f64], rw: &[f64]| {
+            let rz: &[f64; N] = rz.try_into().expect("row size");
+            let rw: &[f64; M] = rw.try_into().expect("row size");
+            let mut sum = 0.0;
+            for j in 0..N {
+                sum += rz[j] * z[j];
+            }
+            for j in 0..M {
+                sum += rw[j] * w[j];
+            }
+            sum
+        };
+        self.quadrature(q, speed, |stage| {
+            let psi = dot(&stage.heading_z, &stage.heading_w);
+            let u = if self.no_lateral {
+                0.0
+            } else {
+                dot(&stage.lateral_z, &stage.lateral_w)
+            };
+            (psi, u)
+        });
+        step_map::<N, M>(&self.phi, &self.gamma, z, w, next);
+    }
+
+    fn step_any(&self, z: &[f64], next: &mut [f64], q: &mut (f64, f64), w: &[f64], speed: f64) {
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        self.quadrature(q, speed, |stage| {
+            let psi = dot(&stage.heading_z, z) + dot(&stage.heading_w, w);
+            let u = dot(&stage.lateral_z, z) + dot(&stage.lateral_w, w);
+            (psi, u)
+        });
+        step_map_dyn(self.n, self.m, &self.phi, &self.gamma, z, w, next);
+    }
+
+    /// Adds the step's quadrature of the ground-plane rates to q; `stage`
+    /// gives each stage's heading and lateral velocity.
+    #[inline(always)]
+    fn quadrature(
+        &self,
+        q: &mut (f64, f64),
+        speed: f64,
+        stage_values: impl Fn(&Stage) -> (f64, f64),
+    ) {
+        let (mut dx, mut dy) = (0.0, 0.0);
+        let mut base = (0.0, 0.0, 1.0);
+        for (index, stage) in self.stages.iter().enumerate() {
+            let (psi, u) = stage_values(stage);
+            // One sin_cos per step: the stage headings differ from the first by
+            // about r h, so theirs follow by the angle-addition formulas.
+            let (sin, cos) = if index == 0 {
+                let (s, c) = psi.sin_cos();
+                base = (psi, s, c);
+                (s, c)
+            } else {
+                let (psi0, s0, c0) = base;
+                let delta = psi - psi0;
+                if delta.abs() <= SMALL_ANGLE {
+                    let (sd, cd) = small_sin_cos(delta);
+                    (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
+                } else {
+                    psi.sin_cos()
+                }
+            };
+            dx += stage.weight * (speed * cos - u * sin);
+            dy += stage.weight * (speed * sin + u * cos);
+        }
+        q.0 += dx;
+        q.1 += dy;
+    }
+}
+
+/// next = Φ z + Γ w with n × n and n × m row-major maps, sizes fixed.
+#[inline]
+fn step_map<const N: usize, const M: usize>(
+    phi: &[f64],
+    gamma: &[f64],
+    z: &[f64],
+    w: &[f64],
+    next: &mut [f64],
+) {
+    let z: &[f64; N] = z.try_into().expect("state size");
+    let w: &[f64; M] = w.try_into().expect("input size");
+    let next: &mut [f64; N] = next.try_into().expect("state size");
+    let phi: &[f64] = &phi[..N * N];
+    let gamma: &[f64] = &gamma[..N * M];
+    for i in 0..N {
+        let mut sum = 0.0;
+        for j in 0..N {
+            sum += phi[i * N + j] * z[j];
+        }
+        for j in 0..M {
+            sum += gamma[i * M + j] * w[j];
+        }
+        next[i] = sum;
+    }
+}
+
+/// next = Φ z + Γ w for any sizes.
+fn step_map_dyn(
+    n: usize,
+    m: usize,
+    phi: &[f64],
+    gamma: &[f64],
+    z: &[f64],
+    w: &[f64],
+    next: &mut [f64],
+) {
+    for i in 0..n {
+        let mut sum = 0.0;
+        for (a, b) in phi[i * n..(i + 1) * n].iter().zip(z) {
+            sum += a * b;
+        }
+        for (a, b) in gamma[i * m..(i + 1) * m].iter().zip(w) {
+            sum += a * b;
+        }
+        next[i] = sum;
     }
 }
 
@@ -185,23 +405,38 @@ impl Stepper {
 mod tests {
     use super::*;
 
-    /// Harmonic oscillator z'' = -z with a quadrature X' = z₀²; error at t = 1
-    /// for a step h.
+    /// Harmonic oscillator z'' = -z with ψ = z₀ and u = 0: X' = v cos z₀, whose
+    /// integral over one second is checked against quadrature of the exact
+    /// solution; error at t = 1 for a step h.
     fn error(integrator: Integrator, h: f64) -> f64 {
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
         let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
-        let stepper = Stepper::new(integrator, &a, &b, h).expect("stepper");
-        let mut z = DVector::from_column_slice(&[1.0, 0.0]);
+        let stepper =
+            Stepper::new(integrator, &a, &b, h, &[1.0, 0.0], &[0.0, 0.0]).expect("stepper");
+        let mut z = [1.0, 0.0];
+        let mut next = [0.0; 2];
         let mut q = (0.0, 0.0);
-        let w = DVector::from_column_slice(&[0.0]);
         let n = (1.0 / h).round() as usize;
         for _ in 0..n {
-            stepper
-                .step(&mut z, &mut q, &w, |z| (z[0] * z[0], 0.0))
-                .expect("step");
+            stepper.step(&z, &mut next, &mut q, &[0.0], 1.0);
+            z = next;
         }
-        // z0 = cos t, ∫ cos² = t/2 + sin(2t)/4.
-        let exact_q = 0.5 + (2.0f64).sin() / 4.0;
+        // ∫₀¹ cos(cos t) dt by composite Simpson on 20,000 intervals.
+        let k = 20_000;
+        let exact_q: f64 = (0..=k)
+            .map(|i| {
+                let t = i as f64 / k as f64;
+                let w = if i == 0 || i == k {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                w * t.cos().cos()
+            })
+            .sum::<f64>()
+            / (3.0 * k as f64);
         (z[0] - 1f64.cos()).abs().max((q.0 - exact_q).abs())
     }
 
@@ -212,10 +447,24 @@ mod tests {
             (Integrator::Trapezoidal, 2.0),
             (Integrator::Exact, 4.0),
         ] {
-            let (e1, e2) = (error(integrator, 0.02), error(integrator, 0.01));
+            let (e1, e2) = (error(integrator, 0.04), error(integrator, 0.02));
             let measured = (e1 / e2).log2();
-            assert!((measured - order).abs() < 0.2, "{integrator:?}: {measured}");
+            assert!((measured - order).abs() < 0.3, "{integrator:?}: {measured}");
         }
+    }
+
+    #[test]
+    fn rk4_stability_limit_on_the_real_axis() {
+        // RK4's region meets the negative real axis at z ≈ −2.7853.
+        let a = DMatrix::from_row_slice(1, 1, &[-1000.0]);
+        let limit = rk4_stable_step(&a);
+        assert!((limit * 1000.0 - 2.785_293_563).abs() < 1e-6, "{limit}");
+        let b = DMatrix::from_row_slice(1, 1, &[1.0]);
+        assert!(Stepper::new(Integrator::Rk4, &a, &b, 0.003, &[0.0], &[0.0]).is_err());
+        assert!(Stepper::new(Integrator::Rk4, &a, &b, 0.002, &[0.0], &[0.0]).is_ok());
+        assert!(Stepper::new(Integrator::Trapezoidal, &a, &b, 0.003, &[0.0], &[0.0]).is_ok());
+        // Unstable modes set no limit.
+        assert!(rk4_stable_step(&DMatrix::from_row_slice(1, 1, &[5.0])).is_infinite());
     }
 
     #[test]

@@ -5,18 +5,19 @@
 //! The crate is plain Rust; the Python bindings live in [`python`], compiled only
 //! with the `python` feature that maturin enables.
 
+pub mod closed_loop;
 pub mod controllability;
 pub mod eigen;
 pub mod error;
 pub mod integrate;
 pub mod models;
+pub mod numerics;
 pub mod params;
 pub mod path;
 pub mod riccati;
 pub mod rider;
 pub mod rng;
 pub mod roots;
-pub mod simulate;
 pub mod stability;
 pub mod transfer;
 

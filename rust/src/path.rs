@@ -8,6 +8,7 @@
 //! is positive when it lies to the right of the path.
 
 use crate::error::{Error, Result};
+use crate::numerics::{arc_offsets, sin_cos};
 
 /// Longest piece of path integrated in one Gauss–Legendre cell [m]; the heading
 /// changes by at most κ·0.25 m over a cell, so the 8-point rule is exact to
@@ -17,6 +18,10 @@ const MAX_CELL_LENGTH: f64 = 0.25;
 const MAX_PROJECTION_STEPS: usize = 50;
 /// Arc-length change that ends the projection [m].
 const PROJECTION_TOLERANCE: f64 = 1e-12;
+/// Newton steps up to this length [m] end the projection with a second-order
+/// update of the pose instead of a new evaluation (its neglected terms, of
+/// order κ δ², are below 1e-16 m for any curvature a bicycle rides).
+const TAYLOR_STEP: f64 = 1e-7;
 
 /// 8-point Gauss–Legendre nodes and weights on [0, 1].
 const GAUSS_NODES: [f64; 8] = [
@@ -97,33 +102,74 @@ struct Cell {
     k0: f64,
     k1: f64,
     start: Pose,
+    /// sin and cos of the start heading.
+    sin0: f64,
+    cos0: f64,
+    /// dκ/ds over the cell.
+    slope: f64,
 }
 
 impl Cell {
+    fn new(s0: f64, length: f64, k0: f64, k1: f64, start: Pose) -> Self {
+        let (sin0, cos0) = start.heading.sin_cos();
+        Cell {
+            s0,
+            length,
+            k0,
+            k1,
+            start,
+            sin0,
+            cos0,
+            slope: (k1 - k0) / length,
+        }
+    }
+
     fn curvature(&self, sigma: f64) -> f64 {
-        self.k0 + (self.k1 - self.k0) * sigma / self.length
+        self.k0 + self.slope * sigma
     }
 
-    fn heading(&self, sigma: f64) -> f64 {
-        self.start.heading
-            + self.k0 * sigma
-            + 0.5 * (self.k1 - self.k0) * sigma * sigma / self.length
+    /// Pose at `sigma` into the cell with the sine and cosine of its heading.
+    /// The displacement is the start pose's rotation of the local one: for
+    /// constant curvature (straights and arcs) in closed form, ∫(cos kσ, sin kσ)
+    /// = (sin θ, sin²θ / (1 + cos θ)) / k with θ = kσ (no cancellation for
+    /// small θ); on a clothoid, whose local heading is a quadratic in σ, by
+    /// 8-point Gauss–Legendre.
+    fn pose_with_tangent(&self, sigma: f64) -> (Pose, f64, f64) {
+        let (sin0, cos0) = (self.sin0, self.cos0);
+        let local_heading = |t: f64| t * (self.k0 + 0.5 * self.slope * t);
+        let (dx, dy) = if self.k0 == self.k1 {
+            let theta = self.k0 * sigma;
+            if theta == 0.0 {
+                (sigma, 0.0)
+            } else {
+                let (along, across) = arc_offsets(theta);
+                (sigma * along, sigma * across)
+            }
+        } else {
+            let (mut dx, mut dy) = (0.0, 0.0);
+            for (node, weight) in GAUSS_NODES.iter().zip(GAUSS_WEIGHTS.iter()) {
+                let (sin, cos) = sin_cos(local_heading(node * sigma));
+                dx += weight * cos;
+                dy += weight * sin;
+            }
+            (sigma * dx, sigma * dy)
+        };
+        let turn = local_heading(sigma);
+        let (sin_t, cos_t) = sin_cos(turn);
+        let pose = Pose {
+            x: self.start.x + cos0 * dx - sin0 * dy,
+            y: self.start.y + sin0 * dx + cos0 * dy,
+            heading: self.start.heading + turn,
+        };
+        (
+            pose,
+            sin0 * cos_t + cos0 * sin_t,
+            cos0 * cos_t - sin0 * sin_t,
+        )
     }
 
-    /// Pose at `sigma` into the cell: the heading is a quadratic in σ, the
-    /// position its cosine and sine integrated by 8-point Gauss–Legendre.
     fn pose(&self, sigma: f64) -> Pose {
-        let (mut dx, mut dy) = (0.0, 0.0);
-        for (node, weight) in GAUSS_NODES.iter().zip(GAUSS_WEIGHTS.iter()) {
-            let (sin, cos) = self.heading(node * sigma).sin_cos();
-            dx += weight * cos;
-            dy += weight * sin;
-        }
-        Pose {
-            x: self.start.x + sigma * dx,
-            y: self.start.y + sigma * dy,
-            heading: self.heading(sigma),
-        }
+        self.pose_with_tangent(sigma).0
     }
 }
 
@@ -164,6 +210,9 @@ fn check_length(name: &str, value: f64) -> Result<()> {
 /// Wraps an angle to (−π, π].
 pub fn wrap_angle(angle: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
+    if angle > -PI && angle <= PI {
+        return angle;
+    }
     let wrapped = angle - TAU * (angle / TAU).round();
     if wrapped <= -PI {
         wrapped + TAU
@@ -206,13 +255,7 @@ impl Path {
             for i in 0..pieces {
                 let a = k0 + (k1 - k0) * (i as f64) / pieces as f64;
                 let b = k0 + (k1 - k0) * ((i + 1) as f64) / pieces as f64;
-                let cell = Cell {
-                    s0,
-                    length: piece,
-                    k0: a,
-                    k1: b,
-                    start: pose,
-                };
+                let cell = Cell::new(s0, piece, a, b, pose);
                 pose = cell.pose(piece);
                 cells.push(cell);
                 s0 += piece;
@@ -348,14 +391,46 @@ impl Path {
     }
 
     fn cell_at(&self, s: f64) -> (&Cell, f64) {
+        let mut index = 0;
+        self.cell_near(s, &mut index)
+    }
+
+    /// The cell holding arc length s (clamped to the path) and the distance into
+    /// it; `index` is a guess on entry (the cell of a nearby s) and the cell's
+    /// index on return, so that a walk along the path finds each cell in O(1).
+    fn cell_near(&self, s: f64, index: &mut usize) -> (&Cell, f64) {
         let s = s.clamp(0.0, self.length);
-        let index = self
-            .cells
-            .partition_point(|c| c.s0 <= s)
-            .saturating_sub(1)
-            .min(self.cells.len() - 1);
-        let cell = &self.cells[index];
+        let last = self.cells.len() - 1;
+        let mut i = (*index).min(last);
+        // A few cells either way by walking, anything further by bisection.
+        let mut walked = 0;
+        loop {
+            if self.cells[i].s0 > s && i > 0 {
+                i -= 1;
+            } else if i < last && self.cells[i + 1].s0 <= s {
+                i += 1;
+            } else {
+                break;
+            }
+            walked += 1;
+            if walked > 4 {
+                i = self
+                    .cells
+                    .partition_point(|c| c.s0 <= s)
+                    .saturating_sub(1)
+                    .min(last);
+                break;
+            }
+        }
+        *index = i;
+        let cell = &self.cells[i];
         (cell, (s - cell.s0).clamp(0.0, cell.length))
+    }
+
+    /// The cells of linear curvature the path is made of, in order:
+    /// (start arc length, length, start curvature, end curvature).
+    pub fn curvature_cells(&self) -> impl Iterator<Item = (f64, f64, f64, f64)> + '_ {
+        self.cells.iter().map(|c| (c.s0, c.length, c.k0, c.k1))
     }
 
     /// Curvature κ(s) [1/m]; s is clamped to the path, so κ ahead of the end is
@@ -376,18 +451,31 @@ impl Path {
     /// that crosses itself is followed locally), with the foot point clamped to
     /// the path ends.
     pub fn project(&self, x: f64, y: f64, heading: f64, hint: f64) -> Projection {
+        let mut cell = 0;
+        self.project_near(x, y, heading, hint, &mut cell)
+    }
+
+    /// [`Path::project`] with a guess `cell` of the cell index near `hint`,
+    /// updated to the foot point's cell: a walk along the path projects in O(1).
+    pub fn project_near(
+        &self,
+        x: f64,
+        y: f64,
+        heading: f64,
+        hint: f64,
+        cell: &mut usize,
+    ) -> Projection {
         let mut s = if hint.is_finite() {
             hint.clamp(0.0, self.length)
         } else {
             0.0
         };
-        let mut pose = self.pose(s);
+        let (mut pose, mut sin, mut cos, mut kappa) = self.pose_with_tangent(s, cell);
         for _ in 0..MAX_PROJECTION_STEPS {
-            let (sin, cos) = pose.heading.sin_cos();
             let (dx, dy) = (x - pose.x, y - pose.y);
             let along = dx * cos + dy * sin;
             let across = -dx * sin + dy * cos;
-            let denominator = 1.0 - self.curvature(s) * across;
+            let denominator = 1.0 - kappa * across;
             // Near the centre of curvature Newton's slope vanishes; a plain step
             // along the tangent still makes progress.
             let step = if denominator > 0.1 {
@@ -396,21 +484,46 @@ impl Path {
                 along
             };
             let next = (s + step).clamp(0.0, self.length);
-            let moved = (next - s).abs();
+            let moved = next - s;
+            let cell_end = {
+                let c = &self.cells[*cell];
+                c.s0 + c.length
+            };
+            if moved.abs() <= TAYLOR_STEP && next < cell_end && next >= self.cells[*cell].s0 {
+                // A step this short within the cell: the pose follows from the
+                // current one to second order, whose terms (κ δ² and (κ δ)²)
+                // are below rounding; the next Newton step would be as small.
+                let turn = kappa * moved;
+                pose = Pose {
+                    x: pose.x + moved * (cos - 0.5 * turn * sin),
+                    y: pose.y + moved * (sin + 0.5 * turn * cos),
+                    heading: pose.heading + turn,
+                };
+                (sin, cos) = (sin + turn * cos, cos - turn * sin);
+                kappa += self.cells[*cell].slope * moved;
+                s = next;
+                break;
+            }
             s = next;
-            pose = self.pose(s);
-            if moved <= PROJECTION_TOLERANCE {
+            (pose, sin, cos, kappa) = self.pose_with_tangent(s, cell);
+            if moved.abs() <= PROJECTION_TOLERANCE {
                 break;
             }
         }
-        let (sin, cos) = pose.heading.sin_cos();
         Projection {
             arc_length: s,
             lateral_deviation: -(x - pose.x) * sin + (y - pose.y) * cos,
             heading_error: wrap_angle(heading - pose.heading),
             reference: pose,
-            curvature: self.curvature(s),
+            curvature: kappa,
         }
+    }
+
+    /// Pose, sine and cosine of its heading, and curvature at arc length s.
+    fn pose_with_tangent(&self, s: f64, index: &mut usize) -> (Pose, f64, f64, f64) {
+        let (cell, sigma) = self.cell_near(s, index);
+        let (pose, sin, cos) = cell.pose_with_tangent(sigma);
+        (pose, sin, cos, cell.curvature(sigma))
     }
 }
 

@@ -1,33 +1,18 @@
-//! Discrete linear-quadratic design: exact zero-order-hold discretisation, the
-//! discrete algebraic Riccati equation (DARE) by the structure-preserving
-//! doubling algorithm, and the LQ preview gains of Tomizuka (1975) / Sharp (2007).
+//! Discrete linear-quadratic design: the discrete algebraic Riccati equation
+//! (DARE) by the structure-preserving doubling algorithm, and the LQ preview
+//! gains of Tomizuka (1975) / Sharp (2007).
 
 use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
+#[cfg(test)]
+use crate::numerics::discretise;
 
 /// Most doubling steps of [`solve_dare`]; the algorithm converges quadratically,
 /// so a well-posed problem needs 10–30.
 const MAX_DOUBLING_STEPS: usize = 100;
 /// Relative change of P between doubling steps that ends the iteration.
 const DOUBLING_TOLERANCE: f64 = 1e-15;
-
-/// Zero-order-hold discretisation at step `dt` of x' = A x + B u (B may hold
-/// several input blocks side by side): returns (Phi, Gamma) with
-/// Phi = e^{A dt}, Gamma = ∫_0^dt e^{A s} ds B, from the exponential of the block
-/// matrix [[A, B], [0, 0]] dt (Van Loan 1978).
-pub fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let n = a.nrows();
-    let m = b.ncols();
-    let mut block = DMatrix::zeros(n + m, n + m);
-    block.view_mut((0, 0), (n, n)).copy_from(&(a * dt));
-    block.view_mut((0, n), (n, m)).copy_from(&(b * dt));
-    let e = block.exp();
-    (
-        e.view((0, 0), (n, n)).into_owned(),
-        e.view((0, n), (n, m)).into_owned(),
-    )
-}
 
 fn inverse(m: DMatrix<f64>, what: &str) -> Result<DMatrix<f64>> {
     m.try_inverse()
@@ -179,14 +164,6 @@ mod tests {
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
         let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
         discretise(&a, &b, dt)
-    }
-
-    #[test]
-    fn discretisation_of_a_double_integrator() {
-        let (phi, gamma) = double_integrator(0.1);
-        assert!((phi[(0, 1)] - 0.1).abs() < 1e-15);
-        assert!((gamma[(0, 0)] - 0.005).abs() < 1e-15);
-        assert!((gamma[(1, 0)] - 0.1).abs() < 1e-15);
     }
 
     #[test]

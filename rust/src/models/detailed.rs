@@ -21,7 +21,7 @@
 //! The matrices are generated from the symbolic derivation in
 //! `derivation/derive_models.py`.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
 use super::extended::{to_dmatrix, ExtendedModel, SteerReaction};
@@ -212,6 +212,23 @@ impl LinearModel for DetailedModel {
         let a = lu.solve(&system).ok_or_else(singular)?;
         let b = lu.solve(&self.b).ok_or_else(singular)?;
         Ok(StateSpace { a, b })
+    }
+
+    fn whipple_reduction(&self) -> WhippleParameters {
+        self.rigid.merged()
+    }
+
+    /// The rigid-tyre model's row, placed by state name: the tyre states carry no
+    /// gravitational moment.
+    fn system_lean_row(&self) -> DVector<f64> {
+        let rigid = self.rigid.system_lean_row();
+        let mut row = DVector::zeros(STATES.len());
+        for (j, name) in self.rigid.state_names().iter().enumerate() {
+            if let Some(i) = STATES.iter().position(|s| s == name) {
+                row[i] = rigid[j];
+            }
+        }
+        row
     }
 
     fn coefficient_matrices(&self) -> Vec<(&'static str, DMatrix<f64>)> {

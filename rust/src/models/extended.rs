@@ -16,7 +16,7 @@
 //! The matrices are generated from the symbolic derivation in
 //! `derivation/derive_models.py` (module [`super::generated`]).
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
 use super::generated::extended_matrices::{extended_coefficients, ExtendedCoefficients};
@@ -264,6 +264,16 @@ impl LinearModel for ExtendedModel {
         second_order_state_space(&self.m, &damping, &stiffness, &self.e)
     }
 
+    fn whipple_reduction(&self) -> WhippleParameters {
+        self.merged()
+    }
+
+    /// The hinge spring acts on the lean coordinate only: the roll row of K0
+    /// holds gravity alone.
+    fn system_lean_row(&self) -> DVector<f64> {
+        super::lean_row_from_gravity(&self.k0, STATES.len())
+    }
+
     fn coefficient_matrices(&self) -> Vec<(&'static str, DMatrix<f64>)> {
         vec![
             ("M", self.m.clone()),
@@ -375,9 +385,12 @@ mod tests {
                 let error = subset_error(&want, &got);
                 assert!(error < previous, "v {speed} 1e-{exponent}: {error}");
                 previous = error;
-                // The decoupled hinge: a slow root -k/c and a fast one -c/I.
-                let slow = -base.stiffness / base.damping;
-                assert!(got.iter().any(|z| (z - slow).norm() < 0.5), "{got:?}");
+                // The decoupled hinge I θ'' + c θ' + k θ = 0 has a slow root -k/c
+                // and a fast one -c/I once strongly overdamped, I k / c² << 1.
+                if torso.i_xx * base.stiffness / base.damping.powi(2) < 1e-2 {
+                    let slow = -base.stiffness / base.damping;
+                    assert!(got.iter().any(|z| (z - slow).norm() < 0.5), "{got:?}");
+                }
             }
             assert!(previous < 1e-4, "{previous}");
         }

@@ -43,6 +43,7 @@ use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
+use crate::params::WhippleParameters;
 
 pub use detailed::DetailedModel;
 pub use extended::{ExtendedModel, SteerReaction};
@@ -115,6 +116,21 @@ pub trait LinearModel: Send + Sync {
             }
         }))
     }
+    /// The Whipple parameters of the same bicycle with any torso locked to the
+    /// rear frame and tyres that do not slip: the rider's default internal model
+    /// of this plant (the rider of Edelmann, Haudum & Plöchl 2015 plans on the
+    /// Whipple model of the bicycle being ridden).
+    fn whipple_reduction(&self) -> WhippleParameters;
+    /// Gravitational acceleration g [m/s²] of the model.
+    fn gravity(&self) -> f64 {
+        self.whipple_reduction().g
+    }
+    /// Row over the states giving, to first order, the lean of the combined
+    /// centre of mass of bicycle and rider [rad]: the roll equation's
+    /// gravitational moment over its roll coefficient (for the Whipple model
+    /// φ + S_A δ / (m_T h_T); with a torso also m_t (h_t − h_hinge) φ_r / (m h)).
+    /// In a steady turn this is the lean that atan(v² κ / g) predicts.
+    fn system_lean_row(&self) -> DVector<f64>;
     /// Lateral velocity of the rear frame at the rear contact point, as a row:
     /// u = row . x [m/s]; the state `lateral_velocity` where the tyres slip,
     /// zero for models that roll without slip.
@@ -143,6 +159,17 @@ pub(crate) fn check_mass_matrix(mass: &DMatrix<f64>) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// The row of [`LinearModel::system_lean_row`] from the roll row of a gravity
+/// stiffness `k0` over the configuration coordinates, which lead the state of
+/// `n_states` entries.
+pub(crate) fn lean_row_from_gravity(k0: &DMatrix<f64>, n_states: usize) -> DVector<f64> {
+    let mut row = DVector::zeros(n_states);
+    for j in 0..k0.ncols() {
+        row[j] = k0[(0, j)] / k0[(0, 0)];
+    }
+    row
 }
 
 /// State space of M q'' + C q' + K q = F u with x = [q, q'].

@@ -199,6 +199,19 @@ impl LinearModel for WhippleModel {
         &INPUTS
     }
 
+    fn whipple_reduction(&self) -> WhippleParameters {
+        self.parameters.clone()
+    }
+
+    fn gravity(&self) -> f64 {
+        self.parameters.g
+    }
+
+    fn system_lean_row(&self) -> DVector<f64> {
+        let k0 = &self.matrices.k0;
+        DVector::from_column_slice(&[1.0, k0[(0, 1)] / k0[(0, 0)], 0.0, 0.0])
+    }
+
     fn state_space(&self, speed: f64) -> Result<StateSpace> {
         self.check_speed(speed)?;
         let lower_left = -(self.m_inv_g_k0 + self.m_inv_k2 * speed.powi(2));

@@ -3,7 +3,7 @@
 //! exception here, in one place (`From<Error> for PyErr`); long computations
 //! release the GIL. One file per area of the API, each with a `register`.
 
-use pyo3::exceptions::{PyArithmeticError, PyValueError};
+use pyo3::exceptions::{PyArithmeticError, PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 
 use crate::error::Error;
@@ -15,6 +15,7 @@ impl From<Error> for PyErr {
     fn from(error: Error) -> PyErr {
         match error {
             Error::Numerical(_) => PyArithmeticError::new_err(error.to_string()),
+            Error::Interrupted => PyKeyboardInterrupt::new_err(error.to_string()),
             _ => PyValueError::new_err(error.to_string()),
         }
     }

@@ -1,18 +1,19 @@
 //! Python bindings of the paths, the rider design and the closed-loop simulation.
+//! Long runs release the GIL and poll Python's signals (Ctrl-C) now and then.
 
 use std::collections::BTreeMap;
 
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
 
 use super::models::{matrix_to_array, Model};
+use crate::closed_loop::{self, Disturbance, InternalModel, Metrics, SimulationConfig};
 use crate::error::Error;
 use crate::integrate::Integrator;
 use crate::path::{Path, Pose, Segment};
-use crate::rider::{design, RiderProperties};
-use crate::simulate::{simulate as run, Disturbance, SimulationConfig};
+use crate::rider::{design, PropertyValue, RiderProperties};
 
 /// A reference path of the core.
 #[pyclass(name = "Path", module = "bikerider._core", frozen)]
@@ -111,62 +112,134 @@ impl PyPath {
     }
 }
 
+/// Cuts a value's text for a message.
+fn shown(value: &Bound<'_, PyAny>) -> String {
+    let text = value
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into());
+    if text.chars().count() > 80 {
+        format!("{}...", text.chars().take(77).collect::<String>())
+    } else {
+        text
+    }
+}
+
+/// A real number: a Python float or int, never a bool or a string.
+fn real(name: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if value.is_instance_of::<PyBool>()
+        || !(value.is_instance_of::<PyFloat>() || value.is_instance_of::<PyInt>())
+    {
+        return Err(Error::argument(name, shown(value), "must be a real number").into());
+    }
+    Ok(value.extract::<f64>()?)
+}
+
+/// Converts a Python value to the kind of property `name` has, without coercion.
+fn property_value(
+    name: &str,
+    like: &PropertyValue,
+    value: &Bound<'_, PyAny>,
+) -> PyResult<PropertyValue> {
+    let bad = |reason: &str| -> PyErr { Error::argument(name, shown(value), reason).into() };
+    Ok(match like {
+        PropertyValue::Real(_) => PropertyValue::Real(real(name, value)?),
+        PropertyValue::Switch(_) => {
+            if !value.is_instance_of::<PyBool>() {
+                return Err(bad("must be True or False"));
+            }
+            PropertyValue::Switch(value.extract()?)
+        }
+        PropertyValue::Seed(_) => {
+            if value.is_instance_of::<PyBool>() || !value.is_instance_of::<PyInt>() {
+                return Err(bad("must be an integer"));
+            }
+            PropertyValue::Seed(
+                value
+                    .extract::<u64>()
+                    .map_err(|_| bad("must be an integer from 0 to 2**64 - 1"))?,
+            )
+        }
+        PropertyValue::Names(_) => {
+            if value.is_instance_of::<PyString>() {
+                return Err(bad(
+                    "must be a sequence of input names, e.g. ('steer_torque',), not a string",
+                ));
+            }
+            PropertyValue::Names(
+                value
+                    .extract::<Vec<String>>()
+                    .map_err(|_| bad("must be a sequence of input names"))?,
+            )
+        }
+        PropertyValue::Scales(_) => {
+            let dict = value
+                .cast::<PyDict>()
+                .map_err(|_| bad("must be a mapping of state names to scales"))?;
+            let mut scales = BTreeMap::new();
+            for (key, scale) in dict.iter() {
+                let key: String = key
+                    .extract()
+                    .map_err(|_| bad("must have state names (strings) as keys"))?;
+                let scale = real(&format!("state_scales['{key}']"), &scale)?;
+                scales.insert(key, scale);
+            }
+            PropertyValue::Scales(scales)
+        }
+    })
+}
+
 fn properties_from_dict(dict: &Bound<'_, PyDict>) -> PyResult<RiderProperties> {
     let mut p = RiderProperties::default();
+    let defaults = RiderProperties::default().values();
     for (key, value) in dict.iter() {
         let key: String = key.extract()?;
-        match key.as_str() {
-            "perception_delay" => p.perception_delay = value.extract()?,
-            "prediction" => p.prediction = value.extract()?,
-            "neuromuscular_frequency" => p.neuromuscular_frequency = value.extract()?,
-            "neuromuscular_damping" => p.neuromuscular_damping = value.extract()?,
-            "neuromuscular_model" => p.neuromuscular_model = value.extract()?,
-            "preview_time" => p.preview_time = value.extract()?,
-            "sample_time" => p.sample_time = value.extract()?,
-            "torque_limit" => p.torque_limit = value.extract()?,
-            "sensory_noise" => p.sensory_noise = value.extract()?,
-            "motor_noise" => p.motor_noise = value.extract()?,
-            "seed" => p.seed = value.extract()?,
-            "inputs" => p.inputs = value.extract()?,
-            "lateral_deviation_scale" => p.lateral_deviation_scale = value.extract()?,
-            "heading_error_scale" => p.heading_error_scale = value.extract()?,
-            "state_scales" => {
-                let scales: BTreeMap<String, f64> = value.extract()?;
-                p.state_scales = scales;
-            }
-            "torque_scale" => p.torque_scale = value.extract()?,
-            other => {
-                return Err(
-                    Error::argument("rider property", format!("'{other}'"), "is unknown").into(),
+        let like = defaults
+            .iter()
+            .find(|(name, _)| *name == key)
+            .map(|(_, v)| v)
+            .ok_or_else(|| {
+                Error::argument(
+                    "rider property",
+                    format!("'{key}'"),
+                    &format!(
+                        "is unknown (properties: {})",
+                        RiderProperties::NAMES.join(", ")
+                    ),
                 )
-            }
-        }
+            })?;
+        let value = property_value(&key, like, &value)?;
+        p.set(&key, value)?;
     }
+    p.validate()?;
     Ok(p)
 }
 
-/// The default rider properties as a dict.
+fn value_to_py<'py>(py: Python<'py>, value: PropertyValue) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match value {
+        PropertyValue::Real(x) => x.into_pyobject(py)?.into_any(),
+        PropertyValue::Switch(x) => PyBool::new(py, x).to_owned().into_any(),
+        PropertyValue::Seed(x) => x.into_pyobject(py)?.into_any(),
+        PropertyValue::Names(x) => x.into_pyobject(py)?.into_any(),
+        PropertyValue::Scales(x) => x.into_pyobject(py)?.into_any(),
+    })
+}
+
+/// The default rider properties, by name (the one definition of each default).
 #[pyfunction]
-fn default_rider_properties(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let p = RiderProperties::default();
+fn rider_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("perception_delay", p.perception_delay)?;
-    d.set_item("prediction", p.prediction)?;
-    d.set_item("neuromuscular_frequency", p.neuromuscular_frequency)?;
-    d.set_item("neuromuscular_damping", p.neuromuscular_damping)?;
-    d.set_item("neuromuscular_model", p.neuromuscular_model)?;
-    d.set_item("preview_time", p.preview_time)?;
-    d.set_item("sample_time", p.sample_time)?;
-    d.set_item("torque_limit", p.torque_limit)?;
-    d.set_item("sensory_noise", p.sensory_noise)?;
-    d.set_item("motor_noise", p.motor_noise)?;
-    d.set_item("seed", p.seed)?;
-    d.set_item("inputs", p.inputs.clone())?;
-    d.set_item("lateral_deviation_scale", p.lateral_deviation_scale)?;
-    d.set_item("heading_error_scale", p.heading_error_scale)?;
-    d.set_item("state_scales", p.state_scales.clone())?;
-    d.set_item("torque_scale", p.torque_scale)?;
+    for (name, value) in RiderProperties::default().values() {
+        d.set_item(name, value_to_py(py, value)?)?;
+    }
     Ok(d)
+}
+
+/// Checks rider properties (a dict of some or all of them); raises ValueError
+/// or TypeError naming the bad value.
+#[pyfunction]
+fn validate_rider_properties(properties: &Bound<'_, PyDict>) -> PyResult<()> {
+    properties_from_dict(properties).map(|_| ())
 }
 
 /// The rider's LQ preview design at a speed, as a dict of arrays.
@@ -182,6 +255,7 @@ fn rider_design<'py>(
     let d = py.detach(|| design(model, &properties, speed))?;
     let out = PyDict::new(py);
     out.set_item("speed", d.speed)?;
+    out.set_item("sample_time", d.sample_time)?;
     out.set_item("state_names", d.state_names.clone())?;
     out.set_item("n_sensed", d.n_sensed)?;
     for (name, m) in [
@@ -205,19 +279,62 @@ fn rider_design<'py>(
     Ok(out)
 }
 
+/// The Whipple parameters of `model`'s bicycle with any torso locked and rigid
+/// tyres: the rider's default internal model of it.
+#[pyfunction]
+fn whipple_reduction(model: &Model) -> BTreeMap<String, f64> {
+    model.inner.whipple_reduction().to_map()
+}
+
+/// The row over `model`'s states giving the lean of the combined centre of mass.
+#[pyfunction]
+fn system_lean_row<'py>(py: Python<'py>, model: &Model) -> Bound<'py, PyArray1<f64>> {
+    Array1::from_iter(model.inner.system_lean_row().iter().copied()).into_pyarray(py)
+}
+
 fn rows(values: Vec<f64>, n: usize, width: usize) -> Array2<f64> {
     Array2::from_shape_vec((n, width), values).unwrap_or_else(|_| Array2::zeros((n, width)))
 }
 
-/// One closed-loop run; returns a dict of arrays and a dict of metrics.
+fn metrics_to_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("status", m.status.name())?;
+    d.set_item("fell", m.fell)?;
+    d.set_item("fall_time", m.fall_time)?;
+    d.set_item("max_lateral_deviation", m.max_lateral_deviation)?;
+    d.set_item("rms_lateral_deviation", m.rms_lateral_deviation)?;
+    d.set_item("peak_steer_torque", m.peak_steer_torque)?;
+    d.set_item("peak_lean_torque", m.peak_lean_torque)?;
+    d.set_item("peak_roll", m.peak_roll)?;
+    d.set_item("steady_roll", m.steady_roll)?;
+    d.set_item("expected_steady_roll", m.expected_steady_roll)?;
+    d.set_item("turn_direction", m.turn_direction)?;
+    d.set_item("counter_steer", m.counter_steer)?;
+    d.set_item("counter_steer_angle", m.counter_steer_angle)?;
+    d.set_item("outward_excursion", m.outward_excursion)?;
+    d.set_item("counter_steer_torque", m.counter_steer_torque)?;
+    d.set_item("steady_steer_torque", m.steady_steer_torque)?;
+    Ok(d)
+}
+
+/// Whether Python has a pending signal (Ctrl-C): asked from inside a run that
+/// released the GIL.
+fn python_interrupted() -> bool {
+    Python::attach(|py| py.check_signals().is_err())
+}
+
+/// One closed-loop run; returns a dict of arrays (empty with `record_every` 0,
+/// which keeps only the metrics) and a dict of metrics. `internal` None rides
+/// with the plant's own Whipple reduction as the internal model. `impulse` is a
+/// lateral force pulse at the seat: (start, duration, force, height).
 #[pyfunction]
 #[pyo3(signature = (plant, internal, properties, path, speed, duration, plant_step, integrator,
-    fall_limit, disturbance=None, initial_state=None, system_lean=None))]
+    fall_limit, impulse=None, initial_state=None, system_lean=None, record_every=1))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
     plant: &Model,
-    internal: &Model,
+    internal: Option<&Model>,
     properties: &Bound<'py, PyDict>,
     path: &PyPath,
     speed: f64,
@@ -225,77 +342,94 @@ fn simulate<'py>(
     plant_step: f64,
     integrator: &str,
     fall_limit: f64,
-    disturbance: Option<(String, f64, f64, f64)>,
+    impulse: Option<(f64, f64, f64, f64)>,
     initial_state: Option<Vec<f64>>,
     system_lean: Option<Vec<f64>>,
+    record_every: usize,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
     let properties = properties_from_dict(properties)?;
+    let disturbance = match impulse {
+        Some((start, length, force, height)) => Some(Disturbance::lateral_impulse(
+            &*plant.inner,
+            start,
+            length,
+            force,
+            height,
+        )?),
+        None => None,
+    };
     let config = SimulationConfig {
         speed,
         duration,
         plant_step,
         integrator: Integrator::from_name(integrator)?,
         fall_limit,
-        disturbance: disturbance.map(|(input, start, duration, amplitude)| Disturbance {
-            input,
-            start,
-            duration,
-            amplitude,
-        }),
+        disturbance,
         initial_state,
         system_lean,
     };
-    let (plant, internal, path) = (&*plant.inner, &*internal.inner, &path.inner);
-    let r = py.detach(|| run(plant, internal, &properties, path, &config))?;
-    let n = r.time.len();
+    let plant = &*plant.inner;
+    let internal = match internal {
+        Some(model) => InternalModel::Given(&*model.inner),
+        None => InternalModel::Plant,
+    };
+    let path = &path.inner;
     let arrays = PyDict::new(py);
+    if record_every == 0 {
+        let metrics = py.detach(|| {
+            closed_loop::simulate_metrics(plant, internal, &properties, path, &config)
+        })?;
+        return Ok((arrays, metrics_to_dict(py, &metrics)?));
+    }
+    let r = py.detach(|| {
+        closed_loop::simulate(
+            plant,
+            internal,
+            &properties,
+            path,
+            &config,
+            record_every,
+            &mut python_interrupted,
+        )
+    })?;
+    let h = r.history;
+    let n = h.time.len();
     arrays.set_item("state_names", r.state_names.clone())?;
     arrays.set_item("input_names", r.input_names.clone())?;
     let n_p = r.state_names.len();
     let m = r.input_names.len();
-    arrays.set_item("states", rows(r.states, n, n_p).into_pyarray(py))?;
-    arrays.set_item("commanded", rows(r.commanded, n, m).into_pyarray(py))?;
-    arrays.set_item("applied", rows(r.applied, n, m).into_pyarray(py))?;
+    arrays.set_item("states", rows(h.states, n, n_p).into_pyarray(py))?;
+    arrays.set_item("commanded", rows(h.commanded, n, m).into_pyarray(py))?;
+    arrays.set_item("applied", rows(h.applied, n, m).into_pyarray(py))?;
     for (name, values) in [
-        ("time", r.time),
-        ("disturbance", r.disturbance),
-        ("x", r.x),
-        ("y", r.y),
-        ("heading", r.heading),
-        ("lateral_deviation", r.lateral_deviation),
-        ("heading_error", r.heading_error),
-        ("arc_length", r.arc_length),
-        ("reference_x", r.reference_x),
-        ("reference_y", r.reference_y),
-        ("curvature", r.curvature),
-        ("system_lean", r.system_lean),
+        ("time", h.time),
+        ("disturbance", h.disturbance),
+        ("x", h.x),
+        ("y", h.y),
+        ("heading", h.heading),
+        ("lateral_deviation", h.lateral_deviation),
+        ("heading_error", h.heading_error),
+        ("arc_length", h.arc_length),
+        ("reference_x", h.reference_x),
+        ("reference_y", h.reference_y),
+        ("curvature", h.curvature),
+        ("system_lean", h.system_lean),
     ] {
         arrays.set_item(name, Array1::from_vec(values).into_pyarray(py))?;
     }
-    let m = &r.metrics;
-    let metrics = PyDict::new(py);
-    metrics.set_item("status", m.status.name())?;
-    metrics.set_item("fell", m.fell)?;
-    metrics.set_item("fall_time", m.fall_time)?;
-    metrics.set_item("max_lateral_deviation", m.max_lateral_deviation)?;
-    metrics.set_item("rms_lateral_deviation", m.rms_lateral_deviation)?;
-    metrics.set_item("peak_steer_torque", m.peak_steer_torque)?;
-    metrics.set_item("peak_lean_torque", m.peak_lean_torque)?;
-    metrics.set_item("peak_roll", m.peak_roll)?;
-    metrics.set_item("steady_roll", m.steady_roll)?;
-    metrics.set_item("turn_direction", m.turn_direction)?;
-    metrics.set_item("counter_steer", m.counter_steer)?;
-    metrics.set_item("counter_steer_torque", m.counter_steer_torque)?;
-    metrics.set_item("counter_steer_angle", m.counter_steer_angle)?;
-    Ok((arrays, metrics))
+    Ok((arrays, metrics_to_dict(py, &r.metrics)?))
 }
 
 /// Registers the classes and functions of this file.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INTEGRATORS", Integrator::NAMES.to_vec())?;
+    m.add("RIDER_PROPERTIES", RiderProperties::NAMES.to_vec())?;
     m.add_class::<PyPath>()?;
-    m.add_function(wrap_pyfunction!(default_rider_properties, m)?)?;
+    m.add_function(wrap_pyfunction!(rider_defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_rider_properties, m)?)?;
     m.add_function(wrap_pyfunction!(rider_design, m)?)?;
+    m.add_function(wrap_pyfunction!(whipple_reduction, m)?)?;
+    m.add_function(wrap_pyfunction!(system_lean_row, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     Ok(())
 }

@@ -1,0 +1,206 @@
+//! Settings of one closed-loop run and how a run can end.
+
+use crate::error::{Error, Result};
+use crate::integrate::Integrator;
+use crate::models::LinearModel;
+
+/// Smallest plant step accepted [s].
+pub const MIN_PLANT_STEP: f64 = 1e-6;
+/// Most plant steps of one run (at the default 1 ms step, 2.8 hours).
+pub const MAX_STEPS: usize = 10_000_000;
+/// Most values a run's histories may hold (time samples × channels), about
+/// 400 MB; record every k-th step (`record_every`) for longer runs.
+pub const MAX_HISTORY_VALUES: usize = 50_000_000;
+
+/// A rectangular pulse on one plant input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Disturbance {
+    /// Plant input name (e.g. `roll_torque`, `lateral_force`).
+    pub input: String,
+    /// Start time [s].
+    pub start: f64,
+    /// Duration [s].
+    pub duration: f64,
+    /// Amplitude, in the unit of the input (N m or N).
+    pub amplitude: f64,
+}
+
+impl Disturbance {
+    /// A lateral force `force` [N] at the seat, `height` [m] above the ground, for
+    /// `duration` [s] from `start` [s], on the plant's own input for it: the
+    /// `lateral_force` input where the plant has one (the detailed model applies
+    /// it at the seat), else the roll torque `force · height` it exerts about the
+    /// ground line (the no-slip models take the lateral force up at the wheels).
+    pub fn lateral_impulse(
+        plant: &dyn LinearModel,
+        start: f64,
+        duration: f64,
+        force: f64,
+        height: f64,
+    ) -> Result<Self> {
+        if !(height.is_finite() && height > 0.0) {
+            return Err(Error::argument(
+                "impulse height",
+                height,
+                "must be positive and finite",
+            ));
+        }
+        let (input, amplitude) = if plant.input_index("lateral_force").is_some() {
+            ("lateral_force", force)
+        } else if plant.input_index("roll_torque").is_some() {
+            ("roll_torque", force * height)
+        } else {
+            return Err(Error::argument(
+                "lateral impulse",
+                plant.name(),
+                "the plant has neither a lateral_force nor a roll_torque input",
+            ));
+        };
+        Ok(Disturbance {
+            input: input.into(),
+            start,
+            duration,
+            amplitude,
+        })
+    }
+}
+
+/// Settings of one closed-loop run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationConfig {
+    /// Constant forward speed v [m/s].
+    pub speed: f64,
+    /// Length of the run [s]; rounded to whole plant steps.
+    pub duration: f64,
+    /// Plant step h [s] (default 1 ms); the rider sample time must be a whole
+    /// multiple of it.
+    pub plant_step: f64,
+    /// Integration method.
+    pub integrator: Integrator,
+    /// |roll| beyond which the bicycle has fallen [rad] (default 1).
+    pub fall_limit: f64,
+    /// Optional disturbance pulse.
+    pub disturbance: Option<Disturbance>,
+    /// Initial plant state (default zero: upright, straight, on the path).
+    pub initial_state: Option<Vec<f64>>,
+    /// Row over the plant states giving the lean of the whole bicycle–rider
+    /// system [rad] for the steady-roll metric; default the plant's own
+    /// [`LinearModel::system_lean_row`].
+    pub system_lean: Option<Vec<f64>>,
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        SimulationConfig {
+            speed: 4.0,
+            duration: 10.0,
+            plant_step: 0.001,
+            integrator: Integrator::Rk4,
+            fall_limit: 1.0,
+            disturbance: None,
+            initial_state: None,
+            system_lean: None,
+        }
+    }
+}
+
+impl SimulationConfig {
+    /// Checks the settings against the rider's sample time [s]; returns the
+    /// number of plant steps and of plant steps per rider sample.
+    pub fn check(&self, sample_time: f64) -> Result<(usize, usize)> {
+        if !(self.speed.is_finite() && self.speed > 0.0) {
+            return Err(Error::InvalidSpeed {
+                value: self.speed,
+                reason: "must be positive and finite".into(),
+            });
+        }
+        let h = self.plant_step;
+        if !(h.is_finite() && h >= MIN_PLANT_STEP) {
+            return Err(Error::argument(
+                "plant step",
+                h,
+                &format!("must be at least {MIN_PLANT_STEP} s"),
+            ));
+        }
+        if h > sample_time * (1.0 + 1e-12) {
+            return Err(Error::argument(
+                "plant step",
+                h,
+                &format!("must not exceed the rider sample time {sample_time} s"),
+            ));
+        }
+        let per_sample = crate::numerics::whole_multiple(sample_time, h)
+            .filter(|&n| n >= 1)
+            .ok_or_else(|| {
+                Error::argument(
+                    "sample_time",
+                    sample_time,
+                    &format!("must be a whole multiple of the plant step {h} s"),
+                )
+            })?;
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(Error::argument(
+                "duration",
+                self.duration,
+                "must be positive and finite",
+            ));
+        }
+        let steps = (self.duration / h).round();
+        if !(1.0..=MAX_STEPS as f64).contains(&steps) {
+            return Err(Error::argument(
+                "duration",
+                self.duration,
+                &format!(
+                    "needs {steps:e} plant steps of {h} s; between 1 and {MAX_STEPS} are \
+                     accepted (shorten the run or lengthen the step)"
+                ),
+            ));
+        }
+        if self.fall_limit.is_nan() || self.fall_limit <= 0.0 {
+            return Err(Error::argument(
+                "fall_limit",
+                self.fall_limit,
+                "must be positive",
+            ));
+        }
+        if let Some(d) = &self.disturbance {
+            if !(d.start.is_finite()
+                && d.duration.is_finite()
+                && d.duration >= 0.0
+                && d.amplitude.is_finite())
+            {
+                return Err(Error::argument(
+                    "disturbance",
+                    format!(
+                        "(start {}, duration {}, amplitude {})",
+                        d.start, d.duration, d.amplitude
+                    ),
+                    "needs finite start and amplitude and a non-negative duration",
+                ));
+            }
+        }
+        Ok((steps as usize, per_sample))
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Ran for the whole duration.
+    Completed,
+    /// |roll| exceeded the fall limit.
+    Fell,
+    /// A state became non-finite.
+    Diverged,
+}
+
+impl Status {
+    /// `completed`, `fell` or `diverged`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Completed => "completed",
+            Status::Fell => "fell",
+            Status::Diverged => "diverged",
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! The closed loop: a rider (see [`crate::rider`]) riding any linear plant
+//! along a path at constant speed.
+//!
+//! * [`augment`]: the augmented linear system (path errors, neuromuscular low
+//!   pass, heading) that the rider's design, the loop and the transfer
+//!   functions share;
+//! * [`config`]: the settings of a run and how it can end;
+//! * [`preview`]: windowed sums of the path curvature for preview and prediction;
+//! * [`run`]: the loop itself, prepared once and run without allocating;
+//! * [`metrics`]: the summary of a run, in constant memory;
+//! * [`history`]: histories kept every k-th step.
+
+pub mod augment;
+pub mod config;
+pub mod history;
+pub mod metrics;
+pub mod preview;
+pub mod run;
+
+pub use config::{Disturbance, SimulationConfig, Status};
+pub use history::{History, MetricsOnly, Observer, SimulationResult};
+pub use metrics::Metrics;
+pub use run::ClosedLoop;
+
+use crate::error::Result;
+use crate::models::{LinearModel, WhippleModel};
+use crate::path::Path;
+use crate::rider::{design, RiderProperties};
+
+/// The rider's internal model: by default the Whipple reduction of the plant
+/// being ridden (its own bicycle, torso locked, tyres rigid), or another model
+/// (a rider who does not know the bicycle).
+pub enum InternalModel<'a> {
+    /// The plant's own Whipple reduction ([`LinearModel::whipple_reduction`]).
+    Plant,
+    /// A given model.
+    Given(&'a dyn LinearModel),
+}
+
+/// Resolves `internal` for `plant` and designs the rider at `config.speed`.
+fn prepare(
+    plant: &dyn LinearModel,
+    internal: InternalModel<'_>,
+    properties: &RiderProperties,
+    path: &Path,
+    config: &SimulationConfig,
+) -> Result<ClosedLoop> {
+    let own;
+    let internal: &dyn LinearModel = match internal {
+        InternalModel::Plant => {
+            own = WhippleModel::new(plant.whipple_reduction())?;
+            &own
+        }
+        InternalModel::Given(model) => model,
+    };
+    properties.validate()?;
+    config.check(properties.sample_time)?;
+    let d = design(internal, properties, config.speed)?;
+    ClosedLoop::new(plant, &d, properties, path, config)
+}
+
+/// Runs the closed loop once with histories of every `record_every`-th step.
+/// `interrupted` is asked now and then whether to stop.
+pub fn simulate(
+    plant: &dyn LinearModel,
+    internal: InternalModel<'_>,
+    properties: &RiderProperties,
+    path: &Path,
+    config: &SimulationConfig,
+    record_every: usize,
+    interrupted: &mut dyn FnMut() -> bool,
+) -> Result<SimulationResult> {
+    let run = prepare(plant, internal, properties, path, config)?;
+    let mut history = run.history(record_every)?;
+    let metrics = run.run(&mut history, interrupted)?;
+    Ok(SimulationResult {
+        state_names: run.state_names().to_vec(),
+        input_names: run.input_names().to_vec(),
+        history,
+        metrics,
+    })
+}
+
+/// Runs the closed loop once keeping only the metrics.
+pub fn simulate_metrics(
+    plant: &dyn LinearModel,
+    internal: InternalModel<'_>,
+    properties: &RiderProperties,
+    path: &Path,
+    config: &SimulationConfig,
+) -> Result<Metrics> {
+    prepare(plant, internal, properties, path, config)?.run_metrics()
+}

@@ -1,0 +1,423 @@
+//! The run: a rider riding a linear plant along a path at constant speed.
+//!
+//! State. z = [x_p, n, ψ]: the plant's states x_p, two neuromuscular states
+//! (applied torque T and its rate) per rider channel, and the heading ψ' = r(x_p)
+//! (the augmentation of [`super::augment`]). The rear contact point X, Y follows
+//! the nonlinear ground-plane kinematics X' = v cos ψ − u sin ψ,
+//! Y' = v sin ψ + u cos ψ, u the plant's lateral-velocity row. The applied torques
+//! drive the plant's inputs of the same names; an optional disturbance pulse
+//! drives one more plant input directly.
+//!
+//! Time. Fixed plant step h; the rider samples every Ts = n h and holds its
+//! command; the disturbance is evaluated at the start of each step and held over
+//! it. Per step k: (1) project (X, Y, ψ) onto the path; at a rider sample, measure
+//! and update the command; (2) record; (3) integrate to t_{k+1} (see
+//! [`crate::integrate`]); (4) |roll| > `fall_limit` ends the run with status
+//! `Fell` (the state beyond the limit is recorded), a non-finite state with
+//! `Diverged`.
+//!
+//! Everything that does not change during a run (the step map, the rider's
+//! folded gains, the path's curvature profile) is built once by
+//! [`ClosedLoop::new`]; [`ClosedLoop::run`] allocates its buffers once and
+//! nothing per step.
+
+use super::augment::{augment, input_column, Augmentation, Neuromuscular};
+use super::config::{SimulationConfig, Status, MAX_HISTORY_VALUES};
+use super::history::{History, MetricsOnly, Observer, Snapshot, SCALAR_CHANNELS};
+use super::metrics::{Metrics, MetricsAccumulator, Sample};
+use super::preview::CurvatureProfile;
+use crate::error::{Error, Result};
+use crate::integrate::Stepper;
+use crate::models::LinearModel;
+use crate::path::Path;
+use crate::rider::{RiderController, RiderDesign, RiderProperties, RiderRuntime};
+
+/// Plant steps between two calls of the interruption check.
+pub const CHECK_EVERY: usize = 100_000;
+
+fn state_row(model: &dyn LinearModel, name: &str, what: &str) -> Result<usize> {
+    model.state_index(name).ok_or_else(|| {
+        Error::argument(
+            what,
+            format!("'{name}'"),
+            &format!(
+                "is not a state of the {} plant (states: {})",
+                model.name(),
+                model.state_names().join(", ")
+            ),
+        )
+    })
+}
+
+/// A closed loop ready to run: plant, rider and path at one speed.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    controller: RiderController,
+    stepper: Stepper,
+    profile: CurvatureProfile,
+    path: Path,
+    speed: f64,
+    step: f64,
+    steps: usize,
+    per_sample: usize,
+    fall_limit: f64,
+    n_p: usize,
+    m: usize,
+    n_w: usize,
+    heading_index: usize,
+    roll_index: usize,
+    steer_index: Option<usize>,
+    steer_channel: Option<usize>,
+    lean_channel: Option<usize>,
+    /// Plant rows of the sensed internal-model states.
+    measure_rows: Vec<usize>,
+    /// (start, duration, amplitude) of the disturbance pulse.
+    disturbance: Option<(f64, f64, f64)>,
+    initial_state: Vec<f64>,
+    lean_row: Vec<f64>,
+    direction: f64,
+    expected_steady_roll: f64,
+    state_names: Vec<String>,
+    input_names: Vec<String>,
+}
+
+impl ClosedLoop {
+    /// Prepares `plant` ridden by the rider with `properties` and the controller
+    /// `design` (made with the same properties at `config.speed`, see
+    /// [`crate::rider::design`]) along `path`.
+    pub fn new(
+        plant: &dyn LinearModel,
+        design: &RiderDesign,
+        properties: &RiderProperties,
+        path: &Path,
+        config: &SimulationConfig,
+    ) -> Result<Self> {
+        properties.validate()?;
+        let (steps, per_sample) = config.check(properties.sample_time)?;
+        let v = config.speed;
+        let h = config.plant_step;
+        if (design.speed - v).abs() > 1e-12 * v || design.sample_time != properties.sample_time {
+            return Err(Error::argument(
+                "rider design",
+                format!("at {} m/s, Ts {} s", design.speed, design.sample_time),
+                &format!(
+                    "was made for another run (speed {v} m/s, sample time {} s)",
+                    properties.sample_time
+                ),
+            ));
+        }
+        let needed = v * (steps as f64 * h + properties.perception_delay + properties.preview_time);
+        if path.length() < needed * (1.0 - 1e-12) {
+            return Err(Error::argument(
+                "path length",
+                format!("{:.3} m", path.length()),
+                &format!(
+                    "is shorter than the distance ridden plus delay and preview, \
+                     v (duration + delay + preview) = {needed:.3} m"
+                ),
+            ));
+        }
+        let n_p = plant.n_states();
+        let m = properties.inputs.len();
+        let measure_rows: Vec<usize> = design.state_names[2..design.n_sensed]
+            .iter()
+            .map(|name| state_row(plant, name, "internal-model state"))
+            .collect::<Result<_>>()?;
+        let commanded = properties
+            .inputs
+            .iter()
+            .map(|name| input_column(plant, name, "plant input"))
+            .collect::<Result<Vec<_>>>()?;
+        let direct = match &config.disturbance {
+            Some(d) => vec![input_column(plant, &d.input, "plant input")?],
+            None => Vec::new(),
+        };
+        let roll_index = state_row(plant, "roll", "fall detection state")?;
+        let lean_row = match &config.system_lean {
+            Some(row) => {
+                if row.len() != n_p || row.iter().any(|x| !x.is_finite()) {
+                    return Err(Error::argument(
+                        "system_lean",
+                        format!("{row:?}"),
+                        &format!("must hold {n_p} finite values, one per plant state"),
+                    ));
+                }
+                row.clone()
+            }
+            None => plant.system_lean_row().iter().copied().collect(),
+        };
+        let initial_state = match &config.initial_state {
+            Some(x) => {
+                if x.len() != n_p || x.iter().any(|x| !x.is_finite()) {
+                    return Err(Error::argument(
+                        "initial_state",
+                        format!("{x:?}"),
+                        &format!("must hold {n_p} finite values"),
+                    ));
+                }
+                x.clone()
+            }
+            None => vec![0.0; n_p],
+        };
+
+        let system = augment(
+            plant,
+            v,
+            &commanded,
+            &direct,
+            &properties.inputs,
+            &Augmentation {
+                path_errors: false,
+                neuromuscular: Some(Neuromuscular {
+                    frequency: properties.neuromuscular_frequency,
+                    damping: properties.neuromuscular_damping,
+                }),
+                heading: true,
+                lateral_position: false,
+            },
+        )?;
+        let n_z = system.n_states();
+        let heading_index = system.heading_index.unwrap_or(n_z - 1);
+        let mut b = nalgebra::DMatrix::zeros(n_z, m + direct.len());
+        b.view_mut((0, 0), (n_z, m)).copy_from(&system.b);
+        if !direct.is_empty() {
+            b.view_mut((0, m), (n_z, direct.len())).copy_from(&system.d);
+        }
+        let mut heading = vec![0.0; n_z];
+        heading[heading_index] = 1.0;
+        let mut lateral = vec![0.0; n_z];
+        for (i, value) in plant.lateral_velocity_row().iter().enumerate() {
+            lateral[i] = *value;
+        }
+        let stepper = Stepper::new(config.integrator, &system.a, &b, h, &heading, &lateral)?;
+
+        let profile = CurvatureProfile::new(path);
+        let first_turn = path
+            .curvature_cells()
+            .find_map(|(_, _, k0, k1)| {
+                if k0.abs() > 1e-12 {
+                    Some(k0)
+                } else if k1.abs() > 1e-12 {
+                    Some(k1)
+                } else {
+                    None
+                }
+            })
+            .unwrap_or(0.0);
+        let final_curvature = path.curvature(path.length());
+        let channel = |name: &str| properties.inputs.iter().position(|s| s == name);
+        Ok(ClosedLoop {
+            controller: RiderController::new(design.clone(), properties),
+            stepper,
+            profile,
+            path: path.clone(),
+            speed: v,
+            step: h,
+            steps,
+            per_sample,
+            fall_limit: config.fall_limit,
+            n_p,
+            m,
+            n_w: m + direct.len(),
+            heading_index,
+            roll_index,
+            steer_index: plant.state_index("steer"),
+            steer_channel: channel("steer_torque"),
+            lean_channel: channel("lean_torque"),
+            measure_rows,
+            disturbance: config
+                .disturbance
+                .as_ref()
+                .map(|d| (d.start, d.duration, d.amplitude)),
+            initial_state,
+            lean_row,
+            direction: if first_turn == 0.0 {
+                0.0
+            } else {
+                first_turn.signum()
+            },
+            expected_steady_roll: (v * v * final_curvature / plant.gravity()).atan(),
+            state_names: plant.state_names().iter().map(|s| s.to_string()).collect(),
+            input_names: properties.inputs.clone(),
+        })
+    }
+
+    /// Number of plant steps of a full run.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Plant state names.
+    pub fn state_names(&self) -> &[String] {
+        &self.state_names
+    }
+
+    /// Rider channel names.
+    pub fn input_names(&self) -> &[String] {
+        &self.input_names
+    }
+
+    /// A history that keeps every `every`-th step, checked against
+    /// [`MAX_HISTORY_VALUES`].
+    pub fn history(&self, every: usize) -> Result<History> {
+        if every == 0 {
+            return Err(Error::argument("record_every", 0, "must be at least 1"));
+        }
+        let rows = self.steps / every + 2;
+        let values = rows.saturating_mul(self.n_p + 2 * self.m + SCALAR_CHANNELS);
+        if values > MAX_HISTORY_VALUES {
+            return Err(Error::argument(
+                "history",
+                format!(
+                    "{rows} rows of {} values",
+                    self.n_p + 2 * self.m + SCALAR_CHANNELS
+                ),
+                &format!(
+                    "exceeds {MAX_HISTORY_VALUES} values; record every k-th step \
+                     (record_every), shorten the run or lengthen the step"
+                ),
+            ));
+        }
+        Ok(History::with_capacity(rows, every, self.n_p, self.m))
+    }
+
+    /// Runs the loop, showing every step to `observer`, and returns the metrics.
+    /// `interrupted` is asked every [`CHECK_EVERY`] steps whether to stop (then
+    /// the run ends with [`Error::Interrupted`]).
+    pub fn run<O: Observer + ?Sized>(
+        &self,
+        observer: &mut O,
+        interrupted: &mut dyn FnMut() -> bool,
+    ) -> Result<Metrics> {
+        let (n_p, m, h, v) = (self.n_p, self.m, self.step, self.speed);
+        let n_z = n_p + 2 * m + 1;
+        let psi = self.heading_index;
+        let mut z = vec![0.0; n_z];
+        z[..n_p].copy_from_slice(&self.initial_state);
+        let mut next = vec![0.0; n_z];
+        let mut w = vec![0.0; self.n_w];
+        let mut applied = vec![0.0; m];
+        let n_sensed = self.controller.sensed();
+        let mut measured = vec![0.0; n_sensed];
+        let start = self.path.start();
+        z[psi] = start.heading;
+        let mut position = (start.x, start.y);
+
+        let first = self.path.project(position.0, position.1, z[psi], 0.0);
+        self.measure(&z, &first, &mut measured);
+        let mut rider = RiderRuntime::new(&self.controller, &measured, first.arc_length);
+        let mut metrics = MetricsAccumulator::new(self.direction, self.steps as f64 * h);
+
+        // The next foot point is guessed by extrapolating the last two, which
+        // leaves Newton's projection one correction to make.
+        let (mut hint, mut previous_arc, mut cell) = (0.0, None::<f64>, 0);
+        let mut status = Status::Completed;
+        let mut fall_time = None;
+        for k in 0..=self.steps {
+            if k % CHECK_EVERY == 0 && k > 0 && interrupted() {
+                return Err(Error::Interrupted);
+            }
+            let t = k as f64 * h;
+            let projection = self
+                .path
+                .project_near(position.0, position.1, z[psi], hint, &mut cell);
+            let arc = projection.arc_length;
+            hint = match previous_arc {
+                Some(before) => 2.0 * arc - before,
+                None => arc + v * h,
+            };
+            previous_arc = Some(arc);
+            if k % self.per_sample == 0 && status == Status::Completed {
+                self.measure(&z, &projection, &mut measured);
+                let command = rider.sample(
+                    &self.controller,
+                    &measured,
+                    projection.arc_length,
+                    &self.profile,
+                );
+                w[..m].copy_from_slice(command);
+            }
+            if let Some((start, duration, amplitude)) = self.disturbance {
+                w[m] = if t >= start && t < start + duration {
+                    amplitude
+                } else {
+                    0.0
+                };
+            }
+            for (j, value) in applied.iter_mut().enumerate() {
+                *value = z[n_p + 2 * j];
+            }
+            let system_lean: f64 = self
+                .lean_row
+                .iter()
+                .zip(&z[..n_p])
+                .map(|(a, b)| a * b)
+                .sum();
+            metrics.push(&Sample {
+                time: t,
+                lateral_deviation: projection.lateral_deviation,
+                roll: z[self.roll_index],
+                steer: self.steer_index.map(|i| z[i]),
+                steer_torque: self.steer_channel.map(|j| applied[j]),
+                lean_torque: self.lean_channel.map(|j| applied[j]),
+                system_lean,
+            });
+            let last = status != Status::Completed || k == self.steps;
+            observer.observe(
+                &Snapshot {
+                    step: k,
+                    time: t,
+                    plant: &z[..n_p],
+                    applied: &applied,
+                    commanded: &w[..m],
+                    disturbance: if self.n_w > m { w[m] } else { 0.0 },
+                    position,
+                    heading: z[psi],
+                    projection: &projection,
+                    system_lean,
+                },
+                last,
+            );
+            if last {
+                break;
+            }
+            self.stepper.step(&z, &mut next, &mut position, &w, v);
+            std::mem::swap(&mut z, &mut next);
+            if !(z.iter().all(|x| x.is_finite())
+                && position.0.is_finite()
+                && position.1.is_finite())
+            {
+                status = Status::Diverged;
+                fall_time = Some(t + h);
+                // Nothing finite to record or project: end here.
+                break;
+            }
+            if z[self.roll_index].abs() > self.fall_limit {
+                status = Status::Fell;
+                fall_time = Some(t + h);
+            }
+        }
+        Ok(metrics.finish(
+            status,
+            fall_time,
+            self.expected_steady_roll,
+            self.steer_channel.is_some(),
+        ))
+    }
+
+    /// The rider's sensed state from the plant: path errors, then the
+    /// internal-model states by name.
+    #[inline]
+    fn measure(&self, z: &[f64], projection: &crate::path::Projection, out: &mut [f64]) {
+        out[0] = projection.lateral_deviation;
+        out[1] = projection.heading_error;
+        for (slot, &row) in out[2..].iter_mut().zip(&self.measure_rows) {
+            *slot = z[row];
+        }
+    }
+
+    /// Runs the loop keeping only the metrics.
+    pub fn run_metrics(&self) -> Result<Metrics> {
+        self.run(&mut MetricsOnly, &mut || false)
+    }
+}
