@@ -5,8 +5,9 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::eigen::eigen;
+use crate::eigen::{eigen, eigenvalues};
 use crate::error::{Error, Result};
+use crate::limits::short;
 
 /// The Kalman controllability matrix [B, AB, ..., A^(n-1) B] and its rank.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,44 +54,137 @@ pub fn kalman_rank(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<KalmanRank> {
     })
 }
 
-/// The controllability Gramian W(T) = integral_0^T e^(A t) B B^T e^(A^T t) dt,
-/// by Van Loan's block exponential: exp([[-A, B B^T], [0, A^T]] T) =
-/// [[F11, F12], [0, F22]] gives W = F22^T F12.
+/// Largest value of |A| tau for the Van Loan block exponential of the first
+/// step: on so short a step the exponential of the block matrix holds no
+/// cancellation, whatever the horizon.
+const BASE_STEP_NORM: f64 = 0.5;
+
+/// Most doublings of the first step: 2^200 steps cover any finite horizon that
+/// does not overflow.
+const MAX_DOUBLINGS: u32 = 200;
+
+/// Largest exponent 2 Re(lambda_max) T accepted: W grows as e^(2 Re(lambda) T)
+/// for an unstable mode, and e^700 is near the largest f64.
+const MAX_GROWTH_EXPONENT: f64 = 700.0;
+
+/// The controllability Gramian W(T) = integral_0^T e^(A t) B B^T e^(A^T t) dt.
+///
+/// Van Loan's block exponential (exp([[-A, B B^T], [0, A^T]] tau) =
+/// [[F11, F12], [0, F22]], W(tau) = F22^T F12) is taken only over a first step
+/// tau = T / 2^k with |A| tau <= 1/2; the horizon is then reached by doubling,
+/// W(2t) = W(t) + e^(A t) W(t) e^(A^T t) and e^(2 A t) = (e^(A t))^2. Over a long
+/// horizon the block exponential of an unstable system subtracts numbers of
+/// size e^(|A| T) to form W and loses every digit; the doubling only adds
+/// positive semi-definite terms. A horizon over which the fastest-growing mode
+/// overflows is refused with its growth rate.
 pub fn gramian(a: &DMatrix<f64>, b: &DMatrix<f64>, horizon: f64) -> Result<DMatrix<f64>> {
     if !(horizon.is_finite() && horizon > 0.0) {
         return Err(Error::argument(
             "horizon",
-            horizon,
+            short(horizon),
             "must be positive and finite [s]",
         ));
     }
-    let n = a.nrows();
-    let mut h = DMatrix::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(&(-a * horizon));
-    h.view_mut((0, n), (n, n))
-        .copy_from(&(b * b.transpose() * horizon));
-    h.view_mut((n, n), (n, n))
-        .copy_from(&(a.transpose() * horizon));
-    let f = h.exp();
-    if f.iter().any(|x| !x.is_finite()) {
-        return Err(Error::Numerical(format!(
-            "the Gramian over {horizon} s overflows; use a shorter horizon"
-        )));
+    if a.iter().chain(b.iter()).any(|x| !x.is_finite()) {
+        return Err(Error::Numerical(
+            "the Gramian's A or B has non-finite entries".into(),
+        ));
     }
+    let growth = eigenvalues(a)?
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    if growth > 0.0 && 2.0 * growth * horizon > MAX_GROWTH_EXPONENT {
+        return Err(Error::argument(
+            "horizon",
+            format!("{} s", short(horizon)),
+            &format!(
+                "too long for the fastest-growing mode (growth rate {growth:.4} 1/s): its \
+                 Gramian grows as e^(2 {growth:.4} T) and overflows; use a horizon of at \
+                 most {:.4} s",
+                MAX_GROWTH_EXPONENT / (2.0 * growth)
+            ),
+        ));
+    }
+    let n = a.nrows();
+    let a_norm = a.norm();
+    let mut doublings = 0;
+    let mut tau = horizon;
+    while a_norm * tau > BASE_STEP_NORM && doublings < MAX_DOUBLINGS {
+        tau *= 0.5;
+        doublings += 1;
+    }
+    if a_norm * tau > BASE_STEP_NORM {
+        return Err(Error::argument(
+            "horizon",
+            format!("{} s", short(horizon)),
+            "is too long to integrate (more than 2^200 steps of the system's time scale)",
+        ));
+    }
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(&(-a * tau));
+    h.view_mut((0, n), (n, n))
+        .copy_from(&(b * b.transpose() * tau));
+    h.view_mut((n, n), (n, n)).copy_from(&(a.transpose() * tau));
+    let f = h.exp();
     let f12 = f.view((0, n), (n, n)).into_owned();
     let f22 = f.view((n, n), (n, n)).into_owned();
-    let w = f22.transpose() * f12;
+    let mut phi = f22.transpose();
+    let mut w = f22.transpose() * f12;
+    for _ in 0..doublings {
+        w = &w + &phi * &w * phi.transpose();
+        phi = &phi * &phi;
+    }
+    if w.iter().any(|x| !x.is_finite()) {
+        return Err(Error::Numerical(format!(
+            "the Gramian over {} s overflows (growth rate {growth:.4} 1/s); use a shorter horizon",
+            short(horizon)
+        )));
+    }
     // Symmetrise: the two halves differ only by rounding.
     Ok((&w + w.transpose()) * 0.5)
 }
 
+/// Reciprocal condition number below which the Gramian counts as singular for
+/// the minimum energy: its inverse would carry no correct digit.
+const ENERGY_RCOND: f64 = 1e-13;
+
 /// Least input energy integral_0^T |u|^2 dt that steers the state from rest to
-/// `target` in time T: target^T W(T)^-1 target.
+/// `target` in time T: target^T W(T)^-1 target. W is equilibrated (scaled to a
+/// unit diagonal) and factorised by Cholesky; a Gramian too ill-conditioned for
+/// a correct energy is refused rather than answered with a wrong number.
 pub fn minimum_energy(w: &DMatrix<f64>, target: &DVector<f64>) -> Result<f64> {
-    let solved = w.clone().lu().solve(target).ok_or_else(|| {
-        Error::Numerical("the Gramian is singular: the target is not reachable".into())
+    let n = w.nrows();
+    if target.iter().any(|x| !x.is_finite()) {
+        return Err(Error::argument("target", "non-finite", "must be finite"));
+    }
+    let diagonal: Vec<f64> = (0..n).map(|i| w[(i, i)]).collect();
+    if diagonal.iter().any(|&d| !(d.is_finite() && d > 0.0)) {
+        return Err(Error::Numerical(
+            "the Gramian is singular: a state is not reachable".into(),
+        ));
+    }
+    let scale: Vec<f64> = diagonal.iter().map(|d| 1.0 / d.sqrt()).collect();
+    let equilibrated = DMatrix::from_fn(n, n, |i, j| w[(i, j)] * scale[i] * scale[j]);
+    let rcond = nalgebra::SymmetricEigen::new(equilibrated.clone())
+        .eigenvalues
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    let rcond = rcond.0 / rcond.1;
+    if rcond.is_nan() || rcond <= ENERGY_RCOND {
+        return Err(Error::Numerical(format!(
+            "the Gramian is too ill-conditioned for a minimum energy (reciprocal condition \
+             {rcond:.2e}); use a shorter horizon or another target"
+        )));
+    }
+    let scaled_target = DVector::from_fn(n, |i, _| target[i] * scale[i]);
+    let cholesky = equilibrated.cholesky().ok_or_else(|| {
+        Error::Numerical("the Gramian is not positive definite: the target is not reachable".into())
     })?;
-    let energy = target.dot(&solved);
+    let solved = cholesky.solve(&scaled_target);
+    let energy = scaled_target.dot(&solved);
     if energy.is_finite() && energy >= 0.0 {
         Ok(energy)
     } else {
@@ -186,6 +280,81 @@ mod tests {
         let energy = minimum_energy(&w, &target).expect("energy");
         assert!(energy > 0.0 && energy.is_finite());
         assert!(gramian(&ss.a, &b, -1.0).is_err());
+    }
+
+    /// W(T) by composite 8-point Gauss–Legendre quadrature of
+    /// e^(A t) b b^T e^(A^T t), with e^(A t) from nalgebra's exponential at each
+    /// node: independent of the doubling.
+    fn quadrature(a: &DMatrix<f64>, b: &DMatrix<f64>, horizon: f64) -> DMatrix<f64> {
+        const NODES: [f64; 8] = [
+            -0.960_289_856_497_536_3,
+            -0.796_666_477_413_626_7,
+            -0.525_532_409_916_329,
+            -0.183_434_642_495_649_8,
+            0.183_434_642_495_649_8,
+            0.525_532_409_916_329,
+            0.796_666_477_413_626_7,
+            0.960_289_856_497_536_3,
+        ];
+        const WEIGHTS: [f64; 8] = [
+            0.101_228_536_290_376_26,
+            0.222_381_034_453_374_47,
+            0.313_706_645_877_887_3,
+            0.362_683_783_378_362,
+            0.362_683_783_378_362,
+            0.313_706_645_877_887_3,
+            0.222_381_034_453_374_47,
+            0.101_228_536_290_376_26,
+        ];
+        let cells = (horizon / 0.05).ceil() as usize;
+        let h = horizon / cells as f64;
+        let mut sum = DMatrix::zeros(a.nrows(), a.nrows());
+        for c in 0..cells {
+            let mid = (c as f64 + 0.5) * h;
+            for (x, w) in NODES.iter().zip(WEIGHTS.iter()) {
+                let e = (a * (mid + 0.5 * h * x)).exp() * b;
+                sum += &e * e.transpose() * (0.5 * h * w);
+            }
+        }
+        sum
+    }
+
+    #[test]
+    fn gramian_matches_quadrature_over_long_horizons() {
+        // At 4 m/s the weave mode of the benchmark bicycle is unstable: the Van
+        // Loan exponential over the whole horizon gave W_rr = 1.3e36 at 10 s.
+        let ss = WhippleModel::benchmark().state_space(4.0).expect("ss");
+        for j in 0..2 {
+            let b = ss.b.columns(j, 1).into_owned();
+            for horizon in [1.0, 5.0, 10.0, 30.0] {
+                let w = gramian(&ss.a, &b, horizon).expect("gramian");
+                let quad = quadrature(&ss.a, &b, horizon);
+                let error = (&w - &quad).norm() / quad.norm();
+                assert!(error < 1e-8, "input {j}, T = {horizon}: {error:e}");
+                let roll = (w[(0, 0)] - quad[(0, 0)]).abs() / quad[(0, 0)];
+                assert!(roll < 1e-8, "input {j}, T = {horizon}: W_rr {roll:e}");
+            }
+        }
+        // At 10 s from the steer torque W_rr is about 570.7 (the issue's figure).
+        let b = ss.b.columns(1, 1).into_owned();
+        let w = gramian(&ss.a, &b, 10.0).expect("gramian");
+        assert!((w[(0, 0)] - 570.7).abs() < 0.5, "{}", w[(0, 0)]);
+    }
+
+    #[test]
+    fn a_horizon_the_growth_overflows_is_refused_with_the_rate() {
+        let ss = WhippleModel::benchmark().state_space(1.0).expect("ss");
+        let b = ss.b.columns(1, 1).into_owned();
+        let message = gramian(&ss.a, &b, 1e4).expect_err("overflows").to_string();
+        assert!(message.contains("growth rate"), "{message}");
+        // A stable system has a Gramian over any horizon.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.4]);
+        let b = DMatrix::from_column_slice(2, 1, &[0.0, 1.0]);
+        let w = gramian(&a, &b, 1e12).expect("stable");
+        assert!(w.iter().all(|x| x.is_finite()));
+        // The steady Gramian of x'' + 0.4 x' + 4 x = u solves A W + W A^T = -b b^T.
+        let residual = &a * &w + &w * a.transpose() + &b * b.transpose();
+        assert!(residual.norm() < 1e-10 * w.norm(), "{residual}");
     }
 
     #[test]

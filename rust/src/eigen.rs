@@ -1,10 +1,10 @@
 //! Eigenvalues and left/right eigenvectors of real square matrices.
 
-use nalgebra::linalg::balancing::balance_parlett_reinsch;
 use nalgebra::{DMatrix, Schur, SVD};
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
+use crate::limits::{BALANCING_SWEEPS, SCHUR_ITERATIONS_PER_DIMENSION};
 
 /// Eigenvalues with right and left eigenvectors: column i of `right` satisfies
 /// A x = lambda_i x, column i of `left` satisfies q^H A = lambda_i q^H; both unit
@@ -40,19 +40,95 @@ fn check_square_finite(a: &DMatrix<f64>) -> Result<()> {
 
 /// Eigenvalues of a real square matrix by the real Schur form, sorted by real
 /// part, then imaginary part. Real eigenvalues have an imaginary part of exactly 0.
+/// The balancing and the QR iteration are both bounded, so every finite matrix
+/// ends in a result or a [`Error::Numerical`] within milliseconds.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
+    eigenvalues_with_limit(a, SCHUR_ITERATIONS_PER_DIMENSION * a.nrows().max(1))
+}
+
+/// [`eigenvalues`] with an explicit limit on the total number of QR iterations.
+pub fn eigenvalues_with_limit(a: &DMatrix<f64>, max_iterations: usize) -> Result<Vec<Complex64>> {
     check_square_finite(a)?;
-    let max_iterations = 1000 * a.nrows().max(1);
     // Balancing (a diagonal similarity) leaves the eigenvalues unchanged and keeps
     // the small ones accurate when rows differ in scale by orders of magnitude,
     // as with stiff tyres next to the slow bicycle modes.
     let mut balanced = a.clone();
-    balance_parlett_reinsch(&mut balanced);
-    let schur = Schur::try_new(balanced, f64::EPSILON, max_iterations)
-        .ok_or_else(|| Error::Numerical("the Schur iteration did not converge".into()))?;
+    balance(&mut balanced);
+    // nalgebra treats a limit of 0 as "no limit"; 1 is the smallest real one.
+    let schur = Schur::try_new(balanced, f64::EPSILON, max_iterations.max(1)).ok_or_else(|| {
+        Error::Numerical(format!(
+            "the Schur iteration of a {n}x{n} matrix (largest entry {big:.3e}) did not \
+             converge in {max_iterations} iterations",
+            n = a.nrows(),
+            big = a.amax()
+        ))
+    })?;
     let mut values: Vec<Complex64> = schur.complex_eigenvalues().iter().copied().collect();
+    if values
+        .iter()
+        .any(|z| !(z.re.is_finite() && z.im.is_finite()))
+    {
+        return Err(Error::Numerical(format!(
+            "the eigenvalues of a {n}x{n} matrix (largest entry {big:.3e}) overflow",
+            n = a.nrows(),
+            big = a.amax()
+        )));
+    }
     sort_eigenvalues(&mut values);
     Ok(values)
+}
+
+/// Diagonal balancing after Parlett & Reinsch (1969) as in LAPACK's `dgebal`
+/// (scaling only): row and column i are scaled by a power of 2 (exact in
+/// floating point) until their off-diagonal 1-norms are within a factor of 2.
+/// Unlike nalgebra's `balance_parlett_reinsch`, the sweeps are bounded and the
+/// norms cannot overflow into an endless loop for entries near 1e308.
+fn balance(m: &mut DMatrix<f64>) {
+    let n = m.nrows();
+    // Scale factors stay within 2^+-500 so that no scaled entry over- or underflows
+    // merely by balancing.
+    const FACTOR_LIMIT: f64 = 3.273_390_607_896_142e150; // 2^500
+    for _ in 0..BALANCING_SWEEPS {
+        let mut changed = false;
+        for i in 0..n {
+            let mut column = 0.0;
+            let mut row = 0.0;
+            for k in 0..n {
+                if k != i {
+                    column += m[(k, i)].abs();
+                    row += m[(i, k)].abs();
+                }
+            }
+            if !(column.is_finite() && row.is_finite()) || column == 0.0 || row == 0.0 {
+                continue;
+            }
+            let total = column + row;
+            let mut f = 1.0;
+            let (mut c, mut r) = (column, row);
+            while c < r / 2.0 && f < FACTOR_LIMIT {
+                c *= 2.0;
+                r /= 2.0;
+                f *= 2.0;
+            }
+            while c >= r * 2.0 && f > 1.0 / FACTOR_LIMIT {
+                c /= 2.0;
+                r *= 2.0;
+                f /= 2.0;
+            }
+            if c + r < 0.95 * total {
+                changed = true;
+                // The diagonal entry is unchanged by the similarity (and scaling it
+                // up and down again could overflow).
+                for k in (0..n).filter(|&k| k != i) {
+                    m[(k, i)] *= f;
+                    m[(i, k)] /= f;
+                }
+            }
+        }
+        if !changed {
+            return;
+        }
+    }
 }
 
 /// Eigenvalues with right and left eigenvectors. Each vector pair is the right
@@ -150,5 +226,45 @@ mod tests {
             assert!(left_residual < 1e-12, "left residual {left_residual}");
         }
         assert!(eigenvalues(&DMatrix::from_element(2, 2, f64::NAN)).is_err());
+    }
+
+    #[test]
+    fn an_iteration_limit_ends_in_an_error_not_a_hang() {
+        // A rotation-like 4x4 matrix needs several QR sweeps; one is not enough.
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                0.0, 1.0, 0.0, 0.0, -2.0, 0.1, 1.0, 0.0, 0.0, -1.0, 0.0, 3.0, 0.5, 0.0, -3.0, 0.2,
+            ],
+        );
+        assert!(eigenvalues(&a).is_ok());
+        let error = eigenvalues_with_limit(&a, 1).expect_err("one iteration is too few");
+        assert!(error.to_string().contains("did not converge"), "{error}");
+    }
+
+    #[test]
+    fn huge_and_tiny_entries_end_promptly() {
+        // Entries near the ends of the floating-point range: nalgebra's own
+        // balancing loops forever on matrices like these.
+        let cases = [
+            [0.0, 1.0, -1e300, 1e-300],
+            [1e308, -1e308, 1e308, 1e308],
+            [0.0, 1e-300, -1e300, 0.0],
+            [1e-320, 1.0, 1.0, 1e200],
+        ];
+        for entries in cases {
+            let a = DMatrix::from_row_slice(2, 2, &entries);
+            match eigenvalues(&a) {
+                Ok(values) => assert!(values.iter().all(|z| z.re.is_finite() && z.im.is_finite())),
+                Err(error) => assert!(matches!(error, Error::Numerical(_)), "{error}"),
+            }
+        }
+        let mut big = DMatrix::from_fn(6, 6, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
+        big[(0, 5)] = 1e305;
+        big[(5, 0)] = -1e-305;
+        big[(2, 3)] = 1e250;
+        let result = eigenvalues(&big);
+        assert!(result.is_ok() || matches!(result, Err(Error::Numerical(_))));
     }
 }

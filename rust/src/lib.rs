@@ -9,6 +9,7 @@ pub mod controllability;
 pub mod eigen;
 pub mod error;
 pub mod integrate;
+pub mod limits;
 pub mod models;
 pub mod params;
 pub mod path;

@@ -8,11 +8,12 @@
 //! is positive when it lies to the right of the path.
 
 use crate::error::{Error, Result};
+use crate::limits::{check_size, short, MAX_COORDINATE, MAX_PATH_CELLS, MAX_PATH_CURVATURE};
 
 /// Longest piece of path integrated in one Gauss–Legendre cell [m]; the heading
 /// changes by at most κ·0.25 m over a cell, so the 8-point rule is exact to
 /// rounding for any curvature a bicycle can ride.
-const MAX_CELL_LENGTH: f64 = 0.25;
+pub const MAX_CELL_LENGTH: f64 = 0.25;
 /// Newton steps of the projection; it converges in 2–4 from a good hint.
 const MAX_PROJECTION_STEPS: usize = 50;
 /// Arc-length change that ends the projection [m].
@@ -154,11 +155,53 @@ fn check_length(name: &str, value: f64) -> Result<()> {
     if !(value.is_finite() && value >= 0.0) {
         return Err(Error::argument(
             name,
-            value,
-            "must be finite and non-negative",
+            short(value),
+            "must be finite and non-negative [m]",
         ));
     }
     Ok(())
+}
+
+fn check_curvature(name: &str, value: f64) -> Result<()> {
+    if !(value.is_finite() && value.abs() <= MAX_PATH_CURVATURE) {
+        return Err(Error::argument(
+            name,
+            format!("{} 1/m", short(value)),
+            &format!(
+                "must be finite with |curvature| <= {MAX_PATH_CURVATURE} 1/m \
+                 (a radius of at least {} m)",
+                1.0 / MAX_PATH_CURVATURE
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_coordinate(name: &str, value: f64) -> Result<()> {
+    if !(value.is_finite() && value.abs() <= MAX_COORDINATE) {
+        return Err(Error::argument(
+            name,
+            short(value),
+            &format!("must be finite with |value| <= {MAX_COORDINATE:e} m"),
+        ));
+    }
+    Ok(())
+}
+
+/// The number of cells of a path, checked against [`MAX_PATH_CELLS`] before
+/// any is allocated.
+fn check_cells(cells: f64, length: f64) -> Result<usize> {
+    check_size(
+        "path cells",
+        cells,
+        MAX_PATH_CELLS,
+        &format!(
+            "a path of {} m needs one cell per {MAX_CELL_LENGTH} m; shorten the path \
+             (at most {} m)",
+            short(length),
+            MAX_PATH_CELLS as f64 * MAX_CELL_LENGTH
+        ),
+    )
 }
 
 /// Wraps an angle to (−π, π].
@@ -174,30 +217,36 @@ pub fn wrap_angle(angle: f64) -> f64 {
 
 impl Path {
     /// A path from `start` through `segments` in order; zero-length segments are
-    /// dropped. Fails if a length or curvature is not finite, a length negative,
-    /// or the whole path has zero length.
+    /// dropped. Fails if a length is negative or not finite, a curvature beyond
+    /// [`MAX_PATH_CURVATURE`], a start coordinate beyond [`MAX_COORDINATE`], the
+    /// path needs more than [`MAX_PATH_CELLS`] cells, or it has zero length.
     pub fn from_segments(start: Pose, segments: &[Segment]) -> Result<Self> {
-        if !(start.x.is_finite() && start.y.is_finite() && start.heading.is_finite()) {
+        check_coordinate("start x", start.x)?;
+        check_coordinate("start y", start.y)?;
+        if !(start.heading.is_finite() && start.heading.abs() <= 1e6) {
             return Err(Error::argument(
-                "start pose",
-                format!("({}, {}, {})", start.x, start.y, start.heading),
-                "must be finite",
+                "start heading",
+                short(start.heading),
+                "must be finite with |heading| <= 1e6 rad",
             ));
         }
-        let mut cells = Vec::new();
-        let mut pose = start;
-        let mut s0 = 0.0;
+        let mut total_cells = 0.0;
+        let mut total_length = 0.0;
         for segment in segments {
             let length = segment.length();
             check_length("segment length", length)?;
             let (k0, k1) = segment.curvatures();
-            if !(k0.is_finite() && k1.is_finite()) {
-                return Err(Error::argument(
-                    "segment curvature",
-                    format!("({k0}, {k1})"),
-                    "must be finite",
-                ));
-            }
+            check_curvature("segment curvature", k0)?;
+            check_curvature("segment curvature", k1)?;
+            total_length += length;
+            total_cells += (length / MAX_CELL_LENGTH).ceil();
+        }
+        let mut cells = Vec::with_capacity(check_cells(total_cells, total_length)?);
+        let mut pose = start;
+        let mut s0 = 0.0;
+        for segment in segments {
+            let length = segment.length();
+            let (k0, k1) = segment.curvatures();
             if length == 0.0 {
                 continue;
             }
@@ -245,17 +294,31 @@ impl Path {
                 "must be positive",
             ));
         }
-        let mut t = vec![0.0];
-        for w in waypoints.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            if !(b.0.is_finite() && b.1.is_finite() && a.0.is_finite() && a.1.is_finite()) {
+        check_size(
+            "number of waypoints",
+            waypoints.len() as f64,
+            MAX_PATH_CELLS,
+            "pass fewer waypoints",
+        )?;
+        for &(x, y) in waypoints {
+            if !(x.is_finite()
+                && y.is_finite()
+                && x.abs() <= MAX_COORDINATE
+                && y.abs() <= MAX_COORDINATE)
+            {
                 return Err(Error::argument(
                     "waypoint",
-                    format!("{b:?}"),
-                    "must be finite",
+                    format!("({}, {})", short(x), short(y)),
+                    &format!("must be finite with coordinates of at most {MAX_COORDINATE:e} m"),
                 ));
             }
+        }
+        let mut t = vec![0.0];
+        let mut samples = 0.0;
+        for w in waypoints.windows(2) {
+            let (a, b) = (w[0], w[1]);
             let chord = (b.0 - a.0).hypot(b.1 - a.1);
+            samples += (chord / spacing).ceil().max(1.0);
             if chord <= 1e-9 {
                 return Err(Error::argument(
                     "waypoint",
@@ -265,6 +328,18 @@ impl Path {
             }
             t.push(t[t.len() - 1] + chord);
         }
+        // One clothoid per sample: refuse before the samples are allocated.
+        let total = t[t.len() - 1];
+        check_size(
+            "waypoint spline samples",
+            samples,
+            MAX_PATH_CELLS,
+            &format!(
+                "{} m of waypoints sampled every {} m; raise the spacing or shorten the path",
+                short(total),
+                short(spacing)
+            ),
+        )?;
         let xs: Vec<f64> = waypoints.iter().map(|p| p.0).collect();
         let ys: Vec<f64> = waypoints.iter().map(|p| p.1).collect();
         let sx = CubicSpline::natural(&t, &xs);
@@ -286,6 +361,20 @@ impl Path {
                 arc.push(arc[arc.len() - 1] + ds * (b - a));
                 kappa.push(spline_curvature(&sx, &sy, b));
             }
+        }
+        if let Some(i) = kappa
+            .iter()
+            .position(|k| !(k.is_finite() && k.abs() <= MAX_PATH_CURVATURE))
+        {
+            return Err(Error::argument(
+                "waypoint spline curvature",
+                format!("{} 1/m at arc length {} m", short(kappa[i]), short(arc[i])),
+                &format!(
+                    "exceeds {MAX_PATH_CURVATURE} 1/m (a radius below {} m); \
+                     space the waypoints more evenly or smooth the corner",
+                    1.0 / MAX_PATH_CURVATURE
+                ),
+            ));
         }
         let segments: Vec<Segment> = (0..arc.len() - 1)
             .map(|i| Segment::Clothoid {
@@ -572,6 +661,39 @@ mod tests {
         assert!(Path::from_segments(Pose::default(), &[]).is_err());
         assert!(Path::curve_entry(20.0, 10.0, 0.0, true, 10.0).is_err());
         assert!(Path::from_waypoints(&[(0.0, 0.0)], 0.5).is_err());
+    }
+
+    #[test]
+    fn oversized_and_overcurved_paths_are_refused_before_allocating() {
+        let long = Path::from_segments(Pose::default(), &[Segment::Straight { length: 1e8 }])
+            .expect_err("too long")
+            .to_string();
+        assert!(
+            long.contains("path cells") && long.contains("1000000"),
+            "{long}"
+        );
+        let sharp = Path::from_segments(
+            Pose::default(),
+            &[Segment::Arc {
+                length: 10.0,
+                curvature: 1e308,
+            }],
+        )
+        .expect_err("too sharp")
+        .to_string();
+        assert!(sharp.contains("1e308"), "{sharp}");
+        let dense = Path::from_waypoints(&[(0.0, 0.0), (10.0, 0.0), (20.0, 1.0)], 1e-6)
+            .expect_err("too dense")
+            .to_string();
+        assert!(dense.contains("spacing"), "{dense}");
+        let far = Path::from_waypoints(&[(0.0, 0.0), (1e300, 0.0), (0.0, 1e300)], 0.25)
+            .expect_err("too far")
+            .to_string();
+        assert!(far.contains("1e300"), "{far}");
+        // Within the budget the longest path builds.
+        let length = MAX_PATH_CELLS as f64 * MAX_CELL_LENGTH;
+        let path = Path::from_segments(Pose::default(), &[Segment::Straight { length }]);
+        assert!(path.is_ok());
     }
 
     #[test]

@@ -6,6 +6,7 @@ use num_complex::Complex64;
 
 use crate::eigen::eigenvalues;
 use crate::error::{Error, Result};
+use crate::limits::{check_size, MAX_SPEED, MAX_SWEEP_POINTS};
 use crate::models::LinearModel;
 use crate::roots::{bisect_predicate, brent};
 
@@ -26,14 +27,42 @@ const MARGINAL_RTOL: f64 = 1e-9;
 const MERGE_OFFSET: f64 = 1e-9;
 
 /// Eigenvalues of `model` at `speed`, sorted by real part, then imaginary part.
+/// A numerical failure names the model, the speed and the largest entry of A.
 pub fn eigenvalues_at(model: &dyn LinearModel, speed: f64) -> Result<Vec<Complex64>> {
-    eigenvalues(&model.state_space(speed)?.a)
+    let a = model.state_space(speed)?.a;
+    eigenvalues(&a).map_err(|error| match error {
+        Error::Numerical(message) => Error::Numerical(format!(
+            "{} model at {speed} m/s (largest entry of A {:.3e}): {message}",
+            model.name(),
+            a.amax()
+        )),
+        other => other,
+    })
+}
+
+/// Refuses a sweep of more than [`MAX_SWEEP_POINTS`] speeds.
+pub fn check_sweep(what: &str, count: usize) -> Result<()> {
+    check_size(
+        what,
+        count as f64,
+        MAX_SWEEP_POINTS,
+        "sweep fewer speeds, or split the sweep",
+    )
+    .map(|_| ())
 }
 
 /// Eigenvalues at each speed, one sorted row per speed.
 pub fn eigenvalue_sweep(model: &dyn LinearModel, speeds: &[f64]) -> Result<Vec<Vec<Complex64>>> {
+    check_sweep("number of speeds", speeds.len())?;
     speeds.iter().map(|&v| eigenvalues_at(model, v)).collect()
 }
+
+/// Called between pieces of a long computation; an error (e.g. a pending
+/// Ctrl-C in the Python bindings) stops it.
+pub type Poll<'a> = &'a mut dyn FnMut() -> Result<()>;
+
+/// Grid points evaluated between two polls.
+pub const POLL_CHUNK: usize = 256;
 
 /// The grid on which crossings are bracketed before they are refined.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,6 +86,10 @@ impl Default for SpeedSearch {
 }
 
 impl SpeedSearch {
+    /// Checks the range: forward speeds only, 0 <= min < max <= [`MAX_SPEED`],
+    /// and at most [`MAX_SWEEP_POINTS`] grid points. Negative speeds are refused
+    /// rather than searched: riding backwards is another system (the trail
+    /// changes sign), and a "weave speed" below zero would mislead.
     fn validate(&self) -> Result<()> {
         if !(self.min.is_finite() && self.max.is_finite() && self.min < self.max) {
             return Err(Error::argument(
@@ -65,14 +98,33 @@ impl SpeedSearch {
                 "needs finite bounds with min < max",
             ));
         }
-        let count = (self.max - self.min) / self.step;
-        if !(self.step > 0.0 && count.is_finite() && count <= 1e7) {
+        if self.min < 0.0 {
+            return Err(Error::argument(
+                "min_speed",
+                self.min,
+                "must be >= 0 m/s: critical speeds are searched over forward speeds",
+            ));
+        }
+        if self.max > MAX_SPEED {
+            return Err(Error::argument(
+                "max_speed",
+                self.max,
+                &format!("must be <= {MAX_SPEED} m/s"),
+            ));
+        }
+        if !(self.step.is_finite() && self.step > 0.0) {
             return Err(Error::argument(
                 "speed search step",
                 self.step,
-                "must be positive and give at most 1e7 grid points",
+                "must be positive and finite [m/s]",
             ));
         }
+        check_size(
+            "speed search grid points",
+            (self.max - self.min) / self.step + 1.0,
+            MAX_SWEEP_POINTS,
+            "raise the step or narrow the range",
+        )?;
         Ok(())
     }
 
@@ -183,10 +235,27 @@ where
 /// Finds weave and capsize speeds, all crossings, merges and stable ranges on
 /// `search`, each bracketed on the grid and refined to [`SPEED_TOLERANCE`].
 pub fn critical_speeds(model: &dyn LinearModel, search: &SpeedSearch) -> Result<CriticalSpeeds> {
+    critical_speeds_polled(model, search, &mut || Ok(()))
+}
+
+/// [`critical_speeds`], calling `poll` every [`POLL_CHUNK`] grid points and
+/// before each refinement; an error from `poll` stops the search with it.
+pub fn critical_speeds_polled(
+    model: &dyn LinearModel,
+    search: &SpeedSearch,
+    poll: Poll<'_>,
+) -> Result<CriticalSpeeds> {
     search.validate()?;
     model.check_speed(search.min)?;
+    model.check_speed(search.max)?;
     let grid = search.grid();
-    let grid_values = eigenvalue_sweep(model, &grid)?;
+    let mut grid_values = Vec::with_capacity(grid.len());
+    for chunk in grid.chunks(POLL_CHUNK) {
+        poll()?;
+        for &v in chunk {
+            grid_values.push(eigenvalues_at(model, v)?);
+        }
+    }
 
     // Where two real roots merge into a pair (or a pair splits), the tracked
     // quantities jump; sampling just either side of each merge lets a crossing
@@ -199,6 +268,7 @@ pub fn critical_speeds(model: &dyn LinearModel, search: &SpeedSearch) -> Result<
         let n_left = count_real(&grid_values[i - 1]);
         let n_right = count_real(&grid_values[i]);
         if n_left != n_right {
+            poll()?;
             let predicate = |v: f64| {
                 eigenvalues_at(model, v)
                     .map(|values| count_real(&values) == n_left)
@@ -228,6 +298,9 @@ pub fn critical_speeds(model: &dyn LinearModel, search: &SpeedSearch) -> Result<
     let mut stable_from = (max_real(&samples[0]) < 0.0).then_some(speeds[0]);
 
     for i in 1..speeds.len() {
+        if i % POLL_CHUNK == 0 {
+            poll()?;
+        }
         let (a, b) = (speeds[i - 1], speeds[i]);
         let (left, right) = (&samples[i - 1], &samples[i]);
         for oscillatory in [true, false] {
@@ -244,6 +317,7 @@ pub fn critical_speeds(model: &dyn LinearModel, search: &SpeedSearch) -> Result<
             if i == 1 && fa.abs() <= MARGINAL_RTOL * scale {
                 continue;
             }
+            poll()?;
             let quantity = move |values: &[Complex64]| max_real_part(values, oscillatory);
             if let Some(speed) = refine(model, quantity, a, b) {
                 let at_root = eigenvalues_at(model, speed)?;
@@ -438,8 +512,46 @@ mod tests {
                 max: f64::NAN,
                 step: 0.1,
             },
+            SpeedSearch {
+                min: -20.0,
+                max: 10.0,
+                step: 0.01,
+            },
+            SpeedSearch {
+                min: 0.0,
+                max: 1e6,
+                step: 1.0,
+            },
+            SpeedSearch {
+                min: 0.0,
+                max: 10.0,
+                step: 1e-9,
+            },
         ] {
-            assert!(critical_speeds(&model, &search).is_err());
+            assert!(critical_speeds(&model, &search).is_err(), "{search:?}");
         }
+    }
+
+    #[test]
+    fn a_poll_error_stops_the_search() {
+        let model = WhippleModel::benchmark();
+        let mut calls = 0;
+        let mut poll = || {
+            calls += 1;
+            if calls > 2 {
+                Err(Error::Numerical("interrupted".into()))
+            } else {
+                Ok(())
+            }
+        };
+        let result = critical_speeds_polled(&model, &SpeedSearch::default(), &mut poll);
+        assert_eq!(result, Err(Error::Numerical("interrupted".into())));
+    }
+
+    #[test]
+    fn a_failed_eigenvalue_names_the_model_and_speed() {
+        let model = WhippleModel::benchmark();
+        let error = eigenvalues_at(&model, 1e160).expect_err("too fast");
+        assert!(error.to_string().contains("1e160"), "{error}");
     }
 }

@@ -189,10 +189,10 @@ impl LinearModel for DetailedModel {
         &INPUTS
     }
 
-    /// Speeds must be finite and positive.
+    /// Speeds must be positive and at most [`crate::limits::MAX_SPEED`].
     fn check_speed(&self, speed: f64) -> Result<()> {
-        if speed.is_finite() && speed > 0.0 {
-            Ok(())
+        if speed > 0.0 {
+            crate::limits::check_speed_magnitude(speed)
         } else {
             Err(Error::InvalidSpeed {
                 value: speed,

@@ -73,16 +73,10 @@ pub trait LinearModel: Send + Sync {
     /// Names the modes of `eigenvalues` of the model at `speed` (sorted by real
     /// part, then imaginary part), one name per eigenvalue.
     fn mode_names(&self, speed: f64, eigenvalues: &[Complex64]) -> Result<Vec<&'static str>>;
-    /// Rejects speeds the model cannot represent; by default any finite speed.
+    /// Rejects speeds the model cannot represent; by default any speed with
+    /// |v| <= [`crate::limits::MAX_SPEED`].
     fn check_speed(&self, speed: f64) -> Result<()> {
-        if speed.is_finite() {
-            Ok(())
-        } else {
-            Err(Error::InvalidSpeed {
-                value: speed,
-                reason: "must be finite".into(),
-            })
-        }
+        crate::limits::check_speed_magnitude(speed)
     }
     /// The model's coefficient matrices by name (e.g. M, C1, K0, K2), for
     /// inspection and cross-checks.
