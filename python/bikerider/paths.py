@@ -1,6 +1,6 @@
-"""Reference paths and manoeuvres in the ground plane (SPEC §6).
+"""Reference paths and manoeuvres in the ground plane (Edelmann et al. 2015, Sec. 4).
 
-Conventions (SPEC §2): X forward, Y to the right, heading ψ positive to the right;
+Conventions: X forward, Y to the right, heading ψ positive to the right;
 curvature κ = dψ/ds is positive for a right-hand curve, so a left turn has κ < 0.
 The lateral deviation of a point is positive to the right of the path.
 
@@ -21,6 +21,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+
+#: The core's size and range budget (see the Rust module ``limits``).
+LIMITS: dict[str, float] = dict(_core.LIMITS)
 
 __all__ = [
     "Arc",
@@ -174,8 +177,16 @@ class Path:
         return Projection(*self._core.project(float(x), float(y), float(heading), float(hint)))
 
     def points(self, spacing: float = 0.1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """X, Y of points every ``spacing`` metres, for plotting."""
-        s = np.linspace(0.0, self.length, max(2, int(self.length / spacing) + 1))
+        """X, Y of points every ``spacing`` metres (> 0), for plotting; at most
+        ``LIMITS["MAX_PATH_POINTS"]`` points."""
+        spacing = _positive("spacing", spacing)
+        count = _core.check_size(
+            "number of path points",
+            self.length / spacing + 1.0,
+            int(LIMITS["MAX_PATH_POINTS"]),
+            f"raise the spacing (now {spacing:g} m)",
+        )
+        s = np.linspace(0.0, self.length, max(2, count))
         x, y, _ = self.pose(s)
         return x, y
 
@@ -198,6 +209,14 @@ class LateralImpulse:
     """Duration [s]."""
     height: float = 1.0
     """Height of the seat above the ground [m]."""
+
+    def __post_init__(self) -> None:
+        force = _number("force", self.force)
+        if not math.isfinite(force):
+            raise ValueError(f"force = {force:g}: must be finite")
+        _non_negative("start", self.start)
+        _positive("duration", self.duration)
+        _positive("height", self.height)
 
 
 @dataclass(frozen=True)
@@ -231,11 +250,46 @@ def _turn(direction: str) -> float:
     return 1.0 if direction == "right" else -1.0
 
 
+def _number(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise TypeError(f"{name} = {value!r:.80}: must be a number")
+    return float(value)
+
+
 def _positive(name: str, value: float) -> float:
-    value = float(value)
+    value = _number(name, value)
     if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} = {value}: must be positive and finite")
+        raise ValueError(f"{name} = {value:g}: must be positive and finite")
     return value
+
+
+def _non_negative(name: str, value: float) -> float:
+    value = _number(name, value)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"{name} = {value:g}: must be non-negative and finite")
+    return value
+
+
+def _speed(value: float) -> float:
+    speed = _positive("speed", value)
+    if speed > LIMITS["MAX_SPEED"]:
+        raise ValueError(
+            f"speed = {speed:g} m/s: must be at most {LIMITS['MAX_SPEED']:g} m/s, the range a "
+            "linear bicycle model describes"
+        )
+    return speed
+
+
+def _check_path_length(length: float, options: dict[str, float]) -> None:
+    """Refuses a manoeuvre whose path would exceed the core's cell budget,
+    naming the options that set its length, before anything is built."""
+    limit = LIMITS["MAX_PATH_CELLS"] * 0.25
+    if not length <= limit:
+        named = ", ".join(f"{k}={v:g}" for k, v in options.items())
+        raise ValueError(
+            f"path length = {length:.4g} m: exceeds the limit of {limit:g} m; "
+            f"reduce one of {named}"
+        )
 
 
 def curve_entry(
@@ -246,18 +300,25 @@ def curve_entry(
     clothoid: float = 10.0,
     arc_time: float = 10.0,
 ) -> Manoeuvre:
-    """The curve-entering manoeuvre of Edelmann et al. (2015), SPEC §6.
+    """The curve-entering manoeuvre of Edelmann et al. (2015).
 
     ``straight`` metres straight, a clothoid of ``clothoid`` metres into an arc
     of ``radius`` metres, turning ``direction``; the run lasts until
     ``arc_time`` seconds after the arc begins. The arc is long enough for the
     rider's preview beyond the end of the run.
     """
-    speed = _positive("speed", speed)
+    speed = _speed(speed)
     radius = _positive("radius", radius)
+    straight = _non_negative("straight", straight)
+    clothoid = _non_negative("clothoid", clothoid)
+    arc_time = _positive("arc_time", arc_time)
     kappa = _turn(direction) / radius
     duration = (straight + clothoid) / speed + arc_time
     arc = speed * (arc_time + PATH_MARGIN_TIME)
+    _check_path_length(
+        straight + clothoid + arc,
+        {"speed": speed, "straight": straight, "clothoid": clothoid, "arc_time": arc_time},
+    )
     path = Path.from_segments([Straight(straight), Clothoid(clothoid, 0.0, kappa), Arc(arc, kappa)])
     return Manoeuvre("curve_entry", path, speed, duration, steady_curvature=kappa)
 
@@ -271,9 +332,19 @@ def lane_change(
     after: float = 20.0,
 ) -> Manoeuvre:
     """A lane change of ``offset`` metres to the ``direction`` over ``length``
-    metres (a cosine lateral profile, as a waypoint spline), between straights."""
-    speed = _positive("speed", speed)
+    metres (a cosine lateral profile, as a waypoint spline), between straights.
+    ``offset`` and ``length`` must be positive, ``straight`` and ``after``
+    non-negative."""
+    speed = _speed(speed)
+    offset = _positive("offset", offset)
+    straight = _non_negative("straight", straight)
+    length = _positive("length", length)
+    after = _non_negative("after", after)
     sign = _turn(direction)
+    _check_path_length(
+        straight + length + after + speed * PATH_MARGIN_TIME,
+        {"speed": speed, "straight": straight, "length": length, "after": after},
+    )
     xs = np.concatenate(
         [
             np.linspace(0.0, straight, 5, endpoint=False),
@@ -307,8 +378,16 @@ def s_bend(
     """An S-bend: straight, clothoid into an arc turning ``direction``, a
     clothoid reversing the curvature, an arc the other way, a clothoid out and a
     straight of ``after`` metres."""
-    speed = _positive("speed", speed)
+    speed = _speed(speed)
     kappa = _turn(direction) / _positive("radius", radius)
+    straight = _non_negative("straight", straight)
+    clothoid = _non_negative("clothoid", clothoid)
+    arc = _non_negative("arc", arc)
+    after = _non_negative("after", after)
+    _check_path_length(
+        straight + 4.0 * clothoid + 2.0 * arc + after + speed * PATH_MARGIN_TIME,
+        {"speed": speed, "straight": straight, "clothoid": clothoid, "arc": arc, "after": after},
+    )
     segments: list[Segment] = [
         Straight(straight),
         Clothoid(clothoid, 0.0, kappa),
@@ -327,9 +406,14 @@ def straight_with_impulse(
     duration: float = 10.0,
     impulse: LateralImpulse | None = None,
 ) -> Manoeuvre:
-    """Straight running with a lateral force pulse at the seat (stabilisation)."""
-    speed = _positive("speed", speed)
-    path = Path.from_segments([Straight(speed * (duration + PATH_MARGIN_TIME))])
-    return Manoeuvre(
-        "straight_with_impulse", path, speed, float(duration), impulse or LateralImpulse()
-    )
+    """Straight running for ``duration`` seconds (> 0) with a lateral force
+    pulse at the seat (stabilisation)."""
+    speed = _speed(speed)
+    duration = _positive("duration", duration)
+    impulse = impulse or LateralImpulse()
+    if not isinstance(impulse, LateralImpulse):
+        raise TypeError(f"impulse = {impulse!r:.80}: must be a LateralImpulse")
+    length = speed * (duration + PATH_MARGIN_TIME)
+    _check_path_length(length, {"speed": speed, "duration": duration})
+    path = Path.from_segments([Straight(length)])
+    return Manoeuvre("straight_with_impulse", path, speed, duration, impulse)

@@ -27,14 +27,14 @@ const MARGINAL_RTOL: f64 = 1e-9;
 const MERGE_OFFSET: f64 = 1e-9;
 
 /// Eigenvalues of `model` at `speed`, sorted by real part, then imaginary part.
-/// A numerical failure names the model, the speed and the largest entry of A.
+/// A numerical failure names the model and the speed.
 pub fn eigenvalues_at(model: &dyn LinearModel, speed: f64) -> Result<Vec<Complex64>> {
     let a = model.state_space(speed)?.a;
     eigenvalues(&a).map_err(|error| match error {
         Error::Numerical(message) => Error::Numerical(format!(
-            "{} model at {speed} m/s (largest entry of A {:.3e}): {message}",
+            "{} model at {} m/s: {message}",
             model.name(),
-            a.amax()
+            crate::limits::short(speed)
         )),
         other => other,
     })

@@ -4,8 +4,9 @@
 //! lateral position of the rear contact point).
 //!
 //! Heading and lateral position are not states of the models; they follow from
-//! the linearised ground-plane kinematics (SPEC §3.4), psi' = r and
-//! y' = v psi + u, appended as integrator states when asked for.
+//! the linearised ground-plane kinematics, psi' = r and y' = v psi + u,
+//! appended as integrator states when asked for; they need a speed of at least
+//! [`MIN_KINEMATIC_SPEED`].
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
@@ -16,6 +17,16 @@ use crate::models::LinearModel;
 
 /// Outputs that are not states of a model.
 pub const KINEMATIC_OUTPUTS: [&str; 3] = ["yaw_rate", "heading", "lateral_position"];
+
+/// Lowest |speed| for the kinematic outputs (yaw rate, heading, lateral
+/// position) [m/s]. The yaw rate is r = (v delta + c delta') cos(lambda) / w, so
+/// these transfer functions have a zero at about -v / c that reaches the origin
+/// as v -> 0 (where it cancels the heading integrator, and the lateral position
+/// y' = v psi vanishes altogether). Below 1 mm/s that zero is within rounding of
+/// the origin: at v = 0 it came out at +5.96e-8, a spurious right-half-plane
+/// zero, and at 1e-6 m/s the lateral-position gain rounded to 0. From 1 mm/s
+/// on, the zero is accurate to better than 1e-9 relative.
+pub const MIN_KINEMATIC_SPEED: f64 = 1e-3;
 
 /// Relative size below which a Markov parameter c A^k b counts as zero.
 const MARKOV_RTOL: f64 = 1e-10;
@@ -69,6 +80,17 @@ pub fn siso(model: &dyn LinearModel, speed: f64, input: &str, output: &str) -> R
             ),
         )
     })?;
+    let kinematic = KINEMATIC_OUTPUTS.contains(&output) && model.state_index(output).is_none();
+    if kinematic && speed.abs() < MIN_KINEMATIC_SPEED {
+        return Err(Error::argument(
+            "speed",
+            format!("{} m/s", crate::limits::short(speed)),
+            &format!(
+                "the {output} output needs |speed| >= {MIN_KINEMATIC_SPEED} m/s: below it the \
+                 zero near -v/trail merges with the origin within rounding"
+            ),
+        ));
+    }
     let ss = model.state_space(speed)?;
     let n = ss.a.nrows();
     let b = ss.b.column(j).into_owned();
@@ -226,6 +248,36 @@ mod tests {
             let zpk = num / den * tf.gain;
             assert!((g - zpk).norm() < 1e-8 * g.norm(), "{output}: {g} vs {zpk}");
         }
+    }
+
+    #[test]
+    fn kinematic_outputs_need_the_minimum_speed() {
+        let model = WhippleModel::benchmark();
+        for output in KINEMATIC_OUTPUTS {
+            for speed in [0.0, 1e-6, -1e-5, 0.5 * MIN_KINEMATIC_SPEED] {
+                let error = siso(&model, speed, "steer_torque", output).expect_err("too slow");
+                assert!(error.to_string().contains(output), "{error}");
+            }
+            // At the minimum the zero near -v/c is where the kinematics put it:
+            // r = (v delta + c delta') cos(lambda) / w gives -v/c.
+            let tf = siso(&model, MIN_KINEMATIC_SPEED, "steer_torque", output)
+                .and_then(|s| s.transfer_function())
+                .expect("tf");
+            let trail = 0.08;
+            let slow = tf
+                .zeros
+                .iter()
+                .min_by(|a, b| a.norm().total_cmp(&b.norm()))
+                .expect("zero");
+            let want = -MIN_KINEMATIC_SPEED / trail;
+            assert!(
+                (slow.re - want).abs() < 1e-9 * want.abs(),
+                "{output}: {slow}"
+            );
+            assert!(tf.gain != 0.0, "{output}");
+        }
+        // States have no minimum speed.
+        assert!(siso(&model, 0.0, "steer_torque", "roll").is_ok());
     }
 
     #[test]

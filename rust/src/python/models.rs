@@ -134,22 +134,9 @@ impl Model {
         let speeds = speeds.as_array().to_vec();
         let model = &*self.inner;
         let (n, m) = (model.n_states(), model.input_names().len());
-        let (a, b) = py.detach(|| -> Result<_, Error> {
-            let mut a = Array3::<f64>::zeros((speeds.len(), n, n));
-            let mut b = Array3::<f64>::zeros((speeds.len(), n, m));
-            for (k, &v) in speeds.iter().enumerate() {
-                let ss = model.state_space(v)?;
-                for i in 0..n {
-                    for j in 0..n {
-                        a[(k, i, j)] = ss.a[(i, j)];
-                    }
-                    for j in 0..m {
-                        b[(k, i, j)] = ss.b[(i, j)];
-                    }
-                }
-            }
-            Ok((a, b))
-        })?;
+        let systems = sweep(py, &speeds, |v| model.state_space(v))?;
+        let a = Array3::from_shape_fn((speeds.len(), n, n), |(k, i, j)| systems[k].a[(i, j)]);
+        let b = Array3::from_shape_fn((speeds.len(), n, m), |(k, i, j)| systems[k].b[(i, j)]);
         Ok((a.into_pyarray(py), b.into_pyarray(py)))
     }
 
@@ -161,7 +148,7 @@ impl Model {
         let speeds = speeds.as_array().to_vec();
         let model = &*self.inner;
         let n = model.n_states();
-        let rows = py.detach(|| stability::eigenvalue_sweep(model, &speeds))?;
+        let rows = sweep(py, &speeds, |v| stability::eigenvalues_at(model, v))?;
         let out = Array2::from_shape_fn((rows.len(), n), |(i, j)| rows[i][j]);
         Ok(out.into_pyarray(py))
     }
@@ -176,7 +163,8 @@ impl Model {
         Bound<'py, PyArray2<Complex64>>,
         Bound<'py, PyArray2<Complex64>>,
     )> {
-        let e = eigen(&self.inner.state_space(speed)?.a)?;
+        let e = eigen(&self.inner.state_space(speed)?.a)
+            .map_err(|error| at_speed(&*self.inner, speed, error))?;
         Ok((
             Array1::from_vec(e.values).into_pyarray(py),
             complex_matrix_to_array(&e.right).into_pyarray(py),
@@ -194,15 +182,12 @@ impl Model {
         let speeds = speeds.as_array().to_vec();
         let model = &*self.inner;
         let n = model.n_states();
-        let (rows, names) = py.detach(|| -> Result<_, Error> {
-            let rows = stability::eigenvalue_sweep(model, &speeds)?;
-            let names = speeds
-                .iter()
-                .zip(&rows)
-                .map(|(&v, row)| model.mode_names(v, row))
-                .collect::<Result<Vec<_>, Error>>()?;
-            Ok((rows, names))
+        let pairs = sweep(py, &speeds, |v| {
+            let row = stability::eigenvalues_at(model, v)?;
+            let names = model.mode_names(v, &row)?;
+            Ok((row, names))
         })?;
+        let (rows, names): (Vec<_>, Vec<_>) = pairs.into_iter().unzip();
         let out = Array2::from_shape_fn((rows.len(), n), |(i, j)| rows[i][j]);
         Ok((out.into_pyarray(py), names))
     }
@@ -220,8 +205,22 @@ impl Model {
             step,
         };
         let model = &*self.inner;
-        let found = py.detach(|| stability::critical_speeds(model, &search))?;
-        critical_speeds_to_dict(py, &found)
+        // The search runs without the GIL and takes it back between chunks of
+        // the grid to let Python handle a pending Ctrl-C.
+        let mut pending: Option<PyErr> = None;
+        let found = py.detach(|| {
+            let mut poll = || {
+                Python::attach(|py| py.check_signals()).map_err(|error| {
+                    pending = Some(error);
+                    Error::Numerical("interrupted".into())
+                })
+            };
+            stability::critical_speeds_polled(model, &search, &mut poll)
+        });
+        if let Some(error) = pending {
+            return Err(error);
+        }
+        critical_speeds_to_dict(py, &found?)
     }
 
     // Transfer functions and controllability.
@@ -260,7 +259,9 @@ impl Model {
         output: &str,
         speed: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let tf = siso(&*self.inner, speed, input, output)?.transfer_function()?;
+        let tf = siso(&*self.inner, speed, input, output)?
+            .transfer_function()
+            .map_err(|error| at_speed(&*self.inner, speed, error))?;
         let dict = PyDict::new(py);
         dict.set_item("poles", Array1::from_vec(tf.poles).into_pyarray(py))?;
         dict.set_item("zeros", Array1::from_vec(tf.zeros).into_pyarray(py))?;
@@ -280,7 +281,12 @@ impl Model {
     ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
         let s = siso(&*self.inner, speed, input, output)?;
         let omegas = omegas.as_array().to_vec();
-        let response = py.detach(|| s.frequency_response(&omegas))?;
+        stability::check_sweep("number of frequencies", omegas.len())?;
+        let mut response = Vec::with_capacity(omegas.len());
+        for chunk in omegas.chunks(stability::POLL_CHUNK) {
+            response.extend(py.detach(|| s.frequency_response(chunk))?);
+            py.check_signals()?;
+        }
         Ok(Array1::from_vec(response).into_pyarray(py))
     }
 
@@ -293,7 +299,7 @@ impl Model {
     ) -> PyResult<Bound<'py, PyDict>> {
         let ss = self.inner.state_space(speed)?;
         let b = self.input_columns(&ss.b, &inputs)?;
-        let k = kalman_rank(&ss.a, &b)?;
+        let k = kalman_rank(&ss.a, &b).map_err(|error| at_speed(&*self.inner, speed, error))?;
         let dict = PyDict::new(py);
         dict.set_item("rank", k.rank)?;
         dict.set_item("condition", k.condition)?;
@@ -322,8 +328,8 @@ impl Model {
             )
             .into());
         }
-        let w = gramian(&ss.a, &b, horizon)?;
-        let energy = minimum_energy(&w, &target)?;
+        let w = gramian(&ss.a, &b, horizon).map_err(|e| at_speed(&*self.inner, speed, e))?;
+        let energy = minimum_energy(&w, &target).map_err(|e| at_speed(&*self.inner, speed, e))?;
         Ok((matrix_to_array(&w).into_pyarray(py), energy))
     }
 
@@ -342,14 +348,9 @@ impl Model {
         let speeds = speeds.as_array().to_vec();
         let model = &*self.inner;
         let (n, m) = (model.n_states(), model.input_names().len());
-        let rows = py.detach(|| -> Result<Vec<_>, Error> {
-            speeds
-                .iter()
-                .map(|&v| {
-                    let ss = model.state_space(v)?;
-                    modal_controllability(&ss.a, &ss.b)
-                })
-                .collect()
+        let rows = sweep(py, &speeds, |v| {
+            let ss = model.state_space(v)?;
+            modal_controllability(&ss.a, &ss.b).map_err(|error| at_speed(model, v, error))
         })?;
         let values = Array2::from_shape_fn((rows.len(), n), |(k, i)| rows[k].eigenvalues[i]);
         let angles =
@@ -383,6 +384,48 @@ impl Model {
         }
         Ok(out)
     }
+}
+
+/// Evaluates `f` at each speed without the GIL, in chunks, checking Python's
+/// signals between chunks so that Ctrl-C stops a long sweep with
+/// KeyboardInterrupt. The number of speeds is checked against the budget first.
+fn sweep<T, F>(py: Python<'_>, speeds: &[f64], f: F) -> PyResult<Vec<T>>
+where
+    T: Send,
+    F: Fn(f64) -> Result<T, Error> + Sync,
+{
+    stability::check_sweep("number of speeds", speeds.len())?;
+    let mut out = Vec::with_capacity(speeds.len());
+    for chunk in speeds.chunks(stability::POLL_CHUNK) {
+        let part = py.detach(|| {
+            chunk
+                .iter()
+                .map(|&v| f(v))
+                .collect::<Result<Vec<T>, Error>>()
+        })?;
+        out.extend(part);
+        py.check_signals()?;
+    }
+    Ok(out)
+}
+
+/// Adds the model and the speed to a numerical failure.
+fn at_speed(model: &dyn LinearModel, speed: f64, error: Error) -> Error {
+    match error {
+        Error::Numerical(message) => Error::Numerical(format!(
+            "{} model at {} m/s: {message}",
+            model.name(),
+            crate::limits::short(speed)
+        )),
+        other => other,
+    }
+}
+
+/// Refuses a size beyond its budget (see `bikerider._core.LIMITS`): raises
+/// ValueError naming `what`, the requested size, the limit and `hint`.
+#[pyfunction]
+fn check_size(what: &str, requested: f64, limit: usize, hint: &str) -> PyResult<usize> {
+    Ok(crate::limits::check_size(what, requested, limit, hint)?)
 }
 
 fn critical_speeds_to_dict<'py>(
@@ -513,6 +556,8 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_torso_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(default_tyre_parameters, m)?)?;
     m.add_class::<Model>()?;
+    m.add("LIMITS", BTreeMap::from_iter(crate::limits::all()))?;
+    m.add_function(wrap_pyfunction!(check_size, m)?)?;
     m.add_function(wrap_pyfunction!(validate_whipple_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(benchmark_parameters, m)?)?;
     Ok(())

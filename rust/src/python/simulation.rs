@@ -10,6 +10,7 @@ use pyo3::types::PyDict;
 use super::models::{matrix_to_array, Model};
 use crate::error::Error;
 use crate::integrate::Integrator;
+use crate::limits::{short, MAX_COORDINATE};
 use crate::path::{Path, Pose, Segment};
 use crate::rider::{design, RiderProperties};
 use crate::simulate::{simulate as run, Disturbance, SimulationConfig};
@@ -79,36 +80,91 @@ impl PyPath {
         self.inner.length()
     }
 
+    /// Curvature [1/m] at each arc length [m]; arc lengths outside the path
+    /// are clamped to it, NaN is refused.
     fn curvature<'py>(
         &self,
         py: Python<'py>,
         s: PyReadonlyArray1<'py, f64>,
-    ) -> Bound<'py, PyArray1<f64>> {
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let s = s.as_array();
-        Array1::from_iter(s.iter().map(|&s| self.inner.curvature(s))).into_pyarray(py)
+        check_arc_lengths(s.iter())?;
+        Ok(Array1::from_iter(s.iter().map(|&s| self.inner.curvature(s))).into_pyarray(py))
     }
 
-    fn pose<'py>(&self, py: Python<'py>, s: PyReadonlyArray1<'py, f64>) -> PoseArrays<'py> {
-        let poses: Vec<Pose> = s.as_array().iter().map(|&s| self.inner.pose(s)).collect();
-        (
+    /// (x, y, heading) at each arc length [m]; arc lengths outside the path are
+    /// clamped to it, NaN is refused.
+    fn pose<'py>(
+        &self,
+        py: Python<'py>,
+        s: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<PoseArrays<'py>> {
+        let s = s.as_array();
+        check_arc_lengths(s.iter())?;
+        let poses: Vec<Pose> = s.iter().map(|&s| self.inner.pose(s)).collect();
+        Ok((
             Array1::from_iter(poses.iter().map(|p| p.x)).into_pyarray(py),
             Array1::from_iter(poses.iter().map(|p| p.y)).into_pyarray(py),
             Array1::from_iter(poses.iter().map(|p| p.heading)).into_pyarray(py),
-        )
+        ))
     }
 
     /// (arc length, lateral deviation, heading error, reference x, reference y, curvature).
-    fn project(&self, x: f64, y: f64, heading: f64, hint: f64) -> (f64, f64, f64, f64, f64, f64) {
+    /// x and y must be finite and within the coordinate limit, the heading
+    /// finite; the hint is clamped to the path (NaN is refused).
+    fn project(
+        &self,
+        x: f64,
+        y: f64,
+        heading: f64,
+        hint: f64,
+    ) -> PyResult<(f64, f64, f64, f64, f64, f64)> {
+        for (name, value) in [("x", x), ("y", y)] {
+            if !(value.is_finite() && value.abs() <= MAX_COORDINATE) {
+                return Err(Error::argument(
+                    name,
+                    short(value),
+                    &format!("must be finite with |{name}| <= {MAX_COORDINATE:e} m"),
+                )
+                .into());
+            }
+        }
+        if !(heading.is_finite() && heading.abs() <= 1e6) {
+            return Err(Error::argument(
+                "heading",
+                short(heading),
+                "must be finite with |heading| <= 1e6 rad",
+            )
+            .into());
+        }
+        if hint.is_nan() {
+            return Err(Error::argument("hint", hint, "must be an arc length [m]").into());
+        }
+        let hint = hint.clamp(0.0, self.inner.length());
         let p = self.inner.project(x, y, heading, hint);
-        (
+        Ok((
             p.arc_length,
             p.lateral_deviation,
             p.heading_error,
             p.reference.x,
             p.reference.y,
             p.curvature,
-        )
+        ))
     }
+}
+
+/// Refuses NaN arc lengths (infinite ones clamp to the path's ends like any other).
+fn check_arc_lengths<'a>(values: impl Iterator<Item = &'a f64>) -> Result<(), Error> {
+    for (index, &s) in values.enumerate() {
+        if s.is_nan() {
+            return Err(Error::argument(
+                "arc length",
+                format!("nan (at index {index})"),
+                "must be a number [m]; values outside the path are clamped to its ends",
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn properties_from_dict(dict: &Bound<'_, PyDict>) -> PyResult<RiderProperties> {
