@@ -287,8 +287,7 @@ def _check_path_length(length: float, options: dict[str, float]) -> None:
     if not length <= limit:
         named = ", ".join(f"{k}={v:g}" for k, v in options.items())
         raise ValueError(
-            f"path length = {length:.4g} m: exceeds the limit of {limit:g} m; "
-            f"reduce one of {named}"
+            f"path length = {length:.4g} m: exceeds the limit of {limit:g} m; reduce one of {named}"
         )
 
 

@@ -93,7 +93,12 @@ pub fn short(value: f64) -> String {
 
 /// Refuses a speed above [`MAX_SPEED`] (or a non-finite one), naming it.
 pub fn check_speed_magnitude(speed: f64) -> Result<()> {
-    if speed.is_finite() && speed.abs() <= MAX_SPEED {
+    if !speed.is_finite() {
+        Err(Error::InvalidSpeed {
+            value: speed,
+            reason: "must be finite".into(),
+        })
+    } else if speed.abs() <= MAX_SPEED {
         Ok(())
     } else {
         Err(Error::argument(
