@@ -74,6 +74,7 @@ def run_limited(expression: str) -> dict:
 
 
 _BENCH = "WhippleParameters.benchmark().as_dict()"
+_TEN = "paths.Path.from_segments([paths.Straight(10)])"
 
 #: (expression, expected exception type, substrings its message must contain).
 REFUSED = [
@@ -101,13 +102,13 @@ REFUSED = [
     ("paths.Path.from_segments([paths.Straight(10)]).points(spacing=0)", "ValueError", ["spacing"]),
     ("paths.Path.from_segments([paths.Arc(10, 1e308)]).pose([5])", "ValueError", ["1e308"]),
     (
-        "paths.Path.from_segments([paths.Straight(10)]).curvature(float('nan'))",
+        f"{_TEN}.curvature(float('nan'))",
         "ValueError",
         ["nan"],
     ),
-    ("paths.Path.from_segments([paths.Straight(10)]).pose(float('nan'))", "ValueError", ["nan"]),
+    (f"{_TEN}.pose(float('nan'))", "ValueError", ["nan"]),
     (
-        "paths.Path.from_segments([paths.Straight(10)]).project(float('nan'), 0)",
+        f"{_TEN}.project(float('nan'), 0)",
         "ValueError",
         ["x"],
     ),
