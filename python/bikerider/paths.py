@@ -280,6 +280,22 @@ def _speed(value: float) -> float:
     return speed
 
 
+def _radius(value: float) -> float:
+    radius = _positive("radius", value)
+    smallest = 1.0 / LIMITS["MAX_PATH_CURVATURE"]
+    if radius < smallest:
+        raise ValueError(f"radius = {radius:g} m: must be at least {smallest:g} m")
+    return radius
+
+
+def _check_duration(duration: float, options: dict[str, float]) -> float:
+    """Refuses a run whose length in time is not a finite number of seconds."""
+    if not math.isfinite(duration):
+        named = ", ".join(f"{k}={v:g}" for k, v in options.items())
+        raise ValueError(f"duration = {duration:g} s: must be finite; change one of {named}")
+    return duration
+
+
 def _check_path_length(length: float, options: dict[str, float]) -> None:
     """Refuses a manoeuvre whose path would exceed the core's cell budget,
     naming the options that set its length, before anything is built."""
@@ -307,12 +323,15 @@ def curve_entry(
     rider's preview beyond the end of the run.
     """
     speed = _speed(speed)
-    radius = _positive("radius", radius)
+    radius = _radius(radius)
     straight = _non_negative("straight", straight)
     clothoid = _non_negative("clothoid", clothoid)
     arc_time = _positive("arc_time", arc_time)
     kappa = _turn(direction) / radius
-    duration = (straight + clothoid) / speed + arc_time
+    duration = _check_duration(
+        (straight + clothoid) / speed + arc_time,
+        {"speed": speed, "straight": straight, "clothoid": clothoid, "arc_time": arc_time},
+    )
     arc = speed * (arc_time + PATH_MARGIN_TIME)
     _check_path_length(
         straight + clothoid + arc,
@@ -332,7 +351,8 @@ def lane_change(
 ) -> Manoeuvre:
     """A lane change of ``offset`` metres to the ``direction`` over ``length``
     metres (a cosine lateral profile, as a waypoint spline), between straights.
-    ``offset`` and ``length`` must be positive, ``straight`` and ``after``
+    ``offset`` must be positive, ``length`` at least 0.1 m (the smallest path
+    radius) and long enough for the offset, ``straight`` and ``after``
     non-negative."""
     speed = _speed(speed)
     offset = _positive("offset", offset)
@@ -340,10 +360,19 @@ def lane_change(
     length = _positive("length", length)
     after = _non_negative("after", after)
     sign = _turn(direction)
-    _check_path_length(
-        straight + length + after + speed * PATH_MARGIN_TIME,
-        {"speed": speed, "straight": straight, "length": length, "after": after},
-    )
+    options = {"speed": speed, "straight": straight, "length": length, "after": after}
+    _check_path_length(straight + length + after + speed * PATH_MARGIN_TIME, options)
+    smallest = 1.0 / LIMITS["MAX_PATH_CURVATURE"]
+    if length < smallest:
+        raise ValueError(f"length = {length:g} m: must be at least {smallest:g} m")
+    # The cosine profile bends at most offset π² / (2 length²).
+    bend = offset * math.pi**2 / (2.0 * length**2)
+    if not bend <= LIMITS["MAX_PATH_CURVATURE"]:
+        raise ValueError(
+            f"offset = {offset:g} m over length = {length:g} m: bends with a radius of "
+            f"{1.0 / bend:.3g} m, below the minimum {1.0 / LIMITS['MAX_PATH_CURVATURE']:g} m; "
+            "lengthen the lane change or reduce the offset"
+        )
     xs = np.concatenate(
         [
             np.linspace(0.0, straight, 5, endpoint=False),
@@ -360,8 +389,11 @@ def lane_change(
             sign * offset * 0.5 * (1.0 - np.cos(math.pi * (xs - straight) / length)),
         ),
     )
-    path = Path.from_waypoints(np.column_stack([xs, ys]), spacing=0.25)
-    duration = (straight + length + after) / speed
+    # A straight of (nearly) zero length would repeat a waypoint: drop points
+    # closer than a micrometre to the one before.
+    keep = np.concatenate([[True], np.diff(xs) > 1e-6])
+    path = Path.from_waypoints(np.column_stack([xs[keep], ys[keep]]), spacing=0.25)
+    duration = _check_duration((straight + length + after) / speed, options)
     return Manoeuvre("lane_change", path, speed, duration)
 
 
@@ -378,7 +410,7 @@ def s_bend(
     clothoid reversing the curvature, an arc the other way, a clothoid out and a
     straight of ``after`` metres."""
     speed = _speed(speed)
-    kappa = _turn(direction) / _positive("radius", radius)
+    kappa = _turn(direction) / _radius(radius)
     straight = _non_negative("straight", straight)
     clothoid = _non_negative("clothoid", clothoid)
     arc = _non_negative("arc", arc)
@@ -397,7 +429,8 @@ def s_bend(
         Straight(after + speed * PATH_MARGIN_TIME),
     ]
     length = straight + 4.0 * clothoid + 2.0 * arc + after
-    return Manoeuvre("s_bend", Path.from_segments(segments), speed, length / speed)
+    duration = _check_duration(length / speed, {"speed": speed, "path length": length})
+    return Manoeuvre("s_bend", Path.from_segments(segments), speed, duration)
 
 
 def straight_with_impulse(

@@ -189,7 +189,7 @@ pub fn minimum_energy(w: &DMatrix<f64>, target: &DVector<f64>) -> Result<f64> {
         Ok(energy)
     } else {
         Err(Error::Numerical(format!(
-            "the Gramian is too ill-conditioned for a minimum energy (got {energy})"
+            "the Gramian is too ill-conditioned for a minimum energy (got {energy:e})"
         )))
     }
 }

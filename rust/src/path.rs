@@ -290,7 +290,7 @@ impl Path {
         if !(spacing.is_finite() && spacing > 0.0) {
             return Err(Error::argument(
                 "waypoint spacing",
-                spacing,
+                short(spacing),
                 "must be positive",
             ));
         }
@@ -322,7 +322,7 @@ impl Path {
             if chord <= 1e-9 {
                 return Err(Error::argument(
                     "waypoint",
-                    format!("{b:?}"),
+                    format!("({}, {})", short(b.0), short(b.1)),
                     "repeats the previous waypoint",
                 ));
             }
@@ -404,7 +404,7 @@ impl Path {
         if !(radius.is_finite() && radius > 0.0) {
             return Err(Error::argument(
                 "radius",
-                radius,
+                short(radius),
                 "must be positive and finite",
             ));
         }

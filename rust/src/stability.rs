@@ -6,7 +6,7 @@ use num_complex::Complex64;
 
 use crate::eigen::eigenvalues;
 use crate::error::{Error, Result};
-use crate::limits::{check_size, MAX_SPEED, MAX_SWEEP_POINTS};
+use crate::limits::{check_size, short, MAX_SPEED, MAX_SWEEP_POINTS};
 use crate::models::LinearModel;
 use crate::roots::{bisect_predicate, brent};
 
@@ -94,28 +94,28 @@ impl SpeedSearch {
         if !(self.min.is_finite() && self.max.is_finite() && self.min < self.max) {
             return Err(Error::argument(
                 "speed search range",
-                format!("{}..{}", self.min, self.max),
+                format!("{}..{}", short(self.min), short(self.max)),
                 "needs finite bounds with min < max",
             ));
         }
         if self.min < 0.0 {
             return Err(Error::argument(
                 "min_speed",
-                self.min,
+                short(self.min),
                 "must be >= 0 m/s: critical speeds are searched over forward speeds",
             ));
         }
         if self.max > MAX_SPEED {
             return Err(Error::argument(
                 "max_speed",
-                self.max,
+                short(self.max),
                 &format!("must be <= {MAX_SPEED} m/s"),
             ));
         }
         if !(self.step.is_finite() && self.step > 0.0) {
             return Err(Error::argument(
                 "speed search step",
-                self.step,
+                short(self.step),
                 "must be positive and finite [m/s]",
             ));
         }

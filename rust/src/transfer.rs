@@ -197,15 +197,33 @@ impl Siso {
             .iter()
             .map(|&omega| {
                 if !omega.is_finite() {
-                    return Err(Error::argument("frequency", omega, "must be finite"));
+                    return Err(Error::argument(
+                        "frequency",
+                        crate::limits::short(omega),
+                        "must be finite [rad/s]",
+                    ));
                 }
-                let shifted = DMatrix::from_diagonal_element(n, n, Complex64::new(0.0, omega)) - &a;
+                // G = c (i w I - A)^-1 b = c (i (w / k) I - A / k)^-1 b / k with
+                // k = max(|w|, 1): the scaled system cannot overflow at huge w (a
+                // complex division by k would square it).
+                let k = omega.abs().max(1.0);
+                let shifted = DMatrix::from_diagonal_element(n, n, Complex64::new(0.0, omega / k))
+                    - &a * Complex64::new(1.0 / k, 0.0);
                 let x = shifted.lu().solve(&b).ok_or_else(|| {
                     Error::Numerical(format!(
-                        "the response is infinite at {omega} rad/s (a pole)"
+                        "the response is infinite at {} rad/s (a pole)",
+                        crate::limits::short(omega)
                     ))
                 })?;
-                Ok(c.dot(&x))
+                let g = c.dot(&x) / k;
+                if g.re.is_finite() && g.im.is_finite() {
+                    Ok(g)
+                } else {
+                    Err(Error::Numerical(format!(
+                        "the response is infinite at {} rad/s (a pole)",
+                        crate::limits::short(omega)
+                    )))
+                }
             })
             .collect()
     }
@@ -278,6 +296,21 @@ mod tests {
         }
         // States have no minimum speed.
         assert!(siso(&model, 0.0, "steer_torque", "roll").is_ok());
+    }
+
+    #[test]
+    fn response_at_huge_frequencies_is_the_roll_off() {
+        let model = WhippleModel::benchmark();
+        let s = siso(&model, 4.0, "steer_torque", "steer").expect("siso");
+        let tf = s.transfer_function().expect("tf");
+        // Relative degree 2: G(i w) ~ -gain / w^2 far above every pole.
+        for omega in [1e6, 1e100, 1e150] {
+            let g = s.frequency_response(&[omega]).expect("response")[0];
+            let want = -tf.gain / (omega * omega);
+            assert!((g.re - want).abs() < 1e-6 * want.abs(), "{omega}: {g}");
+        }
+        let g = s.frequency_response(&[1e308]).expect("response")[0];
+        assert!(g.re.is_finite() && g.im.is_finite());
     }
 
     #[test]

@@ -284,7 +284,10 @@ impl Model {
         stability::check_sweep("number of frequencies", omegas.len())?;
         let mut response = Vec::with_capacity(omegas.len());
         for chunk in omegas.chunks(stability::POLL_CHUNK) {
-            response.extend(py.detach(|| s.frequency_response(chunk))?);
+            response.extend(
+                py.detach(|| s.frequency_response(chunk))
+                    .map_err(|error| at_speed(&*self.inner, speed, error))?,
+            );
             py.check_signals()?;
         }
         Ok(Array1::from_vec(response).into_pyarray(py))
