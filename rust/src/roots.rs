@@ -1,28 +1,68 @@
 //! Scalar root finding on a bracket (Brent–Dekker), and bisection on a predicate.
+//! Both are bounded: Brent stops after [`BRENT_MAX_ITERATIONS`] steps with an
+//! error, the bisection after the bracket stops shrinking in floating point.
+
+use std::fmt;
+
+/// Most iterations of [`brent`]; it converges superlinearly and, falling back
+/// to bisection, needs at most about 2 x 64 steps for any f64 bracket.
+pub const BRENT_MAX_ITERATIONS: usize = 200;
+
+/// Why [`brent`] found no root.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RootFailure {
+    /// f(a) and f(b) have the same sign.
+    NoSignChange,
+    /// f returned NaN or an infinity at `at`.
+    NonFinite { at: f64 },
+    /// [`BRENT_MAX_ITERATIONS`] steps did not narrow the bracket to the tolerance.
+    NoConvergence { low: f64, high: f64 },
+}
+
+impl fmt::Display for RootFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            RootFailure::NoSignChange => write!(f, "the bracket holds no sign change"),
+            RootFailure::NonFinite { at } => write!(f, "the function is not finite at {at}"),
+            RootFailure::NoConvergence { low, high } => write!(
+                f,
+                "Brent's method did not converge in {BRENT_MAX_ITERATIONS} iterations \
+                 (bracket {low}..{high})"
+            ),
+        }
+    }
+}
 
 /// Finds a root of `f` in `[a, b]`, where `f(a)` and `f(b)` differ in sign, to an
-/// absolute tolerance `xtol` (plus a few ulps of the root). Returns `None` when the
-/// bracket is invalid or `f` returns a non-finite value.
-pub fn brent<F: FnMut(f64) -> f64>(mut f: F, a: f64, b: f64, xtol: f64) -> Option<f64> {
+/// absolute tolerance `xtol` (plus a few ulps of the root).
+pub fn brent<F: FnMut(f64) -> f64>(
+    mut f: F,
+    a: f64,
+    b: f64,
+    xtol: f64,
+) -> Result<f64, RootFailure> {
     let (mut a, mut b) = (a, b);
     let (mut fa, mut fb) = (f(a), f(b));
-    if !(fa.is_finite() && fb.is_finite()) {
-        return None;
+    if !fa.is_finite() {
+        return Err(RootFailure::NonFinite { at: a });
+    }
+    if !fb.is_finite() {
+        return Err(RootFailure::NonFinite { at: b });
     }
     if fa == 0.0 {
-        return Some(a);
+        return Ok(a);
     }
     if fb == 0.0 {
-        return Some(b);
+        return Ok(b);
     }
     if fa.signum() == fb.signum() {
-        return None;
+        return Err(RootFailure::NoSignChange);
     }
     // c is the previous iterate on the other side of the root from b.
     let (mut c, mut fc) = (a, fa);
     let mut d = b - a;
     let mut e = d;
-    for _ in 0..200 {
+    for _ in 0..BRENT_MAX_ITERATIONS {
         if fb.signum() == fc.signum() {
             c = a;
             fc = fa;
@@ -40,7 +80,7 @@ pub fn brent<F: FnMut(f64) -> f64>(mut f: F, a: f64, b: f64, xtol: f64) -> Optio
         let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * xtol;
         let m = 0.5 * (c - b);
         if m.abs() <= tol || fb == 0.0 {
-            return Some(b);
+            return Ok(b);
         }
         if e.abs() >= tol && fa.abs() > fb.abs() {
             // Inverse quadratic interpolation, or the secant step when a == c.
@@ -76,14 +116,19 @@ pub fn brent<F: FnMut(f64) -> f64>(mut f: F, a: f64, b: f64, xtol: f64) -> Optio
         b += if d.abs() > tol { d } else { tol.copysign(m) };
         fb = f(b);
         if !fb.is_finite() {
-            return None;
+            return Err(RootFailure::NonFinite { at: b });
         }
     }
-    None
+    Err(RootFailure::NoConvergence {
+        low: b.min(c),
+        high: b.max(c),
+    })
 }
 
 /// Narrows `[a, b]` to width `xtol` around the point where `predicate` changes
-/// value, given that `predicate(a) != predicate(b)`; returns the midpoint.
+/// value, given that `predicate(a) != predicate(b)`; returns the midpoint. It
+/// ends after at most about 2100 halvings, when the midpoint no longer lies
+/// strictly inside the bracket, whatever `xtol` is.
 pub fn bisect_predicate<P: FnMut(f64) -> bool>(mut predicate: P, a: f64, b: f64, xtol: f64) -> f64 {
     let (mut lo, mut hi) = (a, b);
     let at_lo = predicate(lo);
@@ -111,8 +156,27 @@ mod tests {
         assert!((root - 2f64.sqrt()).abs() < 1e-13);
         let root = brent(|x| (x - 1.0).powi(3), -3.0, 4.0, 1e-12).expect("root");
         assert!((root - 1.0).abs() < 1e-4, "triple root {root}");
-        assert!(brent(|x| x * x + 1.0, -1.0, 1.0, 1e-12).is_none());
-        assert!(brent(|_| f64::NAN, -1.0, 1.0, 1e-12).is_none());
+        assert_eq!(
+            brent(|x| x * x + 1.0, -1.0, 1.0, 1e-12),
+            Err(RootFailure::NoSignChange)
+        );
+        assert_eq!(
+            brent(|_| f64::NAN, -1.0, 1.0, 1e-12),
+            Err(RootFailure::NonFinite { at: -1.0 })
+        );
+        // A tolerance below the spacing of floats is met within the limit.
+        assert!(brent(|x| x - 0.1, 0.0, 1.0, 0.0).is_ok());
+        // Discontinuous sign change with a NaN inside the bracket.
+        let jump = brent(
+            |x| if x == 0.5 { f64::NAN } else { x - 0.5 },
+            0.0,
+            1.0,
+            1e-12,
+        );
+        assert!(
+            matches!(jump, Err(RootFailure::NonFinite { .. })),
+            "{jump:?}"
+        );
     }
 
     #[test]

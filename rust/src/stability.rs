@@ -8,7 +8,7 @@ use crate::eigen::eigenvalues;
 use crate::error::{Error, Result};
 use crate::limits::{check_size, short, MAX_SPEED, MAX_SWEEP_POINTS};
 use crate::models::LinearModel;
-use crate::roots::{bisect_predicate, brent};
+use crate::roots::{bisect_predicate, brent, RootFailure};
 
 /// Absolute tolerance of every critical speed [m/s].
 pub const SPEED_TOLERANCE: f64 = 1e-12;
@@ -218,7 +218,10 @@ fn max_real(values: &[Complex64]) -> f64 {
 /// Refines a sign change of `quantity` between `a` and `b`; keeps it only when
 /// the quantity really passes through zero there (not a jump from one mode to
 /// another).
-fn refine<Q>(model: &dyn LinearModel, quantity: Q, a: f64, b: f64) -> Option<f64>
+/// A quantity that is undefined inside the bracket (the mode it tracks has
+/// merged or split there) is no crossing either; Brent's method running out of
+/// iterations is an error.
+fn refine<Q>(model: &dyn LinearModel, quantity: Q, a: f64, b: f64) -> Result<Option<f64>>
 where
     Q: Fn(&[Complex64]) -> Option<f64>,
 {
@@ -228,8 +231,20 @@ where
             .and_then(|values| quantity(&values))
             .unwrap_or(f64::NAN)
     };
-    let root = brent(f, a, b, SPEED_TOLERANCE)?;
-    (f(root).abs() < CONTINUITY_TOLERANCE).then_some(root)
+    match brent(f, a, b, SPEED_TOLERANCE) {
+        Ok(root) => Ok((f(root).abs() < CONTINUITY_TOLERANCE).then_some(root)),
+        Err(RootFailure::NoSignChange | RootFailure::NonFinite { .. }) => Ok(None),
+        Err(failure) => Err(refine_error(model, a, b, failure)),
+    }
+}
+
+fn refine_error(model: &dyn LinearModel, a: f64, b: f64, failure: RootFailure) -> Error {
+    Error::Numerical(format!(
+        "{} model: refining a crossing between {} and {} m/s: {failure}",
+        model.name(),
+        short(a),
+        short(b)
+    ))
 }
 
 /// Finds weave and capsize speeds, all crossings, merges and stable ranges on
@@ -319,7 +334,7 @@ pub fn critical_speeds_polled(
             }
             poll()?;
             let quantity = move |values: &[Complex64]| max_real_part(values, oscillatory);
-            if let Some(speed) = refine(model, quantity, a, b) {
+            if let Some(speed) = refine(model, quantity, a, b)? {
                 let at_root = eigenvalues_at(model, speed)?;
                 let frequency = if oscillatory {
                     at_root
@@ -349,13 +364,15 @@ pub fn critical_speeds_polled(
         }
         let (ga, gb) = (max_real(left), max_real(right));
         if (ga < 0.0) != (gb < 0.0) {
+            // The largest real part is defined at every speed: any failure to
+            // refine it is an error, not a guess at the midpoint.
             let root = brent(
                 |v| eigenvalues_at(model, v).map_or(f64::NAN, |values| max_real(&values)),
                 a,
                 b,
                 SPEED_TOLERANCE,
             )
-            .unwrap_or(0.5 * (a + b));
+            .map_err(|failure| refine_error(model, a, b, failure))?;
             match stable_from.take() {
                 Some(from) => stable_ranges.push(StableRange {
                     from,
