@@ -30,6 +30,12 @@ pub fn kalman_rank(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<KalmanRank> {
         ctrb.view_mut((0, k * m), (n, m)).copy_from(&block);
         block = a * block;
     }
+    if ctrb.iter().any(|x| !x.is_finite()) {
+        return Err(Error::Numerical(format!(
+            "the controllability matrix overflows (largest entry of A {:.3e})",
+            a.amax()
+        )));
+    }
     let svd = ctrb
         .try_svd(false, false, f64::EPSILON, 10_000)
         .ok_or_else(|| Error::Numerical("the SVD of the controllability matrix failed".into()))?;
@@ -259,6 +265,10 @@ mod tests {
         // An input that touches nothing is not.
         let zero = DMatrix::zeros(4, 1);
         assert_eq!(kalman_rank(&ss.a, &zero).expect("rank").rank, 0);
+        // Powers of a huge A overflow: an error, not a NaN rank.
+        let huge = DMatrix::from_element(4, 4, 1e200);
+        let b = DMatrix::from_element(4, 1, 1.0);
+        assert!(matches!(kalman_rank(&huge, &b), Err(Error::Numerical(_))));
     }
 
     #[test]
