@@ -182,7 +182,8 @@ def test_gramian(model, speed, horizon):
     if result is not None:
         w, energy = result
         check_finite(w)
-        assert math.isfinite(energy) and energy > 0.0
+        # None: the Gramian is too ill-conditioned for the full-state energy.
+        assert energy is None or (math.isfinite(energy) and energy > 0.0)
 
 
 @budget(300)

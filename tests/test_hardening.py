@@ -197,16 +197,27 @@ def test_gramian_equals_quadrature_over_long_horizons(horizon):
         assert w[0, 0] == pytest.approx(want[0, 0], rel=1e-8)
 
 
-def test_minimum_energy_is_finite_or_refused():
+def test_minimum_energy_is_finite_or_absent_and_long_horizons_are_refused():
     model = WhippleModel()
     target = np.array([1.0, 0.0, 0.0, 0.0])
-    for horizon in [0.1, 1.0, 10.0, 30.0, 100.0]:
-        try:
-            w, energy = model._core.gramian(4.0, "steer_torque", horizon, target)
-        except (ValueError, ArithmeticError) as error:
-            assert "horizon" in str(error) or "ill-conditioned" in str(error), error
+    absent = []
+    for horizon in [0.1, 1.0, 10.0, 30.0, 100.0, 800.0]:
+        w, energy = model._core.gramian(4.0, "steer_torque", horizon, target)
+        assert np.all(np.isfinite(w))
+        if energy is None:
+            absent.append(horizon)
         else:
-            assert np.all(np.isfinite(w)) and np.isfinite(energy) and energy > 0.0
+            assert np.isfinite(energy) and energy > 0.0
+            # target = e_roll: the energy is at least 1 / W_rr (roll alone).
+            assert energy >= (1.0 - 1e-9) / w[0, 0]
+    # The full-state energy needs W^-1, which an unstable mode over 100 s ruins;
+    # the energy to a unit roll (1 / W_rr) that the CLI reports does not.
+    assert absent and min(absent) > 10.0
+    result = analysis.controllability(model, [4.0], horizon=100.0)
+    w, _ = model._core.gramian(4.0, "steer_torque", 100.0, target)
+    assert result.minimum_energy[0, 1] == pytest.approx(1.0 / w[0, 0], rel=1e-12)
+    with pytest.raises(ValueError, match=r"horizon = 1000 s: too long .*growth rate 0\.413"):
+        model._core.gramian(4.0, "steer_torque", 1000.0, target)
 
 
 def test_kinematic_outputs_have_a_documented_minimum_speed():

@@ -311,7 +311,10 @@ impl Model {
     }
 
     /// The controllability Gramian of one input over `horizon` [s], and the least
-    /// energy to reach `target` from rest within it.
+    /// energy to reach `target` from rest within it [N^2 m^2 s] — or None when
+    /// the Gramian, accurate as it is, is too ill-conditioned for that energy
+    /// (an unstable mode over a long horizon). A horizon too long for the
+    /// Gramian itself raises ValueError naming the growth rate.
     fn gramian<'py>(
         &self,
         py: Python<'py>,
@@ -319,7 +322,7 @@ impl Model {
         input: String,
         horizon: f64,
         target: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64)> {
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Option<f64>)> {
         let ss = self.inner.state_space(speed)?;
         let b = self.input_columns(&ss.b, &[input])?;
         let target = DVector::from_iterator(target.len()?, target.as_array().iter().copied());
@@ -332,7 +335,11 @@ impl Model {
             .into());
         }
         let w = gramian(&ss.a, &b, horizon).map_err(|e| at_speed(&*self.inner, speed, e))?;
-        let energy = minimum_energy(&w, &target).map_err(|e| at_speed(&*self.inner, speed, e))?;
+        let energy = match minimum_energy(&w, &target) {
+            Ok(energy) => Some(energy),
+            Err(Error::Numerical(_)) => None,
+            Err(other) => return Err(other.into()),
+        };
         Ok((matrix_to_array(&w).into_pyarray(py), energy))
     }
 
