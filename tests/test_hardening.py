@@ -234,6 +234,15 @@ def test_kinematic_outputs_have_a_documented_minimum_speed():
     assert np.all(np.isfinite(tf.zeros))
 
 
+def test_segment_fields_of_the_wrong_type_are_named():
+    with pytest.raises(TypeError, match=r"Arc.curvature = 'tight': must be a number"):
+        paths.Path.from_segments([paths.Arc(10.0, "tight")])
+    with pytest.raises(TypeError, match=r"Straight.length = True"):
+        paths.Path.from_segments([paths.Straight(True)])
+    with pytest.raises(TypeError, match="not a path segment"):
+        paths.Path.from_segments([(10.0,)])
+
+
 def test_limits_are_exported_once():
     limits = bikerider._core.LIMITS
     assert limits["MAX_SPEED"] == 1e3

@@ -85,17 +85,18 @@ class Projection(NamedTuple):
 
 def _as_tuple(segment: Segment) -> tuple[str, float, float, float]:
     if isinstance(segment, Straight):
-        return ("straight", float(segment.length), 0.0, 0.0)
+        return ("straight", _number("Straight.length", segment.length), 0.0, 0.0)
     if isinstance(segment, Arc):
-        return ("arc", float(segment.length), float(segment.curvature), float(segment.curvature))
+        kappa = _number("Arc.curvature", segment.curvature)
+        return ("arc", _number("Arc.length", segment.length), kappa, kappa)
     if isinstance(segment, Clothoid):
         return (
             "clothoid",
-            float(segment.length),
-            float(segment.start_curvature),
-            float(segment.end_curvature),
+            _number("Clothoid.length", segment.length),
+            _number("Clothoid.start_curvature", segment.start_curvature),
+            _number("Clothoid.end_curvature", segment.end_curvature),
         )
-    raise TypeError(f"not a path segment: {segment!r}")
+    raise TypeError(f"not a path segment: {segment!r:.80}")
 
 
 class Path:
