@@ -1,6 +1,6 @@
-"""Reference paths and manoeuvres in the ground plane (SPEC §6).
+"""Reference paths and manoeuvres in the ground plane (Edelmann et al. 2015, Sec. 4).
 
-Conventions (SPEC §2): X forward, Y to the right, heading ψ positive to the right;
+Conventions: X forward, Y to the right, heading ψ positive to the right;
 curvature κ = dψ/ds is positive for a right-hand curve, so a left turn has κ < 0.
 The lateral deviation of a point is positive to the right of the path.
 
@@ -21,6 +21,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+
+#: The core's size and range budget (see the Rust module ``limits``).
+LIMITS: dict[str, float] = dict(_core.LIMITS)
 
 __all__ = [
     "Arc",
@@ -82,17 +85,18 @@ class Projection(NamedTuple):
 
 def _as_tuple(segment: Segment) -> tuple[str, float, float, float]:
     if isinstance(segment, Straight):
-        return ("straight", float(segment.length), 0.0, 0.0)
+        return ("straight", _number("Straight.length", segment.length), 0.0, 0.0)
     if isinstance(segment, Arc):
-        return ("arc", float(segment.length), float(segment.curvature), float(segment.curvature))
+        kappa = _number("Arc.curvature", segment.curvature)
+        return ("arc", _number("Arc.length", segment.length), kappa, kappa)
     if isinstance(segment, Clothoid):
         return (
             "clothoid",
-            float(segment.length),
-            float(segment.start_curvature),
-            float(segment.end_curvature),
+            _number("Clothoid.length", segment.length),
+            _number("Clothoid.start_curvature", segment.start_curvature),
+            _number("Clothoid.end_curvature", segment.end_curvature),
         )
-    raise TypeError(f"not a path segment: {segment!r}")
+    raise TypeError(f"not a path segment: {segment!r:.80}")
 
 
 class Path:
@@ -174,8 +178,16 @@ class Path:
         return Projection(*self._core.project(float(x), float(y), float(heading), float(hint)))
 
     def points(self, spacing: float = 0.1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """X, Y of points every ``spacing`` metres, for plotting."""
-        s = np.linspace(0.0, self.length, max(2, int(self.length / spacing) + 1))
+        """X, Y of points every ``spacing`` metres (> 0), for plotting; at most
+        ``LIMITS["MAX_PATH_POINTS"]`` points."""
+        spacing = _positive("spacing", spacing)
+        count = _core.check_size(
+            "number of path points",
+            self.length / spacing + 1.0,
+            int(LIMITS["MAX_PATH_POINTS"]),
+            f"raise the spacing (now {spacing:g} m)",
+        )
+        s = np.linspace(0.0, self.length, max(2, count))
         x, y, _ = self.pose(s)
         return x, y
 
@@ -198,6 +210,14 @@ class LateralImpulse:
     """Duration [s]."""
     height: float = 1.0
     """Height of the seat above the ground [m]."""
+
+    def __post_init__(self) -> None:
+        force = _number("force", self.force)
+        if not math.isfinite(force):
+            raise ValueError(f"force = {force:g}: must be finite")
+        _non_negative("start", self.start)
+        _positive("duration", self.duration)
+        _positive("height", self.height)
 
 
 @dataclass(frozen=True)
@@ -231,11 +251,61 @@ def _turn(direction: str) -> float:
     return 1.0 if direction == "right" else -1.0
 
 
+def _number(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise TypeError(f"{name} = {value!r:.80}: must be a number")
+    return float(value)
+
+
 def _positive(name: str, value: float) -> float:
-    value = float(value)
+    value = _number(name, value)
     if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} = {value}: must be positive and finite")
+        raise ValueError(f"{name} = {value:g}: must be positive and finite")
     return value
+
+
+def _non_negative(name: str, value: float) -> float:
+    value = _number(name, value)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"{name} = {value:g}: must be non-negative and finite")
+    return value
+
+
+def _speed(value: float) -> float:
+    speed = _positive("speed", value)
+    if speed > LIMITS["MAX_SPEED"]:
+        raise ValueError(
+            f"speed = {speed:g} m/s: must be at most {LIMITS['MAX_SPEED']:g} m/s, the range a "
+            "linear bicycle model describes"
+        )
+    return speed
+
+
+def _radius(value: float) -> float:
+    radius = _positive("radius", value)
+    smallest = 1.0 / LIMITS["MAX_PATH_CURVATURE"]
+    if radius < smallest:
+        raise ValueError(f"radius = {radius:g} m: must be at least {smallest:g} m")
+    return radius
+
+
+def _check_duration(duration: float, options: dict[str, float]) -> float:
+    """Refuses a run whose length in time is not a finite number of seconds."""
+    if not math.isfinite(duration):
+        named = ", ".join(f"{k}={v:g}" for k, v in options.items())
+        raise ValueError(f"duration = {duration:g} s: must be finite; change one of {named}")
+    return duration
+
+
+def _check_path_length(length: float, options: dict[str, float]) -> None:
+    """Refuses a manoeuvre whose path would exceed the core's cell budget,
+    naming the options that set its length, before anything is built."""
+    limit = LIMITS["MAX_PATH_CELLS"] * 0.25
+    if not length <= limit:
+        named = ", ".join(f"{k}={v:g}" for k, v in options.items())
+        raise ValueError(
+            f"path length = {length:.4g} m: exceeds the limit of {limit:g} m; reduce one of {named}"
+        )
 
 
 def curve_entry(
@@ -246,18 +316,28 @@ def curve_entry(
     clothoid: float = 10.0,
     arc_time: float = 10.0,
 ) -> Manoeuvre:
-    """The curve-entering manoeuvre of Edelmann et al. (2015), SPEC §6.
+    """The curve-entering manoeuvre of Edelmann et al. (2015).
 
     ``straight`` metres straight, a clothoid of ``clothoid`` metres into an arc
     of ``radius`` metres, turning ``direction``; the run lasts until
     ``arc_time`` seconds after the arc begins. The arc is long enough for the
     rider's preview beyond the end of the run.
     """
-    speed = _positive("speed", speed)
-    radius = _positive("radius", radius)
+    speed = _speed(speed)
+    radius = _radius(radius)
+    straight = _non_negative("straight", straight)
+    clothoid = _non_negative("clothoid", clothoid)
+    arc_time = _positive("arc_time", arc_time)
     kappa = _turn(direction) / radius
-    duration = (straight + clothoid) / speed + arc_time
+    duration = _check_duration(
+        (straight + clothoid) / speed + arc_time,
+        {"speed": speed, "straight": straight, "clothoid": clothoid, "arc_time": arc_time},
+    )
     arc = speed * (arc_time + PATH_MARGIN_TIME)
+    _check_path_length(
+        straight + clothoid + arc,
+        {"speed": speed, "straight": straight, "clothoid": clothoid, "arc_time": arc_time},
+    )
     path = Path.from_segments([Straight(straight), Clothoid(clothoid, 0.0, kappa), Arc(arc, kappa)])
     return Manoeuvre("curve_entry", path, speed, duration, steady_curvature=kappa)
 
@@ -271,9 +351,29 @@ def lane_change(
     after: float = 20.0,
 ) -> Manoeuvre:
     """A lane change of ``offset`` metres to the ``direction`` over ``length``
-    metres (a cosine lateral profile, as a waypoint spline), between straights."""
-    speed = _positive("speed", speed)
+    metres (a cosine lateral profile, as a waypoint spline), between straights.
+    ``offset`` must be positive, ``length`` at least 0.1 m (the smallest path
+    radius) and long enough for the offset, ``straight`` and ``after``
+    non-negative."""
+    speed = _speed(speed)
+    offset = _positive("offset", offset)
+    straight = _non_negative("straight", straight)
+    length = _positive("length", length)
+    after = _non_negative("after", after)
     sign = _turn(direction)
+    options = {"speed": speed, "straight": straight, "length": length, "after": after}
+    _check_path_length(straight + length + after + speed * PATH_MARGIN_TIME, options)
+    smallest = 1.0 / LIMITS["MAX_PATH_CURVATURE"]
+    if length < smallest:
+        raise ValueError(f"length = {length:g} m: must be at least {smallest:g} m")
+    # The cosine profile bends at most offset π² / (2 length²).
+    bend = offset * math.pi**2 / (2.0 * length**2)
+    if not bend <= LIMITS["MAX_PATH_CURVATURE"]:
+        raise ValueError(
+            f"offset = {offset:g} m over length = {length:g} m: bends with a radius of "
+            f"{1.0 / bend:.3g} m, below the minimum {1.0 / LIMITS['MAX_PATH_CURVATURE']:g} m; "
+            "lengthen the lane change or reduce the offset"
+        )
     xs = np.concatenate(
         [
             np.linspace(0.0, straight, 5, endpoint=False),
@@ -290,8 +390,11 @@ def lane_change(
             sign * offset * 0.5 * (1.0 - np.cos(math.pi * (xs - straight) / length)),
         ),
     )
-    path = Path.from_waypoints(np.column_stack([xs, ys]), spacing=0.25)
-    duration = (straight + length + after) / speed
+    # A straight of (nearly) zero length would repeat a waypoint: drop points
+    # closer than a micrometre to the one before.
+    keep = np.concatenate([[True], np.diff(xs) > 1e-6])
+    path = Path.from_waypoints(np.column_stack([xs[keep], ys[keep]]), spacing=0.25)
+    duration = _check_duration((straight + length + after) / speed, options)
     return Manoeuvre("lane_change", path, speed, duration)
 
 
@@ -307,8 +410,16 @@ def s_bend(
     """An S-bend: straight, clothoid into an arc turning ``direction``, a
     clothoid reversing the curvature, an arc the other way, a clothoid out and a
     straight of ``after`` metres."""
-    speed = _positive("speed", speed)
-    kappa = _turn(direction) / _positive("radius", radius)
+    speed = _speed(speed)
+    kappa = _turn(direction) / _radius(radius)
+    straight = _non_negative("straight", straight)
+    clothoid = _non_negative("clothoid", clothoid)
+    arc = _non_negative("arc", arc)
+    after = _non_negative("after", after)
+    _check_path_length(
+        straight + 4.0 * clothoid + 2.0 * arc + after + speed * PATH_MARGIN_TIME,
+        {"speed": speed, "straight": straight, "clothoid": clothoid, "arc": arc, "after": after},
+    )
     segments: list[Segment] = [
         Straight(straight),
         Clothoid(clothoid, 0.0, kappa),
@@ -319,7 +430,8 @@ def s_bend(
         Straight(after + speed * PATH_MARGIN_TIME),
     ]
     length = straight + 4.0 * clothoid + 2.0 * arc + after
-    return Manoeuvre("s_bend", Path.from_segments(segments), speed, length / speed)
+    duration = _check_duration(length / speed, {"speed": speed, "path length": length})
+    return Manoeuvre("s_bend", Path.from_segments(segments), speed, duration)
 
 
 def straight_with_impulse(
@@ -327,9 +439,14 @@ def straight_with_impulse(
     duration: float = 10.0,
     impulse: LateralImpulse | None = None,
 ) -> Manoeuvre:
-    """Straight running with a lateral force pulse at the seat (stabilisation)."""
-    speed = _positive("speed", speed)
-    path = Path.from_segments([Straight(speed * (duration + PATH_MARGIN_TIME))])
-    return Manoeuvre(
-        "straight_with_impulse", path, speed, float(duration), impulse or LateralImpulse()
-    )
+    """Straight running for ``duration`` seconds (> 0) with a lateral force
+    pulse at the seat (stabilisation)."""
+    speed = _speed(speed)
+    duration = _positive("duration", duration)
+    impulse = impulse or LateralImpulse()
+    if not isinstance(impulse, LateralImpulse):
+        raise TypeError(f"impulse = {impulse!r:.80}: must be a LateralImpulse")
+    length = speed * (duration + PATH_MARGIN_TIME)
+    _check_path_length(length, {"speed": speed, "duration": duration})
+    path = Path.from_segments([Straight(length)])
+    return Manoeuvre("straight_with_impulse", path, speed, duration, impulse)

@@ -10,6 +10,7 @@ pub mod controllability;
 pub mod eigen;
 pub mod error;
 pub mod integrate;
+pub mod limits;
 pub mod models;
 pub mod numerics;
 pub mod params;

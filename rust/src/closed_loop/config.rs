@@ -6,11 +6,7 @@ use crate::models::LinearModel;
 
 /// Smallest plant step accepted [s].
 pub const MIN_PLANT_STEP: f64 = 1e-6;
-/// Most plant steps of one run (at the default 1 ms step, 2.8 hours).
-pub const MAX_STEPS: usize = 10_000_000;
-/// Most values a run's histories may hold (time samples × channels), about
-/// 400 MB; record every k-th step (`record_every`) for longer runs.
-pub const MAX_HISTORY_VALUES: usize = 50_000_000;
+pub use crate::limits::{MAX_HISTORY_VALUES, MAX_SIMULATION_STEPS as MAX_STEPS};
 
 /// A rectangular pulse on one plant input.
 #[derive(Debug, Clone, PartialEq)]

@@ -23,9 +23,7 @@ pub const DEFAULT_STATE_SCALES: [(&str, f64); 6] = [
 pub const MIN_SAMPLE_TIME: f64 = 1e-4;
 /// Longest rider sample time accepted [s].
 pub const MAX_SAMPLE_TIME: f64 = 1.0;
-/// Most rider samples in the preview horizon or the perception delay (their
-/// gains and buffers are allocated per sample).
-pub const MAX_HORIZON_SAMPLES: usize = 100_000;
+use crate::limits::MAX_PREVIEW_SAMPLES as MAX_HORIZON_SAMPLES;
 
 /// The rider's human and control properties (Edelmann, Haudum & Plöchl 2015).
 #[derive(Debug, Clone, PartialEq)]
