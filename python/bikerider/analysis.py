@@ -12,10 +12,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .interop import control_module, identifier, signal_module, system_name
 from .models import LinearModel
 
 __all__ = [
@@ -24,10 +26,13 @@ __all__ = [
     "BandwidthLimit",
     "Bode",
     "Controllability",
+    "Realisation",
     "TransferFunction",
     "bandwidth_limits",
     "bode",
     "controllability",
+    "output_names",
+    "realisation",
     "transfer_function",
     "zeros_vs_speed",
 ]
@@ -72,6 +77,32 @@ class TransferFunction:
     gain: float
     """High-frequency gain: the first non-zero Markov parameter c A^(r-1) b."""
     relative_degree: int
+    model: str = "model"
+    """Name of the model it belongs to (``whipple``, ``extended``, ``detailed``)."""
+
+    @property
+    def name(self) -> str:
+        """Identifier-safe system name, e.g. ``whipple_steer_torque_to_roll_v4p5``."""
+        return system_name(self.model, self.speed, self.input, self.output)
+
+    def to_control(self, name: str | None = None) -> Any:
+        """This transfer function as a python-control ``TransferFunction`` (zero-pole-
+        gain form) with its input and output named as here and the system named
+        :attr:`name` (or ``name``); needs ``control`` (``bikerider[interop]``)."""
+        control = control_module()
+        return control.zpk(
+            self.zeros,
+            self.poles,
+            self.gain,
+            inputs=[identifier(self.input)],
+            outputs=[identifier(self.output)],
+            name=identifier(name) if name is not None else self.name,
+        )
+
+    def to_scipy(self) -> Any:
+        """This transfer function as ``scipy.signal.ZerosPolesGain`` (needs scipy,
+        ``bikerider[interop]``)."""
+        return signal_module().ZerosPolesGain(self.zeros, self.poles, self.gain)
 
     @property
     def rhp_poles(self) -> NDArray[np.complex128]:
@@ -114,6 +145,7 @@ def transfer_function(
         zeros=np.asarray(raw["zeros"]),
         gain=float(raw["gain"]),
         relative_degree=int(raw["relative_degree"]),
+        model=model.name,
     )
 
 
@@ -128,6 +160,75 @@ def siso_state_space(
     """The realisation (A, b, c) behind :func:`transfer_function`; heading and
     lateral position append integrator states psi' = r, y' = v psi + u."""
     return model._core.siso(input, output, float(speed))
+
+
+@dataclass(frozen=True)
+class Realisation:
+    """x' = A x + b u, y = c x from one input to one output at one speed: the
+    realisation behind :func:`transfer_function`. For ``heading`` the model's
+    states are followed by the heading psi [rad] (psi' = r), for
+    ``lateral_position`` by psi and the lateral position y [m] of the rear
+    contact point (y' = v psi + u, the linearised ground-plane kinematics)."""
+
+    model: str
+    input: str
+    output: str
+    speed: float
+    """[m/s]"""
+    A: NDArray[np.float64]
+    b: NDArray[np.float64]
+    c: NDArray[np.float64]
+    state_names: list[str]
+
+    @property
+    def name(self) -> str:
+        """Identifier-safe system name, e.g. ``whipple_steer_torque_to_heading_v4``."""
+        return system_name(self.model, self.speed, self.input, self.output)
+
+    def to_control(self, name: str | None = None) -> Any:
+        """This realisation as a python-control ``StateSpace`` with named states,
+        input and output, the system named :attr:`name` (or ``name``); needs
+        ``control`` (``bikerider[interop]``)."""
+        control = control_module()
+        return control.ss(
+            self.A,
+            self.b[:, None],
+            self.c[None, :],
+            np.zeros((1, 1)),
+            states=[identifier(s) for s in self.state_names],
+            inputs=[identifier(self.input)],
+            outputs=[identifier(self.output)],
+            name=identifier(name) if name is not None else self.name,
+        )
+
+    def to_scipy(self) -> Any:
+        """This realisation as ``scipy.signal.StateSpace`` (needs scipy,
+        ``bikerider[interop]``)."""
+        return signal_module().StateSpace(
+            self.A, self.b[:, None], self.c[None, :], np.zeros((1, 1))
+        )
+
+
+#: States the core appends to a realisation for the kinematic outputs, in order.
+_APPENDED_STATES = ("heading", "lateral_position")
+
+
+def realisation(model: LinearModel, input: str, output: str, speed: float) -> Realisation:
+    """The realisation from ``input`` to ``output`` of ``model`` at ``speed`` [m/s],
+    with its states named; unknown names raise ValueError naming them."""
+    a, b, c = siso_state_space(model, input, output, speed)
+    states = model.state_names
+    extra = a.shape[0] - len(states)
+    return Realisation(
+        model=model.name,
+        input=input,
+        output=output,
+        speed=float(speed),
+        A=np.asarray(a),
+        b=np.asarray(b),
+        c=np.asarray(c),
+        state_names=[*states, *_APPENDED_STATES[:extra]],
+    )
 
 
 def zeros_vs_speed(

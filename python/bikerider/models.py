@@ -235,36 +235,36 @@ class LinearModel:
         return row
 
     def to_scipy(self, speed: float) -> Any:
-        """The state space at ``speed`` as ``scipy.signal.StateSpace`` with every
-        state as an output (needs scipy)."""
-        try:
-            from scipy import signal
-        except ImportError:  # pragma: no cover - depends on the environment
-            raise ImportError("to_scipy needs scipy: pip install 'bikerider[interop]'") from None
+        """The state space at ``speed`` [m/s] as ``scipy.signal.StateSpace`` with
+        every state as an output (needs scipy, ``bikerider[interop]``)."""
+        from .interop import signal_module
+
+        signal = signal_module()
         a, b = self.state_space(float(speed))
         n, m = b.shape
         return signal.StateSpace(a, b, np.eye(n), np.zeros((n, m)))
 
-    def to_control(self, speed: float) -> Any:
-        """The state space at ``speed`` as a python-control ``StateSpace`` with named
-        states, inputs and outputs (every state is an output; needs ``control``)."""
-        try:
-            import control
-        except ImportError:  # pragma: no cover - depends on the environment
-            raise ImportError(
-                "to_control needs python-control: pip install 'bikerider[interop]'"
-            ) from None
+    def to_control(self, speed: float, name: str | None = None) -> Any:
+        """The state space at ``speed`` [m/s] as a python-control ``StateSpace``
+        with named states, inputs and outputs (every state is an output), named
+        ``{model}_v{speed}`` (``whipple_v4p5``) unless ``name`` is given; every
+        name is an identifier, as ``control.interconnect`` needs. Needs
+        ``control`` (``bikerider[interop]``)."""
+        from .interop import control_module, identifier, system_name
+
+        control = control_module()
         a, b = self.state_space(float(speed))
         n, m = b.shape
+        states = [identifier(s) for s in self.state_names]
         return control.ss(
             a,
             b,
             np.eye(n),
             np.zeros((n, m)),
-            states=self.state_names,
-            inputs=self.input_names,
-            outputs=self.state_names,
-            name=f"{self.name}@{float(speed):g}m/s",
+            states=states,
+            inputs=[identifier(s) for s in self.input_names],
+            outputs=states,
+            name=identifier(name) if name is not None else system_name(self.name, speed),
         )
 
     def __repr__(self) -> str:

@@ -1,4 +1,11 @@
-"""Figures (needs matplotlib: ``pip install 'bikerider[plot]'``)."""
+"""Figures (needs matplotlib: ``pip install 'bikerider[plot]'``).
+
+Every function draws on the axes it is given, or on a new
+:class:`matplotlib.figure.Figure` that is not registered with pyplot, and
+returns the axes; none calls ``matplotlib.use`` or changes the backend. Show
+a figure in a notebook by returning ``ax.figure``, or save it with
+``ax.figure.savefig(path)``.
+"""
 
 from __future__ import annotations
 
@@ -9,12 +16,14 @@ from numpy.typing import ArrayLike
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
     from .models import LinearModel
 
 __all__ = [
     "MODE_COLOURS",
     "headless_pyplot",
+    "new_figure",
     "plot_bandwidth",
     "plot_bode",
     "plot_controllability",
@@ -34,26 +43,34 @@ MODE_COLOURS: dict[str, str] = {
 }
 
 
-def _pyplot() -> Any:
+def new_figure(figsize: tuple[float, float] = (7.0, 4.5)) -> Figure:
+    """A new :class:`matplotlib.figure.Figure`, not registered with pyplot (so
+    the backend, interactive or not, is never touched); ImportError naming the
+    ``plot`` extra when matplotlib is missing."""
     try:
-        import matplotlib.pyplot as plt
-    except ImportError:  # pragma: no cover - depends on the environment
+        from matplotlib.figure import Figure
+    except ImportError:
         raise ImportError("plotting needs matplotlib: pip install 'bikerider[plot]'") from None
-    return plt
+    return Figure(figsize=figsize)
 
 
 def headless_pyplot() -> Any:
-    """matplotlib.pyplot on the non-interactive Agg backend, for writing figures
-    to files (the command line); ValueError naming the extra when matplotlib is
-    missing, which the command line reports as one line."""
+    """matplotlib.pyplot, or ValueError naming the extra when matplotlib is
+    missing. Kept for ``cli_simulate``; new code writes figures with
+    :func:`bikerider.clitools.save_figure`, which needs no pyplot. The backend
+    is left as it is: without a display matplotlib picks Agg by itself."""
     try:
-        import matplotlib
+        import matplotlib.pyplot as plt
     except ImportError:
         raise ValueError("--plot needs matplotlib: pip install 'bikerider[plot]'") from None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     return plt
+
+
+def _new_axes(ax: Axes | None, figsize: tuple[float, float] = (7.0, 4.5)) -> Axes:
+    """``ax``, or the axes of a new figure (:func:`new_figure`)."""
+    if ax is not None:
+        return ax
+    return new_figure(figsize).subplots()
 
 
 def plot_eigenvalues(
@@ -81,13 +98,11 @@ def plot_eigenvalues(
         Limits of the eigenvalue axis [1/s] (fast modes fall outside, as in the
         paper's figure); None for automatic.
     """
-    plt = _pyplot()
     if speeds is None:
         v = np.linspace(model.min_speed, 10.0, 501)
     else:
         v = np.asarray(speeds, dtype=float)
-    if ax is None:
-        _, ax = plt.subplots(figsize=(7.0, 4.5))
+    ax = _new_axes(ax, (7.0, 4.5))
     values = model.eigenvalues(v)
     names = model.mode_names(v)
     for mode in dict.fromkeys(name for row in names for name in row):
@@ -132,9 +147,7 @@ def plot_eigenvalue_comparison(
     """Real (solid) and imaginary (dashed) parts of the eigenvalues of several
     models against speed on shared axes, one colour per model (as Fig. 2 of
     Edelmann et al. 2015); fast modes fall outside ``ylim``."""
-    plt = _pyplot()
-    if ax is None:
-        _, ax = plt.subplots(figsize=(8.0, 5.0))
+    ax = _new_axes(ax, (8.0, 5.0))
     for k, model in enumerate(models):
         low = max(model.min_speed, 0.0)
         v = np.linspace(low, 10.0, 401) if speeds is None else np.asarray(speeds, dtype=float)
@@ -156,13 +169,6 @@ def plot_eigenvalue_comparison(
     ax.set_title("Eigenvalues of the bicycle–rider models")
     ax.legend(fontsize="small", loc="lower left")
     ax.grid(True, alpha=0.3)
-    return ax
-
-
-def _new_axes(ax: Axes | None, figsize: tuple[float, float] = (7.0, 4.5)) -> Axes:
-    if ax is not None:
-        return ax
-    _, ax = _pyplot().subplots(figsize=figsize)
     return ax
 
 
@@ -207,9 +213,8 @@ def plot_bode(
     """Bode magnitude and phase from ``input`` to ``output`` at a few speeds."""
     from .analysis import bode
 
-    plt = _pyplot()
     if axes is None:
-        _, axes = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True)
+        axes = new_figure((7.0, 6.0)).subplots(2, 1, sharex=True)
     for v in np.atleast_1d(np.asarray(speeds, dtype=float)):
         data = bode(model, input, output, float(v))
         axes[0].semilogx(data.omega, data.magnitude_db, label=f"{v:g} m/s")
@@ -259,10 +264,9 @@ def plot_bandwidth(limits: Any, ax: Axes | None = None) -> Axes:
 def plot_controllability(result: Any, modes: Any = None, axes: Any = None) -> Any:
     """Hamdan–Nayfeh modal controllability angles against speed, one panel per
     input, one line per mode (0°: fully controllable, 90°: not at all)."""
-    plt = _pyplot()
     inputs = result.inputs
     if axes is None:
-        _, axes = plt.subplots(1, len(inputs), figsize=(4.5 * len(inputs), 4.0), sharey=True)
+        axes = new_figure((4.5 * len(inputs), 4.0)).subplots(1, len(inputs), sharey=True)
     axes = np.atleast_1d(axes)
     names = modes or list(dict.fromkeys(n for row in result.mode_names for n in row))
     for j, (ax, name) in enumerate(zip(axes, inputs, strict=True)):

@@ -1,25 +1,54 @@
 """An analysis report of one model: figures and a Markdown summary of the
-findings with their numbers (``bikerider report --out DIR``)."""
+findings with their numbers (``bikerider report --out DIR``).
+
+Figures are drawn on :class:`matplotlib.figure.Figure` objects and written
+without pyplot, so writing a report from a notebook leaves its backend alone.
+A number that cannot be computed (an infinite energy, a ratio of two of them)
+is written as "not computable" in the Markdown and as ``null`` in the JSON.
+"""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from . import analysis
+from .clitools import save_figure, write_bytes
 from .models import LinearModel
 
-__all__ = ["REPORT_SPEEDS", "write_report"]
+__all__ = ["NOT_COMPUTABLE", "REPORT_SPEEDS", "report_data", "write_report"]
 
 #: Speeds of the report's tables [m/s].
 REPORT_SPEEDS: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+#: What the report writes for a number that cannot be computed.
+NOT_COMPUTABLE = "not computable"
+
+#: Speeds of the report's curves [m/s].
+_SWEEP = (0.5, 10.0, 96)
 
 
 def _fmt(z: complex) -> str:
     if abs(z.imag) < 1e-9:
         return f"{z.real:.4f}"
     return f"{z.real:.4f} ± {abs(z.imag):.4f}i"
+
+
+def _num(value: float, spec: str) -> str:
+    """``value`` formatted with ``spec``, or "not computable" when non-finite."""
+    return format(value, spec) if math.isfinite(value) else NOT_COMPUTABLE
+
+
+def _span(values: Iterable[float], spec: str) -> str | None:
+    """ "a–b" over the finite values, None when there is none."""
+    finite = [float(v) for v in values if math.isfinite(v)]
+    if not finite:
+        return None
+    return f"{format(min(finite), spec)}–{format(max(finite), spec)}"
 
 
 def _speed(value: float | None) -> str:
@@ -33,52 +62,122 @@ def _comparison_inputs(model: LinearModel) -> tuple[str, str]:
     return "steer_torque", other
 
 
+def report_data(model: LinearModel) -> dict[str, Any]:
+    """The numbers of the report: critical speeds, zeros of the transfer
+    functions from steer torque, bandwidth limits and controllability at
+    :data:`REPORT_SPEEDS`; non-finite numbers stay as they are (the command
+    line writes them as JSON ``null``)."""
+    speeds = np.array(REPORT_SPEEDS)
+    first, second = _comparison_inputs(model)
+    crit = model.critical_speeds()
+    zeros = {
+        output: [
+            [
+                [float(z.real), float(z.imag)]
+                for z in analysis.transfer_function(model, first, output, float(v)).zeros
+            ]
+            for v in speeds
+        ]
+        for output in ("steer", "heading", "lateral_position", "roll")
+    }
+    limits = analysis.bandwidth_limits(model, speeds)
+    table = analysis.controllability(model, speeds)
+    compared = analysis.compare_inputs(table, first, second)
+    j1, j2 = table.inputs.index(first), table.inputs.index(second)
+    return {
+        "model": model.name,
+        "speeds": speeds.tolist(),
+        "weave_speed": crit.weave,
+        "capsize_speed": crit.capsize,
+        "stable_speed_ranges": [[r.start, r.stop] for r in crit.stable_ranges],
+        "zeros_from": first,
+        "zeros": zeros,
+        "bandwidth_limits": [
+            {
+                "input": lim.input,
+                "output": lim.output,
+                "speed": lim.speed,
+                "lower": lim.lower,
+                "upper": lim.upper,
+                "conflict": lim.conflict,
+            }
+            for lim in limits
+        ],
+        "controllability": {
+            "inputs": [first, second],
+            "horizon": table.horizon,
+            "weave_angles_deg": [
+                compared["weave"][f"angle_{first}"].tolist(),
+                compared["weave"][f"angle_{second}"].tolist(),
+            ],
+            "capsize_angles_deg": [
+                compared["capsize"][f"angle_{first}"].tolist(),
+                compared["capsize"][f"angle_{second}"].tolist(),
+            ],
+            "minimum_energy_unit_roll": [
+                table.minimum_energy[:, j1].tolist(),
+                table.minimum_energy[:, j2].tolist(),
+            ],
+            "energy_ratio": compared["unit_roll"]["energy_ratio"].tolist(),
+            "weave_gain_ratio_per_typical_torque": compared["weave"][
+                "gain_ratio_per_typical_torque"
+            ].tolist(),
+            "typical_torques": dict(table.typical_torques),
+        },
+    }
+
+
 def write_report(model: LinearModel, out: str | Path) -> Path:
-    """Writes figures and ``report.md`` to ``out``; returns the Markdown path."""
-    import matplotlib
+    """Writes figures and ``report.md`` to ``out``; returns the Markdown path.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from . import plotting
-
+    Needs matplotlib (``pip install 'bikerider[plot]'``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    speeds = np.array(REPORT_SPEEDS)
-    sweep = np.linspace(0.5, 10.0, 96)
+    sweep = np.linspace(*_SWEEP)
     first, second = _comparison_inputs(model)
+    from . import plotting
 
-    def save(name: str, fig: object) -> str:
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=120)
-        plt.close(fig)
+    def save(name: str, draw: Any, figsize: tuple[float, float]) -> str:
+        save_figure(out / name, draw, figsize=figsize, dpi=120, needed_by="the report")
         return name
 
-    fig, ax = plt.subplots(figsize=(8, 5))
-    model.plot_eigenvalues(np.linspace(model.min_speed, 10.0, 401), ax=ax)
-    eig_png = save("eigenvalues.png", fig)
+    eig_png = save(
+        "eigenvalues.png",
+        lambda fig: model.plot_eigenvalues(
+            np.linspace(model.min_speed, 10.0, 401), ax=fig.subplots()
+        ),
+        (8, 5),
+    )
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    plotting.plot_zeros_vs_speed(model, first, "steer", sweep, ax=axes[0])
-    plotting.plot_zeros_vs_speed(model, first, "lateral_position", sweep, ax=axes[1])
-    zeros_png = save("zeros.png", fig)
+    def zeros(fig: Any) -> None:
+        axes = fig.subplots(1, 2)
+        plotting.plot_zeros_vs_speed(model, first, "steer", sweep, ax=axes[0])
+        plotting.plot_zeros_vs_speed(model, first, "lateral_position", sweep, ax=axes[1])
 
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    plotting.plot_bode(model, first, "roll", (2.0, 4.0, 6.0), axes=axes)
-    bode_png = save("bode.png", fig)
-
+    zeros_png = save("zeros.png", zeros, (11, 4.5))
+    bode_png = save(
+        "bode.png",
+        lambda fig: plotting.plot_bode(
+            model, first, "roll", (2.0, 4.0, 6.0), axes=fig.subplots(2, 1, sharex=True)
+        ),
+        (8, 6),
+    )
     limits = analysis.bandwidth_limits(model, sweep)
-    fig, ax = plt.subplots(figsize=(8, 5))
-    plotting.plot_bandwidth(limits, ax=ax)
-    ax.set_ylim(0, 20)
-    bandwidth_png = save("bandwidth.png", fig)
 
+    def bandwidth(fig: Any) -> None:
+        ax = plotting.plot_bandwidth(limits, ax=fig.subplots())
+        ax.set_ylim(0, 20)
+
+    bandwidth_png = save("bandwidth.png", bandwidth, (8, 5))
     ctrb = analysis.controllability(model, sweep)
-    fig, axes = plt.subplots(1, len(ctrb.inputs), figsize=(4.5 * len(ctrb.inputs), 4.5))
-    plotting.plot_controllability(ctrb, axes=axes)
-    ctrb_png = save("controllability.png", fig)
+    ctrb_png = save(
+        "controllability.png",
+        lambda fig: plotting.plot_controllability(ctrb, axes=fig.subplots(1, len(ctrb.inputs))),
+        (4.5 * len(ctrb.inputs), 4.5),
+    )
 
-    crit = model.critical_speeds()
+    data = report_data(model)
+    speeds = np.array(data["speeds"])
     lines = [
         f"# Analysis report: {model.name} model",
         "",
@@ -86,13 +185,13 @@ def write_report(model: LinearModel, out: str | Path) -> Path:
         "",
         "## Stability of the passive system",
         "",
-        f"- weave speed: {_speed(crit.weave)}",
-        f"- capsize speed: {_speed(crit.capsize)}",
+        f"- weave speed: {_speed(data['weave_speed'])}",
+        f"- capsize speed: {_speed(data['capsize_speed'])}",
         "- stable speed ranges: "
         + (
             ", ".join(
-                f"{r.start:.4f}–{'…' if r.stop is None else f'{r.stop:.4f}'} m/s"
-                for r in crit.stable_ranges
+                f"{a:.4f}–{'…' if b is None else f'{b:.4f}'} m/s"
+                for a, b in data["stable_speed_ranges"]
             )
             or "none"
         ),
@@ -106,11 +205,11 @@ def write_report(model: LinearModel, out: str | Path) -> Path:
         "| speed [m/s] | → steer | → heading | → lateral position | → roll |",
         "|---|---|---|---|---|",
     ]
-    for v in speeds:
+    for k, v in enumerate(speeds):
         cells = []
         for output in ("steer", "heading", "lateral_position", "roll"):
-            tf = analysis.transfer_function(model, first, output, float(v))
-            shown = [f"**{_fmt(z)}**" if z.real > 0 else _fmt(z) for z in tf.zeros if z.imag >= 0]
+            values = [complex(re, im) for re, im in data["zeros"][output][k]]
+            shown = [f"**{_fmt(z)}**" if z.real > 0 else _fmt(z) for z in values if z.imag >= 0]
             cells.append(", ".join(shown) or "–")
         lines.append(f"| {v:g} | " + " | ".join(cells) + " |")
     steer_zero = analysis.transfer_function(model, first, "steer", 4.0).rhp_zeros
@@ -136,16 +235,17 @@ def write_report(model: LinearModel, out: str | Path) -> Path:
         "| loop | " + " | ".join(f"{v:g} m/s" for v in speeds) + " |",
         "|---|" + "---|" * len(speeds),
     ]
-    table_limits = analysis.bandwidth_limits(model, speeds)
-    loops = list(dict.fromkeys((lim.input, lim.output) for lim in table_limits))
+    table_limits = data["bandwidth_limits"]
+    loops = list(dict.fromkeys((lim["input"], lim["output"]) for lim in table_limits))
     for loop in loops:
         cells = []
-        for lim in (x for x in table_limits if (x.input, x.output) == loop):
-            upper = "∞" if np.isinf(lim.upper) else f"{lim.upper:.2f}"
-            cell = f"{lim.lower:.2f}–{upper}"
-            cells.append(f"**conflict** {cell}" if lim.conflict else cell)
+        for lim in (x for x in table_limits if (x["input"], x["output"]) == loop):
+            upper = "∞" if lim["upper"] == math.inf else _num(lim["upper"], ".2f")
+            cell = f"{_num(lim['lower'], '.2f')}–{upper}"
+            cells.append(f"**conflict** {cell}" if lim["conflict"] else cell)
         lines.append(f"| {loop[0]} → {loop[1]} | " + " | ".join(cells) + " |")
     conflicts = sorted({lim.speed for lim in limits if lim.conflict and lim.output != "roll"})
+    c = data["controllability"]
     lines += [
         "",
         (
@@ -162,42 +262,48 @@ def write_report(model: LinearModel, out: str | Path) -> Path:
         "",
         f"Hamdan–Nayfeh angles [deg] between each mode and each input (0°: fully "
         f"controllable, 90°: not at all), and the least energy ∫u² dt over "
-        f"{ctrb.horizon:g} s to reach a unit roll angle from rest (other states free):",
+        f"{c['horizon']:g} s to reach a unit roll angle from rest (other states free; "
+        f"*{NOT_COMPUTABLE}* where the Gramian cannot be computed accurately):",
         "",
-    ]
-    table = analysis.controllability(model, speeds)
-    compared = analysis.compare_inputs(table, first, second)
-    lines += [
         f"| speed [m/s] | weave: {first} | weave: {second} | capsize: {first} | "
         f"capsize: {second} | energy {first} | energy {second} | energy ratio |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    weave, capsize = c["weave_angles_deg"], c["capsize_angles_deg"]
+    energy, ratio = c["minimum_energy_unit_roll"], c["energy_ratio"]
     for k, v in enumerate(speeds):
-        w, c, e = compared["weave"], compared["capsize"], compared["unit_roll"]
-        j1, j2 = table.inputs.index(first), table.inputs.index(second)
         lines.append(
-            f"| {v:g} | {w[f'angle_{first}'][k]:.1f} | {w[f'angle_{second}'][k]:.1f} | "
-            f"{c[f'angle_{first}'][k]:.1f} | {c[f'angle_{second}'][k]:.1f} | "
-            f"{table.minimum_energy[k, j1]:.3g} | {table.minimum_energy[k, j2]:.3g} | "
-            f"{e['energy_ratio'][k]:.3g} |"
+            f"| {v:g} | {_num(weave[0][k], '.1f')} | {_num(weave[1][k], '.1f')} | "
+            f"{_num(capsize[0][k], '.1f')} | {_num(capsize[1][k], '.1f')} | "
+            f"{_num(energy[0][k], '.3g')} | {_num(energy[1][k], '.3g')} | "
+            f"{_num(ratio[k], '.3g')} |"
         )
-    ratio = compared["unit_roll"]["energy_ratio"]
-    t1 = table.typical_torques.get(first, 1.0)
-    t2 = table.typical_torques.get(second, 1.0)
-    lines += [
-        "",
-        f"Over {speeds.min():g}–{speeds.max():g} m/s, reaching a unit roll angle with "
-        f"{second} alone takes {np.nanmin(ratio):.3g}–{np.nanmax(ratio):.3g} times the "
-        f"energy it takes with {first}. Per typical available torque "
-        f"({first} {t1:g} N m, {second} {t2:g} N m, assumptions), the weave mode's input "
-        f"gain of {first} is "
-        f"{np.nanmin(compared['weave']['gain_ratio_per_typical_torque']):.3g}–"
-        f"{np.nanmax(compared['weave']['gain_ratio_per_typical_torque']):.3g} times that "
-        f"of {second}.",
-        "",
-        f"![controllability]({ctrb_png})",
-        "",
-    ]
+    t1 = c["typical_torques"].get(first, 1.0)
+    t2 = c["typical_torques"].get(second, 1.0)
+    ratio_span = _span(ratio, ".3g")
+    gain_span = _span(c["weave_gain_ratio_per_typical_torque"], ".3g")
+    lines += [""]
+    if ratio_span is None:
+        lines.append(
+            f"The energy ratio of {second} to {first} is {NOT_COMPUTABLE} at these speeds "
+            "(the Gramian of one input or both cannot be computed accurately)."
+        )
+    else:
+        missing = sum(not math.isfinite(r) for r in ratio)
+        lines.append(
+            f"Over {speeds.min():g}–{speeds.max():g} m/s, reaching a unit roll angle with "
+            f"{second} alone takes {ratio_span} times the energy it takes with {first}"
+            + (f" ({NOT_COMPUTABLE} at {missing} of {len(ratio)} speeds)." if missing else ".")
+        )
+    if gain_span is None:
+        lines.append(f"The weave mode's input-gain ratio is {NOT_COMPUTABLE} at these speeds.")
+    else:
+        lines.append(
+            f"Per typical available torque ({first} {t1:g} N m, {second} {t2:g} N m, "
+            f"assumptions), the weave mode's input gain of {first} is {gain_span} times "
+            f"that of {second}."
+        )
+    lines += ["", f"![controllability]({ctrb_png})", ""]
     path = out / "report.md"
-    path.write_text("\n".join(lines), encoding="utf-8")
+    write_bytes(path, "\n".join(lines).encode("utf-8"))
     return path

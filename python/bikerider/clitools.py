@@ -1,0 +1,265 @@
+"""Plumbing shared by every ``bikerider`` subcommand (``cli.py``, ``cli_simulate.py``).
+
+One place for the command line's contract:
+
+- :func:`dump_json` prints strict JSON (RFC 8259): non-finite numbers become
+  ``null``, NumPy scalars and arrays become numbers and lists;
+- :func:`save_figure` draws on a fresh :class:`matplotlib.figure.Figure` (no
+  pyplot, the user's backend is never touched) and writes it with
+  :func:`write_bytes`, which never leaves a partial file;
+- :func:`missing_extra` turns a missing optional dependency into one line naming
+  the extra that brings it;
+- :func:`run` executes a subcommand and maps every expected failure to one line
+  on stderr: exit status 2 for bad input or a failed write, 130 for Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import stat
+import sys
+import tempfile
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "EXIT_ERROR",
+    "EXIT_INTERRUPTED",
+    "EXTRAS",
+    "CommandError",
+    "MissingExtra",
+    "WriteError",
+    "dump_json",
+    "missing_extra",
+    "plot_path",
+    "require",
+    "run",
+    "save_figure",
+    "strict_json",
+    "write_bytes",
+]
+
+#: Exit status for bad input, a missing optional dependency or a failed write.
+EXIT_ERROR = 2
+#: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
+EXIT_INTERRUPTED = 130
+
+#: The extra of ``bikerider`` that installs each optional import.
+EXTRAS: dict[str, str] = {
+    "matplotlib": "plot",
+    "yaml": "yaml",
+    "scipy": "interop",
+    "control": "interop",
+}
+
+#: Distribution name of each optional import, for messages.
+_DISTRIBUTIONS: dict[str, str] = {
+    "matplotlib": "matplotlib",
+    "yaml": "PyYAML",
+    "scipy": "SciPy",
+    "control": "python-control",
+}
+
+
+class CommandError(Exception):
+    """A failure the command line reports as one line and exit status 2."""
+
+
+class MissingExtra(CommandError, ImportError):
+    """An optional dependency is not installed; the message names the extra of
+    ``bikerider`` that installs it. An ImportError for library callers."""
+
+
+class WriteError(OSError):
+    """A file could not be written completely; the message names the path."""
+
+
+def missing_extra(module: str, needed_by: str) -> MissingExtra:
+    """The one-line error for a missing optional import ``module`` (top-level
+    name, e.g. ``matplotlib``) that ``needed_by`` (e.g. ``--plot``) needs."""
+    top = module.split(".")[0]
+    extra = EXTRAS.get(top)
+    dist = _DISTRIBUTIONS.get(top, top)
+    if extra is None:
+        return MissingExtra(f"{needed_by} needs the Python package '{top}', which is not installed")
+    return MissingExtra(f"{needed_by} needs {dist}: pip install 'bikerider[{extra}]'")
+
+
+def require(module: str, needed_by: str) -> Any:
+    """Imports ``module``, or raises :func:`missing_extra`'s error."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as error:
+        raise missing_extra(error.name or module, needed_by) from None
+
+
+def strict_json(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by None and NumPy types by
+    Python ones, so that ``json.dumps(..., allow_nan=False)`` accepts it. Complex
+    numbers become ``[real, imag]``."""
+    if isinstance(value, bool | type(None) | str):
+        return value
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        number = float(value)
+        return number if math.isfinite(number) else None
+    if isinstance(value, complex | np.complexfloating):
+        return [strict_json(value.real), strict_json(value.imag)]
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.ndarray):
+        return strict_json(value.tolist())
+    if isinstance(value, Mapping):
+        return {str(k): strict_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict_json(v) for v in value]
+    raise TypeError(f"cannot write {type(value).__name__} as JSON")
+
+
+def dump_json(value: Any, file: IO[str] | None = None) -> None:
+    """Prints ``value`` as one line of strict JSON (non-finite numbers as null)."""
+    text = json.dumps(strict_json(value), allow_nan=False)
+    print(text, file=sys.stdout if file is None else file)
+
+
+def plot_path(text: str) -> str:
+    """argparse type of ``--plot FILE``: a non-empty path."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("invalid file name '': give the path of the figure")
+    return text
+
+
+def _describe(path: Path) -> str:
+    return f"'{path}'"
+
+
+def write_bytes(path: str | Path, data: bytes) -> None:
+    """Writes ``data`` to ``path`` so that a failure never leaves a partial file.
+
+    A regular (or new) file is written to a temporary file in the same folder,
+    flushed, synced and renamed over the target; a special file such as a
+    device or a pipe is written in place and flushed. Any failure raises
+    :class:`WriteError` naming the path and the reason.
+    """
+    target = Path(path)
+    try:
+        mode = target.stat().st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as error:
+        raise WriteError(f"cannot write {_describe(target)}: {error.strerror}") from None
+    if mode is not None and stat.S_ISDIR(mode):
+        raise WriteError(f"cannot write {_describe(target)}: it is a directory")
+    if mode is not None and not stat.S_ISREG(mode):
+        # Never rename over a device or a pipe; write through it and check.
+        try:
+            with open(target, "wb") as stream:
+                stream.write(data)
+                stream.flush()
+        except OSError as error:
+            raise WriteError(f"cannot write {_describe(target)}: {error.strerror}") from None
+        return
+    folder = target.parent
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=folder)
+    except OSError as error:
+        raise WriteError(f"cannot write {_describe(target)}: {error.strerror}") from None
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(data)
+            stream.flush()
+            os.fsync(stream.fileno())
+        if os.path.getsize(temporary) != len(data):
+            raise OSError(0, "the file on disk is shorter than the data written")
+        if mode is not None:
+            os.chmod(temporary, stat.S_IMODE(mode))
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(temporary, 0o666 & ~umask)
+        os.replace(temporary, target)
+    except OSError as error:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise WriteError(f"cannot write {_describe(target)}: {error.strerror}") from None
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise
+
+
+def save_figure(
+    path: str | Path,
+    draw: Callable[[Figure], Any],
+    figsize: tuple[float, float] = (8.0, 5.0),
+    dpi: float = 130,
+    needed_by: str = "--plot",
+) -> None:
+    """Draws on a new figure (``draw`` receives it) and writes it to ``path``,
+    in the format its suffix names (PNG without one), without pyplot."""
+    import io
+
+    figure_module = require("matplotlib.figure", needed_by)
+    require("matplotlib.backends.backend_agg", needed_by)
+    fig = figure_module.Figure(figsize=figsize)
+    target = Path(path)
+    suffix = target.suffix.lower().lstrip(".")
+    supported = fig.canvas.get_supported_filetypes()
+    # A suffix that is no figure format (``run.v2``, ``/dev/full``) means PNG.
+    kind = suffix if suffix in supported else "png"
+    draw(fig)
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=kind, dpi=dpi)
+    write_bytes(target, buffer.getvalue())
+
+
+def run(command: Callable[[argparse.Namespace], None], args: argparse.Namespace) -> int:
+    """Runs one subcommand; returns its exit status after printing any failure
+    as one line on stderr (``bikerider: error: ...``)."""
+    try:
+        command(args)
+    except KeyboardInterrupt:
+        print("bikerider: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # The reader went away (``bikerider eig | head``): nothing to report;
+        # point stdout at /dev/null so that the interpreter's final flush is quiet.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
+    except CommandError as error:
+        print(f"bikerider: error: {error}", file=sys.stderr)
+        return EXIT_ERROR
+    except ImportError as error:
+        # An optional dependency imported deep in the library.
+        name = error.name or ""
+        if name.split(".")[0] in EXTRAS:
+            print(f"bikerider: error: {missing_extra(name, args.command)}", file=sys.stderr)
+        else:
+            print(f"bikerider: error: {error}", file=sys.stderr)
+        return EXIT_ERROR
+    except (ValueError, TypeError, ArithmeticError, OSError, MemoryError) as error:
+        print(f"bikerider: error: {_one_line(error)}", file=sys.stderr)
+        return EXIT_ERROR
+    return 0
+
+
+def _one_line(error: BaseException) -> str:
+    text = str(error) or type(error).__name__
+    if isinstance(error, OSError) and error.filename is not None and error.strerror:
+        text = f"'{error.filename}': {error.strerror}"
+    return " ".join(text.split())
