@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import argparse
+import errno
 import json
+import os
+import re
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
+import numpy as np
 import pytest
 
 from bikerider import WhippleParameters
@@ -202,3 +209,248 @@ def test_analysis_commands_reject_bad_input(args, needle):
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], result.stderr
+
+
+# --- the command line's contract: strict JSON, help, errors, interrupts ---------------------
+
+
+def _strict_loads(text: str):
+    """json.loads that refuses NaN and Infinity, which are not JSON."""
+
+    def refuse(constant: str):
+        raise ValueError(f"not JSON: {constant}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+#: One invocation of every subcommand with --json (the controllability horizon and the
+#: tyres of the report are chosen so that some numbers are not computable).
+JSON_COMMANDS = {
+    "eig": ["eig", "--speeds", "0:10:5", "--json"],
+    "speeds": ["speeds", "--json"],
+    "tf": ["tf", "--input", "steer_torque", "--output", "heading", "--speed", "0", "--json"],
+    "controllability": ["controllability", "--speeds", "4:4:1", "--horizon", "30", "--json"],
+    "report": ["report", "--model", "detailed", "--json"],
+    "simulate": ["simulate", "curve-entry", "--json"],
+}
+
+EXTREME_TYRES = {
+    "tyres": {
+        wheel: {"cornering_stiffness": 1e5, "camber_stiffness": 0.57, "relaxation_length": 1e-5}
+        for wheel in ("rear", "front")
+    }
+}
+
+
+def test_json_commands_cover_every_subcommand():
+    from bikerider.cli import build_parser
+
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    assert set(sub.choices) == set(JSON_COMMANDS)
+
+
+@pytest.mark.parametrize("name", sorted(JSON_COMMANDS))
+def test_every_subcommand_prints_strict_json(tmp_path, name):
+    args = list(JSON_COMMANDS[name])
+    if name == "report":
+        tyres = tmp_path / "tyres.json"
+        tyres.write_text(json.dumps(EXTREME_TYRES))
+        args += ["--parameters", str(tyres), "--out", str(tmp_path / "report")]
+    result = run(*args)
+    assert result.returncode == 0, result.stderr
+    out = _strict_loads(result.stdout)
+    assert isinstance(out, dict) and out
+
+
+def test_non_finite_numbers_are_null():
+    import io
+
+    from bikerider.clitools import dump_json
+
+    stream = io.StringIO()
+    dump_json({"a": float("inf"), "b": [float("nan"), 1.5], "c": np.float64(-np.inf)}, stream)
+    assert _strict_loads(stream.getvalue()) == {"a": None, "b": [None, 1.5], "c": None}
+
+
+def test_version():
+    import bikerider
+
+    result = run("--version")
+    assert result.returncode == 0
+    assert result.stdout.strip() == f"bikerider {bikerider.__version__}"
+
+
+@pytest.mark.parametrize("name", ["eig", "speeds", "tf", "controllability", "report"])
+def test_every_subcommand_has_a_description_and_an_example(name):
+    result = run(name, "--help")
+    assert result.returncode == 0
+    usage, description, *_ = result.stdout.split("\n\n")
+    assert usage.startswith("usage:") and len(description.split()) >= 8
+    assert f"example:\n  bikerider {name}" in result.stdout
+
+
+def test_tf_help_lists_the_valid_names():
+    from bikerider import DetailedModel, ExtendedModel, WhippleModel
+
+    text = " ".join(run("tf", "--help").stdout.split())
+    for model in (WhippleModel(), ExtendedModel(), DetailedModel()):
+        assert f"inputs: {', '.join(model.input_names)}" in text
+        assert f"outputs: {', '.join(model._core.output_names())}" in text
+
+
+def _one_line_error(result, needle: str, status: int = 2) -> None:
+    assert result.returncode == status, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert needle in lines[0] and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["eig", "--compare"], "--compare draws a plot: give --plot FILE"),
+        (["eig", "--plot", ""], "invalid file name ''"),
+        (["tf", "--input", "steer_torque", "--output", "roll", "--speed", "4", "--plot", ""], "''"),
+        (["controllability", "--plot", " "], "invalid file name"),
+    ],
+)
+def test_options_that_need_another_option_or_a_value_are_refused(args, needle):
+    _one_line_error(run(*args), needle)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["eig", "--speeds", "1:2:2"],
+        ["tf", "--input", "steer_torque", "--output", "roll", "--speed", "4"],
+        ["controllability", "--speeds", "1:2:2"],
+    ],
+)
+def test_plot_to_a_full_device_fails_with_the_path(args):
+    full = "/dev/full"
+    if not os.path.exists(full):
+        pytest.skip("no /dev/full here")
+    pytest.importorskip("matplotlib")
+    result = run(*args, "--plot", full)
+    _one_line_error(result, f"cannot write '{full}': No space left on device")
+    assert "plot written" not in result.stdout
+    assert os.path.exists(full) and not os.path.isfile(full)
+
+
+def test_plot_into_a_missing_folder_names_the_path(tmp_path):
+    pytest.importorskip("matplotlib")
+    target = tmp_path / "no" / "such" / "eig.png"
+    _one_line_error(run("eig", "--speeds", "1:2:2", "--plot", str(target)), str(target))
+
+
+def test_a_failed_write_leaves_no_partial_file(tmp_path, monkeypatch):
+    from bikerider import clitools
+
+    target = tmp_path / "figure.png"
+    target.write_bytes(b"old")
+
+    def full_disk(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(clitools.os, "fsync", full_disk)
+    with pytest.raises(clitools.WriteError, match="cannot write '.*figure.png': No space left"):
+        clitools.write_bytes(target, b"new figure")
+    assert target.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["figure.png"]
+
+
+def test_negative_speeds_are_parsed():
+    for args in (["--speeds", "-5:5:3"], ["--speeds=-5:5:3"]):
+        result = run("eig", *args, "--json")
+        assert result.returncode == 0, result.stderr
+        assert _strict_loads(result.stdout)["speeds"] == [-5.0, 0.0, 5.0]
+
+
+def _run_without(module: str, *args: str) -> subprocess.CompletedProcess[str]:
+    """The command line with ``module`` made unimportable, as when it is not installed."""
+    code = (
+        f"import sys; sys.modules[{module!r}] = None\n"
+        "from bikerider.cli import main\n"
+        f"sys.exit(main({list(args)!r}))\n"
+    )
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize(
+    ("module", "args", "extra"),
+    [
+        ("matplotlib", ["eig", "--speeds", "1:2:2", "--plot", "{tmp}/eig.png"], "plot"),
+        ("matplotlib", ["report", "--out", "{tmp}/report"], "plot"),
+        ("matplotlib", ["report", "--out", "{tmp}/report", "--json"], "plot"),
+        ("yaml", ["eig", "--parameters", "{tmp}/bike.yaml"], "yaml"),
+    ],
+)
+def test_missing_optional_dependency_is_one_line_naming_the_extra(tmp_path, module, args, extra):
+    (tmp_path / "bike.yaml").write_text(
+        "".join(f"{k}: {v}\n" for k, v in WhippleParameters.benchmark().as_dict().items())
+    )
+    result = _run_without(module, *(a.format(tmp=tmp_path) for a in args))
+    _one_line_error(result, f"pip install 'bikerider[{extra}]'")
+    assert result.stdout == ""
+    assert not (tmp_path / "eig.png").exists()
+
+
+def test_missing_extra_message_for_every_optional_import():
+    from bikerider.clitools import missing_extra
+
+    for module, extra in [
+        ("matplotlib.figure", "plot"),
+        ("yaml", "yaml"),
+        ("scipy.signal", "interop"),
+        ("control", "interop"),
+    ]:
+        error = missing_extra(module, "--x")
+        assert isinstance(error, ImportError)
+        assert str(error).endswith(f"pip install 'bikerider[{extra}]'")
+
+
+def test_ctrl_c_exits_130_with_one_line():
+    # A long sweep, interrupted once the command line has started.
+    code = (
+        "import sys\n"
+        "from bikerider.cli import main\n"
+        "print('ready', flush=True)\n"
+        "sys.exit(main(['controllability', '--speeds', '0.5:10:1000000', '--json']))\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    assert stderr.strip().splitlines() == ["bikerider: interrupted"]
+
+
+def test_interrupt_inside_a_command_is_exit_130(capsys):
+    from bikerider.clitools import EXIT_INTERRUPTED
+    from bikerider.clitools import run as run_command
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    assert run_command(interrupted, argparse.Namespace(command="eig")) == EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "bikerider: interrupted\n"
+
+
+def test_report_with_extreme_tyres_says_not_computable(tmp_path):
+    pytest.importorskip("matplotlib")
+    tyres = tmp_path / "tyres.json"
+    tyres.write_text(json.dumps(EXTREME_TYRES))
+    out = tmp_path / "report"
+    result = run("report", "--model", "detailed", "--parameters", str(tyres), "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    text = (out / "report.md").read_text()
+    assert "not computable" in text
+    for bad in ("inf", "nan", "NaN"):
+        assert not re.search(rf"\b{bad}\b", text), bad

@@ -418,9 +418,12 @@ def controllability(
             conditions[k, j] = kal["condition"]
             try:
                 w, _ = model._core.gramian(float(speed), name, float(horizon), target)
-                energy[k, j] = 1.0 / w[roll, roll]
+                w_rr = float(w[roll, roll])
             except ArithmeticError:
-                energy[k, j] = np.inf
+                w_rr = np.nan
+            # A Gramian is positive semi-definite: W_rr <= 0 or NaN means it was
+            # not computed accurately, which counts as not reachable (inf).
+            energy[k, j] = 1.0 / w_rr if w_rr > 0.0 and np.isfinite(w_rr) else np.inf
     torques = dict(TYPICAL_TORQUES)
     torques.update(typical_torques or {})
     return Controllability(
