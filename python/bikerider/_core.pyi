@@ -1,13 +1,28 @@
-"""Type stub of the Rust extension module (private; use the bikerider package)."""
+"""Type stub of the Rust extension module (private; use the bikerider package).
 
-from typing import Any
+Checked against the compiled module by ``python -m mypy.stubtest bikerider._core``
+(scripts/test.sh). Ordered by area, each area with its own ``__all__`` entries.
+"""
+
+from typing import Any, final
 
 import numpy as np
 from numpy.typing import NDArray
 
+# Models and their analysis (rust/src/python/models.rs).
+
+__all__ = [
+    "__version__",
+    "WHIPPLE_PARAMETER_NAMES",
+    "Model",
+    "validate_whipple_parameters",
+    "benchmark_parameters",
+]
+
 WHIPPLE_PARAMETER_NAMES: list[str]
 __version__: str
 
+@final
 class Model:
     @staticmethod
     def whipple(parameters: dict[str, float]) -> Model: ...
@@ -65,10 +80,27 @@ def benchmark_parameters() -> dict[str, float]: ...
 
 # Paths, rider design and closed-loop simulation (rust/src/python/simulation.rs).
 
+__all__ += [
+    "INTEGRATORS",
+    "TORSO_PARAMETER_NAMES",
+    "TYRE_PARAMETER_NAMES",
+    "Path",
+    "default_rider_properties",
+    "rider_design",
+    "simulate",
+    "merge_torso_parameters",
+    "split_torso_parameters",
+    "validate_torso_parameters",
+    "validate_tyre_parameters",
+    "default_torso_parameters",
+    "default_tyre_parameters",
+]
+
 INTEGRATORS: list[str]
 TORSO_PARAMETER_NAMES: list[str]
 TYRE_PARAMETER_NAMES: list[str]
 
+@final
 class Path:
     @staticmethod
     def from_segments(

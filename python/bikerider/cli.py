@@ -131,7 +131,7 @@ def _names_by_model() -> str:
     """The input and output names of every model, for ``tf --help``."""
     lines = []
     for name in MODELS:
-        core = MODEL_CLASSES[name]()._core
+        core = load_model(name)._core
         lines.append(f"  {name}:")
         lines.append(f"    inputs:  {', '.join(core.input_names)}")
         lines.append(f"    outputs: {', '.join(core.output_names())}")
