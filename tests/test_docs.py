@@ -1,0 +1,90 @@
+"""The documentation's sources: the code cites the docs or the paper (never a
+specification outside the repository), the API reference covers every public
+module, and every gallery script is a page. ``scripts/test.sh`` builds the site
+with warnings as errors and runs the gallery."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs"
+
+pytestmark = pytest.mark.skipif(not DOCS.is_dir(), reason="needs the source tree")
+
+#: Files whose references are being rewritten by their owners at the time of
+#: writing (the closed loop and the parameters); remove an entry once it is clean.
+PENDING = {
+    "python/bikerider/cli_simulate.py",
+    "python/bikerider/parameters.py",
+    "python/bikerider/rider.py",
+    "python/bikerider/simulate.py",
+    "rust/src/models/torso.rs",
+    "rust/src/models/tyres.rs",
+    "rust/src/rider.rs",
+    "rust/src/simulate.rs",
+}
+
+SPEC_REFERENCE = re.compile(r"SPEC\s*§?\s*\d")
+
+
+def _sources():
+    for folder, pattern in (("python", "*.py"), ("python", "*.pyi"), ("rust", "*.rs")):
+        yield from sorted((ROOT / folder).rglob(pattern))
+    yield from sorted((ROOT / "benches").glob("*"))
+    yield from sorted((ROOT / "derivation").glob("*"))
+    yield from sorted((ROOT / "tests").glob("*.py"))
+
+
+def test_code_never_cites_an_outside_specification():
+    hits = []
+    for path in _sources():
+        relative = path.relative_to(ROOT).as_posix()
+        if not path.is_file() or relative in PENDING or path.name == "test_docs.py":
+            continue
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            if SPEC_REFERENCE.search(line):
+                hits.append(f"{relative}:{number}: {line.strip()}")
+    assert not hits, "\n".join(hits)
+
+
+def test_api_reference_covers_every_public_module():
+    text = (DOCS / "api.rst").read_text(encoding="utf-8")
+    documented = set(re.findall(r"^\.\. automodule:: (\S+)", text, flags=re.M))
+    package = ROOT / "python" / "bikerider"
+    public = {
+        f"bikerider.{p.stem}"
+        for p in package.glob("*.py")
+        if not p.stem.startswith("_") and p.stem not in {"cli", "cli_simulate"}
+    }
+    assert public <= documented, sorted(public - documented)
+
+
+@pytest.mark.parametrize("script", sorted((DOCS / "gallery").glob("*.py")), ids=lambda p: p.stem)
+def test_gallery_scripts_are_pages_with_a_figure(script):
+    tree = ast.parse(script.read_text(encoding="utf-8"))
+    docstring = ast.get_docstring(tree) or ""
+    title, underline, *_ = docstring.splitlines()
+    assert title and set(underline) == {"="} and len(underline) >= len(title)
+    assigned = {
+        t.id
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Assign)
+        for t in node.targets
+        if isinstance(t, ast.Name)
+    }
+    assert "fig" in assigned
+
+
+def test_gallery_reproduces_the_papers_figures():
+    names = {p.stem for p in (DOCS / "gallery").glob("*.py")}
+    assert names >= {
+        "eigenvalues_three_models",
+        "nonminimum_phase_and_bandwidth",
+        "controllability_steer_vs_lean",
+        "curve_entry",
+    }
