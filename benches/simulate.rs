@@ -1,5 +1,5 @@
 //! Criterion benchmarks of the closed loop: one curve entry with the defaults
-//! (SPEC §6: 20 m straight, 10 m clothoid, R = 15 m left, 4 m/s, until 10 s
+//! (docs/rider.rst, "Paths and manoeuvres": 20 m straight, 10 m clothoid, R = 15 m left, 4 m/s, until 10 s
 //! after the arc begins = 17.5 s; plant step 1 ms, rider 10 ms, delay 0.1 s,
 //! preview 2 s) per plant and integrator, the rider designed inside the run.
 //!

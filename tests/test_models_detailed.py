@@ -1,5 +1,5 @@
 """The detailed bicycle-rider model with slipping tyres, NumPy reference: the
-no-slip limit, the kinematic yaw rate and the mode structure (SPEC 3.3)."""
+no-slip limit, the kinematic yaw rate and the mode structure (docs/models.rst)."""
 
 from __future__ import annotations
 

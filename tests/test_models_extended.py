@@ -1,5 +1,5 @@
 """The extended benchmark model (rear frame + upper torso), NumPy reference: its
-limits and properties (SPEC 3.2)."""
+limits and properties (docs/models.rst)."""
 
 from __future__ import annotations
 

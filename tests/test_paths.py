@@ -1,4 +1,4 @@
-"""Paths and manoeuvres (SPEC §6) against the NumPy reference and geometry."""
+"""Paths and manoeuvres (docs/rider.rst) against the NumPy reference and geometry."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The rider's LQ preview design against SciPy (SPEC §5 acceptance)."""
+"""The rider's LQ preview design against SciPy (docs/rider.rst)."""
 
 from __future__ import annotations
 

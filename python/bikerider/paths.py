@@ -1,6 +1,6 @@
-"""Reference paths and manoeuvres in the ground plane (SPEC §6).
+"""Reference paths and manoeuvres in the ground plane (docs/rider.rst).
 
-Conventions (SPEC §2): X forward, Y to the right, heading ψ positive to the right;
+Conventions (docs/models.rst): X forward, Y to the right, heading ψ positive to the right;
 curvature κ = dψ/ds is positive for a right-hand curve, so a left turn has κ < 0.
 The lateral deviation of a point is positive to the right of the path.
 
@@ -246,7 +246,7 @@ def curve_entry(
     clothoid: float = 10.0,
     arc_time: float = 10.0,
 ) -> Manoeuvre:
-    """The curve-entering manoeuvre of Edelmann et al. (2015), SPEC §6.
+    """The curve-entering manoeuvre of Edelmann et al. (2015) (docs/rider.rst).
 
     ``straight`` metres straight, a clothoid of ``clothoid`` metres into an arc
     of ``radius`` metres, turning ``direction``; the run lasts until

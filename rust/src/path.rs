@@ -2,7 +2,7 @@
 //! segments, or smooth splines through waypoints; pose and curvature by arc
 //! length, and the projection of a bicycle position onto the path.
 //!
-//! Conventions (SPEC §2): ground axes X forward, Y to the right (z down), heading
+//! Conventions (docs/models.rst): ground axes X forward, Y to the right (z down), heading
 //! ψ from X towards Y, positive to the right. Curvature κ = dψ/ds is positive for
 //! a right-hand curve, so a left turn has κ < 0. The lateral deviation of a point
 //! is positive when it lies to the right of the path.
@@ -302,7 +302,7 @@ impl Path {
         Self::from_segments(start, &segments)
     }
 
-    /// The curve-entering manoeuvre of SPEC §6: `straight` metres straight, a
+    /// The curve-entering manoeuvre of Edelmann et al. (2015), docs/rider.rst: `straight` metres straight, a
     /// clothoid of `clothoid` metres into an arc of `radius` and `arc_length`;
     /// `turn_right` selects the direction (κ = +1/R right, −1/R left).
     pub fn curve_entry(

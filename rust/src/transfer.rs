@@ -4,7 +4,7 @@
 //! lateral position of the rear contact point).
 //!
 //! Heading and lateral position are not states of the models; they follow from
-//! the linearised ground-plane kinematics (SPEC §3.4), psi' = r and
+//! the linearised ground-plane kinematics (docs/models.rst), psi' = r and
 //! y' = v psi + u, appended as integrator states when asked for.
 
 use nalgebra::{DMatrix, DVector};

@@ -1,5 +1,5 @@
 """NumPy reference for the detailed bicycle-rider model with laterally slipping tyres
-(SPEC 3.3): the bodies of the extended model (:mod:`.extended`), but the rear frame
+(docs/models.rst): the bodies of the extended model (:mod:`.extended`), but the rear frame
 moves laterally (velocity u of the rear contact point, in the yaw frame) and yaws
 (rate r) freely; each tyre's lateral force F follows
 
@@ -43,7 +43,7 @@ __all__ = [
     "tyres_for",
 ]
 
-#: Load-normalised tyre properties (SPEC 3.3), the same for both tyres.
+#: Load-normalised tyre properties (docs/models.rst), the same for both tyres.
 DEFAULT_TYRES: dict[str, dict[str, float]] = {
     wheel: {"cornering_stiffness": 11.5, "camber_stiffness": 0.57, "relaxation_length": 0.175}
     for wheel in ("rear", "front")

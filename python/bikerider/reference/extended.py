@@ -36,7 +36,7 @@ __all__ = [
     "state_space",
 ]
 
-#: The rider's upper torso on the benchmark bicycle (SPEC 3.2).
+#: The rider's upper torso on the benchmark bicycle (docs/models.rst).
 DEFAULT_TORSO: dict[str, float] = {
     "mass": 51.0,
     "x": 0.27,

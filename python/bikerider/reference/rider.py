@@ -1,5 +1,5 @@
 """NumPy/SciPy reference of the rider design and of the closed-loop simulation,
-written from SPEC §5–6 independently of the Rust core (scipy's expm and
+written from docs/rider.rst independently of the Rust core (scipy's expm and
 solve_discrete_are instead of the core's matrix exponential and doubling
 algorithm; plain Python loops), for cross-checks.
 
@@ -41,7 +41,7 @@ def design(
     speed: float,
     props: Mapping[str, Any],
 ) -> dict[str, Any]:
-    """The LQ preview design of SPEC §5 on the internal model (a_m, b_m)."""
+    """The LQ preview design (docs/rider.rst) on the internal model (a_m, b_m)."""
     n_m = a_m.shape[0]
     m = len(input_columns)
     nm = bool(props["neuromuscular_model"])
@@ -149,7 +149,7 @@ def simulate(
     integrator: str,
     fall_limit: float = 1.0,
 ) -> dict[str, np.ndarray]:
-    """The closed loop of SPEC §6, step by step as documented in
+    """The closed loop (docs/rider.rst), step by step as documented in
     ``bikerider.simulate`` (no noise, no disturbance)."""
     path = ReferencePath(segments)
     v, h = speed, dt

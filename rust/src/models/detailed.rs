@@ -1,4 +1,4 @@
-//! The detailed bicycle-rider model with laterally slipping tyres (SPEC 3.3): the
+//! The detailed bicycle-rider model with laterally slipping tyres (docs/models.rst): the
 //! bodies of the extended model, but without the lateral no-slip constraint. The
 //! rear frame moves laterally (velocity u of the rear contact point, in the yaw
 //! frame) and yaws (rate r) freely; the wheels still roll without longitudinal slip

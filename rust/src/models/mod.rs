@@ -100,7 +100,7 @@ pub trait LinearModel: Send + Sync {
         self.input_names().iter().position(|s| *s == name)
     }
     /// Yaw rate of the rear frame, linearised, as a row: r = row . x [rad/s]
-    /// (ground-plane kinematics, SPEC §3.4). By default the state `yaw_rate`;
+    /// (ground-plane kinematics, docs/models.rst). By default the state `yaw_rate`;
     /// models without one derive it from their no-slip kinematics.
     fn yaw_rate_row(&self, speed: f64) -> Result<DVector<f64>> {
         self.check_speed(speed)?;

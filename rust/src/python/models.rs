@@ -470,13 +470,13 @@ fn validate_tyre_parameters(tyre: BTreeMap<String, f64>, wheel: &str) -> PyResul
     Ok(())
 }
 
-/// The default rider torso of SPEC 3.2.
+/// The default rider torso (docs/models.rst).
 #[pyfunction]
 fn default_torso_parameters() -> BTreeMap<String, f64> {
     TorsoParameters::default_rider().to_map()
 }
 
-/// The default tyre of SPEC 3.3.
+/// The default tyre (docs/models.rst).
 #[pyfunction]
 fn default_tyre_parameters() -> BTreeMap<String, f64> {
     let t = Tyre::default();
