@@ -1,12 +1,17 @@
 """Controllability: steer torque against lean torque
 ===================================================
 
-The Hamdan–Nayfeh angle between each mode of the extended model (bicycle with
-the rider's upper torso) and each input, against speed: 0° when the input acts
-fully along the mode, 90° when it cannot excite it. Steer torque reaches the
-weave and capsize modes; the rider's lean torque, acting between the torso and
-the rear frame, barely does — the paper's finding that lean torque has a
-marginal effect on the bicycle's dynamics compared with steer torque.
+The extended model (bicycle with the rider's upper torso) driven by each of its
+two inputs. Left and middle: the Hamdan–Nayfeh angle between the weave, capsize
+and lean modes and each input against speed (0° when the input acts fully along
+the mode, 90° when it cannot excite it). Right: the least input energy ∫u² dt
+that brings the bicycle from rest to a unit roll angle within 1 s, for each
+input alone. The angles of both inputs stay close to 90° for the bicycle's
+modes, because a mode mixes angles and rates of very different size; the
+energies separate the inputs clearly: reaching the same roll with the rider's
+lean torque takes orders of magnitude more effort than with steer torque — the
+paper's finding that lean torque has a marginal effect on the bicycle's dynamics
+compared with steer torque. The script prints the ratio.
 """
 
 import numpy as np
@@ -19,8 +24,16 @@ model = ExtendedModel()
 speeds = np.linspace(0.5, 10.0, 40)
 result = analysis.controllability(model, speeds)
 
-fig = Figure(figsize=(9.0, 4.5))
-plot_controllability(result, modes=["weave", "capsize", "lean"], axes=fig.subplots(1, 2))
+fig = Figure(figsize=(13.0, 4.5))
+axes = fig.subplots(1, 3)
+plot_controllability(result, modes=["weave", "capsize", "lean"], axes=axes[:2])
+for j, name in enumerate(result.inputs):
+    axes[2].semilogy(speeds, result.minimum_energy[:, j], label=name)
+axes[2].set_xlabel("speed v [m/s]")
+axes[2].set_ylabel("least energy to a unit roll angle in 1 s [N² m² s]")
+axes[2].set_title("minimum input energy")
+axes[2].legend(fontsize="small")
+axes[2].grid(True, which="both", alpha=0.3)
 fig.tight_layout()
 
 compared = analysis.compare_inputs(result, "steer_torque", "lean_torque")
