@@ -454,3 +454,10 @@ def test_report_with_extreme_tyres_says_not_computable(tmp_path):
     assert "not computable" in text
     for bad in ("inf", "nan", "NaN"):
         assert not re.search(rf"\b{bad}\b", text), bad
+
+
+def test_plot_to_a_pipe_without_reader_fails_instead_of_hanging(tmp_path):
+    pytest.importorskip("matplotlib")
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    _one_line_error(run("eig", "--speeds", "1:2:2", "--plot", str(fifo)), f"cannot write '{fifo}'")

@@ -164,9 +164,13 @@ def write_bytes(path: str | Path, data: bytes) -> None:
     if mode is not None and stat.S_ISDIR(mode):
         raise WriteError(f"cannot write {_describe(target)}: it is a directory")
     if mode is not None and not stat.S_ISREG(mode):
-        # Never rename over a device or a pipe; write through it and check.
+        # Never rename over a device or a pipe; write through it and check. A pipe
+        # without a reader would block the open for ever: open without blocking
+        # (ENXIO then), and block again for the writes.
         try:
-            with open(target, "wb") as stream:
+            fd = os.open(target, os.O_WRONLY | os.O_NONBLOCK)
+            os.set_blocking(fd, True)
+            with os.fdopen(fd, "wb") as stream:
                 stream.write(data)
                 stream.flush()
         except OSError as error:
