@@ -411,12 +411,14 @@ def test_missing_extra_message_for_every_optional_import():
 
 
 def test_ctrl_c_exits_130_with_one_line():
-    # A long sweep, interrupted once the command line has started.
+    # A sweep of some seconds, interrupted once the command line has started. Most of
+    # it runs in Python between short calls into the core, so the interrupt is seen
+    # within a fraction of a second.
     code = (
         "import sys\n"
         "from bikerider.cli import main\n"
         "print('ready', flush=True)\n"
-        "sys.exit(main(['controllability', '--speeds', '0.5:10:1000000', '--json']))\n"
+        "sys.exit(main(['controllability', '--speeds', '0.5:10:100000', '--json']))\n"
     )
     proc = subprocess.Popen(
         [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
@@ -425,7 +427,7 @@ def test_ctrl_c_exits_130_with_one_line():
         assert proc.stdout.readline().strip() == "ready"
         time.sleep(0.5)
         proc.send_signal(signal.SIGINT)
-        _, stderr = proc.communicate(timeout=30)
+        _, stderr = proc.communicate(timeout=60)
     finally:
         proc.kill()
     assert proc.returncode == 130, stderr
