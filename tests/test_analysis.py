@@ -135,3 +135,28 @@ def test_bad_names_raise_value_error():
         analysis.transfer_function(model, "steer_torque", "pitch", 3.0)
     with pytest.raises(ValueError, match="horizon"):
         analysis.controllability(model, [2.0], horizon=-1.0)
+
+
+def test_least_energy_is_positive_or_not_computable():
+    """Stiff, short-lagged tyres make the Gramian inaccurate (it once gave W_rr < 0,
+    a negative energy); such an entry is reported as not computable (inf)."""
+    from bikerider import DetailedModel, Tyre, TyreParameters
+
+    tyre = Tyre({"cornering_stiffness": 1e3, "camber_stiffness": 0.57, "relaxation_length": 1e-3})
+    model = DetailedModel(tyres=TyreParameters(rear=tyre, front=tyre))
+    energy = analysis.controllability(model, [0.5, 1.0, 2.0, 4.0]).minimum_energy
+    assert not np.isnan(energy).any()
+    assert np.all(energy > 0.0)
+
+
+def test_transfer_function_knows_its_model_and_name():
+    from bikerider import ExtendedModel
+
+    tf = analysis.transfer_function(ExtendedModel(), "lean_torque", "roll", 2.5)
+    assert tf.model == "extended"
+    assert tf.name == "extended_lean_torque_to_roll_v2p5" and tf.name.isidentifier()
+    assert analysis.output_names(ExtendedModel())[-3:] == [
+        "yaw_rate",
+        "heading",
+        "lateral_position",
+    ]
