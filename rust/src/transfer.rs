@@ -4,9 +4,9 @@
 //! lateral position of the rear contact point).
 //!
 //! Heading and lateral position are not states of the models; they follow from
-//! the linearised ground-plane kinematics, psi' = r and y' = v psi + u,
-//! appended as integrator states when asked for; they need a speed of at least
-//! [`MIN_KINEMATIC_SPEED`].
+//! the linearised ground-plane kinematics (docs/models.rst), psi' = r and
+//! y' = v psi + u, appended as integrator states when asked for; they need a
+//! speed of at least [`MIN_KINEMATIC_SPEED`].
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
