@@ -14,7 +14,7 @@ pub enum Error {
     #[error("unknown parameter '{0}'")]
     UnknownParameter(String),
     /// One parameter value is out of its physical domain.
-    #[error("parameter '{name}' = {value} {reason}")]
+    #[error("parameter '{name}' = {} {reason}", crate::params::fmt_value(*value))]
     InvalidParameter {
         name: String,
         value: f64,
@@ -27,7 +27,7 @@ pub enum Error {
     #[error("singular mass matrix: {0}")]
     SingularMassMatrix(String),
     /// A speed is outside the domain a model or an analysis accepts.
-    #[error("speed = {value} m/s {reason}")]
+    #[error("speed = {} m/s {reason}", crate::params::fmt_value(*value))]
     InvalidSpeed { value: f64, reason: String },
     /// Any other argument (sizes, ranges, names) that is out of its domain.
     #[error("{name} = {value}: {reason}")]

@@ -69,8 +69,134 @@ whipple_parameters! {
 }
 
 /// Relative slack allowed in the triangle inequality, so that a thin disc
-/// (Iyy = 2 Ixx to the last digit) is accepted.
+/// (Iyy = 2 Ixx to the last digit) passes without a warning.
 const TRIANGLE_SLACK: f64 = 1e-9;
+
+/// Relative slack allowed in positive semi-definiteness (Ixx Izz - Ixz^2 >= 0), so
+/// that a rank-deficient tensor written with rounded digits is not refused.
+const PSD_SLACK: f64 = 1e-12;
+
+/// An accepted magnitude range of one kind of quantity, with its unit.
+///
+/// The ranges are wide enough for any real single-track vehicle, from a toy
+/// bicycle a few centimetres long to a loaded motorcycle, and narrow enough that
+/// the matrices stay well scaled: values far outside them (a 1e-184 m wheel,
+/// g = 1e165 m/s^2) are typing or unit errors, and they drive the eigenvalue
+/// solver into overflow and underflow instead of giving an answer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    /// Smallest accepted non-zero magnitude (0: no lower bound).
+    pub min: f64,
+    /// Largest accepted magnitude.
+    pub max: f64,
+    /// Unit for messages.
+    pub unit: &'static str,
+}
+
+/// Positive lengths that divide in the equations (wheel base, non-zero wheel
+/// radii, tyre relaxation length) [m]: 1 mm (a toy wheel, a very stiff tyre) to
+/// 100 m.
+pub const LENGTH: Range = Range {
+    min: 1e-3,
+    max: 1e2,
+    unit: "m",
+};
+
+/// Signed coordinates and offsets (trail, centres of mass, hinge height) [m]:
+/// any magnitude up to 100 m; zero and tiny values are harmless because they
+/// are only added to other terms.
+pub const COORDINATE: Range = Range {
+    min: 0.0,
+    max: 1e2,
+    unit: "m",
+};
+
+/// Masses [kg]: exactly zero (the massless wheels of the two-mass-skate bicycle)
+/// or 1 mg to 10 t (a motorcycle with two riders is about 0.5 t).
+pub const MASS: Range = Range {
+    min: 1e-6,
+    max: 1e4,
+    unit: "kg",
+};
+
+/// Entries of inertia tensors [kg m^2]: magnitudes up to 1e6 (10 t at 10 m); any
+/// smaller one, zero included (point masses), is accepted.
+pub const INERTIA: Range = Range {
+    min: 0.0,
+    max: 1e6,
+    unit: "kg m^2",
+};
+
+/// Gravitational acceleration [m/s^2]: 0.01 (a small moon) to 100 (four times
+/// Jupiter's surface gravity).
+pub const GRAVITY: Range = Range {
+    min: 1e-2,
+    max: 1e2,
+    unit: "m/s^2",
+};
+
+/// A compact text of a value for messages: the shortest round-trip form, with an
+/// exponent (`1e+308`, `1e-184`) where plain digits would be long.
+pub fn fmt_value(value: f64) -> String {
+    let magnitude = value.abs();
+    if !value.is_finite() || magnitude == 0.0 || (1e-4..1e16).contains(&magnitude) {
+        return format!("{value}");
+    }
+    let text = format!("{value:e}");
+    match text.split_once('e') {
+        Some((mantissa, exponent)) if !exponent.starts_with('-') => {
+            format!("{mantissa}e+{exponent}")
+        }
+        _ => text,
+    }
+}
+
+impl Range {
+    fn describe(&self, zero_allowed: bool) -> String {
+        let zero = if zero_allowed { "0 or " } else { "" };
+        if self.min > 0.0 {
+            format!(
+                "must be {zero}within [{}, {}] {}",
+                fmt_value(self.min),
+                fmt_value(self.max),
+                self.unit
+            )
+        } else {
+            format!(
+                "must have a magnitude of at most {} {}",
+                fmt_value(self.max),
+                self.unit
+            )
+        }
+    }
+
+    /// A finite, positive value within the range.
+    pub fn positive(&self, name: &str, value: f64) -> Result<()> {
+        require_positive(name, value)?;
+        if value < self.min || value > self.max {
+            return Err(invalid(name, value, &self.describe(false)));
+        }
+        Ok(())
+    }
+
+    /// A finite value that is exactly zero or positive within the range.
+    pub fn zero_or_positive(&self, name: &str, value: f64) -> Result<()> {
+        require_non_negative(name, value)?;
+        if value != 0.0 && (value < self.min || value > self.max) {
+            return Err(invalid(name, value, &self.describe(true)));
+        }
+        Ok(())
+    }
+
+    /// A finite value of either sign whose magnitude is at most the maximum.
+    pub fn signed(&self, name: &str, value: f64) -> Result<()> {
+        require_finite(name, value)?;
+        if value.abs() > self.max {
+            return Err(invalid(name, value, &self.describe(false)));
+        }
+        Ok(())
+    }
+}
 
 impl WhippleParameters {
     /// The published benchmark bicycle (Meijaard et al. 2007, Table 1).
@@ -125,21 +251,27 @@ impl WhippleParameters {
             .collect()
     }
 
-    /// Checks that every value is finite and physical: positive lengths, radii
-    /// and gravity, non-negative masses, steer axis tilt within (-pi/2, pi/2),
-    /// positive definite inertia tensors whose principal moments satisfy the
-    /// triangle inequality. The mass matrix is checked when a model is built.
+    /// Checks that every value is finite and physical, within the accepted
+    /// ranges of [`LENGTH`], [`COORDINATE`], [`MASS`], [`INERTIA`] and
+    /// [`GRAVITY`]: a positive wheel base, wheel radii positive or exactly zero
+    /// with zero spin inertia, non-negative masses with a positive total, steer
+    /// axis tilt within (-pi/2, pi/2), positive semi-definite inertia tensors.
+    /// The triangle inequality is not required (see [`Self::warnings`]); the mass
+    /// matrix is checked when a model is built.
     pub fn validate(&self) -> Result<()> {
         for (name, value) in WHIPPLE_NAMES.iter().zip(self.to_array()) {
             require_finite(name, value)?;
         }
+        LENGTH.positive("w", self.w)?;
+        GRAVITY.positive("g", self.g)?;
         for (name, value) in [
-            ("w", self.w),
-            ("g", self.g),
-            ("rR", self.r_r),
-            ("rF", self.r_f),
+            ("c", self.c),
+            ("xB", self.x_b),
+            ("zB", self.z_b),
+            ("xH", self.x_h),
+            ("zH", self.z_h),
         ] {
-            require_positive(name, value)?;
+            COORDINATE.signed(name, value)?;
         }
         for (name, value) in [
             ("mR", self.m_r),
@@ -147,7 +279,7 @@ impl WhippleParameters {
             ("mH", self.m_h),
             ("mF", self.m_f),
         ] {
-            require_non_negative(name, value)?;
+            MASS.zero_or_positive(name, value)?;
         }
         if self.m_r + self.m_b + self.m_h + self.m_f <= 0.0 {
             return Err(Error::NonPhysical(
@@ -162,10 +294,47 @@ impl WhippleParameters {
                 "must lie within (-pi/2, pi/2) rad",
             ));
         }
-        check_wheel_inertia("R", self.i_rxx, self.i_ryy)?;
-        check_wheel_inertia("F", self.i_fxx, self.i_fyy)?;
+        check_inertia_tensor("IR", self.i_rxx, self.i_ryy, self.i_rxx, 0.0)?;
+        check_inertia_tensor("IF", self.i_fxx, self.i_fyy, self.i_fxx, 0.0)?;
         check_inertia_tensor("IB", self.i_bxx, self.i_byy, self.i_bzz, self.i_bxz)?;
         check_inertia_tensor("IH", self.i_hxx, self.i_hyy, self.i_hzz, self.i_hxz)?;
+        check_wheel("rR", self.r_r, "IRyy", self.i_ryy)?;
+        check_wheel("rF", self.r_f, "IFyy", self.i_fyy)?;
+        Ok(())
+    }
+
+    /// Properties of a physical bicycle that the equations of motion do not need:
+    /// the triangle inequality of each inertia tensor's principal moments. A
+    /// measured tensor can miss it within its measurement error; the model needs a
+    /// positive definite mass matrix, not a realisable body. One message per
+    /// tensor that breaks it, naming the tensor and the margin.
+    pub fn warnings(&self) -> Vec<String> {
+        [
+            ("IR", self.i_rxx, self.i_ryy, self.i_rxx, 0.0),
+            ("IB", self.i_bxx, self.i_byy, self.i_bzz, self.i_bxz),
+            ("IH", self.i_hxx, self.i_hyy, self.i_hzz, self.i_hxz),
+            ("IF", self.i_fxx, self.i_fyy, self.i_fxx, 0.0),
+        ]
+        .into_iter()
+        .filter_map(|(prefix, ixx, iyy, izz, ixz)| triangle_inequality(prefix, ixx, iyy, izz, ixz))
+        .collect()
+    }
+
+    /// Fails unless both wheel radii are positive: the models with a torso divide
+    /// by them even when the spin inertia is zero.
+    pub fn require_wheel_radii(&self, model: &str) -> Result<()> {
+        for (name, value) in [("rR", self.r_r), ("rF", self.r_f)] {
+            if value == 0.0 {
+                return Err(invalid(
+                    name,
+                    value,
+                    &format!(
+                        "must be positive for the {model} model (a zero wheel radius is \
+                         accepted by the Whipple model only)"
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -219,25 +388,27 @@ pub(crate) fn require_non_negative(name: &str, value: f64) -> Result<()> {
     }
 }
 
-/// An axisymmetric wheel has principal moments (Ixx, Iyy, Ixx); positive
-/// definiteness and the triangle inequality reduce to 0 < Iyy <= 2 Ixx.
-fn check_wheel_inertia(wheel: &str, ixx: f64, iyy: f64) -> Result<()> {
-    require_positive(&format!("I{wheel}xx"), ixx)?;
-    require_positive(&format!("I{wheel}yy"), iyy)?;
-    if iyy > 2.0 * ixx * (1.0 + TRIANGLE_SLACK) {
+/// A wheel of radius `radius` and spin inertia `iyy`: zero radius only with zero
+/// spin inertia, where the gyroscopic coefficient Iyy/r tends to zero (the
+/// two-mass-skate bicycle, Kooijman et al. 2011); Iyy > 0 at r = 0 would be an
+/// infinite gyroscopic coefficient.
+fn check_wheel(radius_name: &str, radius: f64, iyy_name: &str, iyy: f64) -> Result<()> {
+    LENGTH.zero_or_positive(radius_name, radius)?;
+    if radius == 0.0 && iyy != 0.0 {
         return Err(Error::NonPhysical(format!(
-            "wheel {wheel} breaks the triangle inequality: I{wheel}yy = {iyy} exceeds \
-             2 I{wheel}xx = {}",
-            2.0 * ixx
+            "parameter '{radius_name}' = 0 needs '{iyy_name}' = 0 (a wheel without radius \
+             has an infinite gyroscopic coefficient {iyy_name}/{radius_name}), got \
+             {iyy_name} = {}",
+            fmt_value(iyy)
         )));
     }
     Ok(())
 }
 
 /// A body inertia tensor [[Ixx, 0, Ixz], [0, Iyy, 0], [Ixz, 0, Izz]] must be
-/// positive definite and its principal moments must satisfy the triangle
-/// inequality. Shared by every rigid body (the torso of the extended model too);
-/// `prefix` names the tensor in messages, e.g. `IB` gives `IBxx`.
+/// positive semi-definite (zero for a point mass). Shared by every rigid body (the
+/// torso of the extended model too); `prefix` names the tensor in messages, e.g.
+/// `IB` gives `IBxx`.
 pub(crate) fn check_inertia_tensor(
     prefix: &str,
     ixx: f64,
@@ -245,32 +416,57 @@ pub(crate) fn check_inertia_tensor(
     izz: f64,
     ixz: f64,
 ) -> Result<()> {
-    require_positive(&format!("{prefix}xx"), ixx)?;
-    require_positive(&format!("{prefix}yy"), iyy)?;
-    require_positive(&format!("{prefix}zz"), izz)?;
-    require_finite(&format!("{prefix}xz"), ixz)?;
+    for (suffix, value) in [("xx", ixx), ("yy", iyy), ("zz", izz)] {
+        let name = format!("{prefix}{suffix}");
+        require_non_negative(&name, value)?;
+        INERTIA.signed(&name, value)?;
+    }
+    INERTIA.signed(&format!("{prefix}xz"), ixz)?;
     let det_xz = ixx * izz - ixz * ixz;
-    if det_xz <= 0.0 {
+    if det_xz < -PSD_SLACK * (ixx * izz).max(ixz * ixz) {
         return Err(Error::NonPhysical(format!(
-            "inertia tensor {prefix} is not positive definite: {prefix}xx*{prefix}zz - \
-             {prefix}xz^2 = {det_xz}"
+            "inertia tensor {prefix} is not positive semi-definite: {prefix}xx*{prefix}zz - \
+             {prefix}xz^2 = {}",
+            fmt_value(det_xz)
         )));
     }
-    // Principal moments in the xz plane, then the triangle inequality on all three.
+    Ok(())
+}
+
+/// A message when the principal moments of a tensor of the form checked by
+/// [`check_inertia_tensor`] break the triangle inequality (the largest exceeds
+/// the sum of the other two), naming the margin; None otherwise.
+pub(crate) fn triangle_inequality(
+    prefix: &str,
+    ixx: f64,
+    iyy: f64,
+    izz: f64,
+    ixz: f64,
+) -> Option<String> {
     let mean = 0.5 * (ixx + izz);
     let radius = (0.25 * (ixx - izz).powi(2) + ixz * ixz).sqrt();
-    let principal = [mean + radius, iyy, mean - radius];
+    let principal = [mean + radius, iyy, (mean - radius).max(0.0)];
     let total: f64 = principal.iter().sum();
-    for moment in principal {
-        if moment > (total - moment) * (1.0 + TRIANGLE_SLACK) {
-            return Err(Error::NonPhysical(format!(
-                "inertia tensor {prefix} breaks the triangle inequality: principal moments \
-                 {:.6}, {:.6}, {:.6}",
-                principal[0], principal[1], principal[2]
-            )));
-        }
+    let largest = principal.iter().copied().fold(0.0, f64::max);
+    let others = total - largest;
+    if largest <= others * (1.0 + TRIANGLE_SLACK) {
+        return None;
     }
-    Ok(())
+    let excess = largest - others;
+    let percent = if others > 0.0 {
+        format!("{:.3} %", 100.0 * excess / others)
+    } else {
+        "all".to_string()
+    };
+    Some(format!(
+        "inertia tensor {prefix} breaks the triangle inequality: its largest principal \
+         moment exceeds the sum of the other two by {} kg m^2 ({percent} of that sum); \
+         principal moments {:.6}, {:.6}, {:.6} kg m^2",
+        fmt_value(excess),
+        principal[0],
+        principal[1],
+        principal[2]
+    ))
 }
 
 #[cfg(test)]
@@ -322,21 +518,96 @@ mod tests {
             ),
             (
                 WhippleParameters { i_bxz: 6.0, ..base },
-                "not positive definite",
+                "not positive semi-definite",
+            ),
+            (WhippleParameters { lam: 2.0, ..base }, "lam"),
+            (
+                WhippleParameters { r_f: 1e-184, ..base },
+                "parameter 'rF' = 1e-184 must be 0 or within [0.001, 100] m",
             ),
             (
-                WhippleParameters {
-                    i_byy: 30.0,
-                    ..base
-                },
-                "triangle",
+                WhippleParameters { g: 1e165, ..base },
+                "parameter 'g' = 1e+165 must be within [0.01, 100] m/s^2",
             ),
-            (WhippleParameters { i_ryy: 0.2, ..base }, "triangle"),
-            (WhippleParameters { lam: 2.0, ..base }, "lam"),
+            (
+                WhippleParameters { m_b: 1e308, ..base },
+                "parameter 'mB' = 1e+308 must be 0 or within",
+            ),
+            (
+                WhippleParameters { r_r: 0.0, ..base },
+                "parameter 'rR' = 0 needs 'IRyy' = 0",
+            ),
         ];
         for (p, needle) in cases {
             let message = p.validate().expect_err("must fail").to_string();
             assert!(message.contains(needle), "{message} should name {needle}");
         }
+    }
+
+    #[test]
+    fn triangle_inequality_is_a_warning_naming_tensor_and_margin() {
+        let base = WhippleParameters::benchmark();
+        assert!(base.warnings().is_empty());
+        let p = WhippleParameters {
+            i_byy: 13.0,
+            ..base
+        };
+        p.validate().expect("a broken triangle inequality is no error");
+        let warnings = p.warnings();
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(warnings[0].contains("IB breaks the triangle inequality"));
+        // Principal xz moments of the benchmark IB: 10.1082 and 1.8918; the sum
+        // is 12, so IByy = 13 exceeds it by 1 kg m^2.
+        assert!(warnings[0].contains("by 1 kg m^2"), "{}", warnings[0]);
+        let wheel = WhippleParameters { i_ryy: 0.2, ..base };
+        assert!(wheel.warnings()[0].contains("IR breaks"));
+    }
+
+    #[test]
+    fn point_masses_and_zero_wheels_are_accepted() {
+        // The two-mass-skate bicycle (Kooijman et al. 2011): massless wheels of
+        // zero radius, point masses.
+        let tms = WhippleParameters {
+            w: 1.0,
+            c: 0.0,
+            lam: 5f64.to_radians(),
+            g: 9.81,
+            r_r: 0.0,
+            m_r: 0.0,
+            i_rxx: 0.0,
+            i_ryy: 0.0,
+            x_b: 1.2,
+            z_b: -0.4,
+            m_b: 10.0,
+            i_bxx: 0.0,
+            i_byy: 0.0,
+            i_bzz: 0.0,
+            i_bxz: 0.0,
+            x_h: 1.02,
+            z_h: -0.2,
+            m_h: 1.0,
+            i_hxx: 0.0,
+            i_hyy: 0.0,
+            i_hzz: 0.0,
+            i_hxz: 0.0,
+            r_f: 0.0,
+            m_f: 0.0,
+            i_fxx: 0.0,
+            i_fyy: 0.0,
+        };
+        tms.validate().expect("valid");
+        assert!(tms.warnings().is_empty());
+        assert!(tms.require_wheel_radii("extended").is_err());
+    }
+
+    #[test]
+    fn values_are_printed_compactly() {
+        assert_eq!(fmt_value(1e308), "1e+308");
+        assert_eq!(fmt_value(-1e-300), "-1e-300");
+        assert_eq!(fmt_value(0.35), "0.35");
+        assert_eq!(fmt_value(85.0), "85");
+        assert_eq!(fmt_value(f64::NAN), "NaN");
+        assert_eq!(fmt_value(f64::NEG_INFINITY), "-inf");
+        assert_eq!(fmt_value(1.5e20), "1.5e+20");
     }
 }

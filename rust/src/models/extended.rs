@@ -91,6 +91,7 @@ impl ExtendedModel {
         steer_reaction: SteerReaction,
     ) -> Result<Self> {
         rear_frame.validate()?;
+        rear_frame.require_wheel_radii("extended")?;
         torso.validate()?;
         let ExtendedCoefficients {
             m,

@@ -9,8 +9,8 @@ use std::collections::BTreeMap;
 
 use crate::error::{Error, Result};
 use crate::params::{
-    check_inertia_tensor, invalid, require_finite, require_non_negative, require_positive,
-    values_from_map, WhippleParameters,
+    check_inertia_tensor, fmt_value, invalid, require_finite, require_non_negative,
+    require_positive, values_from_map, Range, WhippleParameters, COORDINATE, INERTIA, MASS,
 };
 
 /// Parameter names in files (table "torso"), in the order of
@@ -130,28 +130,55 @@ impl TorsoParameters {
         self.i_xx + self.i_zz
     }
 
-    /// Checks that every value is finite, the mass positive, the xz inertia positive
-    /// definite (Ixx > 0, Izz > 0, Ixx Izz - Ixz^2 > 0), and the hinge height,
-    /// stiffness and damping non-negative.
+    /// Checks that every value is finite and within the accepted ranges of
+    /// [`MASS`], [`COORDINATE`] and [`INERTIA`]: the mass positive, the xz
+    /// inertia positive definite (Ixx > 0, Izz > 0, Ixx Izz - Ixz^2 > 0), the
+    /// hinge height non-negative, the stiffness within [0, 1e9] N m/rad and the
+    /// damping within [0, 1e6] N m s/rad.
     pub fn validate(&self) -> Result<()> {
         for (name, value) in TORSO_NAMES.iter().zip(self.to_array()) {
             require_finite(&format!("torso.{name}"), value)?;
         }
-        require_positive("torso.mass", self.mass)?;
+        MASS.positive("torso.mass", self.mass)?;
+        COORDINATE.signed("torso.x", self.x)?;
+        COORDINATE.signed("torso.z", self.z)?;
         require_positive("torso.Ixx", self.i_xx)?;
         require_positive("torso.Izz", self.i_zz)?;
+        INERTIA.signed("torso.Ixx", self.i_xx)?;
+        INERTIA.signed("torso.Izz", self.i_zz)?;
+        INERTIA.signed("torso.Ixz", self.i_xz)?;
         let det = self.i_xx * self.i_zz - self.i_xz * self.i_xz;
         if det <= 0.0 {
             return Err(Error::NonPhysical(format!(
-                "torso inertia is not positive definite: Ixx*Izz - Ixz^2 = {det}"
+                "torso inertia is not positive definite: Ixx*Izz - Ixz^2 = {}",
+                fmt_value(det)
             )));
         }
         require_non_negative("torso.hinge_height", self.hinge_height)?;
+        COORDINATE.signed("torso.hinge_height", self.hinge_height)?;
         require_non_negative("torso.stiffness", self.stiffness)?;
+        HINGE_STIFFNESS.signed("torso.stiffness", self.stiffness)?;
         require_non_negative("torso.damping", self.damping)?;
+        HINGE_DAMPING.signed("torso.damping", self.damping)?;
         Ok(())
     }
 }
+
+/// Hinge stiffness [N m/rad]: up to 1e9, a million times a rider's trunk
+/// stiffness (about 1e2 to 1e3 N m/rad), far enough to study the rigid-rider
+/// limit (the extended model converges to the Whipple model there).
+const HINGE_STIFFNESS: Range = Range {
+    min: 0.0,
+    max: 1e9,
+    unit: "N m/rad",
+};
+
+/// Hinge damping [N m s/rad]: up to 1e6, far beyond any overdamped hinge.
+const HINGE_DAMPING: Range = Range {
+    min: 0.0,
+    max: 1e6,
+    unit: "N m s/rad",
+};
 
 /// The Whipple parameters whose rear body B is `rear_frame`'s B (the rear frame
 /// without the torso) and the torso merged into one rigid body by the parallel-axis

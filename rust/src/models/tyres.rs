@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 
 use crate::error::Result;
-use crate::params::{require_finite, require_non_negative, require_positive, values_from_map};
+use crate::params::{values_from_map, Range};
 
 /// Parameter names of one tyre in files (table "tyres", flat or per `rear`/`front`).
 pub const TYRE_NAMES: [&str; 3] = [
@@ -49,27 +49,43 @@ impl Tyre {
         Ok(tyre)
     }
 
-    /// Positive cornering stiffness and relaxation length, finite non-negative
-    /// camber stiffness.
+    /// Cornering and camber stiffness within [1e-3, 1e6] /rad (camber also
+    /// exactly 0), relaxation length within [1e-6, 1e2] m. Measured bicycle tyres
+    /// have load-normalised stiffnesses of about 0.1 to 30 /rad and relaxation
+    /// lengths of a few centimetres; the ranges leave orders of magnitude on
+    /// either side, up to the rigid-tyre limit (the detailed model converges to
+    /// the extended model as the stiffness grows).
     pub fn validate(&self, wheel: &str) -> Result<()> {
-        require_positive(
+        TYRE_STIFFNESS.positive(
             &format!("tyres.{wheel}.cornering_stiffness"),
             self.cornering_stiffness,
         )?;
-        require_finite(
+        TYRE_STIFFNESS.zero_or_positive(
             &format!("tyres.{wheel}.camber_stiffness"),
             self.camber_stiffness,
         )?;
-        require_non_negative(
-            &format!("tyres.{wheel}.camber_stiffness"),
-            self.camber_stiffness,
-        )?;
-        require_positive(
+        RELAXATION_LENGTH.positive(
             &format!("tyres.{wheel}.relaxation_length"),
             self.relaxation_length,
         )
     }
 }
+
+/// Tyre relaxation length [m]: down to 1 um, for studies of the rigid-tyre limit
+/// (stiffness 1e6 /rad with the lag scaled alike, sigma = 0.175 m * 11.5 / 1e6);
+/// a far smaller one (1e-300 m) only makes the tyre roots -v/sigma overflow.
+const RELAXATION_LENGTH: Range = Range {
+    min: 1e-6,
+    max: 1e2,
+    unit: "m",
+};
+
+/// Load-normalised tyre stiffness [1/rad].
+const TYRE_STIFFNESS: Range = Range {
+    min: 1e-3,
+    max: 1e6,
+    unit: "/rad",
+};
 
 /// The rear and front tyre.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -113,6 +129,15 @@ mod tests {
         let message = bad.validate().expect_err("invalid").to_string();
         assert!(
             message.contains("tyres.front.relaxation_length"),
+            "{message}"
+        );
+        let tiny = Tyre {
+            relaxation_length: 1e-300,
+            ..Tyre::default()
+        };
+        let message = tiny.validate("rear").expect_err("invalid").to_string();
+        assert!(
+            message.contains("relaxation_length' = 1e-300 must be within [1e-6, 100] m"),
             "{message}"
         );
         let map: BTreeMap<String, f64> = [

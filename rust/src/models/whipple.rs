@@ -83,8 +83,11 @@ impl CanonicalMatrices {
         let i_alz = m_a * u_a * x_a + i_axz * sin_lam + i_azz * cos_lam;
 
         let mu = p.c / p.w * cos_lam;
-        let s_r = p.i_ryy / p.r_r;
-        let s_f = p.i_fyy / p.r_f;
+        // Gyrostatic coefficients; a wheel of zero radius has zero spin inertia
+        // (validated), and Iyy/r tends to zero with it (Kooijman et al. 2011).
+        let gyrostatic = |i_yy: f64, r: f64| if i_yy == 0.0 { 0.0 } else { i_yy / r };
+        let s_r = gyrostatic(p.i_ryy, p.r_r);
+        let s_f = gyrostatic(p.i_fyy, p.r_f);
         let s_t = s_r + s_f;
         let s_a = m_a * u_a + mu * m_t * x_t;
 

@@ -487,12 +487,14 @@ fn default_tyre_parameters() -> BTreeMap<String, f64> {
     ])
 }
 
-/// Checks a mapping of the 26 benchmark names; raises ValueError naming the bad value.
+/// Checks a mapping of the 26 benchmark names and that the model can be built
+/// from it; raises ValueError naming the bad value. Returns the warnings (inertia
+/// tensors that break the triangle inequality), one message each.
 #[pyfunction]
-fn validate_whipple_parameters(parameters: BTreeMap<String, f64>) -> PyResult<()> {
+fn validate_whipple_parameters(parameters: BTreeMap<String, f64>) -> PyResult<Vec<String>> {
     let parameters = WhippleParameters::from_map(&parameters)?;
     WhippleModel::new(parameters)?;
-    Ok(())
+    Ok(parameters.warnings())
 }
 
 /// The published benchmark bicycle as a name → value mapping.
