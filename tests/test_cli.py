@@ -123,8 +123,7 @@ def test_bad_arguments_exit_non_zero_with_one_line(args, needle):
             "".join(f"{k} = {v}\n" for k, v in {**BENCH, "rR": "inf"}.items()),
             "'rR' = inf",
         ),
-        ("pd.json", {**BENCH, "IBxz": 9.0}, "not positive definite"),
-        ("tri.json", {**BENCH, "IByy": 40.0}, "triangle inequality"),
+        ("pd.json", {**BENCH, "IBxz": 9.0}, "not positive semi-definite"),
         ("broken.json", '{"w": 1.02', "bad parameter file"),
         (
             "singular.json",

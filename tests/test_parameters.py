@@ -9,7 +9,13 @@ import pickle
 import numpy as np
 import pytest
 
-from bikerider import PARAMETER_NAMES, WhippleModel, WhippleParameters, read_parameter_file
+from bikerider import (
+    PARAMETER_NAMES,
+    TorsoParameters,
+    WhippleModel,
+    WhippleParameters,
+    read_parameter_file,
+)
 
 from conftest import DATA
 
@@ -32,7 +38,8 @@ def test_round_trip_through_every_format(tmp_path, suffix):
 
 def test_structured_file_with_bicycle_table(tmp_path):
     path = tmp_path / "bike.json"
-    path.write_text(json.dumps({"bicycle": BENCH, "torso": {"mass": 51.0}}))
+    torso = TorsoParameters.default().as_dict()
+    path.write_text(json.dumps({"bicycle": BENCH, "torso": torso}))
     tables = read_parameter_file(path)
     assert set(tables) == {"bicycle", "torso"}
     assert WhippleParameters.from_file(path).as_dict() == BENCH
@@ -70,10 +77,8 @@ def test_mapping_behaviour_replace_and_pickle():
         ({"mB": -1.0}, "parameter 'mB' = -1 must be non-negative"),
         ({"w": math.nan}, "parameter 'w' = NaN must be finite"),
         ({"rF": math.inf}, "parameter 'rF' = inf must be finite"),
-        ({"IBxx": 0.0}, "parameter 'IBxx' = 0 must be positive"),
-        ({"IBxz": 6.0}, "inertia tensor IB is not positive definite"),
-        ({"IHyy": 1.0}, "inertia tensor IH breaks the triangle inequality"),
-        ({"IRyy": 0.2}, "wheel R breaks the triangle inequality"),
+        ({"IBxx": -1.0}, "parameter 'IBxx' = -1 must be non-negative"),
+        ({"IBxz": 6.0}, "inertia tensor IB is not positive semi-definite"),
         ({"lam": 2.0}, "parameter 'lam' = 2 must lie within"),
         ({"g": 0.0}, "parameter 'g' = 0 must be positive"),
         ({"mB": "heavy"}, "parameter 'mB' must be a number, got 'heavy'"),
@@ -94,9 +99,10 @@ def test_missing_and_unknown_names():
 
 
 def test_singular_mass_matrix():
-    tiny = 1e-100
+    # A front assembly without mass or inertia on a steer axis through the front
+    # contact point: nothing resists steering, M[1, 1] = 0.
     p = {**BENCH, "c": 0.0, "mH": 0.0, "mF": 0.0, "IHxz": 0.0}
-    p.update({k: tiny for k in ("IHxx", "IHyy", "IHzz", "IFxx", "IFyy")})
+    p.update({k: 0.0 for k in ("IHxx", "IHyy", "IHzz", "IFxx", "IFyy")})
     with pytest.raises(ValueError, match="singular mass matrix"):
         WhippleModel(p)
 
@@ -108,7 +114,7 @@ def test_singular_mass_matrix():
         ("bad.yaml", "w: [1, 2\n", "bad parameter file"),
         ("bad.toml", "w = = 1\n", "bad parameter file"),
         ("bad.txt", "w 1.02\n", "line 1: expected 'name = value'"),
-        ("bad2.txt", "w = abc+/-0.1\n", "line 1: 'abc' is not a number"),
+        ("bad2.txt", "w = abc+/-0.1\n", "line 1: parameter 'w': 'abc+/-0.1' is not a number"),
         ("list.json", "[1, 2]", "expected a mapping of parameters"),
         ("table.json", '{"bicycle": {"w": 1}, "engine": {"kW": 0.25}}', "unknown table 'engine'"),
         ("bike.csv", "w,1.02\n", "unknown format '.csv'"),

@@ -3,6 +3,8 @@ valid parameter sets (hypothesis)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -115,7 +117,7 @@ def test_validation_agrees_with_reference_rules(p):
     """Both implementations accept the generated sets; breaking one rule is rejected."""
     assume(ref.is_physical(p))
     WhippleModel(p)
-    broken = dict(p, IByy=2.0 * (p["IBxx"] + p["IBzz"]))
+    broken = dict(p, IBxz=1.01 * math.sqrt(p["IBxx"] * p["IBzz"]))
     assert not ref.is_physical(broken)
     with pytest.raises(ValueError, match="IB"):
         WhippleModel(broken)

@@ -27,6 +27,7 @@ from .models import (
 )
 from .parameters import (
     PARAMETER_NAMES,
+    ParameterWarning,
     TorsoParameters,
     Tyre,
     TyreParameters,
@@ -46,6 +47,7 @@ __all__ = [
     "ExtendedModel",
     "LinearModel",
     "Merge",
+    "ParameterWarning",
     "StableRange",
     "StateSpace",
     "TorsoParameters",

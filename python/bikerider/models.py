@@ -7,6 +7,7 @@ simulation code never branch on the model type.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +21,8 @@ from .parameters import (
     TorsoParameters,
     TyreParameters,
     WhippleParameters,
+    _in_file,
+    _validate_other_tables,
     read_parameter_file,
 )
 
@@ -274,6 +277,25 @@ class LinearModel:
 ParametersLike = WhippleParameters | Mapping[str, Any] | str | Path | None
 
 
+def _kind(value: Any) -> str:
+    """The type and a short text of an argument, for TypeErrors."""
+    text = repr(value)
+    return f"{type(value).__name__} {text if len(text) <= 80 else text[:77] + '...'}"
+
+
+def _whipple_parameters(argument: str, parameters: Any) -> WhippleParameters:
+    """A WhippleParameters from what the constructors accept, or a TypeError
+    naming the argument."""
+    if isinstance(parameters, WhippleParameters):
+        return parameters
+    if isinstance(parameters, Mapping):
+        return WhippleParameters(parameters)
+    raise TypeError(
+        f"{argument} must be a WhippleParameters, a mapping of the 26 benchmark names, "
+        f"a parameter file path or None, got {_kind(parameters)}"
+    )
+
+
 class WhippleModel(LinearModel):
     """The Whipple benchmark bicycle (Meijaard et al. 2007), the rider's internal
     model in Edelmann et al. (2015).
@@ -285,16 +307,17 @@ class WhippleModel(LinearModel):
     ----------
     parameters
         A :class:`WhippleParameters`, a mapping of the 26 benchmark names, a
-        parameter file path, or None for the benchmark bicycle.
+        parameter file path (see :meth:`WhippleParameters.from_file`), or None for
+        the benchmark bicycle.
     """
 
     def __init__(self, parameters: ParametersLike = None) -> None:
         if parameters is None:
             parameters = WhippleParameters.benchmark()
-        elif isinstance(parameters, (str, Path)):
+        elif isinstance(parameters, (str, os.PathLike)):
             parameters = WhippleParameters.from_file(parameters)
-        elif not isinstance(parameters, WhippleParameters):
-            parameters = WhippleParameters(parameters)
+        else:
+            parameters = _whipple_parameters("parameters", parameters)
         self._parameters = parameters
         super().__init__(_core.Model.whipple(parameters.as_dict()))
 
@@ -321,15 +344,18 @@ def _torso_tables(
 ) -> tuple[WhippleParameters, TorsoParameters]:
     """The rear frame and torso of a rider model: with no rear frame given, the
     benchmark bicycle with the torso split off its rear body."""
-    torso = TorsoParameters.default() if torso is None else TorsoParameters(torso)
+    if torso is None:
+        torso = TorsoParameters.default()
+    elif isinstance(torso, Mapping):
+        torso = TorsoParameters(torso)
+    else:
+        raise TypeError(f"torso must be a TorsoParameters, a mapping or None, got {_kind(torso)}")
     if rear_frame is None:
         rear = split_torso(WhippleParameters.benchmark(), torso)
-    elif isinstance(rear_frame, WhippleParameters):
-        rear = rear_frame
-    elif isinstance(rear_frame, (str, Path)):
+    elif isinstance(rear_frame, (str, os.PathLike)):
         raise TypeError("give a parameter file to from_file(), not to the constructor")
     else:
-        rear = WhippleParameters(rear_frame)
+        rear = _whipple_parameters("rear_frame", rear_frame)
     return rear, torso
 
 
@@ -361,18 +387,25 @@ def _read_rider_tables(
     benchmark, if absent too) carries a rigid rider and the default torso is split
     off it."""
     tables = read_parameter_file(path)
-    if "torso" in tables:
-        torso = TorsoParameters(tables["torso"])
-        bicycle = tables.get("bicycle")
-        rear = (
-            split_torso(WhippleParameters.benchmark(), torso)
-            if bicycle is None
-            else WhippleParameters(bicycle)
-        )
-    else:
-        torso = TorsoParameters.default()
-        whole = WhippleParameters(tables.get("bicycle", WhippleParameters.benchmark()))
-        rear = split_torso(whole, torso)
+    # Every table is checked, whichever the model uses, and errors name the file.
+    _validate_other_tables(tables, path)
+
+    def build() -> tuple[WhippleParameters, TorsoParameters]:
+        if "torso" in tables:
+            torso = TorsoParameters(tables["torso"])
+            bicycle = tables.get("bicycle")
+            rear = (
+                split_torso(WhippleParameters.benchmark(), torso)
+                if bicycle is None
+                else WhippleParameters(bicycle)
+            )
+        else:
+            torso = TorsoParameters.default()
+            whole = WhippleParameters(tables.get("bicycle", WhippleParameters.benchmark()))
+            rear = split_torso(whole, torso)
+        return rear, torso
+
+    rear, torso = _in_file(path, build)
     return rear, torso, tables
 
 
@@ -441,7 +474,7 @@ class ExtendedModel(_RiderBodyModel):
         """From a file with ``bicycle`` and ``torso`` tables (see
         :func:`read_parameter_file`); absent tables take the defaults."""
         rear, torso, _ = _read_rider_tables(path)
-        return cls(rear, torso, steer_reaction)
+        return _in_file(path, lambda: cls(rear, torso, steer_reaction))
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (type(self), (self._rear_frame, self._torso, self._steer_reaction))
@@ -472,8 +505,12 @@ class DetailedModel(_RiderBodyModel):
             self._tyres = TyreParameters.default()
         elif isinstance(tyres, TyreParameters):
             self._tyres = tyres
-        else:
+        elif isinstance(tyres, Mapping):
             self._tyres = TyreParameters.from_table(tyres)
+        else:
+            raise TypeError(
+                f"tyres must be a TyreParameters, a mapping or None, got {_kind(tyres)}"
+            )
         self._steer_reaction = steer_reaction
         super().__init__(
             _core.Model.detailed(
@@ -503,7 +540,7 @@ class DetailedModel(_RiderBodyModel):
         take the defaults."""
         rear, torso, tables = _read_rider_tables(path)
         tyres = TyreParameters.from_table(tables["tyres"]) if "tyres" in tables else None
-        return cls(rear, torso, tyres, steer_reaction)
+        return _in_file(path, lambda: cls(rear, torso, tyres, steer_reaction))
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (
@@ -523,8 +560,13 @@ MODELS: dict[str, type[LinearModel]] = {
 def load_model(name: str, parameters: str | Path | None = None) -> LinearModel:
     """The model called ``name`` (``whipple``, ``extended``, ``detailed``) from a
     parameter file, or with its defaults when ``parameters`` is None."""
-    if name not in MODELS:
-        raise ValueError(f"unknown model '{name}' (expected one of {', '.join(MODELS)})")
+    if not isinstance(name, str) or name not in MODELS:
+        shown = name if isinstance(name, str) and len(name) <= 80 else _kind(name)
+        raise ValueError(f"unknown model '{shown}' (expected one of {', '.join(MODELS)})")
+    if parameters is not None and not isinstance(parameters, (str, os.PathLike)):
+        raise TypeError(
+            f"parameters must be a parameter file path or None, got {_kind(parameters)}"
+        )
     cls = MODELS[name]
     if parameters is None:
         return cls()

@@ -9,24 +9,53 @@ al. (2007), under the names BicycleParameters uses::
 SI units, benchmark axes (x forward, y right, z down, origin at the rear contact).
 
 Parameter files are JSON, YAML or TOML, holding either a flat mapping of the 26
-names or tables ``{"bicycle": {...}, "torso": {...}, "tyres": {...}}``;
-BicycleParameters' ``*Benchmark.txt`` files (``name = value+/-uncertainty``
-lines) are read as well.
+names or tables ``{"bicycle": {...}, "torso": {...}, "tyres": {...}}``. They are
+read strictly: a duplicate key, an unknown name or table, a string or a boolean
+where a number belongs, a number written other than in ASCII decimal digits
+(``8_5``, ``0x55``, full-width or Arabic-Indic digits) are errors naming the key
+and the file. A leading UTF-8 byte-order mark is ignored.
+
+BicycleParameters' files are read as well:
+
+- ``*Benchmark.txt`` (``name = value`` lines). Values may carry an uncertainty in
+  any form the ``uncertainties`` package prints: ``0.0778``, ``0.0778+/-0.0011``,
+  ``0.0778±0.0011``, ``(7.78+/-0.11)e-02`` (the exponent applies to both),
+  ``0.0778(11)`` and ``7.78(11)e-02``. Uncertainties are dropped.
+- its parameter-set YAML layout (``parameterization: benchmark``, ``values:`` ...).
+
+Names in these files that are no Whipple parameter but belong to
+BicycleParameters' parameter sets (the speed ``v``, ``IRzz`` and ``IFzz``, the
+lateral coordinates ``yB``..., extra bodies such as ``mG``, ``xS``, ``IGxx``) are
+read and kept in :attr:`WhippleParameters.unused`; ``IRzz`` and ``IFzz`` must
+equal ``IRxx`` and ``IFxx`` within the file's uncertainty and rounding (the
+Whipple model's wheels are symmetric). Anything else is an unknown name.
+
+Inertia tensors whose principal moments break the triangle inequality (measured
+tensors can, within their measurement error) give a :class:`ParameterWarning`
+naming the tensor and the margin, or a ``ValueError`` with ``strict=True``.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import numbers
+import os
+import re
+import stat
+import warnings
 from collections.abc import Iterator, Mapping
+from decimal import Decimal, InvalidOperation
 from pathlib import Path
 from typing import Any, ClassVar, NamedTuple, TypeVar
 
 from . import _core
 
 __all__ = [
+    "MAX_FILE_SIZE",
     "PARAMETER_NAMES",
     "TABLES",
+    "ParameterWarning",
     "TorsoParameters",
     "Tyre",
     "TyreParameters",
@@ -34,7 +63,7 @@ __all__ = [
     "read_parameter_file",
 ]
 
-PathLike = str | Path
+PathLike = str | os.PathLike[str]
 
 #: The 26 benchmark names, in canonical order.
 PARAMETER_NAMES: tuple[str, ...] = tuple(_core.WHIPPLE_PARAMETER_NAMES)
@@ -42,15 +71,43 @@ PARAMETER_NAMES: tuple[str, ...] = tuple(_core.WHIPPLE_PARAMETER_NAMES)
 #: The tables a structured parameter file may hold.
 TABLES: tuple[str, ...] = ("bicycle", "torso", "tyres")
 
+#: Largest parameter file read [bytes]; a parameter file is a few kilobytes.
+MAX_FILE_SIZE = 1 << 20
+
+#: Longest text of a value quoted in an error message.
+_QUOTE = 80
+
+
+class ParameterWarning(UserWarning):
+    """A parameter set the models accept but a physical body could not have, such
+    as an inertia tensor breaking the triangle inequality."""
+
+
+def _short(value: Any) -> str:
+    """``repr(value)`` cut to 80 characters, for messages."""
+    if isinstance(value, str) and len(value) > 4 * _QUOTE:
+        value = value[: 4 * _QUOTE]  # repr of a huge string is never built
+    text = repr(value)
+    return text if len(text) <= _QUOTE else text[: _QUOTE - 3] + "..."
+
 
 def _as_float(name: str, value: Any) -> float:
-    """One parameter value as a float; a clear ValueError when it is not a number."""
-    if isinstance(value, bool):
-        raise ValueError(f"parameter '{name}' must be a number, got {value!r}")
+    """One parameter value as a float: any real number but a boolean; a clear
+    ValueError naming the parameter otherwise (strings are not converted)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"parameter '{name}' must be a number, got {_short(value)}")
     try:
         return float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"parameter '{name}' must be a number, got {value!r}") from None
+    except (OverflowError, ValueError, TypeError):
+        raise ValueError(
+            f"parameter '{name}' must be a number within the float range, got {_short(value)}"
+        ) from None
+
+
+def _check_name(name: Any) -> str:
+    if not isinstance(name, str):
+        raise ValueError(f"parameter names must be strings, got {_short(name)}")
+    return name
 
 
 _Set = TypeVar("_Set", bound="_ParameterSet")
@@ -63,7 +120,12 @@ class _ParameterSet(Mapping[str, float]):
     NAMES: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, values: Mapping[str, Any]) -> None:
-        floats = {str(name): _as_float(str(name), value) for name, value in values.items()}
+        if not isinstance(values, Mapping):
+            raise TypeError(
+                f"{type(self).__name__} needs a mapping of parameter names to numbers, "
+                f"got {type(values).__name__} {_short(values)}"
+            )
+        floats = {_check_name(name): _as_float(name, value) for name, value in values.items()}
         self._validate(floats)
         self._values = {name: floats[name] for name in self.NAMES}
 
@@ -100,23 +162,44 @@ class WhippleParameters(_ParameterSet):
     """The 26 benchmark parameters of the Whipple bicycle, validated.
 
     Behaves as a read-only mapping from benchmark name to value (SI units).
-    Validation happens in the Rust core: every name present, every value finite,
-    masses non-negative, lengths positive, inertia tensors positive definite and
-    obeying the triangle inequality, a non-singular mass matrix. A failure raises
-    ``ValueError`` naming the bad value.
+    Validation happens in the Rust core: every name present, every value finite
+    and within its accepted range (lengths 1 mm to 100 m, masses 0 or 1 mg to
+    10 t, inertias up to 1e6 kg m^2, g from 0.01 to 100 m/s^2), inertia tensors
+    positive semi-definite, wheel radii positive or zero with zero spin inertia,
+    a non-singular mass matrix. A failure raises ``ValueError`` naming the bad
+    value. A tensor breaking the triangle inequality gives a
+    :class:`ParameterWarning` (a ``ValueError`` with ``strict=True``).
 
     Parameters
     ----------
     values
         Mapping of the 26 benchmark names to numbers.
+    strict
+        Refuse tensors that break the triangle inequality.
     """
 
-    __slots__ = ()
+    __slots__ = ("_strict", "_unused")
     NAMES = PARAMETER_NAMES
 
-    @classmethod
-    def _validate(cls, floats: dict[str, float]) -> None:
-        _core.validate_whipple_parameters(floats)
+    def __init__(self, values: Mapping[str, Any], strict: bool = False) -> None:
+        if not isinstance(strict, bool):
+            raise TypeError(f"strict must be True or False, got {_short(strict)}")
+        self._strict = strict
+        super().__init__(values)
+        self._unused: dict[str, float] = {}
+
+    def _validate(self, floats: dict[str, float]) -> None:  # type: ignore[override]
+        for message in _core.validate_whipple_parameters(floats):
+            if self._strict:
+                raise ValueError(f"{message} (strict=True)")
+            warnings.warn(message, ParameterWarning, stacklevel=4)
+
+    @property
+    def unused(self) -> dict[str, float]:
+        """Names read from a BicycleParameters file or object that the Whipple
+        model does not use (``v``, ``IRzz``, extra bodies ...), with their values;
+        empty otherwise."""
+        return dict(self._unused)
 
     @classmethod
     def benchmark(cls) -> WhippleParameters:
@@ -124,17 +207,57 @@ class WhippleParameters(_ParameterSet):
         return cls(_core.benchmark_parameters())
 
     @classmethod
-    def from_file(cls, path: PathLike) -> WhippleParameters:
-        """Reads the ``bicycle`` table (or the flat mapping) of a parameter file."""
-        tables = read_parameter_file(path)
-        if "bicycle" not in tables:
-            raise ValueError(f"parameter file '{path}' has no 'bicycle' table")
-        return cls(tables["bicycle"])
+    def from_file(cls, path: PathLike, strict: bool = False) -> WhippleParameters:
+        """Reads the ``bicycle`` table (or the flat mapping) of a parameter file.
+        Every other table in the file is validated too."""
+        content = _read(path)
+        if "bicycle" not in content.tables:
+            raise ValueError(f"parameter file '{_short_path(path)}' has no 'bicycle' table")
+        _validate_other_tables(content.tables, path)
+        out = _in_file(path, lambda: cls(content.tables["bicycle"], strict=strict))
+        out._unused = dict(content.unused)
+        return out
+
+    @classmethod
+    def from_bicycleparameters(cls, source: Any, strict: bool = False) -> WhippleParameters:
+        """The benchmark parameters of a BicycleParameters object: a ``Bicycle``
+        (its ``parameters['Benchmark']``), a ``Meijaard2007ParameterSet`` (or a
+        parameter set convertible to one), or a mapping of its names to floats or
+        ``ufloat`` values (nominal values are used). Names of BicycleParameters'
+        sets that the Whipple model does not use are kept in :attr:`unused`;
+        ``IRzz``/``IFzz`` must equal ``IRxx``/``IFxx`` within their uncertainty.
+        BicycleParameters itself is not imported."""
+        values = _bicycleparameters_mapping(source)
+        floats: dict[str, float] = {}
+        spread: dict[str, float] = {}
+        for name, value in values.items():
+            name = _check_name(name)
+            nominal = getattr(value, "nominal_value", value)
+            floats[name] = _as_float(name, nominal)
+            std = getattr(value, "std_dev", 0.0)
+            spread[name] = (
+                _as_float(f"{name} (uncertainty)", std) if std is not None else 0.0
+            ) + _rounding(floats[name])
+        whipple, unused = _split_bicycleparameters(floats, spread, "the given values")
+        out = cls(whipple, strict=strict)
+        out._unused = unused
+        return out
 
     def to_file(self, path: PathLike) -> None:
         """Writes the set as a flat mapping; the format follows the file suffix
         (``.json``, ``.yaml``/``.yml``, ``.toml`` or BicycleParameters' ``.txt``)."""
         write_parameter_file(path, {"bicycle": dict(self._values)}, flat=True)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_restore_whipple, (self._values, self._unused))
+
+
+def _restore_whipple(values: dict[str, float], unused: dict[str, float]) -> WhippleParameters:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ParameterWarning)  # warned when first built
+        out = WhippleParameters(values)
+    out._unused = dict(unused)
+    return out
 
 
 class TorsoParameters(_ParameterSet):
@@ -189,23 +312,210 @@ class TyreParameters(NamedTuple):
     def from_table(cls, table: Mapping[str, Any]) -> TyreParameters:
         """From a ``tyres`` table: one tyre for both wheels, or ``rear``/``front``
         sub-tables (a missing one takes the default tyre)."""
-        if any(isinstance(v, Mapping) for v in table.values()):
-            unknown = [k for k in table if k not in ("rear", "front")]
-            if unknown:
+        if not isinstance(table, Mapping):
+            raise TypeError(
+                "tyres must be a TyreParameters or a mapping (one tyre, or 'rear' and "
+                f"'front' tables), got {type(table).__name__} {_short(table)}"
+            )
+        if not any(key in ("rear", "front") for key in table):
+            tyre = Tyre(table)
+            return cls(tyre, tyre)
+        unknown = [k for k in table if k not in ("rear", "front")]
+        if unknown:
+            raise ValueError(
+                f"tyres table has unknown entry {_short(unknown[0])} "
+                "(expected the tyre names, or 'rear' and 'front' tables)"
+            )
+        tyres = {}
+        for wheel in ("rear", "front"):
+            sub = table.get(wheel)
+            if sub is None and wheel not in table:
+                tyres[wheel] = Tyre.default()
+            elif not isinstance(sub, Mapping):
                 raise ValueError(
-                    f"tyres table has unknown entry '{unknown[0]}' "
-                    "(expected the tyre names, or 'rear' and 'front' tables)"
+                    f"tyres.{wheel} must be a table of {', '.join(Tyre.NAMES)}, got {_short(sub)}"
                 )
-            rear = Tyre(table["rear"]) if "rear" in table else Tyre.default()
-            front = Tyre(table["front"]) if "front" in table else Tyre.default()
-            return cls(rear, front)
-        tyre = Tyre(table)
-        return cls(tyre, tyre)
+            else:
+                try:
+                    tyres[wheel] = Tyre(sub)
+                except ValueError as error:
+                    raise ValueError(f"tyres.{wheel}: {error}") from None
+        return cls(tyres["rear"], tyres["front"])
 
 
-def _parse_benchmark_txt(text: str, path: PathLike) -> dict[str, float]:
-    """BicycleParameters' ``name = value+/-uncertainty`` lines; uncertainties are dropped."""
+# Reading files.
+
+
+class _Content(NamedTuple):
+    tables: dict[str, Any]
+    unused: dict[str, float]
+
+
+def _short_path(path: Any) -> str:
+    text = os.fspath(path) if isinstance(path, (str, os.PathLike)) else str(path)
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+def _bad(path: Any, message: str) -> ValueError:
+    return ValueError(f"bad parameter file '{_short_path(path)}': {message}")
+
+
+def _in_file(path: Any, build: Any) -> Any:
+    """Runs ``build``; a ValueError gets the file's name in front."""
+    try:
+        return build()
+    except ValueError as error:
+        if str(error).startswith("bad parameter file"):
+            raise
+        raise _bad(path, str(error)) from None
+
+
+def _read_text(path: Path) -> str:
+    """The file's text: a regular, UTF-8 file of at most MAX_FILE_SIZE bytes."""
+    name = _short_path(path)
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise ValueError(f"parameter file '{name}' does not exist") from None
+    except OSError as error:
+        raise ValueError(f"parameter file '{name}' cannot be read: {error.strerror}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ValueError(f"parameter file '{name}' is a directory, not a file")
+    if not stat.S_ISREG(info.st_mode):
+        # Opening a FIFO would block until someone writes to it.
+        raise ValueError(f"parameter file '{name}' is not a regular file (a pipe or a device?)")
+    if info.st_size > MAX_FILE_SIZE:
+        raise ValueError(
+            f"parameter file '{name}' has {info.st_size} bytes, more than the "
+            f"{MAX_FILE_SIZE} a parameter file may have"
+        )
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_FILE_SIZE + 1)
+    except OSError as error:
+        raise ValueError(f"parameter file '{name}' cannot be read: {error.strerror}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ValueError(
+            f"parameter file '{name}' is not UTF-8 text: byte 0x{data[error.start]:02x} "
+            f"at offset {error.start}"
+        ) from None
+    return text[1:] if text.startswith("\ufeff") else text
+
+
+# Numbers as written: ASCII digits only, no digit grouping, no hex or octal.
+_DECIMAL = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+_SPECIAL = r"[+-]?(?:nan|inf|infinity)"
+_NUMBER = re.compile(rf"(?:{_DECIMAL}|{_SPECIAL})", re.IGNORECASE | re.ASCII)
+_PM = r"\s*(?:\+/-|\u00b1)\s*"
+_PLAIN = re.compile(rf"({_NUMBER.pattern})(?:{_PM}({_NUMBER.pattern}))?", re.I | re.A)
+_SHARED = re.compile(
+    rf"\(\s*({_NUMBER.pattern}){_PM}({_NUMBER.pattern})\s*\)(?:[eE]([+-]?[0-9]+))?", re.I | re.A
+)
+_SHORTHAND = re.compile(
+    r"([+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+))\(([0-9]+(?:\.[0-9]*)?)\)(?:[eE]([+-]?[0-9]+))?", re.A
+)
+
+
+class _Value(NamedTuple):
+    nominal: float
+    spread: float
+    """Uncertainty plus half a unit of the last written digit [same unit]."""
+
+
+def _decimal_float(text: str, exponent: int = 0) -> tuple[float, float]:
+    """The value of ``text`` times 10**exponent, rounded once, and half a unit of
+    its last written digit."""
+    try:
+        number = Decimal(text)
+    except InvalidOperation:  # pragma: no cover - matched by the patterns
+        raise ValueError(f"{_short(text)} is not a number") from None
+    if not number.is_finite():
+        return float(number), 0.0
+    if abs(exponent) > 400:
+        raise ValueError(f"exponent {exponent} is out of the float range")
+    scaled = number.scaleb(exponent)
+    digit = Decimal(1).scaleb(number.as_tuple().exponent + exponent)  # type: ignore[operator]
+    return float(scaled), float(digit) / 2
+
+
+def parse_value(text: str) -> _Value:
+    """One value of a BicycleParameters text file, in any form the
+    ``uncertainties`` package prints; ValueError when it is none of them."""
+    text = text.strip()
+    match = _SHARED.fullmatch(text)
+    if match:
+        exponent = int(match[3]) if match[3] else 0
+        nominal, rounding = _decimal_float(match[1], exponent)
+        uncertainty, _ = _decimal_float(match[2], exponent)
+        return _Value(nominal, abs(uncertainty) + rounding)
+    match = _SHORTHAND.fullmatch(text)
+    if match:
+        exponent = int(match[3]) if match[3] else 0
+        nominal, rounding = _decimal_float(match[1], exponent)
+        digits = match[2]
+        if "." in digits:  # 12.3(1.5): the uncertainty as written
+            uncertainty, _ = _decimal_float(digits, exponent)
+        else:  # 0.0778(11): in units of the last digit
+            uncertainty = float(int(digits)) * rounding * 2
+        return _Value(nominal, uncertainty + rounding)
+    match = _PLAIN.fullmatch(text)
+    if match:
+        nominal, rounding = _decimal_float(match[1])
+        uncertainty = _decimal_float(match[2])[0] if match[2] else 0.0
+        return _Value(nominal, abs(uncertainty) + rounding)
+    raise ValueError(f"{_short(text)} is not a number")
+
+
+def _rounding(value: float) -> float:
+    """Half a unit of the last digit of the shortest text of ``value``."""
+    if not math.isfinite(value):
+        return 0.0
+    return _decimal_float(repr(value))[1]
+
+
+# Names of BicycleParameters' parameter sets beyond the 26 the Whipple model uses.
+_BP_EXTRA = re.compile(r"v|I[RF]zz|[mxyz][A-Z]|I[A-Z](?:xx|xy|xz|yy|yz|zz)", re.A)
+
+
+def _split_bicycleparameters(
+    values: Mapping[str, float], spread: Mapping[str, float], where: str
+) -> tuple[dict[str, float], dict[str, float]]:
+    """The 26 Whipple values and the other names of BicycleParameters' sets;
+    unknown names are an error, and IRzz/IFzz must equal IRxx/IFxx."""
+    whipple: dict[str, float] = {}
+    unused: dict[str, float] = {}
+    for name, value in values.items():
+        if name in PARAMETER_NAMES:
+            whipple[name] = value
+        elif _BP_EXTRA.fullmatch(name):
+            unused[name] = value
+        else:
+            raise ValueError(
+                f"unknown parameter {_short(name)} in {where} (neither a Whipple "
+                "parameter nor a name of BicycleParameters' parameter sets)"
+            )
+    for wheel in ("R", "F"):
+        zz, xx = f"I{wheel}zz", f"I{wheel}xx"
+        if zz in unused and xx in whipple:
+            difference = abs(unused[zz] - whipple[xx])
+            allowed = spread.get(zz, 0.0) + spread.get(xx, 0.0)
+            allowed += 4 * 2.0**-52 * max(abs(unused[zz]), abs(whipple[xx]))
+            if not difference <= allowed:
+                raise ValueError(
+                    f"parameter '{zz}' = {unused[zz]!r} differs from '{xx}' = {whipple[xx]!r} "
+                    f"by more than their uncertainty and rounding ({allowed:.3g}) in {where}: "
+                    "the Whipple model's wheels are symmetric"
+                )
+    return whipple, unused
+
+
+def _parse_benchmark_txt(text: str, path: Any) -> _Content:
+    """BicycleParameters' ``name = value`` lines, with duplicate names refused."""
     values: dict[str, float] = {}
+    spread: dict[str, float] = {}
+    lines: dict[str, int] = {}
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
         if not line:
@@ -213,15 +523,20 @@ def _parse_benchmark_txt(text: str, path: PathLike) -> dict[str, float]:
         name, sep, rest = line.partition("=")
         name = name.strip()
         if not sep or not name:
-            raise ValueError(f"bad parameter file '{path}': line {number}: expected 'name = value'")
-        nominal = rest.split("+/-", 1)[0].strip().strip("()")
+            raise _bad(path, f"line {number}: expected 'name = value', got {_short(line)}")
+        if name in lines:
+            raise _bad(
+                path,
+                f"line {number}: duplicate parameter {_short(name)} (first on line {lines[name]})",
+            )
         try:
-            values[name] = float(nominal)
-        except ValueError:
-            raise ValueError(
-                f"bad parameter file '{path}': line {number}: '{nominal}' is not a number"
-            ) from None
-    return values
+            value = parse_value(rest)
+        except ValueError as error:
+            raise _bad(path, f"line {number}: parameter {_short(name)}: {error}") from None
+        lines[name] = number
+        values[name], spread[name] = value
+    whipple, unused = _in_file(path, lambda: _split_bicycleparameters(values, spread, "the file"))
+    return _Content({"bicycle": whipple}, unused)
 
 
 def _yaml() -> Any:
@@ -235,85 +550,259 @@ def _yaml() -> Any:
     return yaml
 
 
-def _load_mapping(path: Path) -> Any:
+_YAML_INT = re.compile(r"[+-]?[0-9]+", re.A)
+_YAML_FLOAT = re.compile(rf"{_DECIMAL}|[+-]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN)", re.A)
+
+
+def _strict_yaml_loader() -> Any:
+    """A safe YAML loader that refuses duplicate keys and numbers other than
+    ASCII decimals (YAML 1.1 reads ``8_5`` as 85 and ``1:30`` as 90), and reads
+    ``1e-3`` as a number (YAML 1.1 would make it a string)."""
+    yaml = _yaml()
+
+    class Loader(yaml.SafeLoader):  # type: ignore[name-defined,misc]
+        pass
+
+    def mapping(loader: Any, node: Any, deep: bool = False) -> dict[Any, Any]:
+        out: dict[Any, Any] = {}
+        for key_node, value_node in node.value:
+            key = loader.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in out
+            except TypeError:
+                raise ValueError(f"unhashable key {_short(key)}") from None
+            if duplicate:
+                raise ValueError(
+                    f"duplicate key {_short(key)} (line {key_node.start_mark.line + 1})"
+                )
+            out[key] = loader.construct_object(value_node, deep=deep)
+        return out
+
+    def integer(loader: Any, node: Any) -> int:
+        text = loader.construct_scalar(node)
+        if not _YAML_INT.fullmatch(text):
+            raise ValueError(
+                f"{_short(text)} (line {node.start_mark.line + 1}) is not a decimal number"
+            )
+        return int(text)
+
+    def floating(loader: Any, node: Any) -> float:
+        text = loader.construct_scalar(node)
+        if not _YAML_FLOAT.fullmatch(text):
+            raise ValueError(
+                f"{_short(text)} (line {node.start_mark.line + 1}) is not a decimal number"
+            )
+        special = {".nan": math.nan, ".inf": math.inf, "+.inf": math.inf, "-.inf": -math.inf}
+        return special[text.lower()] if text.lower() in special else float(text)
+
+    Loader.add_constructor("tag:yaml.org,2002:map", mapping)
+    Loader.add_constructor("tag:yaml.org,2002:int", integer)
+    Loader.add_constructor("tag:yaml.org,2002:float", floating)
+    Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^(?:[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][+-]?[0-9]+)$", re.A),
+        list("-+0123456789."),
+    )
+    return Loader
+
+
+def _json_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {_short(key)}")
+        out[key] = value
+    return out
+
+
+# A TOML value that starts like a number must be a plain ASCII decimal; TOML
+# itself allows 8_5, 0x55, 0o125 and 0b1010101.
+_TOML_VALUE = re.compile(r"^\s*([^=\[#\s][^=]*?)\s*=\s*([^\s#\[{\"']\S*)", re.A)
+
+
+def _check_toml_numbers(text: str) -> None:
+    for number, line in enumerate(text.splitlines(), start=1):
+        match = _TOML_VALUE.match(line)
+        if not match:
+            continue
+        value = match[2].rstrip(",")
+        if value in ("true", "false") or re.fullmatch(r"[+-]?(?:inf|nan)", value):
+            continue
+        if value[:1] in "+-0123456789." and not re.fullmatch(_DECIMAL, value, re.A):
+            raise ValueError(
+                f"line {number}: {_short(value)} is not a decimal number "
+                "(digit groups and hex, octal or binary numbers are not accepted)"
+            )
+
+
+def _parse_toml_float(text: str) -> float:
+    if not re.fullmatch(f"{_DECIMAL}|{_SPECIAL}", text, re.A):
+        raise ValueError(f"{_short(text)} is not a decimal number")
+    return float(text)
+
+
+def _load_mapping(path: Path, text: str) -> Any:
     suffix = path.suffix.lower()
-    text = path.read_text(encoding="utf-8")
     try:
         if suffix == ".json":
-            return json.loads(text)
+            return json.loads(text, object_pairs_hook=_json_pairs)
         if suffix in (".yaml", ".yml"):
-            return _yaml().safe_load(text)
+            return _yaml().load(text, Loader=_strict_yaml_loader())  # noqa: S506 - safe subclass
         if suffix == ".toml":
             try:
                 import tomllib
             except ImportError:  # Python 3.10
                 import tomli as tomllib
 
-            return tomllib.loads(text)
-        if suffix == ".txt":
-            return _parse_benchmark_txt(text, path)
-    except ValueError as error:
+            _check_toml_numbers(text)
+            return tomllib.loads(text, parse_float=_parse_toml_float)
+    except RecursionError:
+        raise _bad(path, "nested too deeply") from None
+    except Exception as error:  # YAML errors do not derive from ValueError
         if str(error).startswith("bad parameter file"):
             raise
         message = " ".join(str(error).split())
-        raise ValueError(f"bad parameter file '{path}': {message}") from None
-    except Exception as error:  # YAML errors do not derive from ValueError
-        message = " ".join(str(error).split())
-        raise ValueError(f"bad parameter file '{path}': {message}") from None
+        if len(message) > 300:
+            message = message[:297] + "..."
+        raise _bad(path, message) from None
     raise ValueError(
-        f"parameter file '{path}' has unknown format '{path.suffix}' "
+        f"parameter file '{_short_path(path)}' has unknown format {_short(path.suffix)} "
         "(use .json, .yaml, .yml, .toml or a BicycleParameters .txt)"
     )
 
 
-def read_parameter_file(path: PathLike) -> dict[str, dict[str, float]]:
-    """Reads a parameter file into tables of floats.
+# The keys of BicycleParameters' parameter-set YAML files.
+_BP_YAML_KEYS = ("parameterization", "parameters", "rider", "description", "values")
 
-    A flat mapping of numbers becomes ``{"bicycle": mapping}``; a structured file
-    keeps its ``bicycle``, ``torso`` and ``tyres`` tables (nested tables such as
-    ``tyres.rear`` stay nested). Values are converted to float; names are checked
-    by the models that use them.
 
-    Raises
-    ------
-    ValueError
-        When the file is missing, malformed, or not a mapping of numbers.
-    """
+def _read(path: PathLike) -> _Content:
+    """A parameter file's tables of floats and the unused BicycleParameters names."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"a parameter file path must be a str or a Path, got {_short(path)}")
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"parameter file '{path}' does not exist")
-    data = _load_mapping(path)
+    text = _read_text(path)
+    if path.suffix.lower() == ".txt":
+        return _parse_benchmark_txt(text, path)
+    data = _load_mapping(path, text)
     if not isinstance(data, Mapping) or not data:
-        raise ValueError(f"bad parameter file '{path}': expected a mapping of parameters")
+        raise _bad(path, "expected a mapping of parameters")
+    if "values" in data and "parameterization" in data:
+        return _bicycleparameters_yaml(data, path)
     if all(not isinstance(value, Mapping) for value in data.values()):
-        return {"bicycle": _floats(data, path, "")}
-    unknown = [str(key) for key in data if key not in TABLES]
+        return _Content({"bicycle": _floats(data, path, "", 0)}, {})
+    unknown = [key for key in data if key not in TABLES]
     if unknown:
-        raise ValueError(
-            f"bad parameter file '{path}': unknown table '{unknown[0]}' "
-            f"(expected {', '.join(TABLES)} or a flat mapping)"
+        raise _bad(
+            path,
+            f"unknown table {_short(unknown[0])} (expected {', '.join(TABLES)} or a flat mapping)",
         )
     tables: dict[str, Any] = {}
     for table, content in data.items():
         if not isinstance(content, Mapping):
-            raise ValueError(f"bad parameter file '{path}': table '{table}' must be a mapping")
-        tables[str(table)] = _floats(content, path, f"{table}.")
-    return tables
+            raise _bad(path, f"table '{table}' must be a mapping, got {_short(content)}")
+        tables[table] = _floats(content, path, f"{table}.", 1)
+    return _Content(tables, {})
 
 
-def _floats(mapping: Mapping[Any, Any], path: Path, prefix: str) -> Any:
-    """Converts the leaves of a (possibly nested) mapping to float."""
+def _bicycleparameters_yaml(data: Mapping[str, Any], path: Path) -> _Content:
+    unknown = [key for key in data if key not in _BP_YAML_KEYS]
+    if unknown:
+        raise _bad(
+            path,
+            f"unknown key {_short(unknown[0])} in a BicycleParameters parameter set "
+            f"(expected {', '.join(_BP_YAML_KEYS)})",
+        )
+    kind = data["parameterization"]
+    if kind not in ("benchmark", "Meijaard2007"):
+        raise _bad(
+            path,
+            f"parameterization {_short(kind)} is not the benchmark one "
+            "(expected 'benchmark' or 'Meijaard2007')",
+        )
+    values = data["values"]
+    if not isinstance(values, Mapping):
+        raise _bad(path, f"'values' must be a mapping, got {_short(values)}")
+    floats = _floats(values, path, "", 1)
+    spread = {name: _rounding(value) for name, value in floats.items()}
+    whipple, unused = _in_file(path, lambda: _split_bicycleparameters(floats, spread, "the file"))
+    return _Content({"bicycle": whipple}, unused)
+
+
+def _floats(mapping: Mapping[Any, Any], path: Path, prefix: str, depth: int) -> Any:
+    """The leaves of a mapping as floats; one level of sub-tables (``tyres.rear``)."""
     out: dict[str, Any] = {}
     for key, value in mapping.items():
+        if not isinstance(key, str):
+            raise _bad(path, f"parameter names must be strings, got {_short(key)}")
         name = f"{prefix}{key}"
         if isinstance(value, Mapping):
-            out[str(key)] = _floats(value, path, f"{name}.")
+            if depth >= 2:
+                raise _bad(path, f"table '{_short(name)}' is nested too deeply")
+            out[key] = _floats(value, path, f"{name}.", depth + 1)
         else:
             try:
-                out[str(key)] = _as_float(name, value)
+                out[key] = _as_float(name, value)
             except ValueError as error:
-                raise ValueError(f"bad parameter file '{path}': {error}") from None
+                raise _bad(path, str(error)) from None
     return out
+
+
+def _validate_other_tables(tables: Mapping[str, Any], path: Any) -> None:
+    """Validates the torso and tyres tables of a file whatever the model uses."""
+    if "torso" in tables:
+        _in_file(path, lambda: TorsoParameters(tables["torso"]))
+    if "tyres" in tables:
+        _in_file(path, lambda: TyreParameters.from_table(tables["tyres"]))
+
+
+def read_parameter_file(path: PathLike) -> dict[str, dict[str, Any]]:
+    """Reads a parameter file into tables of floats.
+
+    A flat mapping of numbers becomes ``{"bicycle": mapping}``; a structured file
+    keeps its ``bicycle``, ``torso`` and ``tyres`` tables (nested tables such as
+    ``tyres.rear`` stay nested); BicycleParameters' files give their 26 Whipple
+    values as ``bicycle`` (the names it does not use are left out: see
+    :meth:`WhippleParameters.from_file`). Values must be numbers; names are
+    checked by the models that use them.
+
+    Raises
+    ------
+    ValueError
+        When the file is missing, not a regular UTF-8 file, malformed, or not a
+        mapping of numbers; the message names the file and the bad entry.
+    TypeError
+        When ``path`` is not a path.
+    """
+    return _read(path).tables
+
+
+def _bicycleparameters_mapping(source: Any) -> Mapping[str, Any]:
+    """The name -> value mapping of a BicycleParameters object (duck-typed)."""
+    if isinstance(source, Mapping):
+        return source
+    parameters = getattr(source, "parameters", None)
+    if isinstance(parameters, Mapping) and "Benchmark" in parameters:
+        benchmark = parameters["Benchmark"]  # a Bicycle
+        if isinstance(benchmark, Mapping):
+            return benchmark
+    if isinstance(parameters, Mapping) and hasattr(source, "parameterization"):
+        if source.parameterization == "Meijaard2007":
+            return parameters
+        convert = getattr(source, "to_parameterization", None)
+        if convert is not None:
+            try:
+                converted = convert("Meijaard2007")
+            except Exception as error:  # BicycleParameters raises several kinds
+                raise ValueError(
+                    f"cannot convert the {source.parameterization} parameter set to the "
+                    f"benchmark (Meijaard2007) parameters: {error}"
+                ) from None
+            return _bicycleparameters_mapping(converted)
+    raise TypeError(
+        "from_bicycleparameters needs a BicycleParameters Bicycle, a "
+        "Meijaard2007ParameterSet or a mapping of names to floats or ufloats, "
+        f"got {type(source).__name__}"
+    )
 
 
 def _format_toml(tables: Mapping[str, Mapping[str, Any]], flat: bool) -> str:

@@ -61,13 +61,16 @@ BENCHMARK: dict[str, float] = {
 
 
 def is_physical(p: Mapping[str, float]) -> bool:
-    """Whether a parameter set is physically valid, by the same rules as the core:
-    finite values, positive w, g and radii, non-negative masses with a positive
-    total, |lam| < pi/2, and every inertia tensor positive definite with principal
-    moments obeying the triangle inequality."""
+    """Whether a parameter set is physically valid, by the same rules as the core's
+    errors: finite values, positive w and g, wheel radii positive or zero with zero
+    spin inertia, non-negative masses with a positive total, |lam| < pi/2, and
+    every inertia tensor positive semi-definite. (The core also bounds magnitudes,
+    and only warns about tensors that break the triangle inequality.)"""
     if any(not math.isfinite(float(v)) for v in p.values()):
         return False
-    if min(p["w"], p["g"], p["rR"], p["rF"]) <= 0.0:
+    if min(p["w"], p["g"]) <= 0.0 or min(p["rR"], p["rF"]) < 0.0:
+        return False
+    if (p["rR"] == 0.0 and p["IRyy"] != 0.0) or (p["rF"] == 0.0 and p["IFyy"] != 0.0):
         return False
     masses = [p["mR"], p["mB"], p["mH"], p["mF"]]
     if min(masses) < 0.0 or sum(masses) <= 0.0 or abs(p["lam"]) >= math.pi / 2:
@@ -80,9 +83,7 @@ def is_physical(p: Mapping[str, float]) -> bool:
     }
     for tensor in tensors.values():
         principal = np.linalg.eigvalsh(tensor)
-        if principal.min() <= 0.0:
-            return False
-        if principal.max() > (principal.sum() - principal.max()) * (1 + 1e-9):
+        if principal.min() < -1e-12 * max(principal.max(), 0.0):
             return False
     return True
 
@@ -133,7 +134,10 @@ def canonical_matrices(
     IAlz = mA * uA * xA + IAxz * math.sin(lam) + IAzz * math.cos(lam)
 
     mu = c / w * math.cos(lam)  # trail ratio
-    SR, SF = IRyy / rR, IFyy / rF  # gyrostatic coefficients
+    # Gyrostatic coefficients; a wheel without radius or spin inertia (the
+    # two-mass-skate bicycle of Kooijman et al. 2011) has none: I/r -> 0 with I = 0.
+    SR = IRyy / rR if IRyy != 0.0 else 0.0
+    SF = IFyy / rF if IFyy != 0.0 else 0.0
     ST = SR + SF
     SA = mA * uA + mu * mT * xT  # static moment term
 
