@@ -460,9 +460,8 @@ pub(crate) fn triangle_inequality(
     };
     Some(format!(
         "inertia tensor {prefix} breaks the triangle inequality: its largest principal \
-         moment exceeds the sum of the other two by {} kg m^2 ({percent} of that sum); \
-         principal moments {:.6}, {:.6}, {:.6} kg m^2",
-        fmt_value(excess),
+         moment exceeds the sum of the other two by {excess:.3e} kg m^2 ({percent} of that \
+         sum); principal moments {:.6}, {:.6}, {:.6} kg m^2",
         principal[0],
         principal[1],
         principal[2]
@@ -558,7 +557,7 @@ mod tests {
         assert!(warnings[0].contains("IB breaks the triangle inequality"));
         // Principal xz moments of the benchmark IB: 10.1082 and 1.8918; the sum
         // is 12, so IByy = 13 exceeds it by 1 kg m^2.
-        assert!(warnings[0].contains("by 1 kg m^2"), "{}", warnings[0]);
+        assert!(warnings[0].contains("by 1.000e0 kg m^2"), "{}", warnings[0]);
         let wheel = WhippleParameters { i_ryy: 0.2, ..base };
         assert!(wheel.warnings()[0].contains("IR breaks"));
     }
