@@ -4,14 +4,21 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from bikerider import (
     PARAMETER_NAMES,
+    DetailedModel,
+    ExtendedModel,
+    ParameterWarning,
     TorsoParameters,
+    Tyre,
     WhippleModel,
     WhippleParameters,
     read_parameter_file,
@@ -150,3 +157,217 @@ def test_bad_speeds_raise_value_error():
         model.eigenvalues(np.zeros((2, 2)))
     with pytest.raises(ValueError, match="speed search"):
         model.critical_speeds(min_speed=5.0, max_speed=1.0)
+
+
+# Hardening: absurd magnitudes, strict parsing, clear messages (each of these was
+# accepted, hung, or gave a traceback or an unclear message before).
+
+
+@pytest.mark.parametrize(
+    ("change", "needle"),
+    [
+        ({"rF": 1e-184}, "parameter 'rF' = 1e-184 must be 0 or within [0.001, 100] m"),
+        ({"rR": 1e-300}, "parameter 'rR' = 1e-300 must be 0 or within [0.001, 100] m"),
+        ({"g": 1e165}, "parameter 'g' = 1e+165 must be within [0.01, 100] m/s^2"),
+        ({"w": 1e-9}, "parameter 'w' = 1e-9 must be within [0.001, 100] m"),
+        ({"mB": 1e308}, "parameter 'mB' = 1e+308 must be 0 or within [1e-6, 10000] kg"),
+        ({"xB": -1e10}, "parameter 'xB' = -10000000000 must have a magnitude of at most 100 m"),
+        ({"IBxx": 1e30}, "parameter 'IBxx' = 1e+30 must have a magnitude of at most"),
+    ],
+)
+def test_absurd_magnitudes_are_refused_with_the_range(change, needle):
+    with pytest.raises(ValueError) as error:
+        WhippleModel({**BENCH, **change})
+    assert needle in str(error.value)
+
+
+def test_absurd_tyre_and_torso_values_are_refused():
+    tyre = {**Tyre.default().as_dict(), "relaxation_length": 1e-300}
+    with pytest.raises(ValueError, match=r"relaxation_length' = 1e-300 must be within \[1e-6"):
+        DetailedModel(tyres=tyre)
+    with pytest.raises(ValueError, match="torso.stiffness' = 1e\\+300"):
+        ExtendedModel(torso={**TorsoParameters.default().as_dict(), "stiffness": 1e300})
+
+
+def _write_benchmark(path, suffix, **changes):
+    values = {**BENCH, **changes}
+    if suffix == ".json":
+        path.write_text(json.dumps(values))
+    elif suffix == ".yaml":
+        path.write_text("".join(f"{k}: {v!r}\n" for k, v in values.items()))
+    elif suffix == ".toml":
+        path.write_text("".join(f"{k} = {v!r}\n" for k, v in values.items()))
+    else:
+        path.write_text("".join(f"{k} = {v!r}+/-0.0\n" for k, v in values.items()))
+
+
+@pytest.mark.parametrize(
+    "command",
+    [["eig"], ["speeds"], ["tf", "--input", "steer_torque", "--output", "roll", "--speed", "4"]],
+)
+def test_cli_refuses_absurd_files_quickly(tmp_path, command):
+    path = tmp_path / "tiny.json"
+    _write_benchmark(path, ".json", rF=1e-184)
+    run = subprocess.run(
+        [sys.executable, "-m", "bikerider", *command, "--parameters", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert run.returncode == 2
+    assert "rF' = 1e-184" in run.stderr and "tiny.json" in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "needle"),
+    [
+        ("dup.json", '{"w": 1.02, "w": 1.5}', "duplicate key 'w'"),
+        ("dup.yaml", "w: 1.02\nc: 0.08\nw: 1.5\n", "duplicate key 'w' (line 3)"),
+        ("dup.toml", "w = 1.02\nw = 1.5\n", "bad parameter file"),
+        ("dup.txt", "w = 1.02\nc = 0.08\nw = 1.5\n", "line 3: duplicate parameter 'w'"),
+        ("digits.json", '{"mB": "٨٥"}', "parameter 'mB' must be a number, got '٨٥'"),
+        ("digits.yaml", "mB: ８５\n", "parameter 'mB' must be a number, got '８５'"),
+        ("digits.txt", "mB = ８５\n", "parameter 'mB': '８５' is not a number"),
+        ("group.yaml", "mB: 8_5\n", "'8_5' (line 1) is not a decimal number"),
+        ("group.toml", "mB = 8_5\n", "line 1: '8_5' is not a decimal number"),
+        ("group.txt", "mB = 8_5\n", "'8_5' is not a number"),
+        ("hex.toml", "mB = 0x55\n", "'0x55' is not a decimal number"),
+        ("sexagesimal.yaml", "mB: 1:25\n", "'1:25' (line 1) is not a decimal number"),
+        ("string.json", '{"mB": "85"}', "parameter 'mB' must be a number, got '85'"),
+        ("string.toml", 'mB = "85"\n', "parameter 'mB' must be a number, got '85'"),
+        ("bool.json", '{"mB": true}', "parameter 'mB' must be a number, got True"),
+        ("bool.yaml", "mB: yes\n", "parameter 'mB' must be a number, got True"),
+        ("null.json", '{"mB": null}', "parameter 'mB' must be a number, got None"),
+        ("rear.json", '{"tyres": {"rear": 5}}', "tyres.rear must be a table"),
+        (
+            "tyre.json",
+            '{"tyres": {"rear": {"cornering_stiffness": 11.5, "camber_stiffness": 0.57, '
+            '"relaxation_length": 0.175, "grip": 1}}}',
+            "unknown parameter 'grip'",
+        ),
+        ("deep.json", '{"tyres": {"rear": {"x": {"y": 1}}}}', "nested too deeply"),
+        ("nest.json", "[" * 100_000 + "]" * 100_000, "bad parameter file"),
+    ],
+)
+def test_strict_parsing(tmp_path, name, text, needle):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ValueError) as error:
+        WhippleModel(path)
+    message = str(error.value)
+    assert needle in message and name in message, message
+    assert "\n" not in message
+
+
+def test_toml_with_990_nested_tables(tmp_path):
+    path = tmp_path / "deep.toml"
+    path.write_text("[" + ".".join(f"t{k}" for k in range(990)) + "]\nw = 1\n")
+    with pytest.raises(ValueError, match="deep.toml"):
+        WhippleModel(path)
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml", ".toml", ".txt"])
+def test_byte_order_mark_is_accepted(tmp_path, suffix):
+    path = tmp_path / f"bom{suffix}"
+    _write_benchmark(path, suffix)
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    assert WhippleParameters.from_file(path).as_dict() == BENCH
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml", ".toml", ".txt"])
+def test_non_utf8_files_name_the_file(tmp_path, suffix):
+    path = tmp_path / f"latin1{suffix}"
+    _write_benchmark(path, suffix)
+    path.write_bytes(path.read_bytes() + "# Größe\n".encode("latin-1"))
+    with pytest.raises(ValueError, match=f"'{path}' is not UTF-8 text: byte 0xf6"):
+        WhippleParameters.from_file(path)
+
+
+def test_directory_and_fifo_get_a_correct_message(tmp_path):
+    with pytest.raises(ValueError, match="is a directory, not a file"):
+        WhippleModel(tmp_path)
+    if not hasattr(os, "mkfifo"):
+        return
+    fifo = tmp_path / "pipe.json"
+    os.mkfifo(fifo)
+    # Opening a FIFO with no writer would block: the check must not open it.
+    with pytest.raises(ValueError, match="is not a regular file"):
+        WhippleModel(fifo)
+    run = subprocess.run(
+        [sys.executable, "-m", "bikerider", "eig", "--parameters", str(fifo)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert run.returncode == 2 and "is not a regular file" in run.stderr
+
+
+def test_every_table_is_validated_whatever_the_model(tmp_path):
+    path = tmp_path / "bike.json"
+    path.write_text(json.dumps({"bicycle": BENCH, "tyres": {"rear": 5}}))
+    for command in ("eig", "speeds"):
+        run = subprocess.run(
+            [sys.executable, "-m", "bikerider", command, "--parameters", str(path)],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert run.returncode == 2 and "tyres.rear must be a table" in run.stderr
+    with pytest.raises(ValueError, match="tyres.rear must be a table"):
+        ExtendedModel.from_file(path)
+
+
+def test_wrong_argument_types_raise_type_error_naming_them():
+    with pytest.raises(TypeError, match="parameters must be .* got int 42"):
+        WhippleModel(42)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="tyres must be .* got int 5"):
+        DetailedModel(tyres=5)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="torso must be .* got str 'tall'"):
+        ExtendedModel(torso="tall")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="rear_frame must be"):
+        ExtendedModel(rear_frame=3.0)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="WhippleParameters needs a mapping"):
+        WhippleParameters([1, 2])  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="parameter 'mB' must be a number, got None"):
+        WhippleParameters({**BENCH, "mB": None})
+    with pytest.raises(ValueError, match="tyres.rear must be a table"):
+        DetailedModel(tyres={"rear": 5})
+
+
+def test_huge_values_are_cut_in_messages(tmp_path):
+    huge = "9" * 50_000_000
+    with pytest.raises(ValueError) as error:
+        WhippleParameters({**BENCH, "mB": huge})
+    assert len(str(error.value)) < 200 and "..." in str(error.value)
+    path = tmp_path / "huge.json"
+    path.write_text(json.dumps({**BENCH, "mB": "x" * 2_000_000}))
+    with pytest.raises(ValueError) as error:
+        WhippleParameters.from_file(path)
+    assert len(str(error.value)) < 400 and "huge.json" in str(error.value)
+    with pytest.raises(ValueError, match="parameter 'mB' = 1e\\+308 must"):
+        WhippleParameters({**BENCH, "mB": 1e308})
+
+
+def test_triangle_inequality_is_a_warning_unless_strict():
+    with pytest.warns(ParameterWarning, match="inertia tensor IH breaks the triangle inequality"):
+        p = WhippleParameters({**BENCH, "IHyy": 1.0})
+    assert p["IHyy"] == 1.0
+    with pytest.raises(ValueError, match="IH breaks the triangle inequality.*strict"):
+        WhippleParameters({**BENCH, "IHyy": 1.0}, strict=True)
+    with pytest.warns(ParameterWarning, match="inertia tensor IR breaks"):
+        WhippleParameters({**BENCH, "IRyy": 0.2})
+
+
+def test_cli_warns_and_runs_on_a_tensor_breaking_the_triangle_inequality(tmp_path):
+    path = tmp_path / "tri.json"
+    path.write_text(json.dumps({**BENCH, "IByy": 40.0}))
+    run = subprocess.run(
+        [sys.executable, "-m", "bikerider", "speeds", "--parameters", str(path), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "ParameterWarning" in run.stderr and "IB breaks the triangle" in run.stderr
+    json.loads(run.stdout)

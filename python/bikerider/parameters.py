@@ -211,9 +211,9 @@ class WhippleParameters(_ParameterSet):
         """Reads the ``bicycle`` table (or the flat mapping) of a parameter file.
         Every other table in the file is validated too."""
         content = _read(path)
+        _validate_other_tables(content.tables, path)
         if "bicycle" not in content.tables:
             raise ValueError(f"parameter file '{_short_path(path)}' has no 'bicycle' table")
-        _validate_other_tables(content.tables, path)
         out = _in_file(path, lambda: cls(content.tables["bicycle"], strict=strict))
         out._unused = dict(content.unused)
         return out
