@@ -91,16 +91,24 @@ def _short(value: Any) -> str:
     return text if len(text) <= _QUOTE else text[: _QUOTE - 3] + "..."
 
 
+def _quote(name: str) -> str:
+    """A parameter name for messages: 'name', or its cut repr when it is long or
+    holds characters that would break the one-line message."""
+    if len(name) <= _QUOTE and name.isprintable() and "'" not in name:
+        return f"'{name}'"
+    return _short(name)
+
+
 def _as_float(name: str, value: Any) -> float:
     """One parameter value as a float: any real number but a boolean; a clear
     ValueError naming the parameter otherwise (strings are not converted)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"parameter '{name}' must be a number, got {_short(value)}")
+        raise ValueError(f"parameter {_quote(name)} must be a number, got {_short(value)}")
     try:
         return float(value)
     except (OverflowError, ValueError, TypeError):
         raise ValueError(
-            f"parameter '{name}' must be a number within the float range, got {_short(value)}"
+            f"parameter {_quote(name)} must be a number within the float range, got {_short(value)}"
         ) from None
 
 
@@ -126,6 +134,11 @@ class _ParameterSet(Mapping[str, float]):
                 f"got {type(values).__name__} {_short(values)}"
             )
         floats = {_check_name(name): _as_float(name, value) for name, value in values.items()}
+        # Checked here as well as in the core so that the message quotes the name
+        # safely (a name from a file may be long or hold a line break).
+        for name in floats:
+            if name not in self.NAMES:
+                raise ValueError(f"unknown parameter {_quote(name)}")
         self._validate(floats)
         self._values = {name: floats[name] for name in self.NAMES}
 
@@ -737,7 +750,7 @@ def _floats(mapping: Mapping[Any, Any], path: Path, prefix: str, depth: int) -> 
         name = f"{prefix}{key}"
         if isinstance(value, Mapping):
             if depth >= 2:
-                raise _bad(path, f"table '{_short(name)}' is nested too deeply")
+                raise _bad(path, f"table {_quote(name)} is nested too deeply")
             out[key] = _floats(value, path, f"{name}.", depth + 1)
         else:
             try:
