@@ -462,9 +462,7 @@ pub(crate) fn triangle_inequality(
         "inertia tensor {prefix} breaks the triangle inequality: its largest principal \
          moment exceeds the sum of the other two by {excess:.3e} kg m^2 ({percent} of that \
          sum); principal moments {:.6}, {:.6}, {:.6} kg m^2",
-        principal[0],
-        principal[1],
-        principal[2]
+        principal[0], principal[1], principal[2]
     ))
 }
 
@@ -521,7 +519,10 @@ mod tests {
             ),
             (WhippleParameters { lam: 2.0, ..base }, "lam"),
             (
-                WhippleParameters { r_f: 1e-184, ..base },
+                WhippleParameters {
+                    r_f: 1e-184,
+                    ..base
+                },
                 "parameter 'rF' = 1e-184 must be 0 or within [0.001, 100] m",
             ),
             (
@@ -551,7 +552,8 @@ mod tests {
             i_byy: 13.0,
             ..base
         };
-        p.validate().expect("a broken triangle inequality is no error");
+        p.validate()
+            .expect("a broken triangle inequality is no error");
         let warnings = p.warnings();
         assert_eq!(warnings.len(), 1, "{warnings:?}");
         assert!(warnings[0].contains("IB breaks the triangle inequality"));
