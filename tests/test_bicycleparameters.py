@@ -27,6 +27,9 @@ from bicycleparameters.bicycle import ab_matrix, benchmark_par_to_canonical  # n
 from bicycleparameters.models import Meijaard2007Model  # noqa: E402
 from bicycleparameters.parameter_sets import Meijaard2007ParameterSet  # noqa: E402
 
+# BicycleParameters' own objects hold ufloats with zero uncertainty.
+pytestmark = pytest.mark.filterwarnings("ignore:Using UFloat objects with std_dev==0")
+
 APP_DATA = Path(bp.__file__).parent / "app-data"
 FILES = sorted(APP_DATA.glob("bicycles/*/Parameters/*Benchmark.txt"))
 NAMES = [f.name[: -len("Benchmark.txt")] for f in FILES]

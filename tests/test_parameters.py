@@ -185,6 +185,10 @@ def test_absurd_tyre_and_torso_values_are_refused():
     tyre = {**Tyre.default().as_dict(), "relaxation_length": 1e-300}
     with pytest.raises(ValueError, match=r"relaxation_length' = 1e-300 must be within \[1e-6"):
         DetailedModel(tyres=tyre)
+    with pytest.raises(ValueError, match=r"'tyres.front.relaxation_length' = 1e-300 must be"):
+        DetailedModel(tyres={"front": tyre})
+    with pytest.raises(ValueError, match=r"unknown parameter 'grip\\n'"):
+        DetailedModel(tyres={"rear": {**Tyre.default().as_dict(), "grip\n": 1.0}})
     with pytest.raises(ValueError, match="torso.stiffness' = 1e\\+300"):
         ExtendedModel(torso={**TorsoParameters.default().as_dict(), "stiffness": 1e300})
 

@@ -118,6 +118,14 @@ def _check_name(name: Any) -> str:
     return name
 
 
+def _check_known(values: Mapping[str, Any], names: tuple[str, ...]) -> None:
+    """Unknown names, checked here as well as in the core so that the message
+    quotes the name safely (a name from a file may be long or hold a line break)."""
+    for name in values:
+        if name not in names:
+            raise ValueError(f"unknown parameter {_quote(name)}")
+
+
 _Set = TypeVar("_Set", bound="_ParameterSet")
 
 
@@ -134,11 +142,7 @@ class _ParameterSet(Mapping[str, float]):
                 f"got {type(values).__name__} {_short(values)}"
             )
         floats = {_check_name(name): _as_float(name, value) for name, value in values.items()}
-        # Checked here as well as in the core so that the message quotes the name
-        # safely (a name from a file may be long or hold a line break).
-        for name in floats:
-            if name not in self.NAMES:
-                raise ValueError(f"unknown parameter {_quote(name)}")
+        _check_known(floats, self.NAMES)
         self._validate(floats)
         self._values = {name: floats[name] for name in self.NAMES}
 
@@ -349,10 +353,14 @@ class TyreParameters(NamedTuple):
                     f"tyres.{wheel} must be a table of {', '.join(Tyre.NAMES)}, got {_short(sub)}"
                 )
             else:
-                try:
-                    tyres[wheel] = Tyre(sub)
-                except ValueError as error:
-                    raise ValueError(f"tyres.{wheel}: {error}") from None
+                # Validated under the wheel's name first, so that messages say
+                # tyres.rear.relaxation_length.
+                floats = {
+                    _check_name(k): _as_float(f"tyres.{wheel}.{k}", v) for k, v in sub.items()
+                }
+                _check_known(floats, Tyre.NAMES)
+                _core.validate_tyre_parameters(floats, wheel)
+                tyres[wheel] = Tyre(floats)
         return cls(tyres["rear"], tyres["front"])
 
 
