@@ -88,7 +88,8 @@ def test_every_shipped_bicycle_loads_with_bicycleparameters_eigenvalues(path):
     # The Bicycle object gives the same set.
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ParameterWarning)
-        assert WhippleParameters.from_bicycleparameters(bicycle) == p
+        from_object = WhippleParameters.from_bicycleparameters(bicycle)
+        assert from_object == p and set(from_object.unused) == set(p.unused)
         assert WhippleModel(str(path)).parameters == p
 
 
@@ -297,5 +298,7 @@ def test_zero_radius_needs_zero_spin_inertia():
     tms = WhippleModel(TMS).parameters
     with pytest.raises(ValueError, match="'rR' = 0 needs 'IRyy' = 0"):
         tms.replace(IRyy=0.01, IRxx=0.01)
-    with pytest.raises(ValueError, match="rR' = 0 must be positive for the extended model"):
+    with pytest.raises(ValueError, match="rR' = 0 must be positive for the extended and detailed"):
         bikerider.ExtendedModel(tms)
+    with pytest.raises(ValueError, match="rR' = 0 must be positive for the extended and detailed"):
+        bikerider.DetailedModel(tms)

@@ -321,15 +321,16 @@ impl WhippleParameters {
     }
 
     /// Fails unless both wheel radii are positive: the models with a torso divide
-    /// by them even when the spin inertia is zero.
-    pub fn require_wheel_radii(&self, model: &str) -> Result<()> {
+    /// by them even when the spin inertia is zero. `models` names them in the
+    /// message.
+    pub fn require_wheel_radii(&self, models: &str) -> Result<()> {
         for (name, value) in [("rR", self.r_r), ("rF", self.r_f)] {
             if value == 0.0 {
                 return Err(invalid(
                     name,
                     value,
                     &format!(
-                        "must be positive for the {model} model (a zero wheel radius is \
+                        "must be positive for the {models} (a zero wheel radius is \
                          accepted by the Whipple model only)"
                     ),
                 ));
@@ -598,7 +599,9 @@ mod tests {
         };
         tms.validate().expect("valid");
         assert!(tms.warnings().is_empty());
-        assert!(tms.require_wheel_radii("extended").is_err());
+        assert!(tms
+            .require_wheel_radii("extended and detailed models")
+            .is_err());
     }
 
     #[test]

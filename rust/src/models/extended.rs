@@ -91,7 +91,7 @@ impl ExtendedModel {
         steer_reaction: SteerReaction,
     ) -> Result<Self> {
         rear_frame.validate()?;
-        rear_frame.require_wheel_radii("extended")?;
+        rear_frame.require_wheel_radii("extended and detailed models")?;
         torso.validate()?;
         let ExtendedCoefficients {
             m,
