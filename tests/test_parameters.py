@@ -237,6 +237,18 @@ def test_cli_refuses_absurd_files_quickly(tmp_path, command):
         ("group.toml", "mB = 8_5\n", "line 1: '8_5' is not a decimal number"),
         ("group.txt", "mB = 8_5\n", "'8_5' is not a number"),
         ("hex.toml", "mB = 0x55\n", "'0x55' is not a decimal number"),
+        ("inline.toml", "tyres = {rear = {relaxation_length = 1_0}}\n", "'1_0' is not a decimal"),
+        (
+            # Nine levels of nine aliases: a value whose full repr has 9**9 items.
+            "laughs.yaml",
+            "mB: [&a [1, 1, 1, 1, 1, 1, 1, 1, 1], "
+            + ", ".join(
+                f"&{c} [{', '.join([f'*{p}'] * 9)}]"
+                for p, c in zip("abcdefgh", "bcdefghi", strict=True)
+            )
+            + "]\n",
+            "parameter 'mB' must be a number, got [[1, 1, 1, 1, 1, 1, ...]",
+        ),
         ("sexagesimal.yaml", "mB: 1:25\n", "'1:25' (line 1) is not a decimal number"),
         ("string.json", '{"mB": "85"}', "parameter 'mB' must be a number, got '85'"),
         ("string.toml", 'mB = "85"\n', "parameter 'mB' must be a number, got '85'"),

@@ -42,6 +42,7 @@ import math
 import numbers
 import os
 import re
+import reprlib
 import stat
 import warnings
 from collections.abc import Iterator, Mapping
@@ -83,11 +84,17 @@ class ParameterWarning(UserWarning):
     as an inertia tensor breaking the triangle inequality."""
 
 
+_REPR = reprlib.Repr()
+_REPR.maxstring = _QUOTE
+_REPR.maxother = _QUOTE
+_REPR.maxlong = _QUOTE
+_REPR.maxlevel = 3
+
+
 def _short(value: Any) -> str:
-    """``repr(value)`` cut to 80 characters, for messages."""
-    if isinstance(value, str) and len(value) > 4 * _QUOTE:
-        value = value[: 4 * _QUOTE]  # repr of a huge string is never built
-    text = repr(value)
+    """A repr of ``value`` cut to 80 characters, for messages; built with bounded
+    work even for a huge string or a deeply shared YAML structure."""
+    text = _REPR.repr(value)
     return text if len(text) <= _QUOTE else text[: _QUOTE - 3] + "..."
 
 
@@ -637,21 +644,21 @@ def _json_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 # A TOML value that starts like a number must be a plain ASCII decimal; TOML
-# itself allows 8_5, 0x55, 0o125 and 0b1010101.
-_TOML_VALUE = re.compile(r"^\s*([^=\[#\s][^=]*?)\s*=\s*([^\s#\[{\"']\S*)", re.A)
+# itself allows 8_5, 0x55, 0o125 and 0b1010101. Every token after an '=' is
+# checked, inline tables included; one inside a string can only be refused too
+# early, as strings are no parameter values anyway.
+_TOML_TOKEN = re.compile(r"=[ \t]*([^\s,}\]#\"'{\[]+)", re.A)
 
 
 def _check_toml_numbers(text: str) -> None:
-    for number, line in enumerate(text.splitlines(), start=1):
-        match = _TOML_VALUE.match(line)
-        if not match:
-            continue
-        value = match[2].rstrip(",")
-        if value in ("true", "false") or re.fullmatch(r"[+-]?(?:inf|nan)", value):
+    for match in _TOML_TOKEN.finditer(text):
+        value = match[1]
+        if value in ("true", "false") or re.fullmatch(_SPECIAL, value, re.A):
             continue
         if value[:1] in "+-0123456789." and not re.fullmatch(_DECIMAL, value, re.A):
+            line = text.count("\n", 0, match.start()) + 1
             raise ValueError(
-                f"line {number}: {_short(value)} is not a decimal number "
+                f"line {line}: {_short(value)} is not a decimal number "
                 "(digit groups and hex, octal or binary numbers are not accepted)"
             )
 
