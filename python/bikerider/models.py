@@ -567,9 +567,13 @@ def load_model(name: str, parameters: str | Path | None = None) -> LinearModel:
         raise TypeError(
             f"parameters must be a parameter file path or None, got {_kind(parameters)}"
         )
-    cls = MODELS[name]
+    # Every concrete model takes its defaults from a call without arguments.
+    cls: Any = MODELS[name]
+    model: LinearModel
     if parameters is None:
-        return cls()
-    if cls is WhippleModel:
-        return WhippleModel(parameters)
-    return cls.from_file(parameters)  # type: ignore[attr-defined]
+        model = cls()
+    elif cls is WhippleModel:
+        model = WhippleModel(parameters)
+    else:
+        model = cls.from_file(parameters)
+    return model

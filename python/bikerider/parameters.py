@@ -45,7 +45,7 @@ import re
 import reprlib
 import stat
 import warnings
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
 from typing import Any, ClassVar, NamedTuple, TypeVar
@@ -134,6 +134,7 @@ def _check_known(values: Mapping[str, Any], names: tuple[str, ...]) -> None:
 
 
 _Set = TypeVar("_Set", bound="_ParameterSet")
+_T = TypeVar("_T")
 
 
 class _ParameterSet(Mapping[str, float]):
@@ -388,7 +389,7 @@ def _bad(path: Any, message: str) -> ValueError:
     return ValueError(f"bad parameter file '{_short_path(path)}': {message}")
 
 
-def _in_file(path: Any, build: Any) -> Any:
+def _in_file(path: Any, build: Callable[[], _T]) -> _T:
     """Runs ``build``; a ValueError gets the file's name in front."""
     try:
         return build()
@@ -588,8 +589,7 @@ def _strict_yaml_loader() -> Any:
     ``1e-3`` as a number (YAML 1.1 would make it a string)."""
     yaml = _yaml()
 
-    class Loader(yaml.SafeLoader):  # type: ignore[name-defined,misc]
-        pass
+    loader_class: Any = type("StrictLoader", (yaml.SafeLoader,), {})
 
     def mapping(loader: Any, node: Any, deep: bool = False) -> dict[Any, Any]:
         out: dict[Any, Any] = {}
@@ -623,15 +623,15 @@ def _strict_yaml_loader() -> Any:
         special = {".nan": math.nan, ".inf": math.inf, "+.inf": math.inf, "-.inf": -math.inf}
         return special[text.lower()] if text.lower() in special else float(text)
 
-    Loader.add_constructor("tag:yaml.org,2002:map", mapping)
-    Loader.add_constructor("tag:yaml.org,2002:int", integer)
-    Loader.add_constructor("tag:yaml.org,2002:float", floating)
-    Loader.add_implicit_resolver(
+    loader_class.add_constructor("tag:yaml.org,2002:map", mapping)
+    loader_class.add_constructor("tag:yaml.org,2002:int", integer)
+    loader_class.add_constructor("tag:yaml.org,2002:float", floating)
+    loader_class.add_implicit_resolver(
         "tag:yaml.org,2002:float",
         re.compile(r"^(?:[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][+-]?[0-9]+)$", re.A),
         list("-+0123456789."),
     )
-    return Loader
+    return loader_class
 
 
 def _json_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -680,7 +680,7 @@ def _load_mapping(path: Path, text: str) -> Any:
             try:
                 import tomllib
             except ImportError:  # Python 3.10
-                import tomli as tomllib
+                import tomli as tomllib  # type: ignore[no-redef]
 
             _check_toml_numbers(text)
             return tomllib.loads(text, parse_float=_parse_toml_float)
