@@ -387,3 +387,16 @@ def test_cli_warns_and_runs_on_a_tensor_breaking_the_triangle_inequality(tmp_pat
     assert run.returncode == 0, run.stderr
     assert "ParameterWarning" in run.stderr and "IB breaks the triangle" in run.stderr
     json.loads(run.stdout)
+
+
+def test_pickle_keeps_unused_names_and_warns_once(tmp_path, recwarn):
+    extra = "IGxx = 0.0497+/-0.0002\nv = 5.0\n"
+    text = "".join(f"{k} = {v!r}+/-0.0\n" for k, v in {**BENCH, "IHyy": 1.0}.items()) + extra
+    path = tmp_path / "ExtraBenchmark.txt"
+    path.write_text(text)
+    with pytest.warns(ParameterWarning):
+        p = WhippleParameters.from_file(path)
+    recwarn.clear()
+    q = pickle.loads(pickle.dumps(p))
+    assert q == p and q.unused == {"IGxx": 0.0497, "v": 5.0}
+    assert not [w for w in recwarn if issubclass(w.category, ParameterWarning)]

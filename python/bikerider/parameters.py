@@ -278,9 +278,15 @@ class WhippleParameters(_ParameterSet):
 
 
 def _restore_whipple(values: dict[str, float], unused: dict[str, float]) -> WhippleParameters:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ParameterWarning)  # warned when first built
-        out = WhippleParameters(values)
+    """Unpickles a set: validated again, without repeating the warnings given when
+    it was first built (and without touching the global warning filters, which
+    other threads share)."""
+    floats = {_check_name(name): _as_float(name, value) for name, value in values.items()}
+    _check_known(floats, PARAMETER_NAMES)
+    _core.validate_whipple_parameters(floats)
+    out = WhippleParameters.__new__(WhippleParameters)
+    out._values = {name: floats[name] for name in PARAMETER_NAMES}
+    out._strict = False
     out._unused = dict(unused)
     return out
 
