@@ -273,6 +273,13 @@ def test_two_mass_skate_matches_the_reference():
     np.testing.assert_allclose(
         model.eigenvalues(speeds), ref.eigenvalues(model.parameters, speeds), rtol=0, atol=1e-12
     )
+    # BicycleParameters divides by the radii; in the limit of vanishing radii
+    # (with zero spin inertia) its canonical matrices are those of the TMS.
+    vanishing = {**model.parameters, "rR": 1e-300, "rF": 1e-300}
+    for speed in SPEEDS:
+        np.testing.assert_allclose(
+            model.eigenvalues(speed), _bp_eigenvalues(vanishing, speed), rtol=0, atol=1e-12
+        )
     speeds_found = model.critical_speeds()
     assert speeds_found.capsize is None
     start, stop = speeds_found.stable_speed_range
