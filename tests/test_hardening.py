@@ -100,7 +100,7 @@ REFUSED = [
         ["points", "1e-09"],
     ),
     ("paths.Path.from_segments([paths.Straight(10)]).points(spacing=0)", "ValueError", ["spacing"]),
-    ("paths.Path.from_segments([paths.Arc(10, 1e308)]).pose([5])", "ValueError", ["1e308"]),
+    ("paths.Path.from_segments([paths.Arc(10, 1e308)]).pose([5])", "ValueError", ["1e+308"]),
     (
         f"{_TEN}.curvature(float('nan'))",
         "ValueError",
@@ -112,7 +112,7 @@ REFUSED = [
         "ValueError",
         ["x"],
     ),
-    ("WhippleModel().state_space(1e160)", "ValueError", ["speed = 1e160"]),
+    ("WhippleModel().state_space(1e160)", "ValueError", ["speed = 1e+160"]),
     ("WhippleModel().critical_speeds(min_speed=-20)", "ValueError", ["min_speed = -20"]),
     (
         "analysis.controllability(WhippleModel(), np.linspace(0, 10, 1000000))",

@@ -6,8 +6,8 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::eigen::{eigen, eigenvalues};
+use crate::error::fmt_value;
 use crate::error::{Error, Result};
-use crate::limits::short;
 
 /// The Kalman controllability matrix [B, AB, ..., A^(n-1) B] and its rank.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,7 +87,7 @@ pub fn gramian(a: &DMatrix<f64>, b: &DMatrix<f64>, horizon: f64) -> Result<DMatr
     if !(horizon.is_finite() && horizon > 0.0) {
         return Err(Error::argument(
             "horizon",
-            short(horizon),
+            fmt_value(horizon),
             "must be positive and finite [s]",
         ));
     }
@@ -103,7 +103,7 @@ pub fn gramian(a: &DMatrix<f64>, b: &DMatrix<f64>, horizon: f64) -> Result<DMatr
     if growth > 0.0 && 2.0 * growth * horizon > MAX_GROWTH_EXPONENT {
         return Err(Error::argument(
             "horizon",
-            format!("{} s", short(horizon)),
+            format!("{} s", fmt_value(horizon)),
             &format!(
                 "too long for the fastest-growing mode (growth rate {growth:.4} 1/s): its \
                  Gramian grows as e^(2 {growth:.4} T) and overflows; use a horizon of at \
@@ -123,7 +123,7 @@ pub fn gramian(a: &DMatrix<f64>, b: &DMatrix<f64>, horizon: f64) -> Result<DMatr
     if a_norm * tau > BASE_STEP_NORM {
         return Err(Error::argument(
             "horizon",
-            format!("{} s", short(horizon)),
+            format!("{} s", fmt_value(horizon)),
             "is too long to integrate (more than 2^200 steps of the system's time scale)",
         ));
     }
@@ -144,7 +144,7 @@ pub fn gramian(a: &DMatrix<f64>, b: &DMatrix<f64>, horizon: f64) -> Result<DMatr
     if w.iter().any(|x| !x.is_finite()) {
         return Err(Error::Numerical(format!(
             "the Gramian over {} s overflows (growth rate {growth:.4} 1/s); use a shorter horizon",
-            short(horizon)
+            fmt_value(horizon)
         )));
     }
     // Symmetrise: the two halves differ only by rounding.

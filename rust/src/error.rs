@@ -14,7 +14,7 @@ pub enum Error {
     #[error("unknown parameter '{0}'")]
     UnknownParameter(String),
     /// One parameter value is out of its physical domain.
-    #[error("parameter '{name}' = {value} {reason}")]
+    #[error("parameter '{name}' = {} {reason}", fmt_value(*value))]
     InvalidParameter {
         name: String,
         value: f64,
@@ -27,7 +27,7 @@ pub enum Error {
     #[error("singular mass matrix: {0}")]
     SingularMassMatrix(String),
     /// A speed is outside the domain a model or an analysis accepts.
-    #[error("speed = {} m/s {reason}", crate::limits::short(*.value))]
+    #[error("speed = {} m/s {reason}", fmt_value(*value))]
     InvalidSpeed { value: f64, reason: String },
     /// Any other argument (sizes, ranges, names) that is out of its domain.
     #[error("{name} = {value}: {reason}")]
@@ -55,5 +55,21 @@ impl Error {
             value: value.to_string(),
             reason: reason.to_string(),
         }
+    }
+}
+
+/// A compact text of a value for messages: the shortest round-trip form, with an
+/// exponent (`1e+308`, `1e-184`) where plain digits would be long.
+pub fn fmt_value(value: f64) -> String {
+    let magnitude = value.abs();
+    if !value.is_finite() || magnitude == 0.0 || (1e-4..1e16).contains(&magnitude) {
+        return format!("{value}");
+    }
+    let text = format!("{value:e}");
+    match text.split_once('e') {
+        Some((mantissa, exponent)) if !exponent.starts_with('-') => {
+            format!("{mantissa}e+{exponent}")
+        }
+        _ => text,
     }
 }

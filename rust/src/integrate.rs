@@ -79,7 +79,7 @@ fn rk4_amplification(z: Complex<f64>) -> f64 {
 pub fn rk4_stable_step(a: &DMatrix<f64>) -> f64 {
     let mut limit = f64::INFINITY;
     for lambda in a.complex_eigenvalues().iter() {
-        if !(lambda.re < 0.0) {
+        if lambda.re >= 0.0 || lambda.re.is_nan() {
             continue;
         }
         // |R(hλ)| < 1 for small h > 0 along a ray into the left half-plane
@@ -102,6 +102,9 @@ pub fn rk4_stable_step(a: &DMatrix<f64>) -> f64 {
     }
     limit
 }
+
+/// A stage's weight and the maps (S, T) of its state z_s = S z + T w.
+type StageMap = (f64, DMatrix<f64>, DMatrix<f64>);
 
 /// One stage of the quadrature: weight (times h) and the rows giving the
 /// stage's heading and lateral velocity from (z, w).
@@ -146,8 +149,7 @@ impl Stepper {
         let h = step;
         let identity = DMatrix::<f64>::identity(n, n);
         // (S, T) pairs of each stage state, and the step map (Φ, Γ).
-        let (stages, phi, gamma): (Vec<(f64, DMatrix<f64>, DMatrix<f64>)>, _, _) = match integrator
-        {
+        let (stages, phi, gamma): (Vec<StageMap>, _, _) = match integrator {
             Integrator::Rk4 => {
                 let limit = rk4_stable_step(a);
                 if step > limit {

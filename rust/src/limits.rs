@@ -6,6 +6,7 @@
 //! below what exhausts a laptop's memory; the Python package reads them from
 //! `bikerider._core.LIMITS`.
 
+use crate::error::fmt_value;
 use crate::error::{Error, Result};
 
 /// Highest forward speed any model accepts [m/s]. The linear models describe
@@ -86,18 +87,6 @@ fn format_size(value: f64) -> String {
     }
 }
 
-/// A user's number for a message: as typed for ordinary magnitudes, in
-/// scientific notation outside 1e-4..1e15 (Rust's `Display` would print 1e308
-/// as a 309-digit integer).
-pub fn short(value: f64) -> String {
-    let magnitude = value.abs();
-    if !value.is_finite() || magnitude == 0.0 || (1e-4..1e15).contains(&magnitude) {
-        format!("{value}")
-    } else {
-        format!("{value:e}")
-    }
-}
-
 /// Refuses a speed above [`MAX_SPEED`] (or a non-finite one), naming it.
 pub fn check_speed_magnitude(speed: f64) -> Result<()> {
     if !speed.is_finite() {
@@ -110,7 +99,7 @@ pub fn check_speed_magnitude(speed: f64) -> Result<()> {
     } else {
         Err(Error::argument(
             "speed",
-            format!("{} m/s", short(speed)),
+            format!("{} m/s", fmt_value(speed)),
             &format!("outside the range a linear bicycle model describes, |v| <= {MAX_SPEED} m/s"),
         ))
     }
@@ -159,7 +148,7 @@ mod tests {
         }
         let message = check_speed_magnitude(1e308).expect_err("fast").to_string();
         assert!(
-            message.contains("1e308") && message.len() < 120,
+            message.contains("1e+308") && message.len() < 120,
             "{message}"
         );
     }

@@ -120,7 +120,7 @@ mod tests {
     fn arc_offsets_match_their_closed_form() {
         for theta in [1e-9, 1e-4, 0.01, 0.049, 0.05, 0.051, 0.3, 2.0, -0.02, -1.0] {
             let (along, across) = arc_offsets(theta);
-            let (sin, cos) = (theta as f64).sin_cos();
+            let (sin, cos) = theta.sin_cos();
             assert!((along - sin / theta).abs() <= 4.0 * f64::EPSILON, "{theta}");
             let want = (1.0 - cos) / theta;
             // The direct form cancels for small θ; compare relative to θ.

@@ -7,8 +7,9 @@
 //! a right-hand curve, so a left turn has κ < 0. The lateral deviation of a point
 //! is positive when it lies to the right of the path.
 
+use crate::error::fmt_value;
 use crate::error::{Error, Result};
-use crate::limits::{check_size, short, MAX_COORDINATE, MAX_PATH_CELLS, MAX_PATH_CURVATURE};
+use crate::limits::{check_size, MAX_COORDINATE, MAX_PATH_CELLS, MAX_PATH_CURVATURE};
 use crate::numerics::{arc_offsets, sin_cos};
 
 /// Longest piece of path integrated in one Gauss–Legendre cell [m]; the heading
@@ -201,7 +202,7 @@ fn check_length(name: &str, value: f64) -> Result<()> {
     if !(value.is_finite() && value >= 0.0) {
         return Err(Error::argument(
             name,
-            short(value),
+            fmt_value(value),
             "must be finite and non-negative [m]",
         ));
     }
@@ -212,7 +213,7 @@ fn check_curvature(name: &str, value: f64) -> Result<()> {
     if !(value.is_finite() && value.abs() <= MAX_PATH_CURVATURE) {
         return Err(Error::argument(
             name,
-            format!("{} 1/m", short(value)),
+            format!("{} 1/m", fmt_value(value)),
             &format!(
                 "must be finite with |curvature| <= {MAX_PATH_CURVATURE} 1/m \
                  (a radius of at least {} m)",
@@ -227,7 +228,7 @@ fn check_coordinate(name: &str, value: f64) -> Result<()> {
     if !(value.is_finite() && value.abs() <= MAX_COORDINATE) {
         return Err(Error::argument(
             name,
-            short(value),
+            fmt_value(value),
             &format!("must be finite with |value| <= {MAX_COORDINATE:e} m"),
         ));
     }
@@ -244,7 +245,7 @@ fn check_cells(cells: f64, length: f64) -> Result<usize> {
         &format!(
             "a path of {} m needs one cell per {MAX_CELL_LENGTH} m; shorten the path \
              (at most {} m)",
-            short(length),
+            fmt_value(length),
             MAX_PATH_CELLS as f64 * MAX_CELL_LENGTH
         ),
     )
@@ -275,7 +276,7 @@ impl Path {
         if !(start.heading.is_finite() && start.heading.abs() <= 1e6) {
             return Err(Error::argument(
                 "start heading",
-                short(start.heading),
+                fmt_value(start.heading),
                 "must be finite with |heading| <= 1e6 rad",
             ));
         }
@@ -333,7 +334,7 @@ impl Path {
         if !(spacing.is_finite() && spacing > 0.0) {
             return Err(Error::argument(
                 "waypoint spacing",
-                short(spacing),
+                fmt_value(spacing),
                 "must be positive",
             ));
         }
@@ -351,7 +352,7 @@ impl Path {
             {
                 return Err(Error::argument(
                     "waypoint",
-                    format!("({}, {})", short(x), short(y)),
+                    format!("({}, {})", fmt_value(x), fmt_value(y)),
                     &format!("must be finite with coordinates of at most {MAX_COORDINATE:e} m"),
                 ));
             }
@@ -365,7 +366,7 @@ impl Path {
             if chord <= 1e-9 {
                 return Err(Error::argument(
                     "waypoint",
-                    format!("({}, {})", short(b.0), short(b.1)),
+                    format!("({}, {})", fmt_value(b.0), fmt_value(b.1)),
                     "repeats the previous waypoint",
                 ));
             }
@@ -379,8 +380,8 @@ impl Path {
             MAX_PATH_CELLS,
             &format!(
                 "{} m of waypoints sampled every {} m; raise the spacing or shorten the path",
-                short(total),
-                short(spacing)
+                fmt_value(total),
+                fmt_value(spacing)
             ),
         )?;
         let xs: Vec<f64> = waypoints.iter().map(|p| p.0).collect();
@@ -411,7 +412,11 @@ impl Path {
         {
             return Err(Error::argument(
                 "waypoint spline curvature",
-                format!("{} 1/m at arc length {} m", short(kappa[i]), short(arc[i])),
+                format!(
+                    "{} 1/m at arc length {} m",
+                    fmt_value(kappa[i]),
+                    fmt_value(arc[i])
+                ),
                 &format!(
                     "exceeds {MAX_PATH_CURVATURE} 1/m (a radius below {} m); \
                      space the waypoints more evenly or smooth the corner",
@@ -448,7 +453,7 @@ impl Path {
         if !(radius.is_finite() && radius > 0.0) {
             return Err(Error::argument(
                 "radius",
-                short(radius),
+                fmt_value(radius),
                 "must be positive and finite",
             ));
         }
@@ -795,7 +800,7 @@ mod tests {
         )
         .expect_err("too sharp")
         .to_string();
-        assert!(sharp.contains("1e308"), "{sharp}");
+        assert!(sharp.contains("1e+308"), "{sharp}");
         let dense = Path::from_waypoints(&[(0.0, 0.0), (10.0, 0.0), (20.0, 1.0)], 1e-6)
             .expect_err("too dense")
             .to_string();

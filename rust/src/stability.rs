@@ -5,8 +5,9 @@
 use num_complex::Complex64;
 
 use crate::eigen::eigenvalues;
+use crate::error::fmt_value;
 use crate::error::{Error, Result};
-use crate::limits::{check_size, short, MAX_SPEED, MAX_SWEEP_POINTS};
+use crate::limits::{check_size, MAX_SPEED, MAX_SWEEP_POINTS};
 use crate::models::LinearModel;
 use crate::roots::{bisect_predicate, brent, RootFailure};
 
@@ -34,7 +35,7 @@ pub fn eigenvalues_at(model: &dyn LinearModel, speed: f64) -> Result<Vec<Complex
         Error::Numerical(message) => Error::Numerical(format!(
             "{} model at {} m/s: {message}",
             model.name(),
-            crate::limits::short(speed)
+            crate::error::fmt_value(speed)
         )),
         other => other,
     })
@@ -94,28 +95,28 @@ impl SpeedSearch {
         if !(self.min.is_finite() && self.max.is_finite() && self.min < self.max) {
             return Err(Error::argument(
                 "speed search range",
-                format!("{}..{}", short(self.min), short(self.max)),
+                format!("{}..{}", fmt_value(self.min), fmt_value(self.max)),
                 "needs finite bounds with min < max",
             ));
         }
         if self.min < 0.0 {
             return Err(Error::argument(
                 "min_speed",
-                short(self.min),
+                fmt_value(self.min),
                 "must be >= 0 m/s: critical speeds are searched over forward speeds",
             ));
         }
         if self.max > MAX_SPEED {
             return Err(Error::argument(
                 "max_speed",
-                short(self.max),
+                fmt_value(self.max),
                 &format!("must be <= {MAX_SPEED} m/s"),
             ));
         }
         if !(self.step.is_finite() && self.step > 0.0) {
             return Err(Error::argument(
                 "speed search step",
-                short(self.step),
+                fmt_value(self.step),
                 "must be positive and finite [m/s]",
             ));
         }
@@ -242,8 +243,8 @@ fn refine_error(model: &dyn LinearModel, a: f64, b: f64, failure: RootFailure) -
     Error::Numerical(format!(
         "{} model: refining a crossing between {} and {} m/s: {failure}",
         model.name(),
-        short(a),
-        short(b)
+        fmt_value(a),
+        fmt_value(b)
     ))
 }
 
@@ -569,6 +570,6 @@ mod tests {
     fn a_failed_eigenvalue_names_the_model_and_speed() {
         let model = WhippleModel::benchmark();
         let error = eigenvalues_at(&model, 1e160).expect_err("too fast");
-        assert!(error.to_string().contains("1e160"), "{error}");
+        assert!(error.to_string().contains("1e+160"), "{error}");
     }
 }

@@ -84,7 +84,7 @@ pub fn siso(model: &dyn LinearModel, speed: f64, input: &str, output: &str) -> R
     if kinematic && speed.abs() < MIN_KINEMATIC_SPEED {
         return Err(Error::argument(
             "speed",
-            format!("{} m/s", crate::limits::short(speed)),
+            format!("{} m/s", crate::error::fmt_value(speed)),
             &format!(
                 "the {output} output needs |speed| >= {MIN_KINEMATIC_SPEED} m/s: below it the \
                  zero near -v/trail merges with the origin within rounding"
@@ -199,7 +199,7 @@ impl Siso {
                 if !omega.is_finite() {
                     return Err(Error::argument(
                         "frequency",
-                        crate::limits::short(omega),
+                        crate::error::fmt_value(omega),
                         "must be finite [rad/s]",
                     ));
                 }
@@ -212,7 +212,7 @@ impl Siso {
                 let x = shifted.lu().solve(&b).ok_or_else(|| {
                     Error::Numerical(format!(
                         "the response is infinite at {} rad/s (a pole)",
-                        crate::limits::short(omega)
+                        crate::error::fmt_value(omega)
                     ))
                 })?;
                 let g = c.dot(&x) / k;
@@ -221,7 +221,7 @@ impl Siso {
                 } else {
                     Err(Error::Numerical(format!(
                         "the response is infinite at {} rad/s (a pole)",
-                        crate::limits::short(omega)
+                        crate::error::fmt_value(omega)
                     )))
                 }
             })

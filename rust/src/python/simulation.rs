@@ -10,9 +10,10 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
 
 use super::models::{matrix_to_array, Model};
 use crate::closed_loop::{self, Disturbance, InternalModel, Metrics, SimulationConfig};
+use crate::error::fmt_value;
 use crate::error::Error;
 use crate::integrate::Integrator;
-use crate::limits::{short, MAX_COORDINATE};
+use crate::limits::MAX_COORDINATE;
 use crate::path::{Path, Pose, Segment};
 use crate::rider::{design, PropertyValue, RiderProperties};
 
@@ -124,7 +125,7 @@ impl PyPath {
             if !(value.is_finite() && value.abs() <= MAX_COORDINATE) {
                 return Err(Error::argument(
                     name,
-                    short(value),
+                    fmt_value(value),
                     &format!("must be finite with |{name}| <= {MAX_COORDINATE:e} m"),
                 )
                 .into());
@@ -133,7 +134,7 @@ impl PyPath {
         if !(heading.is_finite() && heading.abs() <= 1e6) {
             return Err(Error::argument(
                 "heading",
-                short(heading),
+                fmt_value(heading),
                 "must be finite with |heading| <= 1e6 rad",
             )
             .into());
@@ -188,7 +189,7 @@ fn real(name: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
     {
         return Err(Error::argument(name, shown(value), "must be a real number").into());
     }
-    Ok(value.extract::<f64>()?)
+    value.extract::<f64>()
 }
 
 /// Converts a Python value to the kind of property `name` has, without coercion.
