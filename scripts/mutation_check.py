@@ -51,11 +51,9 @@ def first_failure(tests: list[tuple[str, Callable[..., None]]]) -> tuple[str, st
     for name, fn in tests:
         try:
             fn(backend="reference")
-        except Exception as error:  # a failing test, whatever it raised
-            return (
-                name,
-                f"{type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}",
-            )
+        except AssertionError as error:
+            lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+            return name, lines[0] if lines else "assertion failed"
     return None
 
 

@@ -30,7 +30,7 @@ def test_every_physics_mutation_is_caught(capsys: pytest.CaptureFixture) -> None
     with capsys.disabled():
         print(f"\nmutation check ({table['seconds']:.0f} s):")
         for r in rows:
-            by = r["by"][0] if r["by"] else "-"
+            by = f"{r['by']} ({r['message']})" if r["caught"] else "-"
             print(f"  {'caught' if r['caught'] else 'MISSED'}  {r['mutation']}: {by}")
     # At least the eleven errors of issue 12.
     assert len(rows) >= 11

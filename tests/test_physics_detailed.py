@@ -87,9 +87,10 @@ def test_steady_turn_tyre_forces(backend, sets, speed, radius):
     centripetal = total_mass(rear, torso) * speed * yaw_rate
     f_rear, f_front = x[F_REAR], x[F_FRONT]
     # Round-off only: one 7 x 7 solve of well-scaled equations.
-    assert abs(f_rear + f_front - centripetal) < 1e-9 * centripetal
+    assert abs(f_rear + f_front - centripetal) < 1e-9 * centripetal, "forces sum != m v r"
     load_rear, load_front = static_loads(rear, torso)
-    assert abs(f_front * load_rear - f_rear * load_front) < 1e-9 * centripetal * load_rear
+    split = f_front * load_rear - f_rear * load_front
+    assert abs(split) < 1e-9 * centripetal * load_rear, "forces not split as the static loads"
     slips = slip_velocity_rows(rear, speed)
     cambers = camber_rows(rear)
     for force, load, slip, camber, tyre in zip(
@@ -103,7 +104,7 @@ def test_steady_turn_tyre_forces(backend, sets, speed, radius):
         alpha = -(slip @ x) / speed
         gamma = camber @ x
         law = load * (tyre["cornering_stiffness"] * alpha + tyre["camber_stiffness"] * gamma)
-        assert abs(force - law) < 1e-9 * centripetal
+        assert abs(force - law) < 1e-9 * centripetal, f"force {force} != tyre law {law}"
 
 
 @settings(max_examples=25)
