@@ -35,6 +35,9 @@ BACKENDS = [
 #: Parametrises a test over the selected implementations.
 backends = pytest.mark.parametrize("backend", BACKENDS)
 
+#: For tests of the core alone (the closed loop against the reference loop).
+core_only = pytest.mark.skipif("core" not in BACKENDS, reason="core not selected")
+
 
 def extended_matrices(
     backend: str, rear: Mapping, torso: Mapping, reaction: str = "torso"
@@ -100,6 +103,41 @@ def rider_sets(draw: Any) -> tuple[dict, dict, dict]:
     # The hinge is below the torso's centre of mass and above the ground.
     torso["hinge_height"] = -torso["z"] * draw(st.floats(0.3, 0.85))
     tyres = {"rear": _tyre(draw), "front": _tyre(draw)}
+    return rear, torso, tyres
+
+
+@st.composite
+def near_benchmark_sets(draw: Any, spread: float = 0.15) -> tuple[dict, dict, dict]:
+    """The benchmark bicycle and default rider and tyres with every length, mass
+    and inertia scaled by its own random factor within 1 +- ``spread`` (the rear
+    and front tyres drawn apart): bicycles the default rider can ride."""
+
+    def factor() -> float:
+        return 1.0 + draw(st.floats(-spread, spread))
+
+    base = ref_extended.benchmark_rear_frame()
+    rear = {k: v * factor() for k, v in base.items()}
+    rear["g"] = base["g"]
+    # Each body's inertia tensor scaled as a whole stays a physical tensor.
+    for body, entries in (
+        ("B", "xx yy zz xz"),
+        ("H", "xx yy zz xz"),
+        ("R", "xx yy"),
+        ("F", "xx yy"),
+    ):
+        s = factor()
+        for k in entries.split():
+            rear[f"I{body}{k}"] = base[f"I{body}{k}"] * s
+    rear["lam"] = base["lam"] * factor()
+    torso = {k: v * factor() for k, v in ref_extended.DEFAULT_TORSO.items()}
+    # The hinge stays 5-12 % of the centre of mass's height below it (the default
+    # 9 %): the default rider, who does not model the torso, lets a torso hinged
+    # 19 % below its centre of mass fall at 7 m/s.
+    torso["hinge_height"] = -torso["z"] * draw(st.floats(0.88, 0.95))
+    tyres = {
+        wheel: {k: v * factor() for k, v in ref_detailed.DEFAULT_TYRES[wheel].items()}
+        for wheel in ("rear", "front")
+    }
     return rear, torso, tyres
 
 

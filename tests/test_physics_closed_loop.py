@@ -1,0 +1,199 @@
+"""The closed loop (rider + plant) on the extended and detailed plants: against
+the NumPy reference loop over random bicycles, riders and tyres, and in the
+steady turn against the plant's exact linear steady-turn solution.
+
+The plant's yaw-rate and lateral-velocity rows handed to the reference loop are
+written here by hand (no-slip kinematics: yaw rate cos(lam) (v steer + c steer
+rate) / w, Meijaard et al. 2007 eq. A.42; slipping tyres: the yaw-rate and
+lateral-velocity states), so the comparison also checks the core's rows.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from physics_sets import core_only, near_benchmark_sets, rider_sets
+
+from bikerider import DetailedModel, ExtendedModel, WhippleModel, paths
+from bikerider.reference import detailed as ref_detailed
+from bikerider.reference import extended as ref_extended
+from bikerider.reference import paths as refpaths
+from bikerider.reference import rider as ref_rider
+from bikerider.reference import whipple as ref_whipple
+from bikerider.rider import Rider
+from bikerider.simulate import simulate
+
+pytestmark = core_only
+
+
+def kinematic_rows(plant, speed: float) -> tuple[np.ndarray, np.ndarray]:
+    """Yaw rate and lateral velocity of the rear contact as rows over the plant's
+    states, by hand."""
+    names = plant.state_names
+    yaw, lateral = np.zeros(len(names)), np.zeros(len(names))
+    if plant.name == "detailed":
+        yaw[names.index("yaw_rate")] = 1.0
+        lateral[names.index("lateral_velocity")] = 1.0
+        return yaw, lateral
+    p = plant.rear_frame if plant.name != "whipple" else plant.parameters
+    scale = math.cos(p["lam"]) / p["w"]
+    yaw[names.index("steer")] = speed * scale
+    yaw[names.index("steer_rate")] = p["c"] * scale
+    return yaw, lateral
+
+
+def reference_plant(plant, speed: float) -> tuple[np.ndarray, np.ndarray]:
+    rear, torso = plant.rear_frame.as_dict(), plant.torso.as_dict()
+    if plant.name == "extended":
+        return ref_extended.state_space(rear, torso, speed)
+    tyres = {w: getattr(plant.tyres, w).as_dict() for w in ("rear", "front")}
+    return ref_detailed.state_space(rear, torso, tyres, speed)
+
+
+def reference_run(plant, rider: Rider, speed: float, duration: float, dt: float) -> dict:
+    internal = rider.internal_model
+    p = internal.parameters.as_dict()
+    a_m, b_m = ref_whipple.state_space(p, speed)
+    yaw_m, lateral_m = kinematic_rows(internal, speed)
+    props = rider.properties()
+    steer = internal.input_names.index("steer_torque")
+    design = ref_rider.design(
+        a_m, b_m, yaw_m, lateral_m, internal.state_names, [steer], speed, props
+    )
+    a, b = reference_plant(plant, speed)
+    yaw, lateral = kinematic_rows(plant, speed)
+    segments = refpaths.curve_entry_segments(20.0, 10.0, 15.0, "left", speed * 16.0)
+    return ref_rider.simulate(
+        a,
+        b,
+        plant.state_names,
+        plant.input_names,
+        yaw,
+        lateral,
+        design,
+        internal.state_names,
+        props,
+        segments,
+        speed,
+        duration,
+        dt,
+        "rk4",
+    )
+
+
+def make_plant(kind: str, sets: tuple) -> ExtendedModel | DetailedModel:
+    rear, torso, tyres = sets
+    return ExtendedModel(rear, torso) if kind == "extended" else DetailedModel(rear, torso, tyres)
+
+
+@pytest.mark.parametrize("kind", ["extended", "detailed"])
+@settings(max_examples=20)
+@given(
+    sets=rider_sets(),
+    speed=st.floats(2.5, 8.0),
+    delay=st.sampled_from([0.0, 0.05, 0.1]),
+    omega=st.floats(15.0, 50.0),
+)
+def test_closed_loop_equals_the_reference_loop(kind, sets, speed, delay, omega):
+    plant = make_plant(kind, sets)
+    rider = Rider(
+        internal_model=plant.merged(), perception_delay=delay, neuromuscular_frequency=omega
+    )
+    duration, dt = 1.5, 0.002
+    want = reference_run(plant, rider, speed, duration, dt)
+    got = simulate(plant, rider, paths.curve_entry(speed=speed), duration=duration, dt=dt)
+    n = min(len(got.time), len(want["time"]))
+    assert n == len(want["time"]) == len(got.time), "one loop fell where the other did not"
+    scale = max(1.0, np.abs(want["states"]).max())
+    # The two differ only by the matrix exponential and the Riccati solver
+    # (relative 1e-13 or so) and round-off through 750 RK4 steps.
+    for name, ours in (
+        ("states", got.states),
+        ("applied", got.applied_torque),
+        ("x", got.x),
+        ("y", got.y),
+        ("heading", got.heading),
+        ("lateral_deviation", got.lateral_deviation),
+    ):
+        np.testing.assert_allclose(ours, want[name], rtol=0, atol=1e-9 * scale, err_msg=name)
+
+
+def linear_steady_turn(a: np.ndarray, b: np.ndarray, yaw: np.ndarray, yaw_rate: float):
+    """The plant's exact steady turn at ``yaw_rate``: A x + b T = 0 with the
+    yaw-rate row fixed, solved for the state x and the steer torque T (no other
+    input)."""
+    n = a.shape[0]
+    lhs = np.zeros((n + 1, n + 1))
+    lhs[:n, :n] = a
+    lhs[:n, n] = b
+    lhs[n, :n] = yaw
+    rhs = np.zeros(n + 1)
+    rhs[n] = yaw_rate
+    y = np.linalg.solve(lhs, rhs)
+    return y[:n], y[n]
+
+
+STEADY_SPEEDS = {
+    # The detailed plant is ridden from 5 m/s: below, the default rider, designed
+    # on the rigid-tyre Whipple model, leaves a growing steer oscillation on it
+    # (reported in issue 12's note), so there is no steady turn to compare.
+    "whipple": (4.0, 7.0),
+    "extended": (4.0, 7.0),
+    "detailed": (5.0, 8.0),
+}
+
+
+@pytest.mark.parametrize("kind", ["whipple", "extended", "detailed"])
+@settings(max_examples=20)
+@given(
+    sets=near_benchmark_sets(),
+    fraction=st.floats(0.0, 1.0),
+    radius=st.floats(12.0, 40.0),
+    direction=st.sampled_from(["left", "right"]),
+)
+def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, sets, fraction, radius, direction):
+    """After the curve entry the loop settles on the arc (40 s: the torso's lean
+    mode under a rider who does not model it decays over tens of seconds); the plant's roll and
+    steer are then its exact linear steady turn at the yaw rate it runs at, and
+    that yaw rate is the one of the circle it runs on (the path's, offset by the
+    steady lateral deviation)."""
+    low, high = STEADY_SPEEDS[kind]
+    speed = low + fraction * (high - low)
+    if kind == "whipple":
+        plant = WhippleModel(ref_extended.merge_torso(sets[0], sets[1]))
+        internal = plant
+    else:
+        plant = make_plant(kind, sets)
+        internal = plant.merged()
+    manoeuvre = paths.curve_entry(speed=speed, radius=radius, direction=direction, arc_time=40.0)
+    run = simulate(plant, Rider(internal_model=internal), manoeuvre)
+    assert run.metrics.status == "completed"
+    names = plant.state_names
+    roll, steer = names.index("roll"), names.index("steer")
+    last = run.time > run.time[-1] - 2.0
+    # Settled: the last 2 s hold still to 1e-6 rad, a tenth of the tolerance below
+    # on angles of 0.01-0.2 rad (the torso's lean mode decays slowest).
+    settled = np.ptp(run.states[last][:, [roll, steer]], axis=0)
+    assert settled.max() < 1e-6, settled
+    x = run.states[-1]
+    yaw, lateral = kinematic_rows(plant, speed)
+    yaw_rate = yaw @ x
+    # The circle the rear contact runs on: radius R + e_y to the turn's outside
+    # (e_y positive to the right of the path), speed sqrt(v^2 + u^2).
+    turn = 1.0 if direction == "left" else -1.0
+    on_circle = radius + turn * run.lateral_deviation[-1]
+    ground_speed = math.hypot(speed, lateral @ x)
+    assert yaw_rate == pytest.approx(-turn * ground_speed / on_circle, rel=1e-5)
+    a, b = plant.state_space(speed)
+    want, torque = linear_steady_turn(
+        a, b[:, plant.input_names.index("steer_torque")], yaw, yaw_rate
+    )
+    # 1e-4: what is left of the slowest closed-loop transient after 40 s on the
+    # arc, ten times tighter than the 1e-3 the steady turn is specified to.
+    assert x[roll] == pytest.approx(want[roll], rel=1e-4)
+    assert x[steer] == pytest.approx(want[steer], rel=1e-4)
+    assert run.commanded_torque[-1, 0] == pytest.approx(torque, rel=1e-3, abs=1e-6)
