@@ -137,31 +137,36 @@ def linear_steady_turn(a: np.ndarray, b: np.ndarray, yaw: np.ndarray, yaw_rate: 
     return y[:n], y[n]
 
 
-STEADY_SPEEDS = {
-    # The detailed plant is ridden from 5 m/s: below, the default rider, designed
-    # on the rigid-tyre Whipple model, leaves a growing steer oscillation on it
-    # (reported in issue 12's note), so there is no steady turn to compare.
-    "whipple": (4.0, 7.0),
-    "extended": (4.0, 7.0),
-    "detailed": (5.0, 8.0),
+#: Speed range [m/s] and spread of the parameters about the benchmark per plant.
+STEADY = {
+    "whipple": (4.0, 7.0, 0.15),
+    # Above 6.5 m/s the torso's lean mode under the rider decays over a minute.
+    "extended": (4.0, 6.5, 0.15),
+    # The detailed plant only from 6 m/s and within 5 % of the benchmark: the
+    # default rider, designed on the rigid-tyre Whipple model, leaves a growing
+    # steer oscillation on it below (on the benchmark itself at 4 m/s, tripling
+    # every 5 s; reported in issue 12's note) and on some bicycles 15 % off the
+    # benchmark at 6 m/s, so there is no steady turn to compare.
+    "detailed": (6.0, 8.0, 0.05),
 }
 
 
 @pytest.mark.parametrize("kind", ["whipple", "extended", "detailed"])
 @settings(max_examples=20)
 @given(
-    sets=near_benchmark_sets(),
+    data=st.data(),
     fraction=st.floats(0.0, 1.0),
     radius=st.floats(12.0, 40.0),
     direction=st.sampled_from(["left", "right"]),
 )
-def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, sets, fraction, radius, direction):
+def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, data, fraction, radius, direction):
     """After the curve entry the loop settles on the arc (40 s: the torso's lean
-    mode under a rider who does not model it decays over tens of seconds); the plant's roll and
-    steer are then its exact linear steady turn at the yaw rate it runs at, and
-    that yaw rate is the one of the circle it runs on (the path's, offset by the
-    steady lateral deviation)."""
-    low, high = STEADY_SPEEDS[kind]
+    mode under a rider who does not model it decays over tens of seconds); the
+    plant's roll and steer are then its exact linear steady turn at the yaw rate
+    it runs at, and that yaw rate is the one of the circle it runs on (the path's,
+    offset by the steady lateral deviation)."""
+    low, high, spread = STEADY[kind]
+    sets = data.draw(near_benchmark_sets(spread), label="sets")
     speed = low + fraction * (high - low)
     if kind == "whipple":
         plant = WhippleModel(ref_extended.merge_torso(sets[0], sets[1]))
@@ -175,10 +180,11 @@ def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, sets, fraction,
     names = plant.state_names
     roll, steer = names.index("roll"), names.index("steer")
     last = run.time > run.time[-1] - 2.0
-    # Settled: the last 2 s hold still to 1e-6 rad, a tenth of the tolerance below
-    # on angles of 0.01-0.2 rad (the torso's lean mode decays slowest).
-    settled = np.ptp(run.states[last][:, [roll, steer]], axis=0)
-    assert settled.max() < 1e-6, settled
+    # Settled: over the last 2 s each angle holds still to 1e-5 of its value, a
+    # tenth of the tolerance below (the torso's lean mode decays slowest).
+    angles = run.states[last][:, [roll, steer]]
+    settled = np.ptp(angles, axis=0) / np.abs(angles[-1])
+    assert settled.max() < 1e-5, settled
     x = run.states[-1]
     yaw, lateral = kinematic_rows(plant, speed)
     yaw_rate = yaw @ x
