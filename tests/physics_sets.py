@@ -12,6 +12,7 @@ the implementations; both by default.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -139,6 +140,25 @@ def near_benchmark_sets(draw: Any, spread: float = 0.15) -> tuple[dict, dict, di
         for wheel in ("rear", "front")
     }
     return rear, torso, tyres
+
+
+def kinematic_rows(plant, speed: float) -> tuple[np.ndarray, np.ndarray]:
+    """Yaw rate and lateral velocity of the rear contact as rows over the states of
+    ``plant`` (a core model) at ``speed``, by hand: without tyre slip the rear
+    contact moves along the rear frame and the yaw rate is cos(lam) (v steer + c
+    steer rate) / w (Meijaard et al. 2007, eq. A.42); with slipping tyres both are
+    states."""
+    names = plant.state_names
+    yaw, lateral = np.zeros(len(names)), np.zeros(len(names))
+    if plant.name == "detailed":
+        yaw[names.index("yaw_rate")] = 1.0
+        lateral[names.index("lateral_velocity")] = 1.0
+        return yaw, lateral
+    p = plant.rear_frame if plant.name != "whipple" else plant.parameters
+    scale = math.cos(p["lam"]) / p["w"]
+    yaw[names.index("steer")] = speed * scale
+    yaw[names.index("steer_rate")] = p["c"] * scale
+    return yaw, lateral
 
 
 def total_mass(rear: Mapping, torso: Mapping) -> float:

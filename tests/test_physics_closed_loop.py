@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from physics_sets import core_only, near_benchmark_sets, rider_sets
+from physics_sets import core_only, kinematic_rows, near_benchmark_sets, rider_sets
 
 from bikerider import DetailedModel, ExtendedModel, WhippleModel, paths
 from bikerider.reference import detailed as ref_detailed
@@ -28,22 +28,6 @@ from bikerider.rider import Rider
 from bikerider.simulate import simulate
 
 pytestmark = core_only
-
-
-def kinematic_rows(plant, speed: float) -> tuple[np.ndarray, np.ndarray]:
-    """Yaw rate and lateral velocity of the rear contact as rows over the plant's
-    states, by hand."""
-    names = plant.state_names
-    yaw, lateral = np.zeros(len(names)), np.zeros(len(names))
-    if plant.name == "detailed":
-        yaw[names.index("yaw_rate")] = 1.0
-        lateral[names.index("lateral_velocity")] = 1.0
-        return yaw, lateral
-    p = plant.rear_frame if plant.name != "whipple" else plant.parameters
-    scale = math.cos(p["lam"]) / p["w"]
-    yaw[names.index("steer")] = speed * scale
-    yaw[names.index("steer_rate")] = p["c"] * scale
-    return yaw, lateral
 
 
 def reference_plant(plant, speed: float) -> tuple[np.ndarray, np.ndarray]:
