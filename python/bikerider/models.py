@@ -264,7 +264,8 @@ class LinearModel:
             states=self.state_names,
             inputs=self.input_names,
             outputs=self.state_names,
-            name=f"{self.name}@{float(speed):g}m/s",
+            # python-control reserves "." in system names (signal paths).
+            name=f"{self.name}@{float(speed):g}m/s".replace(".", "_"),
         )
 
     def __repr__(self) -> str:
