@@ -187,3 +187,81 @@ def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, data, fraction,
     assert x[roll] == pytest.approx(want[roll], rel=1e-4)
     assert x[steer] == pytest.approx(want[steer], rel=1e-4)
     assert run.commanded_torque[-1, 0] == pytest.approx(torque, rel=1e-3, abs=1e-6)
+
+
+def _command_noise(rider_noise: dict, seed: int, samples: int) -> np.ndarray:
+    """Commanded steer torque at the rider's samples, noisy minus noiseless, for
+    a rider without prediction or neuromuscular model riding the benchmark
+    straight ahead (the noiseless run stays exactly upright)."""
+    plant = WhippleModel()
+    base = {
+        "internal_model": plant,
+        "perception_delay": 0.5,
+        "prediction": False,
+        "neuromuscular_model": False,
+        "sample_time": 0.01,
+        "seed": seed,
+    }
+    duration = samples * 0.01
+    runs = [
+        simulate(plant, Rider(**base, **noise), paths.curve_entry(speed=4.0), duration=duration)
+        for noise in (rider_noise, {})
+    ]
+    every = int(round(0.01 / 0.001))
+    noisy, clean = (r.commanded_torque[::every, 0] for r in runs)
+    return noisy - clean
+
+
+def _assert_white(samples: np.ndarray, sigma: float) -> None:
+    """Sample mean, variance and lag-1 correlation of n independent N(0, sigma^2)
+    draws within their two-sided 1e-6 bounds (a failure is a real defect, not
+    chance, at one test run in a million)."""
+    from scipy import stats
+
+    n = samples.size
+    z = stats.norm.ppf(1 - 0.5e-6)
+    assert abs(samples.mean()) < z * sigma / math.sqrt(n), samples.mean()
+    ratio = np.sum(samples**2) / sigma**2  # chi-square with n degrees of freedom
+    assert stats.chi2.ppf(0.5e-6, n) < ratio < stats.chi2.ppf(1 - 0.5e-6, n), ratio / n
+    lag1 = np.sum(samples[1:] * samples[:-1]) / sigma**2
+    assert abs(lag1) < z * math.sqrt(n - 1), lag1 / (n - 1)
+
+
+def test_motor_noise_is_white_with_its_standard_deviation():
+    """Motor noise is added to the command: until the plant's response to the
+    first noisy command comes back through the 0.5 s delay (samples 0..50), the
+    command's difference from the noiseless run is the noise itself."""
+    sigma = 0.7
+    delay_samples = 50
+    draws = [
+        _command_noise({"motor_noise": sigma}, seed, 2 * delay_samples)[: delay_samples + 1]
+        for seed in range(40)
+    ]
+    _assert_white(np.concatenate(draws), sigma)
+
+
+def test_sensory_noise_reaches_the_command_through_the_feedback_gain():
+    """Sensory noise (one deviate per sensed signal) enters the delay line: the
+    command N = tau / Ts samples later is -K nu (no prediction), until the plant's
+    response to that command comes back N + 1 samples after it. So samples N..2N
+    of the difference are independent normal draws with standard deviation
+    sigma |K|."""
+    sigma = 0.01
+    delay_samples = 50
+    plant = WhippleModel()
+    rider = Rider(
+        internal_model=plant,
+        perception_delay=0.5,
+        prediction=False,
+        neuromuscular_model=False,
+        sample_time=0.01,
+    )
+    gain = rider.design(4.0).K
+    spread = sigma * float(np.linalg.norm(gain))
+    draws = []
+    for seed in range(40):
+        d = _command_noise({"sensory_noise": sigma}, seed, 2 * delay_samples + 5)
+        # Nothing reaches the command before the delay has passed.
+        np.testing.assert_array_equal(d[:delay_samples], 0.0)
+        draws.append(d[delay_samples : 2 * delay_samples + 1])
+    _assert_white(np.concatenate(draws), spread)
