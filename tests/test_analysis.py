@@ -3,6 +3,7 @@ values, python-control and an independent NumPy/SciPy computation."""
 
 from __future__ import annotations
 
+import control
 import numpy as np
 import pytest
 from hypothesis import assume, given
@@ -45,7 +46,6 @@ def test_heading_and_lateral_position_are_non_minimum_phase(output, speed):
 @pytest.mark.parametrize("output", OUTPUTS)
 @pytest.mark.parametrize("speed", [1.0, 5.0])
 def test_poles_and_zeros_agree_with_python_control(output, speed):
-    control = pytest.importorskip("control")
     model = WhippleModel()
     a, b, c = analysis.siso_state_space(model, "steer_torque", output, speed)
     sys = control.ss(a, b.reshape(-1, 1), c.reshape(1, -1), 0.0)

@@ -46,11 +46,19 @@ def test_riccati_solution_and_gains_equal_scipy(rider: Rider, speed: float, para
     rider = Rider(
         **{**{k: getattr(rider, k) for k in rider.__dataclass_fields__}, "internal_model": model}
     )
-    try:
-        want = _reference_design(model, rider, speed)
-    except (np.linalg.LinAlgError, ValueError):  # scipy finds no stabilising solution
-        return
+    # scipy solves every draw of these strategies (300 of 300 tried); a failure
+    # here is a failure of the test, not a pass.
+    want = _reference_design(model, rider, speed)
     got = rider.design(speed)
+    # The core's P solves the Riccati equation and its gain stabilises the
+    # sampled model (relative residual: round-off of the doubling iterations on a
+    # P whose entries span several decades).
+    a, b, q, r, p_core = got.A_d, got.B_d, got.Q, got.R, got.P
+    btp = b.T @ p_core
+    rhs = a.T @ p_core @ a - a.T @ p_core @ b @ np.linalg.solve(r + btp @ b, btp @ a) + q
+    assert np.abs(rhs - p_core).max() < 1e-9 * np.abs(p_core).max()
+    np.testing.assert_allclose(got.K, np.linalg.solve(r + btp @ b, btp @ a), rtol=1e-9, atol=0)
+    assert np.all(np.abs(got.closed_loop_eigenvalues()) < 1.0)
     p_scipy = solve_discrete_are(got.A_d, got.B_d, got.Q, got.R)
     assert np.allclose(got.P, p_scipy, rtol=1e-9, atol=1e-9 * np.abs(p_scipy).max())
     for name in ("A_d", "B_d", "E_d"):
@@ -60,7 +68,6 @@ def test_riccati_solution_and_gains_equal_scipy(rider: Rider, speed: float, para
     if got.preview_gains.size:
         g_scale = np.abs(want["preview_gains"]).max()
         assert np.allclose(got.preview_gains, want["preview_gains"], rtol=0, atol=1e-9 * g_scale)
-    assert np.all(np.abs(got.closed_loop_eigenvalues()) < 1.0)
 
 
 @pytest.mark.parametrize("speed", [2.0, 4.0, 6.0, 8.0])
