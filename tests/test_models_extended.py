@@ -53,15 +53,17 @@ def test_split_rejects_non_physical_remainders():
         ext.split_torso(ref.BENCHMARK, dict(ext.DEFAULT_TORSO, Ixx=9.0))
 
 
-@given(whipple_parameters(), st.floats(0.05, 0.5), st.floats(-0.3, 0.3))
-def test_locked_torso_is_the_whipple_model_of_the_merged_body(p, fraction, dz):
+@given(whipple_parameters(), st.floats(0.05, 0.5), st.floats(-0.3, 0.3), st.floats(-0.2, 0.2))
+def test_locked_torso_is_the_whipple_model_of_the_merged_body(p, fraction, dz, dx):
     """Deleting the lean row and column (the hinge locked) leaves exactly the
     Meijaard (2007) matrices of the merged rear body: the derivation against the
-    hand-written benchmark expressions, over random bicycles and torsos."""
+    hand-written benchmark expressions, over random bicycles and torsos offset
+    from the rear frame in x and z (the lean row and column are checked against a
+    hand-derived pendulum in test_physics_extended.py)."""
     torso = dict(
         ext.DEFAULT_TORSO,
         mass=fraction * p["mB"],
-        x=p["xB"],
+        x=p["xB"] + dx,
         z=p["zB"] + dz,
         Ixx=0.3 * fraction * p["IBxx"],
         Izz=0.3 * fraction * p["IBzz"],
@@ -104,13 +106,22 @@ def test_massless_torso_leaves_the_rear_frame_and_a_decoupled_hinge(rear_frame, 
     want = ref.eigenvalues(rear_frame, speed)[0]
     base = ext.DEFAULT_TORSO
     errors = []
-    for exponent in range(1, 7):
+    # From a hundredth of the torso on: with the default damper (10 N m s/rad) the
+    # hinge is overdamped only once c^2 > 4 k I, i.e. I below 0.2 kg m^2; a tenth
+    # of the torso still gives an oscillatory lean mode.
+    for exponent in range(2, 7):
         scale = 10.0**-exponent
         torso = dict(base, **{k: base[k] * scale for k in ("mass", "Ixx", "Ixz", "Izz")})
         got = ext.eigenvalues(rear_frame, torso, speed)[0]
         errors.append(subset_error(want, got))
-        # The decoupled hinge: a slow root -k/c and a fast one ~ -c/I.
-        assert np.abs(got - (-base["stiffness"] / base["damping"])).min() < 0.5
+        # The decoupled overdamped hinge: the torso as a pendulum on a fixed
+        # frame, I s^2 + c s + (k - m g l) = 0 with I = Ixx + m l^2 about the
+        # hinge, whose slow root tends to -k/c and fast one to -c/I.
+        arm = -torso["z"] - torso["hinge_height"]
+        inertia = torso["Ixx"] + torso["mass"] * arm**2
+        spring = torso["stiffness"] - torso["mass"] * 9.81 * arm
+        slow = max(np.roots([inertia, torso["damping"], spring]).real)
+        assert np.abs(got - slow).min() < 0.01 * abs(slow)
         assert got.real.min() < -0.5 * base["damping"] / (base["Ixx"] * scale)
     assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), errors
     assert errors[-1] < 1e-4
