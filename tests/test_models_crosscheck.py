@@ -118,11 +118,19 @@ def test_default_models_and_names():
 
 def test_critical_speeds_of_the_three_models():
     whipple, ext, det = WhippleModel(), ExtendedModel(), DetailedModel()
-    speeds = [m.critical_speeds() for m in (whipple, ext, det)]
-    # Adding the torso and the tyres moves weave and capsize by under 0.1 m/s.
-    for found in speeds[1:]:
-        assert abs(found.weave - speeds[0].weave) < 0.1
-        assert abs(found.capsize - speeds[0].capsize) < 0.1
+    w, e, d = (m.critical_speeds() for m in (whipple, ext, det))
+    # The tyres move weave and capsize by under 0.1 m/s (measured 0.02 and 0.05).
+    assert abs(d.weave - e.weave) < 0.1
+    assert abs(d.capsize - e.capsize) < 0.1
+    # The torso leaves the capsize speed (a slow, nearly rigid lean of the whole
+    # rider; measured 0.006 m/s lower) but, on the default lightly damped hinge
+    # (10 N m s/rad), takes part in the weave and lowers its speed (measured by
+    # 0.27 m/s); on a heavily damped hinge (50 N m s/rad) the rider moves as one
+    # body in the weave too and the weave speed comes back within 0.1 m/s.
+    assert abs(e.capsize - w.capsize) < 0.01
+    assert e.weave < w.weave - 0.1
+    damped = ExtendedModel(None, TorsoParameters.default().replace(damping=50.0))
+    assert abs(damped.critical_speeds().weave - w.weave) < 0.1
 
 
 def test_bad_torso_tyres_and_speeds():
