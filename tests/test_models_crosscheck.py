@@ -195,7 +195,10 @@ def test_cli_defaults_apply_when_tables_are_absent(tmp_path):
         got = np.array([complex(*z) for z in json.loads(result.stdout)["eigenvalues"][0]])
         np.testing.assert_allclose(got, expected.eigenvalues(2.0), atol=1e-12)
     result = run("speeds", "--model", "detailed", "--json")
-    assert result.returncode == 0 and json.loads(result.stdout)["weave_speed"] > 4.0
+    assert result.returncode == 0, result.stderr
+    # The CLI reports the default detailed model's own weave speed.
+    weave = json.loads(result.stdout)["weave_speed"]
+    assert weave == pytest.approx(DetailedModel().critical_speeds().weave, abs=1e-12)
 
 
 @pytest.mark.parametrize(
