@@ -94,7 +94,8 @@ def test_closed_loop_equals_the_reference_loop(kind, sets, speed, delay, omega):
     assert n == len(want["time"]) == len(got.time), "one loop fell where the other did not"
     scale = max(1.0, np.abs(want["states"]).max())
     # The two differ only by the matrix exponential and the Riccati solver
-    # (relative 1e-13 or so) and round-off through 750 RK4 steps.
+    # (relative 1e-13 or so) and round-off through 750 RK4 steps: measured at
+    # most 3.4e-12 (detailed) and 4e-14 (extended) over these draws.
     for name, ours in (
         ("states", got.states),
         ("applied", got.applied_torque),
@@ -103,7 +104,7 @@ def test_closed_loop_equals_the_reference_loop(kind, sets, speed, delay, omega):
         ("heading", got.heading),
         ("lateral_deviation", got.lateral_deviation),
     ):
-        np.testing.assert_allclose(ours, want[name], rtol=0, atol=1e-9 * scale, err_msg=name)
+        np.testing.assert_allclose(ours, want[name], rtol=0, atol=1e-10 * scale, err_msg=name)
 
 
 def linear_steady_turn(a: np.ndarray, b: np.ndarray, yaw: np.ndarray, yaw_rate: float):
@@ -164,11 +165,11 @@ def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, data, fraction,
     names = plant.state_names
     roll, steer = names.index("roll"), names.index("steer")
     last = run.time > run.time[-1] - 2.0
-    # Settled: over the last 2 s each angle holds still to 1e-5 of its value, a
-    # tenth of the tolerance below (the torso's lean mode decays slowest).
+    # Settled: over the last 2 s each angle holds still to 1e-6 of its value
+    # (the torso's lean mode decays slowest).
     angles = run.states[last][:, [roll, steer]]
     settled = np.ptp(angles, axis=0) / np.abs(angles[-1])
-    assert settled.max() < 1e-5, settled
+    assert settled.max() < 1e-6, settled
     x = run.states[-1]
     yaw, lateral = kinematic_rows(plant, speed)
     yaw_rate = yaw @ x
@@ -182,10 +183,12 @@ def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, data, fraction,
     want, torque = linear_steady_turn(
         a, b[:, plant.input_names.index("steer_torque")], yaw, yaw_rate
     )
-    # 1e-4: what is left of the slowest closed-loop transient after 40 s on the
-    # arc, ten times tighter than the 1e-3 the steady turn is specified to.
-    assert x[roll] == pytest.approx(want[roll], rel=1e-4)
-    assert x[steer] == pytest.approx(want[steer], rel=1e-4)
+    # 1e-6: what may be left of the slowest closed-loop transient after 40 s on
+    # the arc (measured at most 2e-9 over these draws). Against the path's own
+    # v/R instead of the yaw rate run at, the steady lateral deviation (up to
+    # 0.08 m on the detailed plant) alone would make 6e-3.
+    assert x[roll] == pytest.approx(want[roll], rel=1e-6)
+    assert x[steer] == pytest.approx(want[steer], rel=1e-6)
     assert run.commanded_torque[-1, 0] == pytest.approx(torque, rel=1e-3, abs=1e-6)
 
 
