@@ -161,6 +161,19 @@ def kinematic_rows(plant, speed: float) -> tuple[np.ndarray, np.ndarray]:
     return yaw, lateral
 
 
+def closed_loop_arrays(result: Any) -> dict[str, np.ndarray]:
+    """A core closed-loop run's recorded arrays under the names the NumPy
+    reference loop (``bikerider.reference.rider.simulate``) returns them by."""
+    return {
+        "states": result.states,
+        "applied": result.applied_torque,
+        "x": result.x,
+        "y": result.y,
+        "heading": result.heading,
+        "lateral_deviation": result.lateral_deviation,
+    }
+
+
 def total_mass(rear: Mapping, torso: Mapping) -> float:
     return rear["mR"] + rear["mB"] + rear["mH"] + rear["mF"] + torso["mass"]
 

@@ -16,7 +16,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from physics_sets import core_only, kinematic_rows, near_benchmark_sets, rider_sets
+from physics_sets import (
+    closed_loop_arrays,
+    core_only,
+    kinematic_rows,
+    near_benchmark_sets,
+    rider_sets,
+)
 
 from bikerider import DetailedModel, ExtendedModel, WhippleModel, paths
 from bikerider.reference import detailed as ref_detailed
@@ -96,14 +102,7 @@ def test_closed_loop_equals_the_reference_loop(kind, sets, speed, delay, omega):
     # The two differ only by the matrix exponential and the Riccati solver
     # (relative 1e-13 or so) and round-off through 750 RK4 steps: measured at
     # most 3.4e-12 (detailed) and 4e-14 (extended) over these draws.
-    for name, ours in (
-        ("states", got.states),
-        ("applied", got.applied_torque),
-        ("x", got.x),
-        ("y", got.y),
-        ("heading", got.heading),
-        ("lateral_deviation", got.lateral_deviation),
-    ):
+    for name, ours in closed_loop_arrays(got).items():
         np.testing.assert_allclose(ours, want[name], rtol=0, atol=1e-10 * scale, err_msg=name)
 
 
