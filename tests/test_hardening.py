@@ -93,7 +93,7 @@ REFUSED = [
         "ValueError",
         ["spacing", "1e-6"],
     ),
-    ("paths.Path.from_waypoints([[0, 0], [1e300, 0], [0, 1e300]])", "ValueError", ["1e300"]),
+    ("paths.Path.from_waypoints([[0, 0], [1e300, 0], [0, 1e300]])", "ValueError", ["1e+300"]),
     (
         "paths.Path.from_segments([paths.Straight(10)]).points(spacing=1e-9)",
         "ValueError",

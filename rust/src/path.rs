@@ -808,7 +808,7 @@ mod tests {
         let far = Path::from_waypoints(&[(0.0, 0.0), (1e300, 0.0), (0.0, 1e300)], 0.25)
             .expect_err("too far")
             .to_string();
-        assert!(far.contains("1e300"), "{far}");
+        assert!(far.contains("1e+300"), "{far}");
         // Within the budget the longest path builds.
         let length = MAX_PATH_CELLS as f64 * MAX_CELL_LENGTH;
         let path = Path::from_segments(Pose::default(), &[Segment::Straight { length }]);
