@@ -227,7 +227,7 @@ def _strict_loads(text: str):
 JSON_COMMANDS = {
     "eig": ["eig", "--speeds", "0:10:5", "--json"],
     "speeds": ["speeds", "--json"],
-    "tf": ["tf", "--input", "steer_torque", "--output", "heading", "--speed", "0", "--json"],
+    "tf": ["tf", "--input", "steer_torque", "--output", "heading", "--speed", "0.001", "--json"],
     "controllability": ["controllability", "--speeds", "4:4:1", "--horizon", "30", "--json"],
     "report": ["report", "--model", "detailed", "--json"],
     "simulate": ["simulate", "curve-entry", "--json"],

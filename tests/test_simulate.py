@@ -115,6 +115,8 @@ def test_fall_ends_the_run_with_a_status() -> None:
 
 
 def test_noise_is_seeded() -> None:
+    """Determinism only; the noise's statistics are checked in
+    tests/test_physics_closed_loop.py."""
     rider = Rider(sensory_noise=1e-3, motor_noise=0.2, seed=3)
     m = paths.curve_entry(speed=4.0)
     a = simulate(PLANT, rider, m, duration=3.0)
@@ -144,9 +146,11 @@ def test_lateral_impulse_is_rejected_by_the_rider() -> None:
         ({"duration": -1.0}, "duration"),
         ({"integrator": "euler"}, "integrator"),
         ({"speed": -2.0}, "speed"),
-        ({"rider": Rider(perception_delay=-0.1)}, "perception_delay"),
-        ({"rider": Rider(preview_time=100.0)}, "shorter than the distance ridden"),
-        ({"rider": Rider(sample_time=0.0105)}, "whole multiple"),
+        ({"rider": Rider(preview_time=19.0)}, "shorter than the distance ridden"),
+        ({"rider": Rider(sample_time=0.0125)}, "whole multiple of the plant step"),
+        ({"duration": 100.0, "dt": 1e-6}, "plant steps"),
+        ({"record_every": 0}, "record_every"),
+        ({"rider": Rider(state_scales={"rol": 0.1})}, "state_scales"),
     ],
 )
 def test_bad_input_is_a_clear_error(kwargs: dict, message: str) -> None:
@@ -157,11 +161,11 @@ def test_bad_input_is_a_clear_error(kwargs: dict, message: str) -> None:
 
 
 def test_result_plot(tmp_path) -> None:
-    pytest.importorskip("matplotlib")
     import matplotlib
 
-    matplotlib.use("Agg")
+    backend = matplotlib.get_backend()
     r = simulate()
     fig = r.plot()
     fig.savefig(tmp_path / "curve.png")
     assert (tmp_path / "curve.png").stat().st_size > 1000
+    assert matplotlib.get_backend() == backend

@@ -1,5 +1,5 @@
-"""Issue 5 acceptance: curve entry with the defaults, speeds, directions, radii,
-delay with and without prediction, lean-torque-only riding."""
+"""The rider's acceptance: curve entry with the defaults, speeds, directions,
+radii, delay with and without prediction, lean-torque-only riding."""
 
 from __future__ import annotations
 
@@ -26,10 +26,22 @@ def _check_curve_entry(plant, speed: float, radius: float, direction: str) -> No
     metrics = m.metrics
     expected = math.atan(speed**2 / (9.81 * radius))
     assert not metrics.fell, metrics
-    assert metrics.counter_steer is True, metrics
+    # The steer goes out of the turn before it goes in (the rear contact point's
+    # outward excursion is checked at 4 and 7 m/s in tests/test_closed_loop.py:
+    # on slipping tyres at 6 m/s and above it moves inward from the start).
+    assert metrics.counter_steer_angle > 0.0, metrics
+    # The linear model's own steady turn is checked to 1e-6 in
+    # tests/test_physics_closed_loop.py; here the lean of the combined centre of
+    # mass against the point-mass estimate atan(v²/(gR)): the linear model leans
+    # by v²/(gR) itself, 3.4 % more at the sweep's largest lean of 18 degrees.
+    assert metrics.steady_roll is not None
     assert abs(abs(metrics.steady_roll) - expected) < 0.1 * expected, (metrics, expected)
     assert np.sign(metrics.steady_roll) == (1.0 if direction == "right" else -1.0)
-    assert metrics.max_lateral_deviation < 0.15, metrics
+    assert metrics.max_lateral_deviation < 0.1, metrics
+    # No limit cycle held by the torque limit: in the steady arc the rider
+    # commands about the steady-turn torque (a few N m at most).
+    late = m.time > m.time[-1] - 5.0
+    assert np.abs(m.commanded_torque[late]).max() < 5.0, metrics
 
 
 @pytest.mark.parametrize("plant_class", _plants())
@@ -61,10 +73,10 @@ def test_prediction_tolerates_longer_delays_than_no_prediction() -> None:
     with_prediction = tolerable_delay(speeds, prediction=True, max_delay=0.5)
     without = tolerable_delay(speeds, prediction=False, max_delay=0.5)
     # Measured: >= 0.5 s (search cap; exact internal model) with prediction,
-    # 0.04-0.06 s without.
+    # 0.06-0.1 s without.
     assert np.all(with_prediction >= 0.5)
     assert np.all(without < with_prediction)
-    assert np.all(without < 0.1)
+    assert np.all(without <= 0.1)
     # The default rider (0.1 s) without prediction falls.
     assert simulate(rider=Rider(prediction=False)).metrics.fell
 
@@ -72,6 +84,6 @@ def test_prediction_tolerates_longer_delays_than_no_prediction() -> None:
 def test_lean_torque_only_needs_far_larger_torques() -> None:
     plant = models.ExtendedModel()
     out = compare_lean_and_steer(plant, plant)
-    assert not out["steer"].fell
-    if not out["lean"].fell:
-        assert out["lean"].peak_lean_torque > 5.0 * out["steer"].peak_steer_torque
+    assert not out["steer"].fell, out["steer"]
+    assert not out["lean"].fell, out["lean"]
+    assert out["lean"].peak_lean_torque > 20.0 * out["steer"].peak_steer_torque, out

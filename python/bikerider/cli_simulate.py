@@ -1,23 +1,23 @@
 """``bikerider simulate``: closed-loop manoeuvres from the command line.
 
-Hook into the main parser with :func:`add_simulate_parser`. The JSON output
-(``--json``) holds the metrics: fell, max_lateral_deviation,
-rms_lateral_deviation, peak_steer_torque, peak_roll, steady_roll (mean roll of
-the whole system over the last 3 s, in the arc), counter_steer,
-counter_steer_torque, plus the run's settings.
+Hook into the main parser with :func:`add_simulate_parser`. Each manoeuvre
+(``curve-entry``, ``lane-change``, ``s-bend``, ``impulse``) prints the run's
+metrics (``--json``: strict JSON with the settings, the metrics and the rider's
+internal model) and can draw the run (``--plot FILE``).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
+import textwrap
 from typing import Any
 
-from .models import load_model
-from .paths import curve_entry
-from .rider import Rider
-from .simulate import INTEGRATORS, simulate
+from . import paths
+from .clitools import dump_json, plot_path, save_figure
+from .models import LinearModel, WhippleModel, load_model
+from .rider import RIDER_DEFAULTS, Rider
+from .simulate import INTEGRATORS, SimulationResult, simulate
 
 __all__ = ["PLANTS", "add_simulate_parser"]
 
@@ -25,114 +25,277 @@ __all__ = ["PLANTS", "add_simulate_parser"]
 PLANTS = ("whipple", "extended", "detailed")
 
 
-def _non_negative(text: str) -> float:
+def _number(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid number '{text}'") from None
-    if not (math.isfinite(value) and value >= 0.0):
-        raise argparse.ArgumentTypeError(f"'{text}' must be a non-negative number")
+        raise argparse.ArgumentTypeError(f"invalid number '{text[:80]}'") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"'{text[:80]}' must be finite")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = _number(text)
+    if value < 0.0:
+        raise argparse.ArgumentTypeError(f"'{text[:80]}' must be a non-negative number")
     return value
 
 
 def _positive(text: str) -> float:
     value = _non_negative(text)
     if value == 0.0:
-        raise argparse.ArgumentTypeError(f"'{text}' must be positive")
+        raise argparse.ArgumentTypeError(f"'{text[:80]}' must be positive")
     return value
 
 
-def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Adds ``simulate`` with the ``curve-entry`` manoeuvre to ``subparsers``."""
-    sim = subparsers.add_parser("simulate", help="closed-loop manoeuvres with the rider")
-    manoeuvres = sim.add_subparsers(dest="manoeuvre", required=True, parser_class=type(sim))
-    ce = manoeuvres.add_parser("curve-entry", help="enter a curve (SPEC §6 defaults)")
-    ce.add_argument(
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid seed '{text[:80]}': an integer") from None
+    if not 0 <= value < 2**64:
+        raise argparse.ArgumentTypeError(f"seed {text[:80]} must be between 0 and 2**64 - 1")
+    return value
+
+
+def _curve_entry(args: argparse.Namespace) -> paths.Manoeuvre:
+    return paths.curve_entry(speed=args.speed, radius=args.radius, direction=args.direction)
+
+
+def _lane_change(args: argparse.Namespace) -> paths.Manoeuvre:
+    return paths.lane_change(
+        speed=args.speed, offset=args.offset, direction=args.direction, length=args.length
+    )
+
+
+def _s_bend(args: argparse.Namespace) -> paths.Manoeuvre:
+    return paths.s_bend(speed=args.speed, radius=args.radius, direction=args.direction)
+
+
+def _impulse(args: argparse.Namespace) -> paths.Manoeuvre:
+    impulse = paths.LateralImpulse(
+        start=args.start, duration=args.length, force=args.force, height=args.height
+    )
+    return paths.straight_with_impulse(speed=args.speed, duration=args.duration, impulse=impulse)
+
+
+#: name → (builder, one-line description, its own options, an example)
+MANOEUVRES: dict[str, tuple[Any, str, str]] = {
+    "curve-entry": (
+        _curve_entry,
+        "Enter a curve: 20 m straight, a 10 m clothoid, then an arc, until 10 s after the "
+        "arc begins (the manoeuvre of Edelmann, Haudum & Ploechl 2015).",
+        "bikerider simulate curve-entry --plant detailed --speed 6 --radius 20 --json",
+    ),
+    "lane-change": (
+        _lane_change,
+        "Change lanes: 20 m straight, a smooth lateral offset over --length metres, 20 m "
+        "straight.",
+        "bikerider simulate lane-change --offset 2 --length 20 --speed 5",
+    ),
+    "s-bend": (
+        _s_bend,
+        "Ride an S-bend: an arc one way, then the other, joined by clothoids.",
+        "bikerider simulate s-bend --radius 20 --direction right --plot s_bend.png",
+    ),
+    "impulse": (
+        _impulse,
+        "Ride straight and reject a lateral force pulse at the seat (stabilisation).",
+        "bikerider simulate impulse --force 100 --length 0.1 --speed 3",
+    ),
+}
+
+
+def _add_common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
         "--plant", choices=PLANTS, default="whipple", help="simulated model (default: whipple)"
     )
-    ce.add_argument(
+    parser.add_argument(
         "--parameters",
         metavar="FILE",
         help="parameter file of the plant (default: the benchmark bicycle and rider)",
     )
-    ce.add_argument("--speed", type=_positive, default=4.0, help="speed [m/s] (default: 4)")
-    ce.add_argument("--radius", type=_positive, default=15.0, help="arc radius [m] (default: 15)")
-    ce.add_argument(
-        "--direction", choices=("left", "right"), default="left", help="turn (default: left)"
+    parser.add_argument(
+        "--rider-parameters",
+        metavar="FILE",
+        help="parameter file of the bicycle the rider believes he rides (a Whipple "
+        "bicycle; default: the plant's own bicycle, torso locked, tyres rigid)",
     )
-    ce.add_argument(
-        "--delay", type=_non_negative, default=0.1, help="perception delay [s] (default: 0.1)"
+    parser.add_argument("--speed", type=_positive, default=4.0, help="speed [m/s] (default: 4)")
+    delay = RIDER_DEFAULTS["perception_delay"]
+    parser.add_argument(
+        "--delay",
+        type=_non_negative,
+        default=delay,
+        help=f"perception delay [s] (default: {delay:g})",
     )
-    ce.add_argument(
+    parser.add_argument(
         "--no-prediction", action="store_true", help="rider does not predict over the delay"
     )
-    ce.add_argument(
+    parser.add_argument(
+        "--sensory-noise",
+        type=_non_negative,
+        default=RIDER_DEFAULTS["sensory_noise"],
+        help="standard deviation of the noise on every measured signal, SI units (default: 0)",
+    )
+    parser.add_argument(
+        "--motor-noise",
+        type=_non_negative,
+        default=RIDER_DEFAULTS["motor_noise"],
+        help="standard deviation of the noise on every commanded torque [N m] (default: 0)",
+    )
+    parser.add_argument(
+        "--seed", type=_seed, default=RIDER_DEFAULTS["seed"], help="noise seed (default: 0)"
+    )
+    parser.add_argument(
         "--integrator", choices=INTEGRATORS, default="rk4", help="plant integrator (default: rk4)"
     )
-    ce.add_argument("--dt", type=_positive, default=0.001, help="plant step [s] (default: 0.001)")
-    ce.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
-    ce.add_argument("--plot", metavar="FILE", help="write the plot of the run to FILE")
-    ce.set_defaults(run=_run_curve_entry)
+    parser.add_argument("--dt", type=_positive, default=0.001, help="plant step [s] (default: 0.001)")
+    parser.add_argument("--json", action="store_true", help="print strict JSON on stdout")
+    parser.add_argument("--plot", type=plot_path, metavar="FILE", help="draw the run to FILE")
+
+
+def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Adds ``simulate`` with its manoeuvres to ``subparsers``."""
+    sim = subparsers.add_parser(
+        "simulate",
+        help="closed-loop manoeuvres with the rider",
+        description=textwrap.fill(
+            "Ride a manoeuvre with the rider of Edelmann, Haudum & Ploechl (2015): LQ "
+            "preview control on an internal model (by default the plant's own bicycle), "
+            "perception delay with prediction, neuromuscular dynamics.",
+            78,
+        ),
+        epilog="example:\n  bikerider simulate curve-entry --plot curve_entry.png",
+    )
+    manoeuvres = sim.add_subparsers(dest="manoeuvre", required=True, parser_class=type(sim))
+    for name, (_, description, example) in MANOEUVRES.items():
+        parser = manoeuvres.add_parser(
+            name,
+            help=description.split(":")[0].split(" (")[0],
+            description=textwrap.fill(description, 78),
+            epilog=f"example:\n  {example}",
+        )
+        _add_common(parser)
+        if name in ("curve-entry", "s-bend"):
+            parser.add_argument(
+                "--radius", type=_positive, default=15.0, help="arc radius [m] (default: 15)"
+            )
+        if name != "impulse":
+            parser.add_argument(
+                "--direction", choices=("left", "right"), default="left", help="turn (left)"
+            )
+        if name == "lane-change":
+            parser.add_argument(
+                "--offset", type=_positive, default=2.0, help="lateral offset [m] (default: 2)"
+            )
+            parser.add_argument(
+                "--length", type=_positive, default=20.0, help="length of the change [m] (20)"
+            )
+        if name == "impulse":
+            parser.add_argument(
+                "--force", type=_number, default=paths.LateralImpulse().force,
+                help="lateral force at the seat [N]",
+            )  # fmt: skip
+            parser.add_argument(
+                "--height", type=_positive, default=paths.LateralImpulse().height,
+                help="height of the seat above the ground [m]",
+            )  # fmt: skip
+            parser.add_argument(
+                "--start", type=_non_negative, default=paths.LateralImpulse().start,
+                help="start of the pulse [s]",
+            )  # fmt: skip
+            parser.add_argument(
+                "--length", type=_positive, default=paths.LateralImpulse().duration,
+                help="duration of the pulse [s]",
+            )  # fmt: skip
+            parser.add_argument(
+                "--duration", type=_positive, default=10.0, help="length of the run [s] (10)"
+            )
+        parser.set_defaults(run=_run_manoeuvre)
     return sim
 
 
-def _run_curve_entry(args: argparse.Namespace) -> None:
+def _internal_model(args: argparse.Namespace, plant: LinearModel) -> tuple[LinearModel, str]:
+    if args.rider_parameters is None:
+        return plant.whipple_reduction(), "plant"
+    return WhippleModel(args.rider_parameters), args.rider_parameters
+
+
+def _run_manoeuvre(args: argparse.Namespace) -> None:
     plant = load_model(args.plant, args.parameters)
-    rider = Rider(perception_delay=args.delay, prediction=not args.no_prediction)
-    manoeuvre = curve_entry(speed=args.speed, radius=args.radius, direction=args.direction)
+    internal, source = _internal_model(args, plant)
+    rider = Rider(
+        internal_model=None if args.rider_parameters is None else internal,
+        perception_delay=args.delay,
+        prediction=not args.no_prediction,
+        sensory_noise=args.sensory_noise,
+        motor_noise=args.motor_noise,
+        seed=args.seed,
+    )
+    manoeuvre = MANOEUVRES[args.manoeuvre][0](args)
     result = simulate(plant, rider, manoeuvre, dt=args.dt, integrator=args.integrator)
-    m = result.metrics
     if args.plot:
-        _save(args.plot, result)
+        save_figure(args.plot, lambda fig: result.plot(fig=fig), figsize=(11.0, 7.5))
     if args.json:
-        out = {
-            "manoeuvre": "curve_entry",
-            "plant": args.plant,
-            "speed": args.speed,
-            "radius": args.radius,
-            "direction": args.direction,
-            "delay": args.delay,
-            "prediction": not args.no_prediction,
-            "integrator": args.integrator,
-            "status": m.status,
-            "fell": m.fell,
-            "fall_time": m.fall_time,
-            "max_lateral_deviation": m.max_lateral_deviation,
-            "rms_lateral_deviation": m.rms_lateral_deviation,
-            "peak_steer_torque": m.peak_steer_torque,
-            "peak_roll": m.peak_roll,
-            "steady_roll": m.steady_roll,
-            "expected_steady_roll": manoeuvre.expected_steady_roll,
-            "counter_steer": m.counter_steer,
-            "counter_steer_torque": m.counter_steer_torque,
-        }
-        print(json.dumps(out))
+        dump_json(_json(args, result, internal, source, manoeuvre))
         return
+    _print(args, result, source)
+    if args.plot:
+        print(f"plot written to {args.plot}")
+
+
+def _json(
+    args: argparse.Namespace,
+    result: SimulationResult,
+    internal: LinearModel,
+    source: str,
+    manoeuvre: paths.Manoeuvre,
+) -> dict[str, Any]:
+    settings = {
+        key: value
+        for key, value in vars(args).items()
+        if key not in ("run", "command", "manoeuvre", "json", "plot")
+    }
+    return {
+        "manoeuvre": args.manoeuvre.replace("-", "_"),
+        **settings,
+        "prediction": not args.no_prediction,
+        "duration": manoeuvre.duration,
+        "internal_model": {
+            "source": source,
+            "model": internal.name,
+            "parameters": internal.parameters.as_dict() if isinstance(internal, WhippleModel) else None,
+        },
+        **result.metrics.as_dict(),
+    }
+
+
+def _print(args: argparse.Namespace, result: SimulationResult, source: str) -> None:
+    m = result.metrics
+    internal = "the plant's own bicycle" if source == "plant" else source
     print(
-        f"curve entry: {args.plant} plant, v = {args.speed:g} m/s, R = {args.radius:g} m "
-        f"{args.direction}, delay {args.delay:g} s "
-        f"({'with' if not args.no_prediction else 'without'} prediction), {args.integrator}"
+        f"{args.manoeuvre}: {args.plant} plant, v = {args.speed:g} m/s, delay {args.delay:g} s "
+        f"({'without' if args.no_prediction else 'with'} prediction), {args.integrator}; "
+        f"rider's internal model: {internal}"
     )
     print(f"  status:                 {m.status}" + (f" at {m.fall_time:.3f} s" if m.fell else ""))
     print(f"  max lateral deviation:  {100 * m.max_lateral_deviation:.2f} cm")
     print(f"  rms lateral deviation:  {100 * m.rms_lateral_deviation:.2f} cm")
     print(f"  peak steer torque:      {m.peak_steer_torque:.3f} N m")
     print(f"  peak roll:              {math.degrees(m.peak_roll):.2f} deg")
-    print(
-        f"  steady roll:            {math.degrees(m.steady_roll):.2f} deg "
-        f"(atan(v^2/(gR)) = {math.degrees(manoeuvre.expected_steady_roll):.2f} deg)"
-    )
-    print(f"  counter-steer:          {m.counter_steer} ({m.counter_steer_torque:+.3f} N m)")
-    if args.plot:
-        print(f"plot written to {args.plot}")
-
-
-def _save(path: str, result: Any) -> None:
-    from .plotting import headless_pyplot
-
-    plt = headless_pyplot()
-    fig = result.plot()
-    try:
-        fig.savefig(path, dpi=130)
-    finally:
-        plt.close(fig)
+    if m.steady_roll is not None:
+        print(
+            f"  steady roll:            {math.degrees(m.steady_roll):.2f} deg "
+            f"(atan(v^2 kappa/g) = {math.degrees(m.expected_steady_roll):.2f} deg)"
+        )
+    if m.counter_steer is not None:
+        print(
+            f"  counter-steering:       steer {math.degrees(m.counter_steer_angle):.3f} deg and "
+            f"rear wheel {1000 * m.outward_excursion:.2f} mm out of the turn first; "
+            f"{m.counter_steer_torque:.3f} N m beyond the steady torque"
+        )
+    if m.steady_steer_torque is not None:
+        side = "into" if m.steady_steer_torque >= 0 else "out of"
+        print(f"  steady-turn torque:     {abs(m.steady_steer_torque):.3f} N m {side} the turn")

@@ -100,7 +100,8 @@ class Metrics:
     steady_steer_torque: float | None
     """Steady-turn steer torque, d × the mean applied steer torque over the last
     3 s [N m]: positive into the turn, negative out of it (below the capsize
-    speed). None unless the run completed with a steer channel on a turning path."""
+    speed). None unless the run completed with a steer channel on a path that ends
+    in a turn."""
 
     def as_dict(self) -> dict[str, Any]:
         """The metrics as a JSON-ready dict."""

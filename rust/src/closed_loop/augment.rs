@@ -75,14 +75,15 @@ impl AugmentedSystem {
 }
 
 /// The model input column named `name`, or an error listing the inputs; `what`
-/// names the argument in the message.
-pub fn input_column(model: &dyn LinearModel, name: &str, what: &str) -> Result<usize> {
+/// names the argument in the message and `role` the model ("internal",
+/// "plant").
+pub fn input_column(model: &dyn LinearModel, name: &str, what: &str, role: &str) -> Result<usize> {
     model.input_index(name).ok_or_else(|| {
         Error::argument(
             what,
             format!("'{name}'"),
             &format!(
-                "is not an input of the {} model (inputs: {})",
+                "is not an input of the {role} {} model (inputs: {})",
                 model.name(),
                 model.input_names().join(", ")
             ),

@@ -57,7 +57,7 @@ pub struct Metrics {
     pub counter_steer_torque: f64,
     /// The steady-turn steer torque, d times the mean applied steer torque over
     /// the last [`STEADY_WINDOW`] s [N m]: positive into the turn. None unless
-    /// the run completed with a steer channel on a turning path.
+    /// the run completed with a steer channel on a path that ends in a turn.
     pub steady_steer_torque: Option<f64>,
 }
 
@@ -208,8 +208,12 @@ impl MetricsAccumulator {
         let d = self.direction;
         let completed = status == Status::Completed && self.steady_count > 0;
         let mean = |sum: f64| sum / self.steady_count as f64;
-        let steady_steer_torque =
-            (completed && has_steer_channel && d != 0.0).then(|| d * mean(self.steady_torque));
+        // A path that ends straight has no steady turn.
+        let steady_steer_torque = (completed
+            && has_steer_channel
+            && d != 0.0
+            && expected_steady_roll != 0.0)
+            .then(|| d * mean(self.steady_torque));
         let turning = d != 0.0;
         let counter_steer_angle = if turning {
             self.steer_angle.value().max(0.0)

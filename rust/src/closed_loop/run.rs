@@ -126,10 +126,10 @@ impl ClosedLoop {
         let commanded = properties
             .inputs
             .iter()
-            .map(|name| input_column(plant, name, "plant input"))
+            .map(|name| input_column(plant, name, "plant input", "plant"))
             .collect::<Result<Vec<_>>>()?;
         let direct = match &config.disturbance {
-            Some(d) => vec![input_column(plant, &d.input, "plant input")?],
+            Some(d) => vec![input_column(plant, &d.input, "plant input", "plant")?],
             None => Vec::new(),
         };
         let roll_index = state_row(plant, "roll", "fall detection state")?;
@@ -388,13 +388,13 @@ impl ClosedLoop {
                 && position.1.is_finite())
             {
                 status = Status::Diverged;
-                fall_time = Some(t + h);
+                fall_time = Some((k + 1) as f64 * h);
                 // Nothing finite to record or project: end here.
                 break;
             }
             if z[self.roll_index].abs() > self.fall_limit {
                 status = Status::Fell;
-                fall_time = Some(t + h);
+                fall_time = Some((k + 1) as f64 * h);
             }
         }
         Ok(metrics.finish(
@@ -419,5 +419,166 @@ impl ClosedLoop {
     /// Runs the loop keeping only the metrics.
     pub fn run_metrics(&self) -> Result<Metrics> {
         self.run(&mut MetricsOnly, &mut || false)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closed_loop::{simulate, InternalModel, SimulationConfig};
+    use crate::integrate::Integrator;
+    use crate::models::WhippleModel;
+    use crate::rider::design;
+
+    fn curve(speed: f64) -> Path {
+        Path::curve_entry(20.0, 10.0, 15.0, false, speed * 20.0).expect("path")
+    }
+
+    fn run(integrator: Integrator, h: f64, duration: f64) -> crate::closed_loop::SimulationResult {
+        let plant = WhippleModel::benchmark();
+        let config = SimulationConfig {
+            speed: 4.0,
+            duration,
+            plant_step: h,
+            integrator,
+            ..Default::default()
+        };
+        simulate(
+            &plant,
+            InternalModel::Plant,
+            &RiderProperties::default(),
+            &curve(4.0),
+            &config,
+            1,
+            &mut || false,
+        )
+        .expect("run")
+    }
+
+    #[test]
+    fn curve_entry_with_defaults_stays_upright_and_counter_steers() {
+        let r = run(Integrator::Rk4, 0.001, 17.5);
+        let m = &r.metrics;
+        assert_eq!(m.status, Status::Completed, "{m:?}");
+        assert_eq!(m.counter_steer, Some(true), "{m:?}");
+        assert!(m.max_lateral_deviation < 0.02, "{m:?}");
+        // A left turn leans left, by about the point-mass estimate.
+        let steady = m.steady_roll.expect("completed");
+        assert!(steady < 0.0 && m.expected_steady_roll < 0.0);
+        assert!((steady / m.expected_steady_roll - 1.0).abs() < 0.05, "{m:?}");
+    }
+
+    #[test]
+    fn integrators_agree_to_their_orders() {
+        // At h = 1 ms over 5 s: RK4's error (order 4) is below 1e-10 m of lateral
+        // deviation, the trapezoidal rule's (order 2) below 1e-7 m.
+        let exact = run(Integrator::Exact, 0.001, 5.0);
+        for (integrator, bound) in [(Integrator::Rk4, 1e-10), (Integrator::Trapezoidal, 1e-7)] {
+            let other = run(integrator, 0.001, 5.0);
+            let diff = exact
+                .history
+                .lateral_deviation
+                .iter()
+                .zip(&other.history.lateral_deviation)
+                .fold(0.0_f64, |d, (x, y)| d.max((x - y).abs()));
+            assert!(diff < bound, "{integrator:?}: {diff}");
+        }
+    }
+
+    #[test]
+    fn bad_configuration_is_rejected() {
+        let plant = WhippleModel::benchmark();
+        let p = RiderProperties::default();
+        let d = design(&plant, &p, 4.0).expect("design");
+        let path = curve(4.0);
+        let bad = [
+            SimulationConfig {
+                plant_step: 0.0,
+                ..Default::default()
+            },
+            SimulationConfig {
+                plant_step: 0.003,
+                ..Default::default()
+            },
+            SimulationConfig {
+                plant_step: 0.02,
+                ..Default::default()
+            },
+            SimulationConfig {
+                duration: 100.0,
+                ..Default::default()
+            },
+            SimulationConfig {
+                duration: 1e5,
+                plant_step: 1e-5,
+                ..Default::default()
+            },
+            SimulationConfig {
+                speed: 5.0,
+                ..Default::default()
+            },
+        ];
+        for config in bad {
+            assert!(
+                ClosedLoop::new(&plant, &d, &p, &path, &config).is_err(),
+                "{config:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_rider_without_torque_falls_and_the_fall_is_recorded() {
+        let plant = WhippleModel::benchmark();
+        let p = RiderProperties {
+            torque_limit: 1e-9,
+            ..Default::default()
+        };
+        let config = SimulationConfig {
+            initial_state: Some(vec![0.05, 0.0, 0.0, 0.0]),
+            duration: 20.0,
+            speed: 2.0,
+            ..Default::default()
+        };
+        let path = curve(2.0);
+        let r = simulate(
+            &plant,
+            InternalModel::Plant,
+            &p,
+            &path,
+            &config,
+            1,
+            &mut || false,
+        )
+        .expect("run");
+        assert_eq!(r.metrics.status, Status::Fell);
+        assert!(r.metrics.steady_roll.is_none());
+        let fall = r.metrics.fall_time.expect("time of the fall");
+        assert_eq!(r.history.time.last().copied(), Some(fall));
+        assert!(r.history.states[r.history.states.len() - 4].abs() > 1.0);
+    }
+
+    #[test]
+    fn an_interrupted_run_stops_with_an_error() {
+        let plant = WhippleModel::benchmark();
+        let config = SimulationConfig {
+            duration: 300.0,
+            ..Default::default()
+        };
+        let path = Path::curve_entry(10.0, 10.0, 15.0, false, 4.0 * 310.0).expect("path");
+        let mut asked = 0;
+        let result = simulate(
+            &plant,
+            InternalModel::Plant,
+            &RiderProperties::default(),
+            &path,
+            &config,
+            100,
+            &mut || {
+                asked += 1;
+                asked == 2
+            },
+        );
+        assert_eq!(result.expect_err("interrupted"), Error::Interrupted);
+        assert_eq!(asked, 2);
     }
 }

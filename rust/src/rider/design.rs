@@ -69,7 +69,7 @@ pub fn design(
     let input_columns = properties
         .inputs
         .iter()
-        .map(|name| input_column(internal, name, "inputs"))
+        .map(|name| input_column(internal, name, "inputs", "internal"))
         .collect::<Result<Vec<_>>>()?;
     let neuromuscular = properties.neuromuscular_model.then_some(Neuromuscular {
         frequency: properties.neuromuscular_frequency,
