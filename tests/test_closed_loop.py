@@ -177,7 +177,9 @@ def test_an_explicit_step_beyond_its_stability_limit_is_refused() -> None:
     plant = DetailedModel(tyres=stiff)
     with pytest.raises(ValueError, match=r"RK4's stability limit .* 'trapezoidal'"):
         simulate_metrics(plant, Rider(), paths.curve_entry(speed=4.0))
-    ridden = simulate_metrics(plant, Rider(), paths.curve_entry(speed=4.0), integrator="trapezoidal")
+    ridden = simulate_metrics(
+        plant, Rider(), paths.curve_entry(speed=4.0), integrator="trapezoidal"
+    )
     assert ridden.status == "completed" and ridden.max_lateral_deviation < 0.1, ridden
     with pytest.raises(ValueError, match="RK4's stability limit"):
         simulate_metrics(WhippleModel(), Rider(neuromuscular_frequency=1e4), duration=5.0)

@@ -18,16 +18,7 @@ pytestmark = pytest.mark.skipif(not DOCS.is_dir(), reason="needs the source tree
 
 #: Files whose references are being rewritten by their owners at the time of
 #: writing (the closed loop and the parameters); remove an entry once it is clean.
-PENDING = {
-    "python/bikerider/cli_simulate.py",
-    "python/bikerider/parameters.py",
-    "python/bikerider/rider.py",
-    "python/bikerider/simulate.py",
-    "rust/src/models/torso.rs",
-    "rust/src/models/tyres.rs",
-    "rust/src/rider.rs",
-    "rust/src/simulate.rs",
-}
+PENDING: set[str] = set()
 
 SPEC_REFERENCE = re.compile(r"SPEC\s*§?\s*\d")
 

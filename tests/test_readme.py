@@ -17,8 +17,11 @@ def test_readme_tour_runs():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     block = re.search(r"```python\n(.*?)```", text, re.S)
     assert block, "the README has a Python tour"
-    code = block.group(1).replace(
-        '"MyBikeBenchmark.txt"', repr(str(ROOT / "tests" / "data" / "BenchmarkBenchmark.txt"))
+    data = ROOT / "tests" / "data"
+    code = (
+        block.group(1)
+        .replace('"MyBikeBenchmark.txt"', repr(str(data / "BenchmarkBenchmark.txt")))
+        .replace('"Balanceassistv1Benchmark.txt"', repr(str(data / "Balanceassistv1Benchmark.txt")))
     )
     namespace: dict = {}
     exec(compile(code, "README.md", "exec"), namespace)

@@ -17,9 +17,15 @@ __all__ = [
     "Model",
     "validate_whipple_parameters",
     "benchmark_parameters",
+    "LIMITS",
+    "check_size",
 ]
 
 WHIPPLE_PARAMETER_NAMES: list[str]
+LIMITS: dict[str, float]
+
+def check_size(what: str, requested: float, limit: int, hint: str) -> int: ...
+
 __version__: str
 
 @final
@@ -85,8 +91,12 @@ __all__ += [
     "TORSO_PARAMETER_NAMES",
     "TYRE_PARAMETER_NAMES",
     "Path",
-    "default_rider_properties",
+    "RIDER_PROPERTIES",
+    "rider_defaults",
+    "validate_rider_properties",
     "rider_design",
+    "whipple_reduction",
+    "system_lean_row",
     "simulate",
     "merge_torso_parameters",
     "split_torso_parameters",
@@ -97,6 +107,7 @@ __all__ += [
 ]
 
 INTEGRATORS: list[str]
+RIDER_PROPERTIES: list[str]
 TORSO_PARAMETER_NAMES: list[str]
 TYRE_PARAMETER_NAMES: list[str]
 
@@ -118,11 +129,14 @@ class Path:
         self, x: float, y: float, heading: float, hint: float
     ) -> tuple[float, float, float, float, float, float]: ...
 
-def default_rider_properties() -> dict[str, Any]: ...
+def rider_defaults() -> dict[str, Any]: ...
+def validate_rider_properties(properties: dict[str, Any]) -> None: ...
 def rider_design(internal: Model, properties: dict[str, Any], speed: float) -> dict[str, Any]: ...
+def whipple_reduction(model: Model) -> dict[str, float]: ...
+def system_lean_row(model: Model) -> NDArray[np.float64]: ...
 def simulate(
     plant: Model,
-    internal: Model,
+    internal: Model | None,
     properties: dict[str, Any],
     path: Path,
     speed: float,
@@ -130,9 +144,10 @@ def simulate(
     plant_step: float,
     integrator: str,
     fall_limit: float,
-    disturbance: tuple[str, float, float, float] | None = None,
+    impulse: tuple[float, float, float, float] | None = None,
     initial_state: list[float] | None = None,
     system_lean: list[float] | None = None,
+    record_every: int = 1,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 def merge_torso_parameters(
     bicycle: dict[str, float], torso: dict[str, float]

@@ -90,8 +90,7 @@ MANOEUVRES: dict[str, tuple[Any, str, str]] = {
     ),
     "lane-change": (
         _lane_change,
-        "Change lanes: 20 m straight, a smooth lateral offset over --length metres, 20 m "
-        "straight.",
+        "Change lanes: 20 m straight, a smooth lateral offset over --length metres, 20 m straight.",
         "bikerider simulate lane-change --offset 2 --length 20 --speed 5",
     ),
     "s-bend": (
@@ -151,7 +150,9 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--integrator", choices=INTEGRATORS, default="rk4", help="plant integrator (default: rk4)"
     )
-    parser.add_argument("--dt", type=_positive, default=0.001, help="plant step [s] (default: 0.001)")
+    parser.add_argument(
+        "--dt", type=_positive, default=0.001, help="plant step [s] (default: 0.001)"
+    )
     parser.add_argument("--json", action="store_true", help="print strict JSON on stdout")
     parser.add_argument("--plot", type=plot_path, metavar="FILE", help="draw the run to FILE")
 
@@ -266,7 +267,9 @@ def _json(
         "internal_model": {
             "source": source,
             "model": internal.name,
-            "parameters": internal.parameters.as_dict() if isinstance(internal, WhippleModel) else None,
+            "parameters": internal.parameters.as_dict()
+            if isinstance(internal, WhippleModel)
+            else None,
         },
         **result.metrics.as_dict(),
     }

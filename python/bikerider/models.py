@@ -322,7 +322,6 @@ class WhippleModel(LinearModel):
         """The benchmark parameters of this model."""
         return self._parameters
 
-
     def canonical_matrices(self) -> CanonicalMatrices:
         """M, C1, K0, K2 of M q'' + v C1 q' + (g K0 + v^2 K2) q = f."""
         m = self.coefficient_matrices()
@@ -458,7 +457,6 @@ class ExtendedModel(_RiderBodyModel):
             _core.Model.extended(self._rear_frame.as_dict(), self._torso.as_dict(), steer_reaction)
         )
 
-
     @classmethod
     def from_file(cls, path: str | Path, steer_reaction: str = "torso") -> ExtendedModel:
         """From a file with ``bicycle`` and ``torso`` tables (see
@@ -516,7 +514,6 @@ class DetailedModel(_RiderBodyModel):
     def tyres(self) -> TyreParameters:
         """Rear and front tyre."""
         return self._tyres
-
 
     def rigid(self) -> ExtendedModel:
         """The extended model of the same bicycle and rider: tyres that do not slip."""

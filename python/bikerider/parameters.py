@@ -307,7 +307,7 @@ class TorsoParameters(_ParameterSet):
 
     @classmethod
     def default(cls) -> TorsoParameters:
-        """The default rider torso for the benchmark bicycle (SPEC §3.2)."""
+        """The default rider torso for the benchmark bicycle (docs/models.rst)."""
         return cls(_core.default_torso_parameters())
 
 
@@ -325,7 +325,7 @@ class Tyre(_ParameterSet):
 
     @classmethod
     def default(cls) -> Tyre:
-        """11.5 /rad, 0.57 /rad, 0.175 m (SPEC §3.3)."""
+        """11.5 /rad, 0.57 /rad, 0.175 m (docs/models.rst)."""
         return cls(_core.default_tyre_parameters())
 
 
@@ -686,7 +686,7 @@ def _load_mapping(path: Path, text: str) -> Any:
             try:
                 import tomllib
             except ImportError:  # Python 3.10
-                import tomli as tomllib  # type: ignore[no-redef]
+                import tomli as tomllib
 
             _check_toml_numbers(text)
             return tomllib.loads(text, parse_float=_parse_toml_float)

@@ -209,11 +209,9 @@ impl MetricsAccumulator {
         let completed = status == Status::Completed && self.steady_count > 0;
         let mean = |sum: f64| sum / self.steady_count as f64;
         // A path that ends straight has no steady turn.
-        let steady_steer_torque = (completed
-            && has_steer_channel
-            && d != 0.0
-            && expected_steady_roll != 0.0)
-            .then(|| d * mean(self.steady_torque));
+        let steady_steer_torque =
+            (completed && has_steer_channel && d != 0.0 && expected_steady_roll != 0.0)
+                .then(|| d * mean(self.steady_torque));
         let turning = d != 0.0;
         let counter_steer_angle = if turning {
             self.steer_angle.value().max(0.0)

@@ -465,7 +465,10 @@ mod tests {
         // A left turn leans left, by about the point-mass estimate.
         let steady = m.steady_roll.expect("completed");
         assert!(steady < 0.0 && m.expected_steady_roll < 0.0);
-        assert!((steady / m.expected_steady_roll - 1.0).abs() < 0.05, "{m:?}");
+        assert!(
+            (steady / m.expected_steady_roll - 1.0).abs() < 0.05,
+            "{m:?}"
+        );
     }
 
     #[test]

@@ -53,7 +53,7 @@ pub struct TorsoParameters {
 }
 
 impl TorsoParameters {
-    /// The rider's torso on the benchmark bicycle (SPEC 3.2): 51 kg at x 0.27 m,
+    /// The rider's torso on the benchmark bicycle (docs/models.rst): 51 kg at x 0.27 m,
     /// z -0.99 m, Ixx 4.299, Izz 1.413, Ixz 1.444 kg m^2, hinge 0.9 m above the
     /// ground, 128 N m/rad, 10 N m s/rad. The damping makes the lean mode an
     /// oscillatory, stable mode at every speed, as the paper's Fig. 2 shows

@@ -25,7 +25,7 @@ pub struct Tyre {
 }
 
 impl Default for Tyre {
-    /// SPEC 3.3: 11.5 /rad, 0.57 /rad, 0.175 m.
+    /// The defaults of docs/models.rst: 11.5 /rad, 0.57 /rad, 0.175 m.
     fn default() -> Self {
         Tyre {
             cornering_stiffness: 11.5,
