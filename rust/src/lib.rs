@@ -10,6 +10,7 @@ pub mod eigen;
 pub mod error;
 pub mod integrate;
 pub mod models;
+pub mod montecarlo;
 pub mod params;
 pub mod path;
 pub mod riccati;

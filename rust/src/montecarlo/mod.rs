@@ -1,0 +1,603 @@
+//! Monte Carlo rider studies (Edelmann, Haudum & Plöchl 2015, used the way the
+//! design card's third use asks: many riders through one manoeuvre): draw
+//! rider properties, bicycles, speeds and paths from a [`Study`], run each
+//! sample's closed loop, and collect its metrics.
+//!
+//! Parallelism and reproducibility. [`run_batch`] runs the samples of an index
+//! range on a rayon pool. Sample i's draws come from its own generator seeded by
+//! (root seed, i) only (see [`distribution::sample_seed`]) and its run depends
+//! on nothing else, so a sample's metrics are bit-identical for any thread count
+//! and any split of the index range into chunks, locally or on a cluster.
+//!
+//! Reuse. The rider's design (DARE and preview gains) depends on the internal
+//! model, the speed and the design-relevant rider properties (see
+//! [`DesignKey`]); paths depend on the manoeuvre parameters and the speed. Both
+//! are cached per batch, up to [`CACHE_LIMIT`] entries each, and shared as `Arc`s.
+//!
+//! Invalid draws. A draw whose parameters fail validation, whose plant cannot
+//! be built or whose plant matrix the eigenvalue solver rejects, whose rider
+//! cannot be designed, or whose run is refused is an *invalid* sample with its
+//! reason; it is counted, never dropped, and never stops the study.
+
+pub mod distribution;
+pub mod manoeuvre;
+pub mod study;
+pub mod value;
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use rayon::prelude::*;
+
+use crate::eigen::eigenvalues;
+use crate::error::{Error, Result};
+use crate::models::{merge_torso, DetailedModel, ExtendedModel, LinearModel, WhippleModel};
+use crate::params::WhippleParameters;
+use crate::rider::{design, RiderDesign, RiderProperties};
+use crate::simulate::{simulate, Metrics, SimulationConfig, Status};
+
+pub use distribution::{sample_seed, Distribution};
+pub use study::{Draw, PlantKind, Study};
+pub use value::Value;
+
+/// Most entries of each per-batch cache (designs, paths); beyond it values are
+/// computed without being kept, so memory stays bounded.
+pub const CACHE_LIMIT: usize = 4096;
+/// Most samples of one batch call.
+pub const MAX_BATCH: u64 = 10_000_000;
+/// Most samples whose histories one batch keeps.
+pub const MAX_HISTORIES: usize = 1000;
+
+/// Metric columns of the table, in order.
+pub const METRIC_NAMES: [&str; 10] = [
+    "max_lateral_deviation",
+    "rms_lateral_deviation",
+    "peak_steer_torque",
+    "peak_lean_torque",
+    "peak_roll",
+    "steady_roll",
+    "fall_time",
+    "counter_steer",
+    "counter_steer_torque",
+    "counter_steer_angle",
+];
+
+/// How a sample ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SampleStatus {
+    /// Rode the whole manoeuvre.
+    Completed,
+    /// Fell (|roll| beyond the limit).
+    Fell,
+    /// A state became non-finite.
+    Diverged,
+    /// The draw could not be run (see the reason).
+    Invalid,
+}
+
+impl SampleStatus {
+    /// Names, indexed by the status code of [`SampleStatus::code`].
+    pub const NAMES: [&'static str; 4] = ["completed", "fell", "diverged", "invalid"];
+
+    /// 0 completed, 1 fell, 2 diverged, 3 invalid.
+    pub fn code(&self) -> u8 {
+        *self as u8
+    }
+}
+
+/// The outcome of one sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Status.
+    pub status: SampleStatus,
+    /// Metrics in [`METRIC_NAMES`] order (NaN for invalid samples; fall_time NaN
+    /// when the bicycle did not fall; counter_steer flags as 1/0, NaN if undefined).
+    pub metrics: [f64; 10],
+    /// Why an invalid sample is invalid.
+    pub reason: Option<String>,
+}
+
+/// Decimated histories of one sample.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct History {
+    /// Time [s].
+    pub time: Vec<f64>,
+    /// Lateral deviation [m].
+    pub lateral_deviation: Vec<f64>,
+    /// Roll [rad].
+    pub roll: Vec<f64>,
+    /// Applied torque of the rider's first channel [N m].
+    pub applied_torque: Vec<f64>,
+    /// Rear contact X [m].
+    pub x: Vec<f64>,
+    /// Rear contact Y [m].
+    pub y: Vec<f64>,
+}
+
+/// The samples of one index range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Batch {
+    /// First index.
+    pub start: u64,
+    /// Draws, one per sample.
+    pub draws: Vec<Draw>,
+    /// Outcomes, one per sample.
+    pub outcomes: Vec<Outcome>,
+    /// (index, history) for the requested samples in the range.
+    pub histories: Vec<(u64, History)>,
+}
+
+fn flag(x: Option<bool>) -> f64 {
+    x.map_or(f64::NAN, |b| if b { 1.0 } else { 0.0 })
+}
+
+/// The table row of a run's metrics.
+pub fn metric_values(m: &Metrics) -> [f64; 10] {
+    [
+        m.max_lateral_deviation,
+        m.rms_lateral_deviation,
+        m.peak_steer_torque,
+        m.peak_lean_torque,
+        m.peak_roll,
+        m.steady_roll,
+        m.fall_time.unwrap_or(f64::NAN),
+        flag(m.counter_steer),
+        m.counter_steer_torque,
+        flag(m.counter_steer_angle),
+    ]
+}
+
+/// One sample's closed loop, metrics only: the single place where the batch
+/// runner calls the simulation. Today the full simulation, which designs the
+/// rider itself (`design` is the same design, from the cache);
+/// `crate::closed_loop::run_metrics(plant, design, properties, path, config)`
+/// takes its place when it lands.
+pub fn run_sample(
+    plant: &dyn LinearModel,
+    internal: &dyn LinearModel,
+    design: &RiderDesign,
+    properties: &RiderProperties,
+    path: &crate::path::Path,
+    config: &SimulationConfig,
+) -> Result<Metrics> {
+    let _ = design;
+    simulate(plant, internal, properties, path, config).map(|r| r.metrics)
+}
+
+/// What the rider's design depends on: the internal model's parameters, the
+/// speed, and the properties `rider::design` reads (neuromuscular frequency,
+/// damping and model, preview time, sample time, inputs, Bryson scales). Delay,
+/// prediction, torque limit, noise and seed act at run time only.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct DesignKey(Vec<u64>);
+
+impl DesignKey {
+    /// The key of a design.
+    pub fn new(internal: &WhippleParameters, p: &RiderProperties, speed: f64) -> Self {
+        let mut k: Vec<u64> = internal.to_array().iter().map(|x| x.to_bits()).collect();
+        k.extend(
+            [
+                speed,
+                p.neuromuscular_frequency,
+                p.neuromuscular_damping,
+                p.preview_time,
+                p.sample_time,
+                p.lateral_deviation_scale,
+                p.heading_error_scale,
+                p.torque_scale,
+            ]
+            .iter()
+            .map(|x| x.to_bits()),
+        );
+        k.push(u64::from(p.neuromuscular_model));
+        fn text(k: &mut Vec<u64>, s: &str) {
+            k.push(s.len() as u64);
+            k.extend(s.bytes().map(u64::from));
+        }
+        for name in &p.inputs {
+            text(&mut k, name);
+        }
+        for (name, scale) in &p.state_scales {
+            text(&mut k, name);
+            k.push(scale.to_bits());
+        }
+        DesignKey(k)
+    }
+}
+
+type PathKey = Vec<u64>;
+
+/// Bounded, thread-safe caches of one batch.
+#[derive(Default)]
+struct Caches {
+    designs: Mutex<HashMap<DesignKey, Arc<RiderDesign>>>,
+    paths: Mutex<HashMap<PathKey, Arc<manoeuvre::Built>>>,
+}
+
+fn cached<K: std::hash::Hash + Eq, V>(
+    map: &Mutex<HashMap<K, Arc<V>>>,
+    key: K,
+    make: impl FnOnce() -> Result<V>,
+) -> Result<Arc<V>> {
+    if let Some(v) = map.lock().ok().and_then(|m| m.get(&key).cloned()) {
+        return Ok(v);
+    }
+    // Computed outside the lock: two threads may both compute a missing entry;
+    // the computation is deterministic, so either copy is the same.
+    let v = Arc::new(make()?);
+    if let Ok(mut m) = map.lock() {
+        if m.len() < CACHE_LIMIT {
+            m.insert(key, v.clone());
+        }
+    }
+    Ok(v)
+}
+
+/// Row over the plant's states giving the lean of the combined centre of mass
+/// (the roll equation's gravitational stiffness over its roll coefficient),
+/// as `bikerider.models.LinearModel.system_lean_row` defines it.
+fn system_lean_row(plant: &dyn LinearModel, rigid: &dyn LinearModel) -> Result<Vec<f64>> {
+    let k0 = rigid
+        .coefficient_matrices()
+        .into_iter()
+        .find(|(name, _)| *name == "K0")
+        .map(|(_, m)| m)
+        .ok_or_else(|| Error::Numerical(format!("model {} has no K0", rigid.name())))?;
+    let coordinates = &rigid.state_names()[..k0.ncols()];
+    let mut row = vec![0.0; plant.n_states()];
+    for (j, name) in coordinates.iter().enumerate() {
+        if let Some(i) = plant.state_index(name) {
+            row[i] = k0[(0, j)] / k0[(0, 0)];
+        }
+    }
+    Ok(row)
+}
+
+struct Models {
+    plant: Box<dyn LinearModel>,
+    internal: WhippleModel,
+    internal_parameters: WhippleParameters,
+    lean_row: Vec<f64>,
+}
+
+fn build_models(study: &Study, setup: &study::SampleSetup) -> Result<Models> {
+    let nominal_internal = || match study.plant {
+        PlantKind::Whipple => study.bicycle,
+        _ => merge_torso(&study.bicycle, &study.torso),
+    };
+    let (plant, lean_row, own): (Box<dyn LinearModel>, Vec<f64>, WhippleParameters) =
+        match study.plant {
+            PlantKind::Whipple => {
+                let m = WhippleModel::new(setup.bicycle)?;
+                let row = system_lean_row(&m, &m)?;
+                (Box::new(m), row, setup.bicycle)
+            }
+            PlantKind::Extended => {
+                let m = ExtendedModel::new(setup.bicycle, setup.torso)?;
+                let row = system_lean_row(&m, &m)?;
+                (Box::new(m), row, merge_torso(&setup.bicycle, &setup.torso))
+            }
+            PlantKind::Detailed => {
+                let m = DetailedModel::new(setup.bicycle, setup.torso, setup.tyres)?;
+                let row = system_lean_row(&m, m.rigid())?;
+                (Box::new(m), row, merge_torso(&setup.bicycle, &setup.torso))
+            }
+        };
+    let internal_parameters = if study.internal_follows {
+        own
+    } else {
+        nominal_internal()
+    };
+    Ok(Models {
+        plant,
+        internal: WhippleModel::new(internal_parameters)?,
+        internal_parameters,
+        lean_row,
+    })
+}
+
+/// Everything for one sample's run, or the reason it cannot run.
+struct Prepared {
+    models: Models,
+    design: Arc<RiderDesign>,
+    built: Arc<manoeuvre::Built>,
+    config: SimulationConfig,
+    properties: RiderProperties,
+}
+
+fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
+    if let Some(reason) = &draw.failure {
+        return Err(Error::argument("draw", "rejected", reason));
+    }
+    let setup = study.sample_setup(&draw.values, draw.noise_seed)?;
+    let models = build_models(study, &setup)?;
+    let speed = setup.speed;
+    let ss = models.plant.state_space(speed)?;
+    let values = eigenvalues(&ss.a)?;
+    if values.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+        return Err(Error::Numerical(
+            "the plant has non-finite eigenvalues".into(),
+        ));
+    }
+    let properties = setup.properties;
+    let design = cached(
+        &caches.designs,
+        DesignKey::new(&models.internal_parameters, &properties, speed),
+        || design(&models.internal, &properties, speed),
+    )?;
+    let mut path_key: PathKey = vec![study.kind as u64, speed.to_bits()];
+    path_key.extend(setup.manoeuvre.iter().map(|x| x.to_bits()));
+    let built = cached(&caches.paths, path_key, || {
+        manoeuvre::build(study.kind, speed, &setup.manoeuvre)
+    })?;
+    let disturbance = match built.impulse {
+        Some(impulse) => Some(manoeuvre::disturbance(
+            impulse,
+            models.plant.input_index("lateral_force").is_some(),
+            models.plant.input_index("roll_torque").is_some(),
+        )?),
+        None => None,
+    };
+    let config = SimulationConfig {
+        speed,
+        duration: study.settings.duration.unwrap_or(built.duration),
+        plant_step: study.settings.dt,
+        integrator: study.settings.integrator,
+        fall_limit: study.settings.fall_limit,
+        disturbance,
+        initial_state: None,
+        system_lean: Some(models.lean_row.clone()),
+    };
+    Ok(Prepared {
+        models,
+        design,
+        built,
+        config,
+        properties,
+    })
+}
+
+fn invalid(reason: String) -> Outcome {
+    Outcome {
+        status: SampleStatus::Invalid,
+        metrics: [f64::NAN; 10],
+        reason: Some(reason),
+    }
+}
+
+fn outcome(metrics: Result<Metrics>) -> Outcome {
+    match metrics {
+        Ok(m) => Outcome {
+            status: match m.status {
+                Status::Completed => SampleStatus::Completed,
+                Status::Fell => SampleStatus::Fell,
+                Status::Diverged => SampleStatus::Diverged,
+            },
+            metrics: metric_values(&m),
+            reason: None,
+        },
+        Err(e) => invalid(e.to_string()),
+    }
+}
+
+fn decimated(values: &[f64], every: usize) -> Vec<f64> {
+    values.iter().step_by(every.max(1)).copied().collect()
+}
+
+fn run_one(
+    study: &Study,
+    caches: &Caches,
+    root: u64,
+    index: u64,
+    history: Option<usize>,
+) -> (Draw, Outcome, Option<History>) {
+    let draw = study.draw(root, index);
+    let prepared = match prepare(study, caches, &draw) {
+        Ok(p) => p,
+        Err(e) => {
+            let reason = e.to_string();
+            return (draw, invalid(reason), None);
+        }
+    };
+    let Prepared {
+        models,
+        design,
+        built,
+        config,
+        properties,
+    } = prepared;
+    if let Some(every) = history {
+        let run = simulate(
+            &*models.plant,
+            &models.internal,
+            &properties,
+            &built.path,
+            &config,
+        );
+        return match run {
+            Ok(r) => {
+                let n_p = r.state_names.len();
+                let roll = r.state_names.iter().position(|s| s == "roll").unwrap_or(0);
+                let m = r.input_names.len().max(1);
+                let roll_values: Vec<f64> = r.states.iter().skip(roll).step_by(n_p).copied().collect();
+                let torque: Vec<f64> = r.applied.iter().step_by(m).copied().collect();
+                let h = History {
+                    time: decimated(&r.time, every),
+                    lateral_deviation: decimated(&r.lateral_deviation, every),
+                    roll: decimated(&roll_values, every),
+                    applied_torque: decimated(&torque, every),
+                    x: decimated(&r.x, every),
+                    y: decimated(&r.y, every),
+                };
+                (draw, outcome(Ok(r.metrics)), Some(h))
+            }
+            Err(e) => (draw, invalid(e.to_string()), None),
+        };
+    }
+    let metrics = run_sample(
+        &*models.plant,
+        &models.internal,
+        &design,
+        &properties,
+        &built.path,
+        &config,
+    );
+    (draw, outcome(metrics), None)
+}
+
+/// Runs samples `start..stop` of `study` under root seed `root` on `threads`
+/// threads (None: rayon's global pool), keeping histories decimated by
+/// `decimate` for the indices in `histories`.
+pub fn run_batch(
+    study: &Study,
+    root: u64,
+    start: u64,
+    stop: u64,
+    threads: Option<usize>,
+    histories: &[u64],
+    decimate: usize,
+) -> Result<Batch> {
+    if stop < start || stop - start > MAX_BATCH {
+        return Err(Error::argument(
+            "sample range",
+            format!("{start}..{stop}"),
+            &format!("must be increasing and hold at most {MAX_BATCH} samples"),
+        ));
+    }
+    if histories.len() > MAX_HISTORIES {
+        return Err(Error::argument(
+            "histories",
+            format!("{} samples", histories.len()),
+            &format!("at most {MAX_HISTORIES} samples keep histories"),
+        ));
+    }
+    if decimate == 0 {
+        return Err(Error::argument("decimate", 0, "must be at least 1"));
+    }
+    let caches = Caches::default();
+    let work = || -> Vec<(Draw, Outcome, Option<History>)> {
+        (start..stop)
+            .into_par_iter()
+            .map(|i| {
+                let keep = histories.contains(&i).then_some(decimate);
+                run_one(study, &caches, root, i, keep)
+            })
+            .collect()
+    };
+    let rows = match threads {
+        None => work(),
+        Some(t) => {
+            if t == 0 || t > 1024 {
+                return Err(Error::argument("threads", t, "must be from 1 to 1024"));
+            }
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .map_err(|e| Error::Numerical(format!("cannot start {t} threads: {e}")))?
+                .install(work)
+        }
+    };
+    let mut batch = Batch {
+        start,
+        draws: Vec::with_capacity(rows.len()),
+        outcomes: Vec::with_capacity(rows.len()),
+        histories: Vec::new(),
+    };
+    for (k, (draw, outcome, history)) in rows.into_iter().enumerate() {
+        batch.draws.push(draw);
+        batch.outcomes.push(outcome);
+        if let Some(h) = history {
+            batch.histories.push((start + k as u64, h));
+        }
+    }
+    Ok(batch)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    fn small_study(extra: Vec<(&str, Value)>) -> Value {
+        let mut m = match Study::default_value() {
+            Value::Map(m) => m,
+            _ => unreachable!(),
+        };
+        let num = Value::Num;
+        m.insert(
+            "manoeuvre".into(),
+            Value::Map(BTreeMap::from([
+                ("kind".to_string(), Value::Str("curve_entry".into())),
+                ("straight".to_string(), num(4.0)),
+                ("clothoid".to_string(), num(4.0)),
+                ("arc_time".to_string(), num(1.0)),
+            ])),
+        );
+        m.insert(
+            "simulation".into(),
+            Value::Map(BTreeMap::from([
+                ("dt".to_string(), num(0.01)),
+                ("integrator".to_string(), Value::Str("exact".into())),
+            ])),
+        );
+        for (k, v) in extra {
+            m.insert(k.into(), v);
+        }
+        Value::Map(m)
+    }
+
+    #[test]
+    fn results_do_not_depend_on_threads_or_chunks() {
+        let study = Study::parse(&small_study(vec![])).expect("study");
+        let whole = run_batch(&study, 7, 0, 12, Some(2), &[], 1).expect("batch");
+        let mut parts = run_batch(&study, 7, 0, 5, Some(1), &[], 1).expect("batch");
+        let rest = run_batch(&study, 7, 5, 12, Some(1), &[], 1).expect("batch");
+        parts.outcomes.extend(rest.outcomes);
+        for (a, b) in whole.outcomes.iter().zip(&parts.outcomes) {
+            assert_eq!(a.status, b.status);
+            for (x, y) in a.metrics.iter().zip(&b.metrics) {
+                assert_eq!(x.to_bits(), y.to_bits());
+            }
+        }
+        assert!(whole
+            .outcomes
+            .iter()
+            .any(|o| o.status != SampleStatus::Invalid));
+    }
+
+    #[test]
+    fn a_bad_draw_is_invalid_not_an_error() {
+        // Half of these masses are negative: invalid draws, counted.
+        let bicycle = Value::Map(BTreeMap::from([(
+            "mB".to_string(),
+            Value::List(vec![Value::Num(0.0), Value::Num(-2.0)]),
+        )]));
+        let study = Study::parse(&small_study(vec![("bicycle", bicycle)])).expect("study");
+        let batch = run_batch(&study, 1, 0, 4, Some(1), &[], 1).expect("batch");
+        let invalid = batch
+            .outcomes
+            .iter()
+            .filter(|o| o.status == SampleStatus::Invalid)
+            .count();
+        assert_eq!(invalid, 2);
+        assert!(batch.outcomes[1].reason.as_deref().unwrap_or("").contains("mB"));
+    }
+
+    #[test]
+    fn design_key_ignores_run_time_properties() {
+        let b = WhippleParameters::benchmark();
+        let p = RiderProperties::default();
+        let q = RiderProperties {
+            perception_delay: 0.3,
+            torque_limit: 3.0,
+            seed: 9,
+            ..p.clone()
+        };
+        assert_eq!(DesignKey::new(&b, &p, 4.0), DesignKey::new(&b, &q, 4.0));
+        let r = RiderProperties {
+            neuromuscular_frequency: 20.0,
+            ..p.clone()
+        };
+        assert_ne!(DesignKey::new(&b, &p, 4.0), DesignKey::new(&b, &r, 4.0));
+    }
+}
