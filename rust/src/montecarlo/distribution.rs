@@ -292,7 +292,10 @@ mod tests {
             (Value::List(vec![]), "needs values"),
         ] {
             let message = parse(v).expect_err("bad").to_string();
-            assert!(message.contains(text) && message.starts_with("x"), "{message}");
+            assert!(
+                message.contains(text) && message.starts_with("x"),
+                "{message}"
+            );
         }
     }
 

@@ -27,8 +27,12 @@ pub enum Kind {
 
 impl Kind {
     /// Names as in `bikerider.paths`.
-    pub const NAMES: [&'static str; 4] =
-        ["curve_entry", "lane_change", "s_bend", "straight_with_impulse"];
+    pub const NAMES: [&'static str; 4] = [
+        "curve_entry",
+        "lane_change",
+        "s_bend",
+        "straight_with_impulse",
+    ];
 
     /// The manoeuvre named `name` (a dash may replace the underscore).
     pub fn from_name(name: &str) -> Result<Self> {
@@ -248,8 +252,7 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
             })
         }
         Kind::StraightWithImpulse => {
-            let (duration, force, height, impulse_duration, start) =
-                (p[0], p[1], p[2], p[3], p[4]);
+            let (duration, force, height, impulse_duration, start) = (p[0], p[1], p[2], p[3], p[4]);
             let duration = positive("manoeuvre.duration", duration)?;
             if !force.is_finite() {
                 return Err(Error::argument("manoeuvre.force", force, "must be finite"));

@@ -314,7 +314,10 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
     let speed = setup.speed;
     let ss = models.plant.state_space(speed)?;
     let values = eigenvalues(&ss.a)?;
-    if values.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+    if values
+        .iter()
+        .any(|z| !(z.re.is_finite() && z.im.is_finite()))
+    {
         return Err(Error::Numerical(
             "the plant has non-finite eigenvalues".into(),
         ));
@@ -419,7 +422,8 @@ fn run_one(
                 let n_p = r.state_names.len();
                 let roll = r.state_names.iter().position(|s| s == "roll").unwrap_or(0);
                 let m = r.input_names.len().max(1);
-                let roll_values: Vec<f64> = r.states.iter().skip(roll).step_by(n_p).copied().collect();
+                let roll_values: Vec<f64> =
+                    r.states.iter().skip(roll).step_by(n_p).copied().collect();
                 let torque: Vec<f64> = r.applied.iter().step_by(m).copied().collect();
                 let h = History {
                     time: decimated(&r.time, every),
@@ -580,7 +584,11 @@ mod tests {
             .filter(|o| o.status == SampleStatus::Invalid)
             .count();
         assert_eq!(invalid, 2);
-        assert!(batch.outcomes[1].reason.as_deref().unwrap_or("").contains("mB"));
+        assert!(batch.outcomes[1]
+            .reason
+            .as_deref()
+            .unwrap_or("")
+            .contains("mB"));
     }
 
     #[test]

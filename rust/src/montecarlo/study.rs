@@ -272,7 +272,10 @@ impl Study {
             Some(v) => PlantKind::from_name(v.string("plant")?)?,
             None => PlantKind::Whipple,
         };
-        let n = top.get("n").map(|v| v.count("n", 1, MAX_SAMPLES)).transpose()?;
+        let n = top
+            .get("n")
+            .map(|v| v.count("n", 1, MAX_SAMPLES))
+            .transpose()?;
 
         // Nominal parameters.
         let torso_default = TorsoParameters::default_rider();
@@ -337,7 +340,11 @@ impl Study {
         let names: Vec<&str> = kind.parameters().iter().map(|(n, _)| *n).collect();
         let mut allowed = names.clone();
         allowed.push("kind");
-        check_keys(&manoeuvre_map, &format!("manoeuvre ({})", kind.name()), &allowed)?;
+        check_keys(
+            &manoeuvre_map,
+            &format!("manoeuvre ({})", kind.name()),
+            &allowed,
+        )?;
         for (i, (name, default)) in kind.parameters().iter().enumerate() {
             let full = format!("manoeuvre.{name}");
             let label: &dyn Fn(&str) -> Option<f64> = if *name == "direction" {
@@ -420,7 +427,10 @@ impl Study {
                         .map(|(i, _)| i)
                         .collect()
                 } else {
-                    vec![WHIPPLE_NAMES.iter().position(|n| n == name).expect("checked")]
+                    vec![WHIPPLE_NAMES
+                        .iter()
+                        .position(|n| n == name)
+                        .expect("checked")]
                     // ok: check_keys above
                 };
                 columns.push(Column {
@@ -731,7 +741,11 @@ pub struct SampleSetup {
 }
 
 fn tyre_array(t: &crate::models::Tyre) -> [f64; 3] {
-    [t.cornering_stiffness, t.camber_stiffness, t.relaxation_length]
+    [
+        t.cornering_stiffness,
+        t.camber_stiffness,
+        t.relaxation_length,
+    ]
 }
 
 fn tyre_from(a: [f64; 3]) -> crate::models::Tyre {

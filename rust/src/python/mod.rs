@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 use crate::error::Error;
 
 mod models;
+mod montecarlo;
 mod simulation;
 
 impl From<Error> for PyErr {
@@ -25,5 +26,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     models::register(m)?;
     simulation::register(m)?;
+    montecarlo::register(m)?;
     Ok(())
 }

@@ -1,0 +1,215 @@
+//! Python bindings of the Monte Carlo batch runner. A study crosses as plain
+//! Python data (dicts, lists, numbers, strings), is parsed and checked by the
+//! core, and each batch returns flat NumPy columns.
+
+use std::collections::BTreeMap;
+
+use numpy::ndarray::Array1;
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
+
+use crate::error::Error;
+use crate::montecarlo::{run_batch, SampleStatus, Study, Value, METRIC_NAMES};
+
+/// Deepest nesting of a study accepted.
+const MAX_DEPTH: usize = 16;
+
+fn to_value(obj: &Bound<'_, PyAny>, depth: usize) -> PyResult<Value> {
+    if depth > MAX_DEPTH {
+        return Err(Error::argument("study", "nested too deeply", "at most 16 levels").into());
+    }
+    if obj.is_none() {
+        return Ok(Value::Null);
+    }
+    if obj.is_instance_of::<PyBool>() {
+        return Ok(Value::Bool(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Ok(Value::Str(obj.extract()?));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut map = BTreeMap::new();
+        for (k, v) in d.iter() {
+            let key: String = k.str()?.extract()?;
+            map.insert(key, to_value(&v, depth + 1)?);
+        }
+        return Ok(Value::Map(map));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = obj.extract()?;
+        return items
+            .iter()
+            .map(|x| to_value(x, depth + 1))
+            .collect::<PyResult<Vec<_>>>()
+            .map(Value::List);
+    }
+    match obj.extract::<f64>() {
+        Ok(x) => Ok(Value::Num(x)),
+        Err(_) => Err(Error::argument(
+            "study value",
+            obj.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
+            "must be a number, string, boolean, list or mapping",
+        )
+        .into()),
+    }
+}
+
+fn from_value<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match value {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Num(x) => x.into_pyobject(py)?.into_any(),
+        Value::Str(s) => PyString::new(py, s).into_any(),
+        Value::List(items) => {
+            let list = PyList::empty(py);
+            for item in items {
+                list.append(from_value(py, item)?)?;
+            }
+            list.into_any()
+        }
+        Value::Map(map) => {
+            let d = PyDict::new(py);
+            for (k, v) in map {
+                d.set_item(k, from_value(py, v)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+fn parse(study: &Bound<'_, PyAny>) -> PyResult<Study> {
+    Ok(Study::parse(&to_value(study, 0)?)?)
+}
+
+/// The default study as plain data.
+#[pyfunction]
+fn montecarlo_default_study(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    from_value(py, &Study::default_value())
+}
+
+/// Parses and checks a study; returns its plant, manoeuvre, drawn column names,
+/// grid (column name, values) and number of grid cells.
+#[pyfunction]
+fn montecarlo_check<'py>(
+    py: Python<'py>,
+    study: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = parse(study)?;
+    let out = PyDict::new(py);
+    out.set_item("plant", s.plant.name())?;
+    out.set_item("manoeuvre", s.kind.name())?;
+    out.set_item("columns", s.column_names())?;
+    let varies: Vec<String> = s
+        .columns
+        .iter()
+        .filter(|c| c.distribution.varies())
+        .map(|c| c.name.clone())
+        .collect();
+    out.set_item("varying", varies)?;
+    let grid: Vec<(String, Vec<f64>)> = s
+        .grid
+        .iter()
+        .map(|&(c, _)| {
+            (
+                s.columns[c].name.clone(),
+                s.columns[c]
+                    .distribution
+                    .grid()
+                    .map(<[f64]>::to_vec)
+                    .unwrap_or_default(),
+            )
+        })
+        .collect();
+    out.set_item("grid", grid)?;
+    out.set_item("cells", s.cells)?;
+    out.set_item("n", s.n)?;
+    out.set_item("sample_time", s.rider.sample_time)?;
+    Ok(out)
+}
+
+/// Runs samples start..stop of `study` under `root_seed`; returns a dict of
+/// columns (index, status codes, metrics, drawn inputs, noise_seed), the
+/// invalid samples' reasons as (index, reason) and the requested histories.
+#[pyfunction]
+#[pyo3(signature = (study, root_seed, start, stop, threads=None, histories=Vec::new(), decimate=10))]
+#[allow(clippy::too_many_arguments)]
+fn montecarlo_batch<'py>(
+    py: Python<'py>,
+    study: &Bound<'py, PyAny>,
+    root_seed: u64,
+    start: u64,
+    stop: u64,
+    threads: Option<usize>,
+    histories: Vec<u64>,
+    decimate: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = parse(study)?;
+    let batch =
+        py.detach(|| run_batch(&s, root_seed, start, stop, threads, &histories, decimate))?;
+    let n = batch.outcomes.len();
+    let out = PyDict::new(py);
+    out.set_item(
+        "index",
+        Array1::from_iter(start..start + n as u64).into_pyarray(py),
+    )?;
+    out.set_item(
+        "status",
+        Array1::from_iter(batch.outcomes.iter().map(|o| o.status.code())).into_pyarray(py),
+    )?;
+    for (j, name) in METRIC_NAMES.iter().enumerate() {
+        out.set_item(
+            *name,
+            Array1::from_iter(batch.outcomes.iter().map(|o| o.metrics[j])).into_pyarray(py),
+        )?;
+    }
+    for (j, name) in s.column_names().iter().enumerate() {
+        out.set_item(
+            name,
+            Array1::from_iter(batch.draws.iter().map(|d| d.values[j])).into_pyarray(py),
+        )?;
+    }
+    out.set_item(
+        "noise_seed",
+        Array1::from_iter(batch.draws.iter().map(|d| d.noise_seed)).into_pyarray(py),
+    )?;
+    let reasons: Vec<(u64, String)> = batch
+        .outcomes
+        .iter()
+        .enumerate()
+        .filter_map(|(k, o)| o.reason.clone().map(|r| (start + k as u64, r)))
+        .collect();
+    out.set_item("invalid_reasons", reasons)?;
+    let hist = PyDict::new(py);
+    for (index, h) in batch.histories {
+        let d = PyDict::new(py);
+        for (name, values) in [
+            ("time", h.time),
+            ("lateral_deviation", h.lateral_deviation),
+            ("roll", h.roll),
+            ("applied_torque", h.applied_torque),
+            ("x", h.x),
+            ("y", h.y),
+        ] {
+            d.set_item(name, Array1::from_vec(values).into_pyarray(py))?;
+        }
+        hist.set_item(index, d)?;
+    }
+    out.set_item("histories", hist)?;
+    Ok(out)
+}
+
+/// Registers the functions and constants of this file.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("MONTECARLO_METRICS", METRIC_NAMES.to_vec())?;
+    m.add("MONTECARLO_STATUSES", SampleStatus::NAMES.to_vec())?;
+    m.add(
+        "MONTECARLO_MAX_SAMPLES",
+        crate::montecarlo::study::MAX_SAMPLES,
+    )?;
+    m.add("MONTECARLO_MAX_BATCH", crate::montecarlo::MAX_BATCH)?;
+    m.add_function(wrap_pyfunction!(montecarlo_default_study, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo_check, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo_batch, m)?)?;
+    Ok(())
+}
