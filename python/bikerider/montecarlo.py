@@ -114,6 +114,10 @@ def load_study(path: str | os.PathLike[str]) -> dict[str, Any]:
     and bad distributions raise ValueError naming them)."""
     p = Path(path)
     suffix = p.suffix.lower()
+    if suffix not in (".json", ".yaml", ".yml", ".toml"):
+        raise ValueError(
+            f"study file '{p}' has unknown format '{p.suffix}' (use .json, .yaml or .toml)"
+        )
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as error:
@@ -131,13 +135,7 @@ def load_study(path: str | os.PathLike[str]) -> dict[str, Any]:
             except ImportError:  # Python 3.10
                 import tomli as tomllib
             data = tomllib.loads(text)
-        else:
-            raise ValueError(
-                f"study file '{p}' has unknown format '{p.suffix}' (use .json, .yaml or .toml)"
-            )
     except ValueError as error:
-        if str(error).startswith("study file"):
-            raise
         raise ValueError(f"bad study file '{p}': {' '.join(str(error).split())}") from None
     except Exception as error:  # YAML errors do not derive from ValueError
         raise ValueError(f"bad study file '{p}': {' '.join(str(error).split())}") from None

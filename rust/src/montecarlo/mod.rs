@@ -488,19 +488,25 @@ pub fn run_batch(
             })
             .collect()
     };
-    let rows = match threads {
-        None => work(),
-        Some(t) => {
-            if t == 0 || t > 1024 {
-                return Err(Error::argument("threads", t, "must be from 1 to 1024"));
-            }
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(t)
-                .build()
-                .map_err(|e| Error::Numerical(format!("cannot start {t} threads: {e}")))?
-                .install(work)
-        }
+    // A pool per batch rather than rayon's global one: a process forked after
+    // a batch (a fork-based process pool) would inherit a global pool without
+    // its threads and wait on it forever.
+    let threads = match threads {
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        Some(t) => t,
     };
+    if threads == 0 || threads > 1024 {
+        return Err(Error::argument(
+            "threads",
+            threads,
+            "must be from 1 to 1024",
+        ));
+    }
+    let rows = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Numerical(format!("cannot start {threads} threads: {e}")))?
+        .install(work);
     let mut batch = Batch {
         start,
         draws: Vec::with_capacity(rows.len()),
