@@ -16,6 +16,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from .cli_montecarlo import add_montecarlo_parser
 from .cli_simulate import add_simulate_parser
 from .models import MODELS as MODEL_CLASSES
 from .models import load_model
@@ -127,6 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.set_defaults(run=_run_report)
 
     add_simulate_parser(sub)
+    add_montecarlo_parser(sub)
     return parser
 
 
