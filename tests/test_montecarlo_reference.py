@@ -1,0 +1,62 @@
+"""The core's batch runner against the vectorised NumPy reference, sample by
+sample: each sample with its own bicycle, delay and neuromuscular bandwidth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bikerider import _core, montecarlo
+
+pytest.importorskip("scipy")
+from bikerider.reference import montecarlo as reference  # noqa: E402
+from bikerider.reference.paths import curve_entry_segments  # noqa: E402
+
+METRICS = (
+    "max_lateral_deviation",
+    "rms_lateral_deviation",
+    "peak_steer_torque",
+    "peak_roll",
+    "steady_roll",
+)
+
+
+@pytest.mark.parametrize(("integrator", "dt"), [("rk4", 0.005), ("exact", 0.01)])
+def test_batch_equals_the_numpy_reference_per_sample(integrator, dt):
+    speed, straight, clothoid, arc_time = 4.0, 5.0, 5.0, 2.0
+    study = {
+        "manoeuvre": {
+            "kind": "curve_entry",
+            "straight": straight,
+            "clothoid": clothoid,
+            "arc_time": arc_time,
+        },
+        "speed": speed,
+        "rider": {
+            "perception_delay": {"uniform": [0.0, 0.4]},
+            "neuromuscular_frequency": {"uniform": [15.0, 40.0]},
+            "prediction": True,
+        },
+        "bicycle": {"mass": {"uniform": [-0.1, 0.1]}, "c": {"normal": [0.0, 0.05]}},
+        "simulation": {"dt": dt, "integrator": integrator},
+    }
+    result = montecarlo.run(study, n=8, rng=21, progress=False)
+    table = result.table
+    assert (table["status"] != "invalid").all(), result.invalid_reasons
+    base = _core.default_rider_properties()
+    riders = []
+    for i in range(len(table["index"])):
+        props = dict(base)
+        props["perception_delay"] = float(table["rider.perception_delay"][i])
+        props["neuromuscular_frequency"] = float(table["rider.neuromuscular_frequency"][i])
+        riders.append(props)
+    arc = speed * (arc_time + 6.0)
+    segments = curve_entry_segments(straight, clothoid, 15.0, "left", arc)
+    duration = (straight + clothoid) / speed + arc_time
+    ref = reference.run_batch(
+        reference.bicycles_from_table(table), riders, segments, speed, duration, dt, integrator
+    )
+    names = np.asarray(montecarlo.STATUSES)[ref["status"]]
+    np.testing.assert_array_equal(names, table["status"])
+    for name in METRICS:
+        np.testing.assert_allclose(table[name], ref[name], rtol=0, atol=1e-8, err_msg=name)
