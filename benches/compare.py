@@ -1,0 +1,270 @@
+"""One-process comparison of Monte Carlo throughput on the same curve-entry study
+(Whipple plant, 4 m/s, 17.5 s, 1 ms plant step, RK4; perception delay uniform on
+0.05–0.4 s, neuromuscular frequency uniform on 15–40 rad/s, bicycle masses and
+inertias ±10 %: the default study):
+
+* ``rust``: the core's batch runner (``bikerider.montecarlo.run``), all threads;
+* ``numpy``: the vectorised NumPy reference (``bikerider.reference.montecarlo``),
+  every sample with its own plant and rider matrices, all samples advanced by
+  one stacked ``einsum`` per step, on the same draws;
+* ``solve_ivp``: SciPy ``solve_ivp`` (RK45) per sample and per rider sample,
+  the rider's command held between rider samples (zero-order hold), the way a
+  user writes it by hand.
+
+Prints one JSON line: samples per second of each, the ratios of Rust to the
+others, the peak memory of each phase (RSS high-water mark, reset between
+phases where the kernel allows it) and how closely the NumPy reference agrees
+with the core. Nothing is asserted.
+
+Extra measurements (each adds keys to the JSON line):
+
+* ``--convergence N1 N2``: the default study's fall probability at n = N1 and
+  n = N2 with the Wilson intervals, and whether they agree within them;
+* ``--memory N1 N2``: peak RSS of two metrics-only runs of the default study
+  with N1 and N2 samples (``exact`` at 10 ms to keep it short), to show that
+  memory grows with n through the table only;
+* ``--floors``: samples per second of the default curve entry (metrics only) on
+  the Whipple plant (RK4 1 ms), the detailed plant, and with ``exact`` at 10 ms.
+
+Usage::
+
+    python benches/compare.py [--n 1000] [--n-ivp 3] [--threads T]
+        [--convergence 10000 40000] [--memory 2000 8000] [--floors]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from bikerider import _core, montecarlo
+from bikerider.reference import montecarlo as reference
+from bikerider.reference import whipple
+from bikerider.reference.paths import curve_entry_segments
+from bikerider.reference.rider import design
+
+SPEED, STRAIGHT, CLOTHOID, RADIUS, ARC_TIME = 4.0, 20.0, 10.0, 15.0, 10.0
+DURATION = (STRAIGHT + CLOTHOID) / SPEED + ARC_TIME
+DT = 0.001
+
+
+def reset_peak() -> bool:
+    """Resets the RSS high-water mark (Linux: writing 5 to clear_refs)."""
+    try:
+        with open("/proc/self/clear_refs", "w") as handle:
+            handle.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def peak_mb() -> float:
+    """RSS high-water mark of this process [MB]."""
+    try:
+        with open("/proc/self/status") as handle:
+            for line in handle:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def riders_from(table: dict[str, np.ndarray]) -> list[dict[str, Any]]:
+    base = _core.default_rider_properties()
+    out = []
+    for i in range(len(table["index"])):
+        props = dict(base)
+        props["perception_delay"] = float(table["rider.perception_delay"][i])
+        props["neuromuscular_frequency"] = float(table["rider.neuromuscular_frequency"][i])
+        out.append(props)
+    return out
+
+
+def solve_ivp_run(bicycle: dict[str, float], props: dict[str, Any], path: Any) -> float:
+    """One sample by hand: solve_ivp over each rider interval with the command
+    held; returns the largest lateral deviation at the rider samples [m]."""
+    from scipy.integrate import solve_ivp
+
+    v = SPEED
+    a_p, b_p = whipple.state_space(bicycle, v)
+    yaw = np.array([0.0, v, 0.0, bicycle["c"]]) * math.cos(bicycle["lam"]) / bicycle["w"]
+    names = ["roll", "steer", "roll_rate", "steer_rate"]
+    d = design(a_p, b_p, yaw, np.zeros(4), names, [1], v, props)
+    w, zeta = props["neuromuscular_frequency"], props["neuromuscular_damping"]
+    a = np.zeros((7, 7))
+    a[:4, :4] = a_p
+    a[:4, 4] = b_p[:, 1]
+    a[4, 5] = 1.0
+    a[5, 4], a[5, 5] = -w * w, -2.0 * zeta * w
+    a[6, :4] = yaw
+    b = np.zeros(7)
+    b[5] = w * w
+    ts = props["sample_time"]
+    n_delay = int(round(props["perception_delay"] / ts))
+    a_d, b_d, e_d, k_fb, k_pre = d["A_d"], d["B_d"], d["E_d"][:, 0], d["K"], d["preview_gains"]
+    n_s = d["n_sensed"]
+    ds = v * ts
+
+    def rhs(_t: float, y: np.ndarray, u: float) -> np.ndarray:
+        z = y[:7]
+        dz = a @ z + b * u
+        return np.concatenate([dz, [v * math.cos(z[6]), v * math.sin(z[6])]])
+
+    y = np.zeros(9)
+    one = np.zeros(1)
+    s, e_y, e_psi = (float(x[0]) for x in path.projections(one, one, one, one))
+    eff = np.zeros(2)
+    meas = deque([(np.concatenate([[e_y, e_psi], y[:4], eff]), s)] * n_delay)
+    cmds = deque([0.0] * n_delay)
+    worst, hint = 0.0, 0.0
+    for k in range(int(round(DURATION / ts))):
+        s, e_y, e_psi = (
+            float(x[0]) for x in path.projections(y[7:8], y[8:9], y[6:7], np.array([hint]))
+        )
+        hint = s
+        worst = max(worst, abs(e_y))
+        meas.append((np.concatenate([[e_y, e_psi], y[:4], eff]), s))
+        x, s_meas = meas.popleft()
+        for j, uc in enumerate(cmds):
+            x = (
+                a_d @ x
+                + b_d[:, 0] * uc
+                + e_d * float(path.curvatures(np.array([s_meas + ds * j]))[0])
+            )
+        s0 = s_meas + ds * n_delay
+        kappa = path.curvatures(s0 + ds * np.arange(k_pre.shape[0]))
+        u = float(np.clip(-(k_fb @ x)[0] - kappa @ k_pre[:, 0], -50.0, 50.0))
+        eff = a_d[n_s:, n_s:] @ eff + b_d[n_s:, 0] * u
+        if n_delay:
+            cmds.append(u)
+            cmds.popleft()
+        sol = solve_ivp(rhs, (k * ts, (k + 1) * ts), y, args=(u,), rtol=1e-8, atol=1e-10)
+        y = sol.y[:, -1]
+        if abs(y[0]) > 1.0:
+            break
+    return worst
+
+
+def comparison(n: int, n_ivp: int, threads: int | None) -> dict[str, Any]:
+    study = montecarlo.default_study()
+    out: dict[str, Any] = {"study": "default curve entry", "n": n, "n_solve_ivp": n_ivp}
+    reset_peak()
+    rust = montecarlo.run(study, n=n, rng=0, threads=threads, progress=False)
+    out["rust_samples_per_second"] = rust.samples_per_second
+    out["rust_peak_rss_mb"] = peak_mb()
+    out["rust_invalid_draws"] = rust.invalid_draws
+
+    segments = curve_entry_segments(STRAIGHT, CLOTHOID, RADIUS, "left", SPEED * (ARC_TIME + 6.0))
+    bicycles = reference.bicycles_from_table(rust.table)
+    riders = riders_from(rust.table)
+    reset_peak()
+    start = time.perf_counter()
+    ref = reference.run_batch(bicycles, riders, segments, SPEED, DURATION, DT, "rk4")
+    elapsed = time.perf_counter() - start
+    out["numpy_samples_per_second"] = n / elapsed
+    out["numpy_peak_rss_mb"] = peak_mb()
+    ok = rust.table["status"] == "completed"
+    out["numpy_max_abs_difference"] = {
+        name: float(np.max(np.abs(rust.table[name][ok] - ref[name][ok]), initial=0.0))
+        for name in ("max_lateral_deviation", "peak_steer_torque", "peak_roll", "steady_roll")
+    }
+
+    if n_ivp > 0:
+        path = reference.VectorPath(segments)
+        reset_peak()
+        start = time.perf_counter()
+        worst = [solve_ivp_run(bicycles[i], riders[i], path) for i in range(n_ivp)]
+        elapsed = time.perf_counter() - start
+        out["solve_ivp_samples_per_second"] = n_ivp / elapsed
+        out["solve_ivp_peak_rss_mb"] = peak_mb()
+        out["solve_ivp_max_lateral_deviation_vs_rust"] = float(
+            np.max(np.abs(np.array(worst) - rust.table["max_lateral_deviation"][:n_ivp]))
+        )
+        out["rust_over_solve_ivp"] = (
+            out["rust_samples_per_second"] / out["solve_ivp_samples_per_second"]
+        )
+    out["rust_over_numpy"] = out["rust_samples_per_second"] / out["numpy_samples_per_second"]
+    return out
+
+
+def convergence(n1: int, n2: int, threads: int | None) -> dict[str, Any]:
+    study = montecarlo.default_study()
+    out: dict[str, Any] = {}
+    fractions = []
+    for n in (n1, n2):
+        r = montecarlo.run(study, n=n, rng=2024, threads=threads, progress=False)
+        f = r.fell_fraction()
+        fractions.append(f)
+        out[f"fell_fraction_n{n}"] = {k: f[k] for k in ("estimate", "low", "high", "falls")}
+        out[f"samples_per_second_n{n}"] = r.samples_per_second
+    change = abs(fractions[1]["estimate"] - fractions[0]["estimate"])
+    half = 0.5 * (fractions[0]["high"] - fractions[0]["low"])
+    out["fell_fraction_change"] = change
+    out["converged_within_interval"] = bool(change < half)
+    return out
+
+
+def memory(n1: int, n2: int, threads: int | None) -> dict[str, Any]:
+    study = montecarlo.default_study()
+    study["simulation"] = {"integrator": "exact", "dt": 0.01}
+    out: dict[str, Any] = {}
+    for n in (n1, n2):
+        reset_peak()
+        before = peak_mb()
+        r = montecarlo.run(study, n=n, rng=1, threads=threads, progress=False)
+        table_mb = sum(c.nbytes for c in r.table.values()) / 2**20
+        out[f"memory_n{n}"] = {
+            "peak_rss_mb": peak_mb(),
+            "rss_before_mb": before,
+            "table_mb": table_mb,
+            "samples_per_second": r.samples_per_second,
+        }
+    return out
+
+
+def floors(n: int, threads: int | None) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for label, extra in [
+        ("whipple_rk4_1ms", {"plant": "whipple"}),
+        ("detailed_rk4_1ms", {"plant": "detailed"}),
+        ("whipple_exact_10ms", {"simulation": {"integrator": "exact", "dt": 0.01}}),
+    ]:
+        study = {"manoeuvre": "curve_entry", "speed": SPEED, **extra}
+        r = montecarlo.run(study, n=n, rng=3, threads=threads, progress=False)
+        out[f"floor_{label}_samples_per_second"] = r.samples_per_second
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=1000, help="samples of Rust and NumPy")
+    parser.add_argument("--n-ivp", type=int, default=3, help="samples of solve_ivp")
+    parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--convergence", type=int, nargs=2, metavar=("N1", "N2"))
+    parser.add_argument("--memory", type=int, nargs=2, metavar=("N1", "N2"))
+    parser.add_argument("--floors", type=int, nargs="?", const=200, metavar="N")
+    parser.add_argument("--skip-comparison", action="store_true")
+    args = parser.parse_args()
+    out: dict[str, Any] = {"cores": os.cpu_count(), "threads": args.threads}
+    if not args.skip_comparison:
+        out.update(comparison(args.n, args.n_ivp, args.threads))
+    if args.floors:
+        out.update(floors(args.floors, args.threads))
+    if args.memory:
+        out.update(memory(*args.memory, args.threads))
+    if args.convergence:
+        out.update(convergence(*args.convergence, args.threads))
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
