@@ -289,3 +289,17 @@ def test_study_file_with_unknown_keys_is_rejected(tmp_path):
         montecarlo.load_study(bad)
     with pytest.raises(ValueError, match="unknown format"):
         montecarlo.load_study(tmp_path / "study.ini")
+
+
+def test_readme_section_runs():
+    pytest.importorskip("matplotlib")
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Monte Carlo studies", 1)[1]
+    block = section.split("```python\n", 1)[1].split("```", 1)[0]
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)
+    result = namespace["result"]
+    assert result.n == 40 and result.complete
+    assert namespace["fig"].axes

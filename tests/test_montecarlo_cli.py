@@ -114,3 +114,13 @@ def test_bad_study_file_names_the_key(tmp_path):
     assert result.returncode == 2
     assert "negative standard deviation" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_parquet_table(study_file, tmp_path):
+    pd = pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    out = tmp_path / "t.parquet"
+    result = run("montecarlo", "--study", str(study_file), "--n", "3", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    frame = pd.read_parquet(out)
+    assert len(frame) == 3 and "rider.perception_delay" in frame.columns
