@@ -78,17 +78,6 @@ def peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def riders_from(table: dict[str, np.ndarray]) -> list[dict[str, Any]]:
-    base = _core.default_rider_properties()
-    out = []
-    for i in range(len(table["index"])):
-        props = dict(base)
-        props["perception_delay"] = float(table["rider.perception_delay"][i])
-        props["neuromuscular_frequency"] = float(table["rider.neuromuscular_frequency"][i])
-        out.append(props)
-    return out
-
-
 def solve_ivp_run(bicycle: dict[str, float], props: dict[str, Any], path: Any) -> float:
     """One sample by hand: solve_ivp over each rider interval with the command
     held; returns the largest lateral deviation at the rider samples [m]."""
@@ -165,7 +154,7 @@ def comparison(n: int, n_ivp: int, threads: int | None) -> dict[str, Any]:
 
     segments = curve_entry_segments(STRAIGHT, CLOTHOID, RADIUS, "left", SPEED * (ARC_TIME + 6.0))
     bicycles = reference.bicycles_from_table(rust.table)
-    riders = riders_from(rust.table)
+    riders = reference.riders_from_table(rust.table, _core.default_rider_properties())
     reset_peak()
     start = time.perf_counter()
     ref = reference.run_batch(bicycles, riders, segments, SPEED, DURATION, DT, "rk4")

@@ -43,13 +43,7 @@ def test_batch_equals_the_numpy_reference_per_sample(integrator, dt):
     result = montecarlo.run(study, n=8, rng=21, progress=False)
     table = result.table
     assert (table["status"] != "invalid").all(), result.invalid_reasons
-    base = _core.default_rider_properties()
-    riders = []
-    for i in range(len(table["index"])):
-        props = dict(base)
-        props["perception_delay"] = float(table["rider.perception_delay"][i])
-        props["neuromuscular_frequency"] = float(table["rider.neuromuscular_frequency"][i])
-        riders.append(props)
+    riders = reference.riders_from_table(table, _core.default_rider_properties())
     arc = speed * (arc_time + 6.0)
     segments = curve_entry_segments(straight, clothoid, 15.0, "left", arc)
     duration = (straight + clothoid) / speed + arc_time

@@ -325,31 +325,18 @@ class MonteCarloResult:
         ``falls``, ``samples``."""
         valid = self.valid()
         fell = self.table["fell"] & valid
+        out: dict[str, Any] = {}
         if by is None:
             k, n = int(fell.sum()), int(valid.sum())
-            p, low, high = wilson_interval(k, n, confidence)
-            return {
-                "estimate": p,
-                "low": low,
-                "high": high,
-                "falls": k,
-                "samples": n,
-                "confidence": confidence,
-            }
-        centres, group = self._groups(by, bins)
-        ok = valid & (group >= 0)
-        n = np.bincount(group[ok], minlength=centres.size)
-        k = np.bincount(group[ok], weights=fell[ok], minlength=centres.size).astype(np.int64)
+        else:
+            centres, group = self._groups(by, bins)
+            ok = valid & (group >= 0)
+            n = np.bincount(group[ok], minlength=centres.size)
+            k = np.bincount(group[ok], weights=fell[ok], minlength=centres.size).astype(np.int64)
+            out["by"] = centres
         p, low, high = wilson_interval(k, n, confidence)
-        return {
-            "by": centres,
-            "estimate": p,
-            "low": low,
-            "high": high,
-            "falls": k,
-            "samples": n,
-            "confidence": confidence,
-        }
+        out.update(estimate=p, low=low, high=high, falls=k, samples=n, confidence=confidence)
+        return out
 
     def quantiles(
         self,

@@ -25,7 +25,7 @@ from . import whipple
 from .paths import _NODES, _WEIGHTS, ReferencePath
 from .rider import design
 
-__all__ = ["VectorPath", "bicycles_from_table", "run_batch"]
+__all__ = ["VectorPath", "bicycles_from_table", "riders_from_table", "run_batch"]
 
 #: Mass and inertia parameters that ``bicycle.mass`` scales together.
 MASS_NAMES = tuple(n for n in whipple.BENCHMARK if n[0] in "mI")
@@ -116,6 +116,21 @@ def bicycles_from_table(
             for target in MASS_NAMES if name == "mass" else (name,):
                 p[target] *= 1.0 + float(values[i])
         out.append(p)
+    return out
+
+
+def riders_from_table(
+    table: Mapping[str, np.ndarray], base: Mapping[str, Any]
+) -> list[dict[str, Any]]:
+    """Each sample's rider properties: ``base`` with the drawn ``rider.<name>``
+    columns of a Monte Carlo table."""
+    out = []
+    for i in range(len(table["index"])):
+        props = dict(base)
+        for column, values in table.items():
+            if column.startswith("rider."):
+                props[column.split(".", 1)[1]] = float(values[i])
+        out.append(props)
     return out
 
 
