@@ -48,8 +48,11 @@ pub const MAX_BATCH: u64 = 10_000_000;
 /// Most samples whose histories one batch keeps.
 pub const MAX_HISTORIES: usize = 1000;
 
-/// Metric columns of the table, in order.
-pub const METRIC_NAMES: [&str; 10] = [
+/// Number of metric columns.
+pub const N_METRICS: usize = 10;
+
+/// Metric columns of the table, in order (see [`metric_values`]).
+pub const METRIC_NAMES: [&str; N_METRICS] = [
     "max_lateral_deviation",
     "rms_lateral_deviation",
     "peak_steer_torque",
@@ -92,7 +95,7 @@ pub struct Outcome {
     pub status: SampleStatus,
     /// Metrics in [`METRIC_NAMES`] order (NaN for invalid samples; fall_time NaN
     /// when the bicycle did not fall; counter_steer flags as 1/0, NaN if undefined).
-    pub metrics: [f64; 10],
+    pub metrics: [f64; N_METRICS],
     /// Why an invalid sample is invalid.
     pub reason: Option<String>,
 }
@@ -132,7 +135,7 @@ fn flag(x: Option<bool>) -> f64 {
 }
 
 /// The table row of a run's metrics.
-pub fn metric_values(m: &Metrics) -> [f64; 10] {
+pub fn metric_values(m: &Metrics) -> [f64; N_METRICS] {
     [
         m.max_lateral_deviation,
         m.rms_lateral_deviation,
@@ -363,7 +366,7 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
 fn invalid(reason: String) -> Outcome {
     Outcome {
         status: SampleStatus::Invalid,
-        metrics: [f64::NAN; 10],
+        metrics: [f64::NAN; N_METRICS],
         reason: Some(reason),
     }
 }
