@@ -162,7 +162,7 @@ def test_an_unsolvable_draw_does_not_stop_the_study():
 
 def test_ctrl_c_returns_the_finished_samples_marked_incomplete():
     study = small_study()
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
     try:
         result = montecarlo.run(study, n=100_000, rng=8, chunk_size=1, progress=False)
