@@ -61,12 +61,15 @@ samples with status ``invalid`` and a reason, counted in ``invalid_draws``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -530,8 +533,8 @@ def run(
     - ``histories``: sample indices whose histories (time, lateral deviation,
       roll, applied torque, X, Y) are kept, every ``decimate``-th plant step.
 
-    Ctrl-C stops after the running chunks and returns the finished samples, with
-    ``complete`` False.
+    Ctrl-C stops after the running chunk(s) and returns the finished samples,
+    with ``complete`` False.
     """
     if study is None:
         study = default_study()
@@ -571,21 +574,26 @@ def run(
     def hist_for(a: int, b: int) -> list[int]:
         return [i for i in wanted if a <= i < b]
 
-    def finished(a: int, b: int, data: dict[str, Any]) -> None:
+    def finished(a: int, b: int, data: dict[str, Any]) -> bool:
+        """Keeps a chunk; False once Ctrl-C was pressed."""
         results[a] = data
         if bar is not None:
             bar.update(b - a)
+        return not stop.is_set()
 
+    stop = threading.Event()
     try:
-        if executor is None:
-            for a, b in chunks:
-                finished(
-                    a, b, _run_chunk(study, seed, a, b, threads, hist_for(a, b), int(decimate))
+        with _ctrl_c_sets(stop):
+            if executor is None:
+                for a, b in chunks:
+                    data = _run_chunk(study, seed, a, b, threads, hist_for(a, b), int(decimate))
+                    if not finished(a, b, data):
+                        interrupted = True
+                        break
+            else:
+                interrupted = _run_on_executor(
+                    executor, study, seed, chunks, threads, hist_for, int(decimate), finished
                 )
-        else:
-            interrupted = _run_on_executor(
-                executor, study, seed, chunks, threads, hist_for, int(decimate), finished
-            )
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -593,6 +601,26 @@ def run(
             bar.close()
     elapsed = time.perf_counter() - started
     return _assemble(study, info, n, seed, chunks, results, elapsed, interrupted)
+
+
+@contextlib.contextmanager
+def _ctrl_c_sets(stop: threading.Event) -> Iterator[None]:
+    """While running, Ctrl-C (SIGINT) sets ``stop`` instead of raising, so the
+    run stops between chunks and keeps the chunk in flight: a
+    KeyboardInterrupt raised at an arbitrary point could land in a finaliser,
+    where Python ignores it. Only from the main thread and when SIGINT has
+    Python's default handler; otherwise KeyboardInterrupt is caught as usual."""
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, lambda *_: stop.set())
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _run_on_executor(
@@ -603,7 +631,7 @@ def _run_on_executor(
     threads: int | None,
     hist_for: Callable[[int, int], list[int]],
     decimate: int,
-    finished: Callable[[int, int, dict[str, Any]], None],
+    finished: Callable[[int, int, dict[str, Any]], bool],
 ) -> bool:
     """Submits every chunk; returns True when interrupted."""
     if _is_dask_client(executor):
@@ -618,7 +646,9 @@ def _run_on_executor(
         try:
             for future in dask_completed(list(futures)):
                 a, b = futures[future]
-                finished(a, b, future.result())
+                if not finished(a, b, future.result()):
+                    executor.cancel(list(futures))
+                    return True
         except KeyboardInterrupt:
             executor.cancel(list(futures))
             return True
@@ -637,7 +667,10 @@ def _run_on_executor(
     try:
         for future in as_completed(pending):
             a, b = pending[future]
-            finished(a, b, future.result())
+            if not finished(a, b, future.result()):
+                for other in pending:
+                    other.cancel()
+                return True
     except KeyboardInterrupt:
         for future in pending:
             future.cancel()
