@@ -231,6 +231,7 @@ JSON_COMMANDS = {
     "controllability": ["controllability", "--speeds", "4:4:1", "--horizon", "30", "--json"],
     "report": ["report", "--model", "detailed", "--json"],
     "simulate": ["simulate", "curve-entry", "--json"],
+    "montecarlo": ["montecarlo", "--n", "16", "--seed", "1", "--json"],
 }
 
 EXTREME_TYRES = {

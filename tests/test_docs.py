@@ -20,7 +20,8 @@ pytestmark = pytest.mark.skipif(not DOCS.is_dir(), reason="needs the source tree
 #: writing (the closed loop and the parameters); remove an entry once it is clean.
 PENDING: set[str] = set()
 
-SPEC_REFERENCE = re.compile(r"SPEC\s*§?\s*\d")
+# Scientific Python's SPEC 7 (the ``rng=`` convention) is a published document.
+SPEC_REFERENCE = re.compile(r"(?<!Scientific Python )SPEC\s*§?\s*\d")
 
 
 def _sources():
@@ -50,7 +51,7 @@ def test_api_reference_covers_every_public_module():
     public = {
         f"bikerider.{p.stem}"
         for p in package.glob("*.py")
-        if not p.stem.startswith("_") and p.stem not in {"cli", "cli_simulate"}
+        if not p.stem.startswith("_") and p.stem not in {"cli", "cli_simulate", "cli_montecarlo"}
     }
     assert public <= documented, sorted(public - documented)
 

@@ -159,3 +159,32 @@ def validate_torso_parameters(torso: dict[str, float]) -> None: ...
 def validate_tyre_parameters(tyre: dict[str, float], wheel: str) -> None: ...
 def default_torso_parameters() -> dict[str, float]: ...
 def default_tyre_parameters() -> dict[str, float]: ...
+
+# Monte Carlo studies (bikerider.montecarlo; rust/src/python/montecarlo.rs).
+
+__all__ += [
+    "MONTECARLO_METRICS",
+    "MONTECARLO_STATUSES",
+    "MONTECARLO_MAX_SAMPLES",
+    "MONTECARLO_MAX_BATCH",
+    "montecarlo_default_study",
+    "montecarlo_check",
+    "montecarlo_batch",
+]
+
+MONTECARLO_METRICS: list[str]
+MONTECARLO_STATUSES: list[str]
+MONTECARLO_MAX_SAMPLES: int
+MONTECARLO_MAX_BATCH: int
+
+def montecarlo_default_study() -> dict[str, Any]: ...
+def montecarlo_check(study: dict[str, Any]) -> dict[str, Any]: ...
+def montecarlo_batch(
+    study: dict[str, Any],
+    root_seed: int,
+    start: int,
+    stop: int,
+    threads: int | None = None,
+    histories: list[int] = ...,
+    decimate: int = 10,
+) -> dict[str, Any]: ...

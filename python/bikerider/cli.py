@@ -20,6 +20,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from . import _core
+from .cli_montecarlo import add_montecarlo_parser
 from .cli_simulate import add_simulate_parser
 from .clitools import EXIT_INTERRUPTED, CommandError, dump_json, plot_path, run, save_figure
 from .models import MODELS as MODEL_CLASSES
@@ -265,6 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.set_defaults(run=_run_report)
 
     add_simulate_parser(sub)
+    add_montecarlo_parser(sub)
     return parser
 
 

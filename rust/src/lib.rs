@@ -12,6 +12,7 @@ pub mod error;
 pub mod integrate;
 pub mod limits;
 pub mod models;
+pub mod montecarlo;
 pub mod numerics;
 pub mod params;
 pub mod path;
