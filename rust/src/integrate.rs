@@ -103,6 +103,9 @@ pub fn rk4_stable_step(a: &DMatrix<f64>) -> f64 {
     limit
 }
 
+/// Most quadrature stages of a step (RK4's four).
+const MAX_STAGES: usize = 4;
+
 /// A stage's weight and the maps (S, T) of its state z_s = S z + T w.
 type StageMap = (f64, DMatrix<f64>, DMatrix<f64>);
 
@@ -127,6 +130,13 @@ pub struct Stepper {
     phi: Vec<f64>,
     /// Γ, n × m row-major.
     gamma: Vec<f64>,
+    /// Φ and Γ column-major, for the fixed-size products.
+    phi_columns: Vec<f64>,
+    gamma_columns: Vec<f64>,
+    /// The stages' heading rows over [z, w], column by column: entry
+    /// (n + m) × 4 (at most four stages, unused ones zero); likewise lateral.
+    heading_columns: Vec<f64>,
+    lateral_columns: Vec<f64>,
     stages: Vec<Stage>,
     /// Whether the lateral-velocity rows are all zero (no-slip plants).
     no_lateral: bool,
@@ -231,7 +241,7 @@ impl Stepper {
                 .map(|j| (0..n).map(|i| row[i] * s[(i, j)]).sum())
                 .collect()
         };
-        let stages = stages
+        let stages: Vec<Stage> = stages
             .iter()
             .map(|(weight, s, t)| Stage {
                 weight: *weight,
@@ -246,11 +256,32 @@ impl Stepper {
                 .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
                 .collect()
         };
+        let column_major = |m: &DMatrix<f64>| -> Vec<f64> { m.as_slice().to_vec() };
+        let stacked = |heading: bool| -> Vec<f64> {
+            let mut out = vec![0.0; (n + m) * MAX_STAGES];
+            for (k, stage) in stages.iter().enumerate() {
+                let (rz, rw) = if heading {
+                    (&stage.heading_z, &stage.heading_w)
+                } else {
+                    (&stage.lateral_z, &stage.lateral_w)
+                };
+                for (j, value) in rz.iter().chain(rw.iter()).enumerate() {
+                    out[j * MAX_STAGES + k] = *value;
+                }
+            }
+            out
+        };
+        let heading_columns = stacked(true);
+        let lateral_columns = stacked(false);
         Ok(Stepper {
             n,
             m,
             phi: row_major(&phi),
             gamma: row_major(&gamma),
+            phi_columns: column_major(&phi),
+            gamma_columns: column_major(&gamma),
+            heading_columns,
+            lateral_columns,
             stages,
             no_lateral: lateral.iter().all(|&x| x == 0.0),
         })
@@ -284,33 +315,32 @@ impl Stepper {
     ) {
         let z: &[f64; N] = z.try_into().expect("state size");
         let w: &[f64; M] = w.try_into().expect("input size");
-        let dot = |rz: &[f64], rw: &[f64]| {
-            let rz: &[f64; N] = rz.try_into().expect("row size");
-            let rw: &[f64; M] = rw.try_into().expect("row size");
-            let mut sum = 0.0;
-            for j in 0..N {
-                sum += rz[j] * z[j];
+        // All stages' headings (and lateral velocities) at once, column by
+        // column: the same sums as row by row, in the same order.
+        let stage_values = |columns: &[f64]| {
+            let mut acc = [0.0; MAX_STAGES];
+            for (j, &x) in z.iter().chain(w.iter()).enumerate() {
+                let column = &columns[j * MAX_STAGES..(j + 1) * MAX_STAGES];
+                for k in 0..MAX_STAGES {
+                    acc[k] += column[k] * x;
+                }
             }
-            for j in 0..M {
-                sum += rw[j] * w[j];
-            }
-            sum
+            acc
         };
-        self.quadrature(q, speed, |stage| {
-            let psi = dot(&stage.heading_z, &stage.heading_w);
-            let u = if self.no_lateral {
-                0.0
-            } else {
-                dot(&stage.lateral_z, &stage.lateral_w)
-            };
-            (psi, u)
-        });
-        step_map::<N, M>(&self.phi, &self.gamma, z, w, next);
+        let headings = stage_values(&self.heading_columns);
+        let laterals = if self.no_lateral {
+            [0.0; MAX_STAGES]
+        } else {
+            stage_values(&self.lateral_columns)
+        };
+        self.quadrature(q, speed, |k| (headings[k], laterals[k]));
+        step_map::<N, M>(&self.phi_columns, &self.gamma_columns, z, w, next);
     }
 
     fn step_any(&self, z: &[f64], next: &mut [f64], q: &mut (f64, f64), w: &[f64], speed: f64) {
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        self.quadrature(q, speed, |stage| {
+        self.quadrature(q, speed, |k| {
+            let stage = &self.stages[k];
             let psi = dot(&stage.heading_z, z) + dot(&stage.heading_w, w);
             let u = dot(&stage.lateral_z, z) + dot(&stage.lateral_w, w);
             (psi, u)
@@ -325,12 +355,12 @@ impl Stepper {
         &self,
         q: &mut (f64, f64),
         speed: f64,
-        stage_values: impl Fn(&Stage) -> (f64, f64),
+        stage_values: impl Fn(usize) -> (f64, f64),
     ) {
         let (mut dx, mut dy) = (0.0, 0.0);
         let mut base = (0.0, 0.0, 1.0);
         for (index, stage) in self.stages.iter().enumerate() {
-            let (psi, u) = stage_values(stage);
+            let (psi, u) = stage_values(index);
             // One sin_cos per step: the stage headings differ from the first by
             // about r h, so theirs follow by the angle-addition formulas.
             let (sin, cos) = if index == 0 {
@@ -355,30 +385,32 @@ impl Stepper {
     }
 }
 
-/// next = Φ z + Γ w with n × n and n × m row-major maps, sizes fixed.
+/// next = Φ z + Γ w with n × n and n × m column-major maps, sizes fixed:
+/// column by column, so that the rows accumulate side by side (the same sums,
+/// in the same order, as row by row).
 #[inline]
 fn step_map<const N: usize, const M: usize>(
     phi: &[f64],
     gamma: &[f64],
-    z: &[f64],
-    w: &[f64],
+    z: &[f64; N],
+    w: &[f64; M],
     next: &mut [f64],
 ) {
-    let z: &[f64; N] = z.try_into().expect("state size");
-    let w: &[f64; M] = w.try_into().expect("input size");
     let next: &mut [f64; N] = next.try_into().expect("state size");
-    let phi: &[f64] = &phi[..N * N];
-    let gamma: &[f64] = &gamma[..N * M];
-    for i in 0..N {
-        let mut sum = 0.0;
-        for j in 0..N {
-            sum += phi[i * N + j] * z[j];
+    let mut acc = [0.0; N];
+    for (j, &x) in z.iter().enumerate() {
+        let column: &[f64; N] = phi[j * N..(j + 1) * N].try_into().expect("column");
+        for i in 0..N {
+            acc[i] += column[i] * x;
         }
-        for j in 0..M {
-            sum += gamma[i * M + j] * w[j];
-        }
-        next[i] = sum;
     }
+    for (j, &x) in w.iter().enumerate() {
+        let column: &[f64; N] = gamma[j * N..(j + 1) * N].try_into().expect("column");
+        for i in 0..N {
+            acc[i] += column[i] * x;
+        }
+    }
+    *next = acc;
 }
 
 /// next = Φ z + Γ w for any sizes.

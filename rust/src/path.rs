@@ -136,6 +136,7 @@ impl Cell {
     /// = (sin θ, sin²θ / (1 + cos θ)) / k with θ = kσ (no cancellation for
     /// small θ); on a clothoid, whose local heading is a quadratic in σ, by
     /// 8-point Gauss–Legendre.
+    #[inline]
     fn pose_with_tangent(&self, sigma: f64) -> (Pose, f64, f64) {
         let (sin0, cos0) = (self.sin0, self.cos0);
         let local_heading = |t: f64| t * (self.k0 + 0.5 * self.slope * t);
@@ -493,6 +494,7 @@ impl Path {
     /// The cell holding arc length s (clamped to the path) and the distance into
     /// it; `index` is a guess on entry (the cell of a nearby s) and the cell's
     /// index on return, so that a walk along the path finds each cell in O(1).
+    #[inline]
     fn cell_near(&self, s: f64, index: &mut usize) -> (&Cell, f64) {
         let s = s.clamp(0.0, self.length);
         let last = self.cells.len() - 1;
@@ -615,6 +617,7 @@ impl Path {
     }
 
     /// Pose, sine and cosine of its heading, and curvature at arc length s.
+    #[inline]
     fn pose_with_tangent(&self, s: f64, index: &mut usize) -> (Pose, f64, f64, f64) {
         let (cell, sigma) = self.cell_near(s, index);
         let (pose, sin, cos) = cell.pose_with_tangent(sigma);

@@ -4,7 +4,6 @@
 
 use num_complex::Complex64;
 
-use crate::eigen::eigenvalues;
 use crate::error::fmt_value;
 use crate::error::{Error, Result};
 use crate::limits::{check_size, MAX_SPEED, MAX_SWEEP_POINTS};
@@ -27,19 +26,7 @@ const MARGINAL_RTOL: f64 = 1e-9;
 /// above the bisection tolerance, well below any grid step.
 const MERGE_OFFSET: f64 = 1e-9;
 
-/// Eigenvalues of `model` at `speed`, sorted by real part, then imaginary part.
-/// A numerical failure names the model and the speed.
-pub fn eigenvalues_at(model: &dyn LinearModel, speed: f64) -> Result<Vec<Complex64>> {
-    let a = model.state_space(speed)?.a;
-    eigenvalues(&a).map_err(|error| match error {
-        Error::Numerical(message) => Error::Numerical(format!(
-            "{} model at {} m/s: {message}",
-            model.name(),
-            crate::error::fmt_value(speed)
-        )),
-        other => other,
-    })
-}
+pub use crate::models::eigenvalues_at;
 
 /// Refuses a sweep of more than [`MAX_SWEEP_POINTS`] speeds.
 pub fn check_sweep(what: &str, count: usize) -> Result<()> {

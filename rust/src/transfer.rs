@@ -11,6 +11,7 @@
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
+use crate::closed_loop::augment::{augment, Augmentation};
 use crate::eigen::eigenvalues;
 use crate::error::{Error, Result};
 use crate::models::LinearModel;
@@ -110,24 +111,23 @@ pub fn siso(model: &dyn LinearModel, speed: f64, input: &str, output: &str) -> R
             c: model.yaw_rate_row(speed)?,
         }),
         "heading" | "lateral_position" => {
-            let extra = if output == "heading" { 1 } else { 2 };
-            let size = n + extra;
-            let mut a = DMatrix::zeros(size, size);
-            a.view_mut((0, 0), (n, n)).copy_from(&ss.a);
-            // psi' = r(x)
-            a.view_mut((n, 0), (1, n))
-                .copy_from(&model.yaw_rate_row(speed)?.transpose());
-            if extra == 2 {
-                // y' = v psi + u(x)
-                a.view_mut((n + 1, 0), (1, n))
-                    .copy_from(&model.lateral_velocity_row().transpose());
-                a[(n + 1, n)] = speed;
-            }
-            let mut b_aug = DVector::zeros(size);
-            b_aug.rows_mut(0, n).copy_from(&b);
+            // ψ' = r(x) and y' = v ψ + u(x): the closed loop's augmentation.
+            let system = augment(
+                model,
+                speed,
+                &[],
+                &[j],
+                &[],
+                &Augmentation {
+                    heading: true,
+                    lateral_position: output == "lateral_position",
+                    ..Default::default()
+                },
+            )?;
+            let size = system.n_states();
             Ok(Siso {
-                a,
-                b: b_aug,
+                b: system.d.column(0).into_owned(),
+                a: system.a,
                 c: unit(size - 1, size),
             })
         }

@@ -155,7 +155,7 @@ impl DetailedModel {
         speed: f64,
         eigenvalues: &[Complex64],
     ) -> Result<Vec<&'static str>> {
-        let rigid_values = crate::stability::eigenvalues_at(&self.rigid, speed)?;
+        let rigid_values = super::eigenvalues_at(&self.rigid, speed)?;
         let rigid_names = self.rigid.mode_names_at(speed, &rigid_values)?;
         let mut names = vec!["tyre"; eigenvalues.len()];
         let mut taken = vec![false; eigenvalues.len()];

@@ -137,6 +137,20 @@ pub trait LinearModel: Send + Sync {
     }
 }
 
+/// Eigenvalues of `model` at `speed`, sorted by real part, then imaginary part.
+/// A numerical failure names the model and the speed.
+pub fn eigenvalues_at(model: &dyn LinearModel, speed: f64) -> Result<Vec<Complex64>> {
+    let a = model.state_space(speed)?.a;
+    crate::eigen::eigenvalues(&a).map_err(|error| match error {
+        Error::Numerical(message) => Error::Numerical(format!(
+            "{} model at {} m/s: {message}",
+            model.name(),
+            crate::error::fmt_value(speed)
+        )),
+        other => other,
+    })
+}
+
 /// Ratio of the smallest to the largest eigenvalue of a mass matrix below which
 /// it counts as singular.
 const SINGULAR_MASS_RATIO: f64 = 1e-12;
