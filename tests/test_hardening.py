@@ -40,6 +40,8 @@ _RUNNER = textwrap.dedent(
     import bikerider
     from bikerider import paths, analysis
     from bikerider import WhippleModel, WhippleParameters, DetailedModel
+    from bikerider.rider import Rider
+    from bikerider.simulate import simulate, simulate_metrics
     try:
         value = eval(sys.argv[1])
     except (ValueError, TypeError, ArithmeticError) as error:
@@ -113,6 +115,21 @@ REFUSED = [
         ["x"],
     ),
     ("WhippleModel().state_space(1e160)", "ValueError", ["speed = 1e+160"]),
+    # The closed loop's sizes, step and rider properties.
+    ("simulate_metrics(duration=100, dt=1e-6)", "ValueError", ["plant steps", "10000000"]),
+    ("simulate(path=paths.curve_entry(speed=1e-3))", "ValueError", ["plant steps"]),
+    ("Rider(preview_time=1e6).design(4.0)", "ValueError", ["preview_time", "2000"]),
+    ("Rider(sample_time=1e-9).design(4.0)", "ValueError", ["sample_time", "0.0001"]),
+    ("Rider(prediction='no')", "ValueError", ["prediction", "True or False"]),
+    ("Rider(seed=1.5)", "ValueError", ["seed", "integer"]),
+    ("Rider(seed=2**64)", "ValueError", ["seed", "2**64"]),
+    ("Rider(inputs='steer_torque')", "ValueError", ["inputs", "not a string"]),
+    ("Rider(state_scales={'rol': 0.1}).design(4.0)", "ValueError", ["'rol'", "states"]),
+    (
+        "simulate_metrics(WhippleModel(), Rider(neuromuscular_frequency=1e4), duration=5.0)",
+        "ValueError",
+        ["RK4's stability limit", "trapezoidal"],
+    ),
     ("WhippleModel().critical_speeds(min_speed=-20)", "ValueError", ["min_speed = -20"]),
     (
         "analysis.controllability(WhippleModel(), np.linspace(0, 10, 1000000))",
