@@ -103,6 +103,31 @@ pub fn rk4_stable_step(a: &DMatrix<f64>) -> f64 {
     limit
 }
 
+/// sin and cos of the heading at the start of the next step, carried from step
+/// to step by the angle-addition formulas so that most steps call no `sin_cos`;
+/// recomputed every [`TRIG_REFRESH`] steps so that rounding cannot accumulate.
+#[derive(Debug, Clone, Copy)]
+pub struct HeadingTrig {
+    heading: f64,
+    sin: f64,
+    cos: f64,
+    age: u32,
+}
+
+impl Default for HeadingTrig {
+    fn default() -> Self {
+        HeadingTrig {
+            heading: f64::NAN,
+            sin: 0.0,
+            cos: 1.0,
+            age: 0,
+        }
+    }
+}
+
+/// Steps after which [`HeadingTrig`] is recomputed exactly.
+const TRIG_REFRESH: u32 = 32;
+
 /// Most quadrature stages of a step (RK4's four).
 const MAX_STAGES: usize = 4;
 
@@ -140,6 +165,8 @@ pub struct Stepper {
     stages: Vec<Stage>,
     /// Whether the lateral-velocity rows are all zero (no-slip plants).
     no_lateral: bool,
+    /// Index of the heading in z, when the heading row is a unit row.
+    heading_index: Option<usize>,
 }
 
 impl Stepper {
@@ -284,23 +311,35 @@ impl Stepper {
             lateral_columns,
             stages,
             no_lateral: lateral.iter().all(|&x| x == 0.0),
+            heading_index: heading
+                .iter()
+                .position(|&x| x == 1.0)
+                .filter(|_| heading.iter().filter(|&&x| x != 0.0).count() == 1),
         })
     }
 
     /// Advances the position q = (X, Y) by one step from z with input `w` held,
     /// at forward speed `speed`, and writes the state after the step to `next`.
     #[inline]
-    pub fn step(&self, z: &[f64], next: &mut [f64], q: &mut (f64, f64), w: &[f64], speed: f64) {
+    pub fn step(
+        &self,
+        z: &[f64],
+        next: &mut [f64],
+        q: &mut (f64, f64),
+        w: &[f64],
+        speed: f64,
+        trig: &mut HeadingTrig,
+    ) {
         // Fixed sizes for the common loops let the compiler unroll the products.
         match (self.n, self.m) {
-            (7, 1) => self.step_fixed::<7, 1>(z, next, q, w, speed),
-            (7, 2) => self.step_fixed::<7, 2>(z, next, q, w, speed),
-            (9, 1) => self.step_fixed::<9, 1>(z, next, q, w, speed),
-            (9, 2) => self.step_fixed::<9, 2>(z, next, q, w, speed),
-            (11, 2) => self.step_fixed::<11, 2>(z, next, q, w, speed),
-            (13, 1) => self.step_fixed::<13, 1>(z, next, q, w, speed),
-            (13, 2) => self.step_fixed::<13, 2>(z, next, q, w, speed),
-            _ => self.step_any(z, next, q, w, speed),
+            (7, 1) => self.step_fixed::<7, 1>(z, next, q, w, speed, trig),
+            (7, 2) => self.step_fixed::<7, 2>(z, next, q, w, speed, trig),
+            (9, 1) => self.step_fixed::<9, 1>(z, next, q, w, speed, trig),
+            (9, 2) => self.step_fixed::<9, 2>(z, next, q, w, speed, trig),
+            (11, 2) => self.step_fixed::<11, 2>(z, next, q, w, speed, trig),
+            (13, 1) => self.step_fixed::<13, 1>(z, next, q, w, speed, trig),
+            (13, 2) => self.step_fixed::<13, 2>(z, next, q, w, speed, trig),
+            _ => self.step_any(z, next, q, w, speed, trig),
         }
     }
 
@@ -312,6 +351,7 @@ impl Stepper {
         q: &mut (f64, f64),
         w: &[f64],
         speed: f64,
+        trig: &mut HeadingTrig,
     ) {
         let z: &[f64; N] = z.try_into().expect("state size");
         let w: &[f64; M] = w.try_into().expect("input size");
@@ -333,19 +373,52 @@ impl Stepper {
         } else {
             stage_values(&self.lateral_columns)
         };
-        self.quadrature(q, speed, |k| (headings[k], laterals[k]));
+        let base = self.quadrature(q, speed, trig, |k| (headings[k], laterals[k]));
         step_map::<N, M>(&self.phi_columns, &self.gamma_columns, z, w, next);
+        self.carry(base, next, trig);
     }
 
-    fn step_any(&self, z: &[f64], next: &mut [f64], q: &mut (f64, f64), w: &[f64], speed: f64) {
+    fn step_any(
+        &self,
+        z: &[f64],
+        next: &mut [f64],
+        q: &mut (f64, f64),
+        w: &[f64],
+        speed: f64,
+        trig: &mut HeadingTrig,
+    ) {
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        self.quadrature(q, speed, |k| {
+        let base = self.quadrature(q, speed, trig, |k| {
             let stage = &self.stages[k];
             let psi = dot(&stage.heading_z, z) + dot(&stage.heading_w, w);
             let u = dot(&stage.lateral_z, z) + dot(&stage.lateral_w, w);
             (psi, u)
         });
         step_map_dyn(self.n, self.m, &self.phi, &self.gamma, z, w, next);
+        self.carry(base, next, trig);
+    }
+
+    /// Carries sin and cos of the heading from the step's start (`base`) to the
+    /// state after it.
+    #[inline(always)]
+    fn carry(&self, base: HeadingTrig, next: &[f64], trig: &mut HeadingTrig) {
+        *trig = match self.heading_index {
+            Some(i) if base.age < TRIG_REFRESH => {
+                let delta = next[i] - base.heading;
+                if delta.abs() <= SMALL_ANGLE {
+                    let (sd, cd) = small_sin_cos(delta);
+                    HeadingTrig {
+                        heading: next[i],
+                        sin: base.sin * cd + base.cos * sd,
+                        cos: base.cos * cd - base.sin * sd,
+                        age: base.age + 1,
+                    }
+                } else {
+                    HeadingTrig::default()
+                }
+            }
+            _ => HeadingTrig::default(),
+        };
     }
 
     /// Adds the step's quadrature of the ground-plane rates to q; `stage`
@@ -355,18 +428,31 @@ impl Stepper {
         &self,
         q: &mut (f64, f64),
         speed: f64,
+        trig: &HeadingTrig,
         stage_values: impl Fn(usize) -> (f64, f64),
-    ) {
+    ) -> HeadingTrig {
         let (mut dx, mut dy) = (0.0, 0.0);
         let mut base = (0.0, 0.0, 1.0);
+        let mut start = HeadingTrig::default();
         for (index, stage) in self.stages.iter().enumerate() {
             let (psi, u) = stage_values(index);
-            // One sin_cos per step: the stage headings differ from the first by
-            // about r h, so theirs follow by the angle-addition formulas.
+            // At most one sin_cos per step (none when the last step carried
+            // the heading's): the stage headings differ from the first by about
+            // r h, so theirs follow by the angle-addition formulas.
             let (sin, cos) = if index == 0 {
-                let (s, c) = psi.sin_cos();
-                base = (psi, s, c);
-                (s, c)
+                start = if trig.heading == psi {
+                    *trig
+                } else {
+                    let (s, c) = psi.sin_cos();
+                    HeadingTrig {
+                        heading: psi,
+                        sin: s,
+                        cos: c,
+                        age: 0,
+                    }
+                };
+                base = (psi, start.sin, start.cos);
+                (start.sin, start.cos)
             } else {
                 let (psi0, s0, c0) = base;
                 let delta = psi - psi0;
@@ -382,6 +468,7 @@ impl Stepper {
         }
         q.0 += dx;
         q.1 += dy;
+        start
     }
 }
 
@@ -452,7 +539,14 @@ mod tests {
         let mut q = (0.0, 0.0);
         let n = (1.0 / h).round() as usize;
         for _ in 0..n {
-            stepper.step(&z, &mut next, &mut q, &[0.0], 1.0);
+            stepper.step(
+                &z,
+                &mut next,
+                &mut q,
+                &[0.0],
+                1.0,
+                &mut HeadingTrig::default(),
+            );
             z = next;
         }
         // ∫₀¹ cos(cos t) dt by composite Simpson on 20,000 intervals.

@@ -27,7 +27,7 @@ use super::history::{History, MetricsOnly, Observer, Snapshot, SCALAR_CHANNELS};
 use super::metrics::{Metrics, MetricsAccumulator, Sample};
 use super::preview::CurvatureProfile;
 use crate::error::{Error, Result};
-use crate::integrate::Stepper;
+use crate::integrate::{HeadingTrig, Stepper};
 use crate::models::LinearModel;
 use crate::path::Path;
 use crate::rider::{RiderController, RiderDesign, RiderProperties, RiderRuntime};
@@ -313,6 +313,7 @@ impl ClosedLoop {
         let (mut hint, mut previous_arc, mut cell) = (0.0, None::<f64>, 0);
         let mut status = Status::Completed;
         let mut fall_time = None;
+        let mut heading_trig = HeadingTrig::default();
         for k in 0..=self.steps {
             if k % CHECK_EVERY == 0 && k > 0 && interrupted() {
                 return Err(Error::Interrupted);
@@ -381,7 +382,8 @@ impl ClosedLoop {
             if last {
                 break;
             }
-            self.stepper.step(&z, &mut next, &mut position, &w, v);
+            self.stepper
+                .step(&z, &mut next, &mut position, &w, v, &mut heading_trig);
             std::mem::swap(&mut z, &mut next);
             if !(z.iter().all(|x| x.is_finite())
                 && position.0.is_finite()
