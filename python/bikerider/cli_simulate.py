@@ -195,22 +195,16 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
                 "--length", type=_positive, default=20.0, help="length of the change [m] (20)"
             )
         if name == "impulse":
-            parser.add_argument(
-                "--force", type=_number, default=paths.LateralImpulse().force,
-                help="lateral force at the seat [N]",
-            )  # fmt: skip
-            parser.add_argument(
-                "--height", type=_positive, default=paths.LateralImpulse().height,
-                help="height of the seat above the ground [m]",
-            )  # fmt: skip
-            parser.add_argument(
-                "--start", type=_non_negative, default=paths.LateralImpulse().start,
-                help="start of the pulse [s]",
-            )  # fmt: skip
-            parser.add_argument(
-                "--length", type=_positive, default=paths.LateralImpulse().duration,
-                help="duration of the pulse [s]",
-            )  # fmt: skip
+            pulse = paths.LateralImpulse()
+            for option, kind, default, text in (
+                ("--force", _number, pulse.force, "lateral force at the seat [N]"),
+                ("--height", _positive, pulse.height, "height of the seat above the ground [m]"),
+                ("--start", _non_negative, pulse.start, "start of the pulse [s]"),
+                ("--length", _positive, pulse.duration, "duration of the pulse [s]"),
+            ):
+                parser.add_argument(
+                    option, type=kind, default=default, help=f"{text} ({default:g})"
+                )
             parser.add_argument(
                 "--duration", type=_positive, default=10.0, help="length of the run [s] (10)"
             )

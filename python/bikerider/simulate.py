@@ -242,7 +242,7 @@ def _run(
         raise TypeError(f"path = {path!r:.80}: must be a Path, a Manoeuvre or None")
     if speed is None or duration is None:
         raise ValueError("speed and duration are needed when path is a Path")
-    if isinstance(integrator, str) is False:
+    if not isinstance(integrator, str):
         raise TypeError(f"integrator = {integrator!r:.80}: must be one of {INTEGRATORS}")
     arrays, metrics = _core.simulate(
         plant._core,

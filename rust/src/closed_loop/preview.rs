@@ -48,16 +48,6 @@ impl WeightedWindow {
             moment,
         }
     }
-
-    /// Number of points.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// Whether the window has no points.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
 }
 
 /// One stretch of linear curvature κ(s) = `curvature` + `slope` (s − `start`)

@@ -242,11 +242,6 @@ impl ClosedLoop {
         })
     }
 
-    /// Number of plant steps of a full run.
-    pub fn steps(&self) -> usize {
-        self.steps
-    }
-
     /// Plant state names.
     pub fn state_names(&self) -> &[String] {
         &self.state_names

@@ -147,11 +147,6 @@ impl RiderController {
         }
     }
 
-    /// Number of rider channels.
-    pub fn channels(&self) -> usize {
-        self.m
-    }
-
     /// Number of sensed internal states (path errors and internal-model states).
     pub fn sensed(&self) -> usize {
         self.n_sensed
