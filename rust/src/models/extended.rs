@@ -449,12 +449,22 @@ mod tests {
     }
 
     #[test]
-    fn yaw_rate_row_is_the_kinematic_yaw_rate() {
+    fn yaw_rate_row_follows_from_the_front_wheel_geometry() {
+        // Against the no-slip yaw rate of the 3-D wheel geometry (test_support): the
+        // torso's lean and lean rate take no part, the rear frame's roll and steer
+        // enter as in the Whipple bicycle.
         let model = ExtendedModel::benchmark_with_rider();
-        let row = model.yaw_rate_row(3.0).expect("row");
-        let x = nalgebra::DVector::from_column_slice(&[0.1, -0.2, 0.03, 0.4, 0.5, -0.6]);
-        let want = model.kinematic_yaw_rate(3.0, 0.03, -0.6);
-        assert!((row.dot(&x) - want).abs() < 1e-15);
+        let p = rear_frame();
+        for speed in [0.0, 3.0, 7.5] {
+            let row = model.yaw_rate_row(speed).expect("row");
+            let x = [0.1, -0.2, 0.03, 0.4, 0.5, -0.6];
+            let whipple_states = [x[0], x[2], x[3], x[5]];
+            let want = crate::models::test_support::geometric_yaw_rate(&p, speed, whipple_states);
+            let got = row.dot(&nalgebra::DVector::from_column_slice(&x));
+            assert!((got - want).abs() < 1e-8, "v {speed}: {got} {want}");
+            assert!((model.kinematic_yaw_rate(speed, x[2], x[5]) - want).abs() < 1e-8);
+            assert_eq!((row[1], row[4]), (0.0, 0.0));
+        }
     }
 
     #[test]

@@ -25,6 +25,54 @@ pub(crate) mod test_support {
         .expect("split")
     }
 
+    /// The front wheel's ground contact, from the 3-D geometry of a knife-edge wheel of
+    /// radius rF steered about an axis tilted back by lam that meets the ground the
+    /// trail c ahead of the contact point (w, 0, 0), the whole bicycle rolled by `roll`
+    /// about the line through the contact points (benchmark axes: x forward, y right,
+    /// z down, rear contact at the origin). Returns the heading of the wheel's ground
+    /// line relative to the rear frame [rad] and the lateral position of its lowest
+    /// point [m]. Written for the yaw-rate tests without the models' kinematic
+    /// formula: cos(lam) and the trail come out of the geometry.
+    pub(crate) fn front_contact(p: &WhippleParameters, steer: f64, roll: f64) -> (f64, f64) {
+        use nalgebra::{Rotation3, Unit, Vector3};
+        let down = Vector3::z();
+        let rolled = Rotation3::from_axis_angle(&Vector3::x_axis(), roll);
+        // Steer axis, pointing down and forward, through its ground point.
+        let axis = Unit::new_normalize(rolled * Vector3::new(p.lam.sin(), 0.0, p.lam.cos()));
+        let pivot = rolled * Vector3::new(p.w + p.c, 0.0, 0.0);
+        let steered = Rotation3::from_axis_angle(&axis, steer);
+        let centre = pivot + steered * (rolled * Vector3::new(p.w, 0.0, -p.r_f) - pivot);
+        let normal = steered * (rolled * Vector3::y());
+        let lowest = (down - normal * down.dot(&normal)).normalize();
+        let contact = centre + lowest * p.r_f;
+        let heading = normal.cross(&down);
+        (heading.y.atan2(heading.x), contact.y)
+    }
+
+    /// The no-slip yaw rate of the rear frame [rad/s] at `speed` for roll, steer and
+    /// their rates, from [`front_contact`] by central differences: the rear contact
+    /// moves along the rear frame at v, the front contact, w ahead, along its wheel's
+    /// ground line, so to first order w r + d(y_c)/dt = v theta_f.
+    pub(crate) fn geometric_yaw_rate(
+        p: &WhippleParameters,
+        speed: f64,
+        [roll, steer, roll_rate, steer_rate]: [f64; 4],
+    ) -> f64 {
+        let h = 1e-6;
+        let d = |f: &dyn Fn(f64) -> (f64, f64)| {
+            let (plus, minus) = (f(h), f(-h));
+            (
+                (plus.0 - minus.0) / (2.0 * h),
+                (plus.1 - minus.1) / (2.0 * h),
+            )
+        };
+        let (heading_steer, lateral_steer) = d(&|e| front_contact(p, e, 0.0));
+        let (heading_roll, lateral_roll) = d(&|e| front_contact(p, 0.0, e));
+        let heading = heading_steer * steer + heading_roll * roll;
+        let lateral_rate = lateral_steer * steer_rate + lateral_roll * roll_rate;
+        (speed * heading - lateral_rate) / p.w
+    }
+
     /// Largest distance from each of `subset` to the nearest of `superset`.
     pub(crate) fn subset_error(subset: &[Complex64], superset: &[Complex64]) -> f64 {
         subset

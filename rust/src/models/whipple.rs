@@ -358,11 +358,33 @@ mod tests {
     }
 
     #[test]
-    fn yaw_rate_row_is_the_kinematic_yaw_rate() {
+    fn yaw_rate_row_follows_from_the_front_wheel_geometry() {
+        // Against the no-slip yaw rate of the 3-D wheel geometry (test_support), on
+        // the benchmark and on a bicycle with other w, c, lam and rF; the finite
+        // differences are good to ~1e-9 of the entries.
+        let other = WhippleParameters {
+            w: 1.3,
+            c: -0.04,
+            lam: 0.45,
+            r_f: 0.5,
+            ..WhippleParameters::benchmark()
+        };
+        for p in [WhippleParameters::benchmark(), other] {
+            let m = WhippleModel::new(p).expect("model");
+            for speed in [0.0, 4.0, -2.5] {
+                let row = m.yaw_rate_row(speed).expect("row");
+                for x in [[0.1, 0.02, -0.3, 0.5], [-0.7, 0.3, 0.9, -0.2]] {
+                    let want = crate::models::test_support::geometric_yaw_rate(&p, speed, x);
+                    let got = row.dot(&DVector::from_column_slice(&x));
+                    assert!((got - want).abs() < 1e-8, "v {speed} {x:?}: {got} {want}");
+                    assert!(
+                        (m.kinematic_yaw_rate(speed, x[1], x[3]) - want).abs() < 1e-8,
+                        "v {speed} {x:?}"
+                    );
+                }
+            }
+        }
         let m = WhippleModel::benchmark();
-        let row = m.yaw_rate_row(4.0).expect("row");
-        let x = DVector::from_column_slice(&[0.1, 0.02, -0.3, 0.5]);
-        assert!((row.dot(&x) - m.kinematic_yaw_rate(4.0, 0.02, 0.5)).abs() < 1e-15);
         assert_eq!(m.lateral_velocity_row(), DVector::zeros(4));
     }
 
