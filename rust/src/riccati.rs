@@ -220,4 +220,50 @@ mod tests {
         let r = DMatrix::identity(1, 1);
         assert!(solve_dare(&a, &b, &q, &r).is_err());
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn scalar_dare_has_the_closed_form_solution() {
+        // a = 2, b = q = r = 1: P = a²P − a²P²/(1 + P) + 1 gives P² − 4P − 1 = 0,
+        // stabilising root 2 + √5, closed-loop pole a/(1 + P) = (3 − √5)/2.
+        let one = DMatrix::from_element(1, 1, 1.0);
+        let a = DMatrix::from_element(1, 1, 2.0);
+        let root5 = 5f64.sqrt();
+        let p = solve_dare(&a, &one, &one, &one).expect("solution");
+        assert!((p[(0, 0)] - (2.0 + root5)).abs() < 1e-13, "{p}");
+        let gains = preview_gains(&a, &one, &one, &one, &one, 1).expect("gains");
+        let pole = 2.0 - gains.feedback[(0, 0)];
+        assert!((pole - (3.0 - root5) / 2.0).abs() < 1e-13, "{pole}");
+        // The other root, 2 − √5, also solves the equation but leaves the pole at
+        // a/(1 + P) = (1 + √5)/2 > 1: not stabilising.
+        assert!(check_stabilising(&a, &one, &one, p).is_ok());
+        let anti = DMatrix::from_element(1, 1, 2.0 - root5);
+        assert!(check_stabilising(&a, &one, &one, anti).is_err());
+    }
+
+    #[test]
+    fn unweighted_integrator_has_no_stabilising_solution() {
+        // x' = x + u with q = 0: P = 0 solves the DARE but leaves the closed-loop
+        // pole exactly on the unit circle (the mode is undetectable), so there is
+        // no stabilising solution.
+        let one = DMatrix::from_element(1, 1, 1.0);
+        let zero = DMatrix::from_element(1, 1, 0.0);
+        assert!(solve_dare(&one, &one, &zero, &one).is_err());
+    }
+
+    #[test]
+    fn dare_solution_scales_with_the_weights() {
+        // Q → s Q, R → s R scales P by s: the iteration must converge to the same
+        // relative accuracy whatever the units of the weights.
+        let (a, b) = double_integrator(0.01);
+        let q = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&[100.0, 1.0]));
+        let r = DMatrix::from_element(1, 1, 0.01);
+        let p = solve_dare(&a, &b, &q, &r).expect("solution");
+        for scale in [1e-12, 1e-6, 1e6] {
+            let ps = solve_dare(&a, &b, &(&q * scale), &(&r * scale)).expect("scaled");
+            let error = (ps / scale - &p).norm() / p.norm();
+            assert!(error < 1e-10, "scale {scale}: {error}");
+        }
+    }
 }
