@@ -321,4 +321,124 @@ mod tests {
         let err = siso(&model, 4.0, "steer_torque", "pitch").expect_err("no pitch");
         assert!(err.to_string().contains("pitch") && err.to_string().contains("heading"));
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn heading_and_lateral_position_integrate_the_yaw_rate() {
+        // psi' = r and, without side slip, y' = v psi: G_psi = G_r / s and
+        // G_y = v G_r / s^2 at every frequency, one more pole at the origin each.
+        let model = WhippleModel::benchmark();
+        let speed = 4.0;
+        let omegas = [0.3, 2.7, 11.0];
+        let response = |output| {
+            siso(&model, speed, "steer_torque", output)
+                .and_then(|s| s.frequency_response(&omegas))
+                .expect(output)
+        };
+        let (r, psi, y) = (
+            response("yaw_rate"),
+            response("heading"),
+            response("lateral_position"),
+        );
+        for (k, &omega) in omegas.iter().enumerate() {
+            let jw = Complex64::new(0.0, omega);
+            assert!(
+                (psi[k] - r[k] / jw).norm() < 1e-10 * psi[k].norm(),
+                "{omega}"
+            );
+            let want = r[k] * speed / (jw * jw);
+            assert!((y[k] - want).norm() < 1e-10 * want.norm(), "{omega}");
+        }
+        let degree = |output| {
+            siso(&model, speed, "steer_torque", output)
+                .and_then(|s| s.transfer_function())
+                .expect(output)
+                .relative_degree
+        };
+        let r_degree = degree("yaw_rate");
+        assert_eq!(degree("heading"), r_degree + 1);
+        assert_eq!(degree("lateral_position"), r_degree + 2);
+    }
+
+    #[test]
+    fn state_outputs_of_a_model_need_no_minimum_speed() {
+        // The detailed model has the yaw rate as a state: below the kinematic
+        // outputs' minimum speed it is still an output.
+        let model = crate::models::DetailedModel::benchmark_with_rider();
+        let speed = 0.5 * MIN_KINEMATIC_SPEED;
+        let s = siso(&model, speed, "steer_torque", "yaw_rate").expect("a state");
+        let k = model.state_index("yaw_rate").expect("state");
+        assert_eq!(s.c[k], 1.0);
+        assert_eq!(s.c.sum(), 1.0);
+    }
+
+    /// (A, b, c) → (t T A T^T, s_b T b, s_c T c) with an orthogonal T: the same
+    /// transfer function in other state coordinates, input and output units and
+    /// time unit (poles and zeros times t, gain times s_b s_c t^(r-1)).
+    fn transformed(s: &Siso, s_b: f64, s_c: f64, t: f64) -> Siso {
+        let n = s.a.nrows();
+        let m = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) as f64).sin() + 0.1 * i as f64);
+        let rotation = m.qr().q();
+        Siso {
+            a: &rotation * &s.a * rotation.transpose() * t,
+            b: &rotation * &s.b * s_b,
+            c: &rotation * &s.c * s_c,
+        }
+    }
+
+    #[test]
+    fn transfer_function_is_independent_of_coordinates_and_units() {
+        // Markov parameters that are zero in exact arithmetic (c b for roll from
+        // steer torque; c b and c A b for the lateral position) become rounding
+        // noise in rotated coordinates; the relative threshold must still find the
+        // relative degree, whatever the scales of b, c and A.
+        let model = WhippleModel::benchmark();
+        for output in ["roll", "lateral_position"] {
+            let base = siso(&model, 4.0, "steer_torque", output).expect("siso");
+            let want = base.transfer_function().expect("tf");
+            for (s_b, s_c, t) in [
+                (1.0, 1.0, 1.0),
+                (1e-12, 1e-12, 1.0),
+                (1e-12, 1e-6, 1.0),
+                (1e6, 1e-7, 1.0),
+                (1e-6, 1e6, 1.0),
+                (1.0, 1.0, 1e4),
+                (1.0, 1.0, 1e-3),
+            ] {
+                let case = format!("{output} s_b {s_b} s_c {s_c} t {t}");
+                let tf = transformed(&base, s_b, s_c, t)
+                    .transfer_function()
+                    .expect("tf");
+                assert_eq!(tf.relative_degree, want.relative_degree, "{case}");
+                assert_eq!(tf.zeros.len(), want.zeros.len(), "{case}");
+                let r = want.relative_degree as i32;
+                let gain = want.gain * s_b * s_c * t.powi(r - 1);
+                assert!((tf.gain - gain).abs() < 1e-8 * gain.abs(), "{case}");
+                // Nearest match: the double pole at the origin of the lateral
+                // position (psi and y integrators) splits by ~sqrt(eps |A|).
+                for (got, want) in [(&tf.poles, &want.poles), (&tf.zeros, &want.zeros)] {
+                    assert_eq!(got.len(), want.len(), "{case}");
+                    for w in want {
+                        let nearest = got
+                            .iter()
+                            .map(|g| (g - w * t).norm())
+                            .fold(f64::INFINITY, f64::min);
+                        assert!(nearest < 1e-6 * w.norm().max(1.0) * t, "{case}: {w}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_input_that_reaches_nothing_has_a_zero_transfer_function() {
+        let model = WhippleModel::benchmark();
+        let mut s = siso(&model, 4.0, "steer_torque", "roll").expect("siso");
+        s.b.fill(0.0);
+        let tf = s.transfer_function().expect("tf");
+        assert_eq!((tf.gain, tf.relative_degree), (0.0, 4));
+        assert!(tf.zeros.is_empty());
+        assert_eq!(tf.poles.len(), 4);
+    }
 }
