@@ -377,4 +377,89 @@ mod tests {
         assert!((m.angles_deg[0][0] - 90.0).abs() < 1e-9);
         assert!(m.angles_deg[1][0].abs() < 1e-6);
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn kalman_rank_of_a_two_input_system_has_the_known_singular_values() {
+        // A = diag(-1, -2, -3), B = [[1, 0], [0, 1], [1, 1]]: [B, AB, A²B] written
+        // out by hand; three distinct modes, each reached, so rank 3.
+        let a = DMatrix::from_diagonal(&DVector::from_column_slice(&[-1.0, -2.0, -3.0]));
+        let b = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+        #[rustfmt::skip]
+        let by_hand = DMatrix::from_row_slice(3, 6, &[
+            1.0, 0.0, -1.0, 0.0, 1.0, 0.0,
+            0.0, 1.0, 0.0, -2.0, 0.0, 4.0,
+            1.0, 1.0, -3.0, -3.0, 9.0, 9.0,
+        ]);
+        let mut want: Vec<f64> = by_hand.singular_values().iter().copied().collect();
+        want.sort_by(|x, y| y.total_cmp(x));
+        let k = kalman_rank(&a, &b).expect("rank");
+        assert_eq!(k.rank, 3);
+        assert_eq!(k.singular_values.len(), 3);
+        for (got, w) in k.singular_values.iter().zip(&want) {
+            assert!((got - w).abs() < 1e-12 * want[0], "{got} {w}");
+        }
+        assert!((k.condition - want[0] / want[2]).abs() < 1e-9 * k.condition);
+        // One input: x'' = 3 u/2 as A = [[0, 3], [0, 0]], b = [0, 2] gives
+        // [b, Ab] = [[0, 6], [2, 0]]: singular values 6 and 2, condition 3.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 3.0, 0.0, 0.0]);
+        let b = DMatrix::from_column_slice(2, 1, &[0.0, 2.0]);
+        let k = kalman_rank(&a, &b).expect("rank");
+        assert_eq!((k.rank, k.singular_values.len()), (2, 2));
+        assert!((k.singular_values[0] - 6.0).abs() < 1e-14);
+        assert!((k.singular_values[1] - 2.0).abs() < 1e-14);
+        assert!((k.condition - 3.0).abs() < 1e-14, "{}", k.condition);
+    }
+
+    #[test]
+    fn nearly_repeated_modes_with_one_input_are_rank_deficient() {
+        // Modes at -0.5 and -0.5 - 1e-14 cannot be told apart by one input within
+        // rounding: numerical rank 2 of 3 (singular values above n eps sigma_max),
+        // infinite condition. In rotated coordinates and scaled by 1e6 the third
+        // singular value of the computed Kalman matrix is 9e-9 = 1.8e-16 sigma_max,
+        // not 0 (unscaled, the SVD returns exactly 0): the rank must come from the
+        // relative tolerance, and the condition from the rank.
+        let d = DMatrix::from_diagonal(&DVector::from_column_slice(&[-0.5, -0.5 - 1e-14, -7.0]));
+        let m = DMatrix::from_fn(3, 3, |i, j| ((i * 5 + j * 2) as f64).cos() + 0.2 * j as f64);
+        let t = m.qr().q();
+        let a = &t * d * t.transpose();
+        for scale in [1.0, 1e6] {
+            let b = &t * DMatrix::from_column_slice(3, 1, &[1.0, 2.0, 1.0]) * scale;
+            let k = kalman_rank(&a, &b).expect("rank");
+            assert_eq!(k.rank, 2, "scale {scale}: {:?}", k.singular_values);
+            assert_eq!(k.condition, f64::INFINITY, "scale {scale}");
+        }
+    }
+
+    #[test]
+    fn gramian_horizons_are_refused_with_their_reasons() {
+        let ss = WhippleModel::benchmark().state_space(1.0).expect("ss");
+        let b = ss.b.columns(1, 1).into_owned();
+        // A zero horizon is no horizon.
+        assert!(gramian(&ss.a, &b, 0.0).is_err());
+        // W grows as e^(2 g T) for the fastest growth rate g: refused, with the
+        // longest horizon 700 / (2 g), just above that horizon; accepted at half.
+        let growth = eigenvalues(&ss.a)
+            .expect("eig")
+            .iter()
+            .map(|z| z.re)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(growth > 1.0, "{growth}");
+        let longest = MAX_GROWTH_EXPONENT / (2.0 * growth);
+        let message = gramian(&ss.a, &b, 1.001 * longest)
+            .expect_err("too long")
+            .to_string();
+        assert!(
+            message.contains(&format!("at most {longest:.4} s")),
+            "{message}"
+        );
+        let w = gramian(&ss.a, &b, 0.5 * longest).expect("half the longest");
+        assert!(w.iter().all(|x| x.is_finite()));
+        // A stable system over more than 2^200 of its time scales.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.4]);
+        let b = DMatrix::from_column_slice(2, 1, &[0.0, 1.0]);
+        let message = gramian(&a, &b, 1e70).expect_err("too long").to_string();
+        assert!(message.contains("too long to integrate"), "{message}");
+    }
 }
