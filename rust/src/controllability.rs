@@ -462,4 +462,89 @@ mod tests {
         let message = gramian(&a, &b, 1e70).expect_err("too long").to_string();
         assert!(message.contains("too long to integrate"), "{message}");
     }
+
+    #[test]
+    fn minimum_energy_of_the_double_integrator_is_12_over_t_cubed() {
+        // x'' = u from rest to (x, x') = (1, 0) in time T: the least integral of u²
+        // is 12 / T³ (u linear in t); to (0, 1) it is 4 / T. Through the Gramian
+        // W = [[T³/3, T²/2], [T²/2, T]] and the energy t^T W^-1 t.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        let b = DMatrix::from_column_slice(2, 1, &[0.0, 1.0]);
+        for horizon in [0.5, 2.0, 7.0] {
+            let w = gramian(&a, &b, horizon).expect("gramian");
+            let position = DVector::from_column_slice(&[1.0, 0.0]);
+            let energy = minimum_energy(&w, &position).expect("energy");
+            let want = 12.0 / horizon.powi(3);
+            assert!(
+                (energy - want).abs() < 1e-10 * want,
+                "T {horizon}: {energy}"
+            );
+            let velocity = DVector::from_column_slice(&[0.0, 1.0]);
+            let energy = minimum_energy(&w, &velocity).expect("energy");
+            let want = 4.0 / horizon;
+            assert!(
+                (energy - want).abs() < 1e-10 * want,
+                "T {horizon}: {energy}"
+            );
+        }
+    }
+
+    #[test]
+    fn minimum_energy_is_independent_of_the_state_units() {
+        // W = diag(1e-8, 1e8) is a well-posed Gramian in badly matched units: the
+        // equilibration makes it the identity; the energy is t^T W^-1 t exactly.
+        let w = DMatrix::from_diagonal(&DVector::from_column_slice(&[1e-8, 1e8]));
+        let target = DVector::from_column_slice(&[2e-4, 3e4]);
+        let energy = minimum_energy(&w, &target).expect("energy");
+        assert!((energy - 13.0).abs() < 1e-12 * 13.0, "{energy}");
+        // A coupled one: W = [[2, 1], [1, 2]], W^-1 = [[2, -1], [-1, 2]] / 3.
+        let w = DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 2.0]);
+        let target = DVector::from_column_slice(&[1.0, 1.0]);
+        let energy = minimum_energy(&w, &target).expect("energy");
+        assert!((energy - 2.0 / 3.0).abs() < 1e-15, "{energy}");
+    }
+
+    #[test]
+    fn minimum_energy_refuses_what_it_cannot_answer() {
+        // A state the input never reaches: a zero on the diagonal.
+        let w = DMatrix::from_diagonal(&DVector::from_column_slice(&[1.0, 0.0]));
+        let target = DVector::from_column_slice(&[1.0, 1.0]);
+        let message = minimum_energy(&w, &target)
+            .expect_err("singular")
+            .to_string();
+        assert!(message.contains("not reachable"), "{message}");
+        // Two states reached only together (reciprocal condition 5e-16): refused
+        // rather than answered with an energy of 1e15 with no correct digit.
+        let c = 1.0 - 1e-15;
+        let w = DMatrix::from_row_slice(2, 2, &[1.0, c, c, 1.0]);
+        let message = minimum_energy(&w, &target)
+            .expect_err("ill-conditioned")
+            .to_string();
+        assert!(message.contains("ill-conditioned"), "{message}");
+        // An energy beyond the largest f64 is an error, not infinity.
+        let w = DMatrix::identity(2, 2);
+        let huge = DVector::from_column_slice(&[1e200, 0.0]);
+        assert!(minimum_energy(&w, &huge).is_err());
+    }
+
+    #[test]
+    fn modal_angles_and_gains_for_an_unnormalised_input() {
+        // Diagonal A: the left eigenvectors are the unit vectors, so for b = (3, 4)
+        // the modal gains are 4 (mode -2) and 3 (mode -1), cos beta = 4/5 and 3/5.
+        let a = DMatrix::from_diagonal(&DVector::from_column_slice(&[-1.0, -2.0]));
+        let b = DMatrix::from_row_slice(2, 2, &[3.0, 0.0, 4.0, 0.0]);
+        let m = modal_controllability(&a, &b).expect("modal");
+        assert!((m.gains[0][0] - 4.0).abs() < 1e-12 && (m.gains[1][0] - 3.0).abs() < 1e-12);
+        assert!((m.angles_deg[0][0] - 0.8f64.acos().to_degrees()).abs() < 1e-9);
+        assert!((m.angles_deg[1][0] - 0.6f64.acos().to_degrees()).abs() < 1e-9);
+        // The zero second column excites nothing: 90 degrees, gain 0.
+        for i in 0..2 {
+            assert_eq!(m.gains[i][1], 0.0);
+            assert!(
+                (m.angles_deg[i][1] - 90.0).abs() < 1e-12,
+                "{:?}",
+                m.angles_deg
+            );
+        }
+    }
 }
