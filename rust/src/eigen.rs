@@ -267,4 +267,47 @@ mod tests {
         let result = eigenvalues(&big);
         assert!(result.is_ok() || matches!(result, Err(Error::Numerical(_))));
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn a_non_square_matrix_is_an_argument_error() {
+        let error = eigenvalues(&DMatrix::zeros(2, 3)).expect_err("not square");
+        assert!(error.to_string().contains("must be square"), "{error}");
+        assert!(eigen(&DMatrix::zeros(3, 2)).is_err());
+    }
+
+    #[test]
+    fn badly_scaled_similar_matrices_keep_accurate_eigenvalues() {
+        // D A D^-1 has the eigenvalues of A for any diagonal D. With rows and
+        // columns scaled apart by up to 1e16, the QR iteration alone resolves
+        // eigenvalues only to ~eps |D A D^-1| ~ 1e-4 of these; balancing (powers of 2)
+        // undoes the scaling to within a factor 2 and keeps them to ~1e-14.
+        let t = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                1.0, 2.0, 0.0, 1.0, 0.0, 1.0, 3.0, 0.0, 1.0, 0.0, 1.0, 2.0, 2.0, 1.0, 0.0, 1.0,
+            ],
+        );
+        let lambda = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&[
+            -1.0, -2.0, -3.0, -4.0,
+        ]));
+        let a = &t * lambda * t.clone().try_inverse().expect("invertible");
+        let d = [1.0, 1e5, 1e-5, 1e8];
+        let scaled = DMatrix::from_fn(4, 4, |i, j| a[(i, j)] * d[i] / d[j]);
+        let values = eigenvalues(&scaled).expect("eigenvalues");
+        for (k, z) in values.iter().enumerate() {
+            let want = -4.0 + k as f64;
+            assert!((z.re - want).abs() < 1e-10 && z.im == 0.0, "{values:?}");
+        }
+        // The eigenvectors follow the scaling: x of D A D^-1 is D x of A.
+        let e = eigen(&scaled).expect("eigen");
+        let ac = scaled.map(|x| Complex64::new(x, 0.0));
+        for k in 0..4 {
+            let x = e.right.column(k);
+            let residual = (&ac * x - x * e.values[k]).norm() / ac.norm();
+            assert!(residual < 1e-12, "{k}: {residual}");
+        }
+    }
 }
