@@ -310,4 +310,22 @@ mod tests {
             assert!(residual < 1e-12, "{k}: {residual}");
         }
     }
+
+    #[test]
+    fn eigenvectors_are_unit_with_their_largest_component_real_positive() {
+        // The documented normalisation of `Eigen`, which makes the vectors unique.
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, -2.0, -0.3, 1.0, 0.5, 0.0, -1.0]);
+        let e = eigen(&a).expect("eigen");
+        assert!(e.values.iter().any(|z| z.im != 0.0), "a complex pair");
+        for vectors in [&e.right, &e.left] {
+            for x in vectors.column_iter() {
+                assert!((x.norm() - 1.0).abs() < 1e-14, "{x}");
+                let pivot = x
+                    .iter()
+                    .max_by(|p, q| p.norm().total_cmp(&q.norm()))
+                    .expect("non-empty");
+                assert!(pivot.re > 0.0 && pivot.im.abs() < 1e-14, "{x}");
+            }
+        }
+    }
 }
