@@ -559,4 +559,67 @@ mod tests {
         let error = eigenvalues_at(&model, 1e160).expect_err("too fast");
         assert!(error.to_string().contains("1e+160"), "{error}");
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn eigenvalue_sweep_gives_the_published_benchmark_eigenvalues() {
+        // Meijaard et al. (2007): at v = 0 the eigenvalues are +-3.13164324790656
+        // and +-5.53094371765393; at 5 m/s weave -0.77534188219585 +-
+        // 4.46486771378823i, capsize -0.32286642900409, castering
+        // -14.07838969279822.
+        let model = WhippleModel::benchmark();
+        let rows = eigenvalue_sweep(&model, &[0.0, 5.0]).expect("sweep");
+        assert_eq!(rows.len(), 2);
+        let want = [
+            [
+                Complex64::new(-5.53094371765393, 0.0),
+                Complex64::new(-3.13164324790656, 0.0),
+                Complex64::new(3.13164324790656, 0.0),
+                Complex64::new(5.53094371765393, 0.0),
+            ],
+            [
+                Complex64::new(-14.07838969279822, 0.0),
+                Complex64::new(-0.77534188219585, -4.46486771378823),
+                Complex64::new(-0.77534188219585, 4.46486771378823),
+                Complex64::new(-0.32286642900409, 0.0),
+            ],
+        ];
+        for (row, want) in rows.iter().zip(&want) {
+            assert_eq!(row.len(), 4);
+            for (z, w) in row.iter().zip(want) {
+                assert!((z - w).norm() < 1e-10, "{row:?}");
+            }
+        }
+        // More speeds than a sweep may hold are refused before any is evaluated.
+        let too_many = vec![1.0; MAX_SWEEP_POINTS + 1];
+        let error = eigenvalue_sweep(&model, &too_many).expect_err("too many");
+        assert!(error.to_string().contains("number of speeds"), "{error}");
+        assert!(check_sweep("points", MAX_SWEEP_POINTS).is_ok());
+    }
+
+    #[test]
+    fn each_bad_search_is_refused_for_its_own_reason() {
+        let search = |min: f64, max: f64, step: f64| SpeedSearch { min, max, step }.validate();
+        let reason = |min, max, step| search(min, max, step).expect_err("bad").to_string();
+        for (min, max) in [(0.0, f64::INFINITY), (f64::NAN, 10.0), (3.0, 3.0)] {
+            assert!(
+                reason(min, max, 0.1).contains("speed search range"),
+                "{min}..{max}"
+            );
+        }
+        assert!(reason(0.0, 2.0 * MAX_SPEED, 1.0).contains("max_speed"));
+        for step in [f64::INFINITY, -0.1, 0.0, f64::NAN] {
+            assert!(reason(0.0, 10.0, step).contains("step"), "{step}");
+        }
+        // The limits themselves are accepted: max = MAX_SPEED, and a grid of
+        // 50001 points over a narrow range at high speed (the count is of the
+        // points in the range, not from zero).
+        assert!(search(0.0, MAX_SPEED, 10.0).is_ok());
+        assert!(search(10.0, 15.0, 1e-4).is_ok());
+        assert!(search(0.0, 10.0, 10.0 / (MAX_SWEEP_POINTS as f64 - 1.0)).is_ok());
+        // One point more (both ends count) is refused.
+        let step = 10.0 / MAX_SWEEP_POINTS as f64;
+        assert!(reason(0.0, 10.0, step).contains("grid points"));
+    }
 }
