@@ -602,4 +602,139 @@ mod tests {
         }
         assert!(Integrator::from_name("euler").is_err());
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    /// A stable n-state system with a heading state ψ = z₀ (ψ' = z₁), a
+    /// lateral velocity u = l·z and m inputs, held at `w`.
+    fn test_system(n: usize, m: usize) -> (DMatrix<f64>, DMatrix<f64>, Vec<f64>, Vec<f64>) {
+        let mut a = DMatrix::zeros(n, n);
+        a[(0, 1)] = 1.0;
+        for i in 1..n {
+            a[(i, i)] = -0.5 - 0.1 * i as f64;
+            if i + 1 < n {
+                a[(i, i + 1)] = 0.8;
+                a[(i + 1, i)] = -0.8;
+            }
+        }
+        let b = DMatrix::from_fn(n, m, |i, j| {
+            if i == 0 {
+                0.0
+            } else {
+                ((i + 3 * j) as f64).sin()
+            }
+        });
+        let lateral: Vec<f64> = (0..n)
+            .map(|i| if i == 0 { 0.0 } else { 0.1 * (i as f64).cos() })
+            .collect();
+        let w: Vec<f64> = (0..m).map(|j| 0.7 - 0.4 * j as f64).collect();
+        (a, b, lateral, w)
+    }
+
+    /// z(t) for z' = A z + B w from z0, by the exponential of the augmented
+    /// matrix [[A, B w], [0, 0]] (nalgebra's, not the crate's discretisation).
+    fn exact_state(a: &DMatrix<f64>, b: &DMatrix<f64>, w: &[f64], z0: &[f64], t: f64) -> Vec<f64> {
+        let n = a.nrows();
+        let bw = b * nalgebra::DVector::from_column_slice(w);
+        let mut big = DMatrix::zeros(n + 1, n + 1);
+        big.view_mut((0, 0), (n, n)).copy_from(a);
+        big.view_mut((0, n), (n, 1)).copy_from(&bw);
+        let e = (big * t).exp();
+        (0..n)
+            .map(|i| (0..n).map(|j| e[(i, j)] * z0[j]).sum::<f64>() + e[(i, n)])
+            .collect()
+    }
+
+    #[test]
+    fn every_state_size_follows_the_exact_solution() {
+        // Each fixed-size path (and the generic one, n = 5), with the heading's
+        // sine and cosine carried from step to step and a lateral velocity,
+        // against the exact z(t) and a fine Simpson quadrature of
+        // X' = v cos ψ − u sin ψ, Y' = v sin ψ + u cos ψ over 1 s; and the same
+        // steps with fresh trigonometry every step.
+        let speed = 3.0;
+        let h = 0.01;
+        let steps = 100;
+        for (n, m) in [
+            (5, 1),
+            (7, 1),
+            (7, 2),
+            (9, 1),
+            (9, 2),
+            (11, 2),
+            (13, 1),
+            (13, 2),
+        ] {
+            let (a, b, lateral, w) = test_system(n, m);
+            let z0: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64 + 1.0).cos()).collect();
+            let mut heading = vec![0.0; n];
+            heading[0] = 1.0;
+            // Reference: z at the end, and (X, Y) by Simpson on 2000 intervals.
+            let z_end = exact_state(&a, &b, &w, &z0, 1.0);
+            let k = 2000;
+            let (mut x_ref, mut y_ref) = (0.0, 0.0);
+            for i in 0..=k {
+                let t = i as f64 / k as f64;
+                let z = exact_state(&a, &b, &w, &z0, t);
+                let psi = z[0];
+                let u: f64 = lateral.iter().zip(&z).map(|(l, x)| l * x).sum();
+                let weight = if i == 0 || i == k {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                x_ref += weight * (speed * psi.cos() - u * psi.sin());
+                y_ref += weight * (speed * psi.sin() + u * psi.cos());
+            }
+            let (x_ref, y_ref) = (x_ref / (3.0 * k as f64), y_ref / (3.0 * k as f64));
+            // Tolerances about 3x the errors measured at h = 0.01: RK4 3e-10, the
+            // trapezoidal rule 1.2e-5 (order 2), exact 2e-15 for z (exact) and
+            // 9e-12 for X, Y (Simpson, order 4).
+            for (integrator, z_tolerance, q_tolerance) in [
+                (Integrator::Rk4, 1e-9, 3e-10),
+                (Integrator::Trapezoidal, 3e-5, 4e-5),
+                (Integrator::Exact, 1e-14, 3e-11),
+            ] {
+                let stepper =
+                    Stepper::new(integrator, &a, &b, h, &heading, &lateral).expect("stepper");
+                let run = |carry: bool| {
+                    let mut z = z0.clone();
+                    let mut next = vec![0.0; n];
+                    let mut q = (0.0, 0.0);
+                    let mut trig = HeadingTrig::default();
+                    for _ in 0..steps {
+                        if !carry {
+                            trig = HeadingTrig::default();
+                        }
+                        stepper.step(&z, &mut next, &mut q, &w, speed, &mut trig);
+                        std::mem::swap(&mut z, &mut next);
+                    }
+                    (z, q)
+                };
+                let (z, q) = run(true);
+                let case = format!("{integrator:?} n {n} m {m}");
+                let z_error = z
+                    .iter()
+                    .zip(&z_end)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                assert!(z_error < z_tolerance, "{case}: z error {z_error:e}");
+                let q_error = (q.0 - x_ref).abs().max((q.1 - y_ref).abs());
+                assert!(q_error < q_tolerance, "{case}: position error {q_error:e}");
+                let (z_fresh, q_fresh) = run(false);
+                let carried = z
+                    .iter()
+                    .zip(&z_fresh)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                assert!(carried < 1e-13, "{case}: {carried:e}");
+                assert!(
+                    (q.0 - q_fresh.0).abs().max((q.1 - q_fresh.1).abs()) < 1e-12,
+                    "{case}"
+                );
+            }
+        }
+    }
 }
