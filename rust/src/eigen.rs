@@ -328,4 +328,32 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn balancing_meets_its_contract_on_a_badly_scaled_matrix() {
+        // After `balance`, each index's off-diagonal column and row 1-norms are
+        // within the factor the sweeps converge to (a 5 % gain is needed to scale,
+        // so the ratio ends within about [0.4, 2.5]); every entry is the original
+        // times a power of two (exact), and the diagonal is untouched.
+        let base = DMatrix::from_fn(5, 5, |i, j| {
+            ((i * 5 + j * 3) % 7) as f64 - 3.0 + 0.25 * j as f64
+        });
+        let d = [1.0, 3e6, 2e-7, 5e9, 1e-3];
+        let a = DMatrix::from_fn(5, 5, |i, j| base[(i, j)] * d[i] / d[j]);
+        let mut m = a.clone();
+        balance(&mut m);
+        for i in 0..5 {
+            assert_eq!(m[(i, i)], a[(i, i)]);
+            let column: f64 = (0..5).filter(|&k| k != i).map(|k| m[(k, i)].abs()).sum();
+            let row: f64 = (0..5).filter(|&k| k != i).map(|k| m[(i, k)].abs()).sum();
+            let ratio = column / row;
+            assert!((0.35..=2.9).contains(&ratio), "{i}: {ratio}\n{m}");
+            for k in 0..5 {
+                if a[(i, k)] != 0.0 {
+                    let factor = (m[(i, k)] / a[(i, k)]).log2();
+                    assert_eq!(factor, factor.round(), "({i}, {k}): {factor}");
+                }
+            }
+        }
+    }
 }
