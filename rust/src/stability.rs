@@ -622,4 +622,107 @@ mod tests {
         let step = 10.0 / MAX_SWEEP_POINTS as f64;
         assert!(reason(0.0, 10.0, step).contains("grid points"));
     }
+
+    /// A 2-state model with eigenvalues alpha ± sqrt(v − merge): a complex pair
+    /// below `merge` that splits into two real roots above it, the larger of
+    /// which crosses zero at merge + alpha² (alpha < 0).
+    struct SplitThenCrossing {
+        merge: f64,
+        alpha: f64,
+    }
+
+    impl LinearModel for SplitThenCrossing {
+        fn name(&self) -> &'static str {
+            "split-then-crossing"
+        }
+        fn state_names(&self) -> &'static [&'static str] {
+            &["x", "y"]
+        }
+        fn input_names(&self) -> &'static [&'static str] {
+            &["u"]
+        }
+        fn state_space(&self, speed: f64) -> Result<crate::models::StateSpace> {
+            let a = nalgebra::DMatrix::from_row_slice(
+                2,
+                2,
+                &[self.alpha, 1.0, speed - self.merge, self.alpha],
+            );
+            let b = nalgebra::DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+            Ok(crate::models::StateSpace { a, b })
+        }
+        fn mode_names(&self, _speed: f64, values: &[Complex64]) -> Result<Vec<&'static str>> {
+            Ok(vec!["mode"; values.len()])
+        }
+        fn coefficient_matrices(&self) -> Vec<(&'static str, nalgebra::DMatrix<f64>)> {
+            Vec::new()
+        }
+        fn whipple_reduction(&self) -> crate::WhippleParameters {
+            crate::WhippleParameters::benchmark()
+        }
+        fn system_lean_row(&self) -> nalgebra::DVector<f64> {
+            nalgebra::DVector::zeros(2)
+        }
+    }
+
+    #[test]
+    fn a_real_crossing_just_after_a_split_is_found() {
+        // Split at 1.003, crossing at 1.003 + 0.05² = 1.0055, both inside the grid
+        // cell [1.00, 1.01]: at 1.00 there is no real root to bracket with, so
+        // the crossing is bracketed only by the sample just after the split.
+        let model = SplitThenCrossing {
+            merge: 1.003,
+            alpha: -0.05,
+        };
+        let search = SpeedSearch {
+            min: 0.0,
+            max: 2.0,
+            step: 0.01,
+        };
+        let speeds = critical_speeds(&model, &search).expect("speeds");
+        assert_eq!(speeds.merges.len(), 1);
+        assert!((speeds.merges[0].speed - 1.003).abs() < 1e-9);
+        assert!(!speeds.merges[0].forms_pair);
+        let capsize = speeds.capsize.expect("the real root's crossing");
+        assert!((capsize - 1.0055).abs() < 1e-9, "{capsize}");
+        assert_eq!(speeds.real_crossings.len(), 1);
+        assert_eq!(
+            speeds.stable_ranges,
+            vec![StableRange {
+                from: 0.0,
+                to: Some(capsize)
+            }]
+        );
+    }
+
+    #[test]
+    fn a_search_may_start_stable_or_next_to_a_crossing() {
+        let model = WhippleModel::benchmark();
+        // Between weave (4.2924 m/s) and capsize (6.0243 m/s) the benchmark is
+        // stable: a search from 5 m/s starts in a stable range.
+        let from_five = SpeedSearch {
+            min: 5.0,
+            max: 8.0,
+            step: 0.01,
+        };
+        let speeds = critical_speeds(&model, &from_five).expect("speeds");
+        let capsize = speeds.capsize.expect("capsize");
+        assert!((capsize - 6.02426201538837).abs() < 1e-9);
+        assert_eq!(
+            speeds.stable_ranges,
+            vec![StableRange {
+                from: 5.0,
+                to: Some(capsize)
+            }]
+        );
+        // The weave crossing in the search's first grid cell is a crossing (only a
+        // mode marginal at the start itself is not).
+        let next_to_weave = SpeedSearch {
+            min: 4.285,
+            max: 5.0,
+            step: 0.01,
+        };
+        let speeds = critical_speeds(&model, &next_to_weave).expect("speeds");
+        let weave = speeds.weave.expect("weave in the first cell");
+        assert!((weave - 4.29238253634111).abs() < 1e-9, "{weave}");
+    }
 }
