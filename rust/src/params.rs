@@ -599,4 +599,63 @@ mod tests {
         assert_eq!(fmt_value(f64::NEG_INFINITY), "-inf");
         assert_eq!(fmt_value(1.5e20), "1.5e+20");
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn range_ends_are_accepted_and_named_in_the_messages() {
+        let base = WhippleParameters::benchmark();
+        // The ranges are closed: their ends are valid values.
+        for p in [
+            WhippleParameters { w: 1e-3, ..base },
+            WhippleParameters { w: 1e2, ..base },
+            WhippleParameters { g: 1e-2, ..base },
+            WhippleParameters { g: 1e2, ..base },
+            WhippleParameters { r_f: 1e-3, ..base },
+            WhippleParameters { m_b: 1e4, ..base },
+            WhippleParameters { c: -1e2, ..base },
+            WhippleParameters { i_bzz: 1e6, ..base },
+        ] {
+            p.validate().expect("a range end is valid");
+        }
+        // Signed quantities have only a largest magnitude.
+        let message = WhippleParameters { c: 150.0, ..base }
+            .validate()
+            .expect_err("too far")
+            .to_string();
+        assert!(
+            message.contains("'c'") && message.contains("must have a magnitude of at most 100 m"),
+            "{message}"
+        );
+        let message = WhippleParameters { i_byy: 2e6, ..base }
+            .validate()
+            .expect_err("too large")
+            .to_string();
+        assert!(
+            message.contains("IByy") && message.contains("magnitude of at most"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn any_one_body_may_carry_the_whole_mass() {
+        // The total mass must be positive; which body holds it does not matter.
+        let zero = WhippleParameters {
+            m_r: 0.0,
+            m_b: 0.0,
+            m_h: 0.0,
+            m_f: 0.0,
+            ..WhippleParameters::benchmark()
+        };
+        let message = zero.validate().expect_err("massless").to_string();
+        assert!(message.contains("total mass"), "{message}");
+        for p in [
+            WhippleParameters { m_r: 2.0, ..zero },
+            WhippleParameters { m_b: 2.0, ..zero },
+            WhippleParameters { m_h: 2.0, ..zero },
+            WhippleParameters { m_f: 2.0, ..zero },
+        ] {
+            p.validate().expect("one massive body is enough");
+        }
+    }
 }
