@@ -290,4 +290,114 @@ mod tests {
             assert_eq!(streamed.value(), before_turn(signal), "{signal:?}");
         }
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    /// Six recorded times of a right turn (d = +1) ending at 5 s, with the
+    /// metrics worked out by hand from the definitions in [`Metrics`].
+    fn right_turn(sign: f64) -> Vec<Sample> {
+        let e_y = [0.0, -0.1, 0.2, 0.5, 0.4, 0.4];
+        let roll = [0.0, -0.05, 0.1, 0.3, -0.35, 0.3];
+        let steer = [0.0, -0.02, 0.01, 0.05, 0.04, 0.04];
+        let torque = [0.0, -2.0, 1.0, 3.0, 2.0, 2.0];
+        let lean = [0.0, 0.0, 0.1, 0.2, 0.3, 0.2];
+        (0..6)
+            .map(|i| Sample {
+                time: i as f64,
+                lateral_deviation: sign * e_y[i],
+                roll: sign * roll[i],
+                steer: Some(sign * steer[i]),
+                steer_torque: Some(sign * torque[i]),
+                lean_torque: None,
+                system_lean: sign * lean[i],
+            })
+            .collect()
+    }
+
+    fn accumulate(direction: f64, samples: &[Sample]) -> MetricsAccumulator {
+        let mut acc = MetricsAccumulator::new(direction, 5.0);
+        for s in samples {
+            acc.push(s);
+        }
+        acc
+    }
+
+    #[test]
+    fn metrics_of_a_short_turn_worked_by_hand() {
+        for d in [1.0, -1.0] {
+            let acc = accumulate(d, &right_turn(d));
+            let m = acc.finish(Status::Completed, None, d * 0.25, true);
+            let close = |x: f64, want: f64| (x - want).abs() < 1e-12;
+            assert_eq!(
+                (m.status, m.fell, m.fall_time),
+                (Status::Completed, false, None)
+            );
+            assert!(close(m.max_lateral_deviation, 0.5));
+            // sqrt((0.01 + 0.04 + 0.25 + 0.16 + 0.16) / 6)
+            assert!(close(m.rms_lateral_deviation, (0.62f64 / 6.0).sqrt()));
+            assert!(close(m.peak_steer_torque, 3.0) && m.peak_lean_torque == 0.0);
+            assert!(close(m.peak_roll, 0.35));
+            // The last 3 s: t = 2, 3, 4, 5.
+            assert!(close(m.steady_roll.expect("completed"), d * 0.2));
+            assert!(close(m.steady_steer_torque.expect("a turn"), 2.0));
+            assert_eq!((m.expected_steady_roll, m.turn_direction), (d * 0.25, d));
+            // Into the turn the steer angle first exceeds 10 % of its peak 0.05 at
+            // t = 2; before that it went 0.02 out of the turn. Likewise e_y: peak
+            // 0.5, first above 0.05 at t = 2, 0.1 outward before.
+            assert!(close(m.counter_steer_angle, 0.02), "{m:?}");
+            assert!(close(m.outward_excursion, 0.1), "{m:?}");
+            assert_eq!(m.counter_steer, Some(true));
+            // The steady torque points into the turn: the whole 2 N m out.
+            assert!(close(m.counter_steer_torque, 2.0), "{m:?}");
+        }
+    }
+
+    #[test]
+    fn metrics_of_falls_straight_paths_and_out_of_turn_steady_torques() {
+        let samples = right_turn(1.0);
+        let fell = accumulate(1.0, &samples).finish(Status::Fell, Some(4.5), 0.25, true);
+        assert!(fell.fell && fell.fall_time == Some(4.5));
+        assert_eq!((fell.steady_roll, fell.steady_steer_torque), (None, None));
+        assert!((fell.counter_steer_torque - 2.0).abs() < 1e-12);
+        // A run with no samples in the steady window is not steady.
+        let short = accumulate(1.0, &samples[..2]).finish(Status::Completed, None, 0.25, true);
+        assert_eq!((short.steady_roll, short.steady_steer_torque), (None, None));
+        // Straight path: no turn direction, no counter-steer figures.
+        let straight = accumulate(0.0, &samples).finish(Status::Completed, None, 0.0, true);
+        assert_eq!(straight.counter_steer, None);
+        assert_eq!(
+            (straight.counter_steer_angle, straight.outward_excursion),
+            (0.0, 0.0)
+        );
+        assert_eq!(
+            (straight.counter_steer_torque, straight.steady_steer_torque),
+            (0.0, None)
+        );
+        assert!((straight.rms_lateral_deviation - (0.62f64 / 6.0).sqrt()).abs() < 1e-12);
+        // Below the capsize speed the steady-turn torque points out of the turn:
+        // only the out-of-turn torque beyond it counts. Mean over t = 2..5 of
+        // (1, -1, -1, -1) is -0.5, so 2 - 0.5 = 1.5.
+        let mut out_of_turn = samples.clone();
+        for (s, t) in out_of_turn
+            .iter_mut()
+            .zip([0.0, -2.0, 1.0, -1.0, -1.0, -1.0])
+        {
+            s.steer_torque = Some(t);
+        }
+        let m = accumulate(1.0, &out_of_turn).finish(Status::Completed, None, 0.25, true);
+        assert!((m.steady_steer_torque.expect("a turn") + 0.5).abs() < 1e-12);
+        assert!((m.counter_steer_torque - 1.5).abs() < 1e-12, "{m:?}");
+        // Without a steer channel there is neither.
+        let m = accumulate(1.0, &samples).finish(Status::Completed, None, 0.25, false);
+        assert_eq!((m.counter_steer_torque, m.steady_steer_torque), (0.0, None));
+        // A path that ends straight has no steady turn torque.
+        let m = accumulate(1.0, &samples).finish(Status::Completed, None, 0.0, true);
+        assert_eq!(m.steady_steer_torque, None);
+        // Lean torques are tracked by magnitude.
+        let mut leaning = samples.clone();
+        leaning[3].lean_torque = Some(-4.0);
+        leaning[4].lean_torque = Some(1.0);
+        let m = accumulate(1.0, &leaning).finish(Status::Completed, None, 0.25, true);
+        assert_eq!(m.peak_lean_torque, 4.0);
+    }
 }
