@@ -658,4 +658,54 @@ mod tests {
             p.validate().expect("one massive body is enough");
         }
     }
+
+    #[test]
+    fn inertia_tensors_at_the_edge_of_positive_semi_definiteness() {
+        // Ixx Izz − Ixz² = 0 exactly (a rank-deficient tensor), and −2e-14 of
+        // Ixx Izz (rounded digits) are accepted; −1e-11 of it, and a clear
+        // deficiency, are not. Slack is relative: the same at 1e-2 and 4e2.
+        assert!(check_inertia_tensor("T", 4.0, 5.0, 1.0, 2.0).is_ok());
+        assert!(check_inertia_tensor("T", 400.0, 500.0, 100.0, 200.0 * (1.0 + 1e-14)).is_ok());
+        assert!(check_inertia_tensor("T", 0.01, 0.02, 0.01, 0.01 * (1.0 + 1e-14)).is_ok());
+        for (ixx, izz, ixz) in [
+            (0.01, 0.01, 0.01 * (1.0 + 5e-12)),
+            (400.0, 100.0, 200.0 * (1.0 + 5e-12)),
+            (4.0, 1.0, 2.0001),
+        ] {
+            let message = check_inertia_tensor("T", ixx, ixx + izz, izz, ixz)
+                .expect_err("not positive semi-definite")
+                .to_string();
+            assert!(message.contains("Txx*Tzz - Txz^2"), "{message}");
+        }
+    }
+
+    #[test]
+    fn triangle_inequality_uses_the_principal_moments_of_the_xz_block() {
+        // Ixx = 3, Izz = 1, Ixz = 1: principal moments 2 ± √2 = 3.414214 and
+        // 0.585786; with Iyy = 0.5 the largest exceeds the other two (1.085786)
+        // by 2.328427 (from Ixx, Iyy, Izz alone it would be 1.5).
+        let message = triangle_inequality("T", 3.0, 0.5, 1.0, 1.0).expect("broken");
+        assert!(message.contains("by 2.328e0 kg m^2"), "{message}");
+        assert!(
+            message.contains("3.414214, 0.500000, 0.585786"),
+            "{message}"
+        );
+        // The principal moments 3.414214, 3, 0.585786 satisfy it.
+        assert_eq!(triangle_inequality("T", 3.0, 3.0, 1.0, 1.0), None);
+    }
+
+    #[test]
+    fn a_non_finite_value_is_named_as_such() {
+        for name in ["w", "g", "c", "mB", "IBxx", "rF"] {
+            let mut map = WhippleParameters::benchmark().to_map();
+            map.insert(name.into(), f64::NAN);
+            let message = WhippleParameters::from_map(&map)
+                .expect_err("NaN")
+                .to_string();
+            assert!(
+                message.contains(&format!("'{name}'")) && message.contains("must be finite"),
+                "{message}"
+            );
+        }
+    }
 }
