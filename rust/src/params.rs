@@ -690,6 +690,7 @@ mod tests {
             message.contains("3.414214, 0.500000, 0.585786"),
             "{message}"
         );
+        assert!(message.contains("(214.446 % of that sum)"), "{message}");
         // The principal moments 3.414214, 3, 0.585786 satisfy it.
         assert_eq!(triangle_inequality("T", 3.0, 3.0, 1.0, 1.0), None);
     }
@@ -706,6 +707,18 @@ mod tests {
                 message.contains(&format!("'{name}'")) && message.contains("must be finite"),
                 "{message}"
             );
+        }
+    }
+
+    #[test]
+    fn a_thin_disc_meets_the_triangle_inequality_within_its_slack() {
+        // Iyy = 2 Ixx is the thin disc: equality, no warning; 1e-10 over (rounded
+        // digits) is within the 1e-9 slack, 1e-8 over is not.
+        let ixx = 0.0603;
+        for (excess, warns) in [(0.0, false), (1e-10, false), (1e-8, true)] {
+            let iyy = 2.0 * ixx * (1.0 + excess);
+            let warning = triangle_inequality("IR", ixx, iyy, ixx, 0.0);
+            assert_eq!(warning.is_some(), warns, "{excess}: {warning:?}");
         }
     }
 }
