@@ -737,4 +737,30 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn rk4_stability_limit_for_slow_fast_and_oscillatory_modes() {
+        // Real modes: h |λ| = 2.785293563 wherever λ is (slow modes have long
+        // limits). A lightly damped pair λ = −0.2 ± 5i: the limit h* is where
+        // |R(h λ)| first reaches 1, checked by scanning |R| below and above it.
+        for lambda in [-0.5, -3.0, -40.0] {
+            let limit = rk4_stable_step(&DMatrix::from_row_slice(1, 1, &[lambda]));
+            assert!(
+                (limit * -lambda - 2.785_293_563).abs() < 1e-6,
+                "{lambda}: {limit}"
+            );
+        }
+        let a = DMatrix::from_row_slice(2, 2, &[-0.2, 5.0, -5.0, -0.2]);
+        let limit = rk4_stable_step(&a);
+        let lambda = Complex::new(-0.2, 5.0);
+        assert!(limit.is_finite() && limit > 0.0);
+        for k in 1..=1000 {
+            let h = limit * k as f64 / 1000.0;
+            assert!(rk4_amplification(lambda * h) <= 1.0 + 1e-12, "{h}");
+        }
+        assert!(rk4_amplification(lambda * (limit * (1.0 + 1e-6))) > 1.0);
+        // The slowest mode sets no tighter limit than the fastest.
+        let mixed = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&[-0.5, -40.0]));
+        assert!((rk4_stable_step(&mixed) * 40.0 - 2.785_293_563).abs() < 1e-6);
+    }
 }
