@@ -721,4 +721,12 @@ mod tests {
             assert_eq!(warning.is_some(), warns, "{excess}: {warning:?}");
         }
     }
+
+    #[test]
+    fn a_tensor_with_one_principal_moment_breaks_the_triangle_inequality_entirely() {
+        // Only Iyy non-zero: the other two principal moments sum to 0, so the
+        // excess is all of that sum, not a percentage of it.
+        let message = triangle_inequality("T", 0.0, 1.0, 0.0, 0.0).expect("broken");
+        assert!(message.contains("(all of that sum)"), "{message}");
+    }
 }
