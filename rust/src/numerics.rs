@@ -143,4 +143,21 @@ mod tests {
         assert!((gamma[(0, 0)] - 0.005).abs() < 1e-15);
         assert!((gamma[(1, 0)] - 0.1).abs() < 1e-15);
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn whole_multiples_are_relative_to_the_count() {
+        // 1000 s at 1 ms: 1000 / 0.001 is a rounding away from 1e6; the slack is
+        // 1e-9 of the count, so 1e-10 off is a whole multiple, 1e-8 off is not.
+        assert_eq!(whole_multiple(1000.0, 0.001), Some(1_000_000));
+        assert_eq!(
+            whole_multiple(1000.0 * (1.0 + 1e-10), 0.001),
+            Some(1_000_000)
+        );
+        assert_eq!(whole_multiple(1000.0 * (1.0 + 1e-8), 0.001), None);
+        // Below one unit the slack is 1e-9 of the unit.
+        assert_eq!(whole_multiple(0.5e-9 * 0.01, 0.01), Some(0));
+        assert_eq!(whole_multiple(2e-9 * 0.01, 0.01), None);
+    }
 }
