@@ -200,3 +200,59 @@ impl Status {
         }
     }
 }
+
+// Tests added for the cargo-mutants run (issue 12).
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::{DetailedModel, ExtendedModel, WhippleModel};
+
+    #[test]
+    fn a_lateral_impulse_is_the_plants_own_input() {
+        // The detailed model takes the force at the seat; the Whipple model the
+        // roll torque it exerts about the ground line, force times height.
+        let detailed = DetailedModel::benchmark_with_rider();
+        let d = Disturbance::lateral_impulse(&detailed, 1.0, 0.1, 50.0, 1.2).expect("force");
+        assert_eq!((d.input.as_str(), d.amplitude), ("lateral_force", 50.0));
+        let whipple = WhippleModel::benchmark();
+        let d = Disturbance::lateral_impulse(&whipple, 1.0, 0.1, 50.0, 1.2).expect("torque");
+        assert_eq!(d.input, "roll_torque");
+        assert!((d.amplitude - 60.0).abs() < 1e-12, "{}", d.amplitude);
+        assert_eq!((d.start, d.duration), (1.0, 0.1));
+        // The extended model has neither input.
+        let extended = ExtendedModel::benchmark_with_rider();
+        assert!(Disturbance::lateral_impulse(&extended, 1.0, 0.1, 50.0, 1.2).is_err());
+        for height in [0.0, -1.2, f64::INFINITY, f64::NAN] {
+            assert!(
+                Disturbance::lateral_impulse(&whipple, 1.0, 0.1, 50.0, height).is_err(),
+                "{height}"
+            );
+        }
+    }
+
+    #[test]
+    fn disturbances_are_checked_with_the_run() {
+        let pulse = |start: f64, duration: f64, amplitude: f64| SimulationConfig {
+            disturbance: Some(Disturbance {
+                input: "roll_torque".into(),
+                start,
+                duration,
+                amplitude,
+            }),
+            ..SimulationConfig::default()
+        };
+        // 10 s at 1 ms, 10 plant steps per 10 ms rider sample.
+        for ok in [pulse(1.0, 0.1, 20.0), pulse(0.0, 0.0, -5.0)] {
+            assert_eq!(ok.check(0.01).expect("valid"), (10_000, 10));
+        }
+        for bad in [
+            pulse(1.0, -0.1, 20.0),
+            pulse(f64::NAN, 0.1, 20.0),
+            pulse(1.0, f64::INFINITY, 20.0),
+            pulse(1.0, 0.1, f64::NAN),
+        ] {
+            let message = bad.check(0.01).expect_err("invalid").to_string();
+            assert!(message.contains("disturbance"), "{message}");
+        }
+    }
+}
