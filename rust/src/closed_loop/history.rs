@@ -161,3 +161,52 @@ pub struct SimulationResult {
     /// Summary.
     pub metrics: Metrics,
 }
+
+// Tests added for the cargo-mutants run (issue 12).
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::Pose;
+
+    #[test]
+    fn every_kth_step_and_the_last_are_recorded() {
+        let projection = Projection {
+            arc_length: 1.5,
+            lateral_deviation: -0.2,
+            heading_error: 0.01,
+            reference: Pose {
+                x: 1.5,
+                y: 0.1,
+                heading: 0.05,
+            },
+            curvature: 0.02,
+        };
+        let plant = [0.1, -0.2];
+        let (applied, commanded) = ([3.0], [4.0]);
+        let mut history = History::with_capacity(8, 3, 2, 1);
+        assert!(history.is_empty());
+        for step in 0..=10 {
+            let snapshot = Snapshot {
+                step,
+                time: 0.001 * step as f64,
+                plant: &plant,
+                applied: &applied,
+                commanded: &commanded,
+                disturbance: 0.5,
+                position: (step as f64, 2.0),
+                heading: 0.3,
+                projection: &projection,
+                system_lean: -0.1,
+            };
+            history.observe(&snapshot, step == 10);
+        }
+        // Steps 0, 3, 6, 9 and the last, 10.
+        assert_eq!(history.len(), 5);
+        assert!(!history.is_empty());
+        assert_eq!(history.x, vec![0.0, 3.0, 6.0, 9.0, 10.0]);
+        assert_eq!(history.states.len(), 10);
+        assert_eq!((history.applied.len(), history.commanded.len()), (5, 5));
+        assert_eq!(history.lateral_deviation[4], -0.2);
+        assert_eq!(history.reference_y[0], 0.1);
+    }
+}
