@@ -274,4 +274,54 @@ mod tests {
         assert_eq!(aug.a, ss.a);
         assert_eq!(aug.b.column(0), ss.b.column(steer));
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn two_channels_each_get_their_own_low_pass() {
+        // Roll and steer torque commanded through a second-order low pass each:
+        // two states per channel, [applied, rate], then heading and position.
+        let model = WhippleModel::benchmark();
+        let v = 5.0;
+        let (roll, steer) = (
+            model.input_index("roll_torque").expect("roll"),
+            model.input_index("steer_torque").expect("steer"),
+        );
+        let (omega, zeta) = (20.0, 0.5);
+        let aug = augment(
+            &model,
+            v,
+            &[roll, steer],
+            &[],
+            &["roll_torque".into(), "steer_torque".into()],
+            &Augmentation {
+                path_errors: true,
+                neuromuscular: Some(Neuromuscular {
+                    frequency: omega,
+                    damping: zeta,
+                }),
+                heading: true,
+                lateral_position: true,
+            },
+        )
+        .expect("augment");
+        assert_eq!(aug.n_states(), 2 + 4 + 2 * 2 + 2);
+        assert_eq!(aug.state_names.len(), aug.n_states());
+        assert_eq!(aug.neuromuscular_offset, Some(6));
+        assert_eq!((aug.heading_index, aug.lateral_index), (Some(10), Some(11)));
+        assert_eq!(aug.state_names[8], "applied_steer_torque");
+        assert_eq!(aug.state_names[9], "applied_steer_torque_rate");
+        let ss = model.state_space(v).expect("ss");
+        for (k, column) in [roll, steer].into_iter().enumerate() {
+            let t = 6 + 2 * k;
+            assert_eq!(aug.a[(t, t + 1)], 1.0);
+            assert_eq!(aug.a[(t + 1, t)], -omega * omega);
+            assert_eq!(aug.a[(t + 1, t + 1)], -2.0 * zeta * omega);
+            assert_eq!(aug.b[(t + 1, k)], omega * omega);
+            for i in 0..4 {
+                assert_eq!(aug.a[(2 + i, t)], ss.b[(i, column)]);
+            }
+        }
+        assert_eq!(aug.a[(11, 10)], v);
+    }
 }
