@@ -581,4 +581,105 @@ mod tests {
         assert_eq!(result.expect_err("interrupted"), Error::Interrupted);
         assert_eq!(asked, 2);
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn the_rider_holds_its_command_over_each_sample_and_the_plant_follows_it() {
+        // 7 s at 1 ms with the default 10 ms rider (the curve starts at 5 s, 20 m
+        // in): the commanded torque changes
+        // only at every 10th step (zero-order hold); the applied torque, the
+        // neuromuscular low pass of it, agrees with it once both settle.
+        let r = run(Integrator::Rk4, 0.001, 7.0);
+        let p = RiderProperties::default();
+        assert_eq!(r.state_names, ["roll", "steer", "roll_rate", "steer_rate"]);
+        assert_eq!(r.input_names, p.inputs);
+        let m = r.history.n_channels;
+        assert_eq!(m, p.inputs.len());
+        let commanded = &r.history.commanded;
+        let rows = r.history.len();
+        assert_eq!(rows, 7001);
+        let mut changes = 0;
+        for k in 1..rows {
+            for c in 0..m {
+                if commanded[k * m + c] != commanded[(k - 1) * m + c] {
+                    assert_eq!(k % 10, 0, "the command changed at step {k}");
+                    changes += 1;
+                }
+            }
+        }
+        assert!(changes > 100, "{changes}");
+        // The applied torque is the commanded one through the low pass: their
+        // peaks agree to 20 % (a roll angle in its place would not).
+        let peak = r.metrics.peak_steer_torque;
+        let applied_peak = r
+            .history
+            .applied
+            .iter()
+            .fold(0.0_f64, |a, x| a.max(x.abs()));
+        assert_eq!(peak, applied_peak);
+        let commanded_peak = commanded.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+        assert!(
+            (applied_peak / commanded_peak - 1.0).abs() < 0.2,
+            "{applied_peak} {commanded_peak}"
+        );
+    }
+
+    #[test]
+    fn a_disturbance_pulse_is_applied_over_its_window_only() {
+        let plant = WhippleModel::benchmark();
+        let config = SimulationConfig {
+            duration: 2.0,
+            disturbance: Some(crate::closed_loop::Disturbance {
+                input: "roll_torque".into(),
+                start: 0.5,
+                duration: 0.1,
+                amplitude: 7.0,
+            }),
+            ..Default::default()
+        };
+        let r = simulate(
+            &plant,
+            InternalModel::Plant,
+            &RiderProperties::default(),
+            &curve(4.0),
+            &config,
+            1,
+            &mut || false,
+        )
+        .expect("run");
+        let h = &r.history;
+        for (t, d) in h.time.iter().zip(&h.disturbance) {
+            if *t < 0.499 || *t > 0.601 {
+                assert_eq!(*d, 0.0, "t {t}");
+            } else if *t > 0.501 && *t < 0.599 {
+                assert_eq!(*d, 7.0, "t {t}");
+            }
+        }
+        let on = h.disturbance.iter().filter(|&&d| d != 0.0).count();
+        assert!((99..=101).contains(&on), "{on}");
+    }
+
+    #[test]
+    fn a_history_too_large_is_refused_before_the_run() {
+        // 1e4 s at 1 ms recorded every step: 10000002 rows of 4 + 2 + 13 values.
+        let plant = WhippleModel::benchmark();
+        let config = SimulationConfig {
+            duration: 1e4,
+            ..Default::default()
+        };
+        let path = Path::curve_entry(20.0, 10.0, 15.0, false, 4.0 * 1.001e4).expect("path");
+        let error = simulate(
+            &plant,
+            InternalModel::Plant,
+            &RiderProperties::default(),
+            &path,
+            &config,
+            1,
+            &mut || false,
+        )
+        .expect_err("too large");
+        let message = error.to_string();
+        assert!(message.contains("10000002 rows of 19 values"), "{message}");
+    }
 }
