@@ -823,4 +823,22 @@ mod tests {
         assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
         assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-15);
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn two_waypoints_make_a_straight_path() {
+        // The fewest waypoints accepted: the spline through two points is their
+        // chord, 5 m long, heading atan2(3, 4), no curvature.
+        let path = Path::from_waypoints(&[(1.0, 2.0), (5.0, 5.0)], 0.5).expect("two points");
+        assert!((path.length() - 5.0).abs() < 1e-9, "{}", path.length());
+        let end = path.pose(path.length());
+        assert!(
+            (end.x - 5.0).abs() < 1e-9 && (end.y - 5.0).abs() < 1e-9,
+            "{end:?}"
+        );
+        assert!((end.heading - 3f64.atan2(4.0)).abs() < 1e-12);
+        assert!(path.curvature(2.5).abs() < 1e-12);
+        assert!(Path::from_waypoints(&[(1.0, 2.0)], 0.5).is_err());
+    }
 }
