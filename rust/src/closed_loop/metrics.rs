@@ -400,4 +400,18 @@ mod tests {
         let m = accumulate(1.0, &leaning).finish(Status::Completed, None, 0.25, true);
         assert_eq!(m.peak_lean_torque, 4.0);
     }
+
+    #[test]
+    fn counter_steering_needs_both_signatures() {
+        // The steer angle goes out of the turn first, but the rear contact point
+        // never moves outward: no counter-steer signature (outward excursion 0).
+        let mut samples = right_turn(1.0);
+        for s in &mut samples {
+            s.lateral_deviation = s.lateral_deviation.abs();
+        }
+        let m = accumulate(1.0, &samples).finish(Status::Completed, None, 0.25, true);
+        assert!((m.counter_steer_angle - 0.02).abs() < 1e-12);
+        assert_eq!(m.outward_excursion, 0.0);
+        assert_eq!(m.counter_steer, Some(false));
+    }
 }

@@ -682,4 +682,30 @@ mod tests {
         let message = error.to_string();
         assert!(message.contains("10000002 rows of 19 values"), "{message}");
     }
+
+    #[test]
+    fn a_run_that_overflows_ends_as_diverged_after_its_first_step() {
+        // States of 1e308 overflow the first step: the run stops there,
+        // diverged at t = h, with nothing non-finite recorded.
+        let plant = WhippleModel::benchmark();
+        let config = SimulationConfig {
+            duration: 1.0,
+            initial_state: Some(vec![1e308; 4]),
+            ..Default::default()
+        };
+        let r = simulate(
+            &plant,
+            InternalModel::Plant,
+            &RiderProperties::default(),
+            &curve(4.0),
+            &config,
+            1,
+            &mut || false,
+        )
+        .expect("run");
+        assert_eq!(r.metrics.status, Status::Diverged);
+        assert!(r.metrics.fell);
+        assert_eq!(r.metrics.fall_time, Some(0.001));
+        assert!(r.history.states.iter().all(|x| x.is_finite()));
+    }
 }
