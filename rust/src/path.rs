@@ -841,4 +841,32 @@ mod tests {
         assert!(path.curvature(2.5).abs() < 1e-12);
         assert!(Path::from_waypoints(&[(1.0, 2.0)], 0.5).is_err());
     }
+
+    #[test]
+    fn the_natural_spline_is_smooth_through_its_knots() {
+        // What defines it, checked from outside the tridiagonal solve: it
+        // interpolates, its slope is continuous at every interior knot (left and
+        // right limits), and its second derivative vanishes at both ends.
+        // Unequal spacing, so that h[i] and h[i - 1] differ.
+        let t = [0.0, 1.0, 3.0, 4.0, 4.5, 6.0];
+        let y = [0.0, 2.0, 1.0, 3.0, 2.0, 2.5];
+        let spline = CubicSpline::natural(&t, &y);
+        let value = |x: f64| {
+            // Integrate the slope from the left knot (Simpson, exact for a quadratic).
+            let i = spline.interval(x);
+            let mid = 0.5 * (t[i] + x);
+            y[i] + (x - t[i]) / 6.0
+                * (spline.derivative(t[i]) + 4.0 * spline.derivative(mid) + spline.derivative(x))
+        };
+        for k in 1..t.len() - 1 {
+            let eps = 1e-9;
+            let (left, right) = (spline.derivative(t[k] - eps), spline.derivative(t[k] + eps));
+            assert!((left - right).abs() < 1e-6, "knot {k}: {left} vs {right}");
+            // Reaching the knot from the interval on its left gives its value.
+            assert!((value(t[k] - 1e-12) - y[k]).abs() < 1e-9, "knot {k}");
+        }
+        assert!((value(t[5]) - y[5]).abs() < 1e-9);
+        assert!(spline.second_derivative(t[0]).abs() < 1e-12);
+        assert!(spline.second_derivative(t[5]).abs() < 1e-12);
+    }
 }
