@@ -184,4 +184,43 @@ mod tests {
         let x = bisect_predicate(|x| x > 0.3, 0.0, 1.0, 1e-12);
         assert!((x - 0.3).abs() < 1e-12);
     }
+
+    // Tests added for the cargo-mutants run (issue 12).
+
+    #[test]
+    fn brent_converges_superlinearly_on_smooth_roots() {
+        // Bisection needs about log2(2 / 1e-14) = 47 evaluations for these
+        // brackets; Brent's interpolation steps need a handful. A broken
+        // interpolation still converges (the bisection fallback keeps the
+        // bracket), only as slowly as bisection: count the evaluations.
+        let cases: [(fn(f64) -> f64, f64, f64, f64); 4] = [
+            (|x| x * x - 2.0, 0.0, 2.0, 2f64.sqrt()),
+            (|x| x.cos() - x, 0.0, 1.0, 0.739_085_133_215_160_6),
+            (|x| x.exp() - 3.0, -1.0, 2.0, 3f64.ln()),
+            (
+                |x| x * x * x - 2.0 * x - 5.0,
+                2.0,
+                3.0,
+                2.094_551_481_542_326_5,
+            ),
+        ];
+        for (g, a, b, root) in cases {
+            let mut evaluations = 0;
+            let found = brent(
+                |x| {
+                    evaluations += 1;
+                    g(x)
+                },
+                a,
+                b,
+                1e-14,
+            )
+            .expect("root");
+            assert!((found - root).abs() < 1e-13, "{found} vs {root}");
+            assert!(
+                evaluations <= 14,
+                "{evaluations} evaluations for the root {root}"
+            );
+        }
+    }
 }
