@@ -193,7 +193,9 @@ mod tests {
         // brackets; Brent's interpolation steps need a handful. A broken
         // interpolation still converges (the bisection fallback keeps the
         // bracket), only as slowly as bisection: count the evaluations.
-        let cases: [(fn(f64) -> f64, f64, f64, f64); 4] = [
+        // (function, bracket low, bracket high, root)
+        type Case = (fn(f64) -> f64, f64, f64, f64);
+        let cases: [Case; 4] = [
             (|x| x * x - 2.0, 0.0, 2.0, 2f64.sqrt()),
             (|x| x.cos() - x, 0.0, 1.0, 0.739_085_133_215_160_6),
             (|x| x.exp() - 3.0, -1.0, 2.0, 3f64.ln()),
