@@ -869,4 +869,34 @@ mod tests {
         assert!(spline.second_derivative(t[0]).abs() < 1e-12);
         assert!(spline.second_derivative(t[5]).abs() < 1e-12);
     }
+
+    #[test]
+    fn a_projection_onto_a_clothoid_reports_the_curvature_at_its_foot_point() {
+        // Points 0.3 m beside the clothoid of a curve entry (curvature growing
+        // linearly in s), projected from a hint at (or within 1e-8 m of) the
+        // foot point, where Newton ends with its short Taylor step: the
+        // curvature, lateral deviation and foot point are those of the path at
+        // the returned arc length.
+        let path = Path::curve_entry(20.0, 10.0, 15.0, false, 60.0).expect("path");
+        for s in [21.0, 24.5, 29.0] {
+            let foot = path.pose(s);
+            let (sin, cos) = foot.heading.sin_cos();
+            let (x, y) = (foot.x - 0.3 * sin, foot.y + 0.3 * cos);
+            for hint in [s, s + 1e-8] {
+                let p = path.project(x, y, foot.heading, hint);
+                assert!((p.arc_length - s).abs() < 1e-9, "{s}: {}", p.arc_length);
+                assert!(
+                    (p.curvature - path.curvature(p.arc_length)).abs() < 1e-12,
+                    "{s}"
+                );
+                assert!(path.curvature(s).abs() > 1e-3, "on the clothoid");
+                assert!(
+                    (p.lateral_deviation - 0.3).abs() < 1e-9,
+                    "{s}: {}",
+                    p.lateral_deviation
+                );
+                assert!(p.heading_error.abs() < 1e-9, "{s}");
+            }
+        }
+    }
 }
