@@ -51,31 +51,46 @@ pub fn eigenvalues_with_limit(a: &DMatrix<f64>, max_iterations: usize) -> Result
     check_square_finite(a)?;
     // Balancing (a diagonal similarity) leaves the eigenvalues unchanged and keeps
     // the small ones accurate when rows differ in scale by orders of magnitude,
-    // as with stiff tyres next to the slow bicycle modes.
+    // as with stiff tyres next to the slow bicycle modes. On some balanced
+    // matrices with a multiple eigenvalue at the origin (the output-zeroing
+    // loops of the transfer-function zeros, for one) nalgebra's Schur iteration
+    // breaks down with non-finite values while the matrix as given is
+    // harmless; then the matrix as given is tried, and its transpose (the same
+    // eigenvalues, the other side of the iteration).
     let mut balanced = a.clone();
     balance(&mut balanced);
-    // nalgebra treats a limit of 0 as "no limit"; 1 is the smallest real one.
-    let schur = Schur::try_new(balanced, f64::EPSILON, max_iterations.max(1)).ok_or_else(|| {
-        Error::Numerical(format!(
-            "the Schur iteration of a {n}x{n} matrix (largest entry {big:.3e}) did not \
-             converge in {max_iterations} iterations",
-            n = a.nrows(),
-            big = a.amax()
-        ))
-    })?;
-    let mut values: Vec<Complex64> = schur.complex_eigenvalues().iter().copied().collect();
-    if values
-        .iter()
-        .any(|z| !(z.re.is_finite() && z.im.is_finite()))
-    {
-        return Err(Error::Numerical(format!(
-            "the eigenvalues of a {n}x{n} matrix (largest entry {big:.3e}) overflow",
-            n = a.nrows(),
-            big = a.amax()
-        )));
+    let mut failure = None;
+    for candidate in [balanced, a.clone(), a.transpose()] {
+        // nalgebra treats a limit of 0 as "no limit"; 1 is the smallest real one.
+        match Schur::try_new(candidate, f64::EPSILON, max_iterations.max(1)) {
+            None => {
+                failure.get_or_insert_with(|| {
+                    format!(
+                        "the Schur iteration of a {n}x{n} matrix (largest entry {big:.3e}) \
+                         did not converge in {max_iterations} iterations",
+                        n = a.nrows(),
+                        big = a.amax()
+                    )
+                });
+            }
+            Some(schur) => {
+                let mut values: Vec<Complex64> =
+                    schur.complex_eigenvalues().iter().copied().collect();
+                if values.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+                    sort_eigenvalues(&mut values);
+                    return Ok(values);
+                }
+                failure.get_or_insert_with(|| {
+                    format!(
+                        "the eigenvalues of a {n}x{n} matrix (largest entry {big:.3e}) overflow",
+                        n = a.nrows(),
+                        big = a.amax()
+                    )
+                });
+            }
+        }
     }
-    sort_eigenvalues(&mut values);
-    Ok(values)
+    Err(Error::Numerical(failure.unwrap_or_default()))
 }
 
 /// Diagonal balancing after Parlett & Reinsch (1969) as in LAPACK's `dgebal`
@@ -266,5 +281,46 @@ mod tests {
         big[(2, 3)] = 1e250;
         let result = eigenvalues(&big);
         assert!(result.is_ok() || matches!(result, Err(Error::Numerical(_))));
+    }
+
+    #[test]
+    fn a_balanced_matrix_that_breaks_the_schur_iteration_is_solved_as_given() {
+        // The output-zeroing loop A − b (c A b)⁻¹ c A² of the heading of a
+        // detailed model at 0.89 m/s (random valid parameters): two
+        // eigenvalues at the origin, entries up to 1.7e4. Balanced, nalgebra's
+        // Schur iteration returned non-finite eigenvalues for it.
+        #[rustfmt::skip]
+        let entries: [f64; 121] = [
+            0.0, -0.7555278161307954, -64.61034201924885, -0.08375055983569872, -11.679367292981675, 0.18546636720516987, -0.9214643903981049, 0.05176085878393922, 0.09204482151914183, 0.03095936764471533, 0.0,
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            0.0, -0.19913661506668665, 86.21633735680422, -0.06751248180190475, 23.69579772469463, 0.02191739079844967, 1.3318831195958345, -0.07883696121748034, -0.054181093397597746, -0.10392929729814943, 0.0,
+            0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            0.0, -0.011783592442271866, 36.33286392130669, 0.30457419771802824, -28.019202471262417, -1.2531196335893124, 0.08203455620820807, 0.0018455501795606407, -0.12764553550462485, 0.09220637559102314, 0.0,
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
+            0.0, 0.1584694735696387, -53.01478763877087, -2.4107500054623303, -33.547706011082504, -0.6438106055388466, -1.0582804575684568, 0.010738314463084988, 0.8222616875486263, -0.959818969211623, 0.0,
+            -16738.208782652546, 0.0, 2100.09126025871, 0.0, 0.0, 0.0, 0.0, 0.0, -2.5309764913456214, 0.0, 0.0,
+            -9417.129452052037, -11907.440588570222, 1092.926368862419, -5.22325973818337e-13, 0.0, 0.0, 8458.472182708534, 888.0180437146483, 0.0, -2.715687735434018, 0.0,
+            0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ];
+        let a = DMatrix::from_row_slice(11, 11, &entries);
+        let values = eigenvalues(&a).expect("eigenvalues");
+        assert_eq!(values.len(), 11);
+        // Each is an eigenvalue: A − λI is singular to rounding of ‖A‖.
+        let norm = a.norm();
+        for &z in &values {
+            let shifted =
+                a.map(|x| Complex64::new(x, 0.0)) - DMatrix::<Complex64>::identity(11, 11) * z;
+            let smallest = shifted.singular_values().min();
+            assert!(smallest < 1e-9 * norm, "{z}: σ_min {smallest:e}");
+        }
+        // Their sum is the trace, and two lie at the origin.
+        let sum: Complex64 = values.iter().sum();
+        assert!((sum.re - a.trace()).abs() < 1e-9 * norm && sum.im.abs() < 1e-9 * norm);
+        assert_eq!(
+            values.iter().filter(|z| z.norm() < 1e-6).count(),
+            2,
+            "{values:?}"
+        );
     }
 }
