@@ -616,6 +616,63 @@ impl Path {
         }
     }
 
+    /// The lateral deviation of [`Path::project_near`] alone, for a point whose
+    /// foot lies in the cell `cell` or one of its neighbours.
+    ///
+    /// On a cell of constant curvature κ (a straight or an arc) it is closed
+    /// form. With q = P − c₀ the offset from the cell's start and
+    /// e₀ = −q_x sin ψ₀ + q_y cos ψ₀ the deviation from its start tangent, the
+    /// distance d of P from the arc's centre gives |κ| d = √(1 − 2κe₀ + κ²|q|²)
+    /// and the deviation 1/κ − sgn(κ) d rearranges to
+    /// e = (2e₀ − κ|q|²) / (1 + |κ| d), which has no cancellation for any κ
+    /// (κ = 0 gives the straight line's e₀). The foot lies in the cell when P
+    /// is ahead of the normal at its start and behind the normal at its end
+    /// (the normals of an arc meet at its centre, so this is the arc's sector).
+    /// Elsewhere (a clothoid cell, the path's last cell, a point whose foot is
+    /// further away) it falls back to Newton's projection from `hint`. The two
+    /// agree to rounding.
+    pub fn lateral_deviation_near(
+        &self,
+        x: f64,
+        y: f64,
+        heading: f64,
+        hint: f64,
+        cell: &mut usize,
+    ) -> f64 {
+        let last = self.cells.len() - 1;
+        let mut i = (*cell).min(last);
+        // This cell, then the neighbour the point has moved towards.
+        for _ in 0..2 {
+            let c = &self.cells[i];
+            if c.k0 != c.k1 || i == last {
+                break;
+            }
+            let (qx, qy) = (x - c.start.x, y - c.start.y);
+            if qx * c.cos0 + qy * c.sin0 < 0.0 {
+                if i == 0 {
+                    break;
+                }
+                i -= 1;
+                continue;
+            }
+            let n = &self.cells[i + 1];
+            if (x - n.start.x) * n.cos0 + (y - n.start.y) * n.sin0 > 0.0 {
+                i += 1;
+                continue;
+            }
+            *cell = i;
+            let e0 = -qx * c.sin0 + qy * c.cos0;
+            if c.k0 == 0.0 {
+                return e0;
+            }
+            let (k, q2) = (c.k0, qx * qx + qy * qy);
+            let kd = (1.0 - 2.0 * k * e0 + k * k * q2).max(0.0).sqrt();
+            return (2.0 * e0 - k * q2) / (1.0 + kd);
+        }
+        self.project_near(x, y, heading, hint, cell)
+            .lateral_deviation
+    }
+
     /// Pose, sine and cosine of its heading, and curvature at arc length s.
     #[inline]
     fn pose_with_tangent(&self, s: f64, index: &mut usize) -> (Pose, f64, f64, f64) {
@@ -816,6 +873,63 @@ mod tests {
         let length = MAX_PATH_CELLS as f64 * MAX_CELL_LENGTH;
         let path = Path::from_segments(Pose::default(), &[Segment::Straight { length }]);
         assert!(path.is_ok());
+    }
+
+    #[test]
+    fn closed_form_lateral_deviation_equals_the_projection() {
+        // Straights, arcs from nearly straight (κ = 1e-9, where 1/κ − d would
+        // cancel) to tight, and a clothoid (the Newton fallback); points up to
+        // 2 m either side, anywhere along, with a cell guess at most one cell off.
+        let mut rng = crate::rng::Rng::new(11);
+        for curvature in [1e-9, -0.0667, 0.5, -1.0 / 15.0] {
+            let path = Path::from_segments(
+                Pose {
+                    x: 3.0,
+                    y: -40.0,
+                    heading: 2.5,
+                },
+                &[
+                    Segment::Straight { length: 5.0 },
+                    Segment::Clothoid {
+                        length: 2.0,
+                        start_curvature: 0.0,
+                        end_curvature: curvature,
+                    },
+                    Segment::Arc {
+                        length: 4.0,
+                        curvature,
+                    },
+                    Segment::Straight { length: 3.0 },
+                ],
+            )
+            .expect("path");
+            let mut closed_form = 0;
+            for _ in 0..400 {
+                let s = 0.2 + (path.length() - 0.4) * rng.next_open_unit();
+                let offset = 4.0 * rng.next_open_unit() - 2.0;
+                let foot = path.pose(s);
+                let (sin, cos) = foot.heading.sin_cos();
+                let (x, y) = (foot.x - offset * sin, foot.y + offset * cos);
+                let mut cell = 0;
+                let want = path.project_near(x, y, 0.0, s, &mut cell);
+                let tangent = (want.arc_length - s).abs();
+                assert!(tangent < 1e-9 && (want.lateral_deviation - offset).abs() < 1e-9);
+                for guess in [cell.saturating_sub(1), cell, cell + 1] {
+                    let mut c = guess.min(path.cells.len() - 1);
+                    let got = path.lateral_deviation_near(x, y, 0.0, s, &mut c);
+                    // Both are exact to rounding of coordinates of order 50 m.
+                    assert!(
+                        (got - want.lateral_deviation).abs() < 1e-13,
+                        "κ {curvature}, s {s}, e {offset}: {got} vs {}",
+                        want.lateral_deviation
+                    );
+                    let constant = path.cells[c].k0 == path.cells[c].k1;
+                    closed_form += usize::from(constant && c + 1 < path.cells.len());
+                }
+            }
+            // Most points lie on the straights and the arc: the closed form ran.
+            assert!(closed_form > 600, "{closed_form}");
+        }
     }
 
     #[test]

@@ -30,8 +30,13 @@ pub struct Snapshot<'a> {
 
 /// Something that watches a run step by step.
 pub trait Observer {
-    /// Called at every plant step that is recorded (every step, and once more
-    /// for the state beyond a fall); `last` marks the final call.
+    /// Whether the observer looks at step `step`; `last` marks the run's final
+    /// step. Between rider samples the run projects onto the path in full (arc
+    /// length, heading error, reference pose) only at the steps looked at, and
+    /// otherwise computes just the lateral deviation the metrics need.
+    fn wants(&self, step: usize, last: bool) -> bool;
+    /// Called at every step the observer wants (the final step included, and
+    /// once more for the state beyond a fall); `last` marks the final call.
     fn observe(&mut self, snapshot: &Snapshot<'_>, last: bool);
 }
 
@@ -40,6 +45,11 @@ pub trait Observer {
 pub struct MetricsOnly;
 
 impl Observer for MetricsOnly {
+    #[inline]
+    fn wants(&self, _: usize, _: bool) -> bool {
+        false
+    }
+
     #[inline]
     fn observe(&mut self, _: &Snapshot<'_>, _: bool) {}
 }
@@ -127,10 +137,12 @@ impl History {
 }
 
 impl Observer for History {
-    fn observe(&mut self, s: &Snapshot<'_>, last: bool) {
-        if s.step % self.every != 0 && !last {
-            return;
-        }
+    #[inline]
+    fn wants(&self, step: usize, last: bool) -> bool {
+        last || step % self.every == 0
+    }
+
+    fn observe(&mut self, s: &Snapshot<'_>, _: bool) {
         self.time.push(s.time);
         self.states.extend_from_slice(s.plant);
         self.commanded.extend_from_slice(s.commanded);

@@ -29,7 +29,7 @@ use super::preview::CurvatureProfile;
 use crate::error::{Error, Result};
 use crate::integrate::{HeadingTrig, Stepper};
 use crate::models::LinearModel;
-use crate::path::Path;
+use crate::path::{Path, Projection};
 use crate::rider::{RiderController, RiderDesign, RiderProperties, RiderRuntime};
 
 /// Plant steps between two calls of the interruption check.
@@ -303,9 +303,17 @@ impl ClosedLoop {
         let mut rider = RiderRuntime::new(&self.controller, &measured, first.arc_length);
         let mut metrics = MetricsAccumulator::new(self.direction, self.steps as f64 * h);
 
-        // The next foot point is guessed by extrapolating the last two, which
-        // leaves Newton's projection one correction to make.
-        let (mut hint, mut previous_arc, mut cell) = (0.0, None::<f64>, 0);
+        // The path. At each rider sample the full projection, from the foot
+        // point extrapolated from the last two samples' (which leaves Newton's
+        // projection about one correction to make); between samples only the
+        // lateral deviation for the metrics, and the full projection (on its
+        // own cell guess, so that it changes nothing else) at the steps the
+        // observer wants. The run is the same whatever the observer.
+        let mut cell = 0;
+        let mut side_cell = 0;
+        let mut sample_arc = first.arc_length;
+        let mut sample_advance = v * h * self.per_sample as f64;
+        let mut since_sample = 0;
         let mut status = Status::Completed;
         let mut fall_time = None;
         let mut heading_trig = HeadingTrig::default();
@@ -314,25 +322,43 @@ impl ClosedLoop {
                 return Err(Error::Interrupted);
             }
             let t = k as f64 * h;
-            let projection = self
-                .path
-                .project_near(position.0, position.1, z[psi], hint, &mut cell);
-            let arc = projection.arc_length;
-            hint = match previous_arc {
-                Some(before) => 2.0 * arc - before,
-                None => arc + v * h,
-            };
-            previous_arc = Some(arc);
-            if k % self.per_sample == 0 && status == Status::Completed {
-                self.measure(&z, &projection, &mut measured);
-                let command = rider.sample(
-                    &self.controller,
-                    &measured,
-                    projection.arc_length,
-                    &self.profile,
-                );
+            let last = status != Status::Completed || k == self.steps;
+            let sample = since_sample == 0 && status == Status::Completed;
+            // Between samples the foot point's guess: the last sample's advanced
+            // by the fraction of a sample since.
+            let between_hint =
+                sample_arc + sample_advance * (since_sample as f64 / self.per_sample as f64);
+            let (x, y) = position;
+            let projection = if sample {
+                let hint = if k == 0 {
+                    0.0
+                } else {
+                    sample_arc + sample_advance
+                };
+                let p = self.path.project_near(x, y, z[psi], hint, &mut cell);
+                if k > 0 {
+                    sample_advance = p.arc_length - sample_arc;
+                }
+                sample_arc = p.arc_length;
+                self.measure(&z, &p, &mut measured);
+                let command =
+                    rider.sample(&self.controller, &measured, p.arc_length, &self.profile);
                 w[..m].copy_from_slice(command);
-            }
+                Some(p)
+            } else {
+                None
+            };
+            since_sample = if since_sample + 1 == self.per_sample {
+                0
+            } else {
+                since_sample + 1
+            };
+            let lateral_deviation = match &projection {
+                Some(p) => p.lateral_deviation,
+                None => self
+                    .path
+                    .lateral_deviation_near(x, y, z[psi], between_hint, &mut cell),
+            };
             if let Some((start, duration, amplitude)) = self.disturbance {
                 w[m] = if t >= start && t < start + duration {
                     amplitude
@@ -351,39 +377,50 @@ impl ClosedLoop {
                 .sum();
             metrics.push(&Sample {
                 time: t,
-                lateral_deviation: projection.lateral_deviation,
+                lateral_deviation,
                 roll: z[self.roll_index],
                 steer: self.steer_index.map(|i| z[i]),
                 steer_torque: self.steer_channel.map(|j| applied[j]),
                 lean_torque: self.lean_channel.map(|j| applied[j]),
                 system_lean,
             });
-            let last = status != Status::Completed || k == self.steps;
-            observer.observe(
-                &Snapshot {
-                    step: k,
-                    time: t,
-                    plant: &z[..n_p],
-                    applied: &applied,
-                    commanded: &w[..m],
-                    disturbance: if self.n_w > m { w[m] } else { 0.0 },
-                    position,
-                    heading: z[psi],
-                    projection: &projection,
-                    system_lean,
-                },
-                last,
-            );
+            if observer.wants(k, last) {
+                let projection = projection.unwrap_or_else(|| Projection {
+                    lateral_deviation,
+                    ..self
+                        .path
+                        .project_near(x, y, z[psi], between_hint, &mut side_cell)
+                });
+                observer.observe(
+                    &Snapshot {
+                        step: k,
+                        time: t,
+                        plant: &z[..n_p],
+                        applied: &applied,
+                        commanded: &w[..m],
+                        disturbance: if self.n_w > m { w[m] } else { 0.0 },
+                        position,
+                        heading: z[psi],
+                        projection: &projection,
+                        system_lean,
+                    },
+                    last,
+                );
+            }
             if last {
                 break;
             }
             self.stepper
                 .step(&z, &mut next, &mut position, &w, v, &mut heading_trig);
             std::mem::swap(&mut z, &mut next);
-            if !(z.iter().all(|x| x.is_finite())
-                && position.0.is_finite()
-                && position.1.is_finite())
-            {
+            // One sum tells whether anything is non-finite (a NaN or an
+            // infinity carries into it); only an overflowing sum of finite
+            // values needs the element-wise check.
+            let total = z.iter().sum::<f64>() + position.0 + position.1;
+            let finite = || {
+                z.iter().all(|x| x.is_finite()) && position.0.is_finite() && position.1.is_finite()
+            };
+            if !total.is_finite() && !finite() {
                 status = Status::Diverged;
                 fall_time = Some((k + 1) as f64 * h);
                 // Nothing finite to record or project: end here.
@@ -405,7 +442,7 @@ impl ClosedLoop {
     /// The rider's sensed state from the plant: path errors, then the
     /// internal-model states by name.
     #[inline]
-    fn measure(&self, z: &[f64], projection: &crate::path::Projection, out: &mut [f64]) {
+    fn measure(&self, z: &[f64], projection: &Projection, out: &mut [f64]) {
         out[0] = projection.lateral_deviation;
         out[1] = projection.heading_error;
         for (slot, &row) in out[2..].iter_mut().zip(&self.measure_rows) {
