@@ -357,21 +357,11 @@ impl Stepper {
         let w: &[f64; M] = w.try_into().expect("input size");
         // All stages' headings (and lateral velocities) at once, column by
         // column: the same sums as row by row, in the same order.
-        let stage_values = |columns: &[f64]| {
-            let mut acc = [0.0; MAX_STAGES];
-            for (j, &x) in z.iter().chain(w.iter()).enumerate() {
-                let column = &columns[j * MAX_STAGES..(j + 1) * MAX_STAGES];
-                for k in 0..MAX_STAGES {
-                    acc[k] += column[k] * x;
-                }
-            }
-            acc
-        };
-        let headings = stage_values(&self.heading_columns);
+        let headings = stage_values::<N, M>(&self.heading_columns, z, w);
         let laterals = if self.no_lateral {
             [0.0; MAX_STAGES]
         } else {
-            stage_values(&self.lateral_columns)
+            stage_values::<N, M>(&self.lateral_columns, z, w)
         };
         let base = self.quadrature(q, speed, trig, |k| (headings[k], laterals[k]));
         step_map::<N, M>(&self.phi_columns, &self.gamma_columns, z, w, next);
@@ -472,6 +462,29 @@ impl Stepper {
     }
 }
 
+/// All stages' values of one row (heading or lateral velocity) over (z, w),
+/// column by column: the same sums as row by row, in the same order.
+#[inline(always)]
+fn stage_values<const N: usize, const M: usize>(
+    columns: &[f64],
+    z: &[f64; N],
+    w: &[f64; M],
+) -> [f64; MAX_STAGES] {
+    let mut acc = [0.0; MAX_STAGES];
+    let (on_z, on_w) = columns.split_at(N * MAX_STAGES);
+    for (column, &x) in on_z.chunks_exact(MAX_STAGES).zip(z) {
+        for k in 0..MAX_STAGES {
+            acc[k] += column[k] * x;
+        }
+    }
+    for (column, &x) in on_w.chunks_exact(MAX_STAGES).zip(w) {
+        for k in 0..MAX_STAGES {
+            acc[k] += column[k] * x;
+        }
+    }
+    acc
+}
+
 /// next = Φ z + Γ w with n × n and n × m column-major maps, sizes fixed:
 /// column by column, so that the rows accumulate side by side (the same sums,
 /// in the same order, as row by row).
@@ -485,14 +498,12 @@ fn step_map<const N: usize, const M: usize>(
 ) {
     let next: &mut [f64; N] = next.try_into().expect("state size");
     let mut acc = [0.0; N];
-    for (j, &x) in z.iter().enumerate() {
-        let column: &[f64; N] = phi[j * N..(j + 1) * N].try_into().expect("column");
+    for (column, &x) in phi.chunks_exact(N).zip(z) {
         for i in 0..N {
             acc[i] += column[i] * x;
         }
     }
-    for (j, &x) in w.iter().enumerate() {
-        let column: &[f64; N] = gamma[j * N..(j + 1) * N].try_into().expect("column");
+    for (column, &x) in gamma.chunks_exact(N).zip(w) {
         for i in 0..N {
             acc[i] += column[i] * x;
         }
