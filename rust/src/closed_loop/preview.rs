@@ -122,9 +122,11 @@ impl CurvatureProfile {
         if s0 + ds * from as f64 >= bound {
             return from;
         }
-        let guess = ((bound - s0) / ds).ceil();
+        // A guess within one of the answer (the cast truncates, and saturates),
+        // corrected by the two walks below.
+        let guess = (bound - s0) / ds;
         let mut j = if guess.is_finite() && guess > from as f64 {
-            (guess as usize).min(len)
+            (guess as usize).clamp(from, len)
         } else {
             from
         };

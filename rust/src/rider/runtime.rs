@@ -53,12 +53,13 @@ pub struct RiderController {
     predicts: bool,
     /// K, or K A_dᴺ with prediction (m × n).
     feedback: Vec<f64>,
-    /// K A_d^{N−1−j} B_d, j = 0..N (each m × m), with prediction.
+    /// [K A_d^{N−1} B_d, …, K B_d] side by side (m × N m), with prediction:
+    /// the weights of the last N commands, oldest first.
     past_commands: Vec<f64>,
-    /// Weights K A_d^{N−1−j} E_d of the curvature over the delay, with prediction.
-    delay_curvature: WeightedWindow,
-    /// Preview gains K_j over the horizon.
-    preview: WeightedWindow,
+    /// The weights of the curvature at s_meas + v Ts j: with prediction
+    /// K A_d^{N−1−j} E_d for j < N (over the delay), then the preview gains
+    /// K_{j−N} over the horizon; without, the preview gains alone.
+    curvature: WeightedWindow,
     /// Efference copy: n ← A_nn n + B_n u (the neuromuscular block of the design).
     efference_a: Vec<f64>,
     efference_b: Vec<f64>,
@@ -81,7 +82,10 @@ impl RiderController {
         let delay = properties.delay_samples();
         let predicts = properties.prediction && delay > 0;
         let k = &design.gains.feedback;
-        let (feedback, past_commands, delay_curvature) = if predicts {
+        let horizon = design.gains.preview.len();
+        let ahead = if predicts { delay } else { 0 };
+        let mut curvature = DMatrix::zeros(ahead + horizon, m);
+        let (feedback, past_commands) = if predicts {
             // powers[j] = K A_d^j for j = 0..=N.
             let mut powers = Vec::with_capacity(delay + 1);
             powers.push(k.clone());
@@ -89,33 +93,23 @@ impl RiderController {
                 let next = &powers[j] * &design.a_d;
                 powers.push(next);
             }
-            let mut past = Vec::with_capacity(delay * m * m);
-            let mut curvature = DMatrix::zeros(delay, m);
+            let mut past = DMatrix::zeros(m, delay * m);
             for j in 0..delay {
                 let power = &powers[delay - 1 - j];
-                past.extend(row_major(&(power * &design.b_d)));
+                past.view_mut((0, j * m), (m, m))
+                    .copy_from(&(power * &design.b_d));
                 let weight = power * &design.e_d;
                 for c in 0..m {
                     curvature[(j, c)] = weight[(c, 0)];
                 }
             }
-            (
-                row_major(&powers[delay]),
-                past,
-                WeightedWindow::new(&curvature),
-            )
+            (row_major(&powers[delay]), row_major(&past))
         } else {
-            (
-                row_major(k),
-                Vec::new(),
-                WeightedWindow::new(&DMatrix::zeros(0, m)),
-            )
+            (row_major(k), Vec::new())
         };
-        let horizon = design.gains.preview.len();
-        let mut preview = DMatrix::zeros(horizon, m);
         for (j, gain) in design.gains.preview.iter().enumerate() {
             for c in 0..m {
-                preview[(j, c)] = gain[(c, 0)];
+                curvature[(ahead + j, c)] = gain[(c, 0)];
             }
         }
         let n_nm = n - n_sensed;
@@ -134,8 +128,7 @@ impl RiderController {
             predicts,
             feedback,
             past_commands,
-            delay_curvature,
-            preview: WeightedWindow::new(&preview),
+            curvature: WeightedWindow::new(&curvature),
             efference_a,
             efference_b,
             sample_distance: design.speed * design.sample_time,
@@ -160,14 +153,15 @@ pub struct RiderRuntime {
     /// of N entries of n values; `head` is the oldest.
     measurements: Vec<f64>,
     arc_lengths: Vec<f64>,
-    /// The rider's intended commands of the last N samples (a ring, same head).
+    /// The rider's intended commands of the last N samples: a ring with the
+    /// same head, stored twice over (entry i also at i + N) so that the N
+    /// commands from the head on, oldest first, are contiguous.
     commands: Vec<f64>,
     head: usize,
     efference: Vec<f64>,
-    /// Scratch: the current measurement with the efference copy, the delayed
-    /// one, the command, and the next efference copy.
+    /// Scratch: the current measurement with the efference copy (without
+    /// delay), the command, and the next efference copy.
     current: Vec<f64>,
-    delayed: Vec<f64>,
     command: Vec<f64>,
     next_efference: Vec<f64>,
     rng: Rng,
@@ -188,11 +182,10 @@ impl RiderRuntime {
         RiderRuntime {
             measurements,
             arc_lengths: vec![arc_length; delay],
-            commands: vec![0.0; delay * m],
+            commands: vec![0.0; 2 * delay * m],
             head: 0,
             efference: vec![0.0; n_nm],
             current: vec![0.0; n],
-            delayed: vec![0.0; n],
             command: vec![0.0; m],
             next_efference: vec![0.0; n_nm],
             rng: Rng::new(controller.seed),
@@ -225,43 +218,46 @@ impl RiderRuntime {
     ) -> &[f64] {
         let c = controller;
         let (n, m, n_sensed) = (c.n, c.m, c.n_sensed);
-        self.current[..n_sensed].copy_from_slice(measured);
+        // The sensed state (with noise) and the efference copy, written where
+        // the delay buffer's oldest entry was once −u = K x̂ has read it.
+        let u = &mut self.command;
+        u.fill(0.0);
+        let slot = self.head * n;
+        let current = if c.delay > 0 {
+            mat_vec_add(u, &c.feedback, &self.measurements[slot..slot + n]);
+            &mut self.measurements[slot..slot + n]
+        } else {
+            &mut self.current[..]
+        };
+        for (value, &x) in current.iter_mut().zip(measured) {
+            *value = x;
+        }
         if c.sensory_noise > 0.0 {
-            for value in &mut self.current[..n_sensed] {
+            for value in &mut current[..n_sensed] {
                 *value += c.sensory_noise * self.rng.next_normal();
             }
         }
-        self.current[n_sensed..].copy_from_slice(&self.efference);
+        for (value, &x) in current[n_sensed..].iter_mut().zip(&self.efference) {
+            *value = x;
+        }
         let s_meas = if c.delay > 0 {
-            let slot = self.head * n;
-            self.delayed
-                .copy_from_slice(&self.measurements[slot..slot + n]);
-            self.measurements[slot..slot + n].copy_from_slice(&self.current);
             std::mem::replace(&mut self.arc_lengths[self.head], arc_length)
         } else {
-            self.delayed.copy_from_slice(&self.current);
+            mat_vec_add(u, &c.feedback, current);
             arc_length
         };
 
-        // −u = K x̂ + preview, accumulated in `command`.
-        let u = &mut self.command;
-        u.fill(0.0);
-        mat_vec_add(u, &c.feedback, &self.delayed);
-        let preview_start = if c.predicts {
-            for j in 0..c.delay {
-                let slot = ((self.head + j) % c.delay) * m;
-                mat_vec_add(
-                    u,
-                    &c.past_commands[j * m * m..(j + 1) * m * m],
-                    &self.commands[slot..slot + m],
-                );
-            }
-            profile.weighted_sum(s_meas, c.sample_distance, &c.delay_curvature, u);
-            s_meas + c.sample_distance * c.delay as f64
-        } else {
-            s_meas
-        };
-        profile.weighted_sum(preview_start, c.sample_distance, &c.preview, u);
+        if c.predicts {
+            let oldest = self.head * m;
+            mat_vec_add(
+                u,
+                &c.past_commands,
+                &self.commands[oldest..oldest + c.delay * m],
+            );
+        }
+        // The curvature over the delay (with prediction) and over the preview,
+        // one window from s_meas.
+        profile.weighted_sum(s_meas, c.sample_distance, &c.curvature, u);
         for value in u.iter_mut() {
             *value = (-*value).clamp(-c.torque_limit, c.torque_limit);
         }
@@ -274,8 +270,14 @@ impl RiderRuntime {
         }
         if c.delay > 0 {
             let slot = self.head * m;
+            let twin = slot + c.delay * m;
             self.commands[slot..slot + m].copy_from_slice(u);
-            self.head = (self.head + 1) % c.delay;
+            self.commands[twin..twin + m].copy_from_slice(u);
+            self.head = if self.head + 1 == c.delay {
+                0
+            } else {
+                self.head + 1
+            };
         }
         if c.motor_noise > 0.0 {
             for value in u.iter_mut() {
