@@ -414,6 +414,41 @@ fn run_one(
     (draw, outcome(metrics), None)
 }
 
+/// The pool of the last batch: (process id, threads, pool).
+static POOL: Mutex<Option<(u32, usize, Arc<rayon::ThreadPool>)>> = Mutex::new(None);
+
+/// A pool of `threads` threads, kept from batch to batch (a study of many
+/// chunks starts its threads once). Not rayon's global pool, and tied to the
+/// process that started it: a process forked after a batch (a fork-based
+/// process pool) inherits the pool without its threads, so there it is
+/// forgotten, never used or dropped, and a new one is started.
+fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
+    let build = || {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map(Arc::new)
+            .map_err(|e| Error::Numerical(format!("cannot start {threads} threads: {e}")))
+    };
+    let pid = std::process::id();
+    // try_lock: a lock held by a thread that did not survive a fork is never
+    // waited on; such a batch gets a pool of its own.
+    let Ok(mut kept) = POOL.try_lock() else {
+        return build();
+    };
+    match kept.take() {
+        Some((owner, n, pool)) if owner == pid && n == threads => {
+            *kept = Some((owner, n, pool.clone()));
+            return Ok(pool);
+        }
+        Some((owner, _, stale)) if owner != pid => std::mem::forget(stale),
+        _ => {}
+    }
+    let pool = build()?;
+    *kept = Some((pid, threads, pool.clone()));
+    Ok(pool)
+}
+
 /// Runs samples `start..stop` of `study` under root seed `root` on `threads`
 /// threads (None: rayon's global pool), keeping histories decimated by
 /// `decimate` for the indices in `histories`.
@@ -453,9 +488,6 @@ pub fn run_batch(
             })
             .collect()
     };
-    // A pool per batch rather than rayon's global one: a process forked after
-    // a batch (a fork-based process pool) would inherit a global pool without
-    // its threads and wait on it forever.
     let threads = match threads {
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
         Some(t) => t,
@@ -467,11 +499,7 @@ pub fn run_batch(
             "must be from 1 to 1024",
         ));
     }
-    let rows = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Numerical(format!("cannot start {threads} threads: {e}")))?
-        .install(work);
+    let rows = pool(threads)?.install(work);
     let mut batch = Batch {
         start,
         draws: Vec::with_capacity(rows.len()),
