@@ -18,8 +18,9 @@ with the core. Nothing is asserted.
 
 Extra measurements (each adds keys to the JSON line):
 
-* ``--convergence N1 N2``: the default study's fall probability at n = N1 and
-  n = N2 with the Wilson intervals, and whether they agree within them;
+* ``--convergence N1 N2``: the fall probability at n = N1 and n = N2 with the
+  Wilson intervals, and whether they agree within them: for the default study
+  (no rider falls) and for it with prediction off (most fall);
 * ``--memory N1 N2``: peak RSS of two metrics-only runs of the default study
   with N1 and N2 samples (``exact`` at 10 ms to keep it short), to show that
   memory grows with n through the table only;
@@ -186,19 +187,27 @@ def comparison(n: int, n_ivp: int, threads: int | None) -> dict[str, Any]:
 
 
 def convergence(n1: int, n2: int, threads: int | None) -> dict[str, Any]:
-    study = montecarlo.default_study()
+    """The fall probability at n1 and n2 samples, for the default study (whose
+    riders, predicting over their delay, do not fall: an estimate of zero with
+    a shrinking interval) and for the same study with prediction off (where
+    most riders fall, so the interval has two sides)."""
     out: dict[str, Any] = {}
-    fractions = []
-    for n in (n1, n2):
-        r = montecarlo.run(study, n=n, rng=2024, threads=threads, progress=False)
-        f = r.fell_fraction()
-        fractions.append(f)
-        out[f"fell_fraction_n{n}"] = {k: f[k] for k in ("estimate", "low", "high", "falls")}
-        out[f"samples_per_second_n{n}"] = r.samples_per_second
-    change = abs(fractions[1]["estimate"] - fractions[0]["estimate"])
-    half = 0.5 * (fractions[0]["high"] - fractions[0]["low"])
-    out["fell_fraction_change"] = change
-    out["converged_within_interval"] = bool(change < half)
+    blind = montecarlo.default_study()
+    blind["rider"]["prediction"] = False
+    for label, study in [("", montecarlo.default_study()), ("no_prediction_", blind)]:
+        fractions = []
+        for n in (n1, n2):
+            r = montecarlo.run(study, n=n, rng=2024, threads=threads, progress=False)
+            f = r.fell_fraction()
+            fractions.append(f)
+            out[f"{label}fell_fraction_n{n}"] = {
+                k: f[k] for k in ("estimate", "low", "high", "falls")
+            }
+            out[f"{label}samples_per_second_n{n}"] = r.samples_per_second
+        change = abs(fractions[1]["estimate"] - fractions[0]["estimate"])
+        half = 0.5 * (fractions[0]["high"] - fractions[0]["low"])
+        out[f"{label}fell_fraction_change"] = change
+        out[f"{label}converged_within_interval"] = bool(change < half)
     return out
 
 
