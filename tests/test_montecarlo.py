@@ -92,6 +92,11 @@ def test_delays_snap_to_whole_rider_samples():
             "whipple",
             {"kind": "lane_change", "offset": 1.5, "straight": 5.0, "length": 12.0, "after": 3.0},
         ),
+        # No straight before it: the first waypoints coincide and are dropped.
+        (
+            "whipple",
+            {"kind": "lane_change", "offset": 1.0, "straight": 0.0, "length": 12.0, "after": 3.0},
+        ),
         (
             "extended",
             {"kind": "s_bend", "straight": 4.0, "clothoid": 3.0, "arc": 3.0, "after": 2.0},

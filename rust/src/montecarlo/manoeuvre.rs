@@ -171,9 +171,9 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
             let (after, direction, length, offset, straight) = (p[0], p[1], p[2], p[3], p[4]);
             let sign = turn(direction)?;
             let length = positive("manoeuvre.length", length)?;
-            let straight = positive("manoeuvre.straight", straight)?;
+            let straight = non_negative("manoeuvre.straight", straight)?;
             let after = non_negative("manoeuvre.after", after)?;
-            let offset = non_negative("manoeuvre.offset", offset)?;
+            let offset = positive("manoeuvre.offset", offset)?;
             let xs: Vec<f64> = linspace(0.0, straight, 5, false)
                 .chain(linspace(0.0, length, 21, false).map(|x| straight + x))
                 .chain(
@@ -181,7 +181,15 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
                         .map(|x| straight + length + x),
                 )
                 .collect();
-            let points: Vec<(f64, f64)> = xs
+            // A straight of (nearly) zero length would repeat a waypoint: points
+            // closer than a micrometre to the one before are dropped.
+            let kept: Vec<f64> = xs
+                .iter()
+                .enumerate()
+                .filter(|&(i, &x)| i == 0 || x - xs[i - 1] > 1e-6)
+                .map(|(_, &x)| x)
+                .collect();
+            let points: Vec<(f64, f64)> = kept
                 .iter()
                 .map(|&x| {
                     let y = if x <= straight {
