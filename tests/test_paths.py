@@ -20,7 +20,7 @@ def test_curve_entry_defaults() -> None:
     assert m.path.curvature(10.0) == 0.0
     assert m.path.curvature(25.0) == pytest.approx(-0.5 / 15.0)
     assert m.path.curvature(35.0) == pytest.approx(-1.0 / 15.0)
-    assert m.expected_steady_roll == pytest.approx(-math.atan(16.0 / (9.81 * 15.0)))
+    assert m.steady_curvature == pytest.approx(-1.0 / 15.0)
 
 
 def test_arc_is_a_circle_turning_right() -> None:

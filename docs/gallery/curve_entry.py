@@ -30,5 +30,5 @@ print(f"max lateral deviation: {100 * m.max_lateral_deviation:.2f} cm")
 print(f"counter-steer: {m.counter_steer} ({m.counter_steer_torque:+.3f} N m)")
 print(
     f"steady roll: {math.degrees(m.steady_roll):.2f} deg "
-    f"(atan(v^2/(gR)) = {math.degrees(manoeuvre.expected_steady_roll):.2f} deg)"
+    f"(atan(v^2/(gR)) = {math.degrees(m.expected_steady_roll):.2f} deg)"
 )

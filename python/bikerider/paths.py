@@ -233,12 +233,9 @@ class Manoeuvre:
     """Length of the run [s]."""
     disturbance: LateralImpulse | None = None
     steady_curvature: float = 0.0
-    """Curvature of the final arc [1/m] (0 if none), for the expected steady lean."""
-
-    @property
-    def expected_steady_roll(self) -> float:
-        """atan(v² κ / g), the lean of the whole system in the final arc [rad], signed."""
-        return math.atan(self.speed**2 * self.steady_curvature / 9.81)
+    """Curvature of the final arc [1/m] (0 if none). The steady lean it asks
+    for, atan(v² κ / g) with the bicycle's own g, is the run's
+    ``metrics.expected_steady_roll``."""
 
 
 #: Extra path beyond the end of a run, covering the rider's delay and preview [s].
