@@ -118,3 +118,19 @@ def test_paths_and_manoeuvres_pickle() -> None:
         np.testing.assert_array_equal(np.asarray(clone.pose(s)), np.asarray(path.pose(s)))
     manoeuvre = pickle.loads(pickle.dumps(p.curve_entry(speed=6.0)))
     assert manoeuvre.speed == 6.0
+
+
+def test_lane_change_and_s_bend_follow_their_definitions() -> None:
+    """The core's construction against the manoeuvres' definitions: the lane
+    change's cosine profile y(x) (left is -Y), the S-bend's curvature chain."""
+    m = paths.lane_change(offset=2.0, direction="left", straight=20.0, length=20.0, after=20.0)
+    x, y, _ = m.path.pose(np.linspace(0.0, 60.0, 601))
+    inside = np.clip((x - 20.0) / 20.0, 0.0, 1.0)
+    profile = -2.0 * 0.5 * (1.0 - np.cos(math.pi * inside))
+    # A spline through 36 waypoints: within millimetres of the profile.
+    assert np.max(np.abs(y - profile)) < 5e-3
+    assert m.duration == pytest.approx(60.0 / 4.0)
+    b = paths.s_bend(radius=15.0, direction="right", straight=20.0, clothoid=10.0, arc=10.0)
+    k = b.path.curvature(np.array([10.0, 25.0, 35.0, 50.0, 65.0, 75.0, 90.0]))
+    want = np.array([0.0, 0.5, 1.0, 0.0, -1.0, -0.5, 0.0]) / 15.0
+    np.testing.assert_allclose(k, want, atol=1e-12)

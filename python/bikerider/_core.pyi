@@ -170,14 +170,22 @@ __all__ += [
     "montecarlo_default_study",
     "montecarlo_check",
     "montecarlo_batch",
+    "PATH_MARGIN_TIME",
+    "build_manoeuvre",
+    "manoeuvre_defaults",
 ]
 
 MONTECARLO_METRICS: list[str]
 MONTECARLO_STATUSES: list[str]
 MONTECARLO_MAX_SAMPLES: int
 MONTECARLO_MAX_BATCH: int
+PATH_MARGIN_TIME: float
 
 def montecarlo_default_study() -> dict[str, Any]: ...
+def build_manoeuvre(
+    kind: str, speed: float, parameters: dict[str, float]
+) -> tuple[Path, float, tuple[float, float, float, float] | None]: ...
+def manoeuvre_defaults(kind: str) -> dict[str, float]: ...
 def montecarlo_check(study: dict[str, Any]) -> dict[str, Any]: ...
 def montecarlo_batch(
     study: dict[str, Any],

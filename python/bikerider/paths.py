@@ -113,8 +113,8 @@ class Path:
         self._core = core
         self.description = description
         # How the path was built, so that it pickles (Dask, process pools) by
-        # building it again: ("segments", start, segments) or ("waypoints", points,
-        # spacing).
+        # building it again: ("segments", start, segments), ("waypoints", points,
+        # spacing) or ("manoeuvre", kind, (speed, parameters)).
         self._recipe = recipe
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -123,6 +123,8 @@ class Path:
         kind, first, second = self._recipe
         if kind == "segments":
             return (type(self).from_segments, (second, first))
+        if kind == "manoeuvre":
+            return (_rebuilt, (first, *second))
         return (type(self).from_waypoints, (first, second))
 
     @classmethod
@@ -195,6 +197,18 @@ class Path:
         return f"Path(length={self.length:.3f} m, {self.description})"
 
 
+#: The manoeuvres' parameters with their defaults, from the core, which builds
+#: them (``direction`` as -1 left, +1 right).
+MANOEUVRE_DEFAULTS: dict[str, dict[str, float]] = {
+    kind: dict(_core.manoeuvre_defaults(kind))
+    for kind in ("curve_entry", "lane_change", "s_bend", "straight_with_impulse")
+}
+_CURVE, _LANE, _BEND, _PULSE = (
+    MANOEUVRE_DEFAULTS[k] for k in ("curve_entry", "lane_change", "s_bend", "straight_with_impulse")
+)
+_DIRECTION = {-1.0: "left", 1.0: "right"}
+
+
 @dataclass(frozen=True)
 class LateralImpulse:
     """A rectangular lateral force pulse at the seat. On a plant with a
@@ -202,13 +216,13 @@ class LateralImpulse:
     roll torque ``force * height`` (a lateral force at the seat does work only
     through roll in the no-slip models)."""
 
-    force: float = 50.0
+    force: float = _PULSE["force"]
     """Force [N], positive to the right."""
-    start: float = 1.0
+    start: float = _PULSE["start"]
     """Start time [s]."""
-    duration: float = 0.1
+    duration: float = _PULSE["impulse_duration"]
     """Duration [s]."""
-    height: float = 1.0
+    height: float = _PULSE["height"]
     """Height of the seat above the ground [m]."""
 
     def __post_init__(self) -> None:
@@ -239,7 +253,13 @@ class Manoeuvre:
 
 
 #: Extra path beyond the end of a run, covering the rider's delay and preview [s].
-PATH_MARGIN_TIME = 6.0
+PATH_MARGIN_TIME = float(_core.PATH_MARGIN_TIME)
+
+
+def _built(kind: str, speed: float, options: dict[str, float]) -> tuple[Path, float]:
+    """The core's construction of manoeuvre ``kind``: its path and duration."""
+    core, duration, _ = _core.build_manoeuvre(kind, speed, options)
+    return Path(core, kind.replace("_", " "), ("manoeuvre", kind, (speed, options))), duration
 
 
 def _turn(direction: str) -> float:
@@ -307,11 +327,11 @@ def _check_path_length(length: float, options: dict[str, float]) -> None:
 
 def curve_entry(
     speed: float = 4.0,
-    radius: float = 15.0,
-    direction: str = "left",
-    straight: float = 20.0,
-    clothoid: float = 10.0,
-    arc_time: float = 10.0,
+    radius: float = _CURVE["radius"],
+    direction: str = _DIRECTION[_CURVE["direction"]],
+    straight: float = _CURVE["straight"],
+    clothoid: float = _CURVE["clothoid"],
+    arc_time: float = _CURVE["arc_time"],
 ) -> Manoeuvre:
     """The curve-entering manoeuvre of Edelmann et al. (2015) (docs/rider.rst).
 
@@ -325,27 +345,31 @@ def curve_entry(
     straight = _non_negative("straight", straight)
     clothoid = _non_negative("clothoid", clothoid)
     arc_time = _positive("arc_time", arc_time)
-    kappa = _turn(direction) / radius
-    duration = _check_duration(
-        (straight + clothoid) / speed + arc_time,
-        {"speed": speed, "straight": straight, "clothoid": clothoid, "arc_time": arc_time},
+    sign = _turn(direction)
+    named = {"speed": speed, "straight": straight, "clothoid": clothoid, "arc_time": arc_time}
+    _check_duration((straight + clothoid) / speed + arc_time, named)
+    _check_path_length(straight + clothoid + speed * (arc_time + PATH_MARGIN_TIME), named)
+    path, duration = _built(
+        "curve_entry",
+        speed,
+        {
+            "radius": radius,
+            "direction": sign,
+            "straight": straight,
+            "clothoid": clothoid,
+            "arc_time": arc_time,
+        },
     )
-    arc = speed * (arc_time + PATH_MARGIN_TIME)
-    _check_path_length(
-        straight + clothoid + arc,
-        {"speed": speed, "straight": straight, "clothoid": clothoid, "arc_time": arc_time},
-    )
-    path = Path.from_segments([Straight(straight), Clothoid(clothoid, 0.0, kappa), Arc(arc, kappa)])
-    return Manoeuvre("curve_entry", path, speed, duration, steady_curvature=kappa)
+    return Manoeuvre("curve_entry", path, speed, duration, steady_curvature=sign / radius)
 
 
 def lane_change(
     speed: float = 4.0,
-    offset: float = 2.0,
-    direction: str = "left",
-    straight: float = 20.0,
-    length: float = 20.0,
-    after: float = 20.0,
+    offset: float = _LANE["offset"],
+    direction: str = _DIRECTION[_LANE["direction"]],
+    straight: float = _LANE["straight"],
+    length: float = _LANE["length"],
+    after: float = _LANE["after"],
 ) -> Manoeuvre:
     """A lane change of ``offset`` metres to the ``direction`` over ``length``
     metres (a cosine lateral profile, as a waypoint spline), between straights.
@@ -371,69 +395,64 @@ def lane_change(
             f"{1.0 / bend:.3g} m, below the minimum {1.0 / LIMITS['MAX_PATH_CURVATURE']:g} m; "
             "lengthen the lane change or reduce the offset"
         )
-    xs = np.concatenate(
-        [
-            np.linspace(0.0, straight, 5, endpoint=False),
-            straight + np.linspace(0.0, length, 21, endpoint=False),
-            straight + length + np.linspace(0.0, after + speed * PATH_MARGIN_TIME, 10),
-        ]
+    _check_duration((straight + length + after) / speed, options)
+    path, duration = _built(
+        "lane_change",
+        speed,
+        {
+            "offset": offset,
+            "direction": sign,
+            "straight": straight,
+            "length": length,
+            "after": after,
+        },
     )
-    ys = np.where(
-        xs <= straight,
-        0.0,
-        np.where(
-            xs >= straight + length,
-            sign * offset,
-            sign * offset * 0.5 * (1.0 - np.cos(math.pi * (xs - straight) / length)),
-        ),
-    )
-    # A straight of (nearly) zero length would repeat a waypoint: drop points
-    # closer than a micrometre to the one before.
-    keep = np.concatenate([[True], np.diff(xs) > 1e-6])
-    path = Path.from_waypoints(np.column_stack([xs[keep], ys[keep]]), spacing=0.25)
-    duration = _check_duration((straight + length + after) / speed, options)
     return Manoeuvre("lane_change", path, speed, duration)
 
 
 def s_bend(
     speed: float = 4.0,
-    radius: float = 15.0,
-    direction: str = "left",
-    straight: float = 20.0,
-    clothoid: float = 10.0,
-    arc: float = 10.0,
-    after: float = 20.0,
+    radius: float = _BEND["radius"],
+    direction: str = _DIRECTION[_BEND["direction"]],
+    straight: float = _BEND["straight"],
+    clothoid: float = _BEND["clothoid"],
+    arc: float = _BEND["arc"],
+    after: float = _BEND["after"],
 ) -> Manoeuvre:
     """An S-bend: straight, clothoid into an arc turning ``direction``, a
     clothoid reversing the curvature, an arc the other way, a clothoid out and a
     straight of ``after`` metres."""
     speed = _speed(speed)
-    kappa = _turn(direction) / _radius(radius)
+    radius = _radius(radius)
+    sign = _turn(direction)
     straight = _non_negative("straight", straight)
     clothoid = _non_negative("clothoid", clothoid)
     arc = _non_negative("arc", arc)
     after = _non_negative("after", after)
+    length = straight + 4.0 * clothoid + 2.0 * arc + after
     _check_path_length(
-        straight + 4.0 * clothoid + 2.0 * arc + after + speed * PATH_MARGIN_TIME,
+        length + speed * PATH_MARGIN_TIME,
         {"speed": speed, "straight": straight, "clothoid": clothoid, "arc": arc, "after": after},
     )
-    segments: list[Segment] = [
-        Straight(straight),
-        Clothoid(clothoid, 0.0, kappa),
-        Arc(arc, kappa),
-        Clothoid(2.0 * clothoid, kappa, -kappa),
-        Arc(arc, -kappa),
-        Clothoid(clothoid, -kappa, 0.0),
-        Straight(after + speed * PATH_MARGIN_TIME),
-    ]
-    length = straight + 4.0 * clothoid + 2.0 * arc + after
-    duration = _check_duration(length / speed, {"speed": speed, "path length": length})
-    return Manoeuvre("s_bend", Path.from_segments(segments), speed, duration)
+    _check_duration(length / speed, {"speed": speed, "path length": length})
+    path, duration = _built(
+        "s_bend",
+        speed,
+        {
+            "radius": radius,
+            "direction": sign,
+            "straight": straight,
+            "clothoid": clothoid,
+            "arc": arc,
+            "after": after,
+        },
+    )
+    return Manoeuvre("s_bend", path, speed, duration)
 
 
 def straight_with_impulse(
     speed: float = 4.0,
-    duration: float = 10.0,
+    duration: float = _PULSE["duration"],
     impulse: LateralImpulse | None = None,
 ) -> Manoeuvre:
     """Straight running for ``duration`` seconds (> 0) with a lateral force
@@ -443,7 +462,23 @@ def straight_with_impulse(
     impulse = impulse or LateralImpulse()
     if not isinstance(impulse, LateralImpulse):
         raise TypeError(f"impulse = {impulse!r:.80}: must be a LateralImpulse")
-    length = speed * (duration + PATH_MARGIN_TIME)
-    _check_path_length(length, {"speed": speed, "duration": duration})
-    path = Path.from_segments([Straight(length)])
+    _check_path_length(
+        speed * (duration + PATH_MARGIN_TIME), {"speed": speed, "duration": duration}
+    )
+    path, duration = _built(
+        "straight_with_impulse",
+        speed,
+        {
+            "duration": duration,
+            "force": impulse.force,
+            "height": impulse.height,
+            "impulse_duration": impulse.duration,
+            "start": impulse.start,
+        },
+    )
     return Manoeuvre("straight_with_impulse", path, speed, duration, impulse)
+
+
+def _rebuilt(kind: str, speed: float, options: dict[str, float]) -> Path:
+    """A manoeuvre's path built again (unpickling)."""
+    return _built(kind, speed, options)[0]

@@ -1,8 +1,8 @@
-//! The manoeuvres of `bikerider.paths`, built in the core from their parameters
-//! so that a study can draw a path per sample (radius, direction, width...)
-//! without a round trip to Python. The constructions are the same as the
-//! Python ones, number for number; `tests/test_montecarlo.py` checks that both
-//! give the same path.
+//! The manoeuvres of `bikerider.paths`, built from their parameters: the one
+//! construction of each, used by `bikerider.paths` (through
+//! `_core.build_manoeuvre`) and by the studies, which draw a path per sample
+//! (radius, direction, the lane change's offset...) without a round trip to
+//! Python. The parameters' defaults are defined here too.
 
 use crate::error::{Error, Result};
 use crate::path::{Path, Pose, Segment};
@@ -124,6 +124,42 @@ fn linspace(start: f64, stop: f64, n: usize, endpoint: bool) -> impl Iterator<It
 }
 
 /// Builds `kind` at `speed` with parameters `p` in the order of
+/// [`Kind::parameters`].
+/// [`build`] from named parameters; missing ones take their defaults
+/// ([`Kind::parameters`]), unknown names are refused.
+pub fn build_named(kind: Kind, speed: f64, named: &[(String, f64)]) -> Result<Built> {
+    let defaults = kind.parameters();
+    for (name, _) in named {
+        if !defaults.iter().any(|(known, _)| known == name) {
+            return Err(Error::argument(
+                "manoeuvre parameter",
+                format!("'{name}'"),
+                &format!(
+                    "is not one of the {} (known: {})",
+                    kind.name(),
+                    defaults
+                        .iter()
+                        .map(|(k, _)| *k)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        }
+    }
+    let values: Vec<f64> = defaults
+        .iter()
+        .map(|(name, default)| {
+            named
+                .iter()
+                .rev()
+                .find(|(k, _)| k == name)
+                .map_or(*default, |(_, v)| *v)
+        })
+        .collect();
+    build(kind, speed, &values)
+}
+
+/// Builds manoeuvre `kind` at `speed` from its parameters `p`, in the order of
 /// [`Kind::parameters`].
 pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
     let speed = positive("speed", speed)?;

@@ -9,8 +9,9 @@ use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
 
+use super::simulation::PyPath;
 use crate::error::Error;
-use crate::montecarlo::{run_batch, SampleStatus, Study, Value, METRIC_NAMES};
+use crate::montecarlo::{manoeuvre, run_batch, SampleStatus, Study, Value, METRIC_NAMES};
 
 /// Deepest nesting of a study accepted.
 const MAX_DEPTH: usize = 16;
@@ -199,6 +200,36 @@ fn montecarlo_batch<'py>(
     Ok(out)
 }
 
+/// Manoeuvre `kind` of `bikerider.paths` at `speed` [m/s] from its
+/// `parameters` (missing ones at their defaults; `direction` −1 left, +1
+/// right): (path, duration [s], lateral impulse (force, height, start,
+/// duration) or None). The one construction of the manoeuvres, shared with
+/// the studies.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn build_manoeuvre(
+    kind: &str,
+    speed: f64,
+    parameters: BTreeMap<String, f64>,
+) -> PyResult<(PyPath, f64, Option<(f64, f64, f64, f64)>)> {
+    let kind = manoeuvre::Kind::from_name(kind)?;
+    let named: Vec<(String, f64)> = parameters.into_iter().collect();
+    let built = manoeuvre::build_named(kind, speed, &named)?;
+    Ok((PyPath::new(built.path), built.duration, built.impulse))
+}
+
+/// The parameters of manoeuvre `kind` with their defaults (`direction` −1
+/// left, +1 right).
+#[pyfunction]
+fn manoeuvre_defaults(kind: &str) -> PyResult<BTreeMap<String, f64>> {
+    let kind = manoeuvre::Kind::from_name(kind)?;
+    Ok(kind
+        .parameters()
+        .iter()
+        .map(|(k, v)| (k.to_string(), *v))
+        .collect())
+}
+
 /// Registers the functions and constants of this file.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MONTECARLO_METRICS", METRIC_NAMES.to_vec())?;
@@ -211,5 +242,8 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(montecarlo_default_study, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_check, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(build_manoeuvre, m)?)?;
+    m.add_function(wrap_pyfunction!(manoeuvre_defaults, m)?)?;
+    m.add("PATH_MARGIN_TIME", manoeuvre::PATH_MARGIN_TIME)?;
     Ok(())
 }

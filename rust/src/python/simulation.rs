@@ -23,6 +23,13 @@ pub(crate) struct PyPath {
     inner: Path,
 }
 
+impl PyPath {
+    /// Wraps a path of the core.
+    pub(crate) fn new(inner: Path) -> Self {
+        PyPath { inner }
+    }
+}
+
 type PoseArrays<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
