@@ -144,8 +144,9 @@ STEADY = {
     direction=st.sampled_from(["left", "right"]),
 )
 def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, data, fraction, radius, direction):
-    """After the curve entry the loop settles on the arc (40 s: the torso's lean
-    mode under a rider who does not model it decays over tens of seconds); the
+    """After the curve entry the loop settles on the arc (60 s: the torso's lean
+    mode under a rider who does not model it decays by about 300 times in 20 s
+    at 6.5 m/s, so after 40 s up to 2.4e-6 of the angles was still moving); the
     plant's roll and steer are then its exact linear steady turn at the yaw rate
     it runs at, and that yaw rate is the one of the circle it runs on (the path's,
     offset by the steady lateral deviation)."""
@@ -158,7 +159,7 @@ def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, data, fraction,
     else:
         plant = make_plant(kind, sets)
         internal = plant.merged()
-    manoeuvre = paths.curve_entry(speed=speed, radius=radius, direction=direction, arc_time=40.0)
+    manoeuvre = paths.curve_entry(speed=speed, radius=radius, direction=direction, arc_time=60.0)
     run = simulate(plant, Rider(internal_model=internal), manoeuvre)
     assert run.metrics.status == "completed"
     names = plant.state_names
@@ -182,7 +183,7 @@ def test_closed_loop_steady_turn_is_the_linear_steady_turn(kind, data, fraction,
     want, torque = linear_steady_turn(
         a, b[:, plant.input_names.index("steer_torque")], yaw, yaw_rate
     )
-    # 1e-6: what may be left of the slowest closed-loop transient after 40 s on
+    # 1e-6: what may be left of the slowest closed-loop transient after 60 s on
     # the arc (measured at most 2e-9 over these draws). Against the path's own
     # v/R instead of the yaw rate run at, the steady lateral deviation (up to
     # 0.08 m on the detailed plant) alone would make 6e-3.
