@@ -61,9 +61,16 @@ def test_zeros_agree_with_the_rosenbrock_pencil(p, speed, output):
     a, b, c = analysis.siso_state_space(model, "steer_torque", output, speed)
     tf = analysis.transfer_function(model, "steer_torque", output, speed)
     want = ref.invariant_zeros(a, b, c)
+    # A trail of nanometres makes the heading's and the lateral position's
+    # leading Markov parameter (proportional to the trail) vanish to rounding:
+    # the pencil then has a zero near -v/c (-5e8 rad/s at c = 1e-9 m) that the
+    # core, by its relative-degree threshold, puts at infinity. Zeros beyond
+    # 1e6 rad/s are compared as at infinity on both sides.
+    got = tf.zeros[np.abs(tf.zeros) < 1e6]
+    want = want[np.abs(want) < 1e6]
     # Zeros are roots of a polynomial: as sensitive as the pencil's eigenvalues;
     # 1e-6 relative leaves room for near-double zeros while catching any error.
-    assert matched_relative_error(tf.zeros, want) < 1e-6
+    assert matched_relative_error(got, want) < 1e-6
 
 
 def test_frequency_response_equals_zpk_form():
