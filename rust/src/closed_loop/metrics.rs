@@ -126,6 +126,7 @@ pub(crate) struct Sample {
     pub steer: Option<f64>,
     pub steer_torque: Option<f64>,
     pub lean_torque: Option<f64>,
+    /// Needed only where [`MetricsAccumulator::reads_system_lean`] says so.
     pub system_lean: f64,
 }
 
@@ -170,19 +171,33 @@ impl MetricsAccumulator {
         }
     }
 
+    /// Whether [`Self::push`] at time `t` reads the sample's `system_lean`.
     #[inline]
+    pub fn reads_system_lean(&self, t: f64) -> bool {
+        t >= self.steady_from
+    }
+
+    #[inline(always)]
     pub fn push(&mut self, s: &Sample) {
+        // `raise` is f64::max for a running peak (a NaN leaves the peak as it
+        // is, as max does) without max's NaN handling of the peak itself.
+        #[inline(always)]
+        fn raise(peak: &mut f64, x: f64) {
+            if x > *peak {
+                *peak = x;
+            }
+        }
         let d = self.direction;
         self.count += 1;
-        self.max_lateral = self.max_lateral.max(s.lateral_deviation.abs());
+        raise(&mut self.max_lateral, s.lateral_deviation.abs());
         self.sum_squares += s.lateral_deviation * s.lateral_deviation;
-        self.peak_roll = self.peak_roll.max(s.roll.abs());
+        raise(&mut self.peak_roll, s.roll.abs());
         if let Some(torque) = s.lean_torque {
-            self.peak_lean_torque = self.peak_lean_torque.max(torque.abs());
+            raise(&mut self.peak_lean_torque, torque.abs());
         }
         if let Some(torque) = s.steer_torque {
-            self.peak_steer_torque = self.peak_steer_torque.max(torque.abs());
-            self.max_out_torque = self.max_out_torque.max(-d * torque);
+            raise(&mut self.peak_steer_torque, torque.abs());
+            raise(&mut self.max_out_torque, -d * torque);
         }
         if s.time >= self.steady_from {
             self.steady_count += 1;

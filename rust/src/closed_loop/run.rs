@@ -369,12 +369,18 @@ impl ClosedLoop {
             for (j, value) in applied.iter_mut().enumerate() {
                 *value = z[n_p + 2 * j];
             }
-            let system_lean: f64 = self
-                .lean_row
-                .iter()
-                .zip(&z[..n_p])
-                .map(|(a, b)| a * b)
-                .sum();
+            let wanted = observer.wants(k, last);
+            // The system's lean is read in the metrics' steady window only,
+            // and by the observer.
+            let system_lean: f64 = if wanted || metrics.reads_system_lean(t) {
+                self.lean_row
+                    .iter()
+                    .zip(&z[..n_p])
+                    .map(|(a, b)| a * b)
+                    .sum()
+            } else {
+                0.0
+            };
             metrics.push(&Sample {
                 time: t,
                 lateral_deviation,
@@ -384,7 +390,7 @@ impl ClosedLoop {
                 lean_torque: self.lean_channel.map(|j| applied[j]),
                 system_lean,
             });
-            if observer.wants(k, last) {
+            if wanted {
                 let projection = projection.unwrap_or_else(|| Projection {
                     lateral_deviation,
                     ..self
