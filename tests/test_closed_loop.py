@@ -205,3 +205,19 @@ def test_a_long_run_stops_on_ctrl_c() -> None:
     finally:
         timer.cancel()
     assert time.perf_counter() - start < 0.2 + 0.5 * 10 * tenth
+
+
+def test_a_flailing_handlebar_is_a_fall() -> None:
+    """The detailed plant at 1.5 m/s: the default rider, designed on the
+    rigid-tyre model, cannot hold the front frame, and the handlebar swings
+    through more than 90 degrees while the roll stays small. That is a fall (by
+    the steer limit), not a completed run; without the limit it would be one."""
+    manoeuvre = paths.curve_entry(speed=1.5)
+    r = simulate(DetailedModel(), Rider(), manoeuvre)
+    assert r.metrics.status == "fell" and r.metrics.fall_time == r.time[-1]
+    assert abs(r.state("steer")[-1]) > math.pi / 2 > abs(r.state("roll")[-1])
+    free = simulate_metrics(DetailedModel(), Rider(), manoeuvre, steer_limit=math.inf)
+    assert free.status == "completed"
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match="steer_limit"):
+            simulate_metrics(steer_limit=bad)

@@ -308,3 +308,10 @@ def test_readme_section_runs():
     result = namespace["result"]
     assert result.n == 40 and result.complete
     assert namespace["fig"].axes
+
+
+def test_steer_limit_is_a_study_setting():
+    study = small_study()
+    study["simulation"] = {**study["simulation"], "steer_limit": -1.0}
+    with pytest.raises(ValueError, match="simulation.steer_limit"):
+        montecarlo.run(study, n=1, progress=False)

@@ -110,8 +110,21 @@ def test_fall_ends_the_run_with_a_status() -> None:
     )
     assert r.metrics.status == "fell" and r.metrics.fell
     assert 0.0 < r.metrics.fall_time < 10.0
-    assert abs(r.state("roll")[-1]) > 1.0
+    # Without torque, the weave's growing oscillation swings the handlebar past
+    # the steer limit (pi/2) while the roll is still small: the last state is
+    # the one beyond it.
+    assert abs(r.state("steer")[-1]) > math.pi / 2 and abs(r.state("steer")[-2]) <= math.pi / 2
     assert np.all(np.isfinite(r.states))
+    # With the steer limit off, the roll's limit ends the run.
+    r = simulate(
+        PLANT,
+        Rider(torque_limit=1e-9),
+        paths.curve_entry(speed=2.0),
+        initial_state=[0.05, 0.0, 0.0, 0.0],
+        steer_limit=math.inf,
+    )
+    assert r.metrics.status == "fell"
+    assert abs(r.state("roll")[-1]) > 1.0 and abs(r.state("roll")[-2]) <= 1.0
 
 
 def test_noise_is_seeded() -> None:

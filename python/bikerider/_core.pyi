@@ -88,6 +88,8 @@ def benchmark_parameters() -> dict[str, float]: ...
 
 __all__ += [
     "INTEGRATORS",
+    "FALL_LIMIT",
+    "STEER_LIMIT",
     "TORSO_PARAMETER_NAMES",
     "TYRE_PARAMETER_NAMES",
     "Path",
@@ -108,6 +110,8 @@ __all__ += [
 
 INTEGRATORS: list[str]
 RIDER_PROPERTIES: list[str]
+FALL_LIMIT: float
+STEER_LIMIT: float
 TORSO_PARAMETER_NAMES: list[str]
 TYRE_PARAMETER_NAMES: list[str]
 
@@ -144,6 +148,7 @@ def simulate(
     plant_step: float,
     integrator: str,
     fall_limit: float,
+    steer_limit: float,
     impulse: tuple[float, float, float, float] | None = None,
     initial_state: list[float] | None = None,
     system_lean: list[float] | None = None,

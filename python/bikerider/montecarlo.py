@@ -35,7 +35,9 @@ Keys (all optional; see ``default_study()`` for the default):
   Whipple reduction of each drawn bicycle, torso merged, tyres rigid) or
   ``fixed`` (the nominal bicycle: a rider who does not know the bicycle);
 - ``simulation``: ``dt`` [s] (default 0.001), ``integrator`` (``rk4``),
-  ``fall_limit`` [rad] (1), ``duration`` [s] (the manoeuvre's own);
+  ``fall_limit`` [rad] (1) on |roll| and ``steer_limit`` [rad] (π/2) on
+  |steer|, beyond which a sample has fallen, ``duration`` [s] (the manoeuvre's
+  own);
 - ``parameters``: the nominal ``bicycle`` / ``torso`` / ``tyres`` tables;
 - ``n``: the number of samples (the ``n=`` argument wins).
 

@@ -14,7 +14,8 @@ its command. Integrators (one step t → t + h, input held):
 
 RK4 refuses a step beyond its stability limit for the fastest stable mode of
 the loop (stiff tyres, a fast neuromuscular system), naming the largest stable
-step. A fall (|roll| > ``fall_limit``) ends the run with status ``"fell"``; a
+step. A fall (|roll| > ``fall_limit``, or |steer| > ``steer_limit``: the
+handlebar turned across the bicycle) ends the run with status ``"fell"``; a
 non-finite state with ``"diverged"``.
 
 The rider's internal model is the Whipple model of the plant's own bicycle
@@ -220,6 +221,7 @@ def _run(
     dt: float,
     integrator: str,
     fall_limit: float,
+    steer_limit: float,
     disturbance: LateralImpulse | None,
     initial_state: ArrayLike | None,
     system_lean: ArrayLike | None,
@@ -254,6 +256,7 @@ def _run(
         float(dt),
         integrator,
         float(fall_limit),
+        float(steer_limit),
         None
         if disturbance is None
         else (disturbance.start, disturbance.duration, disturbance.force, disturbance.height),
@@ -272,7 +275,8 @@ def simulate(
     duration: float | None = None,
     dt: float = 0.001,
     integrator: str = "rk4",
-    fall_limit: float = 1.0,
+    fall_limit: float = _core.FALL_LIMIT,
+    steer_limit: float = _core.STEER_LIMIT,
     disturbance: LateralImpulse | None = None,
     initial_state: ArrayLike | None = None,
     system_lean: ArrayLike | None = None,
@@ -300,6 +304,11 @@ def simulate(
         ``"rk4"``, ``"trapezoidal"`` or ``"exact"``.
     fall_limit
         |roll| beyond which the run ends with status ``"fell"`` [rad] (1).
+    steer_limit
+        |steer| beyond which the run ends with status ``"fell"`` [rad] (π/2):
+        the handlebar turned across the bicycle, far outside the linear models'
+        small angles, as when a rider cannot hold the front frame; ``math.inf``
+        turns it off.
     disturbance
         A lateral force pulse at the seat.
     initial_state
@@ -333,6 +342,7 @@ def simulate(
         dt,
         integrator,
         fall_limit,
+        steer_limit,
         disturbance,
         initial_state,
         system_lean,
@@ -373,7 +383,8 @@ def simulate_metrics(
     duration: float | None = None,
     dt: float = 0.001,
     integrator: str = "rk4",
-    fall_limit: float = 1.0,
+    fall_limit: float = _core.FALL_LIMIT,
+    steer_limit: float = _core.STEER_LIMIT,
     disturbance: LateralImpulse | None = None,
     initial_state: ArrayLike | None = None,
     system_lean: ArrayLike | None = None,
@@ -389,6 +400,7 @@ def simulate_metrics(
         dt,
         integrator,
         fall_limit,
+        steer_limit,
         disturbance,
         initial_state,
         system_lean,

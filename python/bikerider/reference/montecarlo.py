@@ -151,6 +151,7 @@ def run_batch(
     dt: float,
     integrator: str = "rk4",
     fall_limit: float = 1.0,
+    steer_limit: float = math.pi / 2,
 ) -> dict[str, np.ndarray]:
     """Runs sample i = (bicycles[i], riders[i]) with the rider's internal model
     its own bicycle; riders[i] are complete rider property dicts (noise-free,
@@ -311,7 +312,8 @@ def run_batch(
         diverged = active & ~(np.isfinite(z).all(axis=1) & np.isfinite(q).all(axis=1))
         status[diverged] = 2
         active &= ~diverged
-        status[active & (np.abs(z[:, 0]) > fall_limit)] = 1
+        beyond = (np.abs(z[:, 0]) > fall_limit) | (np.abs(z[:, 1]) > steer_limit)
+        status[active & beyond] = 1
 
     steady = np.zeros(S)
     for i in range(S):

@@ -148,6 +148,7 @@ def simulate(
     dt: float,
     integrator: str,
     fall_limit: float = 1.0,
+    steer_limit: float = math.pi / 2,
 ) -> dict[str, np.ndarray]:
     """The closed loop (docs/rider.rst), step by step as documented in
     ``bikerider.simulate`` (no noise, no disturbance)."""
@@ -208,6 +209,7 @@ def simulate(
 
     rows = [list(plant_states).index(name) for name in internal_states]
     iroll = list(plant_states).index("roll")
+    isteer = list(plant_states).index("steer")
     ts = props["sample_time"]
     per_sample = int(round(ts / h))
     n_delay = int(round(props["perception_delay"] / ts))
@@ -281,6 +283,6 @@ def simulate(
             break
         z, q = step(z, q, u)
         hint += v * h
-        if abs(z[iroll]) > fall_limit:
+        if abs(z[iroll]) > fall_limit or abs(z[isteer]) > steer_limit:
             fell = True
     return {key: np.array(val) for key, val in out.items()}

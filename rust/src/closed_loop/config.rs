@@ -75,6 +75,12 @@ pub struct SimulationConfig {
     pub integrator: Integrator,
     /// |roll| beyond which the bicycle has fallen [rad] (default 1).
     pub fall_limit: f64,
+    /// |steer| beyond which the bicycle has fallen [rad] (default π/2: the
+    /// handlebar turned across the bicycle, far outside the linear models'
+    /// small angles); a rider who cannot hold the front frame flails it long
+    /// before the roll grows, as on the detailed plant below about 1.6 m/s.
+    /// Infinite: no limit.
+    pub steer_limit: f64,
     /// Optional disturbance pulse.
     pub disturbance: Option<Disturbance>,
     /// Initial plant state (default zero: upright, straight, on the path).
@@ -93,6 +99,7 @@ impl Default for SimulationConfig {
             plant_step: 0.001,
             integrator: Integrator::Rk4,
             fall_limit: 1.0,
+            steer_limit: std::f64::consts::FRAC_PI_2,
             disturbance: None,
             initial_state: None,
             system_lean: None,
@@ -152,12 +159,13 @@ impl SimulationConfig {
                 ),
             ));
         }
-        if self.fall_limit.is_nan() || self.fall_limit <= 0.0 {
-            return Err(Error::argument(
-                "fall_limit",
-                self.fall_limit,
-                "must be positive",
-            ));
+        for (name, limit) in [
+            ("fall_limit", self.fall_limit),
+            ("steer_limit", self.steer_limit),
+        ] {
+            if limit.is_nan() || limit <= 0.0 {
+                return Err(Error::argument(name, limit, "must be positive"));
+            }
         }
         if let Some(d) = &self.disturbance {
             if !(d.start.is_finite()

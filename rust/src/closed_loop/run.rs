@@ -12,9 +12,9 @@
 //! command; the disturbance is evaluated at the start of each step and held over
 //! it. Per step k: (1) project (X, Y, ψ) onto the path; at a rider sample, measure
 //! and update the command; (2) record; (3) integrate to t_{k+1} (see
-//! [`crate::integrate`]); (4) |roll| > `fall_limit` ends the run with status
-//! `Fell` (the state beyond the limit is recorded), a non-finite state with
-//! `Diverged`.
+//! [`crate::integrate`]); (4) |roll| > `fall_limit` or |steer| > `steer_limit`
+//! ends the run with status `Fell` (the state beyond the limit is recorded), a
+//! non-finite state with `Diverged`.
 //!
 //! Everything that does not change during a run (the step map, the rider's
 //! folded gains, the path's curvature profile) is built once by
@@ -61,6 +61,7 @@ pub struct ClosedLoop {
     steps: usize,
     per_sample: usize,
     fall_limit: f64,
+    steer_limit: f64,
     n_p: usize,
     m: usize,
     n_w: usize,
@@ -216,6 +217,7 @@ impl ClosedLoop {
             steps,
             per_sample,
             fall_limit: config.fall_limit,
+            steer_limit: config.steer_limit,
             n_p,
             m,
             n_w: m + direct.len(),
@@ -432,7 +434,10 @@ impl ClosedLoop {
                 // Nothing finite to record or project: end here.
                 break;
             }
-            if z[self.roll_index].abs() > self.fall_limit {
+            let steer_beyond = self
+                .steer_index
+                .is_some_and(|i| z[i].abs() > self.steer_limit);
+            if z[self.roll_index].abs() > self.fall_limit || steer_beyond {
                 status = Status::Fell;
                 fall_time = Some((k + 1) as f64 * h);
             }
@@ -560,6 +565,14 @@ mod tests {
                 speed: 5.0,
                 ..Default::default()
             },
+            SimulationConfig {
+                steer_limit: 0.0,
+                ..Default::default()
+            },
+            SimulationConfig {
+                steer_limit: f64::NAN,
+                ..Default::default()
+            },
         ];
         for config in bad {
             assert!(
@@ -597,7 +610,60 @@ mod tests {
         assert!(r.metrics.steady_roll.is_none());
         let fall = r.metrics.fall_time.expect("time of the fall");
         assert_eq!(r.history.time.last().copied(), Some(fall));
-        assert!(r.history.states[r.history.states.len() - 4].abs() > 1.0);
+        // The recorded last state is beyond a limit: the roll's, or (a free
+        // bicycle turning its front wheel into the fall) the steer's.
+        let last = &r.history.states[r.history.states.len() - 4..];
+        assert!(
+            last[0].abs() > 1.0 || last[1].abs() > std::f64::consts::FRAC_PI_2,
+            "{last:?}"
+        );
+    }
+
+    #[test]
+    fn a_rider_who_cannot_hold_the_front_frame_falls_by_the_steer_limit() {
+        // The detailed plant at 1.5 m/s under the default rider (designed on
+        // the rigid-tyre model): the handlebar swings through more than 90
+        // degrees while the roll stays far below its limit.
+        let plant = crate::models::DetailedModel::benchmark_with_rider();
+        let path = curve(1.5);
+        let config = SimulationConfig {
+            speed: 1.5,
+            duration: 30.0 / 1.5 + 10.0,
+            ..Default::default()
+        };
+        let ride = |config: &SimulationConfig| {
+            simulate(
+                &plant,
+                InternalModel::Plant,
+                &RiderProperties::default(),
+                &path,
+                config,
+                1,
+                &mut || false,
+            )
+            .expect("run")
+        };
+        let r = ride(&config);
+        assert_eq!(r.metrics.status, Status::Fell, "{:?}", r.metrics);
+        let n = r.history.n_states;
+        let steer = plant.state_index("steer").expect("steer");
+        let roll = plant.state_index("roll").expect("roll");
+        let last = &r.history.states[r.history.states.len() - n..];
+        assert!(last[steer].abs() > std::f64::consts::FRAC_PI_2, "{last:?}");
+        assert!(last[roll].abs() < config.fall_limit, "{last:?}");
+        // Without the limit the same run ends "completed", handlebar flailing.
+        let unlimited = ride(&SimulationConfig {
+            steer_limit: f64::INFINITY,
+            ..config.clone()
+        });
+        assert_eq!(unlimited.metrics.status, Status::Completed);
+        let worst = unlimited
+            .history
+            .states
+            .chunks_exact(n)
+            .map(|x| x[steer].abs())
+            .fold(0.0, f64::max);
+        assert!(worst > std::f64::consts::FRAC_PI_2, "{worst}");
     }
 
     #[test]

@@ -323,6 +323,7 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
         plant_step: study.settings.dt,
         integrator: study.settings.integrator,
         fall_limit: study.settings.fall_limit,
+        steer_limit: study.settings.steer_limit,
         disturbance,
         initial_state: None,
         system_lean: None,

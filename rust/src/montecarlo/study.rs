@@ -17,7 +17,8 @@
 //!   for both tyres;
 //! - `internal_model`: `follow` (default: the rider's internal model is the
 //!   Whipple reduction of each drawn bicycle) or `fixed` (the nominal bicycle);
-//! - `simulation`: `dt` [s], `integrator`, `fall_limit` [rad], `duration` [s];
+//! - `simulation`: `dt` [s], `integrator`, `fall_limit` and `steer_limit`
+//!   [rad] (the run falls when |roll| or |steer| exceeds them), `duration` [s];
 //! - `parameters`: the nominal `bicycle` (26 benchmark names; for the extended
 //!   and detailed plants the rear frame without the torso), `torso` and `tyres`;
 //! - `n`: the number of samples (checked here, used by the caller).
@@ -33,7 +34,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::closed_loop::config::MIN_PLANT_STEP;
+use crate::closed_loop::config::{SimulationConfig, MIN_PLANT_STEP};
 use crate::error::{Error, Result};
 use crate::integrate::Integrator;
 use crate::models::tyres::TYRE_NAMES;
@@ -158,8 +159,10 @@ pub struct RunSettings {
     pub dt: f64,
     /// Integrator.
     pub integrator: Integrator,
-    /// Fall limit [rad].
+    /// Fall limit on |roll| [rad].
     pub fall_limit: f64,
+    /// Fall limit on |steer| [rad].
+    pub steer_limit: f64,
     /// Run length [s]; None: the manoeuvre's own.
     pub duration: Option<f64>,
 }
@@ -503,10 +506,12 @@ impl Study {
             },
         };
 
+        let defaults = SimulationConfig::default();
         let mut settings = RunSettings {
-            dt: 0.001,
-            integrator: Integrator::Rk4,
-            fall_limit: 1.0,
+            dt: defaults.plant_step,
+            integrator: defaults.integrator,
+            fall_limit: defaults.fall_limit,
+            steer_limit: defaults.steer_limit,
             duration: None,
         };
         if let Some(s) = top.get("simulation") {
@@ -514,7 +519,7 @@ impl Study {
             check_keys(
                 s,
                 "simulation",
-                &["dt", "duration", "fall_limit", "integrator"],
+                &["dt", "duration", "fall_limit", "integrator", "steer_limit"],
             )?;
             if let Some(v) = s.get("dt") {
                 settings.dt = v.finite("simulation.dt")?;
@@ -529,14 +534,16 @@ impl Study {
             if let Some(v) = s.get("integrator") {
                 settings.integrator = Integrator::from_name(v.string("simulation.integrator")?)?;
             }
-            if let Some(v) = s.get("fall_limit") {
-                settings.fall_limit = v.finite("simulation.fall_limit")?;
-                if settings.fall_limit <= 0.0 {
-                    return Err(Error::argument(
-                        "simulation.fall_limit",
-                        settings.fall_limit,
-                        "must be positive",
-                    ));
+            for (key, limit) in [
+                ("fall_limit", &mut settings.fall_limit),
+                ("steer_limit", &mut settings.steer_limit),
+            ] {
+                if let Some(v) = s.get(key) {
+                    let name = format!("simulation.{key}");
+                    *limit = v.finite(&name)?;
+                    if *limit <= 0.0 {
+                        return Err(Error::argument(&name, *limit, "must be positive"));
+                    }
                 }
             }
             if let Some(v) = s.get("duration") {

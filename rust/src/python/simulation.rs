@@ -393,7 +393,8 @@ fn python_interrupted() -> bool {
 /// lateral force pulse at the seat: (start, duration, force, height).
 #[pyfunction]
 #[pyo3(signature = (plant, internal, properties, path, speed, duration, plant_step, integrator,
-    fall_limit, impulse=None, initial_state=None, system_lean=None, record_every=1))]
+    fall_limit, steer_limit, impulse=None, initial_state=None, system_lean=None,
+    record_every=1))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -406,6 +407,7 @@ fn simulate<'py>(
     plant_step: f64,
     integrator: &str,
     fall_limit: f64,
+    steer_limit: f64,
     impulse: Option<(f64, f64, f64, f64)>,
     initial_state: Option<Vec<f64>>,
     system_lean: Option<Vec<f64>>,
@@ -428,6 +430,7 @@ fn simulate<'py>(
         plant_step,
         integrator: Integrator::from_name(integrator)?,
         fall_limit,
+        steer_limit,
         disturbance,
         initial_state,
         system_lean,
@@ -488,6 +491,9 @@ fn simulate<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INTEGRATORS", Integrator::NAMES.to_vec())?;
     m.add("RIDER_PROPERTIES", RiderProperties::NAMES.to_vec())?;
+    let defaults = SimulationConfig::default();
+    m.add("FALL_LIMIT", defaults.fall_limit)?;
+    m.add("STEER_LIMIT", defaults.steer_limit)?;
     m.add_class::<PyPath>()?;
     m.add_function(wrap_pyfunction!(rider_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(validate_rider_properties, m)?)?;
