@@ -53,7 +53,8 @@ impl Kind {
         Self::NAMES[*self as usize]
     }
 
-    /// Parameter names with their defaults (those of `bikerider.paths`),
+    /// Parameter names with their defaults, in the order [`build`] takes them
+    /// (the one definition: `bikerider.paths` reads its defaults from here),
     /// `direction` as −1 (left) or +1 (right).
     pub fn parameters(&self) -> &'static [(&'static str, f64)] {
         match self {
