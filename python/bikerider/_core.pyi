@@ -88,6 +88,8 @@ def benchmark_parameters() -> dict[str, float]: ...
 
 __all__ += [
     "INTEGRATORS",
+    "FALL_LIMIT",
+    "STEER_LIMIT",
     "TORSO_PARAMETER_NAMES",
     "TYRE_PARAMETER_NAMES",
     "Path",
@@ -108,6 +110,8 @@ __all__ += [
 
 INTEGRATORS: list[str]
 RIDER_PROPERTIES: list[str]
+FALL_LIMIT: float
+STEER_LIMIT: float
 TORSO_PARAMETER_NAMES: list[str]
 TYRE_PARAMETER_NAMES: list[str]
 
@@ -144,6 +148,7 @@ def simulate(
     plant_step: float,
     integrator: str,
     fall_limit: float,
+    steer_limit: float,
     impulse: tuple[float, float, float, float] | None = None,
     initial_state: list[float] | None = None,
     system_lean: list[float] | None = None,
@@ -170,14 +175,22 @@ __all__ += [
     "montecarlo_default_study",
     "montecarlo_check",
     "montecarlo_batch",
+    "PATH_MARGIN_TIME",
+    "build_manoeuvre",
+    "manoeuvre_defaults",
 ]
 
 MONTECARLO_METRICS: list[str]
 MONTECARLO_STATUSES: list[str]
 MONTECARLO_MAX_SAMPLES: int
 MONTECARLO_MAX_BATCH: int
+PATH_MARGIN_TIME: float
 
 def montecarlo_default_study() -> dict[str, Any]: ...
+def build_manoeuvre(
+    kind: str, speed: float, parameters: dict[str, float]
+) -> tuple[Path, float, tuple[float, float, float, float] | None]: ...
+def manoeuvre_defaults(kind: str) -> dict[str, float]: ...
 def montecarlo_check(study: dict[str, Any]) -> dict[str, Any]: ...
 def montecarlo_batch(
     study: dict[str, Any],

@@ -12,9 +12,9 @@
 //! command; the disturbance is evaluated at the start of each step and held over
 //! it. Per step k: (1) project (X, Y, ψ) onto the path; at a rider sample, measure
 //! and update the command; (2) record; (3) integrate to t_{k+1} (see
-//! [`crate::integrate`]); (4) |roll| > `fall_limit` ends the run with status
-//! `Fell` (the state beyond the limit is recorded), a non-finite state with
-//! `Diverged`.
+//! [`crate::integrate`]); (4) |roll| > `fall_limit` or |steer| > `steer_limit`
+//! ends the run with status `Fell` (the state beyond the limit is recorded), a
+//! non-finite state with `Diverged`.
 //!
 //! Everything that does not change during a run (the step map, the rider's
 //! folded gains, the path's curvature profile) is built once by
@@ -29,7 +29,7 @@ use super::preview::CurvatureProfile;
 use crate::error::{Error, Result};
 use crate::integrate::{HeadingTrig, Stepper};
 use crate::models::LinearModel;
-use crate::path::Path;
+use crate::path::{Path, Projection};
 use crate::rider::{RiderController, RiderDesign, RiderProperties, RiderRuntime};
 
 /// Plant steps between two calls of the interruption check.
@@ -61,6 +61,7 @@ pub struct ClosedLoop {
     steps: usize,
     per_sample: usize,
     fall_limit: f64,
+    steer_limit: f64,
     n_p: usize,
     m: usize,
     n_w: usize,
@@ -216,6 +217,7 @@ impl ClosedLoop {
             steps,
             per_sample,
             fall_limit: config.fall_limit,
+            steer_limit: config.steer_limit,
             n_p,
             m,
             n_w: m + direct.len(),
@@ -303,9 +305,17 @@ impl ClosedLoop {
         let mut rider = RiderRuntime::new(&self.controller, &measured, first.arc_length);
         let mut metrics = MetricsAccumulator::new(self.direction, self.steps as f64 * h);
 
-        // The next foot point is guessed by extrapolating the last two, which
-        // leaves Newton's projection one correction to make.
-        let (mut hint, mut previous_arc, mut cell) = (0.0, None::<f64>, 0);
+        // The path. At each rider sample the full projection, from the foot
+        // point extrapolated from the last two samples' (which leaves Newton's
+        // projection about one correction to make); between samples only the
+        // lateral deviation for the metrics, and the full projection (on its
+        // own cell guess, so that it changes nothing else) at the steps the
+        // observer wants. The run is the same whatever the observer.
+        let mut cell = 0;
+        let mut side_cell = 0;
+        let mut sample_arc = first.arc_length;
+        let mut sample_advance = v * h * self.per_sample as f64;
+        let mut since_sample = 0;
         let mut status = Status::Completed;
         let mut fall_time = None;
         let mut heading_trig = HeadingTrig::default();
@@ -314,25 +324,43 @@ impl ClosedLoop {
                 return Err(Error::Interrupted);
             }
             let t = k as f64 * h;
-            let projection = self
-                .path
-                .project_near(position.0, position.1, z[psi], hint, &mut cell);
-            let arc = projection.arc_length;
-            hint = match previous_arc {
-                Some(before) => 2.0 * arc - before,
-                None => arc + v * h,
-            };
-            previous_arc = Some(arc);
-            if k % self.per_sample == 0 && status == Status::Completed {
-                self.measure(&z, &projection, &mut measured);
-                let command = rider.sample(
-                    &self.controller,
-                    &measured,
-                    projection.arc_length,
-                    &self.profile,
-                );
+            let last = status != Status::Completed || k == self.steps;
+            let sample = since_sample == 0 && status == Status::Completed;
+            // Between samples the foot point's guess: the last sample's advanced
+            // by the fraction of a sample since.
+            let between_hint =
+                sample_arc + sample_advance * (since_sample as f64 / self.per_sample as f64);
+            let (x, y) = position;
+            let projection = if sample {
+                let hint = if k == 0 {
+                    0.0
+                } else {
+                    sample_arc + sample_advance
+                };
+                let p = self.path.project_near(x, y, z[psi], hint, &mut cell);
+                if k > 0 {
+                    sample_advance = p.arc_length - sample_arc;
+                }
+                sample_arc = p.arc_length;
+                self.measure(&z, &p, &mut measured);
+                let command =
+                    rider.sample(&self.controller, &measured, p.arc_length, &self.profile);
                 w[..m].copy_from_slice(command);
-            }
+                Some(p)
+            } else {
+                None
+            };
+            since_sample = if since_sample + 1 == self.per_sample {
+                0
+            } else {
+                since_sample + 1
+            };
+            let lateral_deviation = match &projection {
+                Some(p) => p.lateral_deviation,
+                None => self
+                    .path
+                    .lateral_deviation_near(x, y, z[psi], between_hint, &mut cell),
+            };
             if let Some((start, duration, amplitude)) = self.disturbance {
                 w[m] = if t >= start && t < start + duration {
                     amplitude
@@ -343,53 +371,73 @@ impl ClosedLoop {
             for (j, value) in applied.iter_mut().enumerate() {
                 *value = z[n_p + 2 * j];
             }
-            let system_lean: f64 = self
-                .lean_row
-                .iter()
-                .zip(&z[..n_p])
-                .map(|(a, b)| a * b)
-                .sum();
+            let wanted = observer.wants(k, last);
+            // The system's lean is read in the metrics' steady window only,
+            // and by the observer.
+            let system_lean: f64 = if wanted || metrics.reads_system_lean(t) {
+                self.lean_row
+                    .iter()
+                    .zip(&z[..n_p])
+                    .map(|(a, b)| a * b)
+                    .sum()
+            } else {
+                0.0
+            };
             metrics.push(&Sample {
                 time: t,
-                lateral_deviation: projection.lateral_deviation,
+                lateral_deviation,
                 roll: z[self.roll_index],
                 steer: self.steer_index.map(|i| z[i]),
                 steer_torque: self.steer_channel.map(|j| applied[j]),
                 lean_torque: self.lean_channel.map(|j| applied[j]),
                 system_lean,
             });
-            let last = status != Status::Completed || k == self.steps;
-            observer.observe(
-                &Snapshot {
-                    step: k,
-                    time: t,
-                    plant: &z[..n_p],
-                    applied: &applied,
-                    commanded: &w[..m],
-                    disturbance: if self.n_w > m { w[m] } else { 0.0 },
-                    position,
-                    heading: z[psi],
-                    projection: &projection,
-                    system_lean,
-                },
-                last,
-            );
+            if wanted {
+                let projection = projection.unwrap_or_else(|| Projection {
+                    lateral_deviation,
+                    ..self
+                        .path
+                        .project_near(x, y, z[psi], between_hint, &mut side_cell)
+                });
+                observer.observe(
+                    &Snapshot {
+                        step: k,
+                        time: t,
+                        plant: &z[..n_p],
+                        applied: &applied,
+                        commanded: &w[..m],
+                        disturbance: if self.n_w > m { w[m] } else { 0.0 },
+                        position,
+                        heading: z[psi],
+                        projection: &projection,
+                        system_lean,
+                    },
+                    last,
+                );
+            }
             if last {
                 break;
             }
             self.stepper
                 .step(&z, &mut next, &mut position, &w, v, &mut heading_trig);
             std::mem::swap(&mut z, &mut next);
-            if !(z.iter().all(|x| x.is_finite())
-                && position.0.is_finite()
-                && position.1.is_finite())
-            {
+            // One sum tells whether anything is non-finite (a NaN or an
+            // infinity carries into it); only an overflowing sum of finite
+            // values needs the element-wise check.
+            let total = z.iter().sum::<f64>() + position.0 + position.1;
+            let finite = || {
+                z.iter().all(|x| x.is_finite()) && position.0.is_finite() && position.1.is_finite()
+            };
+            if !total.is_finite() && !finite() {
                 status = Status::Diverged;
                 fall_time = Some((k + 1) as f64 * h);
                 // Nothing finite to record or project: end here.
                 break;
             }
-            if z[self.roll_index].abs() > self.fall_limit {
+            let steer_beyond = self
+                .steer_index
+                .is_some_and(|i| z[i].abs() > self.steer_limit);
+            if z[self.roll_index].abs() > self.fall_limit || steer_beyond {
                 status = Status::Fell;
                 fall_time = Some((k + 1) as f64 * h);
             }
@@ -405,7 +453,7 @@ impl ClosedLoop {
     /// The rider's sensed state from the plant: path errors, then the
     /// internal-model states by name.
     #[inline]
-    fn measure(&self, z: &[f64], projection: &crate::path::Projection, out: &mut [f64]) {
+    fn measure(&self, z: &[f64], projection: &Projection, out: &mut [f64]) {
         out[0] = projection.lateral_deviation;
         out[1] = projection.heading_error;
         for (slot, &row) in out[2..].iter_mut().zip(&self.measure_rows) {
@@ -517,6 +565,14 @@ mod tests {
                 speed: 5.0,
                 ..Default::default()
             },
+            SimulationConfig {
+                steer_limit: 0.0,
+                ..Default::default()
+            },
+            SimulationConfig {
+                steer_limit: f64::NAN,
+                ..Default::default()
+            },
         ];
         for config in bad {
             assert!(
@@ -554,7 +610,60 @@ mod tests {
         assert!(r.metrics.steady_roll.is_none());
         let fall = r.metrics.fall_time.expect("time of the fall");
         assert_eq!(r.history.time.last().copied(), Some(fall));
-        assert!(r.history.states[r.history.states.len() - 4].abs() > 1.0);
+        // The recorded last state is beyond a limit: the roll's, or (a free
+        // bicycle turning its front wheel into the fall) the steer's.
+        let last = &r.history.states[r.history.states.len() - 4..];
+        assert!(
+            last[0].abs() > 1.0 || last[1].abs() > std::f64::consts::FRAC_PI_2,
+            "{last:?}"
+        );
+    }
+
+    #[test]
+    fn a_rider_who_cannot_hold_the_front_frame_falls_by_the_steer_limit() {
+        // The detailed plant at 1.5 m/s under the default rider (designed on
+        // the rigid-tyre model): the handlebar swings through more than 90
+        // degrees while the roll stays far below its limit.
+        let plant = crate::models::DetailedModel::benchmark_with_rider();
+        let path = curve(1.5);
+        let config = SimulationConfig {
+            speed: 1.5,
+            duration: 30.0 / 1.5 + 10.0,
+            ..Default::default()
+        };
+        let ride = |config: &SimulationConfig| {
+            simulate(
+                &plant,
+                InternalModel::Plant,
+                &RiderProperties::default(),
+                &path,
+                config,
+                1,
+                &mut || false,
+            )
+            .expect("run")
+        };
+        let r = ride(&config);
+        assert_eq!(r.metrics.status, Status::Fell, "{:?}", r.metrics);
+        let n = r.history.n_states;
+        let steer = plant.state_index("steer").expect("steer");
+        let roll = plant.state_index("roll").expect("roll");
+        let last = &r.history.states[r.history.states.len() - n..];
+        assert!(last[steer].abs() > std::f64::consts::FRAC_PI_2, "{last:?}");
+        assert!(last[roll].abs() < config.fall_limit, "{last:?}");
+        // Without the limit the same run ends "completed", handlebar flailing.
+        let unlimited = ride(&SimulationConfig {
+            steer_limit: f64::INFINITY,
+            ..config.clone()
+        });
+        assert_eq!(unlimited.metrics.status, Status::Completed);
+        let worst = unlimited
+            .history
+            .states
+            .chunks_exact(n)
+            .map(|x| x[steer].abs())
+            .fold(0.0, f64::max);
+        assert!(worst > std::f64::consts::FRAC_PI_2, "{worst}");
     }
 
     #[test]

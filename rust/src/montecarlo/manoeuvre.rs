@@ -1,8 +1,8 @@
-//! The manoeuvres of `bikerider.paths`, built in the core from their parameters
-//! so that a study can draw a path per sample (radius, direction, width...)
-//! without a round trip to Python. The constructions are the same as the
-//! Python ones, number for number; `tests/test_montecarlo.py` checks that both
-//! give the same path.
+//! The manoeuvres of `bikerider.paths`, built from their parameters: the one
+//! construction of each, used by `bikerider.paths` (through
+//! `_core.build_manoeuvre`) and by the studies, which draw a path per sample
+//! (radius, direction, the lane change's offset...) without a round trip to
+//! Python. The parameters' defaults are defined here too.
 
 use crate::error::{Error, Result};
 use crate::path::{Path, Pose, Segment};
@@ -53,7 +53,8 @@ impl Kind {
         Self::NAMES[*self as usize]
     }
 
-    /// Parameter names with their defaults (those of `bikerider.paths`),
+    /// Parameter names with their defaults, in the order [`build`] takes them
+    /// (the one definition: `bikerider.paths` reads its defaults from here),
     /// `direction` as −1 (left) or +1 (right).
     pub fn parameters(&self) -> &'static [(&'static str, f64)] {
         match self {
@@ -125,6 +126,42 @@ fn linspace(start: f64, stop: f64, n: usize, endpoint: bool) -> impl Iterator<It
 
 /// Builds `kind` at `speed` with parameters `p` in the order of
 /// [`Kind::parameters`].
+/// [`build`] from named parameters; missing ones take their defaults
+/// ([`Kind::parameters`]), unknown names are refused.
+pub fn build_named(kind: Kind, speed: f64, named: &[(String, f64)]) -> Result<Built> {
+    let defaults = kind.parameters();
+    for (name, _) in named {
+        if !defaults.iter().any(|(known, _)| known == name) {
+            return Err(Error::argument(
+                "manoeuvre parameter",
+                format!("'{name}'"),
+                &format!(
+                    "is not one of the {} (known: {})",
+                    kind.name(),
+                    defaults
+                        .iter()
+                        .map(|(k, _)| *k)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        }
+    }
+    let values: Vec<f64> = defaults
+        .iter()
+        .map(|(name, default)| {
+            named
+                .iter()
+                .rev()
+                .find(|(k, _)| k == name)
+                .map_or(*default, |(_, v)| *v)
+        })
+        .collect();
+    build(kind, speed, &values)
+}
+
+/// Builds manoeuvre `kind` at `speed` from its parameters `p`, in the order of
+/// [`Kind::parameters`].
 pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
     let speed = positive("speed", speed)?;
     let turn = |x: f64| -> Result<f64> {
@@ -171,9 +208,9 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
             let (after, direction, length, offset, straight) = (p[0], p[1], p[2], p[3], p[4]);
             let sign = turn(direction)?;
             let length = positive("manoeuvre.length", length)?;
-            let straight = positive("manoeuvre.straight", straight)?;
+            let straight = non_negative("manoeuvre.straight", straight)?;
             let after = non_negative("manoeuvre.after", after)?;
-            let offset = non_negative("manoeuvre.offset", offset)?;
+            let offset = positive("manoeuvre.offset", offset)?;
             let xs: Vec<f64> = linspace(0.0, straight, 5, false)
                 .chain(linspace(0.0, length, 21, false).map(|x| straight + x))
                 .chain(
@@ -181,7 +218,15 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
                         .map(|x| straight + length + x),
                 )
                 .collect();
-            let points: Vec<(f64, f64)> = xs
+            // A straight of (nearly) zero length would repeat a waypoint: points
+            // closer than a micrometre to the one before are dropped.
+            let kept: Vec<f64> = xs
+                .iter()
+                .enumerate()
+                .filter(|&(i, &x)| i == 0 || x - xs[i - 1] > 1e-6)
+                .map(|(_, &x)| x)
+                .collect();
+            let points: Vec<(f64, f64)> = kept
                 .iter()
                 .map(|&x| {
                     let y = if x <= straight {
