@@ -475,6 +475,25 @@ mod tests {
     use crate::models::WhippleModel;
     use crate::rider::design;
 
+    /// `simulate` with the plant's own bicycle as the internal model, every
+    /// step recorded, never interrupted.
+    fn ride(
+        plant: &dyn LinearModel,
+        properties: &RiderProperties,
+        path: &Path,
+        config: &SimulationConfig,
+    ) -> Result<crate::closed_loop::SimulationResult> {
+        simulate(
+            plant,
+            InternalModel::Plant,
+            properties,
+            path,
+            config,
+            1,
+            &mut || false,
+        )
+    }
+
     fn curve(speed: f64) -> Path {
         Path::curve_entry(20.0, 10.0, 15.0, false, speed * 20.0).expect("path")
     }
@@ -488,16 +507,7 @@ mod tests {
             integrator,
             ..Default::default()
         };
-        simulate(
-            &plant,
-            InternalModel::Plant,
-            &RiderProperties::default(),
-            &curve(4.0),
-            &config,
-            1,
-            &mut || false,
-        )
-        .expect("run")
+        ride(&plant, &RiderProperties::default(), &curve(4.0), &config).expect("run")
     }
 
     #[test]
@@ -596,16 +606,7 @@ mod tests {
             ..Default::default()
         };
         let path = curve(2.0);
-        let r = simulate(
-            &plant,
-            InternalModel::Plant,
-            &p,
-            &path,
-            &config,
-            1,
-            &mut || false,
-        )
-        .expect("run");
+        let r = ride(&plant, &p, &path, &config).expect("run");
         assert_eq!(r.metrics.status, Status::Fell);
         assert!(r.metrics.steady_roll.is_none());
         let fall = r.metrics.fall_time.expect("time of the fall");
@@ -631,19 +632,10 @@ mod tests {
             duration: 30.0 / 1.5 + 10.0,
             ..Default::default()
         };
-        let ride = |config: &SimulationConfig| {
-            simulate(
-                &plant,
-                InternalModel::Plant,
-                &RiderProperties::default(),
-                &path,
-                config,
-                1,
-                &mut || false,
-            )
-            .expect("run")
+        let with = |config: &SimulationConfig| {
+            ride(&plant, &RiderProperties::default(), &path, config).expect("run")
         };
-        let r = ride(&config);
+        let r = with(&config);
         assert_eq!(r.metrics.status, Status::Fell, "{:?}", r.metrics);
         let n = r.history.n_states;
         let steer = plant.state_index("steer").expect("steer");
@@ -652,7 +644,7 @@ mod tests {
         assert!(last[steer].abs() > std::f64::consts::FRAC_PI_2, "{last:?}");
         assert!(last[roll].abs() < config.fall_limit, "{last:?}");
         // Without the limit the same run ends "completed", handlebar flailing.
-        let unlimited = ride(&SimulationConfig {
+        let unlimited = with(&SimulationConfig {
             steer_limit: f64::INFINITY,
             ..config.clone()
         });
@@ -747,16 +739,7 @@ mod tests {
             }),
             ..Default::default()
         };
-        let r = simulate(
-            &plant,
-            InternalModel::Plant,
-            &RiderProperties::default(),
-            &curve(4.0),
-            &config,
-            1,
-            &mut || false,
-        )
-        .expect("run");
+        let r = ride(&plant, &RiderProperties::default(), &curve(4.0), &config).expect("run");
         let h = &r.history;
         for (t, d) in h.time.iter().zip(&h.disturbance) {
             if *t < 0.499 || *t > 0.601 {
@@ -778,16 +761,8 @@ mod tests {
             ..Default::default()
         };
         let path = Path::curve_entry(20.0, 10.0, 15.0, false, 4.0 * 1.001e4).expect("path");
-        let error = simulate(
-            &plant,
-            InternalModel::Plant,
-            &RiderProperties::default(),
-            &path,
-            &config,
-            1,
-            &mut || false,
-        )
-        .expect_err("too large");
+        let error =
+            ride(&plant, &RiderProperties::default(), &path, &config).expect_err("too large");
         let message = error.to_string();
         assert!(message.contains("10000002 rows of 19 values"), "{message}");
     }
@@ -802,16 +777,7 @@ mod tests {
             initial_state: Some(vec![1e308; 4]),
             ..Default::default()
         };
-        let r = simulate(
-            &plant,
-            InternalModel::Plant,
-            &RiderProperties::default(),
-            &curve(4.0),
-            &config,
-            1,
-            &mut || false,
-        )
-        .expect("run");
+        let r = ride(&plant, &RiderProperties::default(), &curve(4.0), &config).expect("run");
         assert_eq!(r.metrics.status, Status::Diverged);
         assert!(r.metrics.fell);
         assert_eq!(r.metrics.fall_time, Some(0.001));
