@@ -936,6 +936,29 @@ mod tests {
     fn wrap_angle_range() {
         assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
         assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-15);
+        // The interval is half-open: -pi maps to pi, pi stays.
+        use std::f64::consts::{PI, TAU};
+        assert_eq!(wrap_angle(-PI), PI);
+        assert_eq!(wrap_angle(PI), PI);
+        // Any angle lands in (-pi, pi], a whole number of turns away.
+        for angle in [
+            7.0,
+            -7.0,
+            -4.0,
+            4.0,
+            100.5,
+            -100.5,
+            1e6,
+            -1e6,
+            -PI - 1e-9,
+            PI + 1e-9,
+        ] {
+            let w = wrap_angle(angle);
+            assert!(w > -PI && w <= PI, "{angle} -> {w}");
+            let turns = (angle - w) / TAU;
+            assert!((turns - turns.round()).abs() < 1e-9, "{angle} -> {w}");
+            assert!(turns.round() != 0.0, "{angle} -> {w}");
+        }
     }
 
     // Tests added for the cargo-mutants run (issue 12).
@@ -1012,5 +1035,93 @@ mod tests {
                 assert!(p.heading_error.abs() < 1e-9, "{s}");
             }
         }
+    }
+
+    #[test]
+    fn a_clothoid_chain_follows_its_fresnel_integrals() {
+        // A clothoid from 0.02 to -0.1 1/m over 25 m (100 cells), from a start
+        // pose off the origin: x(s) = x0 + integral of cos(theta), y likewise
+        // with sin, theta(s) = h0 + k0 s + (k1 - k0) s^2 / (2 L). The reference
+        // is Simpson's rule on 20,000 intervals (error ~1e-15 m here).
+        let (x0, y0, h0) = (1.0, -2.0, 0.3);
+        let (length, k0, k1) = (25.0, 0.02, -0.1);
+        let path = Path::from_segments(
+            Pose {
+                x: x0,
+                y: y0,
+                heading: h0,
+            },
+            &[Segment::Clothoid {
+                length,
+                start_curvature: k0,
+                end_curvature: k1,
+            }],
+        )
+        .expect("path");
+        let theta = |s: f64| h0 + k0 * s + (k1 - k0) * s * s / (2.0 * length);
+        for s in [0.0, 0.1, 3.3, 12.5, 25.0] {
+            let n = 20_000;
+            let h = s / n as f64;
+            let (mut x, mut y) = (0.0, 0.0);
+            for i in 0..=n {
+                let w = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                let (sin, cos) = theta(i as f64 * h).sin_cos();
+                x += w * cos;
+                y += w * sin;
+            }
+            let (x, y) = (x0 + x * h / 3.0, y0 + y * h / 3.0);
+            let p = path.pose(s);
+            assert!((p.x - x).hypot(p.y - y) < 1e-9, "{s}: {p:?} vs ({x}, {y})");
+            assert!((p.heading - theta(s)).abs() < 1e-12, "{s}");
+        }
+    }
+
+    #[test]
+    fn bad_lengths_and_coordinates_are_named() {
+        let message = |start: Pose, segments: &[Segment]| {
+            Path::from_segments(start, segments)
+                .expect_err("invalid")
+                .to_string()
+        };
+        // A bad segment after a good one, so that the path's total stays
+        // positive and only the segment's own check can refuse it.
+        for length in [-1.0, f64::NAN, f64::INFINITY] {
+            let m = message(
+                Pose::default(),
+                &[
+                    Segment::Straight { length: 10.0 },
+                    Segment::Arc {
+                        length,
+                        curvature: 0.05,
+                    },
+                ],
+            );
+            assert!(m.starts_with("segment length"), "{length}: {m}");
+        }
+        let straight = [Segment::Straight { length: 10.0 }];
+        for bad in [f64::NAN, f64::INFINITY, -2.0 * MAX_COORDINATE] {
+            let at_x = Pose {
+                x: bad,
+                ..Pose::default()
+            };
+            let at_y = Pose {
+                y: bad,
+                ..Pose::default()
+            };
+            assert!(message(at_x, &straight).starts_with("start x"), "{bad}");
+            assert!(message(at_y, &straight).starts_with("start y"), "{bad}");
+        }
+        let edge = Pose {
+            x: MAX_COORDINATE,
+            y: -MAX_COORDINATE,
+            heading: 0.0,
+        };
+        assert!(Path::from_segments(edge, &straight).is_ok());
     }
 }

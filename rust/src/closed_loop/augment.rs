@@ -324,4 +324,38 @@ mod tests {
         }
         assert_eq!(aug.a[(11, 10)], v);
     }
+
+    #[test]
+    fn a_slipping_model_adds_its_lateral_velocity_to_both_lateral_rates() {
+        // With laterally slipping tyres the rear contact point has a lateral
+        // velocity of its own: e_y' = v e_psi + v_lat and y' = v psi + v_lat.
+        let model = crate::models::DetailedModel::benchmark_with_rider();
+        let v = 5.0;
+        let steer = model.input_index("steer_torque").expect("steer");
+        let n_m = model.n_states();
+        let slip = model.state_index("lateral_velocity").expect("slip");
+        let aug = augment(
+            &model,
+            v,
+            &[steer],
+            &[],
+            &["steer_torque".into()],
+            &Augmentation {
+                path_errors: true,
+                neuromuscular: None,
+                heading: true,
+                lateral_position: true,
+            },
+        )
+        .expect("augment");
+        let (psi, y) = (2 + n_m, 2 + n_m + 1);
+        assert_eq!((aug.heading_index, aug.lateral_index), (Some(psi), Some(y)));
+        for j in 0..n_m {
+            let expected = if j == slip { 1.0 } else { 0.0 };
+            assert_eq!(aug.a[(0, 2 + j)], expected, "e_y' on state {j}");
+            assert_eq!(aug.a[(y, 2 + j)], expected, "y' on state {j}");
+        }
+        assert_eq!(aug.a[(0, 1)], v);
+        assert_eq!(aug.a[(y, psi)], v);
+    }
 }

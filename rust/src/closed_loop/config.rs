@@ -263,4 +263,81 @@ mod tests {
             assert!(message.contains("disturbance"), "{message}");
         }
     }
+
+    #[test]
+    fn each_bad_setting_is_refused_for_its_own_reason() {
+        let with = |f: &dyn Fn(&mut SimulationConfig)| {
+            let mut config = SimulationConfig::default();
+            f(&mut config);
+            config
+        };
+        // The argument named and the reason given, for a rider sample of 10 ms.
+        let refusal = |config: SimulationConfig| match config.check(0.01) {
+            Err(Error::InvalidArgument { name, reason, .. }) => (name, reason),
+            Err(Error::InvalidSpeed { reason, .. }) => ("speed".to_string(), reason),
+            other => panic!("expected a refusal, got {other:?}"),
+        };
+        for speed in [0.0, -1.0, f64::INFINITY, f64::NAN] {
+            let (name, reason) = refusal(with(&|c| c.speed = speed));
+            assert_eq!(name, "speed", "{speed}");
+            assert!(reason.contains("positive and finite"), "{reason}");
+        }
+        // The smallest plant step is accepted (10,000 of them per rider sample).
+        let smallest = with(&|c| {
+            c.plant_step = MIN_PLANT_STEP;
+            c.duration = 0.01;
+        });
+        assert_eq!(smallest.check(0.01).expect("valid"), (10_000, 10_000));
+        for h in [MIN_PLANT_STEP * 0.5, 0.0, f64::INFINITY, f64::NAN] {
+            let (name, reason) = refusal(with(&|c| c.plant_step = h));
+            assert_eq!(name, "plant step", "{h}");
+            assert!(reason.contains("at least"), "{h}: {reason}");
+        }
+        // A step longer than the rider sample is refused as such, not as a
+        // sample that is no whole multiple of it.
+        for h in [0.0100001, 0.02, 0.5, 2.0] {
+            let (name, reason) = refusal(with(&|c| c.plant_step = h));
+            assert_eq!(name, "plant step", "{h}");
+            assert!(reason.contains("must not exceed"), "{h}: {reason}");
+        }
+        let (name, reason) = refusal(with(&|c| c.plant_step = 0.003));
+        assert_eq!(name, "sample_time");
+        assert!(reason.contains("whole multiple"), "{reason}");
+        for duration in [0.0, -1.0, f64::INFINITY, f64::NAN] {
+            let (name, reason) = refusal(with(&|c| c.duration = duration));
+            assert_eq!(name, "duration", "{duration}");
+            assert!(
+                reason.contains("positive and finite"),
+                "{duration}: {reason}"
+            );
+        }
+        // Rounded to plant steps: under half a step is none, and too many.
+        for duration in [0.0004, (MAX_STEPS as f64 + 1.0) * 0.001] {
+            let (name, reason) = refusal(with(&|c| c.duration = duration));
+            assert_eq!(name, "duration", "{duration}");
+            assert!(reason.contains("plant steps"), "{duration}: {reason}");
+        }
+        assert_eq!(
+            with(&|c| c.duration = 0.0006)
+                .check(0.01)
+                .expect("one step")
+                .0,
+            1
+        );
+        for limit in [0.0, -0.5, f64::NAN] {
+            assert_eq!(refusal(with(&|c| c.fall_limit = limit)).0, "fall_limit");
+            assert_eq!(refusal(with(&|c| c.steer_limit = limit)).0, "steer_limit");
+        }
+        let no_limit = with(&|c| {
+            c.fall_limit = f64::INFINITY;
+            c.steer_limit = f64::INFINITY;
+        });
+        assert!(no_limit.check(0.01).is_ok());
+    }
+
+    #[test]
+    fn statuses_have_the_names_python_reads() {
+        let names = [Status::Completed, Status::Fell, Status::Diverged].map(|s| s.name());
+        assert_eq!(names, ["completed", "fell", "diverged"]);
+    }
 }

@@ -304,6 +304,31 @@ mod tests {
             }
             assert_eq!(streamed.value(), before_turn(signal), "{signal:?}");
         }
+        // The same at any scale of the signal (steer angles of milliradians,
+        // lateral deviations of metres): the significance is relative.
+        for scale in [1e-4, 1e-2, 1e3] {
+            for signal in &signals {
+                let scaled: Vec<f64> = signal.iter().map(|x| x * scale).collect();
+                let mut streamed = BeforeTurn::with_capacity(2);
+                for &x in &scaled {
+                    streamed.push(x);
+                }
+                let want = before_turn(&scaled);
+                assert!(
+                    (streamed.value() - want).abs() <= 1e-15 * want,
+                    "{scale}: {signal:?}"
+                );
+            }
+        }
+        // Records at or below the fraction of the peak are dropped: a signal whose
+        // swings grow by 4 each time keeps at most two, not one per swing.
+        let swings: Vec<f64> = (0..400).map(|k| (-2.0f64).powi(k) * 1e-3).collect();
+        let mut growing = BeforeTurn::with_capacity(2);
+        for (k, &x) in swings.iter().enumerate() {
+            growing.push(x);
+            assert!(growing.records.len() <= 2, "{k}: {:?}", growing.records);
+        }
+        assert_eq!(growing.value(), before_turn(&swings));
     }
 
     // Tests added for the cargo-mutants run (issue 12).

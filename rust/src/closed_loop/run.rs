@@ -783,4 +783,44 @@ mod tests {
         assert_eq!(r.metrics.fall_time, Some(0.001));
         assert!(r.history.states.iter().all(|x| x.is_finite()));
     }
+
+    #[test]
+    fn metrics_do_not_depend_on_what_is_recorded() {
+        // The run keeping only its metrics reads the system's lean in the
+        // steady window itself; with histories it is read at every recorded
+        // step. Both give the same metrics, bit for bit.
+        let path = curve(4.0);
+        let config = SimulationConfig {
+            speed: 4.0,
+            duration: 17.5,
+            ..Default::default()
+        };
+        let properties = RiderProperties::default();
+        let whipple = WhippleModel::benchmark();
+        let detailed = crate::models::DetailedModel::benchmark_with_rider();
+        for plant in [&whipple as &dyn LinearModel, &detailed] {
+            let only = crate::closed_loop::simulate_metrics(
+                plant,
+                InternalModel::Plant,
+                &properties,
+                &path,
+                &config,
+            )
+            .expect("metrics");
+            assert!(only.steady_roll.expect("completed") < -0.05, "{only:?}");
+            for every in [1, 7, 100_000] {
+                let recorded = simulate(
+                    plant,
+                    InternalModel::Plant,
+                    &properties,
+                    &path,
+                    &config,
+                    every,
+                    &mut || false,
+                )
+                .expect("run");
+                assert_eq!(recorded.metrics, only, "{} every {every}", plant.name());
+            }
+        }
+    }
 }
