@@ -1123,5 +1123,61 @@ mod tests {
             heading: 0.0,
         };
         assert!(Path::from_segments(edge, &straight).is_ok());
+        for heading in [1e7, -1e7, f64::INFINITY, f64::NAN] {
+            let start = Pose {
+                heading,
+                ..Pose::default()
+            };
+            assert!(
+                message(start, &straight).starts_with("start heading"),
+                "{heading}"
+            );
+        }
+    }
+
+    #[test]
+    fn segments_are_cut_into_cells_of_at_most_the_cell_length() {
+        // 10 m, 0.3 m and 0.1 m segments: ceil(L / 0.25) equal cells each, laid
+        // end to end, with the curvature interpolated linearly over a clothoid.
+        let path = Path::from_segments(
+            Pose::default(),
+            &[
+                Segment::Straight { length: 10.0 },
+                Segment::Clothoid {
+                    length: 0.3,
+                    start_curvature: 0.0,
+                    end_curvature: 0.06,
+                },
+                Segment::Arc {
+                    length: 0.1,
+                    curvature: 0.06,
+                },
+            ],
+        )
+        .expect("path");
+        let cells: Vec<_> = path.curvature_cells().collect();
+        assert_eq!(cells.len(), 40 + 2 + 1);
+        let mut s = 0.0;
+        for (i, &(s0, length, k0, k1)) in cells.iter().enumerate() {
+            assert!((s0 - s).abs() < 1e-12, "cell {i}");
+            let want = match i {
+                0..=39 => 0.25,
+                40 | 41 => 0.15,
+                _ => 0.1,
+            };
+            assert!((length - want).abs() < 1e-15, "cell {i}: {length}");
+            if i == 40 {
+                assert_eq!(k0, 0.0);
+                assert!((k1 - 0.03).abs() < 1e-15);
+            }
+            s += length;
+        }
+        assert!((path.length() - 10.4).abs() < 1e-12);
+        // One cell past the budget is refused, and the message gives the length.
+        let length = MAX_PATH_CELLS as f64 * MAX_CELL_LENGTH + 1.0;
+        let m = Path::from_segments(Pose::default(), &[Segment::Straight { length }])
+            .expect_err("too long")
+            .to_string();
+        assert!(m.contains(&format!("a path of {length} m")), "{m}");
     }
 }
