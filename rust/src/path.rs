@@ -1180,4 +1180,80 @@ mod tests {
             .to_string();
         assert!(m.contains(&format!("a path of {length} m")), "{m}");
     }
+
+    #[test]
+    fn a_waypoint_path_follows_the_curve_its_waypoints_sample() {
+        // Waypoints every 3 m on y = 2 sin(x / 10). Between the waypoints the
+        // chord-length spline is the curve to its interpolation error, of
+        // order f'''' h^4 / 384 plus slope terms: 1.1e-4 m measured at
+        // mid-interval away from the natural ends. At the waypoints the path is
+        // the spline to its sampling error, which falls with the spacing
+        // squared (1.2e-6 m at 0.1 m, 2.3e-5 m at 0.5 m, measured).
+        let curve = |x: f64| 2.0 * (x / 10.0).sin();
+        let points: Vec<(f64, f64)> = (0..=10)
+            .map(|i| (3.0 * i as f64, curve(3.0 * i as f64)))
+            .collect();
+        for (spacing, at_waypoints) in [(0.1, 5e-6), (0.5, 1e-4)] {
+            let path = Path::from_waypoints(&points, spacing).expect("path");
+            let mut hint = 0.0;
+            for &(x, y) in &points {
+                let proj = path.project(x, y, 0.0, hint);
+                hint = proj.arc_length;
+                let p = proj.reference;
+                assert!(
+                    (p.x - x).hypot(p.y - y) < at_waypoints,
+                    "{spacing}: {x} {y}: {p:?}"
+                );
+            }
+            let mut hint = 0.0;
+            for i in 2..8 {
+                let x = 3.0 * i as f64 + 1.5;
+                let proj = path.project(x, curve(x), 0.0, hint);
+                hint = proj.arc_length;
+                assert!(
+                    proj.lateral_deviation.abs() < 5e-4,
+                    "{spacing}: {x}: {proj:?}"
+                );
+            }
+        }
+        // Waypoints every 10 degrees on a half circle of 20 m: the middle half
+        // of the path has curvature 1/R to 0.3 % (measured; the natural ends
+        // pull it towards zero only near the ends), and its length is the half
+        // circumference to 0.01 %.
+        let r = 20.0;
+        let half_circle: Vec<(f64, f64)> = (0..=18)
+            .map(|i| {
+                let a = (10.0 * i as f64).to_radians();
+                (r * a.sin(), r - r * a.cos())
+            })
+            .collect();
+        let path = Path::from_waypoints(&half_circle, 0.1).expect("circle");
+        let length = path.length();
+        assert!(
+            (length / (std::f64::consts::PI * r) - 1.0).abs() < 1e-4,
+            "{length}"
+        );
+        for k in 0..=50 {
+            let s = length * (0.25 + 0.5 * k as f64 / 50.0);
+            let kappa = path.curvature(s);
+            assert!((kappa * r - 1.0).abs() < 1e-2, "{s}: {kappa}");
+        }
+    }
+
+    #[test]
+    fn bad_waypoint_settings_are_named() {
+        let points = [(0.0, 0.0), (10.0, 0.0), (20.0, 5.0)];
+        for spacing in [0.0, -0.5, f64::INFINITY, f64::NAN] {
+            let m = Path::from_waypoints(&points, spacing)
+                .expect_err("bad spacing")
+                .to_string();
+            assert!(m.starts_with("waypoint spacing"), "{spacing}: {m}");
+        }
+        // A corner too sharp for any bicycle: refused as the spline's curvature.
+        let corner = [(0.0, 0.0), (0.05, 0.0), (0.05, 0.05), (0.0, 0.05)];
+        let m = Path::from_waypoints(&corner, 0.01)
+            .expect_err("too sharp")
+            .to_string();
+        assert!(m.starts_with("waypoint spline curvature"), "{m}");
+    }
 }

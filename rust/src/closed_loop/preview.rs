@@ -241,4 +241,47 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn points_before_the_start_see_the_start_curvature() {
+        // The delay window reaches behind the start of the path; there the
+        // curvature is the start's (the path clamps s at 0), not the first
+        // piece's linear law continued backwards. A path that starts on a
+        // clothoid tells the two apart.
+        let path = Path::from_segments(
+            Pose::default(),
+            &[
+                Segment::Clothoid {
+                    length: 5.0,
+                    start_curvature: 0.02,
+                    end_curvature: 0.1,
+                },
+                Segment::Arc {
+                    length: 5.0,
+                    curvature: 0.1,
+                },
+            ],
+        )
+        .expect("path");
+        let profile = CurvatureProfile::new(&path);
+        let weights = DMatrix::from_fn(100, 1, |j, _| 1.0 + 0.01 * j as f64);
+        let window = WeightedWindow::new(&weights);
+        for s0 in [-1.3, -0.04, -1e-9, -6.0] {
+            let mut fast = vec![0.0];
+            profile.weighted_sum(s0, 0.04, &window, &mut fast);
+            let slow = direct(&path, s0, 0.04, &weights);
+            assert!(
+                (fast[0] - slow[0]).abs() <= 1e-13 * (1.0 + slow[0].abs()),
+                "s0 {s0}: {fast:?} vs {slow:?}"
+            );
+        }
+        // The whole window behind the start: every point at the start curvature.
+        let mut behind = vec![0.0];
+        profile.weighted_sum(-100.0, 0.04, &window, &mut behind);
+        let total: f64 = weights.iter().sum();
+        assert!(
+            (behind[0] - 0.02 * total).abs() < 1e-14 * total,
+            "{behind:?}"
+        );
+    }
 }
