@@ -1256,4 +1256,24 @@ mod tests {
             .to_string();
         assert!(m.starts_with("waypoint spline curvature"), "{m}");
     }
+
+    #[test]
+    fn a_curve_entry_needs_a_positive_finite_radius_and_starts_at_the_origin() {
+        for radius in [0.0, -15.0, f64::INFINITY, f64::NAN] {
+            let m = Path::curve_entry(20.0, 10.0, radius, true, 10.0)
+                .expect_err("bad radius")
+                .to_string();
+            assert!(m.starts_with("radius"), "{radius}: {m}");
+        }
+        let path = Path::curve_entry(20.0, 10.0, 15.0, true, 10.0).expect("path");
+        assert_eq!(path.start(), Pose::default());
+        // A path's start is the pose it was built from.
+        let start = Pose {
+            x: 3.0,
+            y: -4.0,
+            heading: 0.7,
+        };
+        let path = Path::from_segments(start, &[Segment::Straight { length: 1.0 }]).expect("path");
+        assert_eq!(path.start(), start);
+    }
 }

@@ -823,4 +823,52 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn the_history_limit_counts_every_recorded_value() {
+        // A recorded time holds the plant's states, the applied and the
+        // commanded value of each channel and 13 scalars (time, position,
+        // path errors, ...): 4 + 2 * 2 + 13 = 21 for the Whipple plant with a
+        // rider commanding roll and steer torque. The estimate, steps / every
+        // + 2 rows, is checked against the limit before anything is recorded.
+        let plant = WhippleModel::benchmark();
+        let properties = RiderProperties {
+            inputs: vec!["roll_torque".into(), "steer_torque".into()],
+            ..RiderProperties::default()
+        };
+        let per_row = 4 + 2 * 2 + SCALAR_CHANNELS;
+        let widest = MAX_HISTORY_VALUES / per_row;
+        let loop_for = |rows: usize, every: usize| {
+            let steps = (rows - 2) * every;
+            let config = SimulationConfig {
+                duration: steps as f64 * 1e-3,
+                ..Default::default()
+            };
+            let path = Path::curve_entry(20.0, 10.0, 15.0, false, 4.0 * config.duration + 100.0)
+                .expect("path");
+            super::super::prepare(&plant, InternalModel::Plant, &properties, &path, &config)
+                .expect("prepare")
+        };
+        for every in [1, 3] {
+            let run = loop_for(widest, every);
+            // Reserved, not written: the capacity costs no memory until used.
+            let history = run.history(every).expect("at the limit");
+            assert!(history.is_empty());
+            drop(history);
+            if every > 1 {
+                assert!(
+                    run.history(1).is_err(),
+                    "every step of {every} times as many"
+                );
+            }
+            let error = loop_for(widest + 1, every)
+                .history(every)
+                .expect_err("one row over")
+                .to_string();
+            assert!(
+                error.contains(&format!("{} rows of {per_row} values", widest + 1)),
+                "{error}"
+            );
+        }
+    }
 }
