@@ -453,5 +453,23 @@ mod tests {
         assert!((m.counter_steer_angle - 0.02).abs() < 1e-12);
         assert_eq!(m.outward_excursion, 0.0);
         assert_eq!(m.counter_steer, Some(false));
+        // Nor the converse: the rear contact point swings outward, but the
+        // steer angle never leaves the turn's side.
+        let mut samples = right_turn(1.0);
+        for s in &mut samples {
+            s.steer = s.steer.map(f64::abs);
+        }
+        let m = accumulate(1.0, &samples).finish(Status::Completed, None, 0.25, true);
+        assert_eq!(m.counter_steer_angle, 0.0);
+        assert!((m.outward_excursion - 0.1).abs() < 1e-12);
+        assert_eq!(m.counter_steer, Some(false));
+    }
+
+    #[test]
+    fn a_run_without_samples_has_zero_metrics_not_nans() {
+        let m = MetricsAccumulator::new(1.0, 5.0).finish(Status::Fell, Some(0.0), 0.25, true);
+        assert_eq!(m.rms_lateral_deviation, 0.0);
+        assert_eq!((m.max_lateral_deviation, m.peak_roll), (0.0, 0.0));
+        assert_eq!((m.steady_roll, m.steady_steer_torque), (None, None));
     }
 }

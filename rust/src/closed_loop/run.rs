@@ -828,47 +828,85 @@ mod tests {
     fn the_history_limit_counts_every_recorded_value() {
         // A recorded time holds the plant's states, the applied and the
         // commanded value of each channel and 13 scalars (time, position,
-        // path errors, ...): 4 + 2 * 2 + 13 = 21 for the Whipple plant with a
-        // rider commanding roll and steer torque. The estimate, steps / every
-        // + 2 rows, is checked against the limit before anything is recorded.
+        // path errors, ...). The estimate, steps / every + 2 rows, is checked
+        // against the limit before anything is recorded. Two layouts: the
+        // Whipple plant with roll and steer torque commanded, 4 + 2 * 2 + 13 =
+        // 21 values a row, and the detailed plant with steer torque, 10 + 2 +
+        // 13 = 25, which divides the limit: exactly at it is accepted.
+        let whipple = WhippleModel::benchmark();
+        let detailed = crate::models::DetailedModel::benchmark_with_rider();
+        let two_channels = RiderProperties {
+            inputs: vec!["roll_torque".into(), "steer_torque".into()],
+            ..RiderProperties::default()
+        };
+        let one_channel = RiderProperties::default();
+        let cases: [(&dyn LinearModel, &RiderProperties, usize); 2] = [
+            (&whipple, &two_channels, 4 + 2 * 2 + SCALAR_CHANNELS),
+            (&detailed, &one_channel, 10 + 2 + SCALAR_CHANNELS),
+        ];
+        assert_eq!(MAX_HISTORY_VALUES % 25, 0);
+        for (plant, properties, per_row) in cases {
+            let widest = MAX_HISTORY_VALUES / per_row;
+            let loop_for = |rows: usize, every: usize| {
+                let steps = (rows - 2) * every;
+                let config = SimulationConfig {
+                    duration: steps as f64 * 1e-3,
+                    ..Default::default()
+                };
+                let length = 4.0 * config.duration + 100.0;
+                let path = Path::curve_entry(20.0, 10.0, 15.0, false, length).expect("path");
+                super::super::prepare(plant, InternalModel::Plant, properties, &path, &config)
+                    .expect("prepare")
+            };
+            for every in [1, 3] {
+                let run = loop_for(widest, every);
+                // Reserved, not written: the capacity costs no memory until used.
+                let history = run.history(every).expect("at the limit");
+                assert!(history.is_empty());
+                drop(history);
+                if every > 1 {
+                    assert!(run.history(1).is_err(), "every step, {every} times as many");
+                }
+                let error = loop_for(widest + 1, every)
+                    .history(every)
+                    .expect_err("one row over")
+                    .to_string();
+                assert!(
+                    error.contains(&format!("{} rows of {per_row} values", widest + 1)),
+                    "{error}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_rider_commanding_roll_and_steer_torque_tracks_the_curve() {
+        // Two commanded channels, each through its own neuromuscular low pass:
+        // the loop's state holds both, and the rider, free to use a roll
+        // torque too, still enters the curve.
         let plant = WhippleModel::benchmark();
         let properties = RiderProperties {
             inputs: vec!["roll_torque".into(), "steer_torque".into()],
             ..RiderProperties::default()
         };
-        let per_row = 4 + 2 * 2 + SCALAR_CHANNELS;
-        let widest = MAX_HISTORY_VALUES / per_row;
-        let loop_for = |rows: usize, every: usize| {
-            let steps = (rows - 2) * every;
-            let config = SimulationConfig {
-                duration: steps as f64 * 1e-3,
-                ..Default::default()
-            };
-            let path = Path::curve_entry(20.0, 10.0, 15.0, false, 4.0 * config.duration + 100.0)
-                .expect("path");
-            super::super::prepare(&plant, InternalModel::Plant, &properties, &path, &config)
-                .expect("prepare")
+        let config = SimulationConfig {
+            speed: 4.0,
+            duration: 17.5,
+            ..Default::default()
         };
-        for every in [1, 3] {
-            let run = loop_for(widest, every);
-            // Reserved, not written: the capacity costs no memory until used.
-            let history = run.history(every).expect("at the limit");
-            assert!(history.is_empty());
-            drop(history);
-            if every > 1 {
-                assert!(
-                    run.history(1).is_err(),
-                    "every step of {every} times as many"
-                );
-            }
-            let error = loop_for(widest + 1, every)
-                .history(every)
-                .expect_err("one row over")
-                .to_string();
-            assert!(
-                error.contains(&format!("{} rows of {per_row} values", widest + 1)),
-                "{error}"
-            );
+        let r = ride(&plant, &properties, &curve(4.0), &config).expect("run");
+        let m = &r.metrics;
+        assert_eq!(m.status, Status::Completed, "{m:?}");
+        assert!(m.max_lateral_deviation < 0.05, "{m:?}");
+        assert_eq!(r.input_names, ["roll_torque", "steer_torque"]);
+        let steps = r.history.len();
+        assert_eq!(r.history.applied.len(), 2 * steps);
+        // Both channels are used.
+        for channel in 0..2 {
+            let peak = (0..steps).fold(0.0_f64, |p, k| {
+                p.max(r.history.applied[2 * k + channel].abs())
+            });
+            assert!(peak > 1e-3, "channel {channel}: {peak}");
         }
     }
 }
