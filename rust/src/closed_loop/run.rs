@@ -901,12 +901,95 @@ mod tests {
         assert_eq!(r.input_names, ["roll_torque", "steer_torque"]);
         let steps = r.history.len();
         assert_eq!(r.history.applied.len(), 2 * steps);
-        // Both channels are used.
+        // Each channel's applied torque is its own command through the
+        // low pass T'' = w^2 (u - T) - 2 z w T', with u held over each step:
+        // RK4 on that block alone at the run's step gives it to rounding (the
+        // block does not depend on the plant, so RK4 on the whole loop
+        // restricted to it is RK4 on it).
+        let (omega, zeta, h) = (
+            properties.neuromuscular_frequency,
+            properties.neuromuscular_damping,
+            config.plant_step,
+        );
+        let f =
+            |u: f64, x: [f64; 2]| [x[1], omega * omega * (u - x[0]) - 2.0 * zeta * omega * x[1]];
         for channel in 0..2 {
-            let peak = (0..steps).fold(0.0_f64, |p, k| {
-                p.max(r.history.applied[2 * k + channel].abs())
-            });
+            let (applied, commanded) = (&r.history.applied, &r.history.commanded);
+            let peak = (0..steps).fold(0.0_f64, |p, k| p.max(applied[2 * k + channel].abs()));
             assert!(peak > 1e-3, "channel {channel}: {peak}");
+            let mut x = [0.0, 0.0];
+            for k in 0..steps - 1 {
+                let u = commanded[2 * k + channel];
+                let k1 = f(u, x);
+                let k2 = f(u, [x[0] + 0.5 * h * k1[0], x[1] + 0.5 * h * k1[1]]);
+                let k3 = f(u, [x[0] + 0.5 * h * k2[0], x[1] + 0.5 * h * k2[1]]);
+                let k4 = f(u, [x[0] + h * k3[0], x[1] + h * k3[1]]);
+                for i in 0..2 {
+                    x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+                let got = applied[2 * (k + 1) + channel];
+                assert!(
+                    (got - x[0]).abs() <= 1e-12 * peak,
+                    "channel {channel}, step {k}: {got} vs {}",
+                    x[0]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_recorded_system_lean_is_the_lean_row_at_every_step() {
+        // Recorded at every step, not only in the metrics' steady window.
+        let plant = crate::models::ExtendedModel::benchmark_with_rider();
+        let r = ride(
+            &plant,
+            &RiderProperties::default(),
+            &curve(4.0),
+            &SimulationConfig::default(),
+        )
+        .expect("run");
+        let row = plant.system_lean_row();
+        let n = r.history.n_states;
+        assert_eq!(n, row.len());
+        for k in 0..r.history.len() {
+            let want: f64 = (0..n).map(|i| row[i] * r.history.states[k * n + i]).sum();
+            let got = r.history.system_lean[k];
+            assert!(
+                (got - want).abs() <= 1e-15 + 1e-13 * want.abs(),
+                "step {k}: {got} vs {want}"
+            );
+        }
+        assert!(r.history.system_lean[..5000].iter().any(|x| x.abs() > 1e-3));
+    }
+
+    #[test]
+    fn a_fall_is_the_first_step_beyond_the_roll_limit() {
+        // A torque-free bicycle at 2 m/s without the steer limit: it falls at
+        // the first step whose roll exceeds the fall limit, for any limit.
+        let plant = WhippleModel::benchmark();
+        let free = RiderProperties {
+            torque_limit: 1e-9,
+            ..Default::default()
+        };
+        for fall_limit in [0.3, 1.0] {
+            let config = SimulationConfig {
+                initial_state: Some(vec![0.05, 0.0, 0.0, 0.0]),
+                duration: 20.0,
+                speed: 2.0,
+                fall_limit,
+                steer_limit: f64::INFINITY,
+                ..Default::default()
+            };
+            let r = ride(&plant, &free, &curve(2.0), &config).expect("run");
+            assert_eq!(r.metrics.status, Status::Fell, "{fall_limit}");
+            let roll: Vec<f64> = r.history.states.chunks(4).map(|x| x[0]).collect();
+            let k = roll.len() - 1;
+            assert!(roll[k].abs() > fall_limit, "{fall_limit}: {}", roll[k]);
+            assert!(
+                roll[..k].iter().all(|x| x.abs() <= fall_limit),
+                "{fall_limit}"
+            );
+            assert_eq!(r.metrics.fall_time, Some(k as f64 * 1e-3));
         }
     }
 }
