@@ -1276,4 +1276,46 @@ mod tests {
         let path = Path::from_segments(start, &[Segment::Straight { length: 1.0 }]).expect("path");
         assert_eq!(path.start(), start);
     }
+
+    #[test]
+    fn a_projection_onto_a_tight_arc_converges_from_either_side() {
+        // An arc of radius 5 m (right turn from the origin: centre (0, 5)).
+        // A point d metres to the right of the foot point at angle phi, i.e.
+        // towards the centre for d > 0, projects to arc length R phi and lateral
+        // deviation d, from a hint a metre off. Newton's step divides by
+        // 1 - kappa d, which ranges here from 4 (15 m outside) to 0.2 (4 m
+        // inside); a plain step along the tangent would overshoot by that
+        // factor outside and crawl inside.
+        let r = 5.0;
+        let path = Path::from_segments(
+            Pose::default(),
+            &[Segment::Arc {
+                length: 20.0,
+                curvature: 1.0 / r,
+            }],
+        )
+        .expect("path");
+        for d in [-15.0, -3.0, -0.5, 0.0, 0.5, 2.0, 4.0] {
+            for phi in [0.6, 1.7, 3.3] {
+                let (sin, cos) = f64::sin_cos(phi);
+                let (x, y) = (r * sin - d * sin, r - r * cos + d * cos);
+                for hint in [r * phi - 1.0, r * phi + 1.0] {
+                    let p = path.project(x, y, phi + 0.1, hint);
+                    assert!(
+                        (p.arc_length - r * phi).abs() < 1e-9,
+                        "d {d} phi {phi}: {p:?}"
+                    );
+                    assert!(
+                        (p.lateral_deviation - d).abs() < 1e-9,
+                        "d {d} phi {phi}: {p:?}"
+                    );
+                    assert!(
+                        (p.heading_error - 0.1).abs() < 1e-9,
+                        "d {d} phi {phi}: {p:?}"
+                    );
+                    assert!((p.curvature - 1.0 / r).abs() < 1e-15);
+                }
+            }
+        }
+    }
 }
