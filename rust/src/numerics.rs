@@ -159,5 +159,13 @@ mod tests {
         // Below one unit the slack is 1e-9 of the unit.
         assert_eq!(whole_multiple(0.5e-9 * 0.01, 0.01), Some(0));
         assert_eq!(whole_multiple(2e-9 * 0.01, 0.01), None);
+        // Counts that do not fit a usize are none: 2^64 is one past the
+        // largest (usize::MAX rounds up to it as f64), 2^63 fits.
+        assert_eq!(whole_multiple(2f64.powi(64), 1.0), None);
+        assert_eq!(whole_multiple(2f64.powi(63), 1.0), Some(1 << 63));
+        for bad in [f64::NAN, f64::INFINITY, -1.0] {
+            assert_eq!(whole_multiple(bad, 1.0), None, "{bad}");
+        }
+        assert_eq!(whole_multiple(1.0, 0.0), None);
     }
 }
