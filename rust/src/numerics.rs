@@ -168,4 +168,33 @@ mod tests {
         }
         assert_eq!(whole_multiple(1.0, 0.0), None);
     }
+
+    #[test]
+    fn sin_cos_is_the_library_sine_and_cosine_everywhere() {
+        // The series near zero and the library elsewhere: the same values to
+        // an ulp or two over a range of angles, on both sides of the switch.
+        let mut x = -20.0;
+        while x <= 20.0 {
+            let (sin, cos) = sin_cos(x);
+            let (want_sin, want_cos) = x.sin_cos();
+            assert!(
+                (sin - want_sin).abs() <= 4e-16 * want_sin.abs().max(1e-300) + 1e-300,
+                "{x}"
+            );
+            assert!((cos - want_cos).abs() <= 2.3e-16, "{x}");
+            x += 0.0137;
+        }
+        for x in [
+            SMALL_ANGLE,
+            -SMALL_ANGLE,
+            1.0001 * SMALL_ANGLE,
+            0.9999 * SMALL_ANGLE,
+        ] {
+            let (sin, cos) = sin_cos(x);
+            assert!(
+                (sin / x.sin() - 1.0).abs() < 4e-16 && (cos - x.cos()).abs() < 2.3e-16,
+                "{x}"
+            );
+        }
+    }
 }

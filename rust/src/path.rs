@@ -929,6 +929,25 @@ mod tests {
             }
             // Most points lie on the straights and the arc: the closed form ran.
             assert!(closed_form > 600, "{closed_form}");
+            // Behind the start and beyond the end the foot point is the end
+            // point (s clamped), as for the projection, from any guess.
+            let (start, end) = (path.pose(0.0), path.pose(path.length()));
+            for (pose, along, hint) in [(start, -0.7, 0.0), (end, 0.7, path.length())] {
+                let (sin, cos) = pose.heading.sin_cos();
+                for offset in [-1.0, 0.0, 1.5] {
+                    let (x, y) = (
+                        pose.x + along * cos - offset * sin,
+                        pose.y + along * sin + offset * cos,
+                    );
+                    let want = path.project(x, y, 0.0, hint).lateral_deviation;
+                    assert!((want - offset).abs() < 1e-12, "{want} vs {offset}");
+                    for guess in [0, 1, path.cells.len() - 2, path.cells.len() - 1] {
+                        let mut c = guess;
+                        let got = path.lateral_deviation_near(x, y, 0.0, hint, &mut c);
+                        assert!((got - want).abs() < 1e-12, "guess {guess}: {got} vs {want}");
+                    }
+                }
+            }
         }
     }
 
