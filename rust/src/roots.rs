@@ -225,4 +225,77 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn brent_takes_the_steps_of_the_reference_implementation() {
+        // Brent's method is a fixed sequence of interpolation and bisection
+        // steps: on the same function, bracket and tolerance (xtol 1e-14, plus
+        // 4 eps relative) it evaluates f exactly as often as SciPy's brentq,
+        // an implementation of Brent (1973). Counts from SciPy 1.17.1
+        // (`full_output=True`, `function_calls`). They include a triple root,
+        // where the interpolation crawls and the bisection fallback decides
+        // (146, three times bisection's 48), a saturated atan and a steep
+        // exponential. (x^9 is left out: SciPy's sign test by product
+        // underflows there.)
+        type Case = (fn(f64) -> f64, f64, f64, usize);
+        let cases: [Case; 7] = [
+            (|x| x * x - 2.0, 0.0, 2.0, 10),
+            (|x| x.cos() - x, 0.0, 1.0, 8),
+            (|x| x.exp() - 3.0, -1.0, 2.0, 10),
+            (|x| x * x * x - 2.0 * x - 5.0, 2.0, 3.0, 8),
+            (|x| (x - 1.0).powi(3), 0.0, 3.0, 146),
+            (|x| (10.0 * (x - 0.3)).atan(), -5.0, 10.0, 13),
+            (|x| x.exp() - 1e4, 0.0, 20.0, 14),
+        ];
+        for (g, a, b, calls) in cases {
+            let mut evaluations = 0;
+            let root = brent(
+                |x| {
+                    evaluations += 1;
+                    g(x)
+                },
+                a,
+                b,
+                1e-14,
+            )
+            .expect("root");
+            assert_eq!(evaluations, calls, "bracket [{a}, {b}], root {root}");
+        }
+    }
+
+    #[test]
+    fn bisection_stops_at_its_width_or_at_the_floating_point_limit() {
+        // [0, 1] to a width of 1e-3 takes ceil(log2(1000)) = 10 halvings, each
+        // one evaluation, after the one at the low end.
+        let switch = 0.123_456_789;
+        let mut calls = 0;
+        let found = bisect_predicate(
+            |x| {
+                calls += 1;
+                x >= switch
+            },
+            0.0,
+            1.0,
+            1e-3,
+        );
+        assert_eq!(calls, 1 + 10);
+        assert!((found - switch).abs() <= 0.5e-3, "{found}");
+        // With no width to stop at, it ends when the bracket is two adjacent
+        // floats: the switch to within an ulp.
+        let mut calls = 0;
+        let found = bisect_predicate(
+            |x| {
+                calls += 1;
+                x >= switch
+            },
+            0.0,
+            1.0,
+            0.0,
+        );
+        assert!(
+            (found - switch).abs() <= 2.0 * f64::EPSILON * switch,
+            "{found}"
+        );
+        assert!(calls < 1100, "{calls}");
+    }
 }
