@@ -1214,6 +1214,15 @@ mod tests {
             .collect();
         for (spacing, at_waypoints) in [(0.1, 5e-6), (0.5, 1e-4)] {
             let path = Path::from_waypoints(&points, spacing).expect("path");
+            if spacing == 0.1 {
+                // One clothoid per ceil(chord / spacing) of each interval, each
+                // shorter than a cell: one cell apiece.
+                let samples: usize = points
+                    .windows(2)
+                    .map(|w| ((w[1].0 - w[0].0).hypot(w[1].1 - w[0].1) / spacing).ceil() as usize)
+                    .sum();
+                assert_eq!(path.curvature_cells().count(), samples);
+            }
             let mut hint = 0.0;
             for &(x, y) in &points {
                 let proj = path.project(x, y, 0.0, hint);
