@@ -187,6 +187,22 @@ mod tests {
 
     // Tests added for the cargo-mutants run (issue 12).
 
+    /// Brent's root of `g` on [a, b] to 1e-14 and the number of evaluations.
+    fn counted_brent(g: fn(f64) -> f64, a: f64, b: f64) -> (f64, usize) {
+        let mut evaluations = 0;
+        let root = brent(
+            |x| {
+                evaluations += 1;
+                g(x)
+            },
+            a,
+            b,
+            1e-14,
+        )
+        .expect("root");
+        (root, evaluations)
+    }
+
     #[test]
     fn brent_converges_superlinearly_on_smooth_roots() {
         // Bisection needs about log2(2 / 1e-14) = 47 evaluations for these
@@ -207,17 +223,7 @@ mod tests {
             ),
         ];
         for (g, a, b, root) in cases {
-            let mut evaluations = 0;
-            let found = brent(
-                |x| {
-                    evaluations += 1;
-                    g(x)
-                },
-                a,
-                b,
-                1e-14,
-            )
-            .expect("root");
+            let (found, evaluations) = counted_brent(g, a, b);
             assert!((found - root).abs() < 1e-13, "{found} vs {root}");
             assert!(
                 evaluations <= 14,
@@ -248,17 +254,7 @@ mod tests {
             (|x| x.exp() - 1e4, 0.0, 20.0, 14),
         ];
         for (g, a, b, calls) in cases {
-            let mut evaluations = 0;
-            let root = brent(
-                |x| {
-                    evaluations += 1;
-                    g(x)
-                },
-                a,
-                b,
-                1e-14,
-            )
-            .expect("root");
+            let (root, evaluations) = counted_brent(g, a, b);
             assert_eq!(evaluations, calls, "bracket [{a}, {b}], root {root}");
         }
     }
@@ -268,30 +264,25 @@ mod tests {
         // [0, 1] to a width of 1e-3 takes ceil(log2(1000)) = 10 halvings, each
         // one evaluation, after the one at the low end.
         let switch = 0.123_456_789;
-        let mut calls = 0;
-        let found = bisect_predicate(
-            |x| {
-                calls += 1;
-                x >= switch
-            },
-            0.0,
-            1.0,
-            1e-3,
-        );
+        let counted = |xtol: f64| {
+            let mut calls = 0;
+            let found = bisect_predicate(
+                |x| {
+                    calls += 1;
+                    x >= switch
+                },
+                0.0,
+                1.0,
+                xtol,
+            );
+            (found, calls)
+        };
+        let (found, calls) = counted(1e-3);
         assert_eq!(calls, 1 + 10);
         assert!((found - switch).abs() <= 0.5e-3, "{found}");
         // With no width to stop at, it ends when the bracket is two adjacent
         // floats: the switch to within an ulp.
-        let mut calls = 0;
-        let found = bisect_predicate(
-            |x| {
-                calls += 1;
-                x >= switch
-            },
-            0.0,
-            1.0,
-            0.0,
-        );
+        let (found, calls) = counted(0.0);
         assert!(
             (found - switch).abs() <= 2.0 * f64::EPSILON * switch,
             "{found}"
