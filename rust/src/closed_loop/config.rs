@@ -271,11 +271,13 @@ mod tests {
             f(&mut config);
             config
         };
-        // The argument named and the reason given, for a rider sample of 10 ms.
+        // The argument named and the reason given, for a rider sample of 10 ms;
+        // anything else shows as the name, so that the name's assertion fails
+        // with it.
         let refusal = |config: SimulationConfig| match config.check(0.01) {
             Err(Error::InvalidArgument { name, reason, .. }) => (name, reason),
             Err(Error::InvalidSpeed { reason, .. }) => ("speed".to_string(), reason),
-            other => panic!("expected a refusal, got {other:?}"),
+            other => (format!("no refusal of its own: {other:?}"), String::new()),
         };
         for speed in [0.0, -1.0, f64::INFINITY, f64::NAN] {
             let (name, reason) = refusal(with(&|c| c.speed = speed));
