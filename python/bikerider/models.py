@@ -8,10 +8,10 @@ simulation code never branch on the model type.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -185,8 +185,14 @@ class LinearModel:
         """Eigenvalues with right and left eigenvectors at one speed."""
         return Eigen(*self._core.eigen(float(speed)))
 
-    def mode_names(self, speeds: ArrayLike) -> list[list[str]]:
-        """A mode name for every eigenvalue of :meth:`eigenvalues`, per speed."""
+    @overload
+    def mode_names(self, speeds: float) -> list[str]: ...
+    @overload
+    def mode_names(self, speeds: Sequence[float] | NDArray[np.floating]) -> list[list[str]]: ...
+    def mode_names(self, speeds: ArrayLike) -> list[str] | list[list[str]]:
+        """A mode name for every eigenvalue of :meth:`eigenvalues`, shaped as it
+        is: a list of names for a scalar speed, a list of such lists (one per
+        speed) for a sequence or array of speeds, even of length one."""
         array, scalar = _speeds_array(speeds)
         _, names = self._core.modes(array)
         return names[0] if scalar else names
@@ -345,8 +351,6 @@ def _torso_tables(
         raise TypeError(f"torso must be a TorsoParameters, a mapping or None, got {_kind(torso)}")
     if rear_frame is None:
         rear = split_torso(WhippleParameters.benchmark(), torso)
-    elif isinstance(rear_frame, (str, os.PathLike)):
-        raise TypeError("give a parameter file to from_file(), not to the constructor")
     else:
         rear = _whipple_parameters("rear_frame", rear_frame)
     return rear, torso
@@ -370,6 +374,16 @@ def merge_torso(
     rear = WhippleParameters(rear_frame)
     torso = TorsoParameters(torso)
     return WhippleParameters(_core.merge_torso_parameters(rear.as_dict(), torso.as_dict()))
+
+
+def _no_overrides(path: str | os.PathLike[str], **tables: Any) -> None:
+    """A model built from a parameter file takes its tables from the file."""
+    given = [name for name, value in tables.items() if value is not None]
+    if given:
+        raise TypeError(
+            f"parameter file '{os.fspath(path)}' given with {', '.join(given)}: put the "
+            f"{' and '.join(given)} in the file's tables, or give mappings instead of the file"
+        )
 
 
 def _read_rider_tables(
@@ -437,7 +451,9 @@ class ExtendedModel(_RiderBodyModel):
     ----------
     rear_frame
         Benchmark parameters whose rear body is the rear frame *without* the torso;
-        None for the benchmark bicycle with ``torso`` split off its rear body.
+        None for the benchmark bicycle with ``torso`` split off its rear body; or a
+        parameter file, read as :meth:`from_file` reads it (then ``torso`` must be
+        None: the file's tables give it).
     torso
         :class:`TorsoParameters`, or None for the default rider.
     steer_reaction
@@ -451,6 +467,9 @@ class ExtendedModel(_RiderBodyModel):
         torso: TorsoParameters | Mapping[str, Any] | None = None,
         steer_reaction: str = "torso",
     ) -> None:
+        if isinstance(rear_frame, (str, os.PathLike)):
+            _no_overrides(rear_frame, torso=torso)
+            rear_frame, torso, _ = _read_rider_tables(rear_frame)
         self._rear_frame, self._torso = _torso_tables(rear_frame, torso)
         self._steer_reaction = steer_reaction
         super().__init__(
@@ -488,6 +507,11 @@ class DetailedModel(_RiderBodyModel):
         tyres: TyreParameters | Mapping[str, Any] | None = None,
         steer_reaction: str = "torso",
     ) -> None:
+        if isinstance(rear_frame, (str, os.PathLike)):
+            _no_overrides(rear_frame, torso=torso, tyres=tyres)
+            rear_frame, torso, tables = _read_rider_tables(rear_frame)
+            if "tyres" in tables:
+                tyres = TyreParameters.from_table(tables["tyres"])
         self._rear_frame, self._torso = _torso_tables(rear_frame, torso)
         if tyres is None:
             self._tyres = TyreParameters.default()

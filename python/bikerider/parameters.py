@@ -44,6 +44,7 @@ import os
 import re
 import reprlib
 import stat
+import sys
 import warnings
 from collections.abc import Callable, Iterator, Mapping
 from decimal import Decimal, InvalidOperation
@@ -137,6 +138,22 @@ _Set = TypeVar("_Set", bound="_ParameterSet")
 _T = TypeVar("_T")
 
 
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
+
+
+def _caller_stacklevel() -> int:
+    """The ``stacklevel`` that makes a warning point at the first frame outside
+    bikerider (the user's line), however deep in the package it is raised."""
+    frame = sys._getframe(1)
+    level = 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(
+        _PACKAGE_DIR + os.sep
+    ):
+        frame = frame.f_back  # type: ignore[assignment]
+        level += 1
+    return level
+
+
 class _ParameterSet(Mapping[str, float]):
     """A validated, read-only mapping of named parameters in canonical order."""
 
@@ -168,6 +185,23 @@ class _ParameterSet(Mapping[str, float]):
 
     def __getitem__(self, name: str) -> float:
         return self._values[name]
+
+    def __getattr__(self, name: str) -> float:
+        # Only reached when ordinary lookup fails: p.c is p["c"], as the printed
+        # form WhippleParameters(w=..., c=...) suggests. Private names (and the
+        # slots before unpickling has set them) are never parameters.
+        if not name.startswith("_"):
+            try:
+                return self._values[name]
+            except KeyError:
+                pass
+        raise AttributeError(
+            f"'{type(self).__name__}' object has no attribute '{name}' "
+            f"(parameters: {', '.join(self.NAMES)})"
+        )
+
+    def __dir__(self) -> list[str]:
+        return sorted({*super().__dir__(), *self.NAMES})
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._values)
@@ -217,7 +251,7 @@ class WhippleParameters(_ParameterSet):
         for message in _core.validate_whipple_parameters(floats):
             if self._strict:
                 raise ValueError(f"{message} (strict=True)")
-            warnings.warn(message, ParameterWarning, stacklevel=4)
+            warnings.warn(message, ParameterWarning, stacklevel=_caller_stacklevel())
 
     @property
     def unused(self) -> dict[str, float]:
