@@ -1,7 +1,9 @@
 """One-process comparison of Monte Carlo throughput on the same curve-entry study
 (Whipple plant, 4 m/s, 17.5 s, 1 ms plant step, RK4; perception delay uniform on
 0.05–0.4 s, neuromuscular frequency uniform on 15–40 rad/s, bicycle masses and
-inertias ±10 %: the default study):
+inertias ±10 %: ``WHIPPLE_STUDY``, the default study until the paper's setting
+became the default, kept here because the NumPy reference rides the Whipple
+plant):
 
 * ``rust``: the core's batch runner (``bikerider.montecarlo.run``), all threads;
 * ``numpy``: the vectorised NumPy reference (``bikerider.reference.montecarlo``),
@@ -25,12 +27,19 @@ Extra measurements (each adds keys to the JSON line):
   with N1 and N2 samples (``exact`` at 10 ms to keep it short), to show that
   memory grows with n through the table only;
 * ``--floors``: samples per second of the default curve entry (metrics only) on
-  the Whipple plant (RK4 1 ms), the detailed plant, and with ``exact`` at 10 ms.
+  the Whipple plant (RK4 1 ms), the detailed plant, and with ``exact`` at 10 ms;
+* ``--defaults N``: samples per second of the default study (the paper's
+  setting, ``exact`` at the rider's sample time) and of the former default
+  ``WHIPPLE_STUDY`` (RK4, 1 ms), side by side, with their ratio;
+* ``--accuracy``: the largest relative difference of each metric of the
+  default curve entry ridden ``exact`` at the rider's sample time, and RK4 at
+  1 ms, from RK4 at 0.5 ms, on the Whipple and detailed plants at 3, 5 and 7 m/s.
 
 Usage::
 
     python benches/compare.py [--n 1000] [--n-ivp 3] [--threads T]
-        [--convergence 10000 40000] [--memory 2000 8000] [--floors]
+        [--convergence 10000 40000] [--memory 2000 8000] [--floors] [--defaults 2000]
+        [--accuracy]
 """
 
 from __future__ import annotations
@@ -55,6 +64,24 @@ from bikerider.reference.rider import design
 SPEED, STRAIGHT, CLOTHOID, RADIUS, ARC_TIME = 4.0, 20.0, 10.0, 15.0, 10.0
 DURATION = (STRAIGHT + CLOTHOID) / SPEED + ARC_TIME
 DT = 0.001
+
+#: The curve-entry study the NumPy reference can ride (Whipple plant, RK4 at 1 ms).
+WHIPPLE_STUDY: dict[str, Any] = {
+    "manoeuvre": "curve_entry",
+    "plant": "whipple",
+    "speed": SPEED,
+    "rider": {
+        "perception_delay": {"uniform": [0.05, 0.4]},
+        "neuromuscular_frequency": {"uniform": [15.0, 40.0]},
+    },
+    "bicycle": {"mass": {"uniform": [-0.1, 0.1]}},
+    "simulation": {"integrator": "rk4", "dt": DT},
+}
+
+
+def whipple_study() -> dict[str, Any]:
+    """A fresh copy of :data:`WHIPPLE_STUDY`."""
+    return json.loads(json.dumps(WHIPPLE_STUDY))
 
 
 def reset_peak() -> bool:
@@ -145,8 +172,8 @@ def solve_ivp_run(bicycle: dict[str, float], props: dict[str, Any], path: Any) -
 
 
 def comparison(n: int, n_ivp: int, threads: int | None) -> dict[str, Any]:
-    study = montecarlo.default_study()
-    out: dict[str, Any] = {"study": "default curve entry", "n": n, "n_solve_ivp": n_ivp}
+    study = whipple_study()
+    out: dict[str, Any] = {"study": "Whipple curve entry", "n": n, "n_solve_ivp": n_ivp}
     reset_peak()
     rust = montecarlo.run(study, n=n, rng=0, threads=threads, progress=False)
     out["rust_samples_per_second"] = rust.samples_per_second
@@ -187,14 +214,19 @@ def comparison(n: int, n_ivp: int, threads: int | None) -> dict[str, Any]:
 
 
 def convergence(n1: int, n2: int, threads: int | None) -> dict[str, Any]:
-    """The fall probability at n1 and n2 samples, for the default study (whose
-    riders, predicting over their delay, do not fall: an estimate of zero with
-    a shrinking interval) and for the same study with prediction off (where
-    most riders fall, so the interval has two sides)."""
+    """The fall probability at n1 and n2 samples, for the Whipple study (whose
+    riders, predicting over their delay on an exact model, do not fall: an
+    estimate of zero with a shrinking interval), for it with prediction off
+    (where most riders fall) and for the default study (the paper's setting,
+    where some fall: an interval with two sides)."""
     out: dict[str, Any] = {}
-    blind = montecarlo.default_study()
+    blind = whipple_study()
     blind["rider"]["prediction"] = False
-    for label, study in [("", montecarlo.default_study()), ("no_prediction_", blind)]:
+    for label, study in [
+        ("", whipple_study()),
+        ("no_prediction_", blind),
+        ("default_study_", montecarlo.default_study()),
+    ]:
         fractions = []
         for n in (n1, n2):
             r = montecarlo.run(study, n=n, rng=2024, threads=threads, progress=False)
@@ -212,7 +244,7 @@ def convergence(n1: int, n2: int, threads: int | None) -> dict[str, Any]:
 
 
 def memory(n1: int, n2: int, threads: int | None) -> dict[str, Any]:
-    study = montecarlo.default_study()
+    study = whipple_study()
     study["simulation"] = {"integrator": "exact", "dt": 0.01}
     out: dict[str, Any] = {}
     for n in (n1, n2):
@@ -232,13 +264,61 @@ def memory(n1: int, n2: int, threads: int | None) -> dict[str, Any]:
 def floors(n: int, threads: int | None) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for label, extra in [
-        ("whipple_rk4_1ms", {"plant": "whipple"}),
-        ("detailed_rk4_1ms", {"plant": "detailed"}),
-        ("whipple_exact_10ms", {"simulation": {"integrator": "exact", "dt": 0.01}}),
+        ("whipple_rk4_1ms", {"plant": "whipple", "simulation": {"integrator": "rk4"}}),
+        ("detailed_rk4_1ms", {"plant": "detailed", "simulation": {"integrator": "rk4"}}),
+        ("whipple_exact_10ms", {"plant": "whipple", "simulation": {"integrator": "exact"}}),
+        ("detailed_exact_10ms", {"plant": "detailed", "simulation": {"integrator": "exact"}}),
     ]:
         study = {"manoeuvre": "curve_entry", "speed": SPEED, **extra}
         r = montecarlo.run(study, n=n, rng=3, threads=threads, progress=False)
         out[f"floor_{label}_samples_per_second"] = r.samples_per_second
+    return out
+
+
+def defaults(n: int, threads: int | None) -> dict[str, Any]:
+    """Samples per second of the default study and of the former default (the
+    Whipple study, RK4 at 1 ms), run one after the other in this process."""
+    out: dict[str, Any] = {}
+    for label, study in [("whipple_study", whipple_study()), ("default_study", None)]:
+        r = montecarlo.run(study, n=n, rng=5, threads=threads, progress=False)
+        out[f"{label}_samples_per_second"] = r.samples_per_second
+        out[f"{label}_fell_fraction"] = r.fell_fraction()["estimate"]
+    out["default_over_whipple_study"] = (
+        out["default_study_samples_per_second"] / out["whipple_study_samples_per_second"]
+    )
+    return out
+
+
+def accuracy() -> dict[str, Any]:
+    """Largest relative difference over the metrics of ``exact`` at the rider's
+    sample time and of RK4 at 1 ms from RK4 at 0.5 ms, per plant and speed."""
+    import bikerider
+    from bikerider import paths
+    from bikerider.rider import Rider
+    from bikerider.simulate import simulate_metrics
+
+    out: dict[str, Any] = {}
+    ts = Rider().sample_time
+    for plant in (bikerider.WhippleModel(), bikerider.DetailedModel()):
+        for v in (3.0, 5.0, 7.0):
+            m = paths.curve_entry(speed=v)
+            runs = {
+                key: simulate_metrics(plant, Rider(), m, dt=dt, integrator=kind).as_dict()
+                for key, kind, dt in (
+                    ("reference", "rk4", 0.0005),
+                    ("exact", "exact", ts),
+                    ("rk4", "rk4", 0.001),
+                )
+            }
+            for key in ("exact", "rk4"):
+                worst, where = 0.0, ""
+                for name, ref in runs["reference"].items():
+                    if isinstance(ref, bool) or not isinstance(ref, float):
+                        continue
+                    error = abs(runs[key][name] - ref) / max(abs(ref), 1e-300)
+                    if ref != 0.0 and error > worst:
+                        worst, where = error, name
+                out[f"accuracy_{plant.name}_{v:g}_{key}"] = {"relative": worst, "metric": where}
     return out
 
 
@@ -250,6 +330,8 @@ def main() -> None:
     parser.add_argument("--convergence", type=int, nargs=2, metavar=("N1", "N2"))
     parser.add_argument("--memory", type=int, nargs=2, metavar=("N1", "N2"))
     parser.add_argument("--floors", type=int, nargs="?", const=200, metavar="N")
+    parser.add_argument("--defaults", type=int, nargs="?", const=2000, metavar="N")
+    parser.add_argument("--accuracy", action="store_true")
     parser.add_argument("--skip-comparison", action="store_true")
     args = parser.parse_args()
     out: dict[str, Any] = {"cores": os.cpu_count(), "threads": args.threads}
@@ -261,6 +343,10 @@ def main() -> None:
         out.update(memory(*args.memory, args.threads))
     if args.convergence:
         out.update(convergence(*args.convergence, args.threads))
+    if args.defaults:
+        out.update(defaults(args.defaults, args.threads))
+    if args.accuracy:
+        out.update(accuracy())
     print(json.dumps(out))
 
 

@@ -253,7 +253,7 @@ def test_table_becomes_a_data_frame():
         ({"study": small_study(rider={"reaction_time": 0.1})}, "'reaction_time'"),
         ({"study": small_study(bicycle={"mass_of_everything": 0.1})}, "'mass_of_everything'"),
         (
-            {"study": small_study(torso={"mass": {"uniform": [-0.1, 0.1]}})},
+            {"study": small_study(plant="whipple", torso={"mass": {"uniform": [-0.1, 0.1]}})},
             "whipple plant has no torso",
         ),
         (

@@ -25,6 +25,7 @@ METRICS = (
 def test_batch_equals_the_numpy_reference_per_sample(integrator, dt):
     speed, straight, clothoid, arc_time = 4.0, 5.0, 5.0, 2.0
     study = {
+        "plant": "whipple",  # the NumPy reference rides the Whipple plant
         "manoeuvre": {
             "kind": "curve_entry",
             "straight": straight,

@@ -68,16 +68,17 @@ def test_curve_entry_over_speeds_radii_directions(
     _check_curve_entry(plant_class(), speed, radius, direction)
 
 
-def test_prediction_tolerates_longer_delays_than_no_prediction() -> None:
+def test_prediction_on_an_exact_model_tolerates_any_delay_no_prediction_little() -> None:
     speeds = (2.0, 4.0, 6.0, 8.0)
-    with_prediction = tolerable_delay(speeds, prediction=True, max_delay=0.5)
-    without = tolerable_delay(speeds, prediction=False, max_delay=0.5)
-    # Measured: >= 0.5 s (search cap; exact internal model) with prediction,
-    # 0.06-0.1 s without.
-    assert np.all(with_prediction >= 0.5)
-    assert np.all(without < with_prediction)
+    whipple = models.WhippleModel()
+    with_prediction = tolerable_delay(speeds, prediction=True, plant=whipple, max_delay=0.5)
+    without = tolerable_delay(speeds, prediction=False, plant=whipple, max_delay=0.5)
+    # Measured: beyond the search (inf: the internal model is exact, prediction
+    # cancels the delay) with prediction, 0.06-0.1 s without.
+    assert np.all(np.isinf(with_prediction))
     assert np.all(without <= 0.1)
-    # The default rider (0.1 s) without prediction falls.
+    # The default rider (0.1 s) without prediction falls, on either plant.
+    assert simulate(whipple, rider=Rider(prediction=False)).metrics.fell
     assert simulate(rider=Rider(prediction=False)).metrics.fell
 
 

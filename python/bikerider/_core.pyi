@@ -90,6 +90,7 @@ __all__ += [
     "INTEGRATORS",
     "FALL_LIMIT",
     "STEER_LIMIT",
+    "DEFAULT_PLANT",
     "TORSO_PARAMETER_NAMES",
     "TYRE_PARAMETER_NAMES",
     "Path",
@@ -100,6 +101,7 @@ __all__ += [
     "whipple_reduction",
     "system_lean_row",
     "simulate",
+    "internal_model_is_exact",
     "merge_torso_parameters",
     "split_torso_parameters",
     "validate_torso_parameters",
@@ -112,6 +114,7 @@ INTEGRATORS: list[str]
 RIDER_PROPERTIES: list[str]
 FALL_LIMIT: float
 STEER_LIMIT: float
+DEFAULT_PLANT: str
 TORSO_PARAMETER_NAMES: list[str]
 TYRE_PARAMETER_NAMES: list[str]
 
@@ -154,6 +157,7 @@ def simulate(
     system_lean: list[float] | None = None,
     record_every: int = 1,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
+def internal_model_is_exact(plant: Model, internal: Model | None, speed: float) -> bool: ...
 def merge_torso_parameters(
     bicycle: dict[str, float], torso: dict[str, float]
 ) -> dict[str, float]: ...

@@ -13,7 +13,7 @@ import math
 import textwrap
 from typing import Any
 
-from . import paths
+from . import _core, paths
 from .clitools import dump_json, plot_path, save_figure
 from .models import LinearModel, WhippleModel, load_model
 from .rider import RIDER_DEFAULTS, Rider
@@ -23,6 +23,14 @@ __all__ = ["PLANTS", "add_simulate_parser"]
 
 
 PLANTS = ("whipple", "extended", "detailed")
+DEFAULT_PLANT: str = _core.DEFAULT_PLANT
+
+#: What each plant is, for the summary's first line.
+PLANT_DESCRIPTIONS = {
+    "whipple": "whipple (rigid rider, tyres that do not slip)",
+    "extended": "extended (torso, tyres that do not slip)",
+    "detailed": "detailed (torso, slipping tyres)",
+}
 
 
 def _number(text: str) -> float:
@@ -108,7 +116,11 @@ MANOEUVRES: dict[str, tuple[Any, str, str]] = {
 
 def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--plant", choices=PLANTS, default="whipple", help="simulated model (default: whipple)"
+        "--plant",
+        choices=PLANTS,
+        default=None,
+        help=f"simulated model (default: {DEFAULT_PLANT}, the paper's setting: torso and "
+        "slipping tyres, ridden by a rider who plans on its Whipple reduction)",
     )
     parser.add_argument(
         "--parameters",
@@ -219,6 +231,8 @@ def _internal_model(args: argparse.Namespace, plant: LinearModel) -> tuple[Linea
 
 
 def _run_manoeuvre(args: argparse.Namespace) -> None:
+    if args.plant is None:
+        args.plant = DEFAULT_PLANT
     plant = load_model(args.plant, args.parameters)
     internal, source = _internal_model(args, plant)
     rider = Rider(
@@ -260,6 +274,8 @@ def _json(
         "duration": manoeuvre.duration,
         "internal_model": {
             "source": source,
+            "exact_copy_of_plant": result.exact_internal_model,
+            "prediction_cancels_delay": result.prediction_cancels_delay,
             "model": internal.name,
             "parameters": internal.parameters.as_dict()
             if isinstance(internal, WhippleModel)
@@ -271,12 +287,26 @@ def _json(
 
 def _print(args: argparse.Namespace, result: SimulationResult, source: str) -> None:
     m = result.metrics
-    internal = "the plant's own bicycle" if source == "plant" else source
+    if source != "plant":
+        internal = source
+    elif result.exact_internal_model:
+        internal = "the plant itself (an exact copy)"
+    else:
+        internal = "its Whipple reduction (torso locked, tyres rigid)"
     print(
-        f"{args.manoeuvre}: {args.plant} plant, v = {args.speed:g} m/s, delay {args.delay:g} s "
-        f"({'without' if args.no_prediction else 'with'} prediction), {args.integrator}; "
+        f"{args.manoeuvre}: v = {args.speed:g} m/s, delay {args.delay:g} s "
+        f"({'without' if args.no_prediction else 'with'} prediction), {args.integrator}"
+    )
+    print(
+        f"  plant: {PLANT_DESCRIPTIONS.get(args.plant, args.plant)}; "
         f"rider's internal model: {internal}"
     )
+    if result.prediction_cancels_delay:
+        print(
+            "  note: the rider plans on an exact copy of the plant without noise: its "
+            "prediction cancels the delay, which then barely changes the run (ride the "
+            "default detailed plant to see what delay does)"
+        )
     print(f"  status:                 {m.status}" + (f" at {m.fall_time:.3f} s" if m.fell else ""))
     print(f"  max lateral deviation:  {100 * m.max_lateral_deviation:.2f} cm")
     print(f"  rms lateral deviation:  {100 * m.rms_lateral_deviation:.2f} cm")

@@ -89,6 +89,7 @@ __all__ = [
     "METRICS",
     "STATUSES",
     "MonteCarloResult",
+    "check_study",
     "default_study",
     "load_study",
     "root_seed",
@@ -107,10 +108,16 @@ DEFAULT_N = 1000
 
 
 def default_study() -> dict[str, Any]:
-    """The default study (defined in the core): a curve entry at 4 m/s on the
-    Whipple plant, perception delay uniform on 0.05–0.4 s, neuromuscular
-    frequency uniform on 15–40 rad/s, bicycle masses and inertias perturbed
-    uniformly by ±10 %."""
+    """The default study (defined in the core), one where the rider's human
+    properties matter: the paper's setting — the detailed plant (torso, slipping
+    tyres) ridden by a rider who plans on a Whipple model — through the curve
+    entry at 2, 3, 4 and 5 m/s (a grid), perception delay uniform on 0.05–0.5 s,
+    neuromuscular frequency uniform on 15–40 rad/s, and an imperfect internal
+    model: the bicycle's masses and inertias drawn within ±10 % of the
+    benchmark's while the rider plans on the nominal bicycle
+    (``internal_model: fixed``). It runs ``exact`` at the rider's sample time.
+    Its fall probability rises with the delay and falls with the speed
+    (docs/montecarlo.rst)."""
     return _core.montecarlo_default_study()
 
 
@@ -151,6 +158,18 @@ def load_study(path: str | os.PathLike[str]) -> dict[str, Any]:
     except ValueError as error:
         raise ValueError(f"study file '{p}': {error}") from None
     return data
+
+
+def check_study(study: Mapping[str, Any]) -> dict[str, Any]:
+    """Parses and checks ``study`` as :func:`run` does, without running it, and
+    returns what it resolves to: ``plant``, ``manoeuvre``, drawn ``columns`` and
+    the ``varying`` ones, the ``grid`` and its ``cells``, ``n``, the rider's
+    ``sample_time``, the ``integrator`` and plant step ``dt`` (by default
+    ``exact`` at the rider's sample time) and the ``internal_model`` rule.
+    ValueError names the first bad key or value."""
+    if not isinstance(study, Mapping):
+        raise TypeError(f"study = {study!r:.80}: must be a mapping")
+    return dict(_core.montecarlo_check(dict(study)))
 
 
 def root_seed(rng: Any = None) -> int:
@@ -275,19 +294,21 @@ class MonteCarloResult:
         return self.table["status"] != "invalid"
 
     def to_pandas(self) -> Any:
-        """The table as a pandas DataFrame (needs pandas)."""
+        """The table as a pandas DataFrame (needs pandas: ``bikerider[montecarlo]``);
+        :attr:`table` is the same columns as a dict of NumPy arrays."""
         try:
             import pandas as pd
         except ImportError:
-            raise ImportError("to_pandas needs pandas: pip install pandas") from None
+            raise ImportError(
+                "the table as a DataFrame needs pandas: pip install 'bikerider[montecarlo]' "
+                "(result.table holds the same columns as NumPy arrays)"
+            ) from None
         return pd.DataFrame(self.table)
 
     def frame(self) -> Any:
-        """A pandas DataFrame if pandas is installed, else the dict of arrays."""
-        try:
-            return self.to_pandas()
-        except ImportError:
-            return self.table
+        """The table as a pandas DataFrame, always (ImportError without pandas):
+        the same as :meth:`to_pandas`."""
+        return self.to_pandas()
 
     def _groups(
         self, by: str, bins: int | Sequence[float] | None

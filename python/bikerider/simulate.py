@@ -18,9 +18,14 @@ step. A fall (|roll| > ``fall_limit``, or |steer| > ``steer_limit``: the
 handlebar turned across the bicycle) ends the run with status ``"fell"``; a
 non-finite state with ``"diverged"``.
 
-The rider's internal model is the Whipple model of the plant's own bicycle
-unless the rider brings one (:class:`~bikerider.rider.Rider`); each result says
-which it used.
+The default plant is the paper's setting: the detailed model (upper-torso lean
+and laterally slipping tyres with tyre lag), ridden by a rider whose internal
+model is its Whipple reduction (torso locked, tyres rigid). The rider's internal
+model is the Whipple model of the plant's own bicycle unless the rider brings
+one (:class:`~bikerider.rider.Rider`); each result says which it used, and
+whether it is an exact copy of the plant — then, with prediction and without
+noise, the rider's prediction cancels its perception delay (up to its
+sample-and-hold of the path curvature): no delay makes it fall.
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .models import LinearModel, WhippleModel
+from .models import LinearModel, load_model
 from .paths import LateralImpulse, Manoeuvre, Path, curve_entry
 from .rider import Rider
 
@@ -45,6 +50,7 @@ __all__ = [
     "Metrics",
     "SimulationResult",
     "compare_lean_and_steer",
+    "default_plant",
     "plot_tolerable_delay",
     "simulate",
     "simulate_metrics",
@@ -144,6 +150,21 @@ class SimulationResult:
     internal_model_source: str
     """``"plant"`` (the Whipple reduction of the plant's own bicycle) or
     ``"rider"`` (the model the rider brought)."""
+    exact_internal_model: bool
+    """Whether the rider's internal model is an exact copy of the plant (a Whipple
+    plant ridden with its own reduction)."""
+    prediction: bool
+    """Whether the rider predicted over its perception delay."""
+    noise: bool
+    """Whether the rider's sensing or commands were noisy."""
+
+    @property
+    def prediction_cancels_delay(self) -> bool:
+        """True when the rider plans on an exact copy of the plant, predicts and
+        has no noise: its prediction then reproduces the current state (up to
+        its sample-and-hold of the path curvature), so no perception delay makes
+        it fall and the delay barely changes the run (docs/delay.rst)."""
+        return self.exact_internal_model and self.prediction and not self.noise
 
     def state(self, name: str) -> NDArray[np.float64]:
         """History of the plant state ``name``."""
@@ -227,7 +248,7 @@ def _run(
     system_lean: ArrayLike | None,
     record_every: int,
 ) -> tuple[dict[str, Any], Metrics, LinearModel, Rider, Path, float]:
-    plant = WhippleModel() if plant is None else plant
+    plant = default_plant() if plant is None else plant
     rider = Rider() if rider is None else rider
     if not isinstance(plant, LinearModel):
         raise TypeError(f"plant = {plant!r:.80}: must be a bikerider model or None")
@@ -287,7 +308,8 @@ def simulate(
     Parameters
     ----------
     plant
-        The simulated bicycle(-rider) model (default: Whipple benchmark).
+        The simulated bicycle(-rider) model (default: :func:`default_plant`, the
+        paper's detailed model with torso and slipping tyres).
     rider
         The rider (default: :class:`Rider` with the core's defaults, riding with
         the plant's own bicycle as its internal model).
@@ -372,6 +394,13 @@ def simulate(
         integrator=str(integrator),
         internal_model=rider.internal_model_for(plant),
         internal_model_source="plant" if rider.internal_model is None else "rider",
+        exact_internal_model=_core.internal_model_is_exact(
+            plant._core,
+            None if rider.internal_model is None else rider.internal_model._core,
+            speed,
+        ),
+        prediction=bool(rider.prediction),
+        noise=rider.sensory_noise > 0.0 or rider.motor_noise > 0.0,
     )
 
 
@@ -420,11 +449,25 @@ def tolerable_delay(
 ) -> NDArray[np.float64]:
     """Largest perception delay [s] at which the rider completes the curve entry
     without falling, per speed, searched by bisection on whole rider samples up
-    to ``max_delay`` (returned when even that delay is tolerated). Assumes the
-    rider that copes with a delay copes with every shorter one (checked at the
-    lower end: a rider that falls with no delay gives 0 — not a negative)."""
+    to ``max_delay``.
+
+    A speed at which even ``max_delay`` is tolerated gives ``inf``: the answer
+    lies beyond the search, never the search's end as a number. The default
+    plant is the paper's (:func:`default_plant`); on a plant the rider's model
+    copies exactly, prediction cancels any delay and every speed gives ``inf``.
+    Assumes the rider that copes with a delay copes with every shorter one
+    (checked at the lower end: a rider that falls with no delay gives 0 — not a
+    negative)."""
     rider = Rider() if rider is None else rider
+    plant = default_plant() if plant is None else plant
     ts = rider.sample_time
+    if isinstance(max_delay, bool) or not isinstance(max_delay, (int, float)):
+        raise TypeError(f"max_delay = {max_delay!r:.80}: must be a number")
+    if not math.isfinite(max_delay) or max_delay < ts:
+        raise ValueError(
+            f"max_delay = {max_delay!r}: must be finite and at least the rider's sample "
+            f"time {ts:g} s"
+        )
     out = []
     for v in np.asarray(speeds, dtype=float).reshape(-1):
         manoeuvre = curve_entry(speed=float(v), radius=radius, direction=direction)
@@ -440,7 +483,7 @@ def tolerable_delay(
             out.append(0.0)
             continue
         if upright(hi):
-            out.append(hi * ts)
+            out.append(math.inf)
             continue
         while hi - lo > 1:
             mid = (lo + hi) // 2
@@ -450,6 +493,13 @@ def tolerable_delay(
                 hi = mid
         out.append(lo * ts)
     return np.asarray(out)
+
+
+def default_plant() -> LinearModel:
+    """The plant a run rides unless told otherwise: the paper's setting, the
+    detailed model of the benchmark bicycle and rider (torso, slipping tyres),
+    whose rider plans on its Whipple reduction."""
+    return load_model(_core.DEFAULT_PLANT)
 
 
 def _fields(rider: Rider) -> dict[str, Any]:
@@ -470,9 +520,23 @@ def plot_tolerable_delay(
             ) from error
         ax = Figure(figsize=(7.0, 4.5)).add_subplot()
     speeds = np.asarray(speeds, dtype=float)
-    for prediction, label in ((True, "with prediction"), (False, "without prediction")):
+    top = float(kwargs.get("max_delay", 1.0))
+    for i, (prediction, label) in enumerate(
+        ((True, "with prediction"), (False, "without prediction"))
+    ):
         delays = tolerable_delay(speeds, prediction=prediction, **kwargs)
-        ax.plot(speeds, delays, "o-", label=label)
+        beyond = np.isinf(delays)
+        line = ax.plot(speeds, np.where(beyond, top, delays), "o-", color=f"C{i}", label=label)
+        if beyond.any():
+            # Tolerated up to the end of the search: the answer lies beyond it.
+            ax.plot(
+                speeds[beyond],
+                np.full(beyond.sum(), top),
+                "^",
+                ms=10,
+                color=line[0].get_color(),
+                label=f"{label}: beyond {top:g} s",
+            )
     ax.set_xlabel("speed [m/s]")
     ax.set_ylabel("tolerable perception delay [s]")
     ax.set_title("Curve entry: largest delay without a fall")

@@ -91,3 +91,59 @@ pub fn simulate_metrics(
 ) -> Result<Metrics> {
     prepare(plant, internal, properties, path, config)?.run_metrics()
 }
+
+/// Whether the rider's internal model is an exact copy of `plant` at `speed`:
+/// the same model with the same states, inputs and state space. Such a rider,
+/// predicting over its delay without noise, cancels the delay exactly (its
+/// prediction of the current state is the current state), so studies of delay
+/// on it show nothing; the paper's setting rides a plant (torso, slipping
+/// tyres) that the rider's Whipple model only approximates.
+pub fn internal_model_is_exact(
+    plant: &dyn LinearModel,
+    internal: InternalModel<'_>,
+    speed: f64,
+) -> Result<bool> {
+    let own;
+    let internal: &dyn LinearModel = match internal {
+        InternalModel::Plant => {
+            own = WhippleModel::new(plant.whipple_reduction())?;
+            &own
+        }
+        InternalModel::Given(model) => model,
+    };
+    if internal.name() != plant.name()
+        || internal.state_names() != plant.state_names()
+        || internal.input_names() != plant.input_names()
+    {
+        return Ok(false);
+    }
+    Ok(internal.state_space(speed)? == plant.state_space(speed)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::DetailedModel;
+    use crate::params::WhippleParameters;
+
+    #[test]
+    fn only_a_copy_of_the_plant_is_an_exact_internal_model() {
+        let whipple = WhippleModel::new(WhippleParameters::benchmark()).expect("model");
+        let exact = |plant: &dyn LinearModel, internal| {
+            internal_model_is_exact(plant, internal, 4.0).expect("check")
+        };
+        assert!(exact(&whipple, InternalModel::Plant));
+        assert!(exact(&whipple, InternalModel::Given(&whipple)));
+        let heavier = WhippleModel::new(WhippleParameters {
+            m_b: 90.0,
+            ..WhippleParameters::benchmark()
+        })
+        .expect("model");
+        assert!(!exact(&whipple, InternalModel::Given(&heavier)));
+        assert!(!exact(&heavier, InternalModel::Given(&whipple)));
+        // The paper's setting: the Whipple reduction of a plant with a torso and
+        // slipping tyres is not the plant.
+        let detailed = DetailedModel::benchmark_with_rider();
+        assert!(!exact(&detailed, InternalModel::Plant));
+    }
+}

@@ -5,22 +5,35 @@
 //! - `manoeuvre`: a name (`curve_entry`, `lane_change`, `s_bend`,
 //!   `straight_with_impulse`) or a mapping `{kind: name, <parameter>: dist...}`
 //!   with the parameters of `bikerider.paths` (radius, direction, offset...);
-//! - `plant`: `whipple` (default), `extended` or `detailed`;
+//! - `plant`: `whipple`, `extended` or `detailed` (default, [`PlantKind::DEFAULT`]:
+//!   the paper's setting, torso and slipping tyres ridden by a rider who plans on
+//!   the Whipple reduction);
 //! - `speed`: a distribution [m/s] (default 4);
 //! - `rider`: rider properties, each a distribution (perception_delay,
 //!   preview_time, neuromuscular_frequency, ...), or fixed settings
 //!   (prediction, neuromuscular_model, inputs, sample_time, state_scales);
 //! - `bicycle`, `torso`, `tyres`: relative perturbations, value = nominal ×
-//!   (1 + draw), of the named parameters; `bicycle.mass` scales every mass and
-//!   moment of inertia of the bicycle together (same geometry and mass
-//!   distribution); tyre names are `rear.<name>`, `front.<name>` or `<name>`
-//!   for both tyres;
+//!   (1 + draw), of the named parameters, or `{absolute: <distribution>}` to
+//!   draw the value itself in the parameter's unit (trail `c` in m, a mass in
+//!   kg); `bicycle.mass` scales every mass and moment of inertia of the bicycle
+//!   together (same geometry and mass distribution, relative only); tyre names
+//!   are `rear.<name>`, `front.<name>` or `<name>` for both tyres. For the
+//!   extended and detailed plants the bicycle's rear body is the rear frame
+//!   without the torso;
 //! - `internal_model`: `follow` (default: the rider's internal model is the
 //!   Whipple reduction of each drawn bicycle) or `fixed` (the nominal bicycle);
 //! - `simulation`: `dt` [s], `integrator`, `fall_limit` and `steer_limit`
-//!   [rad] (the run falls when |roll| or |steer| exceeds them), `duration` [s];
-//! - `parameters`: the nominal `bicycle` (26 benchmark names; for the extended
-//!   and detailed plants the rear frame without the torso), `torso` and `tyres`;
+//!   [rad] (the run falls when |roll| or |steer| exceeds them), `duration` [s].
+//!   The integrator defaults to `exact` (the zero-order-hold step map of the
+//!   linear plant) and `dt` to the rider's sample time with it (the plant's
+//!   default step, 1 ms, with any other integrator): on these linear plants the
+//!   metrics are then those of a fine RK4 run to about 1e-4 relative, at a
+//!   fifth of the cost (docs/montecarlo.rst);
+//! - `parameters`: the nominal `bicycle` (26 benchmark names), `torso` and
+//!   `tyres`. With `plant` given as `extended` or `detailed` the bicycle is the
+//!   rear frame without the torso; with `plant` left to its default it is the
+//!   whole bicycle with its rider, as for `whipple`, and the default torso is
+//!   split off it;
 //! - `n`: the number of samples (checked here, used by the caller).
 //!
 //! Snapping. A drawn perception delay or preview time is rounded to the nearest
@@ -47,6 +60,10 @@ use super::distribution::{sample_seed, Distribution, MAX_GRID};
 use super::manoeuvre::{self, Kind};
 use super::value::{check_keys, Value};
 
+/// The integrator of a study that names none: the zero-order-hold step map,
+/// exact for the linear plants, at the rider's sample time.
+pub const STUDY_INTEGRATOR: Integrator = Integrator::Exact;
+
 /// Largest number of samples of a study.
 pub const MAX_SAMPLES: u64 = 1_000_000_000;
 
@@ -62,6 +79,9 @@ pub enum PlantKind {
 }
 
 impl PlantKind {
+    /// The plant a study rides unless it names one: the paper's setting.
+    pub const DEFAULT: PlantKind = PlantKind::Detailed;
+
     /// The plant named `name`.
     pub fn from_name(name: &str) -> Result<Self> {
         match name {
@@ -150,6 +170,9 @@ pub struct Column {
     pub target: Target,
     /// How it is drawn.
     pub distribution: Distribution,
+    /// Whether a bicycle, torso or tyre column is drawn in the parameter's own
+    /// unit (the value itself) rather than as a relative perturbation.
+    pub absolute: bool,
 }
 
 /// Settings of each run.
@@ -234,9 +257,13 @@ fn direction_label(s: &str) -> Option<f64> {
 }
 
 impl Study {
-    /// The default study: a curve entry at 4 m/s on the Whipple plant, delay
-    /// uniform on 0.05–0.4 s, neuromuscular frequency uniform on 15–40 rad/s,
-    /// the bicycle's masses and inertias perturbed uniformly by ±10 %.
+    /// The default study, one where the rider's human properties matter: the
+    /// paper's setting (the detailed plant, ridden by a rider who plans on its
+    /// Whipple reduction) through the curve entry at 2, 3, 4 and 5 m/s (a grid),
+    /// perception delay uniform on 0.05–0.5 s, neuromuscular frequency uniform
+    /// on 15–40 rad/s, and an imperfect internal model: the bicycle's masses and
+    /// inertias are drawn uniformly within ±10 % of the benchmark's while the
+    /// rider plans on the nominal bicycle (`internal_model: fixed`).
     pub fn default_value() -> Value {
         let uniform = |lo: f64, hi: f64| {
             Value::Map(BTreeMap::from([(
@@ -254,16 +281,20 @@ impl Study {
         };
         map(vec![
             ("manoeuvre", Value::Str("curve_entry".into())),
-            ("plant", Value::Str("whipple".into())),
-            ("speed", Value::Num(4.0)),
+            ("plant", Value::Str(PlantKind::DEFAULT.name().into())),
+            (
+                "speed",
+                Value::List([2.0, 3.0, 4.0, 5.0].map(Value::Num).to_vec()),
+            ),
             (
                 "rider",
                 map(vec![
-                    ("perception_delay", uniform(0.05, 0.4)),
+                    ("perception_delay", uniform(0.05, 0.5)),
                     ("neuromuscular_frequency", uniform(15.0, 40.0)),
                 ]),
             ),
             ("bicycle", map(vec![("mass", uniform(-0.1, 0.1))])),
+            ("internal_model", Value::Str("fixed".into())),
         ])
     }
 
@@ -273,8 +304,11 @@ impl Study {
         check_keys(top, "study", &TOP_KEYS)?;
         let plant = match top.get("plant") {
             Some(v) => PlantKind::from_name(v.string("plant")?)?,
-            None => PlantKind::Whipple,
+            None => PlantKind::DEFAULT,
         };
+        // A study that leaves the plant to its default describes the whole
+        // bicycle, rider included, as for the Whipple plant.
+        let whole_bicycle = plant == PlantKind::Whipple || top.get("plant").is_none();
         let n = top
             .get("n")
             .map(|v| v.count("n", 1, MAX_SAMPLES))
@@ -297,14 +331,17 @@ impl Study {
                     .map(|(k, x)| Ok((k.clone(), x.finite(&format!("{what}.{k}"))?)))
                     .collect()
             };
-            if let Some(b) = p.get("bicycle") {
-                bicycle = WhippleParameters::from_map(&numbers(b, "parameters.bicycle")?)?;
-            }
             if let Some(t) = p.get("torso") {
                 if plant == PlantKind::Whipple {
                     return Err(no_torso("parameters.torso"));
                 }
                 torso = TorsoParameters::from_map(&numbers(t, "parameters.torso")?)?;
+            }
+            if let Some(b) = p.get("bicycle") {
+                bicycle = WhippleParameters::from_map(&numbers(b, "parameters.bicycle")?)?;
+                if whole_bicycle && plant != PlantKind::Whipple {
+                    bicycle = split_torso(&bicycle, &torso)?;
+                }
             }
             if let Some(t) = p.get("tyres") {
                 if plant != PlantKind::Detailed {
@@ -339,6 +376,7 @@ impl Study {
             name: "speed".into(),
             target: Target::Speed,
             distribution: speed,
+            absolute: true,
         });
         let names: Vec<&str> = kind.parameters().iter().map(|(n, _)| *n).collect();
         let mut allowed = names.clone();
@@ -363,6 +401,7 @@ impl Study {
                 name: full,
                 target: Target::Manoeuvre(i),
                 distribution,
+                absolute: true,
             });
         }
 
@@ -408,13 +447,14 @@ impl Study {
                             name: full.clone(),
                             target: Target::Rider(key),
                             distribution: Distribution::parse(v, &full, &no_label)?,
+                            absolute: true,
                         });
                     }
                 }
             }
         }
 
-        // Bicycle, torso, tyres: relative perturbations.
+        // Bicycle, torso, tyres: relative perturbations or absolute values.
         if let Some(b) = top.get("bicycle") {
             let b = b.map("bicycle")?;
             let mut allowed: Vec<&str> = WHIPPLE_NAMES.to_vec();
@@ -436,10 +476,20 @@ impl Study {
                         .expect("checked")]
                     // ok: check_keys above
                 };
+                let (distribution, absolute) = parameter_distribution(v, &full)?;
+                if absolute && name == "mass" {
+                    return Err(Error::argument(
+                        &full,
+                        "{absolute: ...}",
+                        "scales every mass and inertia together and is relative only; \
+                         draw single masses (bicycle.mB ...) in kg",
+                    ));
+                }
                 columns.push(Column {
-                    distribution: Distribution::parse(v, &full, &no_label)?,
+                    distribution,
                     name: full,
                     target: Target::Bicycle(indices),
+                    absolute,
                 });
             }
         }
@@ -455,10 +505,12 @@ impl Study {
                     .iter()
                     .position(|n| n == name)
                     .expect("checked"); // ok: check_keys above
+                let (distribution, absolute) = parameter_distribution(v, &full)?;
                 columns.push(Column {
-                    distribution: Distribution::parse(v, &full, &no_label)?,
+                    distribution,
                     name: full,
                     target: Target::Torso(i),
+                    absolute,
                 });
             }
         }
@@ -483,9 +535,11 @@ impl Study {
                     _ => (true, true, name.as_str()),
                 };
                 let i = TYRE_NAMES.iter().position(|n| *n == base).expect("checked"); // ok
+                let (distribution, absolute) = parameter_distribution(v, &full)?;
                 columns.push(Column {
-                    distribution: Distribution::parse(v, &full, &no_label)?,
+                    distribution,
                     name: full,
+                    absolute,
                     target: Target::Tyre(rear, front, i),
                 });
             }
@@ -508,12 +562,13 @@ impl Study {
 
         let defaults = SimulationConfig::default();
         let mut settings = RunSettings {
-            dt: defaults.plant_step,
-            integrator: defaults.integrator,
+            dt: defaults.plant_step, // until the integrator is known, below
+            integrator: STUDY_INTEGRATOR,
             fall_limit: defaults.fall_limit,
             steer_limit: defaults.steer_limit,
             duration: None,
         };
+        let mut dt_given = false;
         if let Some(s) = top.get("simulation") {
             let s = s.map("simulation")?;
             check_keys(
@@ -522,6 +577,7 @@ impl Study {
                 &["dt", "duration", "fall_limit", "integrator", "steer_limit"],
             )?;
             if let Some(v) = s.get("dt") {
+                dt_given = true;
                 settings.dt = v.finite("simulation.dt")?;
                 if settings.dt < MIN_PLANT_STEP {
                     return Err(Error::argument(
@@ -557,6 +613,9 @@ impl Study {
                 }
                 settings.duration = Some(d);
             }
+        }
+        if !dt_given && settings.integrator == Integrator::Exact {
+            settings.dt = rider.sample_time;
         }
 
         let mut grid = Vec::new();
@@ -684,16 +743,16 @@ impl Study {
                 Target::Rider(name) => set_rider(&mut properties, name, x),
                 Target::Bicycle(indices) => {
                     for &i in indices {
-                        bicycle[i] *= 1.0 + x;
+                        perturb(&mut bicycle[i], x, column.absolute);
                     }
                 }
-                Target::Torso(i) => torso[*i] *= 1.0 + x,
+                Target::Torso(i) => perturb(&mut torso[*i], x, column.absolute),
                 Target::Tyre(r, f, i) => {
                     if *r {
-                        rear[*i] *= 1.0 + x;
+                        perturb(&mut rear[*i], x, column.absolute);
                     }
                     if *f {
-                        front[*i] *= 1.0 + x;
+                        perturb(&mut front[*i], x, column.absolute);
                     }
                 }
             }
@@ -728,6 +787,29 @@ impl Study {
             tyres,
         })
     }
+}
+
+/// A drawn value applied to a nominal parameter: the value itself when drawn
+/// in the parameter's unit, the nominal times (1 + draw) when relative.
+fn perturb(parameter: &mut f64, draw: f64, absolute: bool) {
+    if absolute {
+        *parameter = draw;
+    } else {
+        *parameter *= 1.0 + draw;
+    }
+}
+
+/// The distribution of a bicycle, torso or tyre entry: `{absolute: <dist>}`
+/// draws the parameter's value in its own unit, anything else is a relative
+/// perturbation. Returns the distribution and whether it is absolute.
+fn parameter_distribution(v: &Value, name: &str) -> Result<(Distribution, bool)> {
+    if let Value::Map(m) = v {
+        if let Some(inner) = m.get("absolute") {
+            check_keys(m, name, &["absolute"])?;
+            return Ok((Distribution::parse(inner, name, &no_label)?, true));
+        }
+    }
+    Ok((Distribution::parse(v, name, &no_label)?, false))
 }
 
 /// A sample's plant parameters, rider and manoeuvre, before the models are built.
@@ -780,4 +862,164 @@ fn no_tyres(plant: PlantKind, what: &str) -> Error {
             plant.name()
         ),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn num(x: f64) -> Value {
+        Value::Num(x)
+    }
+
+    fn map(entries: Vec<(&str, Value)>) -> Value {
+        Value::Map(
+            entries
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
+        )
+    }
+
+    fn uniform(lo: f64, hi: f64) -> Value {
+        map(vec![("uniform", Value::List(vec![num(lo), num(hi)]))])
+    }
+
+    fn parse(entries: Vec<(&str, Value)>) -> Result<Study> {
+        Study::parse(&map(entries))
+    }
+
+    #[test]
+    fn an_absolute_draw_is_the_parameter_itself_a_relative_one_scales_it() {
+        let study = parse(vec![
+            ("plant", Value::Str("whipple".into())),
+            (
+                "bicycle",
+                map(vec![
+                    ("c", map(vec![("absolute", uniform(0.06, 0.1))])),
+                    ("w", uniform(-0.1, 0.1)),
+                ]),
+            ),
+        ])
+        .expect("study");
+        let nominal = WhippleParameters::benchmark();
+        for index in 0..20 {
+            let draw = study.draw(5, index);
+            let setup = study.sample_setup(&draw.values, 0).expect("setup");
+            let at = |name: &str| study.column_names().iter().position(|c| c == name).unwrap();
+            let (c, w) = (draw.values[at("bicycle.c")], draw.values[at("bicycle.w")]);
+            assert!((0.06..=0.1).contains(&c), "{c}");
+            assert_eq!(setup.bicycle.c, c);
+            assert_eq!(setup.bicycle.w, nominal.w * (1.0 + w));
+        }
+        let names = study.column_names();
+        let last: Vec<(&str, bool)> = study.columns[names.len() - 2..]
+            .iter()
+            .map(|c| (c.name.as_str(), c.absolute))
+            .collect();
+        assert_eq!(last, [("bicycle.c", true), ("bicycle.w", false)]);
+    }
+
+    #[test]
+    fn absolute_torso_and_tyre_draws_replace_their_parameters() {
+        let study = parse(vec![
+            ("plant", Value::Str("detailed".into())),
+            (
+                "torso",
+                map(vec![("mass", map(vec![("absolute", num(60.0))]))]),
+            ),
+            (
+                "tyres",
+                map(vec![(
+                    "front.relaxation_length",
+                    map(vec![("absolute", num(0.3))]),
+                )]),
+            ),
+        ])
+        .expect("study");
+        let draw = study.draw(1, 0);
+        let setup = study.sample_setup(&draw.values, 0).expect("setup");
+        assert_eq!(setup.torso.mass, 60.0);
+        assert_eq!(setup.tyres.front.relaxation_length, 0.3);
+        assert_eq!(
+            setup.tyres.rear.relaxation_length,
+            TyreParameters::default().rear.relaxation_length
+        );
+    }
+
+    #[test]
+    fn bad_absolute_entries_are_named() {
+        let mass = parse(vec![(
+            "bicycle",
+            map(vec![("mass", map(vec![("absolute", num(80.0))]))]),
+        )])
+        .unwrap_err()
+        .to_string();
+        assert!(
+            mass.contains("bicycle.mass") && mass.contains("relative only"),
+            "{mass}"
+        );
+        let extra = parse(vec![(
+            "bicycle",
+            map(vec![(
+                "c",
+                map(vec![("absolute", num(0.08)), ("uniform", num(1.0))]),
+            )]),
+        )])
+        .unwrap_err()
+        .to_string();
+        assert!(
+            extra.contains("bicycle.c") && extra.contains("uniform"),
+            "{extra}"
+        );
+        // An absolute value the model cannot take makes the nominal sample fail.
+        let negative = parse(vec![(
+            "bicycle",
+            map(vec![("w", map(vec![("absolute", num(-1.0))]))]),
+        )])
+        .unwrap_err()
+        .to_string();
+        assert!(negative.contains('w'), "{negative}");
+    }
+
+    #[test]
+    fn a_study_rides_the_paper_setting_exact_at_the_rider_sample_time_by_default() {
+        let study = parse(vec![]).expect("study");
+        assert_eq!(study.plant, PlantKind::Detailed);
+        assert_eq!(study.settings.integrator, Integrator::Exact);
+        assert_eq!(study.settings.dt, study.rider.sample_time);
+        let rk4 = parse(vec![(
+            "simulation",
+            map(vec![("integrator", Value::Str("rk4".into()))]),
+        )])
+        .expect("study");
+        assert_eq!(rk4.settings.dt, SimulationConfig::default().plant_step);
+        let slower_rider =
+            parse(vec![("rider", map(vec![("sample_time", num(0.02))]))]).expect("study");
+        assert_eq!(slower_rider.settings.dt, 0.02);
+    }
+
+    #[test]
+    fn without_a_plant_the_bicycle_is_the_whole_bicycle_and_its_rider_is_split_off() {
+        let bench: BTreeMap<String, Value> = WHIPPLE_NAMES
+            .iter()
+            .zip(WhippleParameters::benchmark().to_array())
+            .map(|(n, x)| (n.to_string(), num(x)))
+            .collect();
+        let given = parse(vec![(
+            "parameters",
+            map(vec![("bicycle", Value::Map(bench.clone()))]),
+        )])
+        .expect("study");
+        let nominal = parse(vec![]).expect("study");
+        assert_eq!(given.bicycle, nominal.bicycle);
+        assert!(given.bicycle.m_b < WhippleParameters::benchmark().m_b);
+        // Named explicitly, the detailed plant's bicycle is its rear frame.
+        let explicit = parse(vec![
+            ("plant", Value::Str("detailed".into())),
+            ("parameters", map(vec![("bicycle", Value::Map(bench))])),
+        ])
+        .expect("study");
+        assert_eq!(explicit.bicycle, WhippleParameters::benchmark());
+    }
 }

@@ -126,6 +126,23 @@ fn montecarlo_check<'py>(
     out.set_item("cells", s.cells)?;
     out.set_item("n", s.n)?;
     out.set_item("sample_time", s.rider.sample_time)?;
+    let absolute: Vec<String> = s
+        .columns
+        .iter()
+        .filter(|c| c.absolute)
+        .map(|c| c.name.clone())
+        .collect();
+    out.set_item("absolute", absolute)?;
+    out.set_item("integrator", s.settings.integrator.name())?;
+    out.set_item("dt", s.settings.dt)?;
+    out.set_item(
+        "internal_model",
+        if s.internal_follows {
+            "follow"
+        } else {
+            "fixed"
+        },
+    )?;
     Ok(out)
 }
 

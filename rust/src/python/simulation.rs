@@ -14,6 +14,7 @@ use crate::error::fmt_value;
 use crate::error::Error;
 use crate::integrate::Integrator;
 use crate::limits::MAX_COORDINATE;
+use crate::montecarlo::study::PlantKind;
 use crate::path::{Path, Pose, Segment};
 use crate::rider::{design, PropertyValue, RiderProperties};
 
@@ -487,6 +488,21 @@ fn simulate<'py>(
     Ok((arrays, metrics_to_dict(py, &r.metrics)?))
 }
 
+/// Whether the rider's internal model (the plant's own Whipple reduction when
+/// None) is an exact copy of the plant at `speed`.
+#[pyfunction]
+fn internal_model_is_exact(plant: &Model, internal: Option<&Model>, speed: f64) -> PyResult<bool> {
+    let internal = match internal {
+        Some(model) => InternalModel::Given(&*model.inner),
+        None => InternalModel::Plant,
+    };
+    Ok(closed_loop::internal_model_is_exact(
+        &*plant.inner,
+        internal,
+        speed,
+    )?)
+}
+
 /// Registers the classes and functions of this file.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INTEGRATORS", Integrator::NAMES.to_vec())?;
@@ -494,6 +510,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let defaults = SimulationConfig::default();
     m.add("FALL_LIMIT", defaults.fall_limit)?;
     m.add("STEER_LIMIT", defaults.steer_limit)?;
+    m.add("DEFAULT_PLANT", PlantKind::DEFAULT.name())?;
     m.add_class::<PyPath>()?;
     m.add_function(wrap_pyfunction!(rider_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(validate_rider_properties, m)?)?;
@@ -501,5 +518,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(whipple_reduction, m)?)?;
     m.add_function(wrap_pyfunction!(system_lean_row, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(internal_model_is_exact, m)?)?;
     Ok(())
 }
