@@ -79,3 +79,31 @@ def test_a_killed_worker_does_not_change_the_numbers(client):
     assert killed_at and killed_at[0] < finished_at, "the worker was not killed mid-study"
     assert remote.complete
     same(local, remote)
+
+
+def test_a_chunk_takes_its_workers_share_of_the_cores(monkeypatch):
+    # No oversubscription: a worker running k chunks at once gives each its
+    # cores / k threads (a Dask worker's nthreads), one on any other executor.
+    from concurrent.futures import ThreadPoolExecutor
+
+    seen: list[int | None] = []
+    real = montecarlo._run_chunk
+
+    def spy(study, seed, start, stop, threads, histories, decimate):
+        seen.append(threads)
+        return real(study, seed, start, stop, threads, histories, decimate)
+
+    monkeypatch.setattr(montecarlo, "_run_chunk", spy)
+    with ThreadPoolExecutor(2) as pool:
+        montecarlo.run(STUDY, n=4, rng=1, chunk_size=2, executor=pool)
+    assert seen == [1, 1]
+    seen.clear()
+    with distributed.Client(
+        processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None
+    ) as local:
+        montecarlo.run(STUDY, n=4, rng=1, chunk_size=2, executor=local)
+    assert seen == [max(1, (os.cpu_count() or 1) // 2)] * 2
+    seen.clear()
+    with ThreadPoolExecutor(2) as pool:
+        montecarlo.run(STUDY, n=4, rng=1, chunk_size=2, executor=pool, threads=2)
+    assert seen == [2, 2]

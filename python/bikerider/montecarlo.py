@@ -237,6 +237,36 @@ def _run_chunk(
     )
 
 
+def _worker_chunk(
+    study: Mapping[str, Any],
+    seed: int,
+    start: int,
+    stop: int,
+    threads: int | None,
+    histories: Sequence[int],
+    decimate: int,
+) -> dict[str, Any]:
+    """:func:`_run_chunk` on an executor's worker. Unless told, a chunk takes the
+    cores of its worker divided among the worker's task slots (a Dask worker's
+    ``nthreads``; one core for any other executor, whose workers run chunks side
+    by side): a worker runs as many threads as it has cores, not all cores for
+    every chunk it runs at once."""
+    if threads is None:
+        threads = 1
+        try:
+            from distributed import get_worker
+
+            worker = get_worker()
+        except (ImportError, ValueError):
+            pass
+        else:
+            # Worker.state.nthreads in current distributed, Worker.nthreads before.
+            state = getattr(worker, "state", worker)
+            slots = max(1, int(getattr(state, "nthreads", None) or 1))
+            threads = max(1, (os.cpu_count() or 1) // slots)
+    return _run_chunk(study, seed, start, stop, threads, histories, decimate)
+
+
 def _is_dask_client(executor: Any) -> bool:
     return type(executor).__module__.split(".")[0] == "distributed" and hasattr(executor, "gather")
 
@@ -543,7 +573,10 @@ def run(
 
     - ``rng``: seed (Scientific Python SPEC 7; see the module docstring); the root seed drawn is
       ``result.root_seed``;
-    - ``threads``: threads of the core's pool per chunk (default: all cores);
+    - ``threads``: threads of the core's pool per chunk (default: all cores
+      in this process; on an executor, the worker's cores shared among the
+      chunks it runs at once — one each for a ``concurrent.futures`` pool, the
+      cores over ``nthreads`` on a Dask worker);
     - ``executor``: None (this process), a ``concurrent.futures.Executor`` or a
       Dask ``distributed.Client``; chunks travel as plain data (the study dict
       and an index range) and come back as NumPy columns. To use an existing
@@ -663,7 +696,7 @@ def _run_on_executor(
 
         futures = {
             executor.submit(
-                _run_chunk, study, seed, a, b, threads, hist_for(a, b), decimate, pure=False
+                _worker_chunk, study, seed, a, b, threads, hist_for(a, b), decimate, pure=False
             ): (a, b)
             for a, b in chunks
         }
@@ -685,7 +718,9 @@ def _run_on_executor(
     from concurrent.futures import as_completed
 
     pending = {
-        executor.submit(_run_chunk, study, seed, a, b, threads, hist_for(a, b), decimate): (a, b)
+        executor.submit(
+            _worker_chunk, study, seed, a, b, threads, hist_for(a, b), decimate
+        ): (a, b)
         for a, b in chunks
     }
     try:
