@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -106,7 +107,6 @@ def test_internal_state_follows_spec() -> None:
     ("change", "message"),
     [
         ({"perception_delay": -0.1}, "perception_delay"),
-        ({"perception_delay": 0.105}, "whole multiple of sample_time"),
         ({"sample_time": 0.0}, "sample_time"),
         ({"preview_time": -1.0}, "preview_time"),
         ({"neuromuscular_frequency": -3.0}, "neuromuscular_frequency"),
@@ -118,6 +118,28 @@ def test_internal_state_follows_spec() -> None:
 def test_bad_rider_properties_are_rejected(change: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         Rider(**change).design(4.0)
+
+
+def test_delay_and_preview_between_samples_round_as_monte_carlo_draws_do() -> None:
+    from bikerider import montecarlo
+    from bikerider.rider import RoundingWarning
+
+    with pytest.warns(RoundingWarning, match=r"perception_delay = 0.107 s .* rounded to 0.11 s"):
+        rider = Rider(perception_delay=0.107)
+    assert rider.perception_delay == pytest.approx(0.11, abs=1e-15)
+    with pytest.warns(RoundingWarning, match="preview_time"):
+        assert Rider(preview_time=1.234).preview_time == pytest.approx(1.23, abs=1e-15)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert Rider(perception_delay=0.1).perception_delay == 0.1
+    # The same draw in a study lands on the same sample count.
+    study = {"plant": "whipple", "rider": {"perception_delay": 0.107, "preview_time": 1.234}}
+    table = montecarlo.run(study, n=1, rng=0).table
+    assert table["rider.perception_delay"][0] == pytest.approx(rider.perception_delay, abs=1e-15)
+    assert table["rider.preview_time"][0] == pytest.approx(1.23, abs=1e-15)
+    # Bad values are still refused by name.
+    with pytest.raises(ValueError, match="perception_delay"):
+        Rider(perception_delay=-0.107)
 
 
 def test_design_needs_a_positive_speed() -> None:

@@ -102,6 +102,7 @@ __all__ += [
     "system_lean_row",
     "simulate",
     "internal_model_is_exact",
+    "nearest_sample",
     "merge_torso_parameters",
     "split_torso_parameters",
     "validate_torso_parameters",
@@ -158,6 +159,7 @@ def simulate(
     record_every: int = 1,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 def internal_model_is_exact(plant: Model, internal: Model | None, speed: float) -> bool: ...
+def nearest_sample(value: float, sample_time: float) -> float: ...
 def merge_torso_parameters(
     bicycle: dict[str, float], torso: dict[str, float]
 ) -> dict[str, float]: ...

@@ -718,9 +718,7 @@ def _run_on_executor(
     from concurrent.futures import as_completed
 
     pending = {
-        executor.submit(
-            _worker_chunk, study, seed, a, b, threads, hist_for(a, b), decimate
-        ): (a, b)
+        executor.submit(_worker_chunk, study, seed, a, b, threads, hist_for(a, b), decimate): (a, b)
         for a, b in chunks
     }
     try:

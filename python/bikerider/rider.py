@@ -28,7 +28,9 @@ Every default is defined once, in the Rust core (``_core.rider_defaults()``).
 
 from __future__ import annotations
 
+import math
 import numbers
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -38,7 +40,7 @@ from numpy.typing import NDArray
 from . import _core
 from .models import LinearModel, WhippleModel
 
-__all__ = ["RIDER_DEFAULTS", "Rider", "RiderDesign"]
+__all__ = ["RIDER_DEFAULTS", "Rider", "RiderDesign", "RoundingWarning"]
 
 #: The default of every rider property, read from the core.
 RIDER_DEFAULTS: dict[str, Any] = dict(_core.rider_defaults())
@@ -129,6 +131,14 @@ class RiderDesign:
         )
 
 
+class RoundingWarning(UserWarning):
+    """A rider property was rounded to a whole number of rider samples."""
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 @dataclass(frozen=True)
 class Rider:
     """A human-like rider; every property defaults to the core's default.
@@ -142,8 +152,9 @@ class Rider:
         the inputs in ``inputs``: a different one is a rider who does not know the
         bicycle.
     perception_delay
-        Delay τ on every measured signal [s] (0.1); a whole multiple of
-        ``sample_time``.
+        Delay τ on every measured signal [s] (0.1); a whole number of rider
+        samples: a value between two is rounded to the nearer, with a
+        :class:`RoundingWarning` (Monte Carlo draws are rounded the same way).
     prediction
         Propagate the delayed measurement over τ with the internal model and the
         rider's past commands (True).
@@ -153,7 +164,7 @@ class Rider:
         Design and predict with the neuromuscular low pass included (True); False
         designs on x_i = [e_y, e_ψ, φ, δ, φ', δ'] alone.
     preview_time
-        Tp [s] (2); a whole multiple of ``sample_time``.
+        Tp [s] (2); a whole number of rider samples, rounded as ``perception_delay``.
     sample_time
         Ts [s] (0.01); the command is held between samples.
     torque_limit
@@ -206,7 +217,30 @@ class Rider:
                 f"internal_model = {self.internal_model!r:.80}: must be a bikerider model "
                 "(WhippleModel, ExtendedModel, DetailedModel) or None"
             )
+        self._round_to_samples()
         _core.validate_rider_properties(self.properties())
+
+    def _round_to_samples(self) -> None:
+        # One rule with the Monte Carlo draws: a delay or preview time between
+        # rider samples is read as the nearest whole number of samples. A value
+        # the core refuses anyway (non-finite, negative, a bad sample time) is
+        # left for its validation to name.
+        ts = self.sample_time
+        if not (_is_real(ts) and math.isfinite(ts) and ts > 0.0):
+            return
+        for name in ("perception_delay", "preview_time"):
+            value = getattr(self, name)
+            if not (_is_real(value) and math.isfinite(value) and value >= 0.0):
+                continue
+            rounded = _core.nearest_sample(float(value), float(ts))
+            if abs(rounded - value) > 1e-9 * max(ts, abs(value)):
+                warnings.warn(
+                    f"{name} = {value!r} s is not a whole number of rider samples: rounded "
+                    f"to {rounded:.6g} s (sample_time = {ts:g} s), as Monte Carlo draws are",
+                    RoundingWarning,
+                    stacklevel=3,
+                )
+                object.__setattr__(self, name, rounded)
 
     def properties(self) -> dict[str, Any]:
         """The properties the Rust core reads (everything but the internal model)."""

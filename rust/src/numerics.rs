@@ -22,6 +22,13 @@ pub fn whole_multiple(value: f64, unit: f64) -> Option<usize> {
     }
 }
 
+/// `value` rounded to the nearest whole multiple of `unit` (half-way cases away
+/// from zero): how a perception delay or preview time that is not a whole number
+/// of rider samples is read, by the rider and by a Monte Carlo draw alike.
+pub fn nearest_multiple(value: f64, unit: f64) -> f64 {
+    (value / unit).round() * unit
+}
+
 /// Largest |x| for [`small_sin_cos`] and the series of [`arc_offsets`].
 pub const SMALL_ANGLE: f64 = 0.05;
 
@@ -104,6 +111,22 @@ mod tests {
         assert_eq!(whole_multiple(-0.1, 0.01), None);
         assert_eq!(whole_multiple(1e300, 1e-300), None);
         assert_eq!(whole_multiple(f64::NAN, 0.01), None);
+    }
+
+    #[test]
+    fn nearest_multiples() {
+        assert_eq!(nearest_multiple(0.1, 0.01), 0.1);
+        assert_eq!(
+            whole_multiple(nearest_multiple(0.107, 0.01), 0.01),
+            Some(11)
+        );
+        assert_eq!(
+            whole_multiple(nearest_multiple(0.1049, 0.01), 0.01),
+            Some(10)
+        );
+        assert_eq!(whole_multiple(nearest_multiple(0.0, 0.01), 0.01), Some(0));
+        assert!(nearest_multiple(-0.1, 0.01) < 0.0);
+        assert!(nearest_multiple(f64::NAN, 0.01).is_nan());
     }
 
     #[test]

@@ -37,8 +37,8 @@
 //! - `n`: the number of samples (checked here, used by the caller).
 //!
 //! Snapping. A drawn perception delay or preview time is rounded to the nearest
-//! whole number of rider samples (`f64::round` of value / sample_time); the
-//! table holds the snapped values. Negative draws stay negative and make the
+//! whole number of rider samples ([`crate::numerics::nearest_multiple`], the
+//! rule `bikerider.rider.Rider` follows too); the table holds the snapped values. Negative draws stay negative and make the
 //! draw invalid.
 //!
 //! Grids. All grid distributions together span a grid (their Cartesian
@@ -681,7 +681,7 @@ impl Study {
         let ts = self.rider.sample_time;
         for (c, x) in self.columns.iter().zip(values.iter_mut()) {
             if matches!(c.target, Target::Rider("perception_delay" | "preview_time")) {
-                *x = (*x / ts).round() * ts;
+                *x = crate::numerics::nearest_multiple(*x, ts);
             }
         }
         values

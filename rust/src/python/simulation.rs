@@ -503,6 +503,12 @@ fn internal_model_is_exact(plant: &Model, internal: Option<&Model>, speed: f64) 
     )?)
 }
 
+/// `value` rounded to the nearest whole number of rider samples of `sample_time`.
+#[pyfunction]
+fn nearest_sample(value: f64, sample_time: f64) -> f64 {
+    crate::numerics::nearest_multiple(value, sample_time)
+}
+
 /// Registers the classes and functions of this file.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("INTEGRATORS", Integrator::NAMES.to_vec())?;
@@ -519,5 +525,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(system_lean_row, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(internal_model_is_exact, m)?)?;
+    m.add_function(wrap_pyfunction!(nearest_sample, m)?)?;
     Ok(())
 }
