@@ -187,6 +187,9 @@ def root_seed(rng: Any = None) -> int:
     return int(generator.integers(0, 2**64, dtype=np.uint64))
 
 
+_draw_root_seed = root_seed  # run() takes a root_seed argument of the same name
+
+
 def wilson_interval(
     successes: int | NDArray[np.int64], trials: int | NDArray[np.int64], confidence: float = 0.95
 ) -> tuple[Any, Any, Any]:
@@ -210,6 +213,19 @@ def wilson_interval(
     if np.ndim(p) == 0:
         return float(p), float(low), float(high)
     return p, low, high
+
+
+def _plain_json(value: Any) -> Any:
+    """``value`` with NumPy scalars and arrays made plain Python, for JSON."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain_json(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
 
 
 def _check_n(n: Any) -> int:
@@ -323,9 +339,24 @@ class MonteCarloResult:
         """Mask of the samples that ran (not invalid)."""
         return self.table["status"] != "invalid"
 
+    def metadata(self) -> dict[str, Any]:
+        """What reproduces this table, as plain JSON-ready data: the ``study``,
+        the ``root_seed``, ``n`` asked, ``finished`` samples, ``complete`` and the
+        ``bikerider_version``. Written with every table (the DataFrame's
+        ``attrs``, Parquet and CSV metadata, an ``.npz`` entry)."""
+        return {
+            "study": _plain_json(self.study),
+            "root_seed": int(self.root_seed),
+            "n": int(self.n),
+            "finished": int(len(self.table["index"])),
+            "complete": bool(self.complete),
+            "bikerider_version": _core.__version__,
+        }
+
     def to_pandas(self) -> Any:
         """The table as a pandas DataFrame (needs pandas: ``bikerider[montecarlo]``);
-        :attr:`table` is the same columns as a dict of NumPy arrays."""
+        :attr:`table` is the same columns as a dict of NumPy arrays. Its ``attrs``
+        hold :meth:`metadata`."""
         try:
             import pandas as pd
         except ImportError:
@@ -333,7 +364,9 @@ class MonteCarloResult:
                 "the table as a DataFrame needs pandas: pip install 'bikerider[montecarlo]' "
                 "(result.table holds the same columns as NumPy arrays)"
             ) from None
-        return pd.DataFrame(self.table)
+        frame = pd.DataFrame(self.table)
+        frame.attrs.update(self.metadata())
+        return frame
 
     def frame(self) -> Any:
         """The table as a pandas DataFrame, always (ImportError without pandas):
@@ -567,12 +600,16 @@ def run(
     progress: bool = True,
     histories: Iterable[int] = (),
     decimate: int = 10,
+    root_seed: int | None = None,
 ) -> MonteCarloResult:
     """Runs ``n`` samples of ``study`` (a dict, a study file, or None for
     :func:`default_study`).
 
     - ``rng``: seed (Scientific Python SPEC 7; see the module docstring); the root seed drawn is
       ``result.root_seed``;
+    - ``root_seed``: the root seed itself instead of ``rng`` (an integer
+      0 ≤ root_seed < 2**64, as in ``result.root_seed`` or a table's
+      :meth:`~MonteCarloResult.metadata`): the same samples again;
     - ``threads``: threads of the core's pool per chunk (default: all cores
       in this process; on an executor, the worker's cores shared among the
       chunks it runs at once — one each for a ``concurrent.futures`` pool, the
@@ -621,7 +658,18 @@ def run(
     wanted = sorted({int(i) for i in histories})
     if any(not 0 <= i < n for i in wanted):
         raise ValueError(f"histories = {wanted}: indices must lie in 0..{n - 1}")
-    seed = root_seed(rng)
+    if root_seed is None:
+        seed = _draw_root_seed(rng)
+    else:
+        if rng is not None:
+            raise ValueError("give rng or root_seed, not both")
+        if (
+            isinstance(root_seed, bool)
+            or not isinstance(root_seed, (int, np.integer))
+            or not 0 <= int(root_seed) < 2**64
+        ):
+            raise ValueError(f"root_seed = {root_seed!r:.80}: must be an integer in [0, 2**64)")
+        seed = int(root_seed)
     chunks = _chunks(n, int(chunk_size))
     started = time.perf_counter()
     bar = _progress_bar(n, progress)
