@@ -1,9 +1,11 @@
-"""Symbolic derivation of bikerider's extended and detailed bicycle-rider models.
+"""Symbolic derivation of bikerider's extended and detailed bicycle-rider models (the
+detailed one with and without the torso).
 
 Run ``python derivation/derive_models.py`` to regenerate
 
-- ``rust/src/models/generated/{mod,extended_matrices,detailed_matrices}.rs`` and
-- ``python/bikerider/reference/_generated_{extended,detailed}.py``,
+- ``rust/src/models/generated/{mod,extended_matrices,detailed_matrices,
+  detailed_no_torso_matrices}.rs`` and
+- ``python/bikerider/reference/_generated_{extended,detailed,detailed_no_torso}.py``,
 
 or ``python derivation/derive_models.py --check`` to regenerate in memory and exit
 with status 1 when a committed file differs from what the derivation gives today.
@@ -116,18 +118,25 @@ M_lean, M_steer, F_dist = sp.symbols("M_lean M_steer F_lateral", real=True)
 F_rear, F_front = sp.symbols("F_rear F_front", real=True)
 
 
-def derive(slipping: bool) -> dict:
+def derive(slipping: bool, torso: bool = True) -> dict:
     """Linearised equations of the extended (``slipping=False``) or the detailed
-    (``slipping=True``) model, as coefficient dictionaries."""
+    (``slipping=True``) model, as coefficient dictionaries; ``torso=False`` derives
+    the bodies of the Whipple model alone (rear wheel, rear body B, front frame,
+    front wheel: no torso body, no lean coordinate, no hinge)."""
     p = S
     t = me.dynamicsymbols._t
     phi, theta, delta, phir = me.dynamicsymbols("phi theta delta phir")
     ux, uy, r, uphi, utheta, udelta, uphir, wR, wF = me.dynamicsymbols(
         "u_x u_y r u_phi u_theta u_delta u_phir omega_R omega_F"
     )
-    coords = [phi, theta, delta, phir]
-    coord_speed = {phi: uphi, theta: utheta, delta: udelta, phir: uphir}
-    speeds = [ux, uy, r, uphi, utheta, udelta, uphir, wR, wF]
+    if torso:
+        coords = [phi, theta, delta, phir]
+        coord_speed = {phi: uphi, theta: utheta, delta: udelta, phir: uphir}
+        speeds = [ux, uy, r, uphi, utheta, udelta, uphir, wR, wF]
+    else:
+        coords = [phi, theta, delta]
+        coord_speed = {phi: uphi, theta: utheta, delta: udelta}
+        speeds = [ux, uy, r, uphi, utheta, udelta, wR, wF]
 
     # Frames: Y yaw (inertial directions, z down), R roll, B rear frame (pitch),
     # S steer-axis frame (S.z along the steer axis, pointing down), H front frame,
@@ -189,6 +198,8 @@ def derive(slipping: bool) -> dict:
         (p["mF"], Fc, w_front, dyad(H, p["IFxx"], p["IFyy"], p["IFxx"], 0)),
         (p["mT"], To, T.ang_vel_in(N), dyad(T, p["ITxx"], ITyy, p["ITzz"], p["ITxz"])),
     ]
+    if not torso:
+        bodies.pop()
 
     # Torques, as (torque vector, body angular velocity, reaction angular velocity).
     hinge_torque = (M_lean - p["kT"] * phir - p["cT"] * uphir) * B.x
@@ -199,14 +210,19 @@ def derive(slipping: bool) -> dict:
         # "on_torso" (1: rider's torso, hands on the handlebar; 0: rear frame).
         (M_steer * steer_axis, H.ang_vel_in(N), None),
     ]
+    if not torso:
+        # No hinge; the steer torque is reacted on the rear body.
+        torques = [(M_steer * steer_axis, H.ang_vel_in(N), B.ang_vel_in(N))]
     on_torso = sp.Symbol("on_torso")
     # Point forces, as (force, velocity of its point of application).
     forces = [(m * p["g"] * Y.z, point.vel(N)) for m, point, _, _ in bodies]
     if slipping:
+        # The disturbance acts at the seat (the torso's hinge point) or, with no
+        # torso, at the rear body's centre of mass (the rider's, when B carries one).
         forces += [
             (F_rear * Y.y, v_rear_contact),
             (F_front * Y.y, v_front_contact),
-            (F_dist * Y.y, hinge.vel(N)),
+            (F_dist * Y.y, (hinge if torso else Bo).vel(N)),
         ]
 
     # Small-angle substitution: exact to first order in eps.
@@ -347,7 +363,7 @@ def derive(slipping: bool) -> dict:
         projected.append(row)
 
     # Substitute the dependent speeds and accelerations.
-    qdot = {dq[phi]: du[uphi], dq[delta]: du[udelta], dq[phir]: du[uphir]}
+    qdot = {dq[q]: du[coord_speed[q]] for q in coords if q != theta}
     sub = {du[ux]: 0, dud[ux]: 0}
     for d, ud in enumerate(dependent):
         expr_u = sum(Cmat[d, k] * du[u] for k, u in enumerate(independent)) + Dmat[d]
@@ -370,7 +386,7 @@ def derive(slipping: bool) -> dict:
         "dependent": dependent,
         "u0": u0,
         "on_torso": on_torso,
-        "coords": (phi, delta, phir),
+        "coords": (phi, delta, phir if torso else None),
     }
     if slipping:
         # Lateral slip velocity of each contact (first order), with the dependent
@@ -444,40 +460,58 @@ def extended_matrices(res) -> dict[str, sp.Matrix]:
 DETAILED_STATES = ["u_y", "r", "phi", "u_phi", "phir", "u_phir", "delta", "u_delta", "F_r", "F_f"]
 
 
-def front_load():
+def front_load(torso: bool = True):
     """Static vertical load on the front wheel [N] (moment balance about the rear
     contact); the rear load is the rest of the weight."""
     p = S
-    moment = p["mB"] * p["xB"] + p["mH"] * p["xH"] + p["mF"] * p["w"] + p["mT"] * p["xT"]
+    moment = p["mB"] * p["xB"] + p["mH"] * p["xH"] + p["mF"] * p["w"]
+    if torso:
+        moment += p["mT"] * p["xT"]
     return p["g"] * moment / p["w"]
 
 
-def rear_load():
+def rear_load(torso: bool = True):
     p = S
-    total = p["mR"] + p["mB"] + p["mH"] + p["mF"] + p["mT"]
-    return p["g"] * total - front_load()
+    total = p["mR"] + p["mB"] + p["mH"] + p["mF"] + (p["mT"] if torso else 0)
+    return p["g"] * total - front_load(torso)
 
 
-def detailed_matrices(res) -> dict[str, sp.Matrix]:
+def detailed_matrices(res, torso: bool = True) -> dict[str, sp.Matrix]:
     """Mx, A0, A1, A2, B of Mx x' = (A0 + v A1 + v^2 A2) x + B f with
     x = [u, r, roll, roll rate, lean, lean rate, steer, steer rate, F_rear, F_front]
     and f = [steer torque, lean torque, lateral force]; plus the contacts' lateral
-    slip velocities (V0 + v V1) x, one row per tyre."""
+    slip velocities (V0 + v V1) x, one row per tyre. With ``torso=False`` (from
+    ``derive(True, torso=False)``) the lean and lean rate states and the lean
+    torque input are absent."""
     p = S
     dq, du, dud = res["dq"], res["du"], res["dud"]
     phi, delta, phir = res["coords"]
-    uy, r, uphi, udelta, uphir = res["independent"]
     # Static loads: the derivation's front contact multiplier is the upward load.
-    assert sp.simplify(res["lam0"][2] + front_load()) == 0, res["lam0"]
+    assert sp.simplify(res["lam0"][2] + front_load(torso)) == 0, res["lam0"]
     assert all(x == 0 for x in res["lam0"][:2])
-    x = [du[uy], du[r], dq[phi], du[uphi], dq[phir], du[uphir], dq[delta], du[udelta]]
+    if torso:
+        uy, r, uphi, udelta, uphir = res["independent"]
+        x = [du[uy], du[r], dq[phi], du[uphi], dq[phir], du[uphir], dq[delta], du[udelta]]
+        xd = [dud[uy], dud[r], du[uphi], dud[uphi], du[uphir], dud[uphir], du[udelta]]
+        xd += [dud[udelta]]
+        inputs = [M_steer, M_lean, F_dist]
+        eq = {uy: res["equations"][0], r: res["equations"][1]}
+        eq.update(
+            {uphi: res["equations"][2], udelta: res["equations"][3], uphir: res["equations"][4]}
+        )
+        rows = [eq[uy], eq[r], None, eq[uphi], None, eq[uphir], None, eq[udelta]]
+        accelerations = (3, 5, 7, 0, 1)
+    else:
+        uy, r, uphi, udelta = res["independent"]
+        x = [du[uy], du[r], dq[phi], du[uphi], dq[delta], du[udelta]]
+        xd = [dud[uy], dud[r], du[uphi], dud[uphi], du[udelta], dud[udelta]]
+        inputs = [M_steer, F_dist]
+        eq = dict(zip((uy, r, uphi, udelta), res["equations"], strict=True))
+        rows = [eq[uy], eq[r], None, eq[uphi], None, eq[udelta]]
+        accelerations = (0, 1, 3, 5)
+    n_mech = len(x)
     x += [F_rear, F_front]
-    xd = [dud[uy], dud[r], du[uphi], dud[uphi], du[uphir], dud[uphir], du[udelta], dud[udelta]]
     xd += [sp.Symbol("dF_r"), sp.Symbol("dF_f")]
-    inputs = [M_steer, M_lean, F_dist]
-    eq = {uy: res["equations"][0], r: res["equations"][1]}
-    eq.update({uphi: res["equations"][2], udelta: res["equations"][3], uphir: res["equations"][4]})
-    rows = [eq[uy], eq[r], None, eq[uphi], None, eq[uphir], None, eq[udelta]]
     n = len(x)
     Mx = sp.zeros(n, n)
     A = sp.zeros(n, n)
@@ -488,7 +522,7 @@ def detailed_matrices(res) -> dict[str, sp.Matrix]:
             A[i, i + 1] = 1
             continue
         for j in range(n):
-            if j in (3, 5, 7, 0, 1):
+            if j in accelerations:
                 Mx[i, j] = -_coefficient(e, xd[j])
             A[i, j] = _coefficient(e, x[j])
         for j, f in enumerate(inputs):
@@ -501,12 +535,12 @@ def detailed_matrices(res) -> dict[str, sp.Matrix]:
         )
         assert rest == 0, rest
     # Tyres: sigma F' = -v F + Fz (C_alpha alpha + C_gamma gamma) v, alpha = -v_lat / v.
-    loads = [rear_load(), front_load()]
+    loads = [rear_load(torso), front_load(torso)]
     tyre = [(p["CaR"], p["CgR"], p["sR"]), (p["CaF"], p["CgF"], p["sF"])]
     slip_rows = []
     for k in range(2):
         ca, cg, sigma = tyre[k]
-        i = 8 + k
+        i = n_mech + k
         vlat = res["v_lat"][k]
         gamma = res["camber"][k]
         rhs = -v * x[i] - loads[k] * ca * vlat + v * loads[k] * cg * gamma
@@ -533,6 +567,46 @@ def detailed_matrices(res) -> dict[str, sp.Matrix]:
 # ---------------------------------------------------------------------------
 
 HEADER = "GENERATED by derivation/derive_models.py — do not edit."
+
+
+# The generated models: kind -> (has a torso, has tyres, struct name, module doc).
+KINDS = {
+    "extended": (
+        True,
+        False,
+        "ExtendedCoefficients",
+        [
+            "Coefficients of the extended benchmark model (rear frame + torso + front",
+            "frame, no-slip wheels): M q'' + (C0 + v C1) q' + (K0 + v^2 K2) q = E f with",
+            "q = [roll, lean, steer], f = [lean torque, steer torque]; gravity and the",
+            "hinge spring are inside K0.",
+        ],
+    ),
+    "detailed": (
+        True,
+        True,
+        "DetailedCoefficients",
+        [
+            "Coefficients of the detailed bicycle-rider model with laterally slipping",
+            "tyres: Mx x' = (A0 + v A1 + v^2 A2) x + B f with x = [u, r, roll, roll",
+            "rate, lean, lean rate, steer, steer rate, F_rear, F_front] and f = [steer",
+            "torque, lean torque, lateral force]; V0 + v V1 gives the contacts' lateral",
+            "slip velocities [rear, front] from x.",
+        ],
+    ),
+    "detailed_no_torso": (
+        False,
+        True,
+        "DetailedNoTorsoCoefficients",
+        [
+            "Coefficients of the detailed model without the torso (the Whipple bodies on",
+            "laterally slipping tyres): Mx x' = (A0 + v A1 + v^2 A2) x + B f with",
+            "x = [u, r, roll, roll rate, steer, steer rate, F_rear, F_front] and",
+            "f = [steer torque, lateral force at the rear body's centre of mass];",
+            "V0 + v V1 gives the contacts' lateral slip velocities [rear, front] from x.",
+        ],
+    ),
+}
 
 
 def _rust_names(with_tyres: bool) -> dict:
@@ -568,7 +642,7 @@ def _rust(expr) -> str:
 
 
 def rust_module(kind: str, matrices: dict[str, sp.Matrix]) -> str:
-    with_tyres = kind == "detailed"
+    with_torso, with_tyres, struct, doc = KINDS[kind]
     rename = _rust_names(with_tyres)
     entries = _flatten(matrices)
     subexpressions, reduced = _cse(entries, rename)
@@ -577,25 +651,12 @@ def rust_module(kind: str, matrices: dict[str, sp.Matrix]) -> str:
         used |= e.free_symbols
     for e in reduced:
         used |= e.free_symbols
-    struct = "ExtendedCoefficients" if kind == "extended" else "DetailedCoefficients"
     fn = f"{kind}_coefficients"
     lines = [f"//! {HEADER}", "//!"]
-    if kind == "extended":
-        lines += [
-            "//! Coefficients of the extended benchmark model (rear frame + torso + front",
-            "//! frame, no-slip wheels): M q'' + (C0 + v C1) q' + (K0 + v^2 K2) q = E f with",
-            "//! q = [roll, lean, steer], f = [lean torque, steer torque]; gravity and the",
-            "//! hinge spring are inside K0.",
-        ]
-    else:
-        lines += [
-            "//! Coefficients of the detailed bicycle-rider model with laterally slipping",
-            "//! tyres: Mx x' = (A0 + v A1 + v^2 A2) x + B f with x = [u, r, roll, roll",
-            "//! rate, lean, lean rate, steer, steer rate, F_rear, F_front] and f = [steer",
-            "//! torque, lean torque, lateral force]; V0 + v V1 gives the contacts' lateral",
-            "//! slip velocities [rear, front] from x.",
-        ]
-    lines += ["", "use crate::models::torso::TorsoParameters;"]
+    lines += [f"//! {line}" for line in doc]
+    lines += [""]
+    if with_torso:
+        lines += ["use crate::models::torso::TorsoParameters;"]
     if with_tyres:
         lines += ["use crate::models::tyres::TyreParameters;"]
     lines += ["use crate::params::WhippleParameters;", ""]
@@ -608,15 +669,26 @@ def rust_module(kind: str, matrices: dict[str, sp.Matrix]) -> str:
     for name, (nr, nc) in shapes.items():
         lines.append(f"    pub {name.lower()}: [[f64; {nc}]; {nr}],")
     lines += ["}", ""]
-    args = "p: &WhippleParameters, t: &TorsoParameters"
+    args = "p: &WhippleParameters"
+    if with_torso:
+        args += ", t: &TorsoParameters"
     if with_tyres:
         args += ", tyres: &TyreParameters"
+    if with_torso:
+        args += ", on_torso: f64"
+        lines += [
+            "/// The coefficient matrices from the parameters; `on_torso` is 1 when the steer",
+            "/// torque is reacted on the rider's torso and 0 when on the rear frame.",
+        ]
+    else:
+        lines += [
+            "/// The coefficient matrices from the parameters (the steer torque is reacted",
+            "/// on the rear body).",
+        ]
     lines += [
-        "/// The coefficient matrices from the parameters; `on_torso` is 1 when the steer",
-        "/// torque is reacted on the rider's torso and 0 when on the rear frame.",
         "#[allow(clippy::too_many_lines, clippy::excessive_precision)]",
         "#[allow(unused_mut, unused_variables)]",
-        f"pub(crate) fn {fn}({args}, on_torso: f64) -> {struct} {{",
+        f"pub(crate) fn {fn}({args}) -> {struct} {{",
     ]
     for k, (rust, _) in WHIPPLE.items():
         sym = rename[S[k]]
@@ -652,7 +724,7 @@ def _py_names(with_tyres: bool) -> dict:
 
 
 def python_module(kind: str, matrices: dict[str, sp.Matrix]) -> str:
-    with_tyres = kind == "detailed"
+    with_torso, with_tyres, _, _ = KINDS[kind]
     rename = _py_names(with_tyres)
     entries = _flatten(matrices)
     subexpressions, reduced = _cse(entries, rename)
@@ -661,9 +733,22 @@ def python_module(kind: str, matrices: dict[str, sp.Matrix]) -> str:
         used |= e.free_symbols
     for e in reduced:
         used |= e.free_symbols
-    args = "p: Mapping[str, float], torso: Mapping[str, float]"
+    args = "p: Mapping[str, float]"
+    if with_torso:
+        args += ", torso: Mapping[str, float]"
     if with_tyres:
         args += ", tyres: Mapping[str, Mapping[str, float]]"
+    if with_torso:
+        args += ", on_torso: float = 1.0"
+        doc = [
+            '    """The coefficient matrices by name; ``on_torso`` is 1 when the steer torque is',
+            '    reacted on the rider\'s torso, 0 when on the rear frame."""',
+        ]
+    else:
+        doc = [
+            '    """The coefficient matrices by name (the steer torque is reacted on the rear',
+            '    body)."""',
+        ]
     lines = [
         f'"""{HEADER}',
         "",
@@ -680,10 +765,9 @@ def python_module(kind: str, matrices: dict[str, sp.Matrix]) -> str:
         "",
         "",
         f"def {kind}_coefficients(",
-        f"    {args}, on_torso: float = 1.0",
+        f"    {args}",
         ") -> dict[str, np.ndarray]:",
-        '    """The coefficient matrices by name; ``on_torso`` is 1 when the steer torque is',
-        '    reacted on the rider\'s torso, 0 when on the rear frame."""',
+        *doc,
     ]
     for k, (_, key) in WHIPPLE.items():
         if rename[S[k]] in used:
@@ -708,12 +792,14 @@ def python_module(kind: str, matrices: dict[str, sp.Matrix]) -> str:
 
 RUST_MOD = f"""//! {HEADER}
 //!
-//! Coefficient matrices of the extended and detailed models as derived symbolically
+//! Coefficient matrices of the extended and detailed models (the latter with and
+//! without the torso) as derived symbolically
 //! by `derivation/derive_models.py` (Kane's equations, linearised about upright
 //! straight running). `tests/test_derivation_current.py` checks that these files are
 //! what the derivation produces today.
 
 pub(crate) mod detailed_matrices;
+pub(crate) mod detailed_no_torso_matrices;
 pub(crate) mod extended_matrices;
 """
 
@@ -722,14 +808,17 @@ def generate() -> dict[Path, str]:
     """Every generated file by path, from a fresh derivation."""
     extended = extended_matrices(derive(False))
     detailed = detailed_matrices(derive(True))
+    no_torso = detailed_matrices(derive(True, torso=False), torso=False)
     rust_dir = ROOT / "rust" / "src" / "models" / "generated"
     py_dir = ROOT / "python" / "bikerider" / "reference"
     return {
         rust_dir / "mod.rs": RUST_MOD,
         rust_dir / "extended_matrices.rs": rust_module("extended", extended),
         rust_dir / "detailed_matrices.rs": rust_module("detailed", detailed),
+        rust_dir / "detailed_no_torso_matrices.rs": rust_module("detailed_no_torso", no_torso),
         py_dir / "_generated_extended.py": python_module("extended", extended),
         py_dir / "_generated_detailed.py": python_module("detailed", detailed),
+        py_dir / "_generated_detailed_no_torso.py": python_module("detailed_no_torso", no_torso),
     }
 
 

@@ -157,23 +157,34 @@ impl DetailedModel {
     ) -> Result<Vec<&'static str>> {
         let rigid_values = super::eigenvalues_at(&self.rigid, speed)?;
         let rigid_names = self.rigid.mode_names_at(speed, &rigid_values)?;
-        let mut names = vec!["tyre"; eigenvalues.len()];
-        let mut taken = vec![false; eigenvalues.len()];
-        for (z, name) in rigid_values.iter().zip(rigid_names) {
-            let nearest = (0..eigenvalues.len())
-                .filter(|&k| !taken[k])
-                .min_by(|&a, &b| {
-                    (eigenvalues[a] - z)
-                        .norm()
-                        .total_cmp(&(eigenvalues[b] - z).norm())
-                });
-            if let Some(k) = nearest {
-                taken[k] = true;
-                names[k] = name;
-            }
-        }
-        Ok(names)
+        Ok(name_by_nearest(&rigid_values, &rigid_names, eigenvalues))
     }
+}
+
+/// Names of `eigenvalues` of a model with slipping tyres from its no-slip model's
+/// eigenvalues `rigid_values` and names `rigid_names`: each no-slip mode, in order,
+/// takes the nearest unnamed eigenvalue; those left over are "tyre".
+pub(crate) fn name_by_nearest(
+    rigid_values: &[Complex64],
+    rigid_names: &[&'static str],
+    eigenvalues: &[Complex64],
+) -> Vec<&'static str> {
+    let mut names = vec!["tyre"; eigenvalues.len()];
+    let mut taken = vec![false; eigenvalues.len()];
+    for (z, &name) in rigid_values.iter().zip(rigid_names) {
+        let nearest = (0..eigenvalues.len())
+            .filter(|&k| !taken[k])
+            .min_by(|&a, &b| {
+                (eigenvalues[a] - z)
+                    .norm()
+                    .total_cmp(&(eigenvalues[b] - z).norm())
+            });
+        if let Some(k) = nearest {
+            taken[k] = true;
+            names[k] = name;
+        }
+    }
+    names
 }
 
 impl LinearModel for DetailedModel {

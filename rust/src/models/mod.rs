@@ -1,7 +1,9 @@
 //! Linear bicycle(-rider) models behind one interface, so that analysis and
 //! simulation never branch on the model type.
 
+pub mod default_plant;
 pub mod detailed;
+pub mod detailed_no_torso;
 pub mod extended;
 mod generated;
 pub mod torso;
@@ -93,7 +95,9 @@ use num_complex::Complex64;
 use crate::error::{Error, Result};
 use crate::params::WhippleParameters;
 
+pub use default_plant::{default_plant, PlantChoice, RidingPlant};
 pub use detailed::DetailedModel;
+pub use detailed_no_torso::DetailedNoTorsoModel;
 pub use extended::{ExtendedModel, SteerReaction};
 pub use torso::{merge_torso, split_torso, TorsoParameters};
 pub use tyres::{Tyre, TyreParameters};
@@ -111,7 +115,8 @@ pub struct StateSpace {
 /// What every model offers: names of its states and inputs, its state space at a
 /// speed, and names for the modes of a set of eigenvalues.
 pub trait LinearModel: Send + Sync {
-    /// Short name, as on the command line (`whipple`, `extended`, `detailed`).
+    /// Short name, as on the command line (`whipple`, `extended`, `detailed`,
+    /// `detailed_no_torso`).
     fn name(&self) -> &'static str;
     /// State names, in state order.
     fn state_names(&self) -> &'static [&'static str];
