@@ -44,6 +44,10 @@ class Model:
         front_tyre: dict[str, float],
         steer_reaction: str,
     ) -> Model: ...
+    @staticmethod
+    def detailed_no_torso(
+        parameters: dict[str, float], rear_tyre: dict[str, float], front_tyre: dict[str, float]
+    ) -> Model: ...
     @property
     def name(self) -> str: ...
     @property
@@ -102,6 +106,8 @@ __all__ += [
     "simulate",
     "merge_torso_parameters",
     "split_torso_parameters",
+    "default_plant_choice",
+    "DETAILED_PLANT_REASON",
     "validate_torso_parameters",
     "validate_tyre_parameters",
     "default_torso_parameters",
@@ -160,6 +166,12 @@ def merge_torso_parameters(
 def split_torso_parameters(
     bicycle: dict[str, float], torso: dict[str, float]
 ) -> dict[str, float]: ...
+def default_plant_choice(
+    parameters: dict[str, float], carries_rider: bool | None = None
+) -> tuple[str, str, dict[str, float], dict[str, float] | None]: ...
+
+DETAILED_PLANT_REASON: str
+
 def validate_torso_parameters(torso: dict[str, float]) -> None: ...
 def validate_tyre_parameters(tyre: dict[str, float], wheel: str) -> None: ...
 def default_torso_parameters() -> dict[str, float]: ...

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _core
 from .cli_montecarlo import add_montecarlo_parser
-from .cli_simulate import add_simulate_parser
+from .cli_simulate import add_simulate_parser, plant_name
 from .clitools import EXIT_INTERRUPTED, CommandError, dump_json, plot_path, run, save_figure
 from .models import MODELS as MODEL_CLASSES
 from .models import load_model
@@ -95,7 +95,11 @@ def _join_negative_values(argv: Sequence[str]) -> list[str]:
 
 def _add_model_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--model", choices=sorted(MODELS), default="whipple", help="model (default: whipple)"
+        "--model",
+        type=plant_name,
+        choices=sorted(MODELS),
+        default="whipple",
+        help="model (default: whipple)",
     )
     parser.add_argument(
         "--parameters",
@@ -256,7 +260,11 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     report.add_argument(
-        "--model", choices=sorted(MODELS), default="whipple", help="model (default: whipple)"
+        "--model",
+        type=plant_name,
+        choices=sorted(MODELS),
+        default="whipple",
+        help="model (default: whipple)",
     )
     report.add_argument("--parameters", metavar="FILE", help="parameter file")
     report.add_argument("--out", required=True, metavar="DIR", help="output folder")
@@ -283,7 +291,10 @@ def _run_eig(args: argparse.Namespace) -> None:
     if args.plot and args.compare:
         from .plotting import plot_eigenvalue_comparison
 
-        others = [load_model(name) for name in MODELS if name != args.model]
+        # The paper's three models (Fig. 2); the torso-free detailed model of the
+        # benchmark would lie on the Whipple model's curves but for its tyre modes.
+        compared = ("whipple", "extended", "detailed")
+        others = [load_model(name) for name in compared if name != args.model]
         save_figure(
             args.plot,
             lambda fig: plot_eigenvalue_comparison([model, *others], speeds, ax=fig.subplots()),

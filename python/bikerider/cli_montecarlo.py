@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from . import montecarlo
+from .cli_simulate import plant_name
 
 __all__ = ["add_montecarlo_parser", "strict_json"]
 
@@ -56,7 +57,10 @@ def add_montecarlo_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     mc.add_argument("--seed", type=_seed, default=0, help="root of all seeds (default: 0)")
     mc.add_argument(
-        "--plant", choices=("whipple", "extended", "detailed"), help="override the study's plant"
+        "--plant",
+        type=plant_name,
+        choices=("whipple", "extended", "detailed", "detailed_no_torso"),
+        help="override the study's plant",
     )
     mc.add_argument("--threads", type=_count, help="threads (default: all cores)")
     mc.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")

@@ -19,10 +19,15 @@ from .models import LinearModel, WhippleModel, load_model
 from .rider import RIDER_DEFAULTS, Rider
 from .simulate import INTEGRATORS, SimulationResult, simulate
 
-__all__ = ["PLANTS", "add_simulate_parser"]
+__all__ = ["PLANTS", "add_simulate_parser", "plant_name"]
 
 
-PLANTS = ("whipple", "extended", "detailed")
+PLANTS = ("whipple", "extended", "detailed", "detailed_no_torso")
+
+
+def plant_name(text: str) -> str:
+    """A model name as typed: ``detailed-no-torso`` is ``detailed_no_torso``."""
+    return text.replace("-", "_")
 
 
 def _number(text: str) -> float:
@@ -108,7 +113,12 @@ MANOEUVRES: dict[str, tuple[Any, str, str]] = {
 
 def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--plant", choices=PLANTS, default="whipple", help="simulated model (default: whipple)"
+        "--plant",
+        type=plant_name,
+        choices=PLANTS,
+        default="whipple",
+        help="simulated model (default: whipple; detailed-no-torso: the detailed model "
+        "without the torso, for a bicycle that carries no rider)",
     )
     parser.add_argument(
         "--parameters",

@@ -34,14 +34,18 @@ __all__ = [
     "CriticalSpeeds",
     "Crossing",
     "DetailedModel",
+    "DetailedNoTorsoModel",
     "Eigen",
     "ExtendedModel",
     "LinearModel",
     "MODELS",
     "Merge",
+    "PlantChoice",
     "StableRange",
     "StateSpace",
     "WhippleModel",
+    "default_plant",
+    "default_plant_choice",
     "load_model",
     "merge_torso",
     "split_torso",
@@ -150,7 +154,7 @@ class LinearModel:
 
     @property
     def name(self) -> str:
-        """Short name (``whipple``, ``extended``, ``detailed``)."""
+        """Short name (``whipple``, ``extended``, ``detailed``, ``detailed_no_torso``)."""
         return self._core.name
 
     @property
@@ -534,17 +538,198 @@ class DetailedModel(_RiderBodyModel):
         )
 
 
+def _tyre_parameters(tyres: TyreParameters | Mapping[str, Any] | None) -> TyreParameters:
+    if tyres is None:
+        return TyreParameters.default()
+    if isinstance(tyres, TyreParameters):
+        return tyres
+    if isinstance(tyres, Mapping):
+        return TyreParameters.from_table(tyres)
+    raise TypeError(f"tyres must be a TyreParameters, a mapping or None, got {_kind(tyres)}")
+
+
+def _read_bicycle_tables(path: str | Path) -> tuple[WhippleParameters, TyreParameters | None]:
+    """The whole bicycle of a parameter file (its ``bicycle`` table; with a ``torso``
+    table too, the rear frame and torso merged into one rigid rear body) and its
+    ``tyres`` table, if any."""
+    tables = read_parameter_file(path)
+    _validate_other_tables(tables, path)
+
+    def build() -> tuple[WhippleParameters, TyreParameters | None]:
+        bicycle = tables.get("bicycle")
+        if "torso" in tables:
+            torso = TorsoParameters(tables["torso"])
+            rear = (
+                split_torso(WhippleParameters.benchmark(), torso)
+                if bicycle is None
+                else WhippleParameters(bicycle)
+            )
+            whole = merge_torso(rear, torso)
+        elif bicycle is None:
+            raise ValueError("the file has no 'bicycle' table")
+        else:
+            whole = WhippleParameters.from_file(path)
+        tyres = TyreParameters.from_table(tables["tyres"]) if "tyres" in tables else None
+        return whole, tyres
+
+    return _in_file(path, build)
+
+
+class DetailedNoTorsoModel(LinearModel):
+    """The detailed model without the torso degree of freedom: the Whipple bodies
+    (rear body B with any rider rigid on it, as in the benchmark) on laterally
+    slipping tyres with first-order lag (sigma/v) F' + F = Fz (C_alpha alpha +
+    C_gamma gamma), the tyre law of :class:`DetailedModel`. The default riding plant
+    of a bicycle that carries no rider (see :func:`default_plant`).
+
+    States ``[lateral_velocity, yaw_rate, roll, roll_rate, steer, steer_rate,
+    rear_lateral_force, front_lateral_force]``; inputs ``[steer_torque,
+    lateral_force]``: the lateral disturbance force acts horizontally at the rear
+    body's centre of mass (xB, zB), the steer torque is reacted on the rear body.
+    Speed must be positive.
+
+    Parameters
+    ----------
+    parameters
+        The bicycle: a :class:`WhippleParameters`, a mapping of the 26 benchmark
+        names, a parameter file path (its ``bicycle`` and ``tyres`` tables, see
+        :meth:`from_file`) or None for the benchmark bicycle.
+    tyres
+        :class:`TyreParameters` (or a ``tyres`` table), None for the defaults (or a
+        file's ``tyres`` table).
+    """
+
+    #: Lowest speed searched for critical speeds [m/s]: the tyre lag grows as 1/v.
+    min_speed: float = 0.1
+
+    def __init__(
+        self,
+        parameters: ParametersLike = None,
+        tyres: TyreParameters | Mapping[str, Any] | None = None,
+    ) -> None:
+        file_tyres = None
+        if parameters is None:
+            parameters = WhippleParameters.benchmark()
+        elif isinstance(parameters, (str, os.PathLike)):
+            parameters, file_tyres = _read_bicycle_tables(parameters)
+        else:
+            parameters = _whipple_parameters("parameters", parameters)
+        self._parameters = parameters
+        self._tyres = _tyre_parameters(tyres if tyres is not None else file_tyres)
+        super().__init__(
+            _core.Model.detailed_no_torso(
+                parameters.as_dict(), self._tyres.rear.as_dict(), self._tyres.front.as_dict()
+            )
+        )
+
+    @property
+    def parameters(self) -> WhippleParameters:
+        """The bicycle's benchmark parameters (rear body as given)."""
+        return self._parameters
+
+    @property
+    def tyres(self) -> TyreParameters:
+        """Rear and front tyre."""
+        return self._tyres
+
+    def rigid(self) -> WhippleModel:
+        """The Whipple model of the same bicycle: tyres that do not slip."""
+        return WhippleModel(self._parameters)
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> DetailedNoTorsoModel:
+        """From a file's ``bicycle`` table (the whole bicycle; with a ``torso`` table
+        as well, the rear frame and that torso merged rigidly) and ``tyres`` table;
+        BicycleParameters' ``*Benchmark.txt`` files are read as well."""
+        return cls(Path(path))
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self._parameters, self._tyres))
+
+
+class PlantChoice(NamedTuple):
+    """The default riding plant of a parameter set and why it was chosen."""
+
+    model: DetailedModel | DetailedNoTorsoModel
+    """The plant."""
+    name: str
+    """Its machine-readable name: ``detailed`` or ``detailed_no_torso``."""
+    reason: str
+    """Why, for people: ``"detailed (torso, slipping tyres)"`` or e.g. ``"detailed,
+    no torso: the parameters carry no rider (rear body mass mB = 22.5 kg is not
+    above the default torso's 51 kg)"``."""
+
+
+def default_plant_choice(
+    parameters: ParametersLike = None, carries_rider: bool | None = None
+) -> PlantChoice:
+    """The paper's default riding plant for a bicycle, with its name and reason.
+
+    The bicycle (rear body with any rider rigid on it, as in the benchmark) carries
+    a rider when its rear body mass mB is above the default torso's (51 kg) and the
+    default torso can be split off it: it is ridden on the :class:`DetailedModel`
+    with that torso split off and the default tyres. Otherwise — a bare bicycle, or
+    ``carries_rider=False`` — it is ridden on the :class:`DetailedNoTorsoModel`
+    with the default tyres. ``carries_rider=True`` insists on the torso: a
+    ValueError naming the torso's and the rear body's mass when it cannot be split
+    off. The rule is the core's (``models::default_plant``).
+
+    Parameters
+    ----------
+    parameters
+        None (the benchmark bicycle), a :class:`WhippleParameters`, a mapping of the
+        26 benchmark names, or a parameter file path. A file with a ``torso`` table
+        carries that rider (its ``bicycle`` table is the rear frame without it) and
+        gives the detailed model of both; a file's ``tyres`` table replaces the
+        default tyres.
+    carries_rider
+        None to decide by the rear body, or True/False.
+    """
+    if carries_rider is not None and not isinstance(carries_rider, bool):
+        raise TypeError(f"carries_rider must be True, False or None, got {_kind(carries_rider)}")
+    tyres: TyreParameters | None = None
+    if isinstance(parameters, (str, os.PathLike)):
+        path = parameters
+        tables = _in_file(path, lambda: read_parameter_file(path))
+        if "torso" in tables and carries_rider is not False:
+            detailed = DetailedModel.from_file(path)
+            return PlantChoice(detailed, detailed.name, _core.DETAILED_PLANT_REASON)
+        whole, tyres = _read_bicycle_tables(path)
+    elif parameters is None:
+        whole = WhippleParameters.benchmark()
+    else:
+        whole = _whipple_parameters("parameters", parameters)
+    name, reason, body, torso = _core.default_plant_choice(whole.as_dict(), carries_rider)
+    model: DetailedModel | DetailedNoTorsoModel
+    if torso is None:
+        model = DetailedNoTorsoModel(WhippleParameters(body), tyres)
+    else:
+        model = DetailedModel(WhippleParameters(body), TorsoParameters(torso), tyres)
+    return PlantChoice(model, name, reason)
+
+
+def default_plant(
+    parameters: ParametersLike = None, carries_rider: bool | None = None
+) -> DetailedModel | DetailedNoTorsoModel:
+    """The paper's default riding plant for a bicycle: :class:`DetailedModel` when it
+    carries a rider, :class:`DetailedNoTorsoModel` when it does not; see
+    :func:`default_plant_choice` (which also says why)."""
+    return default_plant_choice(parameters, carries_rider).model
+
+
 #: Every model by its command-line name.
 MODELS: dict[str, type[LinearModel]] = {
     "whipple": WhippleModel,
     "extended": ExtendedModel,
     "detailed": DetailedModel,
+    "detailed_no_torso": DetailedNoTorsoModel,
 }
 
 
 def load_model(name: str, parameters: str | Path | None = None) -> LinearModel:
-    """The model called ``name`` (``whipple``, ``extended``, ``detailed``) from a
-    parameter file, or with its defaults when ``parameters`` is None."""
+    """The model called ``name`` (``whipple``, ``extended``, ``detailed``,
+    ``detailed_no_torso``) from a parameter file, or with its defaults when
+    ``parameters`` is None."""
     if not isinstance(name, str) or name not in MODELS:
         shown = name if isinstance(name, str) and len(name) <= 80 else _kind(name)
         raise ValueError(f"unknown model '{shown}' (expected one of {', '.join(MODELS)})")

@@ -32,7 +32,9 @@ use rayon::prelude::*;
 use crate::closed_loop::{ClosedLoop, Disturbance, Metrics, SimulationConfig, Status};
 use crate::eigen::eigenvalues;
 use crate::error::{Error, Result};
-use crate::models::{merge_torso, DetailedModel, ExtendedModel, LinearModel, WhippleModel};
+use crate::models::{
+    merge_torso, DetailedModel, DetailedNoTorsoModel, ExtendedModel, LinearModel, WhippleModel,
+};
 use crate::params::WhippleParameters;
 use crate::rider::{design, RiderDesign, RiderProperties};
 
@@ -247,7 +249,7 @@ struct Models {
 
 fn build_models(study: &Study, setup: &study::SampleSetup) -> Result<Models> {
     let nominal_internal = || match study.plant {
-        PlantKind::Whipple => study.bicycle,
+        PlantKind::Whipple | PlantKind::DetailedNoTorso => study.bicycle,
         _ => merge_torso(&study.bicycle, &study.torso),
     };
     let plant: Box<dyn LinearModel> = match study.plant {
@@ -255,6 +257,9 @@ fn build_models(study: &Study, setup: &study::SampleSetup) -> Result<Models> {
         PlantKind::Extended => Box::new(ExtendedModel::new(setup.bicycle, setup.torso)?),
         PlantKind::Detailed => {
             Box::new(DetailedModel::new(setup.bicycle, setup.torso, setup.tyres)?)
+        }
+        PlantKind::DetailedNoTorso => {
+            Box::new(DetailedNoTorsoModel::new(setup.bicycle, setup.tyres)?)
         }
     };
     let own = plant.whipple_reduction();

@@ -5,7 +5,8 @@
 //! - `manoeuvre`: a name (`curve_entry`, `lane_change`, `s_bend`,
 //!   `straight_with_impulse`) or a mapping `{kind: name, <parameter>: dist...}`
 //!   with the parameters of `bikerider.paths` (radius, direction, offset...);
-//! - `plant`: `whipple` (default), `extended` or `detailed`;
+//! - `plant`: `whipple` (default), `extended`, `detailed` or `detailed_no_torso`
+//!   (the detailed model without the torso: the bicycle's rear body as given);
 //! - `speed`: a distribution [m/s] (default 4);
 //! - `rider`: rider properties, each a distribution (perception_delay,
 //!   preview_time, neuromuscular_frequency, ...), or fixed settings
@@ -21,6 +22,7 @@
 //!   [rad] (the run falls when |roll| or |steer| exceeds them), `duration` [s];
 //! - `parameters`: the nominal `bicycle` (26 benchmark names; for the extended
 //!   and detailed plants the rear frame without the torso), `torso` and `tyres`;
+//!   (`torso` only for plants with one, `tyres` only for plants with slipping tyres);
 //! - `n`: the number of samples (checked here, used by the caller).
 //!
 //! Snapping. A drawn perception delay or preview time is rounded to the nearest
@@ -59,6 +61,8 @@ pub enum PlantKind {
     Extended,
     /// With the upper torso leaning and slipping tyres.
     Detailed,
+    /// With slipping tyres, the rider (if any) rigid on the rear body.
+    DetailedNoTorso,
 }
 
 impl PlantKind {
@@ -68,10 +72,11 @@ impl PlantKind {
             "whipple" => Ok(PlantKind::Whipple),
             "extended" => Ok(PlantKind::Extended),
             "detailed" => Ok(PlantKind::Detailed),
+            "detailed_no_torso" => Ok(PlantKind::DetailedNoTorso),
             _ => Err(Error::argument(
                 "plant",
                 format!("'{name}'"),
-                "must be whipple, extended or detailed",
+                "must be whipple, extended, detailed or detailed_no_torso",
             )),
         }
     }
@@ -82,7 +87,18 @@ impl PlantKind {
             PlantKind::Whipple => "whipple",
             PlantKind::Extended => "extended",
             PlantKind::Detailed => "detailed",
+            PlantKind::DetailedNoTorso => "detailed_no_torso",
         }
+    }
+
+    /// Whether the plant has the rider's torso as a body of its own.
+    pub fn has_torso(&self) -> bool {
+        matches!(self, PlantKind::Extended | PlantKind::Detailed)
+    }
+
+    /// Whether the plant's tyres slip.
+    pub fn has_tyres(&self) -> bool {
+        matches!(self, PlantKind::Detailed | PlantKind::DetailedNoTorso)
     }
 }
 
@@ -282,9 +298,10 @@ impl Study {
 
         // Nominal parameters.
         let torso_default = TorsoParameters::default_rider();
-        let mut bicycle = match plant {
-            PlantKind::Whipple => WhippleParameters::benchmark(),
-            _ => split_torso(&WhippleParameters::benchmark(), &torso_default)?,
+        let mut bicycle = if plant.has_torso() {
+            split_torso(&WhippleParameters::benchmark(), &torso_default)?
+        } else {
+            WhippleParameters::benchmark()
         };
         let mut torso = torso_default;
         let mut tyres = TyreParameters::default();
@@ -301,13 +318,13 @@ impl Study {
                 bicycle = WhippleParameters::from_map(&numbers(b, "parameters.bicycle")?)?;
             }
             if let Some(t) = p.get("torso") {
-                if plant == PlantKind::Whipple {
-                    return Err(no_torso("parameters.torso"));
+                if !plant.has_torso() {
+                    return Err(no_torso(plant, "parameters.torso"));
                 }
                 torso = TorsoParameters::from_map(&numbers(t, "parameters.torso")?)?;
             }
             if let Some(t) = p.get("tyres") {
-                if plant != PlantKind::Detailed {
+                if !plant.has_tyres() {
                     return Err(no_tyres(plant, "parameters.tyres"));
                 }
                 let tyre = crate::models::Tyre::from_map(&numbers(t, "parameters.tyres")?, "both")?;
@@ -444,8 +461,8 @@ impl Study {
             }
         }
         if let Some(t) = top.get("torso") {
-            if plant == PlantKind::Whipple {
-                return Err(no_torso("torso"));
+            if !plant.has_torso() {
+                return Err(no_torso(plant, "torso"));
             }
             let t = t.map("torso")?;
             check_keys(t, "torso parameter", &crate::models::torso::TORSO_NAMES)?;
@@ -463,7 +480,7 @@ impl Study {
             }
         }
         if let Some(t) = top.get("tyres") {
-            if plant != PlantKind::Detailed {
+            if !plant.has_tyres() {
                 return Err(no_tyres(plant, "tyres"));
             }
             let t = t.map("tyres")?;
@@ -712,10 +729,10 @@ impl Study {
             rear: tyre_from(rear),
             front: tyre_from(front),
         };
-        if self.plant != PlantKind::Whipple {
+        if self.plant.has_torso() {
             torso.validate()?;
         }
-        if self.plant == PlantKind::Detailed {
+        if self.plant.has_tyres() {
             tyres.validate()?;
         }
         // Manoeuvre parameters are validated when the path is built.
@@ -763,11 +780,14 @@ fn tyre_from(a: [f64; 3]) -> crate::models::Tyre {
     }
 }
 
-fn no_torso(what: &str) -> Error {
+fn no_torso(plant: PlantKind, what: &str) -> Error {
     Error::argument(
         what,
         "given",
-        "the whipple plant has no torso: use plant extended or detailed",
+        &format!(
+            "the {} plant has no torso: use plant extended or detailed",
+            plant.name()
+        ),
     )
 }
 
@@ -776,7 +796,7 @@ fn no_tyres(plant: PlantKind, what: &str) -> Error {
         what,
         "given",
         &format!(
-            "the {} plant has rigid tyres: use plant detailed",
+            "the {} plant has rigid tyres: use plant detailed or detailed_no_torso",
             plant.name()
         ),
     )

@@ -16,8 +16,8 @@ use crate::error::Error;
 use crate::models::torso::TORSO_NAMES;
 use crate::models::tyres::{Tyre, TYRE_NAMES};
 use crate::models::{
-    merge_torso, split_torso, DetailedModel, ExtendedModel, LinearModel, SteerReaction,
-    TorsoParameters, TyreParameters, WhippleModel,
+    default_plant, merge_torso, split_torso, DetailedModel, DetailedNoTorsoModel, ExtendedModel,
+    LinearModel, RidingPlant, SteerReaction, TorsoParameters, TyreParameters, WhippleModel,
 };
 use crate::params::{WhippleParameters, WHIPPLE_NAMES};
 use crate::stability::{self, CriticalSpeeds, Direction, SpeedSearch};
@@ -87,6 +87,26 @@ impl Model {
                 TorsoParameters::from_map(&torso)?,
                 tyres,
                 parse_steer_reaction(steer_reaction)?,
+            )?),
+        })
+    }
+
+    /// The detailed model without the torso from the bicycle's benchmark parameters
+    /// (rear body as given) and the tyres.
+    #[staticmethod]
+    fn detailed_no_torso(
+        parameters: BTreeMap<String, f64>,
+        rear_tyre: BTreeMap<String, f64>,
+        front_tyre: BTreeMap<String, f64>,
+    ) -> PyResult<Self> {
+        let tyres = TyreParameters {
+            rear: Tyre::from_map(&rear_tyre, "rear")?,
+            front: Tyre::from_map(&front_tyre, "front")?,
+        };
+        Ok(Model {
+            inner: Box::new(DetailedNoTorsoModel::new(
+                WhippleParameters::from_map(&parameters)?,
+                tyres,
             )?),
         })
     }
@@ -485,6 +505,30 @@ fn parse_steer_reaction(name: &str) -> Result<SteerReaction, Error> {
     }
 }
 
+/// The default riding plant of a bicycle: (name, reason, bicycle or rear-frame
+/// parameters, torso parameters or None); the Python layer builds its model class
+/// from these (the default tyres apply).
+#[pyfunction]
+#[pyo3(signature = (parameters, carries_rider=None))]
+#[allow(clippy::type_complexity)]
+fn default_plant_choice(
+    parameters: BTreeMap<String, f64>,
+    carries_rider: Option<bool>,
+) -> PyResult<(
+    &'static str,
+    String,
+    BTreeMap<String, f64>,
+    Option<BTreeMap<String, f64>>,
+)> {
+    let choice = default_plant(&WhippleParameters::from_map(&parameters)?, carries_rider)?;
+    let name = choice.name();
+    let (body, torso) = match &choice.plant {
+        RidingPlant::Detailed(m) => (*m.rigid().rear_frame(), Some(m.rigid().torso().to_map())),
+        RidingPlant::DetailedNoTorso(m) => (*m.parameters(), None),
+    };
+    Ok((name, choice.reason, body.to_map(), torso))
+}
+
 /// Rear body of `bicycle` and `torso` merged into one rigid rear body.
 #[pyfunction]
 fn merge_torso_parameters(
@@ -562,6 +606,11 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TORSO_PARAMETER_NAMES", TORSO_NAMES.to_vec())?;
     m.add("TYRE_PARAMETER_NAMES", TYRE_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(merge_torso_parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(default_plant_choice, m)?)?;
+    m.add(
+        "DETAILED_PLANT_REASON",
+        crate::models::default_plant::DETAILED_REASON,
+    )?;
     m.add_function(wrap_pyfunction!(split_torso_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(validate_torso_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(validate_tyre_parameters, m)?)?;
