@@ -212,9 +212,12 @@ _DIRECTION = {-1.0: "left", 1.0: "right"}
 @dataclass(frozen=True)
 class LateralImpulse:
     """A rectangular lateral force pulse at the seat. On a plant with a
-    ``lateral_force`` input it drives that input; otherwise it enters as the
-    roll torque ``force * height`` (a lateral force at the seat does work only
-    through roll in the no-slip models)."""
+    ``lateral_force`` input it drives that input, which acts at the plant's own
+    point (the torso's hinge in the detailed model, the rear body's centre of mass
+    in the detailed model without the torso; ``height`` does not enter);
+    otherwise it enters as the roll torque ``force * height`` (a lateral force at
+    the seat does work only through roll in the no-slip models). See
+    docs/models.rst."""
 
     force: float = _PULSE["force"]
     """Force [N], positive to the right."""
