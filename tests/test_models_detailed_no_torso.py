@@ -170,6 +170,28 @@ def test_rust_equals_reference(sets, speed):
 
 
 @given(bicycles_on_tyres())
+def test_the_two_derivations_agree_where_the_torso_vanishes(sets):
+    """The detailed model's equations with a massless torso locked to the rear body
+    (lean row and column and the lean torque deleted, the steer torque reacted on
+    the rear frame, the hinge point moved to the rear body's centre of mass) are the
+    torso-free model's: two derivations of one system."""
+    from bikerider.reference._generated_detailed import detailed_coefficients
+
+    p, tyres = sets
+    massless = dict.fromkeys(("mass", "Ixx", "Ixz", "Izz", "stiffness", "damping"), 0.0)
+    torso = dict(massless, x=p["xB"], z=p["zB"], hinge_height=-p["zB"])
+    full = detailed_coefficients(p, torso, tyres, on_torso=0.0)
+    keep = [0, 1, 2, 3, 6, 7, 8, 9]
+    want = ref.coefficient_matrices(p, tyres)
+    for name, matrix in want.items():
+        got = full[name]
+        got = got if name in ("V0", "V1") else got[keep]
+        got = got[:, [0, 2]] if name == "B" else got[:, keep]
+        scale = max(1.0, np.abs(matrix).max())
+        np.testing.assert_allclose(got, matrix, rtol=1e-12, atol=1e-12 * scale, err_msg=name)
+
+
+@given(bicycles_on_tyres())
 def test_loads_and_reduction(sets):
     p, tyres = sets
     rear, front = ref.static_loads(p)
