@@ -19,7 +19,8 @@ Keys (all optional; see ``default_study()`` for the default):
   ``straight_with_impulse``, or ``{"kind": ..., <parameter>: <distribution>}``
   with the parameters of the functions of :mod:`bikerider.paths` (``radius``,
   ``direction`` = ``left``/``right``, ``offset`` (the lane-change width), ...);
-- ``plant``: ``whipple`` (default), ``extended`` or ``detailed``;
+- ``plant``: ``whipple`` (default), ``extended``, ``detailed`` or
+  ``detailed_no_torso`` (slipping tyres, the bicycle's rear body as given);
 - ``speed`` [m/s]: a distribution (default 4);
 - ``rider``: any numeric rider property (``perception_delay``,
   ``neuromuscular_frequency``, ``preview_time``, ``sensory_noise``,
@@ -29,8 +30,9 @@ Keys (all optional; see ``default_study()`` for the default):
 - ``bicycle``, ``torso``, ``tyres``: *relative* perturbations (value = nominal
   × (1 + draw)) of named parameters; ``bicycle.mass`` scales every mass and
   moment of inertia of the bicycle together; tyres take ``rear.<name>``,
-  ``front.<name>`` or ``<name>`` for both. A torso on the Whipple plant, or tyres
-  on a plant without slipping tyres, is an error;
+  ``front.<name>`` or ``<name>`` for both. A torso on a plant without one
+  (Whipple, detailed without the torso), or tyres on a plant without slipping
+  tyres, is an error;
 - ``internal_model``: ``follow`` (default: the rider's internal model is the
   Whipple reduction of each drawn bicycle, torso merged, tyres rigid) or
   ``fixed`` (the nominal bicycle: a rider who does not know the bicycle);

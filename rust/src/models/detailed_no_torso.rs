@@ -137,10 +137,13 @@ impl DetailedNoTorsoModel {
         &self.v0 + &self.v1 * speed
     }
 
-    /// Names the modes of the eigenvalues at `speed`: each mode of the no-slip
-    /// (Whipple) model at that speed, in ascending order, takes the nearest unnamed
-    /// eigenvalue and its name (weave, capsize, caster); the four left over are the
-    /// fast tyre modes, "tyre".
+    /// Names the modes of the eigenvalues at `speed`: the four modes of the no-slip
+    /// (Whipple) model at that speed take the four eigenvalues nearest to them in
+    /// total (the assignment with the least sum of distances) and their names
+    /// (weave, capsize, caster); the four left over are the fast tyre modes,
+    /// "tyre". (Taking the nearest one mode at a time would, on a light bicycle at
+    /// 10 m/s, give the caster name to the capsize root: the slipping caster root
+    /// lies far below the no-slip one.)
     pub fn mode_names_at(
         &self,
         speed: f64,
@@ -148,11 +151,42 @@ impl DetailedNoTorsoModel {
     ) -> Result<Vec<&'static str>> {
         let rigid_values = super::eigenvalues_at(&self.rigid, speed)?;
         let rigid_names = self.rigid.mode_names(speed, &rigid_values)?;
-        Ok(super::detailed::name_by_nearest(
-            &rigid_values,
-            &rigid_names,
-            eigenvalues,
-        ))
+        let mut best = (f64::INFINITY, Vec::new());
+        assign(&rigid_values, eigenvalues, &mut Vec::new(), 0.0, &mut best);
+        let mut names = vec!["tyre"; eigenvalues.len()];
+        for (&k, &name) in best.1.iter().zip(&rigid_names) {
+            names[k] = name;
+        }
+        Ok(names)
+    }
+}
+
+/// The injective map of `rigid` onto `values` with the least sum of distances, by
+/// exhaustive search (4 of 8 here: 1680 maps), into `best` as (sum, indices).
+fn assign(
+    rigid: &[Complex64],
+    values: &[Complex64],
+    chosen: &mut Vec<usize>,
+    cost: f64,
+    best: &mut (f64, Vec<usize>),
+) {
+    // Partial maps already as costly as the best are pruned; with NaN distances
+    // nothing compares and the first complete map is kept.
+    if !best.1.is_empty() && cost >= best.0 {
+        return;
+    }
+    let Some(z) = rigid.get(chosen.len()) else {
+        if best.1.is_empty() || cost < best.0 {
+            *best = (cost, chosen.clone());
+        }
+        return;
+    };
+    for k in 0..values.len() {
+        if !chosen.contains(&k) {
+            chosen.push(k);
+            assign(rigid, values, chosen, cost + (values[k] - z).norm(), best);
+            chosen.pop();
+        }
     }
 }
 
@@ -356,6 +390,35 @@ mod tests {
         let capsize = speeds.capsize.expect("capsize");
         assert!((weave - 4.292).abs() < 0.2, "{weave}");
         assert!((capsize - 6.024).abs() < 0.2, "{capsize}");
+    }
+
+    #[test]
+    fn a_light_bicycle_keeps_its_capsize_name_at_speed() {
+        // A bare bicycle at speed: the slipping caster root lies far below the
+        // no-slip one, and taking the nearest root one mode at a time gave the
+        // capsize name to a tyre root at 12 m/s.
+        let model =
+            DetailedNoTorsoModel::new(bare_bicycle(), TyreParameters::default()).expect("model");
+        for speed in [6.0, 8.0, 10.0, 12.0] {
+            let values = eigenvalues_at(&model, speed).expect("eig");
+            let names = model.mode_names(speed, &values).expect("names");
+            let rigid = eigenvalues_at(model.rigid(), speed).expect("eig");
+            let rigid_names = model.rigid().mode_names(speed, &rigid).expect("names");
+            for name in ["capsize", "caster"] {
+                let want = rigid[rigid_names.iter().position(|&n| n == name).expect("rigid")];
+                let got = values[names.iter().position(|&n| n == name).expect(name)];
+                assert!(got.im == 0.0, "v {speed}: {name} {got}");
+                // Same side of the imaginary axis, and the capsize root within 0.1/s.
+                assert_eq!(
+                    got.re < 0.0,
+                    want.re < 0.0,
+                    "v {speed}: {name} {got} {want}"
+                );
+                if name == "capsize" {
+                    assert!((got - want).norm() < 0.1, "v {speed}: {got} {want}");
+                }
+            }
+        }
     }
 
     #[test]
