@@ -322,6 +322,24 @@ def test_cli_plant_and_model_names():
     assert len(eig["eigenvalues"][0]) == 8
 
 
+def test_the_montecarlo_command_takes_the_plant(tmp_path):
+    study = tmp_path / "study.json"
+    fixed = {
+        "plant": "whipple",
+        "speed": 4.0,
+        "manoeuvre": {"kind": "straight_with_impulse", "duration": 3.0, "force": 40.0},
+        "rider": {"perception_delay": 0.12},
+    }
+    study.write_text(json.dumps(fixed))
+    deviation = {}
+    for plant in ("whipple", "detailed-no-torso"):
+        out = run("montecarlo", "--study", str(study), "--n", "1", "--plant", plant, "--json")
+        deviation[plant] = json.loads(out.stdout)["quantiles"]["max_lateral_deviation"]["0.5"]
+    want = montecarlo.run(dict(fixed, plant="detailed_no_torso"), n=1, rng=0, progress=False)
+    assert deviation["detailed-no-torso"] == float(want.table["max_lateral_deviation"][0])
+    assert deviation["detailed-no-torso"] != deviation["whipple"]
+
+
 def test_a_monte_carlo_study_on_the_torso_free_plant():
     study = {
         "plant": "detailed_no_torso",
