@@ -286,6 +286,28 @@ def test_the_default_plant_rule():
         bikerider.default_plant(carries_rider="yes")  # type: ignore[arg-type]
 
 
+@given(whipple_parameters(), st.floats(10.0, 120.0))
+def test_the_default_plant_rule_over_random_bicycles(p, mass):
+    """The core's choice against the rule written out with the NumPy reference's
+    split: the detailed model exactly when the default torso splits off physically."""
+    from bikerider.reference import extended as ref_extended
+
+    p = dict(p, mB=mass)
+    assume(ref_whipple.is_physical(p))
+    try:
+        rear = ref_extended.split_torso(p, ref_extended.DEFAULT_TORSO)
+        carries = mass > ref_extended.DEFAULT_TORSO["mass"] and ref_whipple.is_physical(rear)
+    except ValueError:
+        carries = False
+    choice = bikerider.default_plant_choice(p)
+    assert choice.name == ("detailed" if carries else "detailed_no_torso"), choice.reason
+    if carries:
+        merged = choice.model.merged().parameters
+        np.testing.assert_allclose([merged[k] for k in p], list(p.values()), rtol=1e-9, atol=1e-9)
+    else:
+        assert choice.model.parameters.as_dict() == p
+
+
 def test_the_default_plant_of_files_with_a_torso_and_tyres(tmp_path):
     tyre = stiff_tyres(20.0)
     path = tmp_path / "rider.json"
