@@ -25,8 +25,10 @@ impl Disturbance {
     /// A lateral force `force` [N] at the seat, `height` [m] above the ground, for
     /// `duration` [s] from `start` [s], on the plant's own input for it: the
     /// `lateral_force` input where the plant has one (the detailed model applies
-    /// it at the seat), else the roll torque `force · height` it exerts about the
-    /// ground line (the no-slip models take the lateral force up at the wheels).
+    /// it at the seat, the torso-free detailed model at the rear body's centre of
+    /// mass; `height` does not enter), else the roll torque `force · height` it
+    /// exerts about the ground line (the no-slip models take the lateral force up
+    /// at the wheels). docs/models.rst compares the conventions.
     pub fn lateral_impulse(
         plant: &dyn LinearModel,
         start: f64,
