@@ -13,24 +13,21 @@ import math
 import textwrap
 from typing import Any
 
-from . import _core, paths
+from . import paths
 from .clitools import dump_json, plot_path, save_figure
-from .models import LinearModel, WhippleModel, load_model
+from .models import LinearModel, WhippleModel, default_plant_choice, load_model
 from .rider import RIDER_DEFAULTS, Rider
 from .simulate import INTEGRATORS, SimulationResult, simulate
 
-__all__ = ["PLANTS", "add_simulate_parser"]
+__all__ = ["PLANTS", "add_simulate_parser", "plant_name"]
 
 
-PLANTS = ("whipple", "extended", "detailed")
-DEFAULT_PLANT: str = _core.DEFAULT_PLANT
+PLANTS = ("whipple", "extended", "detailed", "detailed_no_torso")
 
-#: What each plant is, for the summary's first line.
-PLANT_DESCRIPTIONS = {
-    "whipple": "whipple (rigid rider, tyres that do not slip)",
-    "extended": "extended (torso, tyres that do not slip)",
-    "detailed": "detailed (torso, slipping tyres)",
-}
+
+def plant_name(text: str) -> str:
+    """A model name as typed: ``detailed-no-torso`` is ``detailed_no_torso``."""
+    return text.replace("-", "_")
 
 
 def _number(text: str) -> float:
@@ -117,10 +114,12 @@ MANOEUVRES: dict[str, tuple[Any, str, str]] = {
 def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--plant",
+        type=plant_name,
         choices=PLANTS,
         default=None,
-        help=f"simulated model (default: {DEFAULT_PLANT}, the paper's setting: torso and "
-        "slipping tyres, ridden by a rider who plans on its Whipple reduction)",
+        help="simulated model (default: the paper's setting for the bicycle, "
+        "bikerider.default_plant: detailed, with torso and slipping tyres, or "
+        "detailed-no-torso for a bicycle that carries no rider)",
     )
     parser.add_argument(
         "--parameters",
@@ -231,9 +230,13 @@ def _internal_model(args: argparse.Namespace, plant: LinearModel) -> tuple[Linea
 
 
 def _run_manoeuvre(args: argparse.Namespace) -> None:
+    plant: LinearModel
     if args.plant is None:
-        args.plant = DEFAULT_PLANT
-    plant = load_model(args.plant, args.parameters)
+        choice = default_plant_choice(args.parameters)
+        plant, args.plant, args.plant_reason = choice.model, choice.name, choice.reason
+    else:
+        plant = load_model(args.plant, args.parameters)
+        args.plant_reason = f"{plant.description}: as asked"
     internal, source = _internal_model(args, plant)
     rider = Rider(
         internal_model=None if args.rider_parameters is None else internal,
@@ -297,10 +300,7 @@ def _print(args: argparse.Namespace, result: SimulationResult, source: str) -> N
         f"{args.manoeuvre}: v = {args.speed:g} m/s, delay {args.delay:g} s "
         f"({'without' if args.no_prediction else 'with'} prediction), {args.integrator}"
     )
-    print(
-        f"  plant: {PLANT_DESCRIPTIONS.get(args.plant, args.plant)}; "
-        f"rider's internal model: {internal}"
-    )
+    print(f"  plant: {args.plant_reason}; rider's internal model: {internal}")
     if result.prediction_cancels_delay:
         print(
             "  note: the rider plans on an exact copy of the plant without noise: its "

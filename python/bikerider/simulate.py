@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .models import LinearModel, load_model
+from .models import LinearModel, default_plant, default_plant_choice
 from .paths import LateralImpulse, Manoeuvre, Path, curve_entry
 from .rider import Rider
 
@@ -145,6 +145,11 @@ class SimulationResult:
     path: Path
     speed: float
     integrator: str
+    plant_name: str
+    """The plant ridden (``detailed``, ``detailed_no_torso``, ``whipple`` ...)."""
+    plant_reason: str
+    """Which plant and why: the default plant's reason (e.g. "detailed, no torso:
+    the parameters carry no rider (...)") or "<description>: as given"."""
     internal_model: LinearModel
     """The rider's internal model in this run."""
     internal_model_source: str
@@ -247,8 +252,12 @@ def _run(
     initial_state: ArrayLike | None,
     system_lean: ArrayLike | None,
     record_every: int,
-) -> tuple[dict[str, Any], Metrics, LinearModel, Rider, Path, float]:
-    plant = default_plant() if plant is None else plant
+) -> tuple[dict[str, Any], Metrics, LinearModel, Rider, Path, float, str]:
+    if plant is None:
+        choice = default_plant_choice()
+        plant, plant_reason = choice.model, choice.reason
+    else:
+        plant_reason = f"{plant.description}: as given" if isinstance(plant, LinearModel) else ""
     rider = Rider() if rider is None else rider
     if not isinstance(plant, LinearModel):
         raise TypeError(f"plant = {plant!r:.80}: must be a bikerider model or None")
@@ -285,7 +294,7 @@ def _run(
         None if system_lean is None else [float(v) for v in np.ravel(system_lean)],
         int(record_every),
     )
-    return arrays, Metrics(**metrics), plant, rider, path, float(speed)
+    return arrays, Metrics(**metrics), plant, rider, path, float(speed), plant_reason
 
 
 def simulate(
@@ -355,7 +364,7 @@ def simulate(
     """
     if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
         raise ValueError(f"record_every = {record_every!r:.80}: must be an integer >= 1")
-    arrays, metrics, plant, rider, path, speed = _run(
+    arrays, metrics, plant, rider, path, speed, plant_reason = _run(
         plant,
         rider,
         path,
@@ -392,6 +401,8 @@ def simulate(
         path=path,
         speed=speed,
         integrator=str(integrator),
+        plant_name=plant.name,
+        plant_reason=plant_reason,
         internal_model=rider.internal_model_for(plant),
         internal_model_source="plant" if rider.internal_model is None else "rider",
         exact_internal_model=_core.internal_model_is_exact(
@@ -493,13 +504,6 @@ def tolerable_delay(
                 hi = mid
         out.append(lo * ts)
     return np.asarray(out)
-
-
-def default_plant() -> LinearModel:
-    """The plant a run rides unless told otherwise: the paper's setting, the
-    detailed model of the benchmark bicycle and rider (torso, slipping tyres),
-    whose rider plans on its Whipple reduction."""
-    return load_model(_core.DEFAULT_PLANT)
 
 
 def _fields(rider: Rider) -> dict[str, Any]:

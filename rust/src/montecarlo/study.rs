@@ -5,9 +5,12 @@
 //! - `manoeuvre`: a name (`curve_entry`, `lane_change`, `s_bend`,
 //!   `straight_with_impulse`) or a mapping `{kind: name, <parameter>: dist...}`
 //!   with the parameters of `bikerider.paths` (radius, direction, offset...);
-//! - `plant`: `whipple`, `extended` or `detailed` (default, [`PlantKind::DEFAULT`]:
-//!   the paper's setting, torso and slipping tyres ridden by a rider who plans on
-//!   the Whipple reduction);
+//! - `plant`: `whipple`, `extended`, `detailed` or `detailed_no_torso` (the
+//!   detailed model without the torso: the bicycle's rear body as given). By
+//!   default ([`PlantKind::DEFAULT`]) the paper's setting: the default riding plant
+//!   of the study's bicycle (`models::default_plant`), the detailed model (torso,
+//!   slipping tyres) when it carries a rider, the torso-free one when it does not,
+//!   ridden by a rider who plans on the Whipple reduction;
 //! - `speed`: a distribution [m/s] (default 4);
 //! - `rider`: rider properties, each a distribution (perception_delay,
 //!   preview_time, neuromuscular_frequency, ...), or fixed settings
@@ -28,12 +31,13 @@
 //!   linear plant) and `dt` to the rider's sample time with it (the plant's
 //!   default step, 1 ms, with any other integrator): on these linear plants the
 //!   metrics are then those of a fine RK4 run to about 1e-4 relative, at a
-//!   fifth of the cost (docs/montecarlo.rst);
-//! - `parameters`: the nominal `bicycle` (26 benchmark names), `torso` and
-//!   `tyres`. With `plant` given as `extended` or `detailed` the bicycle is the
-//!   rear frame without the torso; with `plant` left to its default it is the
-//!   whole bicycle with its rider, as for `whipple`, and the default torso is
-//!   split off it;
+//!   fifth of the cost (docs/delay.rst);
+//! - `parameters`: the nominal `bicycle` (26 benchmark names), `torso` (only
+//!   for plants with one) and `tyres` (only for plants with slipping tyres).
+//!   With `plant` given as `extended` or `detailed` the bicycle is the rear frame
+//!   without the torso; with `plant` left to its default it is the whole bicycle
+//!   with its rider, as for `whipple` and `detailed_no_torso`: the default torso
+//!   (or the study's `torso`) is split off it when it carries a rider;
 //! - `n`: the number of samples (checked here, used by the caller).
 //!
 //! Snapping. A drawn perception delay or preview time is rounded to the nearest
@@ -76,6 +80,8 @@ pub enum PlantKind {
     Extended,
     /// With the upper torso leaning and slipping tyres.
     Detailed,
+    /// With slipping tyres, the rider (if any) rigid on the rear body.
+    DetailedNoTorso,
 }
 
 impl PlantKind {
@@ -88,10 +94,11 @@ impl PlantKind {
             "whipple" => Ok(PlantKind::Whipple),
             "extended" => Ok(PlantKind::Extended),
             "detailed" => Ok(PlantKind::Detailed),
+            "detailed_no_torso" => Ok(PlantKind::DetailedNoTorso),
             _ => Err(Error::argument(
                 "plant",
                 format!("'{name}'"),
-                "must be whipple, extended or detailed",
+                "must be whipple, extended, detailed or detailed_no_torso",
             )),
         }
     }
@@ -102,7 +109,18 @@ impl PlantKind {
             PlantKind::Whipple => "whipple",
             PlantKind::Extended => "extended",
             PlantKind::Detailed => "detailed",
+            PlantKind::DetailedNoTorso => "detailed_no_torso",
         }
+    }
+
+    /// Whether the plant has the rider's torso as a body of its own.
+    pub fn has_torso(&self) -> bool {
+        matches!(self, PlantKind::Extended | PlantKind::Detailed)
+    }
+
+    /// Whether the plant's tyres slip.
+    pub fn has_tyres(&self) -> bool {
+        matches!(self, PlantKind::Detailed | PlantKind::DetailedNoTorso)
     }
 }
 
@@ -302,13 +320,14 @@ impl Study {
     pub fn parse(value: &Value) -> Result<Self> {
         let top = value.map("study")?;
         check_keys(top, "study", &TOP_KEYS)?;
-        let plant = match top.get("plant") {
+        let mut plant = match top.get("plant") {
             Some(v) => PlantKind::from_name(v.string("plant")?)?,
             None => PlantKind::DEFAULT,
         };
         // A study that leaves the plant to its default describes the whole
-        // bicycle, rider included, as for the Whipple plant.
-        let whole_bicycle = plant == PlantKind::Whipple || top.get("plant").is_none();
+        // bicycle, rider included, as for the Whipple plant, and rides the
+        // default plant of that bicycle (models::default_plant).
+        let default_plant = top.get("plant").is_none();
         let n = top
             .get("n")
             .map(|v| v.count("n", 1, MAX_SAMPLES))
@@ -316,9 +335,10 @@ impl Study {
 
         // Nominal parameters.
         let torso_default = TorsoParameters::default_rider();
-        let mut bicycle = match plant {
-            PlantKind::Whipple => WhippleParameters::benchmark(),
-            _ => split_torso(&WhippleParameters::benchmark(), &torso_default)?,
+        let mut bicycle = if plant.has_torso() {
+            split_torso(&WhippleParameters::benchmark(), &torso_default)?
+        } else {
+            WhippleParameters::benchmark()
         };
         let mut torso = torso_default;
         let mut tyres = TyreParameters::default();
@@ -332,19 +352,28 @@ impl Study {
                     .collect()
             };
             if let Some(t) = p.get("torso") {
-                if plant == PlantKind::Whipple {
-                    return Err(no_torso("parameters.torso"));
+                if !plant.has_torso() {
+                    return Err(no_torso(plant, "parameters.torso"));
                 }
                 torso = TorsoParameters::from_map(&numbers(t, "parameters.torso")?)?;
             }
             if let Some(b) = p.get("bicycle") {
                 bicycle = WhippleParameters::from_map(&numbers(b, "parameters.bicycle")?)?;
-                if whole_bicycle && plant != PlantKind::Whipple {
-                    bicycle = split_torso(&bicycle, &torso)?;
+                if default_plant {
+                    if p.get("torso").is_some() {
+                        // The study names the rider to split off the bicycle.
+                        bicycle = split_torso(&bicycle, &torso)?;
+                    } else {
+                        let choice = crate::models::default_plant(&bicycle, None)?;
+                        plant = PlantKind::from_name(choice.name())?;
+                        if plant.has_torso() {
+                            bicycle = split_torso(&bicycle, &torso)?;
+                        }
+                    }
                 }
             }
             if let Some(t) = p.get("tyres") {
-                if plant != PlantKind::Detailed {
+                if !plant.has_tyres() {
                     return Err(no_tyres(plant, "parameters.tyres"));
                 }
                 let tyre = crate::models::Tyre::from_map(&numbers(t, "parameters.tyres")?, "both")?;
@@ -494,8 +523,8 @@ impl Study {
             }
         }
         if let Some(t) = top.get("torso") {
-            if plant == PlantKind::Whipple {
-                return Err(no_torso("torso"));
+            if !plant.has_torso() {
+                return Err(no_torso(plant, "torso"));
             }
             let t = t.map("torso")?;
             check_keys(t, "torso parameter", &crate::models::torso::TORSO_NAMES)?;
@@ -515,7 +544,7 @@ impl Study {
             }
         }
         if let Some(t) = top.get("tyres") {
-            if plant != PlantKind::Detailed {
+            if !plant.has_tyres() {
                 return Err(no_tyres(plant, "tyres"));
             }
             let t = t.map("tyres")?;
@@ -771,10 +800,10 @@ impl Study {
             rear: tyre_from(rear),
             front: tyre_from(front),
         };
-        if self.plant != PlantKind::Whipple {
+        if self.plant.has_torso() {
             torso.validate()?;
         }
-        if self.plant == PlantKind::Detailed {
+        if self.plant.has_tyres() {
             tyres.validate()?;
         }
         // Manoeuvre parameters are validated when the path is built.
@@ -845,11 +874,14 @@ fn tyre_from(a: [f64; 3]) -> crate::models::Tyre {
     }
 }
 
-fn no_torso(what: &str) -> Error {
+fn no_torso(plant: PlantKind, what: &str) -> Error {
     Error::argument(
         what,
         "given",
-        "the whipple plant has no torso: use plant extended or detailed",
+        &format!(
+            "the {} plant has no torso: use plant extended or detailed",
+            plant.name()
+        ),
     )
 }
 
@@ -858,7 +890,7 @@ fn no_tyres(plant: PlantKind, what: &str) -> Error {
         what,
         "given",
         &format!(
-            "the {} plant has rigid tyres: use plant detailed",
+            "the {} plant has rigid tyres: use plant detailed or detailed_no_torso",
             plant.name()
         ),
     )
