@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -134,3 +135,29 @@ def test_lane_change_and_s_bend_follow_their_definitions() -> None:
     k = b.path.curvature(np.array([10.0, 25.0, 35.0, 50.0, 65.0, 75.0, 90.0]))
     want = np.array([0.0, 0.5, 1.0, 0.0, -1.0, -0.5, 0.0]) / 15.0
     np.testing.assert_allclose(k, want, atol=1e-12)
+
+
+def test_sections_give_the_start_of_each_segment_a_manoeuvre_is_built_from() -> None:
+    # The curve entry: straight, clothoid, arc, starting at 0, `straight` and
+    # `straight + clothoid`; the figures mark these.
+    m = paths.curve_entry(speed=5.0, straight=12.0, clothoid=7.5)
+    kinds = [s.kind for s in m.path.sections]
+    assert kinds == ["straight", "clothoid", "arc"]
+    starts = [s.start for s in m.path.sections]
+    assert starts == pytest.approx([0.0, 12.0, 19.5], abs=1e-12)
+    last = m.path.sections[-1]
+    assert last.start + last.length == pytest.approx(m.path.length, abs=1e-12)
+    # A zero-length clothoid is dropped, not a section of its own.
+    sharp = paths.curve_entry(speed=4.0, clothoid=0.0)
+    assert [s.kind for s in sharp.path.sections] == ["straight", "arc"]
+    # The S-bend's seven segments, the lane change's spline as one section.
+    bend = paths.s_bend(speed=4.0, straight=20.0, clothoid=10.0, arc=10.0)
+    assert [round(s.start, 9) for s in bend.path.sections] == [0, 20, 30, 40, 60, 70, 80]
+    lane = paths.lane_change(speed=4.0)
+    assert [(s.kind, s.start) for s in lane.path.sections] == [("spline", 0.0)]
+    own = paths.Path.from_segments(
+        [paths.Straight(3.0), paths.Arc(2.0, 0.1)], start=(1.0, 2.0, 0.3)
+    )
+    assert [(s.kind, round(s.start, 12)) for s in own.sections] == [("straight", 0.0), ("arc", 3.0)]
+    # A pickled path is built again with its sections.
+    assert pickle.loads(pickle.dumps(m.path)).sections == m.path.sections

@@ -32,6 +32,7 @@ __all__ = [
     "Manoeuvre",
     "Path",
     "Projection",
+    "Section",
     "Straight",
     "curve_entry",
     "lane_change",
@@ -66,6 +67,18 @@ class Clothoid:
 
 
 Segment = Straight | Arc | Clothoid
+
+
+class Section(NamedTuple):
+    """A piece of a path as it was built."""
+
+    kind: str
+    """``"straight"``, ``"clothoid"``, ``"arc"``, or ``"spline"`` (a whole path
+    through waypoints)."""
+    start: float
+    """Arc length at its start [m]."""
+    length: float
+    """Its length [m]."""
 
 
 class Projection(NamedTuple):
@@ -160,6 +173,14 @@ class Path:
     def length(self) -> float:
         """Total arc length [m]."""
         return self._core.length
+
+    @property
+    def sections(self) -> tuple[Section, ...]:
+        """The segments the path was built from, in order, zero-length ones
+        dropped; they tile [0, :attr:`length`]. A path through waypoints is one
+        ``spline`` section. Figures mark where the clothoid and the arc begin
+        from these."""
+        return tuple(Section(*row) for row in self._core.sections())
 
     def curvature(self, s: ArrayLike) -> NDArray[np.float64] | float:
         """Curvature κ(s) [1/m]; s is clamped to the path."""

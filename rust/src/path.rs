@@ -85,6 +85,45 @@ impl Segment {
     }
 }
 
+/// What a stretch of path is: one of the [`Segment`] kinds it was built from,
+/// or the spline of [`Path::from_waypoints`] as a whole.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SectionKind {
+    /// A straight line.
+    Straight,
+    /// A clothoid (curvature linear in arc length).
+    Clothoid,
+    /// A circular arc.
+    Arc,
+    /// A spline through waypoints (its many short clothoids as one section).
+    Spline,
+}
+
+impl SectionKind {
+    /// The kind's name, as `bikerider.paths` spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SectionKind::Straight => "straight",
+            SectionKind::Clothoid => "clothoid",
+            SectionKind::Arc => "arc",
+            SectionKind::Spline => "spline",
+        }
+    }
+}
+
+/// A piece of a path as it was built: its kind, where it starts and how long
+/// it is, in arc length [m]. Figures mark where the clothoid and the arc of a
+/// manoeuvre begin from these.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Section {
+    /// The kind of segment.
+    pub kind: SectionKind,
+    /// Arc length at its start [m].
+    pub start: f64,
+    /// Its length [m].
+    pub length: f64,
+}
+
 /// A position and heading in the ground plane.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Pose {
@@ -197,6 +236,8 @@ pub struct Projection {
 pub struct Path {
     cells: Vec<Cell>,
     length: f64,
+    /// The segments it was built from, zero-length ones dropped.
+    sections: Vec<Section>,
 }
 
 fn check_length(name: &str, value: f64) -> Result<()> {
@@ -293,6 +334,7 @@ impl Path {
             total_cells += (length / MAX_CELL_LENGTH).ceil();
         }
         let mut cells = Vec::with_capacity(check_cells(total_cells, total_length)?);
+        let mut sections = Vec::with_capacity(segments.len());
         let mut pose = start;
         let mut s0 = 0.0;
         for segment in segments {
@@ -301,6 +343,12 @@ impl Path {
             if length == 0.0 {
                 continue;
             }
+            let kind = match segment {
+                Segment::Straight { .. } => SectionKind::Straight,
+                Segment::Clothoid { .. } => SectionKind::Clothoid,
+                Segment::Arc { .. } => SectionKind::Arc,
+            };
+            let first = s0;
             let pieces = (length / MAX_CELL_LENGTH).ceil().max(1.0) as usize;
             let piece = length / pieces as f64;
             for i in 0..pieces {
@@ -311,11 +359,22 @@ impl Path {
                 cells.push(cell);
                 s0 += piece;
             }
+            // The section spans its cells exactly, so that its end is the next
+            // one's start (the cell lengths' rounding included).
+            sections.push(Section {
+                kind,
+                start: first,
+                length: s0 - first,
+            });
         }
         if cells.is_empty() {
             return Err(Error::argument("path length", 0.0, "must be positive"));
         }
-        Ok(Path { cells, length: s0 })
+        Ok(Path {
+            cells,
+            length: s0,
+            sections,
+        })
     }
 
     /// A smooth path through `waypoints` (X, Y) [m]: a natural cubic spline in
@@ -437,7 +496,13 @@ impl Path {
             y: ys[0],
             heading: sy.derivative(0.0).atan2(sx.derivative(0.0)),
         };
-        Self::from_segments(start, &segments)
+        let mut path = Self::from_segments(start, &segments)?;
+        path.sections = vec![Section {
+            kind: SectionKind::Spline,
+            start: 0.0,
+            length: path.length,
+        }];
+        Ok(path)
     }
 
     /// The curve-entering manoeuvre of Edelmann et al. (2015), docs/rider.rst:
@@ -479,6 +544,12 @@ impl Path {
     /// Total arc length [m].
     pub fn length(&self) -> f64 {
         self.length
+    }
+
+    /// The pieces the path was built from, in order (one spline section for a
+    /// path through waypoints); they tile [0, length].
+    pub fn sections(&self) -> &[Section] {
+        &self.sections
     }
 
     /// The start pose.
@@ -1152,6 +1223,56 @@ mod tests {
                 "{heading}"
             );
         }
+    }
+
+    #[test]
+    fn sections_name_each_segment_with_its_start_and_drop_empty_ones() {
+        // A zero-length straight between the clothoid and the arc is dropped;
+        // the sections tile the path and start where the curvature profile
+        // changes form.
+        let path = Path::from_segments(
+            Pose::default(),
+            &[
+                Segment::Straight { length: 20.0 },
+                Segment::Clothoid {
+                    length: 10.0,
+                    start_curvature: 0.0,
+                    end_curvature: -1.0 / 15.0,
+                },
+                Segment::Straight { length: 0.0 },
+                Segment::Arc {
+                    length: 7.3,
+                    curvature: -1.0 / 15.0,
+                },
+            ],
+        )
+        .expect("path");
+        let kinds: Vec<_> = path.sections().iter().map(|s| s.kind.name()).collect();
+        assert_eq!(kinds, ["straight", "clothoid", "arc"]);
+        let starts: Vec<_> = path.sections().iter().map(|s| s.start).collect();
+        assert_eq!(starts[0], 0.0);
+        assert!((starts[1] - 20.0).abs() < 1e-12, "{starts:?}");
+        assert!((starts[2] - 30.0).abs() < 1e-12, "{starts:?}");
+        for pair in path.sections().windows(2) {
+            assert_eq!(pair[0].start + pair[0].length, pair[1].start);
+        }
+        let last = path.sections()[2];
+        assert_eq!(last.start + last.length, path.length());
+        // Just past the clothoid's start the curvature has left zero; just
+        // before it, it is still zero.
+        assert_eq!(path.curvature(starts[1] - 1e-9), 0.0);
+        assert!(path.curvature(starts[1] + 1e-3) < 0.0);
+        // A path through waypoints is one spline section of the whole length.
+        let spline =
+            Path::from_waypoints(&[(0.0, 0.0), (5.0, 1.0), (10.0, 0.0)], 0.25).expect("spline");
+        assert_eq!(
+            spline.sections(),
+            &[Section {
+                kind: SectionKind::Spline,
+                start: 0.0,
+                length: spline.length(),
+            }]
+        );
     }
 
     #[test]

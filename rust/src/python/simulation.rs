@@ -89,6 +89,17 @@ impl PyPath {
         self.inner.length()
     }
 
+    /// The segments the path was built from, in order, as (kind, start arc
+    /// length [m], length [m]); kind one of `straight`, `clothoid`, `arc`, or
+    /// `spline` for a whole path through waypoints.
+    fn sections(&self) -> Vec<(&'static str, f64, f64)> {
+        self.inner
+            .sections()
+            .iter()
+            .map(|s| (s.kind.name(), s.start, s.length))
+            .collect()
+    }
+
     /// Curvature [1/m] at each arc length [m]; arc lengths outside the path
     /// are clamped to it, NaN is refused.
     fn curvature<'py>(
