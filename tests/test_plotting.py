@@ -39,15 +39,17 @@ SCRIPT = textwrap.dedent(
     model.plot_eigenvalues(v); check("LinearModel.plot_eigenvalues")
     plotting.plot_eigenvalue_comparison([model, ExtendedModel(), DetailedModel()], v)
     check("plot_eigenvalue_comparison")
-    plotting.plot_zeros_vs_speed(model, "steer_torque", "steer", v); check("plot_zeros_vs_speed")
-    plotting.plot_bode(model, "steer_torque", "roll", (2.0, 4.0)); check("plot_bode")
+    zeros = analysis.zeros_vs_speed(model, "steer_torque", "steer", v)
+    plotting.plot_zeros_vs_speed(v, zeros); check("plot_zeros_vs_speed")
+    responses = {f"{s} m/s": analysis.bode(model, "steer_torque", "roll", s) for s in (2.0, 4.0)}
+    plotting.plot_bode(responses); check("plot_bode")
     plotting.plot_bandwidth(analysis.bandwidth_limits(model, v)); check("plot_bandwidth")
     plotting.plot_controllability(analysis.controllability(model, v))
     check("plot_controllability")
     plotting.new_figure(); check("new_figure")
     with tempfile.TemporaryDirectory() as folder:
         save_figure(folder + "/f.png", lambda fig: plotting.plot_bode(
-            model, "steer_torque", "roll", (4.0,), axes=fig.subplots(2, 1)))
+            responses, axes=fig.subplots(2, 1)))
         check("save_figure")
         write_report(model, folder); check("write_report")
     print(",".join(calls))
@@ -90,7 +92,7 @@ def test_new_axes_belong_to_a_figure_outside_pyplot():
 
     from bikerider import plotting
 
-    ax = plotting.plot_zeros_vs_speed(WhippleModel(), "steer_torque", "steer", [2.0, 4.0])
+    ax = plotting.plot_zeros_vs_speed([2.0, 4.0], [[3.1], [4.2]])
     assert type(ax.figure) is Figure
     assert not hasattr(ax.figure, "number")  # pyplot numbers the figures it manages
 
@@ -107,3 +109,151 @@ def test_missing_matplotlib_names_the_extra():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert "pip install 'bikerider[plot]'" in result.stdout
+
+
+# The run figure ----------------------------------------------------------------
+
+
+def _curve_entry_runs():
+    from bikerider import DetailedModel, paths
+    from bikerider.rider import Rider
+    from bikerider.simulate import simulate
+
+    rider = Rider(perception_delay=0.1)
+    return [
+        simulate(WhippleModel(), rider, paths.curve_entry(speed=4.0), dt=0.002),
+        simulate(DetailedModel(), rider, paths.curve_entry(speed=4.0), dt=0.002),
+        simulate(DetailedModel(), rider, paths.curve_entry(speed=6.0), dt=0.002),
+    ]
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return _curve_entry_runs()
+
+
+def _panels(fig):
+    from bikerider.plotting import RUN_PANELS
+
+    panels = {ax.get_label(): ax for ax in fig.axes if ax.get_label() in RUN_PANELS}
+    assert set(panels) == set(RUN_PANELS)
+    return panels
+
+
+def test_run_figure_is_titled_with_manoeuvre_plant_and_speed(runs):
+    fig = runs[1].plot()
+    title = fig.get_suptitle()
+    assert "Curve entry" in title and "R = 15 m, left" in title, title
+    assert "detailed" in title and "4 m/s" in title, title
+    # Every axis is labelled with its unit in brackets.
+    panels = _panels(fig)
+    for name, ax in panels.items():
+        assert "[" in ax.get_ylabel() and "]" in ax.get_ylabel(), (name, ax.get_ylabel())
+    assert panels["run:path"].get_xlabel().endswith("[m]")
+    assert panels["run:lateral_deviation"].get_xlabel() == "time t [s]"
+
+
+def test_lateral_deviation_is_drawn_in_the_unit_its_label_and_the_readme_name(runs):
+    from pathlib import Path
+
+    from bikerider.plotting import DEVIATION_UNIT
+
+    unit, factor = DEVIATION_UNIT
+    run = runs[1]
+    ax = _panels(run.plot())["run:lateral_deviation"]
+    assert f"[{unit}]" in ax.get_ylabel()
+    (line,) = [ln for ln in ax.lines if ln.get_gid() == "run:0"]
+    np.testing.assert_array_equal(line.get_ydata(), factor * run.lateral_deviation)
+    readme = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    words = {"mm": "millimetres", "cm": "centimetres", "m": "metres"}
+    assert f"lateral deviation ({words[unit]})" in readme
+
+
+def test_segment_starts_are_marked_where_and_when_the_rider_reaches_them(runs):
+    # At 4 m/s the clothoid begins 20 m in (5 s), the arc 30 m in (7.5 s); at
+    # 6 m/s at 3.33 s and 5 s. The rider's foot point reaches them within a step.
+    fig = None
+    for run in runs:
+        fig = run.plot(fig=fig)
+    panels = _panels(fig)
+    for k, (t_clothoid, t_arc) in enumerate([(5.0, 7.5), (5.0, 7.5), (20 / 6, 5.0)]):
+        for name in ("run:torque", "run:steer", "run:roll", "run:lateral_deviation"):
+            ax = panels[name]
+            for kind, when in (("clothoid", t_clothoid), ("arc", t_arc)):
+                (line,) = [ln for ln in ax.lines if ln.get_gid() == f"section:{kind}:{k}"]
+                assert line.get_xdata()[0] == pytest.approx(when, abs=0.02), (name, kind, k)
+    # On the path: one marker per segment start after the first, at its pose
+    # (plotted as (Y, X)), drawn once for the three runs of one geometry.
+    path = runs[0].path
+    for kind, s in (("clothoid", 20.0), ("arc", 30.0)):
+        (marker,) = [ln for ln in panels["run:path"].lines if ln.get_gid() == f"section:{kind}"]
+        x, y, _ = path.pose([s])
+        assert marker.get_xdata()[0] == pytest.approx(y[0])
+        assert marker.get_ydata()[0] == pytest.approx(x[0])
+
+
+def test_runs_overlaid_have_one_line_per_panel_and_a_legend_entry_each(runs):
+    from bikerider import plotting
+
+    fig = plotting.plot_runs(runs[:2], labels=["rigid tyres", None])
+    runs[2].plot(fig=fig, label="slipping tyres, faster")
+    panels = _panels(fig)
+    for name in ("run:path", "run:torque", "run:steer", "run:lateral_deviation"):
+        gids = [ln.get_gid() for ln in panels[name].lines if str(ln.get_gid()).startswith("run:")]
+        assert gids == ["run:0", "run:1", "run:2"], (name, gids)
+    # The roll panel: roll of each run, and the torso lean of the two detailed runs.
+    roll = [ln.get_gid() for ln in panels["run:roll"].lines if str(ln.get_gid()).startswith("run")]
+    assert sorted(roll) == ["run:0", "run:1", "run:1", "run:2", "run:2"]
+    texts = [t.get_text() for t in panels["run:path"].get_legend().get_texts()]
+    assert texts[0] == "reference path"
+    assert texts[1].startswith("rigid tyres (completed")
+    assert texts[2].startswith("detailed model, 4 m/s (")
+    assert texts[3].startswith("slipping tyres, faster (")
+    colours = {ln.get_gid(): ln.get_color() for ln in panels["run:steer"].lines}
+    assert len({colours[f"run:{k}"] for k in range(3)}) == 3
+    title = fig.get_suptitle()
+    assert "whipple model / detailed model" in title and "v = 4 / 6 m/s" in title, title
+
+
+def test_run_figure_refuses_bad_input(runs):
+    from matplotlib.figure import Figure
+
+    from bikerider import plotting
+
+    with pytest.raises(ValueError, match="runs is empty"):
+        plotting.plot_runs([])
+    with pytest.raises(ValueError, match="labels: 1 given for 2 runs"):
+        plotting.plot_runs(runs[:2], labels=["one"])
+    partial = Figure()
+    partial.add_subplot(label="run:path")
+    with pytest.raises(ValueError, match="only some of the run figure's panels"):
+        runs[0].plot(fig=partial)
+
+
+def test_plotting_imports_nothing_of_bikerider_at_run_time():
+    # The data flows parameters -> model -> analysis | simulation -> plots:
+    # plotting imports nothing that imports it back (only names for typing).
+    import ast
+    from pathlib import Path
+
+    import bikerider.plotting as module
+
+    tree = ast.parse(Path(module.__file__).read_text(encoding="utf-8"))
+    typing_only = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            typing_only |= {id(n) for n in ast.walk(node)}
+    found = [
+        ast.unparse(node)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom | ast.Import)
+        and id(node) not in typing_only
+        and (
+            (
+                isinstance(node, ast.ImportFrom)
+                and (node.level > 0 or "bikerider" in (node.module or ""))
+            )
+            or (isinstance(node, ast.Import) and any("bikerider" in a.name for a in node.names))
+        )
+    ]
+    assert found == []

@@ -335,17 +335,20 @@ def _run_speeds(args: argparse.Namespace) -> None:
 
 
 def _run_tf(args: argparse.Namespace) -> None:
-    from .analysis import transfer_function
+    from .analysis import bode, transfer_function
 
     model = load_model(args.model, args.parameters)
     tf = transfer_function(model, args.input, args.output, args.speed)
     if args.plot:
         from .plotting import plot_bode
 
+        response = {f"{args.speed:g} m/s": bode(model, args.input, args.output, args.speed)}
         save_figure(
             args.plot,
             lambda fig: plot_bode(
-                model, args.input, args.output, [args.speed], axes=fig.subplots(2, 1, sharex=True)
+                response,
+                axes=fig.subplots(2, 1, sharex=True),
+                title=f"{args.input} → {args.output} ({model.name})",
             ),
             figsize=(8.0, 6.0),
         )

@@ -2,13 +2,24 @@
 
 Every function draws on the axes it is given, or on a new
 :class:`matplotlib.figure.Figure` that is not registered with pyplot, and
-returns the axes; none calls ``matplotlib.use`` or changes the backend. Show
-a figure in a notebook by returning ``ax.figure``, or save it with
-``ax.figure.savefig(path)``.
+returns the axes (the run figure: the figure); none calls ``matplotlib.use`` or
+changes the backend. Show a figure in a notebook by returning ``ax.figure``, or
+save it with ``ax.figure.savefig(path)``.
+
+This module sits at the end of the data flow (parameters → model → analysis |
+simulation → results → plots): it imports nothing of bikerider. Its functions
+take results (a :class:`~bikerider.analysis.Bode`, zeros per speed, a
+:class:`~bikerider.simulate.SimulationResult`...) or call the public methods of
+the model they are given; the models, the analysis and the results import it,
+never the other way round.
 """
 
 from __future__ import annotations
 
+import math
+import weakref
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -18,7 +29,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from .analysis import Bode
     from .models import LinearModel
+    from .simulate import SimulationResult
 
 __all__ = [
     "MODE_COLOURS",
@@ -29,6 +42,7 @@ __all__ = [
     "plot_controllability",
     "plot_eigenvalue_comparison",
     "plot_eigenvalues",
+    "plot_runs",
     "plot_zeros_vs_speed",
 ]
 
@@ -173,20 +187,28 @@ def plot_eigenvalue_comparison(
 
 
 def plot_zeros_vs_speed(
-    model: LinearModel,
-    input: str,
-    output: str,
-    speeds: ArrayLike | None = None,
+    speeds: ArrayLike,
+    zeros: ArrayLike,
     ax: Axes | None = None,
+    title: str | None = None,
 ) -> Axes:
-    """Real (dots) and imaginary (crosses) parts of the zeros from ``input`` to
-    ``output`` against speed; right-half-plane zeros in red."""
-    from .analysis import zeros_vs_speed
+    """Real (dots) and imaginary (crosses) parts of transfer-function zeros
+    against speed; right-half-plane zeros in red.
 
-    v = np.linspace(0.5, 10.0, 96) if speeds is None else np.asarray(speeds, dtype=float)
+    Parameters
+    ----------
+    speeds
+        Speeds [m/s], n of them.
+    zeros
+        Zeros [rad/s] per speed, (n, m) complex padded with NaN, as
+        :func:`bikerider.analysis.zeros_vs_speed` returns them.
+    title
+        Axes title, e.g. the input, output and model.
+    """
+    v = np.atleast_1d(np.asarray(speeds, dtype=float))
+    values = np.asarray(zeros, dtype=complex).reshape(v.size, -1)
     ax = _new_axes(ax)
-    zeros = zeros_vs_speed(model, input, output, v)
-    for column in zeros.T:
+    for column in values.T:
         rhp = column.real > 0
         ax.plot(v[~rhp], column.real[~rhp], ".", color="tab:blue", ms=3)
         ax.plot(v[rhp], column.real[rhp], ".", color="tab:red", ms=3)
@@ -197,32 +219,32 @@ def plot_zeros_vs_speed(
     ax.axhline(0.0, color="black", lw=0.6)
     ax.set_xlabel("speed v [m/s]")
     ax.set_ylabel("zero [rad/s]")
-    ax.set_title(f"Zeros of {input} → {output} ({model.name})")
+    if title is not None:
+        ax.set_title(title)
     ax.legend(fontsize="small")
     ax.grid(True, alpha=0.3)
     return ax
 
 
 def plot_bode(
-    model: LinearModel,
-    input: str,
-    output: str,
-    speeds: ArrayLike = (2.0, 4.0, 6.0),
+    responses: Mapping[str, Bode],
     axes: Any = None,
+    title: str | None = None,
 ) -> Any:
-    """Bode magnitude and phase from ``input`` to ``output`` at a few speeds."""
-    from .analysis import bode
-
+    """Bode magnitude and phase of several frequency responses, one line each,
+    labelled by the keys of ``responses`` (e.g. ``{"4 m/s": analysis.bode(model,
+    "steer_torque", "roll", 4.0)}``): magnitude [dB] above, unwrapped phase
+    [deg] below, against angular frequency [rad/s]."""
     if axes is None:
         axes = new_figure((7.0, 6.0)).subplots(2, 1, sharex=True)
-    for v in np.atleast_1d(np.asarray(speeds, dtype=float)):
-        data = bode(model, input, output, float(v))
-        axes[0].semilogx(data.omega, data.magnitude_db, label=f"{v:g} m/s")
+    for label, data in responses.items():
+        axes[0].semilogx(data.omega, data.magnitude_db, label=label)
         axes[1].semilogx(data.omega, data.phase_deg)
     axes[0].set_ylabel("magnitude [dB]")
     axes[1].set_ylabel("phase [deg]")
-    axes[1].set_xlabel("angular frequency [rad/s]")
-    axes[0].set_title(f"{input} → {output} ({model.name})")
+    axes[1].set_xlabel("angular frequency ω [rad/s]")
+    if title is not None:
+        axes[0].set_title(title)
     axes[0].legend(fontsize="small")
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
@@ -280,3 +302,294 @@ def plot_controllability(result: Any, modes: Any = None, axes: Any = None) -> An
     axes[0].set_ylabel("angle between mode and input [deg]")
     axes[0].legend(fontsize="small")
     return axes
+
+
+# The run figure ----------------------------------------------------------------
+
+#: Labels of the run figure's axes: runs drawn later onto the same figure find
+#: their panels by these.
+RUN_PANELS: tuple[str, ...] = (
+    "run:path",
+    "run:torque",
+    "run:steer",
+    "run:roll",
+    "run:lateral_deviation",
+)
+#: Unit of the lateral deviation on the run figure, and its factor from metres.
+DEVIATION_UNIT: tuple[str, float] = ("mm", 1000.0)
+
+
+@dataclass
+class _RunFigure:
+    """What a run figure holds beyond its artists: the runs' descriptions for
+    the title, and the reference paths drawn (one per geometry)."""
+
+    titles: list[tuple[str, str, float]]
+    references: dict[tuple[Any, ...], tuple[Any, float]]
+    marked_times: set[tuple[str, float]]
+
+
+# Keyed by figure, dropped with it.
+_RUN_FIGURES: weakref.WeakKeyDictionary[Any, _RunFigure] = weakref.WeakKeyDictionary()
+
+
+def _run_axes(fig: Figure) -> dict[str, Axes]:
+    """The run figure's panels on ``fig``: found by label when ``fig`` holds
+    them, else laid out: the path on the left, four time histories on the
+    right sharing the time axis."""
+    found = {ax.get_label(): ax for ax in fig.axes if ax.get_label() in RUN_PANELS}
+    if len(found) == len(RUN_PANELS):
+        return found
+    if found:
+        raise ValueError(
+            f"fig holds only some of the run figure's panels ({', '.join(sorted(found))}); "
+            "pass a new figure or one drawn by plot_runs"
+        )
+    if fig.get_layout_engine() is None:
+        fig.set_layout_engine("constrained")
+    grid = fig.add_gridspec(4, 2, width_ratios=[1.0, 1.25])
+    axes = {"run:path": fig.add_subplot(grid[:, 0], label="run:path")}
+    first = None
+    for row, name in enumerate(RUN_PANELS[1:]):
+        ax = fig.add_subplot(grid[row, 1], sharex=first, label=name)
+        first = first or ax
+        axes[name] = ax
+    return axes
+
+
+def _manoeuvre_text(run: SimulationResult) -> str:
+    """The manoeuvre in words, with the radius and direction of a final arc."""
+    path = run.path
+    text = path.description or "path"
+    sections = path.sections
+    if sections and sections[-1].kind == "arc":
+        kappa = float(path.curvature(sections[-1].start + 0.5 * sections[-1].length))
+        if kappa != 0.0:
+            side = "right" if kappa > 0 else "left"
+            text += f" (R = {1.0 / abs(kappa):.3g} m, {side})"
+    return text[:1].upper() + text[1:]
+
+
+def _plant_text(run: SimulationResult) -> str:
+    plant = getattr(run, "plant", None)
+    return "plant unknown" if plant is None else f"{plant.name} model"
+
+
+def _reached(run: SimulationResult, s: float) -> float | None:
+    """Time at which the rider's foot point on the path first reaches arc
+    length ``s`` [s] (linear between samples), or None if it never does."""
+    arc = np.asarray(run.arc_length, dtype=float)
+    after = np.flatnonzero(arc >= s)
+    if after.size == 0:
+        return None
+    i = int(after[0])
+    if i == 0:
+        return float(run.time[0])
+    a0, a1 = arc[i - 1], arc[i]
+    w = 0.0 if a1 == a0 else (s - a0) / (a1 - a0)
+    return float(run.time[i - 1] + w * (run.time[i] - run.time[i - 1]))
+
+
+def _geometry(run: SimulationResult) -> tuple[Any, ...]:
+    """A key that is equal for paths with the same start and segment starts
+    (the same manoeuvre ridden at different speeds differs only in the length
+    of its last segment)."""
+    x, y, heading = (float(v[0]) for v in run.path.pose([0.0]))
+    starts = tuple((sec.kind, round(sec.start, 9)) for sec in run.path.sections)
+    return (round(x, 9), round(y, 9), round(heading, 12), starts)
+
+
+def _draw_reference(axes: dict[str, Axes], state: _RunFigure, run: SimulationResult) -> None:
+    """The reference path up to just beyond the run (extended when a longer
+    run on the same geometry comes), and a marker where each segment after the
+    first begins."""
+    ax = axes["run:path"]
+    key = _geometry(run)
+    end = min(float(run.arc_length[-1]) + 2.0, run.path.length)
+    previous = state.references.get(key)
+    if previous is not None and previous[1] >= end:
+        return
+    s = np.linspace(0.0, end, max(2, int(math.ceil(end / 0.1)) + 1))
+    px, py, _ = run.path.pose(s)
+    if previous is not None:
+        line = previous[0]
+        line.set_data(py, px)
+    else:
+        # Ground plane seen from above with Y to the right: plot (Y, X).
+        (line,) = ax.plot(
+            py, px, "k--", lw=1.0, label="reference path" if not state.references else None
+        )
+    state.references[key] = (line, end)
+    for section in run.path.sections[1:]:
+        if section.start > end or (previous is not None and section.start <= previous[1]):
+            continue
+        mx, my, _ = run.path.pose([section.start])
+        ax.plot(
+            my,
+            mx,
+            "o",
+            ms=7,
+            mfc="white",
+            mec="black",
+            mew=1.2,
+            zorder=5,
+            gid=f"section:{section.kind}",
+        )
+        ax.annotate(
+            f"{section.kind} begins",
+            (float(my[0]), float(mx[0])),
+            xytext=(8, -4),
+            textcoords="offset points",
+            fontsize="small",
+        )
+
+
+def _draw_run(
+    axes: dict[str, Axes], state: _RunFigure, run: SimulationResult, label: str | None
+) -> None:
+    k = len(state.titles)
+    colour = f"C{k % 10}"
+    state.titles.append((_manoeuvre_text(run), _plant_text(run), float(run.speed)))
+    m = run.metrics
+    unit, factor = DEVIATION_UNIT
+    if label is None:
+        label = f"{_plant_text(run)}, {run.speed:g} m/s"
+    label += f" ({m.status}; max |e_y| = {factor * m.max_lateral_deviation:.3g} {unit})"
+    _draw_reference(axes, state, run)
+    # Every line of run k carries gid "run:k", so that a run's artists can be
+    # found again (and counted).
+    style = {"color": colour, "lw": 1.3, "gid": f"run:{k}"}
+    axes["run:path"].plot(run.y, run.x, label=label, **{**style, "lw": 1.5})
+    t = run.time
+    axes["run:torque"].plot(t, run.torque("steer_torque"), **style)
+    if "lean_torque" in run.input_names:
+        axes["run:torque"].plot(t, run.torque("lean_torque"), "--", **style)
+    if "steer" in run.state_names:
+        axes["run:steer"].plot(t, np.degrees(run.state("steer")), **style)
+    if "roll" in run.state_names:
+        axes["run:roll"].plot(t, np.degrees(run.state("roll")), **style)
+    if "lean" in run.state_names:
+        axes["run:roll"].plot(t, np.degrees(run.state("lean")), "--", **style)
+    axes["run:lateral_deviation"].plot(t, factor * run.lateral_deviation, **style)
+    # Where the rider reaches the start of each segment after the first.
+    for section in run.path.sections[1:]:
+        when = _reached(run, section.start)
+        if when is None:
+            continue
+        for name in RUN_PANELS[1:]:
+            axes[name].axvline(
+                when, color=colour, ls=":", lw=1.0, gid=f"section:{section.kind}:{k}"
+            )
+        key = (section.kind, round(when, 6))
+        if key not in state.marked_times:
+            state.marked_times.add(key)
+            # Above the top panel, where it hides no curve.
+            axes["run:torque"].annotate(
+                section.kind,
+                (when, 1.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(0, 2),
+                textcoords="offset points",
+                # Alternate sides, so that two runs reaching different
+                # segments at the same time keep their labels apart.
+                ha="right" if k % 2 == 0 else "left",
+                va="bottom",
+                rotation=90,
+                fontsize="small",
+                color=colour,
+            )
+
+
+def _finish_run_figure(fig: Figure, axes: dict[str, Axes], state: _RunFigure) -> None:
+    """Title, labels and legends from every run drawn so far."""
+    manoeuvres = list(dict.fromkeys(a for a, _, _ in state.titles))
+    plants = list(dict.fromkeys(b for _, b, _ in state.titles))
+    speeds = list(dict.fromkeys(c for _, _, c in state.titles))
+    fig.suptitle(
+        f"{' / '.join(manoeuvres)} — {' / '.join(plants)} — "
+        f"v = {' / '.join(f'{v:g}' for v in speeds)} m/s"
+    )
+    ax = axes["run:path"]
+    ax.set_xlabel("Y, to the right [m]")
+    ax.set_ylabel("X, forward [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title("rear contact point in the ground plane", fontsize="medium")
+    handles, labels = ax.get_legend_handles_labels()
+    from matplotlib.lines import Line2D
+
+    handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc="white", mec="black"))
+    labels.append("segment begins (dotted lines: when reached)")
+    ax.legend(handles, labels, loc="best", fontsize="small")
+    unit, _ = DEVIATION_UNIT
+    texts = {
+        "run:torque": "steer torque T_δ [N m]",
+        "run:steer": "steer angle δ [deg]",
+        "run:roll": "roll angle φ [deg]",
+        "run:lateral_deviation": f"lateral deviation e_y [{unit}]",
+    }
+    for name, text in texts.items():
+        axes[name].set_ylabel(text)
+        axes[name].grid(True, alpha=0.3)
+        axes[name].axhline(0.0, color="black", lw=0.5)
+    # A second channel (lean torque, torso lean) is drawn dashed: say which is which.
+    for name, solid, dashed, text in (
+        ("run:torque", "steer torque", "lean torque", "steer, lean torque [N m]"),
+        ("run:roll", "roll", "torso lean", "roll φ, torso lean [deg]"),
+    ):
+        if any(line.get_linestyle() == "--" for line in axes[name].lines):
+            axes[name].legend(
+                [Line2D([], [], color="0.3"), Line2D([], [], color="0.3", ls="--")],
+                [solid, dashed],
+                loc="best",
+                fontsize="small",
+            )
+            axes[name].set_ylabel(text)
+    for name in RUN_PANELS[1:-1]:
+        axes[name].tick_params(labelbottom=False)
+    axes["run:lateral_deviation"].set_xlabel("time t [s]")
+    axes["run:lateral_deviation"].set_title(
+        "positive: right of the path", fontsize="small", loc="right"
+    )
+
+
+def plot_runs(
+    runs: Iterable[SimulationResult],
+    labels: Sequence[str | None] | None = None,
+    fig: Figure | None = None,
+) -> Figure:
+    """Several runs overlaid on one figure: the rear contact point's path in
+    the ground plane with the reference (left), and steer torque [N m], steer
+    angle [deg], roll angle [deg] (torso lean dashed) and lateral deviation
+    [mm] against time [s] (right), one colour per run.
+
+    The start of each segment after the first (the clothoid, the arc) is
+    marked on the path and as a dotted vertical line at the time the rider
+    reaches it. The title names the manoeuvre, the plant and the speed; the
+    legend names each run (``labels``, default its plant and speed) with its
+    status and largest lateral deviation.
+
+    Parameters
+    ----------
+    runs
+        :class:`~bikerider.simulate.SimulationResult` objects.
+    labels
+        One legend label per run (None: plant and speed).
+    fig
+        A new figure (None) or one this function (or
+        :meth:`~bikerider.simulate.SimulationResult.plot`) drew before: the runs
+        are added to it, in the next colours.
+    """
+    runs = list(runs)
+    if not runs:
+        raise ValueError("runs is empty: give at least one SimulationResult")
+    names = [None] * len(runs) if labels is None else list(labels)
+    if len(names) != len(runs):
+        raise ValueError(f"labels: {len(names)} given for {len(runs)} runs")
+    if fig is None:
+        fig = new_figure((12.0, 8.0))
+    axes = _run_axes(fig)
+    state = _RUN_FIGURES.setdefault(fig, _RunFigure([], {}, set()))
+    for run, label in zip(runs, names, strict=True):
+        _draw_run(axes, state, run, label)
+    _finish_run_figure(fig, axes, state)
+    return fig

@@ -150,15 +150,18 @@ def write_report(model: LinearModel, out: str | Path) -> Path:
     )
 
     def zeros(fig: Any) -> None:
-        axes = fig.subplots(1, 2)
-        plotting.plot_zeros_vs_speed(model, first, "steer", sweep, ax=axes[0])
-        plotting.plot_zeros_vs_speed(model, first, "lateral_position", sweep, ax=axes[1])
+        for ax, output in zip(fig.subplots(1, 2), ("steer", "lateral_position"), strict=True):
+            found = analysis.zeros_vs_speed(model, first, output, sweep)
+            title = f"Zeros of {first} → {output} ({model.name})"
+            plotting.plot_zeros_vs_speed(sweep, found, ax=ax, title=title)
 
     zeros_png = save("zeros.png", zeros, (11, 4.5))
     bode_png = save(
         "bode.png",
         lambda fig: plotting.plot_bode(
-            model, first, "roll", (2.0, 4.0, 6.0), axes=fig.subplots(2, 1, sharex=True)
+            {f"{v:g} m/s": analysis.bode(model, first, "roll", v) for v in (2.0, 4.0, 6.0)},
+            axes=fig.subplots(2, 1, sharex=True),
+            title=f"{first} → roll ({model.name})",
         ),
         (8, 6),
     )

@@ -144,6 +144,8 @@ class SimulationResult:
     internal_model_source: str
     """``"plant"`` (the Whipple reduction of the plant's own bicycle) or
     ``"rider"`` (the model the rider brought)."""
+    plant: LinearModel | None = None
+    """The model ridden."""
 
     def state(self, name: str) -> NDArray[np.float64]:
         """History of the plant state ``name``."""
@@ -158,58 +160,18 @@ class SimulationResult:
         data = self.applied_torque if applied else self.commanded_torque
         return data[:, self.input_names.index(name)]
 
-    def plot(self, fig: Figure | None = None) -> Figure:
-        """The path in the ground plane with the reference, and steer torque,
-        steer angle, roll, torso lean and lateral deviation vs time, drawn on
-        ``fig`` or on a new :class:`matplotlib.figure.Figure` (pyplot and the
-        backend are left alone). Needs matplotlib (``bikerider[plot]``)."""
-        if fig is None:
-            try:
-                from matplotlib.figure import Figure
-            except ImportError as error:
-                raise ImportError(
-                    "SimulationResult.plot needs matplotlib: pip install 'bikerider[plot]'"
-                ) from error
-            fig = Figure(figsize=(11.0, 7.5))
-        grid = fig.add_gridspec(3, 2, width_ratios=[1.2, 1.0])
-        ax_path = fig.add_subplot(grid[:, 0])
-        px, py = self.path.points()
-        end = self.arc_length[-1] + 2.0  # the path up to just beyond the run
-        s = np.linspace(0.0, self.path.length, len(px))
-        keep = s <= end
-        # Ground plane seen from above with Y to the right: plot (Y, X).
-        ax_path.plot(py[keep], px[keep], "k--", lw=1.0, label="reference path")
-        ax_path.plot(self.y, self.x, "C0", lw=1.5, label="rear contact point")
-        ax_path.set_xlabel("Y (right) [m]")
-        ax_path.set_ylabel("X (forward) [m]")
-        ax_path.set_aspect("equal", adjustable="datalim")
-        ax_path.legend(loc="best")
-        m = self.metrics
-        ax_path.set_title(
-            f"v = {self.speed:g} m/s, {m.status}; "
-            f"max |e_y| = {100 * m.max_lateral_deviation:.1f} cm"
-        )
-        t = self.time
-        ax = fig.add_subplot(grid[0, 1])
-        ax.plot(t, self.torque("steer_torque"), label="steer torque")
-        if "lean_torque" in self.input_names:
-            ax.plot(t, self.torque("lean_torque"), label="lean torque")
-        ax.set_ylabel("torque [N m]")
-        ax.legend(loc="best")
-        ax2 = fig.add_subplot(grid[1, 1], sharex=ax)
-        for name, label in (("steer", "steer"), ("roll", "roll"), ("lean", "torso lean")):
-            if name in self.state_names:
-                ax2.plot(t, np.degrees(self.state(name)), label=label)
-        ax2.set_ylabel("angle [deg]")
-        ax2.legend(loc="best")
-        ax3 = fig.add_subplot(grid[2, 1], sharex=ax)
-        ax3.plot(t, 100.0 * self.lateral_deviation, "C3")
-        ax3.set_ylabel("lateral deviation [cm]")
-        ax3.set_xlabel("time [s]")
-        for a in (ax, ax2, ax3):
-            a.grid(True, alpha=0.3)
-        fig.tight_layout()
-        return fig
+    def plot(self, fig: Figure | None = None, label: str | None = None) -> Figure:
+        """The run drawn by :func:`bikerider.plotting.plot_runs`: the path in the
+        ground plane with the reference and the segment starts marked, and steer
+        torque, steer angle, roll (torso lean) and lateral deviation against
+        time, under a title naming manoeuvre, plant and speed. ``fig``: None
+        for a new :class:`matplotlib.figure.Figure` (pyplot and the backend are
+        left alone), or a figure drawn by ``plot``/``plot_runs`` to overlay this
+        run on, named ``label`` in the legend. Needs matplotlib
+        (``bikerider[plot]``)."""
+        from .plotting import plot_runs
+
+        return plot_runs([self], [label], fig=fig)
 
 
 def _run(
@@ -372,6 +334,7 @@ def simulate(
         integrator=str(integrator),
         internal_model=rider.internal_model_for(plant),
         internal_model_source="plant" if rider.internal_model is None else "rider",
+        plant=plant,
     )
 
 
