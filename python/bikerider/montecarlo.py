@@ -86,9 +86,11 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
+    "COLUMN_UNITS",
     "METRICS",
     "STATUSES",
     "MonteCarloResult",
+    "column_unit",
     "default_study",
     "load_study",
     "root_seed",
@@ -104,6 +106,93 @@ STATUSES: tuple[str, ...] = tuple(_core.MONTECARLO_STATUSES)
 MAX_CHUNK = 1000
 #: Default number of samples.
 DEFAULT_N = 1000
+
+#: Unit of each table column and drawn input as stored (SI; "1" for a
+#: dimensionless number or flag). Drawn ``bicycle.*``, ``torso.*`` and
+#: ``tyres.*`` inputs are relative perturbations, fractions of the nominal
+#: value (:func:`column_unit`). The figures label their axes from this table.
+COLUMN_UNITS: dict[str, str] = {
+    "index": "1",
+    "fell": "1",
+    "noise_seed": "1",
+    # Metrics (the Metrics dataclass of bikerider.simulate).
+    "max_lateral_deviation": "m",
+    "rms_lateral_deviation": "m",
+    "peak_steer_torque": "N m",
+    "peak_lean_torque": "N m",
+    "peak_roll": "rad",
+    "steady_roll": "rad",
+    "expected_steady_roll": "rad",
+    "fall_time": "s",
+    "counter_steer": "1",
+    "counter_steer_angle": "rad",
+    "outward_excursion": "m",
+    "counter_steer_torque": "N m",
+    "steady_steer_torque": "N m",
+    "turn_direction": "1",
+    # Drawn inputs.
+    "speed": "m/s",
+    "manoeuvre.radius": "m",
+    "manoeuvre.direction": "1",
+    "manoeuvre.straight": "m",
+    "manoeuvre.clothoid": "m",
+    "manoeuvre.arc_time": "s",
+    "manoeuvre.arc": "m",
+    "manoeuvre.after": "m",
+    "manoeuvre.offset": "m",
+    "manoeuvre.length": "m",
+    "manoeuvre.duration": "s",
+    "manoeuvre.force": "N",
+    "manoeuvre.height": "m",
+    "manoeuvre.impulse_duration": "s",
+    "manoeuvre.start": "s",
+    "rider.perception_delay": "s",
+    "rider.neuromuscular_frequency": "rad/s",
+    "rider.neuromuscular_damping": "1",
+    "rider.preview_time": "s",
+    "rider.sample_time": "s",
+    "rider.torque_limit": "N m",
+    "rider.sensory_noise": "SI unit of each signal",
+    "rider.motor_noise": "N m",
+    "rider.lateral_deviation_scale": "m",
+    "rider.heading_error_scale": "rad",
+    "rider.torque_scale": "N m",
+}
+#: Units shown in figures instead of the stored ones: (unit, factor from stored).
+_SHOWN: dict[str, tuple[str, float]] = {
+    "rad": ("deg", 180.0 / math.pi),
+    "relative": ("%", 100.0),
+}
+#: Lengths of path tracking, drawn in millimetres as on the run figure.
+_MILLIMETRES = ("max_lateral_deviation", "rms_lateral_deviation", "outward_excursion")
+
+
+def column_unit(name: str) -> str:
+    """The unit of table column or drawn input ``name`` as stored:
+    :data:`COLUMN_UNITS`, ``"relative"`` for a drawn bicycle, torso or tyre
+    perturbation (value = nominal × (1 + draw)), ``""`` when unknown."""
+    if name in COLUMN_UNITS:
+        return COLUMN_UNITS[name]
+    if name.split(".", 1)[0] in ("bicycle", "torso", "tyres"):
+        return "relative"
+    return ""
+
+
+def _axis(name: str) -> tuple[str, float]:
+    """Axis label of a column in the unit a figure shows it in, and the factor
+    from the stored values."""
+    unit = column_unit(name)
+    if name in _MILLIMETRES:
+        shown, factor = "mm", 1000.0
+    else:
+        shown, factor = _SHOWN.get(unit, (unit, 1.0))
+    # The column's own name, so that a figure's axis is found in the table.
+    words = name
+    if unit == "relative":
+        words += ", change from nominal"
+    if shown in ("", "1"):
+        return words, factor
+    return f"{words} [{shown}]", factor
 
 
 def default_study() -> dict[str, Any]:
@@ -222,14 +311,38 @@ def _is_dask_client(executor: Any) -> bool:
     return type(executor).__module__.split(".")[0] == "distributed" and hasattr(executor, "gather")
 
 
-def _progress_bar(total: int, enabled: bool) -> Any:
-    if not (enabled and sys.stderr is not None and sys.stderr.isatty()):
+def _progress_bar(total: int, enabled: bool | None) -> Any:
+    """A tqdm bar on stderr, or None. ``enabled``: True shows it wherever
+    stderr goes (a notebook, a log file, a pipe), None only when stderr is a
+    terminal, False never. Without tqdm there is no bar (a warning when it was
+    asked for with True)."""
+    if enabled is not None and not isinstance(enabled, bool):
+        raise TypeError(f"progress = {enabled!r:.80}: must be True, False or None")
+    stream = sys.stderr
+    if enabled is False or stream is None:
+        return None
+    terminal = bool(getattr(stream, "isatty", None) and stream.isatty())
+    if enabled is None and not terminal:
         return None
     try:
         from tqdm.auto import tqdm
     except ImportError:
+        if enabled:
+            import warnings
+
+            warnings.warn(
+                "progress=True needs tqdm: pip install 'bikerider[montecarlo]'", stacklevel=3
+            )
         return None
-    return tqdm(total=total, unit="sample", desc="montecarlo", file=sys.stderr)
+    # Off a terminal each refresh is a line of its own (a log): refresh
+    # less often there.
+    return tqdm(
+        total=total,
+        unit="sample",
+        desc="montecarlo",
+        file=stream,
+        mininterval=0.1 if terminal else 2.0,
+    )
 
 
 @dataclass
@@ -401,16 +514,26 @@ class MonteCarloResult:
             "varying": list(self.varying),
         }
 
-    # Plots: matplotlib Figure objects, never pyplot.
-    def plot_fall_probability(self, by: str, bins: Any = None, ax: Axes | None = None) -> Figure:
+    # Plots: matplotlib Figure objects, never pyplot. Axes are labelled in
+    # the units of COLUMN_UNITS (angles in degrees, tracking lengths in mm,
+    # relative perturbations in per cent).
+    def plot_fall_probability(
+        self, by: str, bins: Any = None, ax: Axes | None = None, confidence: float = 0.95
+    ) -> Figure:
         """Fall probability with its Wilson interval against drawn input ``by``."""
         fig, ax = _figure(ax)
-        f = self.fell_fraction(by, bins)
-        ax.plot(f["by"], f["estimate"], "o-", label="fall probability")
-        ax.fill_between(f["by"], f["low"], f["high"], alpha=0.3, label="95 % interval")
-        ax.set_xlabel(by)
-        ax.set_ylabel("fall probability")
+        f = self.fell_fraction(by, bins, confidence)
+        label, factor = _axis(by)
+        x = factor * f["by"]
+        ax.plot(x, f["estimate"], "o-", label="fall probability (falls / valid samples)")
+        ax.fill_between(
+            x, f["low"], f["high"], alpha=0.3, label=f"{100 * confidence:g} % Wilson interval"
+        )
+        ax.set_xlabel(label)
+        ax.set_ylabel("fall probability [–]")
         ax.set_ylim(-0.02, 1.02)
+        ax.set_title(f"Fall probability against {by} ({int(np.sum(f['samples']))} samples)")
+        ax.grid(True, alpha=0.3)
         ax.legend()
         return fig
 
@@ -425,11 +548,17 @@ class MonteCarloResult:
         """Quantiles of ``metric`` (completed samples) against drawn input ``by``."""
         fig, ax = _figure(ax)
         r = self.quantiles(metric, q, by, bins)
+        xlabel, xfactor = _axis(by)
+        ylabel, yfactor = _axis(metric)
         for j, level in enumerate(r["q"]):
-            ax.plot(r["by"], r["values"][:, j], "o-", label=f"{100 * level:g} %")
-        ax.set_xlabel(by)
-        ax.set_ylabel(metric)
-        ax.legend()
+            ax.plot(
+                xfactor * r["by"], yfactor * r["values"][:, j], "o-", label=f"{100 * level:g} %"
+            )
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"Quantiles of {metric} over the completed samples")
+        ax.grid(True, alpha=0.3)
+        ax.legend(title="quantile")
         return fig
 
     def plot_heatmap(
@@ -438,57 +567,146 @@ class MonteCarloResult:
         y: str,
         bins: Any = None,
         ax: Axes | None = None,
+        confidence: float = 0.95,
     ) -> Figure:
         """Heat map of the fall probability over two drawn inputs (e.g.
         ``rider.perception_delay`` × ``speed``: a tolerable-delay map). Grid
-        inputs use their values; others ``bins`` bins (default 10)."""
-        fig, ax = _figure(ax)
-        xs, gx = self._groups(x, bins)
-        ys, gy = self._groups(y, bins)
+        inputs use their values; others ``bins`` bins (default 10). Each cell
+        shows its fall fraction, falls / valid samples and the Wilson interval
+        at ``confidence``; cells without samples are hatched."""
+        fig, ax = _figure(ax, (8.0, 5.5))
+        grid = dict(self.grid)
+        xs, gx = self._groups(x, None if x in grid else bins)
+        ys, gy = self._groups(y, None if y in grid else bins)
         valid = self.valid() & (gx >= 0) & (gy >= 0)
         cell = gy[valid] * xs.size + gx[valid]
-        n = np.bincount(cell, minlength=xs.size * ys.size).reshape(ys.size, xs.size)
-        falls = np.bincount(
-            cell, weights=self.table["fell"][valid], minlength=xs.size * ys.size
-        ).reshape(ys.size, xs.size)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            p = np.where(n > 0, falls / n, np.nan)
-        mesh = ax.pcolormesh(_edges(xs), _edges(ys), p, vmin=0.0, vmax=1.0, cmap="viridis")
-        fig.colorbar(mesh, ax=ax, label="fall probability")
-        ax.set_xlabel(x)
-        ax.set_ylabel(y)
+        size = xs.size * ys.size
+        n = np.bincount(cell, minlength=size).reshape(ys.size, xs.size)
+        falls = np.bincount(cell, weights=self.table["fell"][valid], minlength=size)
+        falls = falls.reshape(ys.size, xs.size).astype(np.int64)
+        p, low, high = wilson_interval(falls, n, confidence)
+        xlabel, xfactor = _axis(x)
+        ylabel, yfactor = _axis(y)
+        xe, ye = xfactor * _edges(xs), yfactor * _edges(ys)
+        mesh = ax.pcolormesh(xe, ye, np.ma.masked_invalid(p), vmin=0.0, vmax=1.0, cmap="viridis")
+        if np.any(n == 0):
+            # Empty cells: hatched on the background, not a colour of the scale.
+            ax.pcolor(
+                xe,
+                ye,
+                np.ma.masked_where(n > 0, np.zeros(n.shape)),
+                hatch="//",
+                facecolor="none",
+                edgecolor="0.6",
+                lw=0.0,
+            )
+        bar = fig.colorbar(mesh, ax=ax)
+        bar.set_label("fall probability (falls / valid samples)")
+        cells = max(xs.size, ys.size)
+        fontsize = 8.0 if cells <= 6 else 7.0 if cells <= 8 else 5.5
+        for i in range(ys.size):
+            for j in range(xs.size):
+                cx = 0.5 * (xe[j] + xe[j + 1])
+                cy = 0.5 * (ye[i] + ye[i + 1])
+                if n[i, j] == 0:
+                    text, colour = "no samples", "0.3"
+                else:
+                    text = (
+                        f"{p[i, j]:.2f}\n{falls[i, j]}/{n[i, j]}\n"
+                        f"[{low[i, j]:.2f}, {high[i, j]:.2f}]"
+                    )
+                    # Light text on the dark (low) end of viridis.
+                    colour = "white" if p[i, j] < 0.6 else "black"
+                ax.text(
+                    cx,
+                    cy,
+                    text,
+                    ha="center",
+                    va="center",
+                    fontsize=fontsize,
+                    color=colour,
+                    gid=f"cell:{i}:{j}",
+                )
+        if x in grid:
+            ax.set_xticks(xfactor * xs)
+        if y in grid:
+            ax.set_yticks(yfactor * ys)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.set_title(
+            "Fall probability per cell: estimate, falls/samples, "
+            f"{100 * confidence:g} % Wilson interval",
+            fontsize="medium",
+        )
         return fig
 
     def plot_histograms(
-        self, metrics: Iterable[str] | None = None, bins: int = 30, fig: Figure | None = None
+        self,
+        metrics: Iterable[str] | None = None,
+        bins: int = 30,
+        fig: Figure | None = None,
+        by: str | None = "grid",
     ) -> Figure:
         """Histograms of ``metrics`` (default: lateral deviation, peak steer
-        torque, peak roll) over the completed samples."""
+        torque, peak roll) over the completed samples, one outline per value
+        of ``by`` on shared bins: ``"grid"`` (default) splits by the first
+        grid quantity of the study (e.g. one per speed) when it has one, a
+        drawn input's name by its values (grid) or by 4 bins, None not at all."""
         names = list(metrics or ("max_lateral_deviation", "peak_steer_torque", "peak_roll"))
         for name in names:
             if name not in METRICS:
                 raise ValueError(f"metric = '{name}': unknown (metrics: {', '.join(METRICS)})")
+        if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or bins < 1:
+            raise ValueError(f"bins = {bins!r}: must be a positive integer")
+        if by == "grid":
+            by = self.grid[0][0] if self.grid else None
         if fig is None:
             from matplotlib.figure import Figure
 
-            fig = Figure(figsize=(4.0 * len(names), 3.5))
+            fig = Figure(figsize=(4.2 * len(names), 3.8), layout="constrained")
         axes = fig.subplots(1, len(names), squeeze=False)[0]
         done = self.table["status"] == "completed"
+        if by is None:
+            groups = [("all completed samples", done)]
+        else:
+            centres, group = self._groups(by, None if by in dict(self.grid) else 4)
+            by_label, by_factor = _axis(by)
+            unit = by_label[by_label.find("[") + 1 : -1] if "[" in by_label else ""
+            groups = [
+                (f"{by} = {by_factor * c:.3g} {unit}".rstrip(), done & (group == g))
+                for g, c in enumerate(centres)
+            ]
         for ax, name in zip(axes, names, strict=True):
-            values = np.asarray(self.table[name], dtype=float)[done]
-            ax.hist(values[np.isfinite(values)], bins=bins)
-            ax.set_xlabel(name)
+            label, factor = _axis(name)
+            values = factor * np.asarray(self.table[name], dtype=float)
+            finite = np.isfinite(values)
+            chosen = values[done & finite]
+            lo, hi = (float(chosen.min()), float(chosen.max())) if chosen.size else (0.0, 1.0)
+            edges = np.linspace(lo, hi if hi > lo else lo + 1.0, int(bins) + 1)
+            for k, (text, mask) in enumerate(groups):
+                picked = values[mask & finite]
+                ax.hist(
+                    picked,
+                    bins=edges,
+                    histtype="step",
+                    lw=1.6,
+                    color=f"C{k % 10}",
+                    label=f"{text} (n = {picked.size})",
+                )
+            ax.set_xlabel(label)
             ax.set_ylabel("samples")
-        fig.tight_layout()
+            ax.grid(True, alpha=0.3)
+        axes[0].legend(fontsize="small")
+        fig.suptitle("Completed samples" + ("" if by is None else f", by {by}"), fontsize="medium")
         return fig
 
 
-def _figure(ax: Axes | None) -> tuple[Figure, Axes]:
+def _figure(ax: Axes | None, figsize: tuple[float, float] = (6.5, 4.5)) -> tuple[Figure, Axes]:
     if ax is not None:
         return ax.figure, ax  # type: ignore[return-value]
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6.0, 4.0))
+    fig = Figure(figsize=figsize, layout="constrained")
     return fig, fig.subplots()
 
 
@@ -513,7 +731,7 @@ def run(
     threads: int | None = None,
     executor: Any = None,
     chunk_size: int | None = None,
-    progress: bool = True,
+    progress: bool | None = None,
     histories: Iterable[int] = (),
     decimate: int = 10,
 ) -> MonteCarloResult:
@@ -532,7 +750,9 @@ def run(
       worker are rerun elsewhere, with the same numbers;
     - ``chunk_size``: samples per chunk (default min(1000, max(16, n/100)));
       progress and Ctrl-C act between chunks;
-    - ``progress``: a tqdm bar (when tqdm is installed and stderr is a terminal);
+    - ``progress``: a tqdm bar on stderr (needs tqdm, the ``montecarlo``
+      extra): None (default) when stderr is a terminal, True wherever stderr
+      goes (Jupyter, a log file), False never;
     - ``histories``: sample indices whose histories (time, lateral deviation,
       roll, applied torque, X, Y) are kept, every ``decimate``-th plant step.
 

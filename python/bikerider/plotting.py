@@ -337,7 +337,7 @@ def _run_axes(fig: Figure) -> dict[str, Axes]:
     """The run figure's panels on ``fig``: found by label when ``fig`` holds
     them, else laid out: the path on the left, four time histories on the
     right sharing the time axis."""
-    found = {ax.get_label(): ax for ax in fig.axes if ax.get_label() in RUN_PANELS}
+    found = {str(ax.get_label()): ax for ax in fig.axes if ax.get_label() in RUN_PANELS}
     if len(found) == len(RUN_PANELS):
         return found
     if found:
@@ -458,7 +458,7 @@ def _draw_run(
     _draw_reference(axes, state, run)
     # Every line of run k carries gid "run:k", so that a run's artists can be
     # found again (and counted).
-    style = {"color": colour, "lw": 1.3, "gid": f"run:{k}"}
+    style: dict[str, Any] = {"color": colour, "lw": 1.3, "gid": f"run:{k}"}
     axes["run:path"].plot(run.y, run.x, label=label, **{**style, "lw": 1.5})
     t = run.time
     axes["run:torque"].plot(t, run.torque("steer_torque"), **style)
