@@ -257,3 +257,38 @@ def test_plotting_imports_nothing_of_bikerider_at_run_time():
         )
     ]
     assert found == []
+
+
+def test_eigenvalue_comparison_gives_each_model_its_marker_and_names_the_modes():
+    from bikerider import DetailedModel, ExtendedModel, plotting
+
+    models = [WhippleModel(), ExtendedModel(), DetailedModel()]
+    ax_re, ax_im = plotting.plot_eigenvalue_comparison(models, np.linspace(0.0, 10.0, 101))
+    styles = {}
+    for ax in (ax_re, ax_im):
+        for line in ax.lines:
+            gid = line.get_gid()
+            if gid is None:
+                continue
+            model = gid.split(":")[0]
+            # Hollow, so that a smaller marker inside a larger one stays visible.
+            assert line.get_markerfacecolor() == "none", gid
+            styles.setdefault(model, set()).add(
+                (line.get_markeredgecolor(), line.get_marker(), line.get_markersize())
+            )
+    assert set(styles) == {"whipple", "extended", "detailed"}
+    assert all(len(s) == 1 for s in styles.values()), styles  # one style per model
+    (a,), (b,), (c,) = styles.values()
+    assert len({a[0], b[0], c[0]}) == 3 and len({a[1], b[1], c[1]}) == 3
+    assert a[2] > b[2] > c[2]  # nested sizes
+    # Every model's weave branch is drawn on both panels.
+    for model in styles:
+        for ax, part in ((ax_re, "re"), (ax_im, "im")):
+            assert any(ln.get_gid() == f"{model}:weave:{part}" for ln in ax.lines)
+    legend = [t.get_text() for t in ax_re.get_legend().get_texts()]
+    assert legend == ["whipple model", "extended model", "detailed model"]
+    named = {t.get_text() for ax in (ax_re, ax_im) for t in ax.texts if t.get_gid()}
+    assert {"weave", "capsize", "caster", "lean", "tyre"} <= named
+    assert ax_re.get_ylabel() == "real part [1/s]"
+    assert ax_im.get_ylabel() == "imaginary part (> 0) [1/s]"
+    assert ax_im.get_xlabel() == "speed v [m/s]"

@@ -19,9 +19,8 @@ from bikerider.plotting import plot_eigenvalue_comparison
 models = [WhippleModel(), ExtendedModel(), DetailedModel()]
 speeds = np.linspace(0.0, 10.0, 201)
 
-fig = Figure(figsize=(8.0, 5.0))
-plot_eigenvalue_comparison(models, speeds, ax=fig.subplots())
-fig.tight_layout()
+fig = Figure(figsize=(8.5, 7.0), layout="constrained")
+plot_eigenvalue_comparison(models, speeds, axes=fig.subplots(2, 1, sharex=True))
 
 for model in models:
     found = model.critical_speeds(min_speed=max(model.min_speed, 0.0))

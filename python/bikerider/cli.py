@@ -286,7 +286,10 @@ def _run_eig(args: argparse.Namespace) -> None:
         others = [load_model(name) for name in MODELS if name != args.model]
         save_figure(
             args.plot,
-            lambda fig: plot_eigenvalue_comparison([model, *others], speeds, ax=fig.subplots()),
+            lambda fig: plot_eigenvalue_comparison(
+                [model, *others], speeds, axes=fig.subplots(2, 1, sharex=True)
+            ),
+            figsize=(8.5, 7.0),
         )
     elif args.plot:
         save_figure(args.plot, lambda fig: model.plot_eigenvalues(speeds, ax=fig.subplots()))

@@ -34,6 +34,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .simulate import SimulationResult
 
 __all__ = [
+    "MODEL_STYLES",
     "MODE_COLOURS",
     "headless_pyplot",
     "new_figure",
@@ -152,38 +153,130 @@ def plot_eigenvalues(
     return ax
 
 
+#: Colour, marker and marker size of each model in comparisons: hollow markers
+#: of decreasing size, so that where the models agree the three sit one inside
+#: the other and none hides another.
+MODEL_STYLES: dict[str, tuple[str, str, float]] = {
+    "whipple": ("tab:blue", "o", 7.0),
+    "extended": ("tab:orange", "s", 4.6),
+    "detailed": ("tab:green", "^", 3.0),
+}
+_OTHER_STYLES = [("tab:purple", "D", 5.5), ("tab:brown", "v", 4.0), ("tab:gray", "P", 3.0)]
+
+
 def plot_eigenvalue_comparison(
     models: Any,
     speeds: ArrayLike | None = None,
-    ax: Axes | None = None,
+    axes: Any = None,
     ylim: tuple[float, float] = (-10.0, 10.0),
-) -> Axes:
-    """Real (solid) and imaginary (dashed) parts of the eigenvalues of several
-    models against speed on shared axes, one colour per model (as Fig. 2 of
-    Edelmann et al. 2015); fast modes fall outside ``ylim``."""
-    ax = _new_axes(ax, (8.0, 5.0))
+    max_markers: int = 51,
+) -> Any:
+    """Eigenvalues of several models against speed, as Fig. 2 of Edelmann et
+    al. (2015) but with the real parts (top) and the positive imaginary parts
+    (bottom) on two panels: each model its own colour and hollow marker
+    (:data:`MODEL_STYLES`), each mode named once where its branch is drawn;
+    modes wholly outside ``ylim`` (the tyre modes) are listed on the figure.
+
+    Parameters
+    ----------
+    models
+        :class:`~bikerider.models.LinearModel` objects.
+    speeds
+        Speeds [m/s] (default 0 to 10 m/s); markers are drawn at most at
+        ``max_markers`` of them, evenly spread, so that they stay apart.
+    axes
+        Two axes (real, imaginary) to draw on; a new figure when None.
+    ylim
+        Limits of both panels [1/s].
+
+    Returns the two axes.
+    """
+    models = list(models)
+    if axes is None:
+        fig = new_figure((8.5, 7.0))
+        fig.set_layout_engine("constrained")
+        axes = fig.subplots(2, 1, sharex=True)
+    ax_re, ax_im = axes
+    fig = ax_re.figure
+    named: set[tuple[str, bool]] = set()
+    outside: dict[str, list[str]] = {}
+    top = 10.0 if speeds is None else float(np.max(np.asarray(speeds, dtype=float)))
     for k, model in enumerate(models):
+        colour, marker, size = MODEL_STYLES.get(model.name, _OTHER_STYLES[k % len(_OTHER_STYLES)])
         low = max(model.min_speed, 0.0)
         v = np.linspace(low, 10.0, 401) if speeds is None else np.asarray(speeds, dtype=float)
         v = v[v >= low]
+        if v.size > max_markers:
+            v = v[np.unique(np.linspace(0, v.size - 1, max_markers).round().astype(int))]
         values = model.eigenvalues(v)
-        colour = f"C{k}"
-        for column in values.T:
-            ax.plot(v, column.real, ".", color=colour, ms=1.5)
-            positive = np.where(column.imag > 0, column.imag, np.nan)
-            ax.plot(v, positive, "x", color=colour, ms=2.0, alpha=0.6)
-        ax.plot([], [], "-", color=colour, lw=3, label=model.name)
-    ax.plot([], [], "k.", label="real part")
-    ax.plot([], [], "kx", label="imaginary part")
-    ax.axhline(0.0, color="black", lw=0.6)
-    ax.set_ylim(*ylim)
-    ax.set_xlim(0.0, 10.0 if speeds is None else float(np.max(speeds)))
-    ax.set_xlabel("speed v [m/s]")
-    ax.set_ylabel("eigenvalue [1/s]")
-    ax.set_title("Eigenvalues of the bicycle–rider models")
-    ax.legend(fontsize="small", loc="lower left")
-    ax.grid(True, alpha=0.3)
-    return ax
+        names = np.asarray(model.mode_names(v), dtype=object)
+        hollow = {"ls": "", "marker": marker, "ms": size, "mfc": "none", "mec": colour}
+        for mode in dict.fromkeys(names.ravel()):
+            mask = names == mode
+            re = np.where(mask, values.real, np.nan)
+            im = np.where(mask & (values.imag > 0), values.imag, np.nan)
+            ax_re.plot(
+                np.repeat(v, re.shape[1]), re.ravel(), gid=f"{model.name}:{mode}:re", **hollow
+            )
+            ax_im.plot(
+                np.repeat(v, im.shape[1]), im.ravel(), gid=f"{model.name}:{mode}:im", **hollow
+            )
+            shown = False
+            for ax, data in ((ax_re, re), (ax_im, im)):
+                inside = np.isfinite(data) & (data > ylim[0]) & (data < ylim[1])
+                if not inside.any():
+                    continue
+                shown = True
+                if (mode, ax is ax_re) in named:
+                    continue
+                named.add((mode, ax is ax_re))
+                # Name the branch at its last point inside the panel.
+                i, j = np.argwhere(inside)[-1]
+                ax.annotate(
+                    str(mode),
+                    (float(v[i]), float(data[i, j])),
+                    xytext=(4, 4),
+                    textcoords="offset points",
+                    fontsize="small",
+                    # Black, boxed: colours name the models here.
+                    color="black",
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
+                    gid=f"mode:{mode}",
+                )
+            if not shown:
+                outside.setdefault(str(mode), []).append(model.name)
+        ax_re.plot([], [], label=f"{model.name} model", **hollow)
+    for ax, part in ((ax_re, "real part"), (ax_im, "imaginary part (> 0)")):
+        ax.axhline(0.0, color="black", lw=0.6)
+        ax.set_ylim(*ylim)
+        ax.set_xlim(0.0, top)
+        ax.set_ylabel(f"{part} [1/s]")
+        ax.grid(True, alpha=0.3)
+    ax_im.set_ylim(0.0, ylim[1])
+    ax_im.set_xlabel("speed v [m/s]")
+    # Above the panels, where it hides no marker (an axes legend, so that
+    # tight and constrained layouts both make room for it).
+    ax_re.legend(
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.0),
+        ncol=len(models),
+        fontsize="small",
+        frameon=False,
+    )
+    if outside:
+        note = "; ".join(f"{mode} ({', '.join(who)})" for mode, who in outside.items())
+        ax_im.text(
+            0.99,
+            0.97,
+            f"outside the range shown: {note}",
+            transform=ax_im.transAxes,
+            ha="right",
+            va="top",
+            fontsize="small",
+            gid="outside",
+        )
+    fig.suptitle("Eigenvalues of the bicycle–rider models against speed")
+    return axes
 
 
 def plot_zeros_vs_speed(
