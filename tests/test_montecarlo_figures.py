@@ -80,7 +80,7 @@ def test_histograms_are_split_by_grid_cell_with_units(result):
     fig = result.plot_histograms()
     axes = fig.axes
     assert [ax.get_xlabel() for ax in axes] == [
-        "max_lateral_deviation [mm]",
+        "max_lateral_deviation [cm]",
         "peak_steer_torque [N m]",
         "peak_roll [deg]",
     ]

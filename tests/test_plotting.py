@@ -164,7 +164,7 @@ def test_lateral_deviation_is_drawn_in_the_unit_its_label_and_the_readme_name(ru
     assert f"[{unit}]" in ax.get_ylabel()
     (line,) = [ln for ln in ax.lines if ln.get_gid() == "run:0"]
     np.testing.assert_array_equal(line.get_ydata(), factor * run.lateral_deviation)
-    readme = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    readme = " ".join((Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8").split())
     words = {"mm": "millimetres", "cm": "centimetres", "m": "metres"}
     assert f"lateral deviation ({words[unit]})" in readme
 

@@ -163,8 +163,8 @@ _SHOWN: dict[str, tuple[str, float]] = {
     "rad": ("deg", 180.0 / math.pi),
     "relative": ("%", 100.0),
 }
-#: Lengths of path tracking, drawn in millimetres as on the run figure.
-_MILLIMETRES = ("max_lateral_deviation", "rms_lateral_deviation", "outward_excursion")
+#: Lengths of path tracking, drawn in the unit of the run figure.
+_TRACKING = ("max_lateral_deviation", "rms_lateral_deviation", "outward_excursion")
 
 
 def column_unit(name: str) -> str:
@@ -182,8 +182,10 @@ def _axis(name: str) -> tuple[str, float]:
     """Axis label of a column in the unit a figure shows it in, and the factor
     from the stored values."""
     unit = column_unit(name)
-    if name in _MILLIMETRES:
-        shown, factor = "mm", 1000.0
+    if name in _TRACKING:
+        from .plotting import DEVIATION_UNIT
+
+        shown, factor = DEVIATION_UNIT
     else:
         shown, factor = _SHOWN.get(unit, (unit, 1.0))
     # The column's own name, so that a figure's axis is found in the table.
@@ -515,7 +517,7 @@ class MonteCarloResult:
         }
 
     # Plots: matplotlib Figure objects, never pyplot. Axes are labelled in
-    # the units of COLUMN_UNITS (angles in degrees, tracking lengths in mm,
+    # the units of COLUMN_UNITS (angles in degrees, tracking lengths in cm,
     # relative perturbations in per cent).
     def plot_fall_probability(
         self, by: str, bins: Any = None, ax: Axes | None = None, confidence: float = 0.95

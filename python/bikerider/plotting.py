@@ -408,8 +408,9 @@ RUN_PANELS: tuple[str, ...] = (
     "run:roll",
     "run:lateral_deviation",
 )
-#: Unit of the lateral deviation on the run figure, and its factor from metres.
-DEVIATION_UNIT: tuple[str, float] = ("mm", 1000.0)
+#: Unit of the lateral deviation and other path-tracking lengths in figures,
+#: and its factor from metres: centimetres, as the command line's summary.
+DEVIATION_UNIT: tuple[str, float] = ("cm", 100.0)
 
 
 @dataclass
@@ -438,8 +439,6 @@ def _run_axes(fig: Figure) -> dict[str, Axes]:
             f"fig holds only some of the run figure's panels ({', '.join(sorted(found))}); "
             "pass a new figure or one drawn by plot_runs"
         )
-    if fig.get_layout_engine() is None:
-        fig.set_layout_engine("constrained")
     grid = fig.add_gridspec(4, 2, width_ratios=[1.0, 1.25])
     axes = {"run:path": fig.add_subplot(grid[:, 0], label="run:path")}
     first = None
@@ -643,6 +642,12 @@ def _finish_run_figure(fig: Figure, axes: dict[str, Axes], state: _RunFigure) ->
     axes["run:lateral_deviation"].set_title(
         "positive: right of the path", fontsize="small", loc="right"
     )
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    # A figure laid out by constrained layout keeps it; any other is laid out
+    # tightly now (as the command line's writer does after drawing).
+    if not isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine):
+        fig.tight_layout()
 
 
 def plot_runs(
@@ -653,7 +658,7 @@ def plot_runs(
     """Several runs overlaid on one figure: the rear contact point's path in
     the ground plane with the reference (left), and steer torque [N m], steer
     angle [deg], roll angle [deg] (torso lean dashed) and lateral deviation
-    [mm] against time [s] (right), one colour per run.
+    [cm] against time [s] (right), one colour per run.
 
     The start of each segment after the first (the clothoid, the arc) is
     marked on the path and as a dotted vertical line at the time the rider
