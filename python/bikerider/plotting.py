@@ -572,7 +572,9 @@ def _draw_run(
             axes[name].axvline(
                 when, color=colour, ls=":", lw=1.0, gid=f"section:{section.kind}:{k}"
             )
-        key = (section.kind, round(when, 6))
+        # One label per segment start and time (to 10 ms): runs that reach it
+        # together share it.
+        key = (section.kind, round(when, 2))
         if key not in state.marked_times:
             state.marked_times.add(key)
             # Above the top panel, where it hides no curve.
