@@ -79,4 +79,35 @@ def test_gallery_reproduces_the_papers_figures():
         "nonminimum_phase_and_bandwidth",
         "controllability_steer_vs_lean",
         "curve_entry",
+        "montecarlo_heatmap",
     }
+
+
+def test_gallery_builds_into_the_output_not_the_sources(tmp_path):
+    # A copy of docs/ built as CI builds it: the figures land in the build
+    # directory, the gallery page holds every script's section and figure, and
+    # the sources gain no generated file.
+    pytest.importorskip("sphinx")
+    pytest.importorskip("matplotlib")
+    import shutil
+    import subprocess
+    import sys
+
+    source = tmp_path / "docs"
+    shutil.copytree(DOCS, source, ignore=shutil.ignore_patterns("_build", "_gallery"))
+    before = sorted(p.relative_to(source) for p in source.rglob("*"))
+    out = tmp_path / "out"
+    result = subprocess.run(
+        [sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html", str(source), str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stderr
+    after = sorted(p.relative_to(source) for p in source.rglob("*") if "__pycache__" not in p.parts)
+    assert after == [p for p in before if "__pycache__" not in p.parts]
+    scripts = sorted((DOCS / "gallery").glob("*.py"))
+    assert sorted(p.stem for p in (out / "_gallery").glob("*.png")) == [s.stem for s in scripts]
+    page = (out / "gallery.html").read_text(encoding="utf-8")
+    for script in scripts:
+        assert f'src="_images/{script.stem}.png"' in page, script.name
