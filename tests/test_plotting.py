@@ -292,3 +292,20 @@ def test_eigenvalue_comparison_gives_each_model_its_marker_and_names_the_modes()
     assert ax_re.get_ylabel() == "real part [1/s]"
     assert ax_im.get_ylabel() == "imaginary part (> 0) [1/s]"
     assert ax_im.get_xlabel() == "speed v [m/s]"
+
+
+def test_a_lateral_impulse_is_shaded_while_it_acts():
+    from bikerider import paths
+    from bikerider.simulate import simulate
+
+    impulse = paths.LateralImpulse(force=40.0, start=1.0, duration=0.2)
+    run = simulate(WhippleModel(), None, paths.straight_with_impulse(speed=4.0, impulse=impulse))
+    panels = _panels(run.plot())
+    for name in ("run:torque", "run:steer", "run:roll", "run:lateral_deviation"):
+        (span,) = [p for p in panels[name].patches if p.get_gid() == "impulse:0"]
+        edges = (span.get_x(), span.get_x() + span.get_width())
+        assert edges == pytest.approx((1.0, 1.2), abs=2e-3), name
+    assert any(t.get_text() == "lateral impulse 40 N" for t in panels["run:torque"].texts)
+    # A straight has no segment start to mark, and the legend does not claim one.
+    texts = [t.get_text() for t in panels["run:path"].get_legend().get_texts()]
+    assert not any("segment" in t for t in texts)

@@ -563,6 +563,23 @@ def _draw_run(
     if "lean" in run.state_names:
         axes["run:roll"].plot(t, np.degrees(run.state("lean")), "--", **style)
     axes["run:lateral_deviation"].plot(t, factor * run.lateral_deviation, **style)
+    # A lateral force pulse (straight_with_impulse): shaded while it acts.
+    pushed = np.flatnonzero(np.asarray(run.disturbance) != 0.0)
+    if pushed.size:
+        start, stop = float(t[pushed[0]]), float(t[min(pushed[-1] + 1, t.size - 1)])
+        for name in RUN_PANELS[1:]:
+            axes[name].axvspan(start, stop, color=colour, alpha=0.2, lw=0, gid=f"impulse:{k}")
+        force = float(np.asarray(run.disturbance)[pushed[0]])
+        axes["run:torque"].annotate(
+            f"lateral impulse {force:g} N",
+            (start, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(0, 2),
+            textcoords="offset points",
+            va="bottom",
+            fontsize="small",
+            color=colour,
+        )
     # Where the rider reaches the start of each segment after the first.
     for section in run.path.sections[1:]:
         when = _reached(run, section.start)
@@ -611,8 +628,9 @@ def _finish_run_figure(fig: Figure, axes: dict[str, Axes], state: _RunFigure) ->
     handles, labels = ax.get_legend_handles_labels()
     from matplotlib.lines import Line2D
 
-    handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc="white", mec="black"))
-    labels.append("segment begins (dotted lines: when reached)")
+    if any(str(line.get_gid()).startswith("section:") for line in ax.lines):
+        handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc="white", mec="black"))
+        labels.append("segment begins (dotted lines: when reached)")
     ax.legend(handles, labels, loc="best", fontsize="small")
     unit, _ = DEVIATION_UNIT
     texts = {
