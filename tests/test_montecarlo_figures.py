@@ -98,6 +98,12 @@ def test_histograms_are_split_by_grid_cell_with_units(result):
     assert len(by_delay.axes[0].patches) == 3
     whole = result.plot_histograms(["peak_roll"], by=None)
     assert len(whole.axes[0].patches) == 1
+    # One metric by name is one panel; a misspelt one is named.
+    assert len(result.plot_histograms("peak_roll").axes) == 1
+    with pytest.raises(ValueError, match="metric = 'peak_rol': unknown"):
+        result.plot_histograms(["peak_rol"])
+    with pytest.raises(ValueError, match="by = 'rider.nope': not a drawn input"):
+        result.plot_histograms(by="rider.nope")
 
 
 def test_fall_probability_and_quantile_axes_carry_units(result):

@@ -224,6 +224,10 @@ def test_run_figure_refuses_bad_input(runs):
         plotting.plot_runs([])
     with pytest.raises(ValueError, match="labels: 1 given for 2 runs"):
         plotting.plot_runs(runs[:2], labels=["one"])
+    with pytest.raises(TypeError, match=r"runs\[1\] = 'not a run': must be a SimulationResult"):
+        plotting.plot_runs([runs[0], "not a run"])
+    with pytest.raises(TypeError, match=r"labels\[0\] = 3: must be a string or None"):
+        plotting.plot_runs(runs[:1], labels=[3])
     partial = Figure()
     partial.add_subplot(label="run:path")
     with pytest.raises(ValueError, match="only some of the run figure's panels"):

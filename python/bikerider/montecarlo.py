@@ -654,6 +654,8 @@ class MonteCarloResult:
         of ``by`` on shared bins: ``"grid"`` (default) splits by the first
         grid quantity of the study (e.g. one per speed) when it has one, a
         drawn input's name by its values (grid) or by 4 bins, None not at all."""
+        if isinstance(metrics, str):
+            metrics = [metrics]
         names = list(metrics or ("max_lateral_deviation", "peak_steer_torque", "peak_roll"))
         for name in names:
             if name not in METRICS:

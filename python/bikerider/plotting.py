@@ -700,9 +700,16 @@ def plot_runs(
     runs = list(runs)
     if not runs:
         raise ValueError("runs is empty: give at least one SimulationResult")
+    for i, run in enumerate(runs):
+        # Duck-typed: this module imports nothing of bikerider.
+        if not all(hasattr(run, a) for a in ("path", "time", "arc_length", "metrics", "speed")):
+            raise TypeError(f"runs[{i}] = {run!r:.80}: must be a SimulationResult")
     names = [None] * len(runs) if labels is None else list(labels)
     if len(names) != len(runs):
         raise ValueError(f"labels: {len(names)} given for {len(runs)} runs")
+    for i, name in enumerate(names):
+        if name is not None and not isinstance(name, str):
+            raise TypeError(f"labels[{i}] = {name!r:.80}: must be a string or None")
     if fig is None:
         fig = new_figure((12.0, 8.0))
     axes = _run_axes(fig)
