@@ -117,7 +117,9 @@ def plot_eigenvalues(
         v = np.linspace(model.min_speed, 10.0, 501)
     else:
         v = np.asarray(speeds, dtype=float)
-    ax = _new_axes(ax, (7.0, 4.5))
+    if ax is None:
+        ax = new_figure((8.5, 4.5)).subplots()
+        ax.figure.set_layout_engine("constrained")
     values = model.eigenvalues(v)
     names = model.mode_names(v)
     for mode in dict.fromkeys(name for row in names for name in row):
@@ -148,7 +150,8 @@ def plot_eigenvalues(
     ax.set_xlabel("speed v [m/s]")
     ax.set_ylabel("eigenvalue [1/s]")
     ax.set_title(f"Eigenvalues of the {model.name} model (stable range shaded)")
-    ax.legend(loc="lower left", fontsize="small", ncol=2)
+    # Beside the axes, where it hides no branch.
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     ax.grid(True, alpha=0.3)
     return ax
 
