@@ -118,8 +118,9 @@ def plot_eigenvalues(
     else:
         v = np.asarray(speeds, dtype=float)
     if ax is None:
-        ax = new_figure((8.5, 4.5)).subplots()
-        ax.figure.set_layout_engine("constrained")
+        fig = new_figure((8.5, 4.5))
+        fig.set_layout_engine("constrained")
+        ax = fig.subplots()
     values = model.eigenvalues(v)
     names = model.mode_names(v)
     for mode in dict.fromkeys(name for row in names for name in row):
