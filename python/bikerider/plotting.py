@@ -318,7 +318,9 @@ def plot_zeros_vs_speed(
     ax.set_ylabel("zero [rad/s]")
     if title is not None:
         ax.set_title(title)
-    ax.legend(fontsize="small")
+    # Room above the zeros for the legend, so that it covers none.
+    ax.margins(y=0.35)
+    ax.legend(fontsize="small", loc="upper right")
     ax.grid(True, alpha=0.3)
     return ax
 
@@ -361,17 +363,28 @@ def plot_bandwidth(limits: Any, ax: Axes | None = None) -> Axes:
         upper = np.array([lim.upper for lim in rows])
         colour = f"C{k}"
         label = f"{loop[0]} → {loop[1]}"
-        ax.plot(v, lower, "-", color=colour, label=f"{label}: lower 2p")
+        # Loops often share a bound (the same unstable pole): each later loop
+        # is drawn thinner, so that coinciding lines stay visible.
+        width = max(0.8, 3.2 - 1.1 * k)
+        ax.plot(v, lower, "-", color=colour, lw=width, label=f"{label}: lower 2p")
         if np.isfinite(upper).any():
             ax.plot(
                 v,
                 np.where(np.isfinite(upper), upper, np.nan),
                 "--",
                 color=colour,
+                lw=width,
                 label=f"{label}: upper z/2",
             )
         conflict = lower > upper
-        ax.plot(v[conflict], lower[conflict], "o", color=colour, ms=4, mfc="none")
+        ax.plot(
+            v[conflict],
+            lower[conflict],
+            "o",
+            color=colour,
+            ms=3 + 2.5 * (len(loops) - k),
+            mfc="none",
+        )
     ax.set_xlabel("speed v [m/s]")
     ax.set_ylabel("crossover frequency bound [rad/s]")
     ax.set_title("Bandwidth limits (circles: bounds conflict)")
