@@ -407,7 +407,8 @@ def plot_controllability(result: Any, modes: Any = None, axes: Any = None) -> An
             ax.plot(result.speeds, angles, color=MODE_COLOURS.get(mode, "black"), label=mode)
         ax.set_title(name)
         ax.set_xlabel("speed v [m/s]")
-        ax.set_ylim(0, 90)
+        ax.set_ylim(0, 92)  # a mode at 90° stays clear of the frame
+        ax.set_yticks(range(0, 91, 10))
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("angle between mode and input [deg]")
     axes[0].legend(fontsize="small")
