@@ -144,7 +144,9 @@ def test_run_figure_is_titled_with_manoeuvre_plant_and_speed(runs):
     fig = runs[1].plot()
     title = fig.get_suptitle()
     assert "Curve entry" in title and "R = 15 m, left" in title, title
-    assert "detailed" in title and "4 m/s" in title, title
+    assert "detailed model (rider plans on its Whipple reduction)" in title, title
+    assert "4 m/s" in title, title
+    assert "(rider plans on an exact copy)" in runs[0].plot().get_suptitle()
     # Every axis is labelled with its unit in brackets.
     panels = _panels(fig)
     for name, ax in panels.items():
@@ -212,7 +214,11 @@ def test_runs_overlaid_have_one_line_per_panel_and_a_legend_entry_each(runs):
     colours = {ln.get_gid(): ln.get_color() for ln in panels["run:steer"].lines}
     assert len({colours[f"run:{k}"] for k in range(3)}) == 3
     title = fig.get_suptitle()
-    assert "whipple model / detailed model" in title and "v = 4 / 6 m/s" in title, title
+    assert title.splitlines() == [
+        "Curve entry (R = 15 m, left) at v = 4 / 6 m/s",
+        "whipple model (rider plans on an exact copy)",
+        "detailed model (rider plans on its Whipple reduction)",
+    ], title
 
 
 def test_run_figure_refuses_bad_input(runs):

@@ -485,6 +485,22 @@ def _plant_text(run: SimulationResult) -> str:
     return "plant unknown" if plant is None else f"{plant.name} model"
 
 
+def _planner_text(run: SimulationResult) -> str:
+    """The plant with the model the rider plans on: what decides whether
+    prediction cancels the delay."""
+    plant = getattr(run, "plant", None)
+    internal = getattr(run, "internal_model", None)
+    if plant is None or internal is None:
+        return _plant_text(run)
+    if run.internal_model_source == "rider":
+        planned = f"rider plans on a {internal.name} model of its own"
+    elif plant.name == "whipple":
+        planned = "rider plans on an exact copy"
+    else:
+        planned = "rider plans on its Whipple reduction"
+    return f"{plant.name} model ({planned})"
+
+
 def _reached(run: SimulationResult, s: float) -> float | None:
     """Time at which the rider's foot point on the path first reaches arc
     length ``s`` [s] (linear between samples), or None if it never does."""
@@ -559,7 +575,7 @@ def _draw_run(
 ) -> None:
     k = len(state.titles)
     colour = f"C{k % 10}"
-    state.titles.append((_manoeuvre_text(run), _plant_text(run), float(run.speed)))
+    state.titles.append((_manoeuvre_text(run), _planner_text(run), float(run.speed)))
     m = run.metrics
     unit, factor = DEVIATION_UNIT
     if label is None:
@@ -634,9 +650,11 @@ def _finish_run_figure(fig: Figure, axes: dict[str, Axes], state: _RunFigure) ->
     manoeuvres = list(dict.fromkeys(a for a, _, _ in state.titles))
     plants = list(dict.fromkeys(b for _, b, _ in state.titles))
     speeds = list(dict.fromkeys(c for _, _, c in state.titles))
+    # Manoeuvre and speed on the first line, the plants (with what the rider
+    # plans on) on the second, each plant on a line of its own when they differ.
     fig.suptitle(
-        f"{' / '.join(manoeuvres)} — {' / '.join(plants)} — "
-        f"v = {' / '.join(f'{v:g}' for v in speeds)} m/s"
+        f"{' / '.join(manoeuvres)} at v = {' / '.join(f'{v:g}' for v in speeds)} m/s\n"
+        + "\n".join(plants)
     )
     ax = axes["run:path"]
     ax.set_xlabel("Y, to the right [m]")
