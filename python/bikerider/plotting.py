@@ -660,20 +660,28 @@ def _finish_run_figure(fig: Figure, axes: dict[str, Axes], state: _RunFigure) ->
     ax.set_xlabel("Y, to the right [m]")
     ax.set_ylabel("X, forward [m]")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title("rear contact point in the ground plane", fontsize="medium")
     handles, labels = ax.get_legend_handles_labels()
     from matplotlib.lines import Line2D
 
     if any(str(line.get_gid()).startswith("section:") for line in ax.lines):
         handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc="white", mec="black"))
         labels.append("segment begins (dotted lines: when reached)")
-    ax.legend(handles, labels, loc="best", fontsize="small")
+    # Above the path, where it covers none of it; it names the panel too.
+    ax.legend(
+        handles,
+        labels,
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.0),
+        fontsize="small",
+        title="rear contact point in the ground plane",
+        title_fontsize="small",
+    )
     unit, _ = DEVIATION_UNIT
     texts = {
-        "run:torque": "steer torque T_δ [N m]",
-        "run:steer": "steer angle δ [deg]",
-        "run:roll": "roll angle φ [deg]",
-        "run:lateral_deviation": f"lateral deviation e_y [{unit}]",
+        "run:torque": "steer torque\nT_δ [N m]",
+        "run:steer": "steer angle\nδ [deg]",
+        "run:roll": "roll angle\nφ [deg]",
+        "run:lateral_deviation": f"lateral deviation\ne_y [{unit}]",
     }
     for name, text in texts.items():
         axes[name].set_ylabel(text)
@@ -681,8 +689,8 @@ def _finish_run_figure(fig: Figure, axes: dict[str, Axes], state: _RunFigure) ->
         axes[name].axhline(0.0, color="black", lw=0.5)
     # A second channel (lean torque, torso lean) is drawn dashed: say which is which.
     for name, solid, dashed, text in (
-        ("run:torque", "steer torque", "lean torque", "steer, lean torque [N m]"),
-        ("run:roll", "roll", "torso lean", "roll φ, torso lean [deg]"),
+        ("run:torque", "steer torque", "lean torque", "steer, lean\ntorque [N m]"),
+        ("run:roll", "roll", "torso lean", "roll φ,\ntorso lean [deg]"),
     ):
         if any(line.get_linestyle() == "--" for line in axes[name].lines):
             axes[name].legend(
