@@ -564,7 +564,7 @@ def _draw_reference(axes: dict[str, Axes], state: _RunFigure, run: SimulationRes
         ax.annotate(
             f"{section.kind} begins",
             (float(my[0]), float(mx[0])),
-            xytext=(8, -4),
+            xytext=(10, -4),
             textcoords="offset points",
             fontsize="small",
         )
@@ -584,8 +584,11 @@ def _draw_run(
     _draw_reference(axes, state, run)
     # Every line of run k carries gid "run:k", so that a run's artists can be
     # found again (and counted).
-    style: dict[str, Any] = {"color": colour, "lw": 1.3, "gid": f"run:{k}"}
-    axes["run:path"].plot(run.y, run.x, label=label, **{**style, "lw": 1.5})
+    # Each later run a little thinner, so that where runs agree the earlier
+    # ones show as a rim around the later ones instead of vanishing under them.
+    width = max(0.9, 2.4 - 0.6 * k)
+    style: dict[str, Any] = {"color": colour, "lw": width, "gid": f"run:{k}"}
+    axes["run:path"].plot(run.y, run.x, label=label, **style)
     t = run.time
     axes["run:torque"].plot(t, run.torque("steer_torque"), **style)
     if "lean_torque" in run.input_names:
