@@ -26,6 +26,11 @@ def test_trail_drawn_in_metres_is_the_trail_each_sample_rides():
     checked = montecarlo.check_study(study)
     assert "bicycle.c" in checked["absolute"] and "bicycle.w" not in checked["absolute"]
     result = montecarlo.run(study, n=6, rng=4)
+    assert result.absolute == ["bicycle.c"]
+    assert montecarlo.column_unit("bicycle.c", absolute=True) == "m"
+    assert montecarlo.column_unit("bicycle.w") == "relative"
+    assert montecarlo.column_unit("tyres.front.relaxation_length", absolute=True) == "m"
+    assert montecarlo.column_unit("torso.stiffness", absolute=True) == "N m/rad"
     c, w = result.table["bicycle.c"], result.table["bicycle.w"]
     assert np.all((c >= 0.04) & (c <= 0.12)) and np.ptp(c) > 0.01
     nominal = bikerider.WhippleParameters.benchmark()
