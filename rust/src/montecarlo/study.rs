@@ -189,7 +189,8 @@ pub struct Column {
     /// How it is drawn.
     pub distribution: Distribution,
     /// Whether a bicycle, torso or tyre column is drawn in the parameter's own
-    /// unit (the value itself) rather than as a relative perturbation.
+    /// unit (the value itself) rather than as a relative perturbation; false for
+    /// every other column (which always holds the value itself).
     pub absolute: bool,
 }
 
@@ -405,7 +406,7 @@ impl Study {
             name: "speed".into(),
             target: Target::Speed,
             distribution: speed,
-            absolute: true,
+            absolute: false,
         });
         let names: Vec<&str> = kind.parameters().iter().map(|(n, _)| *n).collect();
         let mut allowed = names.clone();
@@ -430,7 +431,7 @@ impl Study {
                 name: full,
                 target: Target::Manoeuvre(i),
                 distribution,
-                absolute: true,
+                absolute: false,
             });
         }
 
@@ -476,7 +477,7 @@ impl Study {
                             name: full.clone(),
                             target: Target::Rider(key),
                             distribution: Distribution::parse(v, &full, &no_label)?,
-                            absolute: true,
+                            absolute: false,
                         });
                     }
                 }
