@@ -115,7 +115,7 @@ def solve_ivp_run(bicycle: dict[str, float], props: dict[str, Any], path: Any) -
     a_p, b_p = whipple.state_space(bicycle, v)
     yaw = np.array([0.0, v, 0.0, bicycle["c"]]) * math.cos(bicycle["lam"]) / bicycle["w"]
     names = ["roll", "steer", "roll_rate", "steer_rate"]
-    d = design(a_p, b_p, yaw, np.zeros(4), names, [1], v, props)
+    d = design(a_p, b_p, yaw, np.zeros(4), names, [1], v, props, bicycle)
     w, zeta = props["neuromuscular_frequency"], props["neuromuscular_damping"]
     a = np.zeros((7, 7))
     a[:4, :4] = a_p

@@ -399,32 +399,6 @@ BICYCLES = [
 #: the no-slip (Whipple) plant these bicycles need at most 0.6 N m in the curve entry.
 SANE_TORQUE = 5.0
 
-#: The rides of the default Rider() on the torso-free plant that fail today. Cause
-#: (docs/models.rst): the rider's torque weight (torque_scale 2 N m, sized for the
-#: 94 kg benchmark bicycle and rider) gives a 10-35 kg bare bicycle steer gains so
-#: high that the phase lag of the plant's slower tyre mode (30-42 rad/s, damping
-#: ratio about 0.2; the rider's Whipple internal model lacks it) uses up the loop's
-#: phase margin: a 3.5-4 Hz limit cycle at the 50 N m torque limit, a fall for the
-#: three lightest frames at 6 m/s. With torque_scale 0.5 N m every one rides (the
-#: test after this one). strict: a ride that starts to pass must leave this list.
-LIMIT_CYCLE = {
-    ("Browser", 6.0),
-    ("Browserins", 4.0),
-    ("Browserins", 6.0),
-    ("Crescendo", 6.0),
-    ("Fisher", 4.0),
-    ("Fisher", 6.0),
-    ("Pista", 4.0),
-    ("Pista", 6.0),
-    ("Rigid", 6.0),
-    ("Silver", 4.0),
-    ("Silver", 6.0),
-    ("Yellow", 4.0),
-    ("Yellow", 6.0),
-    ("Yellowrev", 4.0),
-    ("Yellowrev", 6.0),
-}
-
 
 def _name(path: Path) -> str:
     return path.name[: -len("Benchmark.txt")]
@@ -441,27 +415,26 @@ def _rides(path: Path, speed: float, rider: Rider) -> None:
 
 
 @pytest.mark.filterwarnings("ignore::bikerider.ParameterWarning")
-@pytest.mark.parametrize(
-    ("path", "speed"),
-    [
-        pytest.param(
-            path,
-            speed,
-            id=f"{_name(path)}-{speed:g}",
-            marks=[pytest.mark.xfail(strict=True, reason="limit cycle, see LIMIT_CYCLE")]
-            if (_name(path), speed) in LIMIT_CYCLE
-            else [],
-        )
-        for path in BICYCLES
-        for speed in (4.0, 6.0)
-    ],
-)
+@pytest.mark.parametrize("speed", [4.0, 6.0])
+@pytest.mark.parametrize("path", BICYCLES, ids=_name)
 def test_every_bicycle_rides_the_curve_entry_on_its_default_plant(path, speed):
+    # The default rider's torque weight follows the bicycle (Rider.torque_scale
+    # None: 2 N m times the weight moment over the benchmark's).
     _rides(path, speed, Rider())
 
 
 @pytest.mark.filterwarnings("ignore::bikerider.ParameterWarning")
-@pytest.mark.parametrize("speed", [4.0, 6.0])
-@pytest.mark.parametrize("path", BICYCLES, ids=_name)
-def test_a_rider_with_a_torque_weight_for_a_bare_bicycle_rides_every_one(path, speed):
-    _rides(path, speed, Rider(torque_scale=0.5))
+@pytest.mark.parametrize(("name", "speed"), [("Fisher", 6.0), ("Pista", 4.0), ("Yellow", 6.0)])
+def test_the_benchmark_torque_weight_on_a_bare_bicycle_loses_it_to_a_limit_cycle(name, speed):
+    # Why the torque weight follows the bicycle: 2 N m, sized for the 94 kg
+    # benchmark with its rider, steers a 10-35 kg frame so hard that the lag of
+    # the tyre mode its rider's Whipple model lacks drives a 3.5-4 Hz limit cycle
+    # at the torque limit, or a fall (docs/models.rst).
+    path = next(p for p in BICYCLES if _name(p) == name)
+    m = simulate(
+        bikerider.default_plant(path),
+        Rider(torque_scale=2.0),
+        paths.curve_entry(speed=speed),
+        integrator="exact",
+    ).metrics
+    assert m.fell or m.peak_steer_torque > 10 * SANE_TORQUE, m

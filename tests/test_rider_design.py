@@ -24,7 +24,9 @@ def _reference_design(model: WhippleModel, rider: Rider, speed: float) -> dict:
     a_m, b_m = rw.state_space(p, speed)
     scale = math.cos(p["lam"]) / p["w"]
     yaw = np.array([0.0, speed * scale, 0.0, p["c"] * scale])
-    return ref.design(a_m, b_m, yaw, np.zeros(4), model.state_names, [1], speed, rider.properties())
+    return ref.design(
+        a_m, b_m, yaw, np.zeros(4), model.state_names, [1], speed, rider.properties(), p
+    )
 
 
 riders = st.builds(

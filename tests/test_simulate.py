@@ -25,7 +25,7 @@ def _reference_run(rider: Rider, speed: float, duration: float, dt: float, integ
     yaw = np.array([0.0, speed * scale, 0.0, p["c"] * scale])
     a_m, b_m = rw.state_space(p, speed)
     props = rider.properties()
-    design = ref.design(a_m, b_m, yaw, np.zeros(4), PLANT.state_names, [1], speed, props)
+    design = ref.design(a_m, b_m, yaw, np.zeros(4), PLANT.state_names, [1], speed, props, p)
     segments = refpaths.curve_entry_segments(20.0, 10.0, 15.0, "left", speed * 16.0)
     return ref.simulate(
         a_m,

@@ -184,7 +184,12 @@ class Rider:
         roll rate 0.5 rad/s, steer rate 1 rad/s, torso lean 0.1 rad and its rate
         0.5 rad/s); each name must be a state of the internal model.
     torque_scale
-        Bryson scale of the torques [N m] (2).
+        Bryson scale of the torques [N m]; None (default) scales 2 N m, sized for
+        the benchmark bicycle with its rider, by the gravitational roll
+        stiffness (weight moment m h) of the internal bicycle over the
+        benchmark's: about 0.1–0.6 N m for a bare 10–35 kg bicycle, whose rider
+        would otherwise steer it so hard that the tyre lag its Whipple model
+        lacks drives a limit cycle (docs/models.rst).
 
     Raises
     ------
@@ -209,7 +214,7 @@ class Rider:
     lateral_deviation_scale: float = _default("lateral_deviation_scale")
     heading_error_scale: float = _default("heading_error_scale")
     state_scales: dict[str, float] = _default("state_scales")
-    torque_scale: float = _default("torque_scale")
+    torque_scale: float | None = _default("torque_scale")
 
     def __post_init__(self) -> None:
         if self.internal_model is not None and not isinstance(self.internal_model, LinearModel):

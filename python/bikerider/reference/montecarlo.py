@@ -184,7 +184,7 @@ def run_batch(
         a[i, ipsi, :n_p] = yaw
         _, _, k0, _ = whipple.canonical_matrices(p)
         lean_row[i, :2] = k0[0] / k0[0, 0]
-        designs.append(design(a_p, b_p, yaw, np.zeros(n_p), names, [1], v, props))
+        designs.append(design(a_p, b_p, yaw, np.zeros(n_p), names, [1], v, props, p))
 
     ts = float(riders[0]["sample_time"])
     per_sample = int(round(ts / h))

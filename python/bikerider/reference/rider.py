@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm, lu_factor, lu_solve, solve_discrete_are
 
+from . import whipple
 from .paths import ReferencePath
 
 __all__ = ["design", "shift_register_gains", "simulate"]
@@ -31,6 +32,26 @@ def _discretise(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np
     return e[:n, :n], e[:n, n:]
 
 
+#: Bryson torque scale of the benchmark bicycle with its rider [N m].
+BENCHMARK_TORQUE_SCALE = 2.0
+
+
+def torque_scale(props: Mapping[str, Any], internal: Mapping[str, float] | None) -> float:
+    """The rider's Bryson torque scale: its own, or (None) the benchmark's scaled
+    by the gravitational roll stiffness g mT zT of the internal bicycle
+    ``internal`` (benchmark names) over the benchmark's."""
+    if props["torque_scale"] is not None:
+        return float(props["torque_scale"])
+    if internal is None:
+        raise ValueError("torque_scale None needs the internal model's parameters")
+
+    def roll_stiffness(p: Mapping[str, float]) -> float:
+        _, _, k0, _ = whipple.canonical_matrices(p)
+        return float(p["g"] * k0[0, 0])
+
+    return BENCHMARK_TORQUE_SCALE * roll_stiffness(internal) / roll_stiffness(whipple.BENCHMARK)
+
+
 def design(
     a_m: np.ndarray,
     b_m: np.ndarray,
@@ -40,8 +61,11 @@ def design(
     input_columns: Sequence[int],
     speed: float,
     props: Mapping[str, Any],
+    internal: Mapping[str, float] | None = None,
 ) -> dict[str, Any]:
-    """The LQ preview design (docs/rider.rst) on the internal model (a_m, b_m)."""
+    """The LQ preview design (docs/rider.rst) on the internal model (a_m, b_m),
+    whose Whipple reduction is ``internal`` (needed when the rider's
+    ``torque_scale`` is None: see :func:`torque_scale`)."""
     n_m = a_m.shape[0]
     m = len(input_columns)
     nm = bool(props["neuromuscular_model"])
@@ -83,7 +107,7 @@ def design(
     for j, name in enumerate(names[2:], start=2):
         if name in props["state_scales"]:
             q[j, j] = weight(props["state_scales"][name])
-    r = np.eye(m) * weight(props["torque_scale"])
+    r = np.eye(m) * weight(torque_scale(props, internal))
     p = solve_discrete_are(a_d, b_d, q, r)
     s = np.linalg.inv(r + b_d.T @ p @ b_d)
     k_fb = s @ b_d.T @ p @ a_d

@@ -192,7 +192,9 @@ impl DesignKey {
                 p.sample_time,
                 p.lateral_deviation_scale,
                 p.heading_error_scale,
-                p.torque_scale,
+                // None (scaled with the bicycle, whose parameters are in the key)
+                // as NaN: one key for it, never equal to a number's.
+                p.torque_scale.unwrap_or(f64::NAN),
             ]
             .iter()
             .map(|x| x.to_bits()),

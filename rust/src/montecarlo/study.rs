@@ -157,7 +157,7 @@ fn set_rider(p: &mut RiderProperties, name: &str, x: f64) {
         "preview_time" => p.preview_time = x,
         "sensory_noise" => p.sensory_noise = x,
         "torque_limit" => p.torque_limit = x,
-        "torque_scale" => p.torque_scale = x,
+        "torque_scale" => p.torque_scale = Some(x),
         _ => unreachable!("names are checked against RIDER_DRAWN"), // ok: checked at parse
     }
 }

@@ -262,6 +262,13 @@ fn property_value(
             }
             PropertyValue::Scales(scales)
         }
+        PropertyValue::MaybeReal(_) => {
+            if value.is_none() {
+                PropertyValue::MaybeReal(None)
+            } else {
+                PropertyValue::MaybeReal(Some(real(name, value)?))
+            }
+        }
     })
 }
 
@@ -298,6 +305,7 @@ fn value_to_py<'py>(py: Python<'py>, value: PropertyValue) -> PyResult<Bound<'py
         PropertyValue::Seed(x) => x.into_pyobject(py)?.into_any(),
         PropertyValue::Names(x) => x.into_pyobject(py)?.into_any(),
         PropertyValue::Scales(x) => x.into_pyobject(py)?.into_any(),
+        PropertyValue::MaybeReal(x) => x.into_pyobject(py)?.into_any(),
     })
 }
 

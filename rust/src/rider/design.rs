@@ -4,18 +4,48 @@
 //! rider's own neuromuscular low pass; see [`crate::closed_loop::augment`]),
 //! x' = A x + B u + E κ, is discretised exactly at the sample time Ts. Q and R
 //! are Bryson weights, Q_ii = 1/s_i² for the state scale s_i (the deviation that
-//! costs as much as a torque of `torque_scale`), R = I/torque_scale²; the
+//! costs as much as a torque of `torque_scale`), R = I/torque_scale² (by default
+//! the torque scale follows the bicycle: [`bicycle_torque_scale`]); the
 //! feedback and preview gains come from the DARE (see [`crate::riccati`]):
 //! u_k = −K x_k − Σ_j K_j κ_{k+j}.
 
 use nalgebra::DMatrix;
 
-use super::properties::{RiderProperties, DEFAULT_STATE_SCALES};
+use super::properties::{RiderProperties, DEFAULT_STATE_SCALES, DEFAULT_TORQUE_SCALE};
 use crate::closed_loop::augment::{augment, input_column, Augmentation, Neuromuscular};
 use crate::error::{Error, Result};
-use crate::models::LinearModel;
+use crate::models::{LinearModel, WhippleModel};
 use crate::numerics::discretise;
+use crate::params::WhippleParameters;
 use crate::riccati::{preview_gains, PreviewGains};
+
+/// The Bryson torque scale of a rider who does not set one [N m]:
+/// [`DEFAULT_TORQUE_SCALE`] (sized for the benchmark bicycle with its rider)
+/// times the ratio of the gravitational roll stiffness g K0[roll, roll] (the
+/// weight moment m h of bicycle and rider per radian) of the internal model's
+/// Whipple reduction to the benchmark's. A light bare bicycle then gets steer
+/// gains in proportion to its weight: with the benchmark's 2 N m, a 10–35 kg
+/// frame on slipping tyres is steered so hard that the tyre lag its rider's
+/// Whipple model lacks drives a 3.5–4 Hz limit cycle at the torque limit
+/// (docs/models.rst).
+pub fn bicycle_torque_scale(internal: &dyn LinearModel) -> Result<f64> {
+    let roll_stiffness = |p: WhippleParameters| -> Result<f64> {
+        Ok(p.g * WhippleModel::new(p)?.canonical().k0[(0, 0)])
+    };
+    let ratio = roll_stiffness(internal.whipple_reduction())?
+        / roll_stiffness(WhippleParameters::benchmark())?;
+    if !(ratio.is_finite() && ratio > 0.0) {
+        return Err(Error::argument(
+            "internal model",
+            internal.name(),
+            &format!(
+                "has a gravitational roll stiffness of {ratio:e} times the benchmark's: \
+                 set torque_scale for it"
+            ),
+        ));
+    }
+    Ok(DEFAULT_TORQUE_SCALE * ratio)
+}
 
 /// The rider's controller at one speed.
 #[derive(Debug, Clone, PartialEq)]
@@ -129,7 +159,11 @@ pub fn design(
             q[(j, j)] = weight(scale);
         }
     }
-    let r = DMatrix::identity(m, m) * weight(properties.torque_scale);
+    let torque_scale = match properties.torque_scale {
+        Some(scale) => scale,
+        None => bicycle_torque_scale(internal)?,
+    };
+    let r = DMatrix::identity(m, m) * weight(torque_scale);
     let gains = preview_gains(&a_d, &b_d, &e_d, &q, &r, properties.preview_samples())?;
     Ok(RiderDesign {
         speed,

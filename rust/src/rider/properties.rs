@@ -70,9 +70,20 @@ pub struct RiderProperties {
     /// Bryson scales of internal-model states by name, in their units; states
     /// not listed have no weight. Default [`DEFAULT_STATE_SCALES`].
     pub state_scales: BTreeMap<String, f64>,
-    /// Bryson scale of every torque input [N m] (default 2).
-    pub torque_scale: f64,
+    /// Bryson scale of every torque input [N m]; `None` (the default) scales
+    /// [`DEFAULT_TORQUE_SCALE`], sized for the benchmark bicycle with its rider,
+    /// with the gravitational roll stiffness of the rider's internal bicycle
+    /// (see [`crate::rider::design`]), so that one rider suits a 10 kg frame and
+    /// a 94 kg bicycle with rider alike.
+    pub torque_scale: Option<f64>,
 }
+
+/// The Bryson torque scale of the benchmark bicycle with its rider [N m]. 5 N m
+/// gives a stiffer loop that, on slipping tyres below about 3.5 m/s, goes
+/// unstable at the tyre modes (about 60 rad/s) and rides a 10 Hz limit cycle held
+/// only by the torque limit; 2 N m rides the detailed plant from 2 m/s with the
+/// same centimetre tracking on every plant.
+pub const DEFAULT_TORQUE_SCALE: f64 = 2.0;
 
 impl Default for RiderProperties {
     fn default() -> Self {
@@ -98,12 +109,7 @@ impl Default for RiderProperties {
                 .iter()
                 .map(|&(k, v)| (k.to_string(), v))
                 .collect(),
-            // 5 N m gives a stiffer loop that, on slipping tyres below about
-            // 3.5 m/s, goes unstable at the tyre modes (about 60 rad/s) and
-            // rides a 10 Hz limit cycle held only by the torque limit; 2 N m
-            // rides the detailed plant from 2 m/s with the same centimetre
-            // tracking on every plant.
-            torque_scale: 2.0,
+            torque_scale: None,
         }
     }
 }
@@ -122,6 +128,8 @@ pub enum PropertyValue {
     Names(Vec<String>),
     /// Scales by name.
     Scales(BTreeMap<String, f64>),
+    /// A real number, or none (a default the design works out).
+    MaybeReal(Option<f64>),
 }
 
 impl PropertyValue {
@@ -132,6 +140,7 @@ impl PropertyValue {
             PropertyValue::Seed(_) => "a non-negative integer",
             PropertyValue::Names(_) => "a list of input names",
             PropertyValue::Scales(_) => "a mapping of state names to scales",
+            PropertyValue::MaybeReal(_) => "a real number or None",
         }
     }
 }
@@ -236,7 +245,7 @@ impl RiderProperties {
             ),
             ("heading_error_scale", Real(self.heading_error_scale)),
             ("state_scales", Scales(self.state_scales.clone())),
-            ("torque_scale", Real(self.torque_scale)),
+            ("torque_scale", MaybeReal(self.torque_scale)),
         ]
     }
 
@@ -275,7 +284,7 @@ impl RiderProperties {
             ("lateral_deviation_scale", Real(x)) => self.lateral_deviation_scale = x,
             ("heading_error_scale", Real(x)) => self.heading_error_scale = x,
             ("state_scales", Scales(x)) => self.state_scales = x,
-            ("torque_scale", Real(x)) => self.torque_scale = x,
+            ("torque_scale", MaybeReal(x)) => self.torque_scale = x,
             (_, other) => return Err(mismatch(&other)),
         }
         Ok(())
@@ -300,7 +309,9 @@ impl RiderProperties {
         non_negative("motor_noise", self.motor_noise)?;
         positive_or_infinite("lateral_deviation_scale", self.lateral_deviation_scale)?;
         positive_or_infinite("heading_error_scale", self.heading_error_scale)?;
-        positive("torque_scale", self.torque_scale)?;
+        if let Some(scale) = self.torque_scale {
+            positive("torque_scale", scale)?;
+        }
         for (name, &scale) in &self.state_scales {
             positive_or_infinite(&format!("state_scales['{name}']"), scale)?;
         }
