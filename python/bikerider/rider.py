@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,7 +38,10 @@ from numpy.typing import NDArray
 from . import _core
 from .models import LinearModel, WhippleModel
 
-__all__ = ["RIDER_DEFAULTS", "Rider", "RiderDesign"]
+if TYPE_CHECKING:
+    from .paths import Path
+
+__all__ = ["RIDER_DEFAULTS", "ClosedLoopSystem", "Rider", "RiderDesign", "closed_loop_system"]
 
 #: The default of every rider property, read from the core.
 RIDER_DEFAULTS: dict[str, Any] = dict(_core.rider_defaults())
@@ -267,3 +270,158 @@ class Rider:
             "K": np.stack([d.K for d in designs]),
             "preview_gains": np.stack([d.preview_gains for d in designs]),
         }
+
+
+@dataclass(frozen=True)
+class ClosedLoopSystem:
+    """The whole closed loop at one speed as a discrete-time linear system at
+    the rider's sample time, X_{k+1} = A X_k + B κ_k, y_k = C X_k + D κ_k (see
+    :func:`closed_loop_system`); matrices from the Rust core."""
+
+    speed: float
+    dt: float
+    """The rider's sample time Ts [s]."""
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    """One column: the input ``curvature`` [1/m], κ at ``lookahead`` samples
+    ahead of the rider."""
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
+    """Zero: the input reaches the rider one sample after it enters."""
+    state_names: list[str]
+    input_names: list[str]
+    output_names: list[str]
+    """``lateral_deviation`` [m], ``heading_error`` [rad], ``roll``, ``steer``
+    [rad], then ``applied_<channel>`` and ``commanded_<channel>`` [N m] per
+    rider channel."""
+    n_loop: int
+    """States of the feedback loop; the remaining ones are the curvature
+    register, driven by the input alone (eigenvalues exactly 0)."""
+    lookahead: int
+    """H = max(Np, 1): the input at sample k is κ(s_k + v Ts H)."""
+    delay_samples: int
+    preview_samples: int
+
+    def eigenvalues(self) -> NDArray[np.complex128]:
+        """Eigenvalues of A: those of the feedback loop (the first ``n_loop``
+        states), then the curvature register's exact zeros.
+
+        A delay that the prediction cancels exactly (the rider's internal model
+        is the plant) leaves a defective eigenvalue 0 of the loop; rounding
+        scatters its computed copies on a small circle (radius about
+        ε^(1/N) for N delayed samples), which carries no dynamics."""
+        loop = np.linalg.eigvals(self.A[: self.n_loop, : self.n_loop])
+        register = np.zeros(self.A.shape[0] - self.n_loop, dtype=complex)
+        return np.concatenate([loop.astype(complex), register])
+
+    def curvature_input(self, path: Path, samples: int) -> NDArray[np.float64]:
+        """The input sequence for riding ``path`` from its start: κ at the arc
+        lengths v Ts (k + H), k = 0 … samples − 1 (the path's curvature is
+        clamped to its ends)."""
+        if isinstance(samples, bool) or not isinstance(samples, numbers.Integral) or samples < 0:
+            raise ValueError(f"samples = {samples!r:.80}: must be an integer >= 0")
+        k = np.arange(int(samples), dtype=float)
+        return np.asarray(path.curvature(self.speed * self.dt * (k + self.lookahead)), dtype=float)
+
+    def to_control(self) -> Any:
+        """The loop as a python-control discrete-time ``StateSpace`` with
+        ``dt`` = Ts and named states, input and outputs (needs python-control,
+        ``bikerider[interop]``)."""
+        try:
+            import control
+        except ImportError as error:  # pragma: no cover - depends on the environment
+            raise ImportError(
+                "ClosedLoopSystem.to_control needs python-control: pip install 'bikerider[interop]'"
+            ) from error
+        return control.ss(
+            self.A,
+            self.B,
+            self.C,
+            self.D,
+            dt=self.dt,
+            inputs=list(self.input_names),
+            outputs=list(self.output_names),
+            states=list(self.state_names),
+            name=_identifier(f"closed_loop_v{self.speed:g}"),
+        )
+
+    def to_scipy(self) -> Any:
+        """The loop as a :class:`scipy.signal.StateSpace` with ``dt`` = Ts."""
+        from scipy import signal
+
+        return signal.StateSpace(self.A, self.B, self.C, self.D, dt=self.dt)
+
+
+def closed_loop_system(
+    plant: LinearModel, rider: Rider | None = None, speed: float = 4.0
+) -> ClosedLoopSystem:
+    """The whole loop of ``plant`` ridden by ``rider`` at ``speed`` [m/s] as
+    one discrete-time linear system at the rider's sample time Ts, built in the
+    Rust core from the pieces the simulation uses.
+
+    Time and input: sample k is at t = k Ts, the rider then at arc length
+    s_k = v k Ts from the start of the path. The one input, ``curvature``, is
+    the path curvature H = max(Np, 1) samples ahead of the rider,
+    κ(s_k + v Ts H) with Np = Tp/Ts the preview samples: one preview time
+    ahead, one sample beyond the far end of the rider's preview window. A shift
+    register inside the system carries it back over the preview and the
+    delay; :meth:`ClosedLoopSystem.curvature_input` makes the sequence for a
+    path.
+
+    States, in order: the plant with the path errors and the neuromuscular
+    low pass, [e_y, e_ψ, plant states, applied torque and its rate per
+    channel], discretised exactly at Ts as one block (zero-order hold of the
+    command, first-order hold of the curvature: exact for paths of straights,
+    arcs and clothoids whose joints lie on the sample grid); the rider's
+    efference copy of its neuromuscular states (``efference_…``); the
+    perception-delay buffer of N = τ/Ts whole samples, holding the rider's
+    feedback of each delayed measurement (``delayed_feedback_<channel>_<age>``;
+    with prediction the folded gain K A_dᴺ, else K); with prediction, the
+    rider's own last N commands (``past_<channel>_<age>``) for its
+    internal-model propagation over the delay; and the curvature register
+    (``curvature_behind_<j>``, ``curvature_ahead_<j>``, in samples from the
+    rider). The command u_k is an output row (``commanded_<channel>``).
+
+    Scope: the loop is linear for small path errors on a straight-line /
+    small-heading approximation of the path kinematics (e_y' = v e_ψ + u,
+    e_ψ' = r − v κ), with the rider's noise off and its torque limit not
+    reached. :func:`bikerider.simulate.simulate` integrates the nonlinear
+    ground-plane kinematics, so a run of curvature κ differs from this
+    system's response by a relative O(κ²) (the models are mirror-symmetric,
+    so there is no κ term); the response to a small curvature step equals the
+    simulation to rounding (docs/rider.rst).
+
+    Raises
+    ------
+    ValueError
+        For a bad speed or rider (as :meth:`Rider.design`), a rider input the
+        plant lacks, or more states than ``LIMITS["MAX_LOOP_STATES"]``.
+    """
+    rider = Rider() if rider is None else rider
+    if not isinstance(plant, LinearModel):
+        raise TypeError(f"plant = {plant!r:.80}: must be a bikerider model")
+    if not isinstance(rider, Rider):
+        raise TypeError(f"rider = {rider!r:.80}: must be a Rider or None")
+    if isinstance(speed, bool) or not isinstance(speed, numbers.Real):
+        raise TypeError(f"speed = {speed!r:.80}: must be a number")
+    raw = _core.closed_loop_system(
+        plant._core,
+        None if rider.internal_model is None else rider.internal_model._core,
+        rider.properties(),
+        float(speed),
+    )
+    return ClosedLoopSystem(
+        speed=raw["speed"],
+        dt=raw["dt"],
+        A=raw["A"],
+        B=raw["B"],
+        C=raw["C"],
+        D=raw["D"],
+        state_names=list(raw["state_names"]),
+        input_names=list(raw["input_names"]),
+        output_names=list(raw["output_names"]),
+        n_loop=int(raw["n_loop"]),
+        lookahead=int(raw["lookahead"]),
+        delay_samples=int(raw["delay_samples"]),
+        preview_samples=int(raw["preview_samples"]),
+    )

@@ -51,6 +51,12 @@ pub const MAX_HISTORY_VALUES: usize = 50_000_000;
 /// square.
 pub const MAX_PREVIEW_SAMPLES: usize = 2_000;
 
+/// Most states of the closed loop exported as one linear system (the plant,
+/// the delay buffers and the curvature register; see
+/// [`crate::closed_loop::linear_loop`]): a dense 4000 × 4000 matrix is 128 MB
+/// and its eigenvalues take seconds.
+pub const MAX_LOOP_STATES: usize = 4_000;
+
 /// Iterations per matrix dimension of the Schur (QR) iteration; LAPACK's
 /// `dhseqr` allows 30, so 100 is a wide margin that still ends in milliseconds.
 pub const SCHUR_ITERATIONS_PER_DIMENSION: usize = 100;
@@ -116,6 +122,7 @@ pub fn all() -> Vec<(&'static str, f64)> {
         ("MAX_COORDINATE", MAX_COORDINATE),
         ("MAX_SIMULATION_STEPS", MAX_SIMULATION_STEPS as f64),
         ("MAX_PREVIEW_SAMPLES", MAX_PREVIEW_SAMPLES as f64),
+        ("MAX_LOOP_STATES", MAX_LOOP_STATES as f64),
     ]
 }
 

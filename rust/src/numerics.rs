@@ -1,5 +1,6 @@
 //! Numerical helpers shared by the rider's design, the integrators and the
-//! closed loop: zero-order-hold discretisation and whole multiples of a time step.
+//! closed loop: zero-order- and first-order-hold discretisation and whole
+//! multiples of a time step.
 
 use nalgebra::DMatrix;
 
@@ -92,9 +93,60 @@ pub fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> (DMatrix<f64>,
     )
 }
 
+/// Discretisation at step `dt` of x' = A x + B w for an input that moves
+/// linearly over the step, w(t_k + τ) = w_k + (w_{k+1} − w_k) τ/dt (a
+/// first-order hold, exact for a piecewise-linear input with its breakpoints on
+/// the grid): returns (Phi, Gamma, Ramp) with
+/// x_{k+1} = Phi x_k + (Gamma − Ramp) w_k + Ramp w_{k+1}, Gamma the
+/// zero-order-hold input matrix of [`discretise`] and
+/// Ramp = ∫_0^dt e^{A (dt − τ)} (τ/dt) dτ B, from the exponential of
+/// [[A, B, 0], [0, 0, I], [0, 0, 0]] dt (Franklin, Powell & Workman,
+/// *Digital Control of Dynamic Systems*, 3rd ed., §6.3).
+pub fn discretise_first_order_hold(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    dt: f64,
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let n = a.nrows();
+    let m = b.ncols();
+    let mut block = DMatrix::zeros(n + 2 * m, n + 2 * m);
+    block.view_mut((0, 0), (n, n)).copy_from(&(a * dt));
+    block.view_mut((0, n), (n, m)).copy_from(&(b * dt));
+    block
+        .view_mut((n, n + m), (m, m))
+        .copy_from(&DMatrix::identity(m, m));
+    let e = block.exp();
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+        e.view((0, n + m), (n, m)).into_owned(),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn first_order_hold_is_exact_for_a_ramp_input() {
+        // x' = -2 x + w with w(t) = w0 + (w1 - w0) t / h from x(0) = x0:
+        // x(h) in closed form against Phi x0 + (Gamma - Ramp) w0 + Ramp w1.
+        let (lambda, h, x0, w0, w1) = (-2.0_f64, 0.3_f64, 0.7_f64, 1.5_f64, -0.4_f64);
+        let a = DMatrix::from_element(1, 1, lambda);
+        let b = DMatrix::from_element(1, 1, 1.0);
+        let (phi, gamma, ramp) = discretise_first_order_hold(&a, &b, h);
+        let e = (lambda * h).exp();
+        let slope = (w1 - w0) / h;
+        // x(h) = e x0 + w0 (e - 1)/λ + slope ((e - 1)/λ² - h/λ).
+        let want =
+            e * x0 + w0 * (e - 1.0) / lambda + slope * ((e - 1.0) / (lambda * lambda) - h / lambda);
+        let got = phi[(0, 0)] * x0 + (gamma[(0, 0)] - ramp[(0, 0)]) * w0 + ramp[(0, 0)] * w1;
+        assert!((got - want).abs() < 1e-15, "{got} vs {want}");
+        // The zero-order-hold part is discretise's.
+        let (phi_z, gamma_z) = discretise(&a, &b, h);
+        assert!((phi[(0, 0)] - phi_z[(0, 0)]).abs() < 1e-15);
+        assert!((gamma[(0, 0)] - gamma_z[(0, 0)]).abs() < 1e-15);
+    }
 
     #[test]
     fn whole_multiples() {

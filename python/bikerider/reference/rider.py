@@ -19,7 +19,7 @@ from scipy.linalg import expm, lu_factor, lu_solve, solve_discrete_are
 
 from .paths import ReferencePath
 
-__all__ = ["design", "shift_register_gains", "simulate"]
+__all__ = ["closed_loop_step_map", "design", "shift_register_gains", "simulate"]
 
 
 def _discretise(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -286,3 +286,82 @@ def simulate(
         if abs(z[iroll]) > fall_limit or abs(z[isteer]) > steer_limit:
             fell = True
     return {key: np.array(val) for key, val in out.items()}
+
+
+def closed_loop_step_map(
+    plant_a: np.ndarray,
+    plant_b: np.ndarray,
+    plant_states: Sequence[str],
+    plant_inputs: Sequence[str],
+    plant_yaw_row: np.ndarray,
+    plant_lateral_row: np.ndarray,
+    rider: dict[str, Any],
+    internal_states: Sequence[str],
+    props: Mapping[str, Any],
+    speed: float,
+) -> np.ndarray:
+    """The map from one rider sample to the next of the noise-free loop on a
+    straight path (no curvature), linearised about it, in a realisation of its
+    own: [e_y, e_ψ, plant states, applied torque and rate per channel | the
+    efference copy | the N delayed measurements (each the whole internal state
+    with the efference copy), oldest first | the N last commands, oldest first].
+    Built column by column by running the rider's sample of :func:`simulate`
+    (delay buffer, prediction with its own past commands, feedback) on each
+    unit state; the plant with its path errors and neuromuscular low pass is
+    discretised exactly at Ts (zero-order hold of the command)."""
+    v = speed
+    n_p = plant_a.shape[0]
+    inputs = list(props["inputs"])
+    m = len(inputs)
+    w, zeta = props["neuromuscular_frequency"], props["neuromuscular_damping"]
+    n_z = 2 + n_p + 2 * m
+    a = np.zeros((n_z, n_z))
+    b = np.zeros((n_z, m))
+    a[0, 1] = v
+    a[0, 2 : 2 + n_p] = plant_lateral_row
+    a[1, 2 : 2 + n_p] = plant_yaw_row
+    a[2 : 2 + n_p, 2 : 2 + n_p] = plant_a
+    for k, name in enumerate(inputs):
+        t = 2 + n_p + 2 * k
+        a[2 : 2 + n_p, t] += plant_b[:, list(plant_inputs).index(name)]
+        a[t, t + 1] = 1.0
+        a[t + 1, t] = -w * w
+        a[t + 1, t + 1] = -2.0 * zeta * w
+        b[t + 1, k] = w * w
+    ts = props["sample_time"]
+    phi, gam = _discretise(a, b, ts)
+    rows = [2 + list(plant_states).index(name) for name in internal_states]
+    a_d, b_d, k_fb = rider["A_d"], rider["B_d"], rider["K"]
+    n = a_d.shape[0]
+    n_s = rider["n_sensed"]
+    n_nm = n - n_s
+    n_delay = int(round(props["perception_delay"] / ts))
+    predicts = bool(props["prediction"]) and n_delay > 0
+    size = n_z + n_nm + n_delay * n + n_delay * m
+
+    def sample(state: np.ndarray) -> np.ndarray:
+        z = state[:n_z]
+        efference = state[n_z : n_z + n_nm]
+        buffer = deque(state[n_z + n_nm + j * n : n_z + n_nm + (j + 1) * n] for j in range(n_delay))
+        start = n_z + n_nm + n_delay * n
+        commands = deque(state[start + j * m : start + (j + 1) * m] for j in range(n_delay))
+        now = np.concatenate([[z[0], z[1]], z[rows], efference])
+        buffer.append(now)
+        x_meas = buffer.popleft()
+        x = x_meas
+        if predicts:
+            for uc in commands:
+                x = a_d @ x + b_d @ uc
+        u = -(k_fb @ x)
+        efference = a_d[n_s:, n_s:] @ efference + b_d[n_s:] @ u
+        commands.append(u)
+        commands.popleft()
+        z = phi @ z + gam @ u
+        return np.concatenate([z, efference, *buffer, *commands])
+
+    out = np.zeros((size, size))
+    for i in range(size):
+        unit = np.zeros(size)
+        unit[i] = 1.0
+        out[:, i] = sample(unit)
+    return out

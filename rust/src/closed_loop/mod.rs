@@ -7,18 +7,22 @@
 //! * [`config`]: the settings of a run and how it can end;
 //! * [`preview`]: windowed sums of the path curvature for preview and prediction;
 //! * [`run`]: the loop itself, prepared once and run without allocating;
+//! * [`linear_loop`]: the whole loop at one speed as one linear discrete-time
+//!   system at the rider's sample time, for analysis and export;
 //! * [`metrics`]: the summary of a run, in constant memory;
 //! * [`history`]: histories kept every k-th step.
 
 pub mod augment;
 pub mod config;
 pub mod history;
+pub mod linear_loop;
 pub mod metrics;
 pub mod preview;
 pub mod run;
 
 pub use config::{Disturbance, SimulationConfig, Status};
 pub use history::{History, MetricsOnly, Observer, SimulationResult};
+pub use linear_loop::LinearLoop;
 pub use metrics::Metrics;
 pub use run::ClosedLoop;
 
@@ -37,6 +41,35 @@ pub enum InternalModel<'a> {
     Given(&'a dyn LinearModel),
 }
 
+/// The model `internal` stands for when riding `plant` (its Whipple reduction
+/// is built into `own`).
+fn resolve<'a>(
+    plant: &dyn LinearModel,
+    internal: InternalModel<'a>,
+    own: &'a mut Option<WhippleModel>,
+) -> Result<&'a dyn LinearModel> {
+    Ok(match internal {
+        InternalModel::Plant => own.insert(WhippleModel::new(plant.whipple_reduction())?),
+        InternalModel::Given(model) => model,
+    })
+}
+
+/// The whole loop of `plant` ridden by the rider with `properties` (and the
+/// internal model `internal`) at `speed`, as one linear system at the rider's
+/// sample time (see [`linear_loop`]).
+pub fn linear_loop_at(
+    plant: &dyn LinearModel,
+    internal: InternalModel<'_>,
+    properties: &RiderProperties,
+    speed: f64,
+) -> Result<LinearLoop> {
+    let mut own = None;
+    let internal = resolve(plant, internal, &mut own)?;
+    properties.validate()?;
+    let d = design(internal, properties, speed)?;
+    linear_loop::linear_loop(plant, &d, properties)
+}
+
 /// Resolves `internal` for `plant` and designs the rider at `config.speed`.
 fn prepare(
     plant: &dyn LinearModel,
@@ -45,14 +78,8 @@ fn prepare(
     path: &Path,
     config: &SimulationConfig,
 ) -> Result<ClosedLoop> {
-    let own;
-    let internal: &dyn LinearModel = match internal {
-        InternalModel::Plant => {
-            own = WhippleModel::new(plant.whipple_reduction())?;
-            &own
-        }
-        InternalModel::Given(model) => model,
-    };
+    let mut own = None;
+    let internal = resolve(plant, internal, &mut own)?;
     properties.validate()?;
     config.check(properties.sample_time)?;
     let d = design(internal, properties, config.speed)?;

@@ -35,7 +35,7 @@ use crate::rider::{RiderController, RiderDesign, RiderProperties, RiderRuntime};
 /// Plant steps between two calls of the interruption check.
 pub const CHECK_EVERY: usize = 100_000;
 
-fn state_row(model: &dyn LinearModel, name: &str, what: &str) -> Result<usize> {
+pub(super) fn state_row(model: &dyn LinearModel, name: &str, what: &str) -> Result<usize> {
     model.state_index(name).ok_or_else(|| {
         Error::argument(
             what,

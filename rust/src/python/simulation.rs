@@ -343,6 +343,40 @@ fn rider_design<'py>(
     Ok(out)
 }
 
+/// The whole closed loop of `plant` ridden by the rider at `speed` as one
+/// discrete-time linear system at the rider's sample time, as a dict of arrays
+/// and names (see `closed_loop::linear_loop`).
+#[pyfunction]
+fn closed_loop_system<'py>(
+    py: Python<'py>,
+    plant: &Model,
+    internal: Option<&Model>,
+    properties: &Bound<'py, PyDict>,
+    speed: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let properties = properties_from_dict(properties)?;
+    let plant = &*plant.inner;
+    let internal = match internal {
+        Some(model) => InternalModel::Given(&*model.inner),
+        None => InternalModel::Plant,
+    };
+    let l = py.detach(|| closed_loop::linear_loop_at(plant, internal, &properties, speed))?;
+    let out = PyDict::new(py);
+    out.set_item("speed", l.speed)?;
+    out.set_item("dt", l.sample_time)?;
+    for (name, m) in [("A", &l.a), ("B", &l.b), ("C", &l.c), ("D", &l.d)] {
+        out.set_item(name, matrix_to_array(m).into_pyarray(py))?;
+    }
+    out.set_item("state_names", l.state_names)?;
+    out.set_item("input_names", l.input_names)?;
+    out.set_item("output_names", l.output_names)?;
+    out.set_item("n_loop", l.n_loop)?;
+    out.set_item("lookahead", l.lookahead)?;
+    out.set_item("delay_samples", l.delay)?;
+    out.set_item("preview_samples", l.preview)?;
+    Ok(out)
+}
+
 /// The Whipple parameters of `model`'s bicycle with any torso locked and rigid
 /// tyres: the rider's default internal model of it.
 #[pyfunction]
@@ -498,6 +532,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rider_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(validate_rider_properties, m)?)?;
     m.add_function(wrap_pyfunction!(rider_design, m)?)?;
+    m.add_function(wrap_pyfunction!(closed_loop_system, m)?)?;
     m.add_function(wrap_pyfunction!(whipple_reduction, m)?)?;
     m.add_function(wrap_pyfunction!(system_lean_row, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

@@ -20,4 +20,4 @@ pub mod runtime;
 
 pub use design::{design, RiderDesign};
 pub use properties::{PropertyValue, RiderProperties, DEFAULT_STATE_SCALES};
-pub use runtime::{RiderController, RiderRuntime};
+pub use runtime::{fold_prediction, FoldedGains, RiderController, RiderRuntime};

@@ -41,6 +41,67 @@ pub(crate) fn mat_vec_add(out: &mut [f64], matrix: &[f64], x: &[f64]) {
     }
 }
 
+/// The rider's gains with the prediction over the delay folded in (see the
+/// module doc): the command is u_k = −F x_meas − P [u_{k−N}; …; u_{k−1}]
+/// − Σ_j W_j κ(s_meas + v Ts j), x_meas the measurement of N samples ago and
+/// s_meas its arc length. Shared by the run ([`RiderController`]) and the
+/// linear loop ([`crate::closed_loop::linear_loop`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FoldedGains {
+    /// F: K A_dᴺ with prediction, else K (m × n).
+    pub feedback: DMatrix<f64>,
+    /// P: [K A_d^{N−1} B_d, …, K B_d] side by side (m × N m), oldest command
+    /// first; m × 0 without prediction.
+    pub past_commands: DMatrix<f64>,
+    /// W: one row per curvature point (m columns): with prediction
+    /// K A_d^{N−1−j} E_d for j < N, then the preview gains; without, the
+    /// preview gains alone.
+    pub curvature: DMatrix<f64>,
+}
+
+/// Folds the prediction over `delay` samples into the gains of `design`
+/// (`predicts`: the rider predicts, and `delay` > 0).
+pub fn fold_prediction(design: &RiderDesign, delay: usize, predicts: bool) -> FoldedGains {
+    let m = design.b_d.ncols();
+    let k = &design.gains.feedback;
+    let horizon = design.gains.preview.len();
+    let ahead = if predicts { delay } else { 0 };
+    let mut curvature = DMatrix::zeros(ahead + horizon, m);
+    let (feedback, past_commands) = if predicts {
+        // powers[j] = K A_d^j for j = 0..=N.
+        let mut powers = Vec::with_capacity(delay + 1);
+        powers.push(k.clone());
+        for j in 0..delay {
+            let next = &powers[j] * &design.a_d;
+            powers.push(next);
+        }
+        let mut past = DMatrix::zeros(m, delay * m);
+        for j in 0..delay {
+            let power = &powers[delay - 1 - j];
+            past.view_mut((0, j * m), (m, m))
+                .copy_from(&(power * &design.b_d));
+            let weight = power * &design.e_d;
+            for c in 0..m {
+                curvature[(j, c)] = weight[(c, 0)];
+            }
+        }
+        let feedback = powers.swap_remove(delay);
+        (feedback, past)
+    } else {
+        (k.clone(), DMatrix::zeros(m, 0))
+    };
+    for (j, gain) in design.gains.preview.iter().enumerate() {
+        for c in 0..m {
+            curvature[(ahead + j, c)] = gain[(c, 0)];
+        }
+    }
+    FoldedGains {
+        feedback,
+        past_commands,
+        curvature,
+    }
+}
+
 /// The parts of the rider that stay fixed during a run.
 #[derive(Debug, Clone)]
 pub struct RiderController {
@@ -81,37 +142,10 @@ impl RiderController {
         let n_sensed = design.n_sensed;
         let delay = properties.delay_samples();
         let predicts = properties.prediction && delay > 0;
-        let k = &design.gains.feedback;
-        let horizon = design.gains.preview.len();
-        let ahead = if predicts { delay } else { 0 };
-        let mut curvature = DMatrix::zeros(ahead + horizon, m);
-        let (feedback, past_commands) = if predicts {
-            // powers[j] = K A_d^j for j = 0..=N.
-            let mut powers = Vec::with_capacity(delay + 1);
-            powers.push(k.clone());
-            for j in 0..delay {
-                let next = &powers[j] * &design.a_d;
-                powers.push(next);
-            }
-            let mut past = DMatrix::zeros(m, delay * m);
-            for j in 0..delay {
-                let power = &powers[delay - 1 - j];
-                past.view_mut((0, j * m), (m, m))
-                    .copy_from(&(power * &design.b_d));
-                let weight = power * &design.e_d;
-                for c in 0..m {
-                    curvature[(j, c)] = weight[(c, 0)];
-                }
-            }
-            (row_major(&powers[delay]), row_major(&past))
-        } else {
-            (row_major(k), Vec::new())
-        };
-        for (j, gain) in design.gains.preview.iter().enumerate() {
-            for c in 0..m {
-                curvature[(ahead + j, c)] = gain[(c, 0)];
-            }
-        }
+        let folded = fold_prediction(&design, delay, predicts);
+        let feedback = row_major(&folded.feedback);
+        let past_commands = row_major(&folded.past_commands);
+        let curvature = folded.curvature;
         let n_nm = n - n_sensed;
         let efference_a = row_major(
             &design
