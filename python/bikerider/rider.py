@@ -308,8 +308,9 @@ class ClosedLoopSystem:
 
         A delay that the prediction cancels exactly (the rider's internal model
         is the plant) leaves a defective eigenvalue 0 of the loop; rounding
-        scatters its computed copies on a small circle (radius about
-        ε^(1/N) for N delayed samples), which carries no dynamics."""
+        scatters its computed copies on a circle (radius up to about
+        ε^(1/2N) for N delayed samples: 0.17 for N = 10), which carries no
+        dynamics."""
         loop = np.linalg.eigvals(self.A[: self.n_loop, : self.n_loop])
         register = np.zeros(self.A.shape[0] - self.n_loop, dtype=complex)
         return np.concatenate([loop.astype(complex), register])
