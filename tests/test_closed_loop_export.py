@@ -21,7 +21,9 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg
-from physics_sets import core_only, kinematic_rows
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from physics_sets import core_only, kinematic_rows, rider_sets
 
 from bikerider import DetailedModel, ExtendedModel, WhippleModel, paths
 from bikerider.reference import detailed as ref_detailed
@@ -196,8 +198,10 @@ def eigenvalues_with_bounds(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return values, 10.0 * moves
 
 
-def assert_same_spectrum(a: np.ndarray, b: np.ndarray) -> int:
-    """Every eigenvalue of `a` that rounding cannot move to 0 has one of `b`
+def assert_same_spectrum(a: np.ndarray, b: np.ndarray, stable: bool = True) -> int:
+    """Every eigenvalue of `a` that rounding could not have moved from 0 (its
+    modulus beyond 10 times its bound, the bound measured by nearest
+    neighbours, which a scattered defective 0 defeats) has one of `b`
     within 1e-9 (relative above 1) plus their two rounding bounds, and vice
     versa (the realisations differ in their number of zeros); returns how
     many eigenvalues of `a` have their match within 1e-9."""
@@ -208,13 +212,14 @@ def assert_same_spectrum(a: np.ndarray, b: np.ndarray) -> int:
         (theirs, their_bound, ours, our_bound),
     ):
         for value, bound in zip(x, x_bound, strict=True):
-            if abs(value) <= bound + 1e-12:
+            if abs(value) <= 10.0 * bound + 1e-12:
                 continue  # indistinguishable from 0, whose multiplicity differs
             gaps = np.abs(y - value)
             j = int(np.argmin(gaps - y_bound))
             tolerance = 1e-9 * max(1.0, abs(value)) + bound + y_bound[j]
             assert gaps[j] <= tolerance, (value, gaps[j], bound, y[j], y_bound[j])
-    assert np.all(np.abs(ours) < 1.0) and np.all(np.abs(theirs) < 1.0)
+    if stable:
+        assert np.all(np.abs(ours) < 1.0) and np.all(np.abs(theirs) < 1.0)
     sharp = [np.abs(theirs - value).min() <= 1e-9 * max(1.0, abs(value)) for value in ours]
     return int(np.count_nonzero(sharp))
 
@@ -248,6 +253,31 @@ def test_eigenvalues_equal_those_of_the_reference_loop(kind, which, speed):
         np.sort_complex(ours[: system.n_loop]), np.sort_complex(np.linalg.eigvals(loop))
     )
     sharp = assert_same_spectrum(loop, reference_step_map(plant, rider, speed))
+    assert sharp >= 2 + len(plant.state_names) + 2
+
+
+@pytest.mark.parametrize("kind", ["extended", "detailed"])
+@settings(max_examples=15, deadline=None)
+@given(
+    sets=rider_sets(),
+    speed=st.floats(2.5, 8.0),
+    delay=st.sampled_from([0.0, 0.03, 0.1]),
+    prediction=st.booleans(),
+    omega=st.floats(15.0, 50.0),
+)
+def test_eigenvalues_equal_the_reference_over_random_bicycles_and_riders(
+    kind, sets, speed, delay, prediction, omega
+):
+    # Random bicycles, torsos and tyres (some loops unstable: the comparison
+    # holds all the same), the rider's internal model the plant's Whipple
+    # reduction.
+    rear, torso, tyres = sets
+    plant = ExtendedModel(rear, torso) if kind == "extended" else DetailedModel(rear, torso, tyres)
+    rider = Rider(perception_delay=delay, prediction=prediction, neuromuscular_frequency=omega)
+    system = closed_loop_system(plant, rider, speed)
+    loop = system.A[: system.n_loop, : system.n_loop]
+    reference = reference_step_map(plant, rider, speed)
+    sharp = assert_same_spectrum(loop, reference, stable=False)
     assert sharp >= 2 + len(plant.state_names) + 2
 
 
