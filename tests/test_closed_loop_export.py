@@ -115,6 +115,27 @@ def test_curvature_step_response_equals_simulate_on_the_whipple_plant(speed, whi
     assert residual.max() < 1e-10, dict(zip(OUTPUTS, residual, strict=True))
 
 
+def test_a_rider_who_does_not_know_the_bicycle_equals_simulate_too():
+    # The rider's internal model is the benchmark bicycle 20 % heavier in the
+    # rear frame: its prediction no longer cancels the delay, and the loop
+    # still equals the run (the internal model's states read from the plant
+    # by name, its own design and prediction).
+    heavier = WhippleModel().parameters.replace(mB=1.2 * WhippleModel().parameters["mB"])
+    plant = WhippleModel()
+    rider = Rider(internal_model=WhippleModel(heavier), perception_delay=0.1)
+    system = closed_loop_system(plant, rider, 5.0)
+    residual = relative_residual(system, plant, rider, 1e-6)
+    assert residual.max() < 1e-10, residual
+    loop = system.A[: system.n_loop, : system.n_loop]
+    exact = closed_loop_system(plant, Rider(perception_delay=0.1), 5.0)
+    # Not the loop of the rider who knows the bicycle.
+    assert (
+        np.abs(np.sort(np.abs(system.eigenvalues())) - np.sort(np.abs(exact.eigenvalues()))).max()
+        > 1e-3
+    )
+    assert_same_spectrum(loop, reference_step_map(plant, rider, 5.0))
+
+
 def test_the_residual_is_the_kinematic_nonlinearity_and_shrinks_with_kappa_squared():
     # From kappa = 1e-3 to 1e-4 the residual falls by 100 (cubic in kappa in
     # absolute terms, quadratic relative to the response), in every output;

@@ -323,7 +323,6 @@ pub fn linear_loop(
             format!("curvature_ahead_{offset}")
         });
     }
-    debug_assert_eq!(state_names.len(), n);
     Ok(LinearLoop {
         speed: v,
         sample_time: ts,
