@@ -115,6 +115,19 @@ def test_curvature_step_response_equals_simulate_on_the_whipple_plant(speed, whi
     assert residual.max() < 1e-10, dict(zip(OUTPUTS, residual, strict=True))
 
 
+@pytest.mark.parametrize("speed", [3.0, 7.0])
+@pytest.mark.parametrize("kind", ["extended", "detailed"])
+def test_the_step_response_equals_simulate_on_the_torso_and_tyre_plants(kind, speed):
+    # The rider plans on the plant's Whipple reduction, the loop rides the
+    # plant itself: measured at most 6.3e-11 (detailed, 3 m/s) over 3, 5 and
+    # 7 m/s, predicting 0.1 s or not predicting 0.05 s.
+    plant = PLANTS[kind]()
+    for rider in (Rider(), Rider(perception_delay=0.05, prediction=False)):
+        system = closed_loop_system(plant, rider, speed)
+        residual = relative_residual(system, plant, rider, 1e-6)
+        assert residual.max() < 2e-10, (rider.prediction, residual)
+
+
 def test_a_rider_who_does_not_know_the_bicycle_equals_simulate_too():
     # The rider's internal model is the benchmark bicycle 20 % heavier in the
     # rear frame: its prediction no longer cancels the delay, and the loop
