@@ -52,7 +52,7 @@ def reference_run(plant, rider: Rider, speed: float, duration: float, dt: float)
     props = rider.properties()
     steer = internal.input_names.index("steer_torque")
     design = ref_rider.design(
-        a_m, b_m, yaw_m, lateral_m, internal.state_names, [steer], speed, props
+        a_m, b_m, yaw_m, lateral_m, internal.state_names, [steer], speed, props, p
     )
     a, b = reference_plant(plant, speed)
     yaw, lateral = kinematic_rows(plant, speed)
