@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::error::{Error, Result};
+use crate::error::{fmt_value, Error, Result};
 use crate::numerics::whole_multiple;
 
 /// Bryson scales of the internal-model states by default (rad, rad/s): the
@@ -23,6 +23,23 @@ pub const DEFAULT_STATE_SCALES: [(&str, f64); 6] = [
 pub const MIN_SAMPLE_TIME: f64 = 1e-4;
 /// Longest rider sample time accepted [s].
 pub const MAX_SAMPLE_TIME: f64 = 1.0;
+/// Range of the neuromuscular natural frequency accepted [rad/s]. Human
+/// neuromuscular dynamics lie near 10–100 rad/s; below 0.1 rad/s the rider's
+/// torque barely moves within a run and the Riccati equation has no
+/// stabilising solution at low speed (measured: 1e-3 rad/s fails at 0.5 m/s),
+/// and 1e4 rad/s is already beyond RK4's stability limit at a 1 ms step.
+pub const NEUROMUSCULAR_FREQUENCY_RANGE: (f64, f64) = (0.1, 1e4);
+/// Range of the Bryson scales of the lateral deviation [m] and of the torque
+/// [N m] accepted. They set the weights 1/scale² of the LQ design; six decades
+/// either side of the defaults leave the Riccati equation solvable with every
+/// other weight at its default (measured from 0.5 to 20 m/s), where 1e-10 or
+/// 1e10 leave it singular or without a stabilising solution. The lateral
+/// deviation is the one path error that must be weighted (an unweighted path
+/// integrator cannot be stabilised by the design), so its scale is finite.
+pub const BRYSON_SCALE_RANGE: (f64, f64) = (1e-3, 1e3);
+/// Smallest Bryson scale of the heading error and of the internal-model
+/// states [their units]; these may be infinite (no weight).
+pub const MIN_STATE_SCALE: f64 = 1e-3;
 use crate::limits::MAX_PREVIEW_SAMPLES as MAX_HORIZON_SAMPLES;
 
 /// The rider's human and control properties (Edelmann, Haudum & Plöchl 2015).
@@ -167,6 +184,30 @@ fn positive_or_infinite(name: &str, value: f64) -> Result<()> {
     Ok(())
 }
 
+/// Within `range`, inclusive; the message names the range and the unit.
+fn within(name: &str, value: f64, range: (f64, f64), unit: &str) -> Result<()> {
+    if !(range.0..=range.1).contains(&value) {
+        return Err(Error::argument(
+            name,
+            fmt_value(value),
+            &format!("must lie between {} and {} {unit}", range.0, range.1),
+        ));
+    }
+    Ok(())
+}
+
+/// At least `low`, possibly infinite (no weight).
+fn at_least_or_infinite(name: &str, value: f64, low: f64, unit: &str) -> Result<()> {
+    if value.is_nan() || value < low {
+        return Err(Error::argument(
+            name,
+            fmt_value(value),
+            &format!("must be at least {low} {unit} (inf allowed: no weight)"),
+        ));
+    }
+    Ok(())
+}
+
 /// A whole number of rider samples of at most [`MAX_HORIZON_SAMPLES`].
 fn samples(name: &str, value: f64, sample_time: f64) -> Result<usize> {
     non_negative(name, value)?;
@@ -293,16 +334,36 @@ impl RiderProperties {
         }
         samples("perception_delay", self.perception_delay, self.sample_time)?;
         samples("preview_time", self.preview_time, self.sample_time)?;
-        positive("neuromuscular_frequency", self.neuromuscular_frequency)?;
+        within(
+            "neuromuscular_frequency",
+            self.neuromuscular_frequency,
+            NEUROMUSCULAR_FREQUENCY_RANGE,
+            "rad/s",
+        )?;
         positive("neuromuscular_damping", self.neuromuscular_damping)?;
         positive_or_infinite("torque_limit", self.torque_limit)?;
         non_negative("sensory_noise", self.sensory_noise)?;
         non_negative("motor_noise", self.motor_noise)?;
-        positive_or_infinite("lateral_deviation_scale", self.lateral_deviation_scale)?;
-        positive_or_infinite("heading_error_scale", self.heading_error_scale)?;
-        positive("torque_scale", self.torque_scale)?;
+        within(
+            "lateral_deviation_scale",
+            self.lateral_deviation_scale,
+            BRYSON_SCALE_RANGE,
+            "m",
+        )?;
+        at_least_or_infinite(
+            "heading_error_scale",
+            self.heading_error_scale,
+            MIN_STATE_SCALE,
+            "rad",
+        )?;
+        within("torque_scale", self.torque_scale, BRYSON_SCALE_RANGE, "N m")?;
         for (name, &scale) in &self.state_scales {
-            positive_or_infinite(&format!("state_scales['{name}']"), scale)?;
+            at_least_or_infinite(
+                &format!("state_scales['{name}']"),
+                scale,
+                MIN_STATE_SCALE,
+                "(rad or rad/s)",
+            )?;
         }
         if self.inputs.is_empty() {
             return Err(Error::argument(
@@ -365,6 +426,55 @@ mod tests {
             .set("predicton", PropertyValue::Switch(true))
             .expect_err("typo");
         assert!(err.to_string().contains("'predicton'"), "{err}");
+    }
+
+    #[test]
+    fn weights_and_muscles_that_leave_the_riccati_equation_unsolvable_are_refused() {
+        // Each of these made the design fail with a numerical error (no
+        // stabilising solution, a singular input weight) instead of naming the
+        // property.
+        for (name, p) in [
+            (
+                "lateral_deviation_scale",
+                RiderProperties {
+                    lateral_deviation_scale: f64::INFINITY,
+                    ..Default::default()
+                },
+            ),
+            (
+                "neuromuscular_frequency",
+                RiderProperties {
+                    neuromuscular_frequency: 1e-9,
+                    ..Default::default()
+                },
+            ),
+            (
+                "torque_scale",
+                RiderProperties {
+                    torque_scale: 1e308,
+                    ..Default::default()
+                },
+            ),
+            (
+                "heading_error_scale",
+                RiderProperties {
+                    heading_error_scale: 1e-10,
+                    ..Default::default()
+                },
+            ),
+        ] {
+            let err = p.validate().expect_err(name);
+            assert!(err.to_string().starts_with(name), "{err}");
+        }
+        // The ends of the ranges are accepted.
+        let ends = RiderProperties {
+            neuromuscular_frequency: NEUROMUSCULAR_FREQUENCY_RANGE.0,
+            lateral_deviation_scale: BRYSON_SCALE_RANGE.1,
+            torque_scale: BRYSON_SCALE_RANGE.0,
+            heading_error_scale: f64::INFINITY,
+            ..Default::default()
+        };
+        ends.validate().expect("range ends");
     }
 
     #[test]
