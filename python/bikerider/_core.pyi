@@ -172,6 +172,7 @@ __all__ += [
     "MONTECARLO_STATUSES",
     "MONTECARLO_MAX_SAMPLES",
     "MONTECARLO_MAX_BATCH",
+    "MONTECARLO_MAX_THREADS",
     "montecarlo_default_study",
     "montecarlo_check",
     "montecarlo_batch",
@@ -184,6 +185,7 @@ MONTECARLO_METRICS: list[str]
 MONTECARLO_STATUSES: list[str]
 MONTECARLO_MAX_SAMPLES: int
 MONTECARLO_MAX_BATCH: int
+MONTECARLO_MAX_THREADS: int
 PATH_MARGIN_TIME: float
 
 def montecarlo_default_study() -> dict[str, Any]: ...

@@ -182,6 +182,19 @@ impl SimulationConfig {
                     "needs finite start and amplitude and a non-negative duration",
                 ));
             }
+            // A pulse that begins after the last step never acts: a mistake in
+            // the set-up (seconds for steps, a run cut short), not a run.
+            let end = steps * h;
+            if d.start >= end {
+                return Err(Error::argument(
+                    "disturbance start",
+                    format!("{} s", crate::error::fmt_value(d.start)),
+                    &format!(
+                        "is not before the end of the run at {} s",
+                        crate::error::fmt_value(end)
+                    ),
+                ));
+            }
         }
         Ok((steps as usize, per_sample))
     }

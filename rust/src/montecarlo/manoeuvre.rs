@@ -301,6 +301,16 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
             if !force.is_finite() {
                 return Err(Error::argument("manoeuvre.force", force, "must be finite"));
             }
+            if start >= duration {
+                return Err(Error::argument(
+                    "manoeuvre.start",
+                    format!("{} s", crate::error::fmt_value(start)),
+                    &format!(
+                        "must be before the end of the run at duration = {} s",
+                        crate::error::fmt_value(duration)
+                    ),
+                ));
+            }
             let path = Path::from_segments(
                 Pose::default(),
                 &[Segment::Straight {

@@ -45,6 +45,8 @@ pub use value::Value;
 pub const CACHE_LIMIT: usize = 4096;
 /// Most samples of one batch call.
 pub const MAX_BATCH: u64 = 10_000_000;
+/// Most threads of one batch's pool.
+pub const MAX_THREADS: usize = 1024;
 /// Most samples whose histories one batch keeps.
 pub const MAX_HISTORIES: usize = 1000;
 
@@ -337,6 +339,25 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
     })
 }
 
+/// Sets up, short of running it, the sample whose column values are `values`
+/// (a study's nominal sample): everything a run checks before its first step.
+pub(crate) fn check_runnable(study: &Study, values: &[f64]) -> Result<()> {
+    let draw = Draw {
+        values: values.to_vec(),
+        noise_seed: 0,
+        failure: None,
+    };
+    let p = prepare(study, &Caches::default(), &draw)?;
+    ClosedLoop::new(
+        &*p.models.plant,
+        &p.design,
+        &p.properties,
+        &p.built.path,
+        &p.config,
+    )?;
+    Ok(())
+}
+
 fn invalid(reason: String) -> Outcome {
     Outcome {
         status: SampleStatus::Invalid,
@@ -493,11 +514,11 @@ pub fn run_batch(
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
         Some(t) => t,
     };
-    if threads == 0 || threads > 1024 {
+    if threads == 0 || threads > MAX_THREADS {
         return Err(Error::argument(
             "threads",
             threads,
-            "must be from 1 to 1024",
+            &format!("must be from 1 to {MAX_THREADS}"),
         ));
     }
     let rows = pool(threads)?.install(work);

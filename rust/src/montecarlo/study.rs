@@ -615,7 +615,16 @@ impl Study {
                 ),
             ));
         }
-        Ok(())
+        // Then the whole set-up of the nominal run, short of riding it: the
+        // plant, the rider's design, the path and the run's own checks (its
+        // number of steps, the inputs the plant has).
+        super::check_runnable(self, &values).map_err(|e| {
+            Error::argument(
+                "study",
+                "its nominal sample (every quantity at its nominal value)",
+                &format!("cannot run: {e}"),
+            )
+        })
     }
 
     fn snap(&self, mut values: Vec<f64>) -> Vec<f64> {

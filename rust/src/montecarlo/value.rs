@@ -6,6 +6,56 @@ use std::collections::BTreeMap;
 
 use crate::error::{Error, Result};
 
+/// Most nodes (numbers, strings, lists, maps, map entries) of one study, counted
+/// as the tree is read: a node reached twice (a YAML alias, a Python list held
+/// twice) counts twice, so a few lines of aliases that expand into billions of
+/// nodes are refused after this many instead of exhausting memory. The largest
+/// sensible study (a 1000-value choice per drawn quantity) has some thousands.
+pub const MAX_NODES: usize = 100_000;
+/// Most bytes of text (keys and strings) of one study.
+pub const MAX_TEXT_BYTES: usize = 1 << 20;
+/// Deepest nesting of a study (a distribution inside a table inside the study
+/// is three levels).
+pub const MAX_DEPTH: usize = 16;
+
+/// The budget of one study as it is read into a [`Value`] tree: nodes, text
+/// bytes and depth, each checked as it is spent.
+#[derive(Debug, Default)]
+pub struct Budget {
+    nodes: usize,
+    bytes: usize,
+}
+
+impl Budget {
+    /// Spends one node holding `text_bytes` bytes of text at nesting `depth`.
+    pub fn spend(&mut self, depth: usize, text_bytes: usize) -> Result<()> {
+        if depth > MAX_DEPTH {
+            return Err(Error::argument(
+                "study",
+                "nested too deeply",
+                &format!("at most {MAX_DEPTH} levels"),
+            ));
+        }
+        self.nodes += 1;
+        if self.nodes > MAX_NODES {
+            return Err(Error::argument(
+                "study",
+                format!("more than {MAX_NODES} values"),
+                "is too large (a node reached twice, as through a YAML alias, counts twice)",
+            ));
+        }
+        self.bytes = self.bytes.saturating_add(text_bytes);
+        if self.bytes > MAX_TEXT_BYTES {
+            return Err(Error::argument(
+                "study",
+                format!("more than {MAX_TEXT_BYTES} bytes of text"),
+                "is too large",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// One node of a study description.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
@@ -116,4 +166,25 @@ pub fn check_keys(map: &BTreeMap<String, Value>, section: &str, allowed: &[&str]
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_budget_counts_nodes_bytes_and_depth() {
+        let mut b = Budget::default();
+        for _ in 0..MAX_NODES {
+            b.spend(0, 0).expect("within");
+        }
+        let err = b.spend(0, 0).expect_err("one node too many");
+        assert!(err.to_string().contains("100000 values"), "{err}");
+        let mut b = Budget::default();
+        b.spend(0, MAX_TEXT_BYTES).expect("within");
+        assert!(b.spend(0, 1).is_err());
+        let mut b = Budget::default();
+        b.spend(MAX_DEPTH, 0).expect("within");
+        assert!(b.spend(MAX_DEPTH + 1, 0).is_err());
+    }
 }

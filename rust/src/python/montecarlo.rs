@@ -7,53 +7,95 @@ use std::collections::BTreeMap;
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use super::simulation::PyPath;
 use crate::error::Error;
+use crate::montecarlo::value::Budget;
 use crate::montecarlo::{manoeuvre, run_batch, SampleStatus, Study, Value, METRIC_NAMES};
 
-/// Deepest nesting of a study accepted.
-const MAX_DEPTH: usize = 16;
-
-fn to_value(obj: &Bound<'_, PyAny>, depth: usize) -> PyResult<Value> {
-    if depth > MAX_DEPTH {
-        return Err(Error::argument("study", "nested too deeply", "at most 16 levels").into());
-    }
+/// The study as a [`Value`] tree, within the [`Budget`] of one study: every
+/// node reached counts, so a structure that shares one list many times (a
+/// YAML alias bomb) is refused once it has spent the budget, never expanded.
+fn to_value(obj: &Bound<'_, PyAny>, depth: usize, budget: &mut Budget) -> PyResult<Value> {
+    budget.spend(depth, 0)?;
     if obj.is_none() {
         return Ok(Value::Null);
     }
     if obj.is_instance_of::<PyBool>() {
         return Ok(Value::Bool(obj.extract()?));
     }
-    if obj.is_instance_of::<PyString>() {
-        return Ok(Value::Str(obj.extract()?));
+    if let Ok(s) = obj.cast::<PyString>() {
+        let text = s.to_str()?;
+        budget.spend(depth, text.len())?;
+        return Ok(Value::Str(text.to_string()));
     }
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut map = BTreeMap::new();
         for (k, v) in d.iter() {
-            let key: String = k.str()?.extract()?;
-            map.insert(key, to_value(&v, depth + 1)?);
+            let Ok(key) = k.cast::<PyString>() else {
+                return Err(Error::argument(
+                    "study key",
+                    k.repr()
+                        .map_or_else(|_| "?".into(), |r| short(&r.to_string())),
+                    "must be a string",
+                )
+                .into());
+            };
+            let key = key.to_str()?;
+            budget.spend(depth + 1, key.len())?;
+            map.insert(key.to_string(), to_value(&v, depth + 1, budget)?);
         }
         return Ok(Value::Map(map));
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
-        let items: Vec<Bound<'_, PyAny>> = obj.extract()?;
-        return items
-            .iter()
-            .map(|x| to_value(x, depth + 1))
-            .collect::<PyResult<Vec<_>>>()
-            .map(Value::List);
+        let mut items = Vec::new();
+        for x in obj.try_iter()? {
+            items.push(to_value(&x?, depth + 1, budget)?);
+        }
+        return Ok(Value::List(items));
     }
-    match obj.extract::<f64>() {
-        Ok(x) => Ok(Value::Num(x)),
-        Err(_) => Err(Error::argument(
-            "study value",
-            obj.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
-            "must be a number, string, boolean, list or mapping",
-        )
-        .into()),
+    // Numbers only: a string, bytes or any other object that merely converts to
+    // a float is refused (Python's float() would read '5' and b'5').
+    if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() || is_numpy_real(obj)? {
+        return match obj.extract::<f64>() {
+            Ok(x) => Ok(Value::Num(x)),
+            Err(_) => Err(Error::argument(
+                "study value",
+                obj.repr()
+                    .map_or_else(|_| "?".into(), |r| short(&r.to_string())),
+                "must be a number within the float range",
+            )
+            .into()),
+        };
     }
+    Err(Error::argument(
+        "study value",
+        obj.repr()
+            .map_or_else(|_| "?".into(), |r| short(&r.to_string())),
+        "must be a number, string, boolean, list or mapping",
+    )
+    .into())
+}
+
+/// A NumPy integer or floating scalar (not bool, complex or a string).
+fn is_numpy_real(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    let ty = obj.get_type();
+    let module = ty.module()?.to_string();
+    if module != "numpy" {
+        return Ok(false);
+    }
+    let np = obj.py().import("numpy")?;
+    Ok(obj.is_instance(&np.getattr("integer")?)? || obj.is_instance(&np.getattr("floating")?)?)
+}
+
+/// The first 80 characters of a text, for messages.
+fn short(text: &str) -> String {
+    if text.chars().count() <= 80 {
+        return text.to_string();
+    }
+    let head: String = text.chars().take(77).collect();
+    format!("{head}...")
 }
 
 fn from_value<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>> {
@@ -80,7 +122,8 @@ fn from_value<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>
 }
 
 fn parse(study: &Bound<'_, PyAny>) -> PyResult<Study> {
-    Ok(Study::parse(&to_value(study, 0)?)?)
+    let value = to_value(study, 0, &mut Budget::default())?;
+    Ok(Study::parse(&value)?)
 }
 
 /// The default study as plain data.
@@ -239,6 +282,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         crate::montecarlo::study::MAX_SAMPLES,
     )?;
     m.add("MONTECARLO_MAX_BATCH", crate::montecarlo::MAX_BATCH)?;
+    m.add("MONTECARLO_MAX_THREADS", crate::montecarlo::MAX_THREADS)?;
     m.add_function(wrap_pyfunction!(montecarlo_default_study, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_check, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_batch, m)?)?;
