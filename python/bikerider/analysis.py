@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._validate import real, reals
 from .interop import control_module, identifier, signal_module, system_name
 from .models import LinearModel
 
@@ -264,8 +265,13 @@ def bode(
     omega: ArrayLike | None = None,
 ) -> Bode:
     """Bode data from ``input`` to ``output`` at ``speed``; default 0.1–100 rad/s."""
-    w = np.logspace(-1, 2, 400) if omega is None else np.asarray(omega, dtype=float)
-    g = model._core.frequency_response(input, output, float(speed), np.ascontiguousarray(w))
+    w = np.logspace(-1, 2, 400) if omega is None else reals("omega", omega)
+    if w.ndim != 1 or w.size == 0 or not np.all(np.isfinite(w) & (w > 0)):
+        raise ValueError(
+            f"omega = {np.array2string(w, threshold=6)}: must be a non-empty 1-D array of "
+            "positive, finite frequencies [rad/s]"
+        )
+    g = model._core.frequency_response(input, output, real("speed", speed), np.ascontiguousarray(w))
     g = np.asarray(g)
     return Bode(
         omega=w,

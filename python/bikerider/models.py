@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._validate import reals
 from .parameters import (
     TorsoParameters,
     TyreParameters,
@@ -133,7 +134,7 @@ class CriticalSpeeds:
 
 
 def _speeds_array(speeds: ArrayLike) -> tuple[NDArray[np.float64], bool]:
-    array = np.asarray(speeds, dtype=float)
+    array = reals("speeds", speeds)
     if array.ndim > 1:
         raise ValueError(f"speeds must be a scalar or a 1-D array, got shape {array.shape}")
     return np.ascontiguousarray(array.reshape(-1)), array.ndim == 0

@@ -64,7 +64,6 @@ samples with status ``invalid`` and a reason, counted in ``invalid_draws``.
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
 import signal
@@ -80,6 +79,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
+from ._validate import integer, real, reals
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -104,6 +104,11 @@ STATUSES: tuple[str, ...] = tuple(_core.MONTECARLO_STATUSES)
 MAX_CHUNK = 1000
 #: Default number of samples.
 DEFAULT_N = 1000
+#: Most bins of one drawn input in :meth:`MonteCarloResult.fell_fraction`,
+#: :meth:`~MonteCarloResult.quantiles` and the plots (a heat map has its square).
+MAX_BINS = 1000
+#: Most threads of the core's pool per chunk.
+MAX_THREADS = int(_core.MONTECARLO_MAX_THREADS)
 
 
 def default_study() -> dict[str, Any]:
@@ -115,35 +120,27 @@ def default_study() -> dict[str, Any]:
 
 
 def load_study(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """Reads a study from a JSON, YAML or TOML file and checks it (unknown keys
-    and bad distributions raise ValueError naming them)."""
+    """Reads a study from a JSON, YAML or TOML file and checks it.
+
+    The file is read as parameter files are (:func:`bikerider.parameters.read_data_file`):
+    a regular UTF-8 file of at most 1 MiB; duplicate keys, numbers written other
+    than as ASCII decimals (YAML 1.1's ``2_0``, ``1:30``, ``020``; TOML's
+    ``0x14``) and more than a few YAML aliases are errors, and ``1e-2`` is a
+    number. Then the core checks the study (unknown keys, bad distributions,
+    a nominal sample that cannot run): every error is a ValueError naming the
+    file and the bad entry.
+    """
+    from .parameters import read_data_file
+
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"study file = {path!r:.80}: must be a str or a Path")
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in (".json", ".yaml", ".yml", ".toml"):
         raise ValueError(
             f"study file '{p}' has unknown format '{p.suffix}' (use .json, .yaml or .toml)"
         )
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ValueError(f"cannot read study file '{p}': {error.strerror}") from None
-    try:
-        if suffix == ".json":
-            data = json.loads(text)
-        elif suffix in (".yaml", ".yml"):
-            from .parameters import _yaml
-
-            data = _yaml().safe_load(text)
-        elif suffix == ".toml":
-            try:
-                import tomllib
-            except ImportError:  # Python 3.10
-                import tomli as tomllib
-            data = tomllib.loads(text)
-    except ValueError as error:
-        raise ValueError(f"bad study file '{p}': {' '.join(str(error).split())}") from None
-    except Exception as error:  # YAML errors do not derive from ValueError
-        raise ValueError(f"bad study file '{p}': {' '.join(str(error).split())}") from None
+    data = read_data_file(p, "study file")
     if not isinstance(data, dict):
         raise ValueError(f"bad study file '{p}': the top level must be a mapping")
     try:
@@ -172,14 +169,30 @@ def wilson_interval(
     successes: int | NDArray[np.int64], trials: int | NDArray[np.int64], confidence: float = 0.95
 ) -> tuple[Any, Any, Any]:
     """Estimate k/n and the Wilson score interval (Wilson 1927) of a binomial
-    proportion at ``confidence``; NaN where n = 0."""
+    proportion at ``confidence``; the estimate is NaN where n = 0 (the interval
+    then 0 to 1). ``successes`` and ``trials``
+    are whole numbers with 0 <= k <= n (ValueError otherwise)."""
+    confidence = real("confidence", confidence)
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence = {confidence}: must lie in (0, 1)")
     from statistics import NormalDist
 
     z = NormalDist().inv_cdf(0.5 + 0.5 * confidence)
-    k = np.asarray(successes, dtype=float)
-    n = np.asarray(trials, dtype=float)
+    k = reals("successes", successes)
+    n = reals("trials", trials)
+    try:
+        k, n = np.broadcast_arrays(k, n)
+    except ValueError:
+        raise ValueError(
+            f"successes and trials: shapes {k.shape} and {n.shape} do not match"
+        ) from None
+    bad = ~((k >= 0) & (k <= n) & (k == np.floor(k)) & (n == np.floor(n)) & np.isfinite(n))
+    if np.any(bad):
+        i = int(np.flatnonzero(bad.reshape(-1))[0])
+        raise ValueError(
+            f"successes = {k.reshape(-1)[i]:g}, trials = {n.reshape(-1)[i]:g}: "
+            "must be whole numbers with 0 <= successes <= trials"
+        )
     with np.errstate(invalid="ignore", divide="ignore"):
         p = k / n
         denominator = 1.0 + z * z / n
@@ -194,13 +207,7 @@ def wilson_interval(
 
 
 def _check_n(n: Any) -> int:
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise TypeError(f"n = {n!r}: must be an integer")
-    n = int(n)
-    limit = int(_core.MONTECARLO_MAX_SAMPLES)
-    if not 1 <= n <= limit:
-        raise ValueError(f"n = {n}: must be an integer from 1 to {limit}")
-    return n
+    return integer("n", n, 1, int(_core.MONTECARLO_MAX_SAMPLES))
 
 
 def _run_chunk(
@@ -306,16 +313,16 @@ class MonteCarloResult:
         finite = x[np.isfinite(x)]
         if finite.size == 0:
             return np.zeros(0), np.full(x.shape, -1, dtype=np.int64)
-        if bins is None or isinstance(bins, (int, np.integer)):
-            count = 10 if bins is None else int(bins)
-            if count < 1:
-                raise ValueError(f"bins = {bins}: must be at least 1")
+        if bins is None or isinstance(bins, (int, np.integer, bool, np.bool_)):
+            count = 10 if bins is None else integer("bins", bins, 1, MAX_BINS)
             lo, hi = float(finite.min()), float(finite.max())
             edges = np.linspace(lo, hi if hi > lo else lo + 1.0, count + 1)
         else:
-            edges = np.asarray(bins, dtype=float)
-            if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0):
-                raise ValueError(f"bins = {bins!r}: edges must increase")
+            edges = reals("bins", bins)
+            if edges.ndim != 1 or edges.size < 2 or np.any(~(np.diff(edges) > 0)):
+                raise ValueError(f"bins = {bins!r:.80}: edges must increase")
+            if edges.size > MAX_BINS + 1:
+                raise ValueError(f"bins: {edges.size - 1} bins, more than {MAX_BINS}")
         group = np.searchsorted(edges, x, side="right") - 1
         group[x == edges[-1]] = edges.size - 2
         group[(group < 0) | (group > edges.size - 2) | ~np.isfinite(x)] = -1
@@ -550,23 +557,15 @@ def run(
     if n is None:
         n = study.get("n", DEFAULT_N)
     n = _check_n(n)
-    if threads is not None and (
-        isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1
-    ):
-        raise ValueError(f"threads = {threads!r}: must be a positive integer")
+    if threads is not None:
+        threads = integer("threads", threads, 1, MAX_THREADS)
     if chunk_size is None:
         chunk_size = min(MAX_CHUNK, max(16, math.ceil(n / 100)))
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)):
-        raise TypeError(f"chunk_size = {chunk_size!r}: must be an integer")
-    if not 1 <= chunk_size <= int(_core.MONTECARLO_MAX_BATCH):
-        raise ValueError(
-            f"chunk_size = {chunk_size}: must be from 1 to {int(_core.MONTECARLO_MAX_BATCH)}"
-        )
-    if isinstance(decimate, bool) or not isinstance(decimate, (int, np.integer)) or decimate < 1:
-        raise ValueError(f"decimate = {decimate!r}: must be a positive integer")
-    wanted = sorted({int(i) for i in histories})
-    if any(not 0 <= i < n for i in wanted):
-        raise ValueError(f"histories = {wanted}: indices must lie in 0..{n - 1}")
+    chunk_size = integer("chunk_size", chunk_size, 1, int(_core.MONTECARLO_MAX_BATCH))
+    decimate = integer("decimate", decimate, 1, 2**63 - 1)
+    if isinstance(histories, (str, bytes)) or not isinstance(histories, Iterable):
+        raise TypeError(f"histories = {histories!r:.80}: must be sample indices")
+    wanted = sorted({integer("histories", i, 0, n - 1) for i in histories})
     seed = root_seed(rng)
     chunks = _chunks(n, int(chunk_size))
     started = time.perf_counter()

@@ -53,6 +53,7 @@ from typing import Any, ClassVar, NamedTuple, TypeVar
 from . import _core
 
 __all__ = [
+    "MAX_ALIASES",
     "MAX_FILE_SIZE",
     "PARAMETER_NAMES",
     "TABLES",
@@ -61,6 +62,7 @@ __all__ = [
     "Tyre",
     "TyreParameters",
     "WhippleParameters",
+    "read_data_file",
     "read_parameter_file",
 ]
 
@@ -74,6 +76,9 @@ TABLES: tuple[str, ...] = ("bicycle", "torso", "tyres")
 
 #: Largest parameter file read [bytes]; a parameter file is a few kilobytes.
 MAX_FILE_SIZE = 1 << 20
+
+#: Most YAML aliases (``*name``) in one file.
+MAX_ALIASES = 100
 
 #: Longest text of a value quoted in an error message.
 _QUOTE = 80
@@ -391,8 +396,8 @@ def _short_path(path: Any) -> str:
     return text if len(text) <= 200 else text[:197] + "..."
 
 
-def _bad(path: Any, message: str) -> ValueError:
-    return ValueError(f"bad parameter file '{_short_path(path)}': {message}")
+def _bad(path: Any, message: str, kind: str = "parameter file") -> ValueError:
+    return ValueError(f"bad {kind} '{_short_path(path)}': {message}")
 
 
 def _in_file(path: Any, build: Callable[[], _T]) -> _T:
@@ -405,35 +410,45 @@ def _in_file(path: Any, build: Callable[[], _T]) -> _T:
         raise _bad(path, str(error)) from None
 
 
-def _read_text(path: Path) -> str:
-    """The file's text: a regular, UTF-8 file of at most MAX_FILE_SIZE bytes."""
+def _read_text(path: Path, kind: str = "parameter file") -> str:
+    """The file's text: a regular, UTF-8 file of at most MAX_FILE_SIZE bytes;
+    errors call it a ``kind`` (``parameter file``, ``study file``)."""
     name = _short_path(path)
     try:
         info = os.stat(path)
     except FileNotFoundError:
-        raise ValueError(f"parameter file '{name}' does not exist") from None
+        raise ValueError(f"{kind} '{name}' does not exist") from None
     except OSError as error:
-        raise ValueError(f"parameter file '{name}' cannot be read: {error.strerror}") from None
+        raise ValueError(f"{kind} '{name}' cannot be read: {error.strerror}") from None
     if stat.S_ISDIR(info.st_mode):
-        raise ValueError(f"parameter file '{name}' is a directory, not a file")
+        raise ValueError(f"{kind} '{name}' is a directory, not a file")
     if not stat.S_ISREG(info.st_mode):
         # Opening a FIFO would block until someone writes to it.
-        raise ValueError(f"parameter file '{name}' is not a regular file (a pipe or a device?)")
+        raise ValueError(f"{kind} '{name}' is not a regular file (a pipe or a device?)")
     if info.st_size > MAX_FILE_SIZE:
         raise ValueError(
-            f"parameter file '{name}' has {info.st_size} bytes, more than the "
-            f"{MAX_FILE_SIZE} a parameter file may have"
+            f"{kind} '{name}' has {info.st_size} bytes, more than the "
+            f"{MAX_FILE_SIZE} a {kind} may have"
         )
     try:
-        with open(path, "rb") as handle:
+        # O_NONBLOCK: should the path have become a FIFO since the stat, the open
+        # returns at once instead of waiting for a writer.
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with os.fdopen(fd, "rb") as handle:
+            if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+                raise ValueError(f"{kind} '{name}' is not a regular file (a pipe or a device?)")
             data = handle.read(MAX_FILE_SIZE + 1)
     except OSError as error:
-        raise ValueError(f"parameter file '{name}' cannot be read: {error.strerror}") from None
+        raise ValueError(f"{kind} '{name}' cannot be read: {error.strerror}") from None
+    if len(data) > MAX_FILE_SIZE:
+        raise ValueError(
+            f"{kind} '{name}' has more than the {MAX_FILE_SIZE} bytes a {kind} may have"
+        )
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
         raise ValueError(
-            f"parameter file '{name}' is not UTF-8 text: byte 0x{data[error.start]:02x} "
+            f"{kind} '{name}' is not UTF-8 text: byte 0x{data[error.start]:02x} "
             f"at offset {error.start}"
         ) from None
     return text[1:] if text.startswith("\ufeff") else text
@@ -444,9 +459,12 @@ _DECIMAL = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
 _SPECIAL = r"[+-]?(?:nan|inf|infinity)"
 _NUMBER = re.compile(rf"(?:{_DECIMAL}|{_SPECIAL})", re.IGNORECASE | re.ASCII)
 _PM = r"\s*(?:\+/-|\u00b1)\s*"
-_PLAIN = re.compile(rf"({_NUMBER.pattern})(?:{_PM}({_NUMBER.pattern}))?", re.I | re.A)
+# An uncertainty as the uncertainties package prints it: unsigned (its own sign
+# would be a second '-' after '+/-', as in 85+/--1).
+_SPREAD = r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|nan|inf"
+_PLAIN = re.compile(rf"({_NUMBER.pattern})(?:{_PM}({_SPREAD}))?", re.I | re.A)
 _SHARED = re.compile(
-    rf"\(\s*({_NUMBER.pattern}){_PM}({_NUMBER.pattern})\s*\)(?:[eE]([+-]?[0-9]+))?", re.I | re.A
+    rf"\(\s*({_NUMBER.pattern}){_PM}({_SPREAD})\s*\)(?:[eE]([+-]?[0-9]+))?", re.I | re.A
 )
 _SHORTHAND = re.compile(
     r"([+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+))\(([0-9]+(?:\.[0-9]*)?)\)(?:[eE]([+-]?[0-9]+))?", re.A
@@ -595,7 +613,20 @@ def _strict_yaml_loader() -> Any:
     ``1e-3`` as a number (YAML 1.1 would make it a string)."""
     yaml = _yaml()
 
-    loader_class: Any = type("StrictLoader", (yaml.SafeLoader,), {})
+    def compose_node(loader: Any, parent: Any, index: Any) -> Any:
+        # Aliases are counted as the document is composed: a few lines of them
+        # can describe a tree of billions of nodes.
+        if loader.check_event(yaml.AliasEvent):
+            loader.aliases = getattr(loader, "aliases", 0) + 1
+            if loader.aliases > MAX_ALIASES:
+                mark = loader.peek_event().start_mark
+                raise ValueError(
+                    f"more than {MAX_ALIASES} aliases (line {mark.line + 1}): "
+                    "a file this reader takes needs few, if any"
+                )
+        return yaml.SafeLoader.compose_node(loader, parent, index)
+
+    loader_class: Any = type("StrictLoader", (yaml.SafeLoader,), {"compose_node": compose_node})
 
     def mapping(loader: Any, node: Any, deep: bool = False) -> dict[Any, Any]:
         out: dict[Any, Any] = {}
@@ -617,6 +648,11 @@ def _strict_yaml_loader() -> Any:
         if not _YAML_INT.fullmatch(text):
             raise ValueError(
                 f"{_short(text)} (line {node.start_mark.line + 1}) is not a decimal number"
+            )
+        if re.fullmatch(r"[+-]?0[0-9]+", text):
+            raise ValueError(
+                f"{_short(text)} (line {node.start_mark.line + 1}) has a leading zero, "
+                "which YAML 1.1 reads as an octal number: write it without"
             )
         return int(text)
 
@@ -675,7 +711,9 @@ def _parse_toml_float(text: str) -> float:
     return float(text)
 
 
-def _load_mapping(path: Path, text: str) -> Any:
+def _load_mapping(path: Path, text: str, kind: str = "parameter file") -> Any:
+    """The data of a JSON, YAML or TOML file, read strictly (duplicate keys,
+    numbers other than ASCII decimals refused); errors call it a ``kind``."""
     suffix = path.suffix.lower()
     try:
         if suffix == ".json":
@@ -691,16 +729,16 @@ def _load_mapping(path: Path, text: str) -> Any:
             _check_toml_numbers(text)
             return tomllib.loads(text, parse_float=_parse_toml_float)
     except RecursionError:
-        raise _bad(path, "nested too deeply") from None
+        raise _bad(path, "nested too deeply", kind) from None
     except Exception as error:  # YAML errors do not derive from ValueError
-        if str(error).startswith("bad parameter file"):
+        if str(error).startswith(f"bad {kind}"):
             raise
         message = " ".join(str(error).split())
         if len(message) > 300:
             message = message[:297] + "..."
-        raise _bad(path, message) from None
+        raise _bad(path, message, kind) from None
     raise ValueError(
-        f"parameter file '{_short_path(path)}' has unknown format {_short(path.suffix)} "
+        f"{kind} '{_short_path(path)}' has unknown format {_short(path.suffix)} "
         "(use .json, .yaml, .yml, .toml or a BicycleParameters .txt)"
     )
 
@@ -787,6 +825,16 @@ def _validate_other_tables(tables: Mapping[str, Any], path: Any) -> None:
         _in_file(path, lambda: TorsoParameters(tables["torso"]))
     if "tyres" in tables:
         _in_file(path, lambda: TyreParameters.from_table(tables["tyres"]))
+
+
+def read_data_file(path: PathLike, kind: str) -> Any:
+    """The data of a JSON, YAML or TOML file read the way parameter files are:
+    a regular UTF-8 file of at most :data:`MAX_FILE_SIZE` bytes, duplicate keys
+    and numbers other than ASCII decimals refused, at most :data:`MAX_ALIASES`
+    YAML aliases. Errors are ValueErrors naming the file as a ``kind`` (e.g.
+    ``study file``)."""
+    path = Path(path)
+    return _load_mapping(path, _read_text(path, kind), kind)
 
 
 def read_parameter_file(path: PathLike) -> dict[str, dict[str, Any]]:

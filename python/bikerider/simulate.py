@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._validate import integer, real
 from .models import LinearModel, WhippleModel
 from .paths import LateralImpulse, Manoeuvre, Path, curve_entry
 from .rider import Rider
@@ -251,18 +252,18 @@ def _run(
         None if rider.internal_model is None else rider.internal_model._core,
         rider.properties(),
         path._core,
-        float(speed),
-        float(duration),
-        float(dt),
+        real("speed", speed),
+        real("duration", duration),
+        real("dt", dt),
         integrator,
-        float(fall_limit),
-        float(steer_limit),
+        real("fall_limit", fall_limit),
+        real("steer_limit", steer_limit),
         None
         if disturbance is None
         else (disturbance.start, disturbance.duration, disturbance.force, disturbance.height),
         None if initial_state is None else [float(v) for v in np.ravel(initial_state)],
         None if system_lean is None else [float(v) for v in np.ravel(system_lean)],
-        int(record_every),
+        integer("record_every", record_every, 0, 2**63 - 1),
     )
     return arrays, Metrics(**metrics), plant, rider, path, float(speed)
 
@@ -331,8 +332,7 @@ def simulate(
     KeyboardInterrupt
         When interrupted (Ctrl-C) during a long run.
     """
-    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-        raise ValueError(f"record_every = {record_every!r:.80}: must be an integer >= 1")
+    integer("record_every", record_every, 1, 2**63 - 1)
     arrays, metrics, plant, rider, path, speed = _run(
         plant,
         rider,
