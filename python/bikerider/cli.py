@@ -22,7 +22,17 @@ import numpy as np
 from . import _core
 from .cli_montecarlo import add_montecarlo_parser
 from .cli_simulate import add_simulate_parser
-from .clitools import EXIT_INTERRUPTED, CommandError, dump_json, plot_path, run, save_figure
+from .clitools import (
+    EXIT_INTERRUPTED,
+    CommandError,
+    dump_json,
+    parse_integer,
+    parse_real,
+    plot_path,
+    real_type,
+    run,
+    save_figure,
+)
 from .models import MODELS as MODEL_CLASSES
 from .models import load_model
 
@@ -53,9 +63,13 @@ def parse_speeds(text: str) -> np.ndarray:
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(bad)
     try:
-        start, stop = float(parts[0]), float(parts[1])
-        count = int(parts[2])
-    except ValueError:
+        start, stop = parse_real(parts[0]), parse_real(parts[1])
+        count = parse_integer(parts[2])
+    except argparse.ArgumentTypeError as error:
+        if "finite" in str(error):
+            raise argparse.ArgumentTypeError(
+                f"invalid speeds '{text[:80]}': START and STOP must be finite"
+            ) from None
         raise argparse.ArgumentTypeError(bad) from None
     if not (math.isfinite(start) and math.isfinite(stop)):
         raise argparse.ArgumentTypeError(f"invalid speeds '{text}': START and STOP must be finite")
@@ -197,7 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_model_options(speeds)
     speeds.add_argument(
-        "--max-speed", type=float, default=20.0, help="top of the search [m/s] (default: 20)"
+        "--max-speed", type=real_type(), default=20.0, help="top of the search [m/s] (default: 20)"
     )
     speeds.set_defaults(run=_run_speeds)
 
@@ -219,7 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_options(tf)
     tf.add_argument("--input", required=True, help="input name (listed above)")
     tf.add_argument("--output", required=True, help="output name (listed above)")
-    tf.add_argument("--speed", type=float, required=True, help="forward speed [m/s]")
+    tf.add_argument("--speed", type=real_type(), required=True, help="forward speed [m/s]")
     _add_plot_option(tf, "Bode plot")
     tf.set_defaults(run=_run_tf)
 
@@ -238,7 +252,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_model_options(ctrb)
     _add_speeds_option(ctrb, "0.5:10:20")
-    ctrb.add_argument("--horizon", type=float, default=1.0, help="Gramian horizon [s] (default: 1)")
+    ctrb.add_argument(
+        "--horizon", type=real_type(), default=1.0, help="Gramian horizon [s] (default: 1)"
+    )
     _add_plot_option(ctrb, "angle plot")
     ctrb.set_defaults(run=_run_controllability)
 

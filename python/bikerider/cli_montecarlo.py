@@ -7,42 +7,42 @@ prints strict JSON (non-finite numbers as null) with ``n``, ``fell_fraction``
 ``quantiles`` (5 %, 50 %, 95 %) of each metric over the completed samples,
 ``invalid_draws``, ``statuses``, ``samples_per_second``, ``root_seed``,
 ``complete`` and the study.
+
+Every path is checked before the study runs; ``--out`` and ``--plot`` are
+written through :func:`bikerider.clitools.write_bytes` (a temporary file
+renamed at the end), so a failed write leaves no partial file. Ctrl-C ends
+the command with exit status 130 and one line on stderr; it writes nothing
+unless ``--partial`` asks for the finished samples, which are then marked
+incomplete ("n finished of N asked") in the table, the figure and the JSON.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
-import json
-import math
-from pathlib import Path
+import importlib.util
+import io
 from typing import Any
 
 import numpy as np
 
-from . import montecarlo
+from . import _core, montecarlo
+from .clitools import (
+    Interrupted,
+    dump_json,
+    integer_type,
+    output_path,
+    plot_path,
+    require,
+    save_figure,
+    strict_json,
+    write_bytes,
+)
 
-__all__ = ["add_montecarlo_parser", "strict_json"]
+__all__ = ["TABLE_FORMATS", "add_montecarlo_parser", "strict_json"]
 
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid integer '{text}'") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"'{text}' must be a positive integer")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid seed '{text}'") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"seed '{text}' must be non-negative")
-    return value
+#: The formats of ``--out``, by suffix.
+TABLE_FORMATS = (".parquet", ".csv", ".npz")
 
 
 def add_montecarlo_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -52,80 +52,118 @@ def add_montecarlo_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--study", metavar="FILE", help="study file (.yaml, .toml, .json); default study if absent"
     )
     mc.add_argument(
-        "--n", type=_count, default=None, help=f"samples (default: the study's, else {1000})"
+        "--n",
+        type=integer_type(1, int(_core.MONTECARLO_MAX_SAMPLES), "sample count"),
+        default=None,
+        help=f"samples (default: the study's, else {montecarlo.DEFAULT_N})",
     )
-    mc.add_argument("--seed", type=_seed, default=0, help="root of all seeds (default: 0)")
+    mc.add_argument(
+        "--seed",
+        type=integer_type(0, 2**64 - 1, "seed"),
+        default=0,
+        help="root of all seeds (default: 0)",
+    )
     mc.add_argument(
         "--plant", choices=("whipple", "extended", "detailed"), help="override the study's plant"
     )
-    mc.add_argument("--threads", type=_count, help="threads (default: all cores)")
-    mc.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
-    mc.add_argument("--plot", metavar="FILE", help="write histograms of the metrics to FILE")
     mc.add_argument(
-        "--out", metavar="FILE", help="write the table to FILE (.parquet, .csv or .npz)"
+        "--threads",
+        type=integer_type(1, montecarlo.MAX_THREADS, "thread count"),
+        help="threads (default: all cores)",
+    )
+    mc.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    mc.add_argument(
+        "--plot",
+        metavar="FILE",
+        type=plot_path,
+        help="write histograms of the metrics to FILE (format from the suffix, PNG without one)",
+    )
+    mc.add_argument(
+        "--out",
+        metavar="FILE",
+        type=output_path(TABLE_FORMATS),
+        help="write the table to FILE (.parquet, .csv or .npz)",
+    )
+    mc.add_argument(
+        "--partial",
+        action="store_true",
+        help="on Ctrl-C, write the finished samples, marked incomplete, instead of nothing",
     )
     mc.set_defaults(run=_run)
     return mc
 
 
-def strict_json(value: Any) -> Any:
-    """``value`` with NumPy types made plain and non-finite floats as None."""
-    if isinstance(value, dict):
-        return {str(k): strict_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [strict_json(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return [strict_json(v) for v in value.tolist()]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
+def _incomplete(result: montecarlo.MonteCarloResult) -> str | None:
+    """'n finished of N asked' for an interrupted run, else None."""
+    if result.complete:
+        return None
+    return f"{len(result.table['index'])} finished of {result.n} asked"
 
 
-def _write_table(path: str, result: montecarlo.MonteCarloResult) -> None:
-    suffix = Path(path).suffix.lower()
-    table = result.table
-    if suffix == ".npz":
-        np.savez(path, **dict(table))  # type: ignore[arg-type]
-    elif suffix == ".csv":
-        with open(path, "w", newline="", encoding="utf-8") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(list(table))
-            writer.writerows(zip(*(column.tolist() for column in table.values()), strict=True))
-    elif suffix == ".parquet":
-        try:
-            frame = result.to_pandas()
-            frame.to_parquet(path)
-        except ImportError as error:
-            raise ValueError(f"--out {path}: parquet needs pandas and pyarrow ({error})") from None
-    else:
-        raise ValueError(f"--out {path}: unknown format '{suffix}' (use .parquet, .csv or .npz)")
-
-
-def _save_plot(path: str, result: montecarlo.MonteCarloResult) -> None:
-    from .plotting import headless_pyplot
-
-    headless_pyplot()  # checks that matplotlib is there; the figure needs no pyplot
-    fig = result.plot_histograms()
-    fig.savefig(path, dpi=130)
-
-
-def _run(args: argparse.Namespace) -> None:
-    study = montecarlo.load_study(args.study) if args.study else montecarlo.default_study()
-    if args.plant:
-        study["plant"] = args.plant
-    result = montecarlo.run(study, n=args.n, rng=args.seed, threads=args.threads)
-    if args.out:
-        _write_table(args.out, result)
+def _check_outputs(args: argparse.Namespace) -> None:
+    """What the outputs need, checked before the study runs."""
     if args.plot:
-        _save_plot(args.plot, result)
+        require("matplotlib.figure", "--plot")
+    if args.out and args.out.lower().endswith(".parquet"):
+        require("pandas", "--out .parquet")
+        if not any(importlib.util.find_spec(m) for m in ("pyarrow", "fastparquet")):
+            raise ValueError(f"--out {args.out}: parquet needs pyarrow: pip install pyarrow")
+
+
+def _table_bytes(path: str, result: montecarlo.MonteCarloResult) -> bytes:
+    """The table in the format of ``path``'s suffix (one of TABLE_FORMATS)."""
+    suffix = path.lower().rsplit(".", 1)[-1]
+    table = result.table
+    mark = _incomplete(result)
+    if suffix == "npz":
+        buffer = io.BytesIO()
+        extra = {} if mark is None else {"incomplete": np.array(mark)}
+        np.savez(buffer, **dict(table), **extra)  # type: ignore[arg-type]
+        return buffer.getvalue()
+    if suffix == "csv":
+        text = io.StringIO(newline="")
+        if mark is not None:
+            text.write(f"# incomplete: {mark}\n")
+        writer = csv.writer(text, lineterminator="\n")
+        writer.writerow(list(table))
+        writer.writerows(zip(*(column.tolist() for column in table.values()), strict=True))
+        return text.getvalue().encode("utf-8")
+    frame = result.to_pandas()
+    if mark is not None:
+        frame.attrs["incomplete"] = mark
+    buffer = io.BytesIO()
+    frame.to_parquet(buffer)
+    return buffer.getvalue()
+
+
+def _draw_histograms(result: montecarlo.MonteCarloResult) -> Any:
+    mark = _incomplete(result)
+
+    def draw(fig: Any) -> None:
+        result.plot_histograms(fig=fig)
+        if mark is not None:
+            fig.suptitle(f"incomplete: {mark}")
+
+    return draw
+
+
+def _write_outputs(args: argparse.Namespace, result: montecarlo.MonteCarloResult) -> None:
+    if args.out:
+        write_bytes(args.out, _table_bytes(args.out, result))
+    if args.plot:
+        save_figure(args.plot, _draw_histograms(result), figsize=(12.0, 3.5), needed_by="--plot")
+
+
+def _print_summary(
+    args: argparse.Namespace, result: montecarlo.MonteCarloResult, study: dict[str, Any]
+) -> None:
     summary = result.summary()
+    mark = _incomplete(result)
     if args.json:
         summary["study"] = study
-        print(json.dumps(strict_json(summary), allow_nan=False))
+        if mark is not None:
+            summary["incomplete"] = mark
+        dump_json(summary)
         return
     f = summary["fell_fraction"]
     print(
@@ -141,9 +179,24 @@ def _run(args: argparse.Namespace) -> None:
     for metric in ("max_lateral_deviation", "peak_steer_torque", "peak_roll"):
         q = summary["quantiles"][metric]
         print(f"  {metric:22s} 5 %: {q['0.05']:.4g}  median: {q['0.5']:.4g}  95 %: {q['0.95']:.4g}")
-    if not result.complete:
-        print("  interrupted: the table holds the finished samples only")
+    if mark is not None:
+        print(f"  incomplete: {mark}")
     if args.out:
         print(f"table written to {args.out}")
     if args.plot:
         print(f"plot written to {args.plot}")
+
+
+def _run(args: argparse.Namespace) -> None:
+    _check_outputs(args)
+    study = montecarlo.load_study(args.study) if args.study else montecarlo.default_study()
+    if args.plant:
+        study["plant"] = args.plant
+    result = montecarlo.run(study, n=args.n, rng=args.seed, threads=args.threads)
+    mark = _incomplete(result)
+    if mark is not None and not args.partial:
+        raise Interrupted(f"{mark}; nothing written (--partial keeps the finished samples)")
+    _write_outputs(args, result)
+    _print_summary(args, result, study)
+    if mark is not None:
+        raise Interrupted(f"{mark}; the outputs hold the finished samples, marked incomplete")

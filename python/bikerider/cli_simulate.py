@@ -14,7 +14,7 @@ import textwrap
 from typing import Any
 
 from . import paths
-from .clitools import dump_json, plot_path, save_figure
+from .clitools import dump_json, parse_integer, parse_real, plot_path, save_figure
 from .models import LinearModel, WhippleModel, load_model
 from .rider import RIDER_DEFAULTS, Rider
 from .simulate import INTEGRATORS, SimulationResult, simulate
@@ -26,13 +26,7 @@ PLANTS = ("whipple", "extended", "detailed")
 
 
 def _number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid number '{text[:80]}'") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"'{text[:80]}' must be finite")
-    return value
+    return parse_real(text)
 
 
 def _non_negative(text: str) -> float:
@@ -51,8 +45,8 @@ def _positive(text: str) -> float:
 
 def _seed(text: str) -> int:
     try:
-        value = int(text)
-    except ValueError:
+        value = parse_integer(text)
+    except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"invalid seed '{text[:80]}': an integer") from None
     if not 0 <= value < 2**64:
         raise argparse.ArgumentTypeError(f"seed {text[:80]} must be between 0 and 2**64 - 1")
@@ -218,6 +212,17 @@ def _internal_model(args: argparse.Namespace, plant: LinearModel) -> tuple[Linea
     return WhippleModel(args.rider_parameters), args.rider_parameters
 
 
+#: Most history rows the command line keeps (a figure shows no more; the
+#: metrics always see every step).
+MAX_ROWS = 100_000
+
+
+def _record_every(duration: float, dt: float) -> int:
+    """Every how many plant steps the history keeps a row, so that a long run
+    (a slow speed) fits the history budget the command line has no option for."""
+    return max(1, math.ceil(duration / dt / MAX_ROWS))
+
+
 def _run_manoeuvre(args: argparse.Namespace) -> None:
     plant = load_model(args.plant, args.parameters)
     internal, source = _internal_model(args, plant)
@@ -230,7 +235,14 @@ def _run_manoeuvre(args: argparse.Namespace) -> None:
         seed=args.seed,
     )
     manoeuvre = MANOEUVRES[args.manoeuvre][0](args)
-    result = simulate(plant, rider, manoeuvre, dt=args.dt, integrator=args.integrator)
+    result = simulate(
+        plant,
+        rider,
+        manoeuvre,
+        dt=args.dt,
+        integrator=args.integrator,
+        record_every=_record_every(manoeuvre.duration, args.dt),
+    )
     if args.plot:
         save_figure(args.plot, lambda fig: result.plot(fig=fig), figsize=(11.0, 7.5))
     if args.json:

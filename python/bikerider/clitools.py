@@ -9,17 +9,24 @@ One place for the command line's contract:
   :func:`write_bytes`, which never leaves a partial file;
 - :func:`missing_extra` turns a missing optional dependency into one line naming
   the extra that brings it;
+- :func:`real_type` and :func:`integer_type` are the one parser of every
+  numeric option: ASCII decimal digits only (no ``8_5``, ``１２``, ``٣`` or
+  ``' 4 '``, all of which Python's ``float``/``int`` read), finite, in range;
+- :func:`output_path` checks an output file's path before any work is done;
 - :func:`run` executes a subcommand and maps every expected failure to one line
-  on stderr: exit status 2 for bad input or a failed write, 130 for Ctrl-C.
+  on stderr: exit status 2 for bad input or a failed write, 130 for Ctrl-C
+  (:class:`Interrupted` adds what was kept).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import json
 import math
 import os
+import re
 import stat
 import sys
 import tempfile
@@ -37,11 +44,17 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "EXTRAS",
     "CommandError",
+    "Interrupted",
     "MissingExtra",
     "WriteError",
     "dump_json",
+    "integer_type",
     "missing_extra",
+    "output_path",
+    "parse_integer",
+    "parse_real",
     "plot_path",
+    "real_type",
     "require",
     "run",
     "save_figure",
@@ -78,6 +91,12 @@ class CommandError(Exception):
 class MissingExtra(CommandError, ImportError):
     """An optional dependency is not installed; the message names the extra of
     ``bikerider`` that installs it. An ImportError for library callers."""
+
+
+class Interrupted(Exception):
+    """Ctrl-C ended a command after it kept part of its work; the message says
+    what (e.g. ``13000 of 200000 samples finished; partial table written``).
+    Exit status 130 like any Ctrl-C."""
 
 
 class WriteError(OSError):
@@ -135,11 +154,118 @@ def dump_json(value: Any, file: IO[str] | None = None) -> None:
     print(text, file=sys.stdout if file is None else file)
 
 
+# A number as the command line takes it: ASCII digits, an optional sign, point
+# and exponent; inf and nan are read so that the message can say "finite".
+_REAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
+_SPECIAL = re.compile(r"[+-]?(?:inf|infinity|nan)", re.ASCII | re.IGNORECASE)
+_INTEGER = re.compile(r"[+-]?[0-9]+", re.ASCII)
+#: Longest text of a number the command line reads (a float has 17 digits).
+_MAX_DIGITS = 40
+
+
+def _quoted(text: str) -> str:
+    return repr(text[:80] + ("..." if len(text) > 80 else ""))
+
+
+def parse_real(text: str) -> float:
+    """A finite real number written in ASCII decimal digits (``4``, ``-0.5``,
+    ``1e-3``); argparse.ArgumentTypeError naming the text otherwise."""
+    if len(text) <= _MAX_DIGITS and _SPECIAL.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} must be a finite number")
+    if len(text) > _MAX_DIGITS or not _REAL.fullmatch(text):
+        raise argparse.ArgumentTypeError(
+            f"invalid number {_quoted(text)}: write it in ASCII decimal digits, e.g. 4, 0.5, 1e-3"
+        )
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} is beyond the float range")
+    return value
+
+
+def parse_integer(text: str) -> int:
+    """A whole number written in ASCII decimal digits (``12``, ``-3``)."""
+    if len(text) > _MAX_DIGITS or not _INTEGER.fullmatch(text):
+        raise argparse.ArgumentTypeError(
+            f"invalid integer {_quoted(text)}: write it in ASCII decimal digits, e.g. 12"
+        )
+    return int(text)
+
+
+def real_type(
+    low: float | None = None, *, strict: bool = False, high: float | None = None
+) -> Callable[[str], float]:
+    """argparse type of a numeric option: :func:`parse_real`, at least ``low``
+    (above it with ``strict``) and at most ``high``."""
+
+    def parse(text: str) -> float:
+        value = parse_real(text)
+        if low is not None and (value <= low if strict else value < low):
+            bound = (
+                "positive"
+                if strict and low == 0
+                else (
+                    "non-negative" if low == 0 else f"{'above' if strict else 'at least'} {low:g}"
+                )
+            )
+            raise argparse.ArgumentTypeError(f"{_quoted(text)} must be {bound}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"{_quoted(text)} must be at most {high:g}")
+        return value
+
+    parse.__name__ = "number"
+    parse.numeric = True  # type: ignore[attr-defined]
+    return parse
+
+
+def integer_type(low: int, high: int, what: str = "integer") -> Callable[[str], int]:
+    """argparse type of an integer option from ``low`` to ``high``."""
+
+    def parse(text: str) -> int:
+        value = parse_integer(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(
+                f"{what} {_quoted(text)} must be an integer from {low} to {high}"
+            )
+        return value
+
+    parse.__name__ = what
+    parse.numeric = True  # type: ignore[attr-defined]
+    return parse
+
+
+def output_path(suffixes: tuple[str, ...] | None = None) -> Callable[[str], str]:
+    """argparse type of an output file (``--out FILE``): a non-blank path that is
+    no directory, in an existing folder, with one of ``suffixes`` (any suffix
+    with None), checked before the command does any work."""
+
+    def parse(text: str) -> str:
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"invalid file name {_quoted(text)}: give a path")
+        path = Path(text)
+        if text.endswith(("/", os.sep)) or path.is_dir():
+            raise argparse.ArgumentTypeError(f"{_quoted(text)} is a directory, not a file")
+        if suffixes is not None and path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(
+                f"{_quoted(text)}: unknown format {_quoted(path.suffix)} "
+                f"(use {', '.join(suffixes)})"
+            )
+        folder = path.parent
+        if not folder.is_dir():
+            raise argparse.ArgumentTypeError(f"{_quoted(text)}: folder '{folder}' does not exist")
+        return text
+
+    parse.__name__ = "file name"
+    return parse
+
+
 def plot_path(text: str) -> str:
-    """argparse type of ``--plot FILE``: a non-empty path."""
+    """argparse type of ``--plot FILE``: a non-blank path that is no directory,
+    in an existing folder (the format follows the suffix, PNG without one)."""
     if not text.strip():
-        raise argparse.ArgumentTypeError("invalid file name '': give the path of the figure")
-    return text
+        raise argparse.ArgumentTypeError(
+            f"invalid file name {_quoted(text)}: give the path of the figure"
+        )
+    return output_path()(text)
 
 
 def _describe(path: Path) -> str:
@@ -174,7 +300,10 @@ def write_bytes(path: str | Path, data: bytes) -> None:
                 stream.write(data)
                 stream.flush()
         except OSError as error:
-            raise WriteError(f"cannot write {_describe(target)}: {error.strerror}") from None
+            reason = error.strerror
+            if error.errno == errno.ENXIO and stat.S_ISFIFO(mode):
+                reason = "it is a pipe that nobody reads"
+            raise WriteError(f"cannot write {_describe(target)}: {reason}") from None
         return
     folder = target.parent
     try:
@@ -238,6 +367,9 @@ def run(command: Callable[[argparse.Namespace], None], args: argparse.Namespace)
         command(args)
     except KeyboardInterrupt:
         print("bikerider: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Interrupted as kept:
+        print(f"bikerider: interrupted: {_one_line(kept)}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         # The reader went away (``bikerider eig | head``): nothing to report;

@@ -10,6 +10,9 @@ is written as "not computable" in the Markdown and as ``null`` in the JSON.
 from __future__ import annotations
 
 import math
+import os
+import shutil
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -128,11 +131,45 @@ def report_data(model: LinearModel) -> dict[str, Any]:
 
 
 def write_report(model: LinearModel, out: str | Path) -> Path:
-    """Writes figures and ``report.md`` to ``out``; returns the Markdown path.
+    """Writes figures and ``report.md`` to the folder ``out`` (made if missing);
+    returns the Markdown path.
 
-    Needs matplotlib (``pip install 'bikerider[plot]'``)."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    The report is written into a temporary folder beside ``out`` and moved into
+    place when it is complete, so a failure or Ctrl-C leaves ``out`` as it was
+    (no half-written report). Needs matplotlib (``pip install 'bikerider[plot]'``)."""
+    target = Path(out)
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"report folder '{target}' exists and is not a folder")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent))
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        staging.chmod(0o777 & ~umask)  # mkdtemp's 0700 would become the report's
+        _write_report_files(model, staging)
+        _move_into(staging, target)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return target / "report.md"
+
+
+def _move_into(staging: Path, target: Path) -> None:
+    """Moves the finished report into ``target``: the whole folder in one
+    rename when ``target`` does not exist, else file by file (each a rename,
+    the Markdown last, so that it never points at missing figures)."""
+    try:
+        staging.rename(target)
+        return
+    except OSError:
+        if not target.is_dir():
+            raise
+    files = sorted(staging.iterdir(), key=lambda f: f.name == "report.md")
+    for file in files:
+        os.replace(file, target / file.name)
+
+
+def _write_report_files(model: LinearModel, out: Path) -> Path:
+    """Writes the figures and ``report.md`` into the existing folder ``out``."""
     sweep = np.linspace(*_SWEEP)
     first, second = _comparison_inputs(model)
     from . import plotting
