@@ -17,7 +17,9 @@ Two fuzzers at a fixed, seeded budget (``BIKERIDER_FUZZ_SCALE=10`` multiplies it
 
 from __future__ import annotations
 
+import json
 import os
+import select
 import stat
 import subprocess
 import sys
@@ -200,8 +202,61 @@ def study_texts(draw: st.DrawFn) -> tuple[str, bytes]:
     return fmt, text
 
 
+#: Reads study files named on stdin, one a line, under the memory limit; prints
+#: one JSON line per file: {"kind": "study" | "error", "type", "message"}.
+_READER = f"""
+import json, resource, sys
+resource.setrlimit(resource.RLIMIT_AS, ({MEMORY_LIMIT}, {MEMORY_LIMIT}))
+from bikerider import montecarlo
+for line in sys.stdin:
+    try:
+        study = montecarlo.load_study(line.rstrip("\\n"))
+        out = {{"kind": "study", "type": type(study).__name__}}
+    except Exception as error:
+        out = {{"kind": "error", "type": type(error).__name__, "message": str(error)}}
+    print(json.dumps(out), flush=True)
+"""
+
+
+class _Reader:
+    """One interpreter that reads the study files for all examples (starting
+    one per example would cost a second each): an abort or a hang there fails
+    the example that caused it instead of killing pytest."""
+
+    process: subprocess.Popen[str] | None = None
+
+    @classmethod
+    def read(cls, path: Path) -> dict[str, str]:
+        if cls.process is None or cls.process.poll() is not None:
+            cls.process = subprocess.Popen(
+                [sys.executable, "-c", _READER],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+                env=dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1"),
+            )
+        proc = cls.process
+        assert proc.stdin is not None and proc.stdout is not None
+        proc.stdin.write(f"{path}\n")
+        proc.stdin.flush()
+        ready, _, _ = select.select([proc.stdout], [], [], HANG)
+        if not ready:
+            proc.kill()
+            proc.wait()
+            cls.process = None
+            raise AssertionError(f"{path}: no answer within {HANG} s (a hang)")
+        line = proc.stdout.readline()
+        if not line:
+            status = proc.wait()
+            cls.process = None
+            stderr = proc.stderr.read() if proc.stderr else ""
+            raise AssertionError(f"{path}: the reader died with status {status}: {stderr[-2000:]}")
+        return dict(json.loads(line))
+
+
 @settings(
-    max_examples=int(150 * SCALE),
+    max_examples=int(300 * SCALE),
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
     derandomize=True,
@@ -212,16 +267,16 @@ def test_any_study_file_is_a_study_or_one_clear_error(study: tuple[str, bytes]) 
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / f"study{suffix}"
         path.write_bytes(data)
-        try:
-            loaded = montecarlo.load_study(path)
-        except ValueError as error:
-            message = str(error)
-            assert "\n" not in message, message
-            assert str(path) in message, message
-            assert len(message) < 2000, message
-            event("refused")
-            return
-    assert isinstance(loaded, dict)
+        out = _Reader.read(path)
+    if out["kind"] == "error":
+        message = out["message"]
+        assert out["type"] == "ValueError", out
+        assert "\n" not in message, message
+        assert str(path) in message, message
+        assert len(message) < 2000, message
+        event("refused")
+        return
+    assert out["type"] == "dict", out
     event("read")
 
 

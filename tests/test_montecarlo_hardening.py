@@ -356,12 +356,32 @@ def test_too_many_yaml_aliases_are_refused(tmp_path):
 
 
 def test_bins_are_capped():
-    result = montecarlo.run(FAST_STUDY, n=4, rng=0, progress=False)
-    with pytest.raises(ValueError, match=r"bins = 1000000000: must be an integer from 1 to 1000"):
-        result.fell_fraction(by="rider.perception_delay", bins=10**9)
-    with pytest.raises(ValueError, match="more than 1000"):
-        result.fell_fraction(by="rider.perception_delay", bins=np.linspace(0, 1, 10**6))
-    assert result.fell_fraction(by="rider.perception_delay", bins=1000)["by"].size == 1000
+    # Under the memory limit: 10**9 bins allocated 7.45 GiB and the OOM killer
+    # would end pytest itself.
+    code = textwrap.dedent(
+        """
+        import resource
+        resource.setrlimit(resource.RLIMIT_AS, ({limit}, {limit}))
+        import numpy as np
+        from bikerider import montecarlo
+        study = {study!r}
+        result = montecarlo.run(study, n=4, rng=0, progress=False)
+        for bins in (10**9, np.linspace(0, 1, 10**6)):
+            try:
+                result.fell_fraction(by="rider.perception_delay", bins=bins)
+            except ValueError as error:
+                print("ValueError", error)
+        print(result.fell_fraction(by="rider.perception_delay", bins=1000)["by"].size)
+        """
+    ).format(limit=MEMORY_LIMIT, study=FAST_STUDY)
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG, check=False
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    lines = result.stdout.splitlines()
+    assert lines[0] == "ValueError bins = 1000000000: must be an integer from 1 to 1000", lines
+    assert lines[1].startswith("ValueError bins: 999999 bins, more than 1000"), lines
+    assert lines[2] == "1000"
 
 
 # -- Lenient study files ------------------------------------------------------

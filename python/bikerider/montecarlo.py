@@ -56,6 +56,13 @@ or None); one 64-bit root seed is drawn from it, and sample *i*'s draws and nois
 come from a hash of (root, *i*) in the core, so a study's metrics are
 bit-identical for any thread count, chunk size or executor.
 
+A study is checked once, up front: unknown keys, bad distributions and a
+nominal sample (every quantity at its nominal value) that cannot run (too many
+steps, an input the plant lacks, a rider that cannot be designed) are a
+ValueError with the reason. A study is at most 100,000 values however its
+parts are shared (a YAML alias or a Python list reached twice counts twice)
+and 16 levels deep.
+
 Invalid draws (parameters out of their domain, a mass matrix that is singular,
 a plant the eigenvalue solver rejects, a rider that cannot be designed) are
 samples with status ``invalid`` and a reason, counted in ``invalid_draws``.
