@@ -275,6 +275,16 @@ mod tests {
             let message = bad.check(0.01).expect_err("invalid").to_string();
             assert!(message.contains("disturbance"), "{message}");
         }
+        // A pulse from the end of the 10 s run on would never act.
+        let late = pulse(10.0, 0.1, 20.0).check(0.01).expect_err("late");
+        assert!(
+            late.to_string()
+                .contains("is not before the end of the run at 10 s"),
+            "{late}"
+        );
+        pulse(9.99, 0.1, 20.0)
+            .check(0.01)
+            .expect("starts in the run");
     }
 
     #[test]

@@ -613,6 +613,44 @@ mod tests {
     }
 
     #[test]
+    fn a_study_whose_nominal_sample_cannot_run_is_refused_with_the_reason() {
+        let simulation = |key: &str, v: Value| {
+            Value::Map(BTreeMap::from([
+                ("dt".to_string(), Value::Num(0.01)),
+                ("integrator".to_string(), Value::Str("exact".into())),
+                (key.to_string(), v),
+            ]))
+        };
+        let rider = Value::Map(BTreeMap::from([(
+            "inputs".to_string(),
+            Value::List(vec![Value::Str("lean_torque".into())]),
+        )]));
+        for (extra, needle) in [
+            (
+                ("simulation", simulation("duration", Value::Num(1e9))),
+                "plant steps",
+            ),
+            (("rider", rider), "'lean_torque'"),
+        ] {
+            let err = Study::parse(&small_study(vec![extra])).expect_err(needle);
+            let text = err.to_string();
+            assert!(text.contains("nominal sample"), "{text}");
+            assert!(text.contains(needle), "{text}");
+        }
+    }
+
+    #[test]
+    fn an_impulse_after_the_end_of_the_run_is_refused() {
+        let p = [2.0, 50.0, 1.0, 0.1, 5.0]; // duration, force, height, length, start
+        let err = manoeuvre::build(manoeuvre::Kind::StraightWithImpulse, 4.0, &p)
+            .err()
+            .expect("a start after the end");
+        assert!(err.to_string().contains("manoeuvre.start = 5 s"), "{err}");
+        let p = [2.0, 50.0, 1.0, 0.1, 1.0];
+        assert!(manoeuvre::build(manoeuvre::Kind::StraightWithImpulse, 4.0, &p).is_ok());
+    }
+
+    #[test]
     fn design_key_ignores_run_time_properties() {
         let b = WhippleParameters::benchmark();
         let p = RiderProperties::default();
