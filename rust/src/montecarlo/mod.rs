@@ -642,9 +642,9 @@ mod tests {
     #[test]
     fn an_impulse_after_the_end_of_the_run_is_refused() {
         let p = [2.0, 50.0, 1.0, 0.1, 5.0]; // duration, force, height, length, start
-        let err = manoeuvre::build(manoeuvre::Kind::StraightWithImpulse, 4.0, &p)
-            .err()
-            .expect("a start after the end");
+        let Err(err) = manoeuvre::build(manoeuvre::Kind::StraightWithImpulse, 4.0, &p) else {
+            panic!("a start after the end was accepted");
+        };
         assert!(err.to_string().contains("manoeuvre.start = 5 s"), "{err}");
         let p = [2.0, 50.0, 1.0, 0.1, 1.0];
         assert!(manoeuvre::build(manoeuvre::Kind::StraightWithImpulse, 4.0, &p).is_ok());
