@@ -543,6 +543,8 @@ def test_the_api_refuses_strings_for_numbers():
         simulate(dt="0.001")
     with pytest.raises(TypeError, match="histories = 0.5: must be an integer"):
         montecarlo.run(FAST_STUDY, n=2, histories=[0.5], progress=False)
+    with pytest.raises(ValueError, match="histories: more than 1000 samples"):
+        montecarlo.run(FAST_STUDY, n=10**6, histories=range(10**12), progress=False)
     with pytest.raises(TypeError, match="speed"):
         analysis.bode(WhippleModel(), "steer_torque", "roll", "4")
 

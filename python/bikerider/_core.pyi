@@ -173,6 +173,7 @@ __all__ += [
     "MONTECARLO_MAX_SAMPLES",
     "MONTECARLO_MAX_BATCH",
     "MONTECARLO_MAX_THREADS",
+    "MONTECARLO_MAX_HISTORIES",
     "montecarlo_default_study",
     "montecarlo_check",
     "montecarlo_batch",
@@ -186,6 +187,7 @@ MONTECARLO_STATUSES: list[str]
 MONTECARLO_MAX_SAMPLES: int
 MONTECARLO_MAX_BATCH: int
 MONTECARLO_MAX_THREADS: int
+MONTECARLO_MAX_HISTORIES: int
 PATH_MARGIN_TIME: float
 
 def montecarlo_default_study() -> dict[str, Any]: ...

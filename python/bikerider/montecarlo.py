@@ -71,6 +71,7 @@ samples with status ``invalid`` and a reason, counted in ``invalid_draws``.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 import os
 import signal
@@ -547,7 +548,7 @@ def run(
     - ``chunk_size``: samples per chunk (default min(1000, max(16, n/100)));
       progress and Ctrl-C act between chunks;
     - ``progress``: a tqdm bar (when tqdm is installed and stderr is a terminal);
-    - ``histories``: sample indices whose histories (time, lateral deviation,
+    - ``histories``: at most 1000 sample indices whose histories (time, lateral deviation,
       roll, applied torque, X, Y) are kept, every ``decimate``-th plant step.
 
     Ctrl-C stops after the running chunk(s) and returns the finished samples,
@@ -572,7 +573,12 @@ def run(
     decimate = integer("decimate", decimate, 1, 2**63 - 1)
     if isinstance(histories, (str, bytes)) or not isinstance(histories, Iterable):
         raise TypeError(f"histories = {histories!r:.80}: must be sample indices")
-    wanted = sorted({integer("histories", i, 0, n - 1) for i in histories})
+    # Read no more than the bound (histories=range(10**12) must not loop for ever).
+    limit = int(_core.MONTECARLO_MAX_HISTORIES)
+    given = list(itertools.islice(histories, limit + 1))
+    if len(given) > limit:
+        raise ValueError(f"histories: more than {limit} samples; at most {limit} keep histories")
+    wanted = sorted({integer("histories", i, 0, n - 1) for i in given})
     seed = root_seed(rng)
     chunks = _chunks(n, int(chunk_size))
     started = time.perf_counter()

@@ -283,6 +283,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("MONTECARLO_MAX_BATCH", crate::montecarlo::MAX_BATCH)?;
     m.add("MONTECARLO_MAX_THREADS", crate::montecarlo::MAX_THREADS)?;
+    m.add("MONTECARLO_MAX_HISTORIES", crate::montecarlo::MAX_HISTORIES)?;
     m.add_function(wrap_pyfunction!(montecarlo_default_study, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_check, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_batch, m)?)?;
