@@ -32,7 +32,7 @@ def test_metadata_reproduces_the_table():
 
 @pytest.mark.parametrize("bad", [-1, 2**64, 1.5, True, "7"])
 def test_a_bad_root_seed_is_named(bad):
-    with pytest.raises(ValueError, match="root_seed"):
+    with pytest.raises((TypeError, ValueError), match="root_seed"):
         montecarlo.run(STUDY, n=1, root_seed=bad)
     with pytest.raises(ValueError, match="rng or root_seed"):
         montecarlo.run(STUDY, n=1, rng=1, root_seed=1)

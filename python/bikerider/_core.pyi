@@ -195,6 +195,8 @@ __all__ += [
     "MONTECARLO_STATUSES",
     "MONTECARLO_MAX_SAMPLES",
     "MONTECARLO_MAX_BATCH",
+    "MONTECARLO_MAX_THREADS",
+    "MONTECARLO_MAX_HISTORIES",
     "montecarlo_default_study",
     "montecarlo_check",
     "montecarlo_batch",
@@ -207,6 +209,8 @@ MONTECARLO_METRICS: list[str]
 MONTECARLO_STATUSES: list[str]
 MONTECARLO_MAX_SAMPLES: int
 MONTECARLO_MAX_BATCH: int
+MONTECARLO_MAX_THREADS: int
+MONTECARLO_MAX_HISTORIES: int
 PATH_MARGIN_TIME: float
 
 def montecarlo_default_study() -> dict[str, Any]: ...

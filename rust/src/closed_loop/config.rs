@@ -184,6 +184,19 @@ impl SimulationConfig {
                     "needs finite start and amplitude and a non-negative duration",
                 ));
             }
+            // A pulse that begins after the last step never acts: a mistake in
+            // the set-up (seconds for steps, a run cut short), not a run.
+            let end = steps * h;
+            if d.start >= end {
+                return Err(Error::argument(
+                    "disturbance start",
+                    format!("{} s", crate::error::fmt_value(d.start)),
+                    &format!(
+                        "is not before the end of the run at {} s",
+                        crate::error::fmt_value(end)
+                    ),
+                ));
+            }
         }
         Ok((steps as usize, per_sample))
     }
@@ -264,6 +277,16 @@ mod tests {
             let message = bad.check(0.01).expect_err("invalid").to_string();
             assert!(message.contains("disturbance"), "{message}");
         }
+        // A pulse from the end of the 10 s run on would never act.
+        let late = pulse(10.0, 0.1, 20.0).check(0.01).expect_err("late");
+        assert!(
+            late.to_string()
+                .contains("is not before the end of the run at 10 s"),
+            "{late}"
+        );
+        pulse(9.99, 0.1, 20.0)
+            .check(0.01)
+            .expect("starts in the run");
     }
 
     #[test]

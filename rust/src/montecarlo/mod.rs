@@ -47,6 +47,8 @@ pub use value::Value;
 pub const CACHE_LIMIT: usize = 4096;
 /// Most samples of one batch call.
 pub const MAX_BATCH: u64 = 10_000_000;
+/// Most threads of one batch's pool.
+pub const MAX_THREADS: usize = 1024;
 /// Most samples whose histories one batch keeps.
 pub const MAX_HISTORIES: usize = 1000;
 
@@ -344,6 +346,25 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
     })
 }
 
+/// Sets up, short of running it, the sample whose column values are `values`
+/// (a study's nominal sample): everything a run checks before its first step.
+pub(crate) fn check_runnable(study: &Study, values: &[f64]) -> Result<()> {
+    let draw = Draw {
+        values: values.to_vec(),
+        noise_seed: 0,
+        failure: None,
+    };
+    let p = prepare(study, &Caches::default(), &draw)?;
+    ClosedLoop::new(
+        &*p.models.plant,
+        &p.design,
+        &p.properties,
+        &p.built.path,
+        &p.config,
+    )?;
+    Ok(())
+}
+
 fn invalid(reason: String) -> Outcome {
     Outcome {
         status: SampleStatus::Invalid,
@@ -500,11 +521,11 @@ pub fn run_batch(
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
         Some(t) => t,
     };
-    if threads == 0 || threads > 1024 {
+    if threads == 0 || threads > MAX_THREADS {
         return Err(Error::argument(
             "threads",
             threads,
-            "must be from 1 to 1024",
+            &format!("must be from 1 to {MAX_THREADS}"),
         ));
     }
     let rows = pool(threads)?.install(work);
@@ -596,6 +617,44 @@ mod tests {
             .as_deref()
             .unwrap_or("")
             .contains("mB"));
+    }
+
+    #[test]
+    fn a_study_whose_nominal_sample_cannot_run_is_refused_with_the_reason() {
+        let simulation = |key: &str, v: Value| {
+            Value::Map(BTreeMap::from([
+                ("dt".to_string(), Value::Num(0.01)),
+                ("integrator".to_string(), Value::Str("exact".into())),
+                (key.to_string(), v),
+            ]))
+        };
+        let rider = Value::Map(BTreeMap::from([(
+            "inputs".to_string(),
+            Value::List(vec![Value::Str("lean_torque".into())]),
+        )]));
+        for (extra, needle) in [
+            (
+                ("simulation", simulation("duration", Value::Num(1e9))),
+                "plant steps",
+            ),
+            (("rider", rider), "'lean_torque'"),
+        ] {
+            let err = Study::parse(&small_study(vec![extra])).expect_err(needle);
+            let text = err.to_string();
+            assert!(text.contains("nominal sample"), "{text}");
+            assert!(text.contains(needle), "{text}");
+        }
+    }
+
+    #[test]
+    fn an_impulse_after_the_end_of_the_run_is_refused() {
+        let p = [2.0, 50.0, 1.0, 0.1, 5.0]; // duration, force, height, length, start
+        let Err(err) = manoeuvre::build(manoeuvre::Kind::StraightWithImpulse, 4.0, &p) else {
+            panic!("a start after the end was accepted");
+        };
+        assert!(err.to_string().contains("manoeuvre.start = 5 s"), "{err}");
+        let p = [2.0, 50.0, 1.0, 0.1, 1.0];
+        assert!(manoeuvre::build(manoeuvre::Kind::StraightWithImpulse, 4.0, &p).is_ok());
     }
 
     #[test]
