@@ -22,6 +22,7 @@ import argparse
 import csv
 import importlib.util
 import io
+import json
 from typing import Any
 
 import numpy as np
@@ -39,6 +40,7 @@ from .clitools import (
     strict_json,
     write_bytes,
 )
+from .models import MODELS
 
 __all__ = ["TABLE_FORMATS", "add_montecarlo_parser", "strict_json"]
 
@@ -89,6 +91,20 @@ def add_montecarlo_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="write the table to FILE (.parquet, .csv or .npz)",
     )
     mc.add_argument(
+        "--heatmap",
+        metavar="FILE",
+        type=plot_path,
+        help="write a heat map of the fall probability to FILE, over the study's first two "
+        "varying inputs (perception delay and speed for the default study)",
+    )
+    mc.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the chunks on the Dask cluster of this scheduler (e.g. "
+        "tcp://scheduler:8786; needs bikerider[dask] here and the same bikerider on every "
+        "worker); the numbers are those of a local run",
+    )
+    mc.add_argument(
         "--partial",
         action="store_true",
         help="on Ctrl-C, write the finished samples, marked incomplete, instead of nothing",
@@ -105,9 +121,15 @@ def _incomplete(result: montecarlo.MonteCarloResult) -> str | None:
 
 
 def _check_outputs(args: argparse.Namespace) -> None:
-    """What the outputs need, checked before the study runs."""
+    """What the outputs and the executor need, checked before the study runs."""
     if args.plot:
         require("matplotlib.figure", "--plot")
+    if args.heatmap:
+        require("matplotlib.figure", "--heatmap")
+    if args.scheduler is not None:
+        if not args.scheduler.strip():
+            raise ValueError("--scheduler: give the scheduler's address, e.g. tcp://host:8786")
+        require("distributed", "--scheduler")
     if args.out and args.out.lower().endswith(".parquet"):
         require("pandas", "--out .parquet")
         if not any(importlib.util.find_spec(m) for m in ("pyarrow", "fastparquet")):
@@ -119,15 +141,20 @@ def _table_bytes(path: str, result: montecarlo.MonteCarloResult) -> bytes:
     suffix = path.lower().rsplit(".", 1)[-1]
     table = result.table
     mark = _incomplete(result)
+    # What reproduces the table (study, root seed, counts, version) travels with it.
+    metadata = json.dumps(strict_json(result.metadata()), allow_nan=False, sort_keys=True)
     if suffix == "npz":
         buffer = io.BytesIO()
-        extra = {} if mark is None else {"incomplete": np.array(mark)}
+        extra = {"metadata": np.array(metadata)}
+        if mark is not None:
+            extra["incomplete"] = np.array(mark)
         np.savez(buffer, **dict(table), **extra)  # type: ignore[arg-type]
         return buffer.getvalue()
     if suffix == "csv":
         text = io.StringIO(newline="")
         if mark is not None:
             text.write(f"# incomplete: {mark}\n")
+        text.write(f"# metadata: {metadata}\n")
         writer = csv.writer(text, lineterminator="\n")
         writer.writerow(list(table))
         writer.writerows(zip(*(column.tolist() for column in table.values()), strict=True))
@@ -151,11 +178,43 @@ def _draw_histograms(result: montecarlo.MonteCarloResult) -> Any:
     return draw
 
 
+def _heatmap_axes(result: montecarlo.MonteCarloResult) -> tuple[str, str]:
+    """The heat map's axes: the perception delay (else the first varying drawn
+    input) across, the first grid quantity (or the next varying input) up."""
+    grid = [name for name, _ in result.grid]
+    drawn = [name for name in result.varying if name not in grid]
+    drawn.sort(key=lambda name: name != "rider.perception_delay")
+    across = (drawn or grid)[0] if (drawn or grid) else None
+    up = next((name for name in grid + drawn if name != across), None)
+    if across is None or up is None:
+        raise ValueError(
+            "--heatmap: the study varies fewer than two inputs "
+            f"(varying: {', '.join(result.varying) or 'none'})"
+        )
+    return across, up
+
+
+def _draw_heatmap(result: montecarlo.MonteCarloResult) -> Any:
+    x, y = _heatmap_axes(result)
+    mark = _incomplete(result)
+
+    def draw(fig: Any) -> None:
+        result.plot_heatmap(x, y, ax=fig.add_subplot())
+        if mark is not None:
+            fig.suptitle(f"incomplete: {mark}")
+
+    return draw
+
+
 def _write_outputs(args: argparse.Namespace, result: montecarlo.MonteCarloResult) -> None:
+    if args.heatmap:
+        _heatmap_axes(result)  # refused before anything is written
     if args.out:
         write_bytes(args.out, _table_bytes(args.out, result))
     if args.plot:
         save_figure(args.plot, _draw_histograms(result), figsize=(12.0, 3.5), needed_by="--plot")
+    if args.heatmap:
+        save_figure(args.heatmap, _draw_heatmap(result), figsize=(8.0, 5.5), needed_by="--heatmap")
 
 
 def _print_summary(
@@ -174,6 +233,16 @@ def _print_summary(
         f"Monte Carlo study: {result.n} samples ({summary['finished']} finished), "
         f"root seed {result.root_seed}, {summary['samples_per_second']:.1f} samples/s"
     )
+    info = montecarlo.check_study(study)
+    internal = (
+        "the Whipple reduction of each drawn bicycle"
+        if info["internal_model"] == "follow"
+        else "the Whipple reduction of the nominal bicycle (internal_model: fixed)"
+    )
+    print(
+        f"  plant: {MODELS[info['plant']].description}; rider's internal "
+        f"model: {internal}; {info['integrator']} at {info['dt']:g} s"
+    )
     print(
         f"  fall probability:  {f['estimate']:.4f}  "
         f"(95 % Wilson interval {f['low']:.4f} to {f['high']:.4f}; "
@@ -189,6 +258,21 @@ def _print_summary(
         print(f"table written to {args.out}")
     if args.plot:
         print(f"plot written to {args.plot}")
+    if args.heatmap:
+        print(f"heat map written to {args.heatmap}")
+
+
+def _run_on_cluster(args: argparse.Namespace, study: dict[str, Any]) -> montecarlo.MonteCarloResult:
+    distributed = require("distributed", "--scheduler")
+    try:
+        client = distributed.Client(args.scheduler, timeout="10s")
+    except (OSError, ValueError, TypeError) as error:
+        raise ValueError(
+            f"--scheduler {args.scheduler!r}: cannot reach a Dask scheduler there "
+            f"({type(error).__name__}: {str(error)[:200]})"
+        ) from None
+    with client:
+        return montecarlo.run(study, n=args.n, rng=args.seed, threads=args.threads, executor=client)
 
 
 def _run(args: argparse.Namespace) -> None:
@@ -196,7 +280,10 @@ def _run(args: argparse.Namespace) -> None:
     study = montecarlo.load_study(args.study) if args.study else montecarlo.default_study()
     if args.plant:
         study["plant"] = args.plant
-    result = montecarlo.run(study, n=args.n, rng=args.seed, threads=args.threads)
+    if args.scheduler is None:
+        result = montecarlo.run(study, n=args.n, rng=args.seed, threads=args.threads)
+    else:
+        result = _run_on_cluster(args, study)
     mark = _incomplete(result)
     if mark is not None and not args.partial:
         raise Interrupted(f"{mark}; nothing written (--partial keeps the finished samples)")
