@@ -3,15 +3,20 @@ values, python-control and an independent NumPy/SciPy computation."""
 
 from __future__ import annotations
 
+import json
+
 import control
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
+from test_models_crosscheck import rider_sets
 
-from bikerider import WhippleModel, analysis
+from bikerider import DetailedModel, ExtendedModel, WhippleModel, analysis
 from bikerider.reference import analysis as ref
+from bikerider.reference import detailed as ref_detailed
+from bikerider.reference import extended as ref_extended
 from bikerider.reference import whipple as ref_whipple
 
 from conftest import whipple_parameters
@@ -167,3 +172,150 @@ def test_transfer_function_knows_its_model_and_name():
         "heading",
         "lateral_position",
     ]
+
+
+# Roots at the origin (issue 17): the heading's and lateral position's
+# integrators and a rate output's zero come out exactly; the right-half-plane
+# test is relative to the system's scale.
+
+
+def _exactly_zero(values: np.ndarray) -> int:
+    return int(np.sum(values == 0))
+
+
+@pytest.mark.parametrize("model", [WhippleModel(), ExtendedModel(), DetailedModel()])
+def test_no_spurious_unstable_pole_at_a_self_stable_speed(model):
+    tf = analysis.transfer_function(model, "steer_torque", "lateral_position", 4.5)
+    # Was [2.5e-08] on the Whipple model: the double pole at the origin split.
+    assert tf.rhp_poles.size == 0, tf.poles
+    assert _exactly_zero(tf.poles) == 2
+    heading = analysis.transfer_function(model, "steer_torque", "heading", 4.5)
+    assert _exactly_zero(heading.poles) == 1
+    # The python-control export carries an exact s^2 in the denominator and
+    # none in the numerator (was 1.1e-13 s + 5.9e-14).
+    exported = tf.to_control()
+    den = np.asarray(exported.den[0][0])
+    num = np.asarray(exported.num[0][0])
+    assert den[-1] == 0.0 and den[-2] == 0.0 and den[-3] != 0.0
+    assert num[-1] != 0.0
+    # The exported state space keeps the integrators' structure: psi and y
+    # feed nothing before them, so the block above and on their diagonal is 0.
+    ss = analysis.realisation(model, "steer_torque", "lateral_position", 4.5).to_control()
+    assert np.all(ss.A[:-1, -2] == 0.0) and np.all(ss.A[:, -1] == 0.0)
+
+
+def test_cli_tf_json_has_no_spurious_unstable_pole():
+    from test_cli import run
+
+    result = run(
+        "tf", "--input", "steer_torque", "--output", "lateral_position", "--speed", "4.5", "--json"
+    )
+    out = json.loads(result.stdout)
+    assert out["rhp_poles"] == []
+    assert sum(1 for p in out["poles"] if p == [0.0, 0.0]) == 2
+
+
+@pytest.mark.parametrize("output", ["roll_rate", "steer_rate"])
+def test_rate_outputs_have_an_exact_zero_at_the_origin(output):
+    tf = analysis.transfer_function(WhippleModel(), "steer_torque", output, 4.5)
+    angle = analysis.transfer_function(WhippleModel(), "steer_torque", output[:-5], 4.5)
+    assert _exactly_zero(tf.zeros) == 1
+    assert matched_relative_error(tf.zeros[tf.zeros != 0], angle.zeros) < 1e-9
+    assert tf.relative_degree == angle.relative_degree - 1
+
+
+def test_rhp_test_is_relative_to_the_system_scale():
+    def tf(poles):
+        return analysis.TransferFunction(
+            "steer_torque", "roll", 4.0, np.asarray(poles, complex), np.zeros(0, complex), 1.0, 2
+        )
+
+    # 5e-6 is below 1e-9 of a system whose fastest pole is 1e4 rad/s (within
+    # its rounding) but a genuine slow divergence on a system of 1 rad/s.
+    assert tf([-1e4, 5e-6]).rhp_poles.size == 0
+    assert tf([-1.0, 5e-6]).rhp_poles.size == 1
+    # The same system in another unit of time answers the same.
+    assert tf([-1e-4, 5e-14]).rhp_poles.size == 0
+    assert tf([-1e-8, 5e-14]).rhp_poles.size == 1
+
+
+def _reference_tf(kind, parameters, speed, input, output):
+    if kind == "whipple":
+        a, b = ref_whipple.state_space(parameters, speed)
+        states, inputs, bicycle = (
+            ["roll", "steer", "roll_rate", "steer_rate"],
+            [
+                "roll_torque",
+                "steer_torque",
+            ],
+            parameters,
+        )
+    elif kind == "extended":
+        rear, torso, _ = parameters
+        a, b = ref_extended.state_space(rear, torso, speed)
+        states = ["roll", "lean", "steer", "roll_rate", "lean_rate", "steer_rate"]
+        inputs, bicycle = ["lean_torque", "steer_torque"], rear
+    else:
+        rear, torso, tyres = parameters
+        a, b = ref_detailed.state_space(rear, torso, tyres, speed)
+        states, inputs, bicycle = (
+            ref_detailed.STATES,
+            ["steer_torque", "lean_torque", "lateral_force"],
+            rear,
+        )
+    column = b[:, inputs.index(input)]
+    return ref.transfer_function(a, column, list(states), output, bicycle, speed)
+
+
+def _compare_with_reference(model, kind, parameters, speed, input, output):
+    got = analysis.transfer_function(model, input, output, speed)
+    want = _reference_tf(kind, parameters, speed, input, output)
+    case = f"{kind} {input} -> {output} at {speed}"
+    # Roots at the origin: exactly, and as many on both sides.
+    assert _exactly_zero(got.poles) == _exactly_zero(want["poles"]), case
+    assert _exactly_zero(got.zeros) == _exactly_zero(want["zeros"]), case
+    assert got.relative_degree == want["relative_degree"], case
+    assert got.gain == pytest.approx(want["gain"], rel=1e-8), case
+    assert matched_relative_error(got.poles, want["poles"]) < 1e-7, case
+    # Zeros beyond 1e6 rad/s count as at infinity on both sides (see
+    # test_zeros_agree_with_the_rosenbrock_pencil).
+    gz, wz = got.zeros[np.abs(got.zeros) < 1e6], want["zeros"][np.abs(want["zeros"]) < 1e6]
+    assert matched_relative_error(gz, wz) < 1e-6, case
+
+
+@given(
+    whipple_parameters(),
+    st.floats(0.5, 10.0),
+    st.sampled_from(OUTPUTS),
+    st.sampled_from(["roll_torque", "steer_torque"]),
+)
+def test_whipple_transfer_functions_equal_the_reference(p, speed, output, input):
+    assume(ref_whipple.is_physical(p))
+    _compare_with_reference(WhippleModel(p), "whipple", p, speed, input, output)
+
+
+@settings(max_examples=40, deadline=None)
+@given(rider_sets(), st.floats(0.5, 10.0), st.data())
+def test_extended_and_detailed_transfer_functions_equal_the_reference(sets, speed, data):
+    rear, torso, tyres = sets
+    for kind, model in [
+        ("extended", ExtendedModel(rear, torso)),
+        ("detailed", DetailedModel(rear, torso, tyres)),
+    ]:
+        input = data.draw(st.sampled_from(model.input_names), label=f"{kind} input")
+        output = data.draw(st.sampled_from(analysis.output_names(model)), label=f"{kind} output")
+        _compare_with_reference(model, kind, sets, speed, input, output)
+
+
+@pytest.mark.parametrize("kind", ["whipple", "extended", "detailed"])
+def test_every_pair_of_the_default_models_equals_the_reference(kind):
+    model = {"whipple": WhippleModel, "extended": ExtendedModel, "detailed": DetailedModel}[kind]()
+    if kind == "whipple":
+        parameters = ref_whipple.BENCHMARK
+    else:
+        rear = ref_extended.benchmark_rear_frame()
+        parameters = (rear, dict(ref_extended.DEFAULT_TORSO), ref_detailed.DEFAULT_TYRES)
+    for speed in [1.0, 4.5, 7.0]:
+        for input in model.input_names:
+            for output in analysis.output_names(model):
+                _compare_with_reference(model, kind, parameters, speed, input, output)

@@ -54,13 +54,16 @@ TYPICAL_TORQUES: dict[str, float] = {
     "roll_torque": 50.0,
 }
 
-#: Relative size of a real part above which a pole or zero counts as in the
-#: right half plane (integrators at the origin do not).
+#: A pole or zero counts as in the right half plane when its real part exceeds
+#: RHP_RTOL times the system's scale, the largest modulus of its poles and zeros
+#: (so the test does not change with the unit of time). Simple roots of these
+#: realisations are accurate to about 1e-15 of that scale; roots that are at the
+#: origin by structure (the heading's and lateral position's integrators, the
+#: zero of a rate output) come out as exact zeros and never count.
 RHP_RTOL = 1e-9
 
 
-def _rhp(values: NDArray[np.complex128]) -> NDArray[np.complex128]:
-    scale = np.maximum(1.0, np.abs(values))
+def _rhp(values: NDArray[np.complex128], scale: float) -> NDArray[np.complex128]:
     return values[values.real > RHP_RTOL * scale]
 
 
@@ -105,14 +108,22 @@ class TransferFunction:
         return signal_module().ZerosPolesGain(self.zeros, self.poles, self.gain)
 
     @property
+    def scale(self) -> float:
+        """The system's scale [rad/s]: the largest modulus of its poles and zeros."""
+        roots = np.concatenate([self.poles, self.zeros])
+        return float(np.max(np.abs(roots))) if roots.size else 0.0
+
+    @property
     def rhp_poles(self) -> NDArray[np.complex128]:
-        """Poles with a positive real part (unstable)."""
-        return _rhp(self.poles)
+        """Poles with a positive real part (unstable), beyond :data:`RHP_RTOL`
+        times :attr:`scale`."""
+        return _rhp(self.poles, self.scale)
 
     @property
     def rhp_zeros(self) -> NDArray[np.complex128]:
-        """Zeros with a positive real part (non-minimum phase)."""
-        return _rhp(self.zeros)
+        """Zeros with a positive real part (non-minimum phase), beyond
+        :data:`RHP_RTOL` times :attr:`scale`."""
+        return _rhp(self.zeros, self.scale)
 
     @property
     def minimum_phase(self) -> bool:

@@ -144,20 +144,105 @@ pub fn siso(model: &dyn LinearModel, speed: f64, input: &str, output: &str) -> R
 }
 
 impl Siso {
-    /// Poles, zeros and gain. The zeros are the eigenvalues of the output-zeroing
-    /// closed loop A - b (c A^(r-1) b)^-1 c A^r, less the r eigenvalues it has
-    /// at the origin (the chain of integrators y, y', ..., y^(r-1)); r is the
-    /// relative degree, the first k with c A^(k-1) b != 0.
-    pub fn transfer_function(&self) -> Result<TransferFunction> {
+    /// The number of trailing states that are pure integrators: state j counts
+    /// when column j of A is exactly zero on and above the diagonal, for it and
+    /// every state after it. Then A = [[A11, 0], [A21, N]] with N strictly lower
+    /// triangular, so these states put exactly that many poles at the origin
+    /// and the others are the eigenvalues of A11. The heading (psi' = r) and the
+    /// lateral position (y' = v psi + u) appended by [`siso`] are such a chain;
+    /// the test is on exact zeros of the structure, not on rounded values.
+    pub fn origin_integrators(&self) -> usize {
         let n = self.a.nrows();
-        let poles = eigenvalues(&self.a)?;
+        (0..n)
+            .rev()
+            .take_while(|&j| (0..=j).all(|i| self.a[(i, j)] == 0.0))
+            .count()
+    }
+
+    /// The state whose derivative the output is, exactly: a row j of A equal to
+    /// c with b_j = 0 makes y = x_j' (a rate state's output), so G = s G_j, a
+    /// zero at the origin exactly.
+    fn derivative_of(&self) -> Option<usize> {
+        let n = self.a.nrows();
+        (0..n).find(|&j| {
+            self.b[j] == 0.0
+                && self.c.iter().any(|&x| x != 0.0)
+                && (0..n).all(|i| self.a[(j, i)] == self.c[i])
+        })
+    }
+
+    /// Poles, zeros and gain.
+    ///
+    /// Poles: the eigenvalues of A, with the [`Self::origin_integrators`] at
+    /// the origin exactly (in floating point a double pole at the origin splits
+    /// into +-sqrt(eps |A|), a spurious unstable pole).
+    ///
+    /// Zeros: an output that is the derivative of a state (roll rate, steer
+    /// rate, ...) has a zero at the origin exactly and the zeros of that state.
+    /// Otherwise the zeros are the eigenvalues of the output-zeroing closed loop
+    /// A_cl = A - b (c A^(r-1) b)^-1 c A^r restricted to the states it keeps at
+    /// zero output, the kernel of O_r = [c; c A; ...; c A^(r-1)], which A_cl
+    /// leaves invariant (its other r eigenvalues are the chain of integrators
+    /// y, y', ..., y^(r-1) at the origin and are not zeros); r is the relative
+    /// degree, the first k with c A^(k-1) b != 0.
+    pub fn transfer_function(&self) -> Result<TransferFunction> {
+        self.transfer_function_within(self.a.nrows())
+    }
+
+    /// [`Self::transfer_function`], following at most `derivatives` outputs that
+    /// are derivatives of states (a cycle of them, possible in a contrived
+    /// uncontrollable realisation, must not recurse for ever).
+    fn transfer_function_within(&self, derivatives: usize) -> Result<TransferFunction> {
+        let n = self.a.nrows();
+        let integrators = self.origin_integrators();
+        let dynamic = n - integrators;
+        let mut poles = if dynamic > 0 {
+            eigenvalues(&self.a.view((0, 0), (dynamic, dynamic)).into_owned())?
+        } else {
+            Vec::new()
+        };
+        poles.resize(dynamic + integrators, Complex64::new(0.0, 0.0));
+        crate::eigen::sort_eigenvalues(&mut poles);
+        if let Some(j) = self.derivative_of().filter(|_| derivatives > 0) {
+            let state = Siso {
+                a: self.a.clone(),
+                b: self.b.clone(),
+                c: DVector::from_fn(n, |i, _| if i == j { 1.0 } else { 0.0 }),
+            };
+            let inner = state.transfer_function_within(derivatives - 1)?;
+            if inner.gain == 0.0 {
+                return Ok(TransferFunction {
+                    poles,
+                    zeros: Vec::new(),
+                    gain: 0.0,
+                    relative_degree: n,
+                });
+            }
+            let mut zeros = inner.zeros;
+            zeros.push(Complex64::new(0.0, 0.0));
+            crate::eigen::sort_eigenvalues(&mut zeros);
+            return Ok(TransferFunction {
+                poles,
+                zeros,
+                gain: inner.gain,
+                relative_degree: inner.relative_degree - 1,
+            });
+        }
         let a_norm = self.a.norm().max(1.0);
         let scale = self.b.norm() * self.c.norm();
-        // row_k = c A^k, built up so that c A^(r-1) b and c A^r are at hand.
+        // row_k = c A^k, built up so that c A^(r-1) b and c A^r are at hand;
+        // the rows before are kept (normalised) for the kernel of O_r.
         let mut row = self.c.transpose();
+        let mut rows: Vec<DVector<f64>> = Vec::new();
         let mut found = None;
         for k in 0..n {
             let markov = (&row * &self.b)[(0, 0)];
+            let norm = row.norm();
+            rows.push(if norm > 0.0 {
+                row.transpose() / norm
+            } else {
+                row.transpose()
+            });
             if markov.abs() > MARKOV_RTOL * scale * a_norm.powi(k as i32) {
                 found = Some((k + 1, markov));
                 break;
@@ -175,9 +260,25 @@ impl Siso {
         // row is now c A^(r-1); one more product gives c A^r.
         let row_r = &row * &self.a;
         let closed = &self.a - &self.b * (row_r / gain);
-        let mut candidates = eigenvalues(&closed)?;
-        candidates.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
-        let mut zeros: Vec<Complex64> = candidates.into_iter().skip(relative_degree).collect();
+        let r = relative_degree;
+        let mut zeros = if r < n {
+            // Householder QR of [O_r^T, I]: the last n - r columns of Q are an
+            // orthonormal basis of the kernel of O_r (its rows are independent:
+            // O_r [b, A b, ..., A^(r-1) b] is triangular with c A^(r-1) b on
+            // its anti-diagonal).
+            let mut stacked = DMatrix::zeros(n, r + n);
+            for (k, v) in rows.iter().enumerate() {
+                stacked.set_column(k, v);
+            }
+            stacked
+                .view_mut((0, r), (n, n))
+                .copy_from(&DMatrix::identity(n, n));
+            let q = stacked.qr().q();
+            let kernel = q.columns(r, n - r).into_owned();
+            eigenvalues(&(kernel.transpose() * &closed * &kernel))?
+        } else {
+            Vec::new()
+        };
         crate::eigen::sort_eigenvalues(&mut zeros);
         Ok(TransferFunction {
             poles,
@@ -429,6 +530,122 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Every model with every input and output it offers, at `speed`.
+    fn every_pair(speed: f64) -> Vec<(String, String, String, Siso)> {
+        let models: [Box<dyn LinearModel>; 3] = [
+            Box::new(WhippleModel::benchmark()),
+            Box::new(crate::models::ExtendedModel::benchmark_with_rider()),
+            Box::new(crate::models::DetailedModel::benchmark_with_rider()),
+        ];
+        let mut out = Vec::new();
+        for model in &models {
+            for input in model.input_names() {
+                for output in output_names(model.as_ref()) {
+                    let s = siso(model.as_ref(), speed, input, &output).expect("siso");
+                    out.push((model.name().to_string(), input.to_string(), output, s));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn integrators_of_heading_and_lateral_position_are_exactly_at_the_origin() {
+        // Issue 17: at 4.5 m/s (self-stable) the double pole of the lateral
+        // position came out as +-2.5e-8, a spurious unstable pole.
+        for speed in [1.0, 4.5, 5.5, 8.0] {
+            for (model, input, output, s) in every_pair(speed) {
+                let tf = s.transfer_function().expect("tf");
+                let want = match output.as_str() {
+                    "heading" => 1,
+                    "lateral_position" => 2,
+                    _ => 0,
+                };
+                let case = format!("{model} {input} -> {output} at {speed}");
+                assert_eq!(s.origin_integrators(), want, "{case}");
+                let at_origin = tf.poles.iter().filter(|p| p.norm() == 0.0).count();
+                assert_eq!(at_origin, want, "{case}: {:?}", tf.poles);
+                // The other poles are the model's own eigenvalues, none near 0.
+                assert!(
+                    tf.poles.iter().all(|p| p.norm() == 0.0 || p.norm() > 1e-6),
+                    "{case}: {:?}",
+                    tf.poles
+                );
+                if (4.5..=5.5).contains(&speed) && model == "whipple" {
+                    assert!(tf.poles.iter().all(|p| p.re <= 0.0), "{case}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rate_outputs_have_a_zero_exactly_at_the_origin() {
+        // roll_rate = s roll: the zeros of the roll and one at the origin, the
+        // gain of the roll's and a relative degree one lower.
+        for (model, input, output, s) in every_pair(4.0) {
+            let Some(state) = output.strip_suffix("_rate") else {
+                continue;
+            };
+            let case = format!("{model} {input} -> {output}");
+            let tf = s.transfer_function().expect("tf");
+            let states = every_pair(4.0);
+            let Some((_, _, _, base)) = states
+                .iter()
+                .find(|(m, i, o, _)| *m == model && *i == input && o == state)
+            else {
+                // yaw_rate: not the derivative of a state.
+                assert!(tf.zeros.iter().all(|z| z.norm() != 0.0), "{case}");
+                continue;
+            };
+            let base = base.transfer_function().expect("tf");
+            if base.gain == 0.0 {
+                assert_eq!(tf.gain, 0.0, "{case}");
+                continue;
+            }
+            let at_origin = tf.zeros.iter().filter(|z| z.norm() == 0.0).count();
+            assert_eq!(at_origin, 1, "{case}: {:?}", tf.zeros);
+            assert_eq!(tf.zeros.len(), base.zeros.len() + 1, "{case}");
+            assert_eq!(tf.relative_degree + 1, base.relative_degree, "{case}");
+            assert_eq!(tf.gain, base.gain, "{case}");
+        }
+    }
+
+    #[test]
+    fn zeros_of_the_kernel_restriction_equal_the_frequency_response() {
+        // G(i w) = gain prod(i w - z) / prod(i w - p) for every pair of every
+        // model: the zeros and the exact origin roots are the realisation's.
+        for (model, input, output, s) in every_pair(4.5) {
+            let tf = s.transfer_function().expect("tf");
+            if tf.gain == 0.0 {
+                continue;
+            }
+            for omega in [0.37, 3.1, 17.0] {
+                let g = s.frequency_response(&[omega]).expect("response")[0];
+                let jw = Complex64::new(0.0, omega);
+                let num: Complex64 = tf.zeros.iter().map(|z| jw - z).product();
+                let den: Complex64 = tf.poles.iter().map(|p| jw - p).product();
+                let zpk = num / den * tf.gain;
+                assert!(
+                    (g - zpk).norm() < 1e-8 * g.norm(),
+                    "{model} {input} -> {output} at {omega}: {g} vs {zpk}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_cycle_of_derivative_rows_does_not_recurse_for_ever() {
+        // x0' = x1, x1' = x0, both unreachable from u (x2' = u): the output x1
+        // is the derivative of x0, whose output x0 is the derivative of x1.
+        let s = Siso {
+            a: DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0]),
+            b: DVector::from_column_slice(&[0.0, 0.0, 1.0]),
+            c: DVector::from_column_slice(&[0.0, 1.0, 0.0]),
+        };
+        let tf = s.transfer_function().expect("tf");
+        assert_eq!(tf.gain, 0.0);
     }
 
     #[test]
