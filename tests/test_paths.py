@@ -32,7 +32,8 @@ def test_arc_is_a_circle_turning_right() -> None:
 
 @settings(max_examples=30)
 @given(
-    straight=st.floats(0.0, 30.0),
+    # A segment is 0 or at least a millimetre (shorter ones are refused).
+    straight=st.just(0.0) | st.floats(1e-3, 30.0),
     clothoid=st.floats(0.1, 20.0),
     radius=st.floats(5.0, 50.0),
     direction=st.sampled_from(["left", "right"]),
@@ -134,3 +135,70 @@ def test_lane_change_and_s_bend_follow_their_definitions() -> None:
     k = b.path.curvature(np.array([10.0, 25.0, 35.0, 50.0, 65.0, 75.0, 90.0]))
     want = np.array([0.0, 0.5, 1.0, 0.0, -1.0, -0.5, 0.0]) / 15.0
     np.testing.assert_allclose(k, want, atol=1e-12)
+
+
+# Lengths far below a bicycle's scale (issue 17): a clothoid of 1e-320 m (a
+# denormal) gave 129 of 169 NaN path points and a run reported "diverged".
+
+TINY = [1e-320, 5e-324, 1e-300, 1e-12, 9.99e-4]
+
+
+@pytest.mark.parametrize("value", TINY)
+@pytest.mark.parametrize(
+    ("builder", "name"),
+    [
+        (paths.curve_entry, "clothoid"),
+        (paths.curve_entry, "straight"),
+        (paths.s_bend, "clothoid"),
+        (paths.s_bend, "arc"),
+        (paths.s_bend, "straight"),
+        (paths.s_bend, "after"),
+        (paths.lane_change, "straight"),
+        (paths.lane_change, "after"),
+    ],
+)
+def test_tiny_lengths_are_refused_by_name(builder, name, value) -> None:
+    with pytest.raises(ValueError, match=f"^{name} = .*must be 0 or at least 0.001 m"):
+        builder(**{name: value})
+
+
+@pytest.mark.parametrize(
+    ("builder", "name"),
+    [
+        (paths.curve_entry, "clothoid"),
+        (paths.curve_entry, "straight"),
+        (paths.s_bend, "clothoid"),
+        (paths.s_bend, "arc"),
+        (paths.lane_change, "straight"),
+        (paths.lane_change, "after"),
+    ],
+)
+def test_zero_and_the_smallest_lengths_build_finite_paths(builder, name) -> None:
+    for value in [0.0, 1e-3]:
+        manoeuvre = builder(**{name: value})
+        s = np.linspace(0.0, manoeuvre.path.length, 500)
+        assert np.all(np.isfinite(manoeuvre.path.pose(s))), (name, value)
+
+
+@pytest.mark.parametrize("value", TINY)
+def test_tiny_segments_and_waypoint_spacings_are_refused(value) -> None:
+    for segment in [
+        paths.Straight(value),
+        paths.Arc(value, 0.1),
+        paths.Clothoid(value, 0.0, 0.1),
+    ]:
+        with pytest.raises(ValueError, match="segment length = .*must be 0 or a finite length"):
+            paths.Path.from_segments([paths.Straight(1.0), segment])
+    with pytest.raises(ValueError, match="waypoint spacing = .*at least 0.002 m"):
+        paths.Path.from_waypoints([[0.0, 0.0], [1.0, 0.0], [2.0, 0.5]], spacing=value)
+    with pytest.raises(ValueError, match="repeats the previous waypoint"):
+        paths.Path.from_waypoints([[0.0, 0.0], [1.0, 0.0], [1.0 + value, 0.0]])
+
+
+def test_a_study_refuses_a_tiny_clothoid_by_name() -> None:
+    from bikerider import montecarlo
+
+    with pytest.raises(ValueError, match=r"manoeuvre\.clothoid = .*must be 0 or"):
+        montecarlo.run(
+            {"n": 2, "manoeuvre": {"kind": "curve_entry", "clothoid": 1e-320}}, progress=False
+        )

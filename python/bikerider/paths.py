@@ -288,6 +288,16 @@ def _non_negative(name: str, value: float) -> float:
     return value
 
 
+def _length(name: str, value: float) -> float:
+    """A segment length [m]: 0 (no such segment) or at least the core's
+    ``MIN_SEGMENT_LENGTH`` (a denormal clothoid made NaN path points)."""
+    value = _non_negative(name, value)
+    smallest = LIMITS["MIN_SEGMENT_LENGTH"]
+    if 0.0 < value < smallest:
+        raise ValueError(f"{name} = {value:g} m: must be 0 or at least {smallest:g} m")
+    return value
+
+
 def _speed(value: float) -> float:
     speed = _positive("speed", value)
     if speed > LIMITS["MAX_SPEED"]:
@@ -342,8 +352,8 @@ def curve_entry(
     """
     speed = _speed(speed)
     radius = _radius(radius)
-    straight = _non_negative("straight", straight)
-    clothoid = _non_negative("clothoid", clothoid)
+    straight = _length("straight", straight)
+    clothoid = _length("clothoid", clothoid)
     arc_time = _positive("arc_time", arc_time)
     sign = _turn(direction)
     named = {"speed": speed, "straight": straight, "clothoid": clothoid, "arc_time": arc_time}
@@ -378,9 +388,9 @@ def lane_change(
     non-negative."""
     speed = _speed(speed)
     offset = _positive("offset", offset)
-    straight = _non_negative("straight", straight)
+    straight = _length("straight", straight)
     length = _positive("length", length)
-    after = _non_negative("after", after)
+    after = _length("after", after)
     sign = _turn(direction)
     options = {"speed": speed, "straight": straight, "length": length, "after": after}
     _check_path_length(straight + length + after + speed * PATH_MARGIN_TIME, options)
@@ -425,10 +435,10 @@ def s_bend(
     speed = _speed(speed)
     radius = _radius(radius)
     sign = _turn(direction)
-    straight = _non_negative("straight", straight)
-    clothoid = _non_negative("clothoid", clothoid)
-    arc = _non_negative("arc", arc)
-    after = _non_negative("after", after)
+    straight = _length("straight", straight)
+    clothoid = _length("clothoid", clothoid)
+    arc = _length("arc", arc)
+    after = _length("after", after)
     length = straight + 4.0 * clothoid + 2.0 * arc + after
     _check_path_length(
         length + speed * PATH_MARGIN_TIME,

@@ -28,6 +28,14 @@ pub const MAX_PATH_CELLS: usize = 1_000_000;
 /// and positions of every cell finite.
 pub const MAX_PATH_CURVATURE: f64 = 10.0;
 
+/// Shortest non-zero path segment (straight, clothoid, arc, or the piece of a
+/// waypoint spline between two samples) [m]. A millimetre is far below the
+/// scale a rider steers by (a tyre's contact patch is centimetres long, the
+/// path cells 0.25 m), and far above the lengths at which a clothoid's
+/// curvature rate (k1 − k0) / length overflows: a clothoid of 1e-320 m (a
+/// denormal) gave NaN path points. A segment is 0 (dropped) or at least this.
+pub const MIN_SEGMENT_LENGTH: f64 = 1e-3;
+
 /// Largest ground-plane coordinate of a path's start, its waypoints or a
 /// projected point [m]: a million kilometres, beyond which positions lose
 /// their millimetre resolution and sums of them overflow.
@@ -112,6 +120,7 @@ pub fn all() -> Vec<(&'static str, f64)> {
         ("MAX_SWEEP_POINTS", MAX_SWEEP_POINTS as f64),
         ("MAX_PATH_CELLS", MAX_PATH_CELLS as f64),
         ("MAX_PATH_CURVATURE", MAX_PATH_CURVATURE),
+        ("MIN_SEGMENT_LENGTH", MIN_SEGMENT_LENGTH),
         ("MAX_PATH_POINTS", MAX_PATH_POINTS as f64),
         ("MAX_COORDINATE", MAX_COORDINATE),
         ("MAX_SIMULATION_STEPS", MAX_SIMULATION_STEPS as f64),

@@ -9,7 +9,9 @@
 
 use crate::error::fmt_value;
 use crate::error::{Error, Result};
-use crate::limits::{check_size, MAX_COORDINATE, MAX_PATH_CELLS, MAX_PATH_CURVATURE};
+use crate::limits::{
+    check_size, MAX_COORDINATE, MAX_PATH_CELLS, MAX_PATH_CURVATURE, MIN_SEGMENT_LENGTH,
+};
 use crate::numerics::{arc_offsets, sin_cos};
 
 /// Longest piece of path integrated in one Gauss–Legendre cell [m]; the heading
@@ -199,12 +201,14 @@ pub struct Path {
     length: f64,
 }
 
-fn check_length(name: &str, value: f64) -> Result<()> {
-    if !(value.is_finite() && value >= 0.0) {
+/// A segment length: finite, and 0 (the segment is dropped) or at least
+/// [`MIN_SEGMENT_LENGTH`] (a denormal clothoid made NaN path points).
+pub fn check_length(name: &str, value: f64) -> Result<()> {
+    if !(value.is_finite() && (value == 0.0 || value >= MIN_SEGMENT_LENGTH)) {
         return Err(Error::argument(
             name,
-            fmt_value(value),
-            "must be finite and non-negative [m]",
+            format!("{} m", fmt_value(value)),
+            &format!("must be 0 or a finite length of at least {MIN_SEGMENT_LENGTH} m"),
         ));
     }
     Ok(())
@@ -332,11 +336,16 @@ impl Path {
                 "must be at least 2",
             ));
         }
-        if !(spacing.is_finite() && spacing > 0.0) {
+        // Waypoints and samples at least twice the shortest segment apart keep
+        // every sampled piece of the spline at least MIN_SEGMENT_LENGTH long (a
+        // chord c >= spacing is cut into ceil(c / spacing) pieces, each longer
+        // than spacing / 2).
+        let closest = 2.0 * MIN_SEGMENT_LENGTH;
+        if !(spacing.is_finite() && spacing >= closest) {
             return Err(Error::argument(
                 "waypoint spacing",
-                fmt_value(spacing),
-                "must be positive",
+                format!("{} m", fmt_value(spacing)),
+                &format!("must be finite and at least {closest} m"),
             ));
         }
         check_size(
@@ -364,11 +373,11 @@ impl Path {
             let (a, b) = (w[0], w[1]);
             let chord = (b.0 - a.0).hypot(b.1 - a.1);
             samples += (chord / spacing).ceil().max(1.0);
-            if chord <= 1e-9 {
+            if chord.is_nan() || chord < closest {
                 return Err(Error::argument(
                     "waypoint",
                     format!("({}, {})", fmt_value(b.0), fmt_value(b.1)),
-                    "repeats the previous waypoint",
+                    &format!("repeats the previous waypoint (closer than {closest} m to it)"),
                 ));
             }
             t.push(t[t.len() - 1] + chord);
@@ -1343,6 +1352,28 @@ mod tests {
                     );
                     assert!((p.curvature - 1.0 / r).abs() < 1e-15);
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn lengths_below_a_millimetre_are_refused_and_zero_is_dropped() {
+        // A clothoid of 1e-320 m (a denormal) made NaN path points (issue 17).
+        for tiny in [1e-320, 5e-324, 1e-12, 0.999 * MIN_SEGMENT_LENGTH] {
+            let error = Path::curve_entry(20.0, tiny, 15.0, false, 60.0)
+                .expect_err("too short")
+                .to_string();
+            assert!(error.contains("segment length"), "{error}");
+            assert!(Path::from_waypoints(&[(0.0, 0.0), (1.0, 0.0)], tiny).is_err());
+            assert!(
+                Path::from_waypoints(&[(0.0, 0.0), (1.0, 0.0), (1.0 + tiny, 0.0)], 0.25).is_err()
+            );
+        }
+        for length in [0.0, MIN_SEGMENT_LENGTH] {
+            let path = Path::curve_entry(20.0, length, 15.0, false, 60.0).expect("path");
+            for k in 0..=400 {
+                let pose = path.pose(path.length() * k as f64 / 400.0);
+                assert!(pose.x.is_finite() && pose.y.is_finite() && pose.heading.is_finite());
             }
         }
     }

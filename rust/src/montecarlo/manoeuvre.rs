@@ -5,7 +5,8 @@
 //! Python. The parameters' defaults are defined here too.
 
 use crate::error::{Error, Result};
-use crate::path::{Path, Pose, Segment};
+use crate::limits::MIN_SEGMENT_LENGTH;
+use crate::path::{check_length, Path, Pose, Segment};
 
 /// Extra path beyond the end of a run, covering the rider's delay and preview
 /// [s] (`bikerider.paths.PATH_MARGIN_TIME`).
@@ -118,6 +119,11 @@ fn non_negative(name: &str, x: f64) -> Result<f64> {
     }
 }
 
+/// A segment length: 0 or at least [`MIN_SEGMENT_LENGTH`], named.
+fn segment_length(name: &str, x: f64) -> Result<f64> {
+    check_length(name, x).map(|()| x)
+}
+
 fn linspace(start: f64, stop: f64, n: usize, endpoint: bool) -> impl Iterator<Item = f64> {
     let div = if endpoint { n - 1 } else { n } as f64;
     let step = (stop - start) / div;
@@ -185,10 +191,10 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
                 Pose::default(),
                 &[
                     Segment::Straight {
-                        length: non_negative("manoeuvre.straight", straight)?,
+                        length: segment_length("manoeuvre.straight", straight)?,
                     },
                     Segment::Clothoid {
-                        length: non_negative("manoeuvre.clothoid", clothoid)?,
+                        length: segment_length("manoeuvre.clothoid", clothoid)?,
                         start_curvature: 0.0,
                         end_curvature: kappa,
                     },
@@ -208,8 +214,8 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
             let (after, direction, length, offset, straight) = (p[0], p[1], p[2], p[3], p[4]);
             let sign = turn(direction)?;
             let length = positive("manoeuvre.length", length)?;
-            let straight = non_negative("manoeuvre.straight", straight)?;
-            let after = non_negative("manoeuvre.after", after)?;
+            let straight = segment_length("manoeuvre.straight", straight)?;
+            let after = segment_length("manoeuvre.after", after)?;
             let offset = positive("manoeuvre.offset", offset)?;
             let xs: Vec<f64> = linspace(0.0, straight, 5, false)
                 .chain(linspace(0.0, length, 21, false).map(|x| straight + x))
@@ -218,14 +224,17 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
                         .map(|x| straight + length + x),
                 )
                 .collect();
-            // A straight of (nearly) zero length would repeat a waypoint: points
-            // closer than a micrometre to the one before are dropped.
-            let kept: Vec<f64> = xs
-                .iter()
-                .enumerate()
-                .filter(|&(i, &x)| i == 0 || x - xs[i - 1] > 1e-6)
-                .map(|(_, &x)| x)
-                .collect();
+            // A short straight would repeat a waypoint: points closer than the
+            // spline's shortest waypoint distance to the last one kept are dropped.
+            let mut kept: Vec<f64> = Vec::with_capacity(xs.len());
+            for &x in &xs {
+                if kept
+                    .last()
+                    .map_or(true, |&last| x - last >= 2.0 * MIN_SEGMENT_LENGTH)
+                {
+                    kept.push(x);
+                }
+            }
             let points: Vec<(f64, f64)> = kept
                 .iter()
                 .map(|&x| {
@@ -257,7 +266,7 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
                 ("manoeuvre.clothoid", clothoid),
                 ("manoeuvre.straight", straight),
             ] {
-                non_negative(name, x)?;
+                segment_length(name, x)?;
             }
             let segments = [
                 Segment::Straight { length: straight },
