@@ -23,6 +23,8 @@ from bicycleparameters import parameter_dicts
 
 from bikerider import DetailedModel, TyreParameters, WhippleModel, paths
 from bikerider.parameters import PARAMETER_NAMES
+from bikerider.reference import metrics as ref_metrics
+from bikerider.reference.paths import curve_entry_segments
 from bikerider.rider import RIDER_DEFAULTS, Rider
 from bikerider.simulate import simulate, simulate_metrics
 
@@ -103,17 +105,24 @@ def test_counter_steering_is_measured(speed: float) -> None:
 
 
 def test_counter_steer_metrics_read_the_histories() -> None:
-    """The streamed metrics equal their definitions applied to the histories."""
+    """The streamed metrics equal their definitions applied to the histories
+    (the NumPy reference of the counter-steering window)."""
     r = simulate(WhippleModel(), Rider(), paths.curve_entry(speed=7.0))
     d = r.metrics.turn_direction
-
-    def before_turn(signal: np.ndarray) -> float:
-        peak = signal.max()
-        end = int(np.argmax(signal > 0.1 * peak)) if peak > 0 else len(signal)
-        return max(0.0, float((-signal[:end]).max(initial=0.0)))
-
-    assert r.metrics.counter_steer_angle == before_turn(d * r.state("steer"))
-    assert r.metrics.outward_excursion == before_turn(d * r.lateral_deviation)
+    segments = curve_entry_segments(20.0, 10.0, 15.0, "left", 1e3)
+    window = ref_metrics.counter_steer_window(segments, 7.0, Rider().preview_time, 9.81)
+    want = ref_metrics.counter_steering(
+        r.time,
+        r.state("steer"),
+        r.state("roll"),
+        r.lateral_deviation,
+        r.torque("steer_torque"),
+        window,
+    )
+    assert window[0] == d
+    assert r.metrics.counter_steer_angle == want["counter_steer_angle"]
+    assert r.metrics.outward_excursion == want["outward_excursion"]
+    assert r.metrics.counter_steer is want["counter_steer"] is True
     torque = r.torque("steer_torque")
     steady = d * torque[r.time >= r.time[-1] - 3.0 - 1e-12].mean()
     assert r.metrics.steady_steer_torque == pytest.approx(steady, rel=1e-12)

@@ -17,12 +17,16 @@ METRICS = (
     "rms_lateral_deviation",
     "peak_steer_torque",
     "peak_roll",
+    "peak_steer",
     "steady_roll",
 )
 
 
-@pytest.mark.parametrize(("integrator", "dt"), [("rk4", 0.005), ("exact", 0.01)])
-def test_batch_equals_the_numpy_reference_per_sample(integrator, dt):
+@pytest.mark.parametrize(
+    ("integrator", "dt", "path_limit"),
+    [("rk4", 0.005, None), ("exact", 0.01, None), ("exact", 0.01, 0.0112)],
+)
+def test_batch_equals_the_numpy_reference_per_sample(integrator, dt, path_limit):
     speed, straight, clothoid, arc_time = 4.0, 5.0, 5.0, 2.0
     study = {
         "manoeuvre": {
@@ -40,6 +44,9 @@ def test_batch_equals_the_numpy_reference_per_sample(integrator, dt):
         "bicycle": {"mass": {"uniform": [-0.1, 0.1]}, "c": {"normal": [0.0, 0.05]}},
         "simulation": {"dt": dt, "integrator": integrator},
     }
+    if path_limit is not None:
+        # About 11 mm: some samples lose the path, near the end of the run.
+        study["simulation"]["path_limit"] = path_limit
     result = montecarlo.run(study, n=8, rng=21, progress=False)
     table = result.table
     assert (table["status"] != "invalid").all(), result.invalid_reasons
@@ -48,9 +55,27 @@ def test_batch_equals_the_numpy_reference_per_sample(integrator, dt):
     segments = curve_entry_segments(straight, clothoid, 15.0, "left", arc)
     duration = (straight + clothoid) / speed + arc_time
     ref = reference.run_batch(
-        reference.bicycles_from_table(table), riders, segments, speed, duration, dt, integrator
+        reference.bicycles_from_table(table),
+        riders,
+        segments,
+        speed,
+        duration,
+        dt,
+        integrator,
+        path_limit=5.0 if path_limit is None else path_limit,
     )
     names = np.asarray(montecarlo.STATUSES)[ref["status"]]
     np.testing.assert_array_equal(names, table["status"])
+    if path_limit is not None:
+        lost = table["status"] == "lost_path"
+        assert 0 < lost.sum() < lost.size, table["status"]
+        assert table["fell"][lost].all()
+        np.testing.assert_array_equal(table["fall_time"][lost] > 0.0, True)
+    np.testing.assert_array_equal(table["within_linear_range"], ref["within_linear_range"])
+    done = table["status"] == "completed"
     for name in METRICS:
-        np.testing.assert_allclose(table[name], ref[name], rtol=0, atol=1e-8, err_msg=name)
+        # A run that ended early has no steady roll (NaN in the table).
+        keep = done if name == "steady_roll" else np.ones_like(done)
+        np.testing.assert_allclose(
+            table[name][keep], ref[name][keep], rtol=0, atol=1e-8, err_msg=name
+        )

@@ -90,6 +90,8 @@ __all__ += [
     "INTEGRATORS",
     "FALL_LIMIT",
     "STEER_LIMIT",
+    "PATH_LIMIT",
+    "SMALL_ANGLE_LIMIT",
     "TORSO_PARAMETER_NAMES",
     "TYRE_PARAMETER_NAMES",
     "Path",
@@ -112,6 +114,8 @@ INTEGRATORS: list[str]
 RIDER_PROPERTIES: list[str]
 FALL_LIMIT: float
 STEER_LIMIT: float
+PATH_LIMIT: float
+SMALL_ANGLE_LIMIT: float
 TORSO_PARAMETER_NAMES: list[str]
 TYRE_PARAMETER_NAMES: list[str]
 
@@ -153,6 +157,7 @@ def simulate(
     initial_state: list[float] | None = None,
     system_lean: list[float] | None = None,
     record_every: int = 1,
+    path_limit: float | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 def merge_torso_parameters(
     bicycle: dict[str, float], torso: dict[str, float]

@@ -133,11 +133,13 @@ def _run(args: argparse.Namespace) -> None:
         f"root seed {result.root_seed}, {summary['samples_per_second']:.1f} samples/s"
     )
     print(
-        f"  fall probability:  {f['estimate']:.4f}  "
+        f"  fall probability:  {f['estimate']:.4f} (fell, diverged or lost the path)  "
         f"(95 % Wilson interval {f['low']:.4f} to {f['high']:.4f}; "
         f"{f['falls']} of {f['samples']} valid samples)"
     )
     print(f"  invalid draws:     {summary['invalid_draws']}")
+    print("  statuses:          " + ", ".join(f"{k} {v}" for k, v in summary["statuses"].items()))
+    print(f"  beyond linear range: {summary['outside_linear_range']} valid samples")
     for metric in ("max_lateral_deviation", "peak_steer_torque", "peak_roll"):
         q = summary["quantiles"][metric]
         print(f"  {metric:22s} 5 %: {q['0.05']:.4g}  median: {q['0.5']:.4g}  95 %: {q['0.95']:.4g}")

@@ -17,7 +17,7 @@ from . import paths
 from .clitools import dump_json, plot_path, save_figure
 from .models import LinearModel, WhippleModel, load_model
 from .rider import RIDER_DEFAULTS, Rider
-from .simulate import INTEGRATORS, SimulationResult, simulate
+from .simulate import INTEGRATORS, PATH_LIMIT, SMALL_ANGLE_LIMIT, SimulationResult, simulate
 
 __all__ = ["PLANTS", "add_simulate_parser"]
 
@@ -277,11 +277,25 @@ def _print(args: argparse.Namespace, result: SimulationResult, source: str) -> N
         f"({'without' if args.no_prediction else 'with'} prediction), {args.integrator}; "
         f"rider's internal model: {internal}"
     )
-    print(f"  status:                 {m.status}" + (f" at {m.fall_time:.3f} s" if m.fell else ""))
+    lost = f" (|lateral deviation| beyond {PATH_LIMIT:g} m)" if m.status == "lost_path" else ""
+    print(
+        f"  status:                 {m.status}"
+        + (f" at {m.fall_time:.3f} s{lost}" if m.fell else "")
+    )
     print(f"  max lateral deviation:  {100 * m.max_lateral_deviation:.2f} cm")
     print(f"  rms lateral deviation:  {100 * m.rms_lateral_deviation:.2f} cm")
     print(f"  peak steer torque:      {m.peak_steer_torque:.3f} N m")
     print(f"  peak roll:              {math.degrees(m.peak_roll):.2f} deg")
+    print(f"  peak steer:             {math.degrees(m.peak_steer):.2f} deg")
+    limit = math.degrees(SMALL_ANGLE_LIMIT)
+    print(
+        "  linear range:           "
+        + (
+            f"within (|roll|, |steer| <= {limit:.2f} deg)"
+            if m.within_linear_range
+            else f"LEFT (beyond {limit:.2f} deg): the linear plant does not describe this run"
+        )
+    )
     if m.steady_roll is not None:
         print(
             f"  steady roll:            {math.degrees(m.steady_roll):.2f} deg "

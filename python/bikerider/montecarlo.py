@@ -36,8 +36,9 @@ Keys (all optional; see ``default_study()`` for the default):
   ``fixed`` (the nominal bicycle: a rider who does not know the bicycle);
 - ``simulation``: ``dt`` [s] (default 0.001), ``integrator`` (``rk4``),
   ``fall_limit`` [rad] (1) on |roll| and ``steer_limit`` [rad] (π/2) on
-  |steer|, beyond which a sample has fallen, ``duration`` [s] (the manoeuvre's
-  own);
+  |steer|, beyond which a sample has fallen, ``path_limit`` [m] (5) on
+  |lateral deviation|, beyond which it has lost the path, ``duration`` [s] (the
+  manoeuvre's own);
 - ``parameters``: the nominal ``bicycle`` / ``torso`` / ``tyres`` tables;
 - ``n``: the number of samples (the ``n=`` argument wins).
 
@@ -237,10 +238,11 @@ class MonteCarloResult:
     """The samples of a study: a table of drawn inputs and metrics per sample.
 
     ``table`` maps column names to NumPy arrays of equal length, in sample
-    order: ``index``, ``status`` (completed / fell / diverged / invalid),
-    ``fell`` (fell or diverged), the metrics of :data:`METRICS` (lengths in m,
-    angles in rad, torques in N m; NaN for invalid samples; ``fall_time`` NaN
-    without a fall; counter-steer flags 1/0, NaN where undefined), the drawn
+    order: ``index``, ``status`` (completed / fell / diverged / lost_path /
+    invalid), ``fell`` (a failed run: fell, diverged or lost the path), the
+    metrics of :data:`METRICS` (lengths in m, angles in rad, torques in N m;
+    NaN for invalid samples; ``fall_time`` NaN without a fall; counter-steer
+    and ``within_linear_range`` flags 1/0, NaN where undefined), the drawn
     inputs (``speed``, ``manoeuvre.*``, ``rider.*``, ``bicycle.*``...) and
     ``noise_seed``. When a run was interrupted (Ctrl-C) ``complete`` is False
     and the table holds the finished samples only; ``missing`` lists the index
@@ -324,7 +326,8 @@ class MonteCarloResult:
     def fell_fraction(
         self, by: str | None = None, bins: Any = None, confidence: float = 0.95
     ) -> dict[str, Any]:
-        """Probability of falling (fell or diverged) among the valid samples,
+        """Probability of failing (fell, diverged or lost the path: the rider did
+        not ride the manoeuvre) among the valid samples,
         with the Wilson interval; with ``by``, per value (grid) or bin of that
         drawn input: arrays ``by`` (centres), ``estimate``, ``low``, ``high``,
         ``falls``, ``samples``."""
@@ -380,7 +383,8 @@ class MonteCarloResult:
     def summary(self, confidence: float = 0.95) -> dict[str, Any]:
         """Plain-data summary: n, fell_fraction with its interval, quantiles
         (5 %, 50 %, 95 %) of each metric over the completed samples,
-        invalid_draws, samples_per_second."""
+        invalid_draws, outside_linear_range (valid samples whose roll or steer
+        left the small-angle range), samples_per_second."""
         fell = self.fell_fraction(confidence=confidence)
         quantiles = {}
         for metric in METRICS:
@@ -396,6 +400,9 @@ class MonteCarloResult:
             "fell_fraction": fell,
             "statuses": statuses,
             "invalid_draws": self.invalid_draws,
+            "outside_linear_range": int(
+                np.count_nonzero(self.valid() & (self.table["within_linear_range"] == 0.0))
+            ),
             "quantiles": quantiles,
             "samples_per_second": self.samples_per_second,
             "varying": list(self.varying),
@@ -702,7 +709,8 @@ def _assemble(
             table[name] = np.zeros(0, dtype=np.uint8 if name == "status" else float)
     codes = table["status"].astype(np.intp)
     table["status"] = np.asarray(STATUSES)[codes] if codes.size else np.zeros(0, dtype="<U9")
-    table["fell"] = (table["status"] == "fell") | (table["status"] == "diverged")
+    # A lost path is a failed run like a fall (docs/metrics.rst).
+    table["fell"] = np.isin(table["status"], ("fell", "diverged", "lost_path"))
     reasons: dict[int, str] = {}
     histories: dict[int, dict[str, NDArray[np.float64]]] = {}
     for p in parts:

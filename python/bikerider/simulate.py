@@ -42,6 +42,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "INTEGRATORS",
+    "PATH_LIMIT",
+    "SMALL_ANGLE_LIMIT",
     "Metrics",
     "SimulationResult",
     "compare_lean_and_steer",
@@ -52,6 +54,11 @@ __all__ = [
 ]
 
 INTEGRATORS: tuple[str, ...] = tuple(_core.INTEGRATORS)
+#: Default |lateral deviation| beyond which a run has lost the path [m].
+PATH_LIMIT: float = float(_core.PATH_LIMIT)
+#: Largest |roll| and |steer| of the linear range [rad]: x / sin x − 1 = 2 %
+#: there (0.344 rad, 19.7°), the root computed in the core.
+SMALL_ANGLE_LIMIT: float = float(_core.SMALL_ANGLE_LIMIT)
 
 
 @dataclass(frozen=True)
@@ -64,15 +71,24 @@ class Metrics:
     """
 
     status: str
-    """``"completed"``, ``"fell"`` or ``"diverged"``."""
+    """``"completed"``, ``"fell"``, ``"diverged"`` or ``"lost_path"`` (the
+    lateral deviation passed ``path_limit``)."""
     fell: bool
+    """True when the run did not complete: it fell, diverged or lost the path."""
     fall_time: float | None
+    """When the run ended early [s]; None when it completed."""
     max_lateral_deviation: float
     rms_lateral_deviation: float
     peak_steer_torque: float
     """max |applied steer torque| (0 when the rider does not steer)."""
     peak_lean_torque: float
     peak_roll: float
+    peak_steer: float
+    """max |steer| [rad]."""
+    within_linear_range: bool
+    """Whether peak roll and peak steer stayed within :data:`SMALL_ANGLE_LIMIT`
+    (0.344 rad, 19.7°, where x / sin x − 1 reaches 2 %), the range the linear
+    plants describe; not a fall."""
     steady_roll: float | None
     """Mean lean of the whole bicycle–rider system (the plant's
     ``system_lean_row``) over the last 3 s, signed; None unless the run completed."""
@@ -82,16 +98,18 @@ class Metrics:
     turn_direction: float
     """d: +1 when the path's first turn is to the right, −1 left, 0 straight."""
     counter_steer: bool | None
-    """Whether the run shows the counter-steering signature: the steer angle goes
-    out of the turn and the rear contact point moves outward before they turn in
-    (``counter_steer_angle > 0`` and ``outward_excursion > 0``); None on a
-    straight path."""
+    """Whether the run shows the counter-steering signature in the
+    counter-steering window (docs/metrics.rst: from when the rider sees the
+    path's first turn until the roll is half way to that turn's steady lean):
+    steer torque applied out of the turn, ``counter_steer_angle > 0`` and
+    ``outward_excursion > 0``; False for a rider without a steer channel; None
+    on a straight path."""
     counter_steer_angle: float
-    """Largest out-of-turn steer angle, max(−d δ), before d δ first exceeds 10 %
-    of its peak [rad] (≥ 0)."""
+    """Largest out-of-turn steer angle, max(−d δ), in the counter-steering
+    window [rad] (≥ 0)."""
     outward_excursion: float
     """Largest outward excursion of the rear contact point from the path,
-    max(−d e_y), before d e_y first exceeds 10 % of its peak [m] (≥ 0): the
+    max(−d e_y), in the counter-steering window [m] (≥ 0): the
     non-minimum-phase signature."""
     counter_steer_torque: float
     """Transient counter-steer torque: the largest out-of-turn applied steer
@@ -226,6 +244,7 @@ def _run(
     initial_state: ArrayLike | None,
     system_lean: ArrayLike | None,
     record_every: int,
+    path_limit: float = _core.PATH_LIMIT,
 ) -> tuple[dict[str, Any], Metrics, LinearModel, Rider, Path, float]:
     plant = WhippleModel() if plant is None else plant
     rider = Rider() if rider is None else rider
@@ -263,6 +282,7 @@ def _run(
         None if initial_state is None else [float(v) for v in np.ravel(initial_state)],
         None if system_lean is None else [float(v) for v in np.ravel(system_lean)],
         int(record_every),
+        float(path_limit),
     )
     return arrays, Metrics(**metrics), plant, rider, path, float(speed)
 
@@ -281,6 +301,7 @@ def simulate(
     initial_state: ArrayLike | None = None,
     system_lean: ArrayLike | None = None,
     record_every: int = 1,
+    path_limit: float = _core.PATH_LIMIT,
 ) -> SimulationResult:
     """Rides ``plant`` with ``rider`` along ``path`` at constant ``speed``.
 
@@ -320,6 +341,10 @@ def simulate(
     record_every
         Keep the histories every k-th plant step (and the last); the metrics
         always see every step.
+    path_limit
+        |lateral deviation| beyond which the run ends with status
+        ``"lost_path"`` [m] (5: beyond any lane the path runs in, about three
+        bicycle lengths; docs/metrics.rst); ``math.inf`` turns it off.
 
     Raises
     ------
@@ -347,6 +372,7 @@ def simulate(
         initial_state,
         system_lean,
         record_every,
+        path_limit,
     )
     return SimulationResult(
         time=arrays["time"],
@@ -388,6 +414,7 @@ def simulate_metrics(
     disturbance: LateralImpulse | None = None,
     initial_state: ArrayLike | None = None,
     system_lean: ArrayLike | None = None,
+    path_limit: float = _core.PATH_LIMIT,
 ) -> Metrics:
     """:func:`simulate` keeping only the metrics (no histories): the same numbers,
     at a fraction of the cost and memory."""
@@ -405,6 +432,7 @@ def simulate_metrics(
         initial_state,
         system_lean,
         0,
+        path_limit,
     )[1]
 
 

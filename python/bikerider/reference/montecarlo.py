@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
+from scipy.optimize import brentq
 
 from . import whipple
 from .paths import _NODES, _WEIGHTS, ReferencePath
@@ -152,12 +153,16 @@ def run_batch(
     integrator: str = "rk4",
     fall_limit: float = 1.0,
     steer_limit: float = math.pi / 2,
+    path_limit: float = 5.0,
 ) -> dict[str, np.ndarray]:
     """Runs sample i = (bicycles[i], riders[i]) with the rider's internal model
     its own bicycle; riders[i] are complete rider property dicts (noise-free,
     inputs steer torque, one preview horizon for all). Returns per-sample
-    metrics: status (0 completed, 1 fell, 2 diverged), max and RMS lateral
-    deviation, peak applied steer torque, peak roll, steady roll."""
+    metrics: status (0 completed, 1 fell, 2 diverged, 4 lost the path: |e_y|
+    beyond ``path_limit``, that step the last recorded), max and RMS lateral
+    deviation, peak applied steer torque, peak roll, peak steer, whether both
+    peaks stayed within the small-angle range (x / sin x - 1 <= 2 %), steady
+    roll."""
     S = len(bicycles)
     v, h = float(speed), float(dt)
     path = VectorPath(segments)
@@ -254,6 +259,7 @@ def run_batch(
     count = np.zeros(S)
     peak_torque = np.zeros(S)
     peak_roll = np.zeros(S)
+    peak_steer = np.zeros(S)
     window = int(math.ceil(STEADY_WINDOW / h)) + 2
     lean_ring = np.zeros((window, S))
     last_k = np.zeros(S, dtype=np.int64)
@@ -261,6 +267,7 @@ def run_batch(
     for k in range(steps + 1):
         s, e_y, e_psi = path.projections(q[:, 0], q[:, 1], z[:, ipsi], hint)
         hint = s
+        status[active & (status == 0) & (np.abs(e_y) > path_limit)] = 4
         if k % per_sample == 0:
             riding = active & (status == 0)
             measured = np.concatenate([e_y[:, None], e_psi[:, None], z[:, :n_p], efference], 1)
@@ -299,6 +306,7 @@ def run_batch(
         count += active
         peak_torque = np.where(active, np.maximum(peak_torque, np.abs(z[:, n_p])), peak_torque)
         peak_roll = np.where(active, np.maximum(peak_roll, np.abs(roll)), peak_roll)
+        peak_steer = np.where(active, np.maximum(peak_steer, np.abs(z[:, 1])), peak_steer)
         lean = np.einsum("si,si->s", lean_row, z[:, :n_p])
         lean_ring[k % window] = np.where(active, lean, lean_ring[k % window])
         last_k = np.where(active, k, last_k)
@@ -315,6 +323,8 @@ def run_batch(
         beyond = (np.abs(z[:, 0]) > fall_limit) | (np.abs(z[:, 1]) > steer_limit)
         status[active & beyond] = 1
 
+    # x / sin x = 1.02: the edge of the small-angle range, by SciPy's brentq.
+    small_angle_limit = brentq(lambda x: x - 1.02 * math.sin(x), 0.1, 1.0, xtol=1e-300)
     steady = np.zeros(S)
     for i in range(S):
         t_end = last_k[i] * h
@@ -327,5 +337,7 @@ def run_batch(
         "rms_lateral_deviation": np.sqrt(sum_ey2 / np.maximum(count, 1)),
         "peak_steer_torque": peak_torque,
         "peak_roll": peak_roll,
+        "peak_steer": peak_steer,
+        "within_linear_range": (peak_roll <= small_angle_limit) & (peak_steer <= small_angle_limit),
         "steady_roll": steady,
     }

@@ -8,6 +8,16 @@ use crate::models::LinearModel;
 pub const MIN_PLANT_STEP: f64 = 1e-6;
 pub use crate::limits::{MAX_HISTORY_VALUES, MAX_SIMULATION_STEPS as MAX_STEPS};
 
+/// Default lateral deviation beyond which a run has lost the path [m]: 5 m
+/// is beyond any lane a path runs in (a traffic lane is 3–3.75 m wide, a cycle
+/// lane 1.5–2 m) and about three bicycle lengths, while a rider who tracks the
+/// path stays within centimetres of it: with the default rider every completed
+/// curve entry, lane change, S-bend and impulse on the three plants at 2–8 m/s
+/// stays within 0.15 m (the detailed plant's S-bend at 8 m/s). Beyond it the
+/// numbers describe a rider who is not following the path at all (at 1000 m/s
+/// a "completed" curve entry ended 9,989 m away).
+pub const DEFAULT_PATH_LIMIT: f64 = 5.0;
+
 /// A rectangular pulse on one plant input.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Disturbance {
@@ -81,6 +91,10 @@ pub struct SimulationConfig {
     /// before the roll grows, as on the detailed plant below about 1.6 m/s.
     /// Infinite: no limit.
     pub steer_limit: f64,
+    /// |lateral deviation| beyond which the rider has lost the path [m]
+    /// (default [`DEFAULT_PATH_LIMIT`]): the run ends with status `LostPath`.
+    /// Infinite: no limit.
+    pub path_limit: f64,
     /// Optional disturbance pulse.
     pub disturbance: Option<Disturbance>,
     /// Initial plant state (default zero: upright, straight, on the path).
@@ -100,6 +114,7 @@ impl Default for SimulationConfig {
             integrator: Integrator::Rk4,
             fall_limit: 1.0,
             steer_limit: std::f64::consts::FRAC_PI_2,
+            path_limit: DEFAULT_PATH_LIMIT,
             disturbance: None,
             initial_state: None,
             system_lean: None,
@@ -162,6 +177,7 @@ impl SimulationConfig {
         for (name, limit) in [
             ("fall_limit", self.fall_limit),
             ("steer_limit", self.steer_limit),
+            ("path_limit", self.path_limit),
         ] {
             if limit.is_nan() || limit <= 0.0 {
                 return Err(Error::argument(name, limit, "must be positive"));
@@ -196,15 +212,18 @@ pub enum Status {
     Fell,
     /// A state became non-finite.
     Diverged,
+    /// |lateral deviation| exceeded the path limit: the rider lost the path.
+    LostPath,
 }
 
 impl Status {
-    /// `completed`, `fell` or `diverged`.
+    /// `completed`, `fell`, `diverged` or `lost_path`.
     pub fn name(&self) -> &'static str {
         match self {
             Status::Completed => "completed",
             Status::Fell => "fell",
             Status::Diverged => "diverged",
+            Status::LostPath => "lost_path",
         }
     }
 }
@@ -329,17 +348,25 @@ mod tests {
         for limit in [0.0, -0.5, f64::NAN] {
             assert_eq!(refusal(with(&|c| c.fall_limit = limit)).0, "fall_limit");
             assert_eq!(refusal(with(&|c| c.steer_limit = limit)).0, "steer_limit");
+            assert_eq!(refusal(with(&|c| c.path_limit = limit)).0, "path_limit");
         }
         let no_limit = with(&|c| {
             c.fall_limit = f64::INFINITY;
             c.steer_limit = f64::INFINITY;
+            c.path_limit = f64::INFINITY;
         });
         assert!(no_limit.check(0.01).is_ok());
     }
 
     #[test]
     fn statuses_have_the_names_python_reads() {
-        let names = [Status::Completed, Status::Fell, Status::Diverged].map(|s| s.name());
-        assert_eq!(names, ["completed", "fell", "diverged"]);
+        let names = [
+            Status::Completed,
+            Status::Fell,
+            Status::Diverged,
+            Status::LostPath,
+        ]
+        .map(|s| s.name());
+        assert_eq!(names, ["completed", "fell", "diverged", "lost_path"]);
     }
 }

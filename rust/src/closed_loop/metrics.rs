@@ -4,22 +4,46 @@
 //! 0 for a straight path; a quantity "out of the turn" is one of sign −d
 //! (steer angle δ > 0 and steer torque > 0 to the right, e_y > 0 right of the
 //! path).
+//!
+//! Counter-steering is measured over a window the path defines
+//! ([`CounterSteerWindow`]), not relative to each signal's own peak: on the
+//! detailed plant the rear wheel runs outside the path through the whole turn
+//! (tyre slip), so its deviation never goes "into the turn" and a reference
+//! to its peak into the turn found nothing.
 
 use super::config::Status;
 
-/// Fraction of a signal's peak into the turn beyond which it has "turned".
-pub const TURN_SIGNIFICANCE: f64 = 0.1;
+/// Fraction of the first turn's steady lean the roll must reach into the
+/// turn to end the counter-steering window: the bicycle has then turned in
+/// decisively (half way to the lean of a steady turn on the first turn's
+/// sharpest curvature).
+pub const TURN_IN_FRACTION: f64 = 0.5;
 /// Length of the final stretch over which steady values are averaged [s].
 pub const STEADY_WINDOW: f64 = 3.0;
+
+/// Relative error of the small-angle approximation at the edge of the linear
+/// range: the linear models replace sin x by x, which overestimates it by
+/// x / sin x − 1.
+pub const SMALL_ANGLE_ERROR: f64 = 0.02;
+
+/// The largest |angle| [rad] at which x / sin x − 1 ≤ [`SMALL_ANGLE_ERROR`]:
+/// the root of x − 1.02 sin x on (0, π/2), 0.34401361917805165 rad (19.71°),
+/// found by root finding to 40 digits and checked to within an ulp by the
+/// crate's Brent method in a test. A run whose roll or steer angle goes beyond
+/// it is outside the range where the linearised plant describes the bicycle
+/// (the steer enters the linear models' kinematics, sin δ and cos δ replaced by
+/// δ and 1, the same way the roll enters its gravity terms).
+pub const SMALL_ANGLE_LIMIT: f64 = 0.344_013_619_178_051_7;
 
 /// Summary of a run. Angles in rad, torques in N m, lengths in m.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Metrics {
     /// How the run ended.
     pub status: Status,
-    /// True when the bicycle fell or the run diverged.
+    /// True when the run did not complete: the bicycle fell, the run
+    /// diverged or the rider lost the path (a failed run either way).
     pub fell: bool,
-    /// Time of the fall or divergence [s].
+    /// Time the run ended early: the fall, divergence or loss of the path [s].
     pub fall_time: Option<f64>,
     /// max |e_y| [m].
     pub max_lateral_deviation: f64,
@@ -31,6 +55,11 @@ pub struct Metrics {
     pub peak_lean_torque: f64,
     /// max |roll| [rad].
     pub peak_roll: f64,
+    /// max |steer| [rad] (0 for a plant without a steer angle).
+    pub peak_steer: f64,
+    /// Whether the run stayed where the linearised plant holds: peak roll and
+    /// peak steer within [`SMALL_ANGLE_LIMIT`]. Not a fall: the run goes on.
+    pub within_linear_range: bool,
     /// Mean lean of the whole bicycle–rider system over the last
     /// [`STEADY_WINDOW`] s [rad], signed; None unless the run completed.
     pub steady_roll: Option<f64>,
@@ -39,16 +68,18 @@ pub struct Metrics {
     pub expected_steady_roll: f64,
     /// d: +1 when the path's first turn is to the right, −1 left, 0 straight.
     pub turn_direction: f64,
-    /// Whether the run shows the counter-steering signature: the steer angle
-    /// goes out of the turn and the rear contact point moves outward before
-    /// they turn in (None on a straight path).
+    /// Whether the run shows the counter-steering signature in the
+    /// [`CounterSteerWindow`]: the rider applies steer torque out of the turn,
+    /// the steer angle goes out of the turn and the rear contact point moves
+    /// outward (None on a straight path; false for a rider without a steer
+    /// channel, whose bicycle may still swing out of the turn by itself).
     pub counter_steer: Option<bool>,
-    /// Largest out-of-turn steer angle, max(−d δ), before d δ first exceeds
-    /// [`TURN_SIGNIFICANCE`] of its peak [rad] (≥ 0).
+    /// Largest out-of-turn steer angle, max(−d δ), in the
+    /// [`CounterSteerWindow`] [rad] (≥ 0).
     pub counter_steer_angle: f64,
     /// Largest outward excursion of the rear contact point from the path,
-    /// max(−d e_y), before d e_y first exceeds [`TURN_SIGNIFICANCE`] of its
-    /// peak [m] (≥ 0): the non-minimum-phase signature.
+    /// max(−d e_y), in the [`CounterSteerWindow`] [m] (≥ 0): the
+    /// non-minimum-phase signature.
     pub outward_excursion: f64,
     /// The transient counter-steer torque: the largest out-of-turn applied steer
     /// torque, max(−d T_δ), beyond the out-of-turn part of the steady-turn torque
@@ -61,60 +92,30 @@ pub struct Metrics {
     pub steady_steer_torque: Option<f64>,
 }
 
-/// Streams the largest out-of-turn value of a signal s (signed into the turn)
-/// before s first exceeds a fraction of its final peak, in memory that grows
-/// only with the number of growing oscillations.
-///
-/// The first time s exceeds a threshold θ is a time at which s sets a new peak.
-/// At each new peak v the running out-of-turn maximum o is recorded as (v, o);
-/// for the final threshold θ the answer is o of the first record with v > θ.
-/// Records with equal o merge, and records at or below the fraction of the
-/// current peak can no longer be the answer.
-#[derive(Debug, Clone, Default)]
-struct BeforeTurn {
-    peak: f64,
-    out: f64,
-    records: Vec<(f64, f64)>,
+/// Where counter-steering is looked for, from the path and the rider: from
+/// the time the rider first sees the path's first turn, `start` = (arc length
+/// of its start) / v − preview time (at least 0), until the roll first turns
+/// into the turn by `roll_in` = [`TURN_IN_FRACTION`] × atan(v² κ₁ / g), κ₁
+/// the largest |curvature| of the first turn, or until `end`, the time the
+/// first turn ends (its curvature returns to 0 or changes sign; a lane
+/// change's first bend), whichever comes first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CounterSteerWindow {
+    /// Start of the window [s].
+    pub start: f64,
+    /// Latest end of the window [s] (infinite when the first turn never ends).
+    pub end: f64,
+    /// Roll into the turn, d φ, that ends the window [rad] (> 0).
+    pub roll_in: f64,
 }
 
-impl BeforeTurn {
-    fn with_capacity(capacity: usize) -> Self {
-        BeforeTurn {
-            peak: 0.0,
-            out: 0.0,
-            records: Vec::with_capacity(capacity),
-        }
-    }
-
-    #[inline]
-    fn push(&mut self, s: f64) {
-        if s > self.peak {
-            self.peak = s;
-            match self.records.last_mut() {
-                Some(last) if last.1 == self.out => last.0 = s,
-                _ => self.records.push((s, self.out)),
-            }
-            let floor = TURN_SIGNIFICANCE * s;
-            let stale = self.records.iter().take_while(|r| r.0 <= floor).count();
-            if stale > 0 {
-                self.records.drain(..stale);
-            }
-        }
-        if -s > self.out {
-            self.out = -s;
-        }
-    }
-
-    fn value(&self) -> f64 {
-        if self.peak <= 0.0 {
-            return self.out;
-        }
-        let threshold = TURN_SIGNIFICANCE * self.peak;
-        self.records
-            .iter()
-            .find(|r| r.0 > threshold)
-            .map_or(self.out, |r| r.1)
-    }
+impl CounterSteerWindow {
+    /// No window (a straight path).
+    pub const NONE: CounterSteerWindow = CounterSteerWindow {
+        start: f64::INFINITY,
+        end: f64::INFINITY,
+        roll_in: f64::INFINITY,
+    };
 }
 
 /// The values of one recorded time the metrics read.
@@ -141,18 +142,24 @@ pub(crate) struct MetricsAccumulator {
     peak_steer_torque: f64,
     peak_lean_torque: f64,
     peak_roll: f64,
+    peak_steer: f64,
     max_out_torque: f64,
     steady_count: usize,
     steady_lean: f64,
     steady_torque: f64,
-    steer_angle: BeforeTurn,
-    lateral: BeforeTurn,
+    window: CounterSteerWindow,
+    /// 0 before the window, 1 in it, 2 after it.
+    phase: u8,
+    window_steer: f64,
+    window_lateral: f64,
+    window_torque: f64,
 }
 
 impl MetricsAccumulator {
-    /// For a path whose first turn has direction `direction` and a run that, if
-    /// it completes, ends at `end_time` [s].
-    pub fn new(direction: f64, end_time: f64) -> Self {
+    /// For a path whose first turn has direction `direction`, the
+    /// counter-steering `window`, and a run that, if it completes, ends at
+    /// `end_time` [s].
+    pub fn new(direction: f64, window: CounterSteerWindow, end_time: f64) -> Self {
         MetricsAccumulator {
             direction,
             steady_from: end_time - STEADY_WINDOW - 1e-12,
@@ -162,12 +169,16 @@ impl MetricsAccumulator {
             peak_steer_torque: 0.0,
             peak_lean_torque: 0.0,
             peak_roll: 0.0,
+            peak_steer: 0.0,
             max_out_torque: 0.0,
             steady_count: 0,
             steady_lean: 0.0,
             steady_torque: 0.0,
-            steer_angle: BeforeTurn::with_capacity(16),
-            lateral: BeforeTurn::with_capacity(16),
+            window,
+            phase: if direction == 0.0 { 2 } else { 0 },
+            window_steer: 0.0,
+            window_lateral: 0.0,
+            window_torque: 0.0,
         }
     }
 
@@ -204,11 +215,24 @@ impl MetricsAccumulator {
             self.steady_lean += s.system_lean;
             self.steady_torque += s.steer_torque.unwrap_or(0.0);
         }
-        if d != 0.0 {
-            if let Some(steer) = s.steer {
-                self.steer_angle.push(d * steer);
+        if let Some(steer) = s.steer {
+            raise(&mut self.peak_steer, steer.abs());
+        }
+        if self.phase == 0 && s.time >= self.window.start {
+            self.phase = 1;
+        }
+        if self.phase == 1 {
+            if d * s.roll >= self.window.roll_in || s.time > self.window.end {
+                self.phase = 2;
+            } else {
+                if let Some(steer) = s.steer {
+                    raise(&mut self.window_steer, -d * steer);
+                }
+                raise(&mut self.window_lateral, -d * s.lateral_deviation);
+                if let Some(torque) = s.steer_torque {
+                    raise(&mut self.window_torque, -d * torque);
+                }
             }
-            self.lateral.push(d * s.lateral_deviation);
         }
     }
 
@@ -228,16 +252,8 @@ impl MetricsAccumulator {
             (completed && has_steer_channel && d != 0.0 && expected_steady_roll != 0.0)
                 .then(|| d * mean(self.steady_torque));
         let turning = d != 0.0;
-        let counter_steer_angle = if turning {
-            self.steer_angle.value().max(0.0)
-        } else {
-            0.0
-        };
-        let outward_excursion = if turning {
-            self.lateral.value().max(0.0)
-        } else {
-            0.0
-        };
+        let counter_steer_angle = if turning { self.window_steer } else { 0.0 };
+        let outward_excursion = if turning { self.window_lateral } else { 0.0 };
         let counter_steer_torque = if turning && has_steer_channel {
             let steady_out = steady_steer_torque.map_or(0.0, |t| (-t).max(0.0));
             (self.max_out_torque - steady_out).max(0.0)
@@ -257,10 +273,18 @@ impl MetricsAccumulator {
             peak_steer_torque: self.peak_steer_torque,
             peak_lean_torque: self.peak_lean_torque,
             peak_roll: self.peak_roll,
+            peak_steer: self.peak_steer,
+            within_linear_range: self.peak_roll <= SMALL_ANGLE_LIMIT
+                && self.peak_steer <= SMALL_ANGLE_LIMIT,
             steady_roll: completed.then(|| mean(self.steady_lean)),
             expected_steady_roll,
             turn_direction: d,
-            counter_steer: turning.then_some(counter_steer_angle > 0.0 && outward_excursion > 0.0),
+            counter_steer: turning.then_some(
+                has_steer_channel
+                    && self.window_torque > 0.0
+                    && counter_steer_angle > 0.0
+                    && outward_excursion > 0.0,
+            ),
             counter_steer_angle,
             outward_excursion,
             counter_steer_torque,
@@ -273,62 +297,109 @@ impl MetricsAccumulator {
 mod tests {
     use super::*;
 
-    /// The definition read directly: the largest −s before s first exceeds the
-    /// fraction of its peak.
-    fn before_turn(signal: &[f64]) -> f64 {
-        let peak = signal.iter().fold(0.0_f64, |a, &x| a.max(x));
-        let end = signal
+    /// The window's definition read directly on a recorded run: the largest
+    /// out-of-turn value of each signal from `start` until the roll first
+    /// reaches `roll_in` into the turn or the time passes `end`.
+    fn in_window(d: f64, w: &CounterSteerWindow, samples: &[Sample]) -> (f64, f64, f64) {
+        let inside: Vec<&Sample> = samples
             .iter()
-            .position(|&x| peak > 0.0 && x > TURN_SIGNIFICANCE * peak)
-            .unwrap_or(signal.len());
-        signal[..end].iter().fold(0.0_f64, |a, &x| a.max(-x))
+            .skip_while(|s| s.time < w.start)
+            .take_while(|s| d * s.roll < w.roll_in && s.time <= w.end)
+            .collect();
+        let most = |f: &dyn Fn(&Sample) -> f64| inside.iter().fold(0.0_f64, |a, s| a.max(f(s)));
+        (
+            most(&|s| -d * s.steer.unwrap_or(0.0)),
+            most(&|s| -d * s.lateral_deviation),
+            most(&|s| -d * s.steer_torque.unwrap_or(0.0)),
+        )
     }
 
     #[test]
-    fn streamed_before_turn_equals_the_definition() {
-        let signals: [Vec<f64>; 5] = [
-            vec![0.0, -0.5, -1.0, -0.2, 2.0, 3.0, 1.0],
-            vec![0.0, 0.05, -0.3, 0.2, -0.6, 0.4, -0.9, 1.0, 8.0, -2.0],
-            vec![-1.0, -2.0, -0.5],
-            (0..500)
-                .map(|i| (i as f64 * 0.3).sin() * (i as f64 * 0.02).exp())
-                .collect(),
-            (0..500)
-                .map(|i| (i as f64 * 0.7).cos() * (1.0 + i as f64) - 40.0 * (i > 300) as i32 as f64)
-                .collect(),
-        ];
-        for signal in &signals {
-            let mut streamed = BeforeTurn::with_capacity(2);
-            for &x in signal {
-                streamed.push(x);
-            }
-            assert_eq!(streamed.value(), before_turn(signal), "{signal:?}");
-        }
-        // The same at any scale of the signal (steer angles of milliradians,
-        // lateral deviations of metres): the significance is relative.
-        for scale in [1e-4, 1e-2, 1e3] {
-            for signal in &signals {
-                let scaled: Vec<f64> = signal.iter().map(|x| x * scale).collect();
-                let mut streamed = BeforeTurn::with_capacity(2);
-                for &x in &scaled {
-                    streamed.push(x);
+    fn streamed_window_equals_the_definition() {
+        // A swinging run: out of the turn, then in, then out again later (the
+        // detailed plant's rear wheel outside the path in the arc).
+        let samples: Vec<Sample> = (0..600)
+            .map(|i| {
+                let t = i as f64 * 0.01;
+                Sample {
+                    time: t,
+                    lateral_deviation: -0.01 * (3.0 * t).sin() - 0.02 * (t > 4.0) as i32 as f64,
+                    roll: 0.2 * (t - 1.0).max(0.0) - 0.05 * (5.0 * t).sin(),
+                    steer: Some(0.01 * (2.0 * t).cos() - 0.012),
+                    steer_torque: Some(-(4.0 * t).sin()),
+                    lean_torque: None,
+                    system_lean: 0.0,
                 }
-                let want = before_turn(&scaled);
-                assert!(
-                    (streamed.value() - want).abs() <= 1e-15 * want,
-                    "{scale}: {signal:?}"
+            })
+            .collect();
+        for d in [1.0, -1.0] {
+            let flipped: Vec<Sample> = samples
+                .iter()
+                .map(|s| Sample {
+                    lateral_deviation: d * s.lateral_deviation,
+                    roll: d * s.roll,
+                    steer: s.steer.map(|x| d * x),
+                    steer_torque: s.steer_torque.map(|x| d * x),
+                    ..*s
+                })
+                .collect();
+            for w in [
+                CounterSteerWindow {
+                    start: 0.0,
+                    end: f64::INFINITY,
+                    roll_in: 0.1,
+                },
+                CounterSteerWindow {
+                    start: 0.5,
+                    end: f64::INFINITY,
+                    roll_in: 0.3,
+                },
+                CounterSteerWindow {
+                    start: 0.2,
+                    end: 1.3,
+                    roll_in: 10.0,
+                },
+                CounterSteerWindow {
+                    start: 7.0,
+                    end: f64::INFINITY,
+                    roll_in: 0.1,
+                },
+            ] {
+                let mut acc = MetricsAccumulator::new(d, w, 6.0);
+                for s in &flipped {
+                    acc.push(s);
+                }
+                let m = acc.finish(Status::Completed, None, 0.0, true);
+                let (steer, lateral, torque) = in_window(d, &w, &flipped);
+                assert_eq!(m.counter_steer_angle, steer, "{d} {w:?}");
+                assert_eq!(m.outward_excursion, lateral, "{d} {w:?}");
+                assert_eq!(
+                    m.counter_steer,
+                    Some(steer > 0.0 && lateral > 0.0 && torque > 0.0),
+                    "{d} {w:?}"
                 );
             }
         }
-        // Records at or below the fraction of the peak are dropped: a signal whose
-        // swings grow by 4 each time keeps at most two, not one per swing.
-        let swings: Vec<f64> = (0..400).map(|k| (-2.0f64).powi(k) * 1e-3).collect();
-        let mut growing = BeforeTurn::with_capacity(2);
-        for (k, &x) in swings.iter().enumerate() {
-            growing.push(x);
-            assert!(growing.records.len() <= 2, "{k}: {:?}", growing.records);
+    }
+
+    #[test]
+    fn a_rider_without_steer_torque_does_not_counter_steer() {
+        // The bicycle swings out of the turn by itself (lean-torque riding):
+        // steer angle and rear wheel out, but no steer channel.
+        let mut samples = right_turn(1.0);
+        for s in &mut samples {
+            s.steer_torque = None;
         }
-        assert_eq!(growing.value(), before_turn(&swings));
+        let m = accumulate(1.0, &samples).finish(Status::Completed, None, 0.25, false);
+        assert!(m.counter_steer_angle > 0.0 && m.outward_excursion > 0.0);
+        assert_eq!(m.counter_steer, Some(false));
+        // Nor a steering rider whose torque never leaves the turn's side.
+        let mut samples = right_turn(1.0);
+        for s in &mut samples {
+            s.steer_torque = s.steer_torque.map(f64::abs);
+        }
+        let m = accumulate(1.0, &samples).finish(Status::Completed, None, 0.25, true);
+        assert_eq!(m.counter_steer, Some(false));
     }
 
     // Tests added for the cargo-mutants run (issue 12).
@@ -354,8 +425,21 @@ mod tests {
             .collect()
     }
 
+    /// The window of [`right_turn`]: from the start until the roll is 0.1 into
+    /// the turn (t = 2).
+    const WINDOW: CounterSteerWindow = CounterSteerWindow {
+        start: 0.0,
+        end: f64::INFINITY,
+        roll_in: 0.1,
+    };
+
     fn accumulate(direction: f64, samples: &[Sample]) -> MetricsAccumulator {
-        let mut acc = MetricsAccumulator::new(direction, 5.0);
+        let window = if direction == 0.0 {
+            CounterSteerWindow::NONE
+        } else {
+            WINDOW
+        };
+        let mut acc = MetricsAccumulator::new(direction, window, 5.0);
         for s in samples {
             acc.push(s);
         }
@@ -381,9 +465,9 @@ mod tests {
             assert!(close(m.steady_roll.expect("completed"), d * 0.2));
             assert!(close(m.steady_steer_torque.expect("a turn"), 2.0));
             assert_eq!((m.expected_steady_roll, m.turn_direction), (d * 0.25, d));
-            // Into the turn the steer angle first exceeds 10 % of its peak 0.05 at
-            // t = 2; before that it went 0.02 out of the turn. Likewise e_y: peak
-            // 0.5, first above 0.05 at t = 2, 0.1 outward before.
+            // The roll reaches 0.1 into the turn at t = 2, closing the window;
+            // before that the steer went 0.02 out of the turn, e_y 0.1 outward
+            // and the torque 2 N m out.
             assert!(close(m.counter_steer_angle, 0.02), "{m:?}");
             assert!(close(m.outward_excursion, 0.1), "{m:?}");
             assert_eq!(m.counter_steer, Some(true));
@@ -467,9 +551,54 @@ mod tests {
 
     #[test]
     fn a_run_without_samples_has_zero_metrics_not_nans() {
-        let m = MetricsAccumulator::new(1.0, 5.0).finish(Status::Fell, Some(0.0), 0.25, true);
+        let m =
+            MetricsAccumulator::new(1.0, WINDOW, 5.0).finish(Status::Fell, Some(0.0), 0.25, true);
         assert_eq!(m.rms_lateral_deviation, 0.0);
         assert_eq!((m.max_lateral_deviation, m.peak_roll), (0.0, 0.0));
         assert_eq!((m.steady_roll, m.steady_steer_torque), (None, None));
+    }
+
+    #[test]
+    fn the_small_angle_limit_is_the_root_of_its_definition() {
+        let f = |x: f64| x - (1.0 + SMALL_ANGLE_ERROR) * x.sin();
+        let root = crate::roots::brent(f, 0.1, 1.0, 1e-300).expect("root");
+        assert!(
+            (root - SMALL_ANGLE_LIMIT).abs() <= f64::EPSILON * root,
+            "{root}"
+        );
+        // x / sin x - 1 crosses 2 % there (its slope, 0.12 /rad, resolves a
+        // relative step of 1e-12 but not of a few ulps).
+        let below = SMALL_ANGLE_LIMIT * (1.0 - 1e-12);
+        let above = SMALL_ANGLE_LIMIT * (1.0 + 1e-12);
+        assert!(below / below.sin() - 1.0 < SMALL_ANGLE_ERROR);
+        assert!(above / above.sin() - 1.0 > SMALL_ANGLE_ERROR);
+        assert!((SMALL_ANGLE_LIMIT.to_degrees() - 19.7105).abs() < 1e-4);
+    }
+
+    #[test]
+    fn the_linear_range_flag_reads_the_peak_roll_and_steer() {
+        let run = |roll: f64, steer: f64| {
+            let mut acc = MetricsAccumulator::new(1.0, CounterSteerWindow::NONE, 5.0);
+            for (i, scale) in [0.0, 1.0, 0.5].iter().enumerate() {
+                acc.push(&Sample {
+                    time: i as f64,
+                    lateral_deviation: 0.0,
+                    roll: -roll * scale,
+                    steer: Some(-steer * scale),
+                    steer_torque: Some(0.0),
+                    lean_torque: None,
+                    system_lean: 0.0,
+                });
+            }
+            acc.finish(Status::Completed, None, 0.0, true)
+        };
+        let m = run(0.3, 0.05);
+        assert!(m.within_linear_range && m.peak_steer == 0.05 && m.peak_roll == 0.3);
+        assert!(run(SMALL_ANGLE_LIMIT, SMALL_ANGLE_LIMIT).within_linear_range);
+        let beyond = SMALL_ANGLE_LIMIT * (1.0 + f64::EPSILON);
+        assert!(!run(beyond, 0.0).within_linear_range);
+        assert!(!run(0.0, beyond).within_linear_range);
+        // Not a fall: the run completed.
+        assert_eq!(run(0.7, 0.0).status, Status::Completed);
     }
 }

@@ -11,7 +11,8 @@
 //! Time. Fixed plant step h; the rider samples every Ts = n h and holds its
 //! command; the disturbance is evaluated at the start of each step and held over
 //! it. Per step k: (1) project (X, Y, ψ) onto the path; at a rider sample, measure
-//! and update the command; (2) record; (3) integrate to t_{k+1} (see
+//! and update the command; |e_y| > `path_limit` makes this step the last, with
+//! status `LostPath`; (2) record; (3) integrate to t_{k+1} (see
 //! [`crate::integrate`]); (4) |roll| > `fall_limit` or |steer| > `steer_limit`
 //! ends the run with status `Fell` (the state beyond the limit is recorded), a
 //! non-finite state with `Diverged`.
@@ -24,7 +25,7 @@
 use super::augment::{augment, input_column, Augmentation, Neuromuscular};
 use super::config::{SimulationConfig, Status, MAX_HISTORY_VALUES};
 use super::history::{History, MetricsOnly, Observer, Snapshot, SCALAR_CHANNELS};
-use super::metrics::{Metrics, MetricsAccumulator, Sample};
+use super::metrics::{CounterSteerWindow, Metrics, MetricsAccumulator, Sample, TURN_IN_FRACTION};
 use super::preview::CurvatureProfile;
 use crate::error::{Error, Result};
 use crate::integrate::{HeadingTrig, Stepper};
@@ -49,6 +50,60 @@ fn state_row(model: &dyn LinearModel, name: &str, what: &str) -> Result<usize> {
     })
 }
 
+/// The direction d of the path's first turn (+1 right, −1 left, 0 for a
+/// straight path) and where to look for counter-steering
+/// ([`CounterSteerWindow`]): the first turn is the stretch from the first
+/// non-zero curvature until the curvature returns to 0 or changes sign; the
+/// rider sees it `preview_time` [s] before reaching it at `speed` [m/s].
+pub fn counter_steer_window(
+    path: &Path,
+    speed: f64,
+    preview_time: f64,
+    gravity: f64,
+) -> (f64, CounterSteerWindow) {
+    const ZERO: f64 = 1e-12;
+    let mut direction = 0.0;
+    let mut start = 0.0;
+    let mut sharpest: f64 = 0.0;
+    let mut end = f64::INFINITY;
+    for (s0, length, k0, k1) in path.curvature_cells() {
+        if direction == 0.0 {
+            if k0.abs() <= ZERO && k1.abs() <= ZERO {
+                continue;
+            }
+            direction = if k0.abs() > ZERO {
+                k0.signum()
+            } else {
+                k1.signum()
+            };
+            start = s0;
+        }
+        let (a, b) = (direction * k0, direction * k1);
+        if a <= ZERO && b <= ZERO && s0 > start {
+            end = s0;
+            break;
+        }
+        if a > ZERO && b <= ZERO {
+            // Linear on the cell: back to zero at a / (a - b) of its length.
+            sharpest = sharpest.max(a);
+            end = s0 + length * a / (a - b);
+            break;
+        }
+        sharpest = sharpest.max(a).max(b);
+    }
+    if direction == 0.0 {
+        return (0.0, CounterSteerWindow::NONE);
+    }
+    (
+        direction,
+        CounterSteerWindow {
+            start: (start / speed - preview_time).max(0.0),
+            end: end / speed,
+            roll_in: TURN_IN_FRACTION * (speed * speed * sharpest / gravity).atan(),
+        },
+    )
+}
+
 /// A closed loop ready to run: plant, rider and path at one speed.
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
@@ -62,6 +117,7 @@ pub struct ClosedLoop {
     per_sample: usize,
     fall_limit: f64,
     steer_limit: f64,
+    path_limit: f64,
     n_p: usize,
     m: usize,
     n_w: usize,
@@ -77,6 +133,7 @@ pub struct ClosedLoop {
     initial_state: Vec<f64>,
     lean_row: Vec<f64>,
     direction: f64,
+    window: CounterSteerWindow,
     expected_steady_roll: f64,
     state_names: Vec<String>,
     input_names: Vec<String>,
@@ -193,18 +250,8 @@ impl ClosedLoop {
         let stepper = Stepper::new(config.integrator, &system.a, &b, h, &heading, &lateral)?;
 
         let profile = CurvatureProfile::new(path);
-        let first_turn = path
-            .curvature_cells()
-            .find_map(|(_, _, k0, k1)| {
-                if k0.abs() > 1e-12 {
-                    Some(k0)
-                } else if k1.abs() > 1e-12 {
-                    Some(k1)
-                } else {
-                    None
-                }
-            })
-            .unwrap_or(0.0);
+        let (direction, window) =
+            counter_steer_window(path, v, properties.preview_time, plant.gravity());
         let final_curvature = path.curvature(path.length());
         let channel = |name: &str| properties.inputs.iter().position(|s| s == name);
         Ok(ClosedLoop {
@@ -218,6 +265,7 @@ impl ClosedLoop {
             per_sample,
             fall_limit: config.fall_limit,
             steer_limit: config.steer_limit,
+            path_limit: config.path_limit,
             n_p,
             m,
             n_w: m + direct.len(),
@@ -233,11 +281,8 @@ impl ClosedLoop {
                 .map(|d| (d.start, d.duration, d.amplitude)),
             initial_state,
             lean_row,
-            direction: if first_turn == 0.0 {
-                0.0
-            } else {
-                first_turn.signum()
-            },
+            direction,
+            window,
             expected_steady_roll: (v * v * final_curvature / plant.gravity()).atan(),
             state_names: plant.state_names().iter().map(|s| s.to_string()).collect(),
             input_names: properties.inputs.clone(),
@@ -303,7 +348,8 @@ impl ClosedLoop {
         let first = self.path.project(position.0, position.1, z[psi], 0.0);
         self.measure(&z, &first, &mut measured);
         let mut rider = RiderRuntime::new(&self.controller, &measured, first.arc_length);
-        let mut metrics = MetricsAccumulator::new(self.direction, self.steps as f64 * h);
+        let mut metrics =
+            MetricsAccumulator::new(self.direction, self.window, self.steps as f64 * h);
 
         // The path. At each rider sample the full projection, from the foot
         // point extrapolated from the last two samples' (which leaves Newton's
@@ -324,7 +370,7 @@ impl ClosedLoop {
                 return Err(Error::Interrupted);
             }
             let t = k as f64 * h;
-            let last = status != Status::Completed || k == self.steps;
+            let mut last = status != Status::Completed || k == self.steps;
             let sample = since_sample == 0 && status == Status::Completed;
             // Between samples the foot point's guess: the last sample's advanced
             // by the fraction of a sample since.
@@ -361,6 +407,11 @@ impl ClosedLoop {
                     .path
                     .lateral_deviation_near(x, y, z[psi], between_hint, &mut cell),
             };
+            if lateral_deviation.abs() > self.path_limit && status == Status::Completed {
+                status = Status::LostPath;
+                fall_time = Some(t);
+                last = true;
+            }
             if let Some((start, duration, amplitude)) = self.disturbance {
                 w[m] = if t >= start && t < start + duration {
                     amplitude
@@ -590,6 +641,74 @@ mod tests {
                 "{config:?}"
             );
         }
+    }
+
+    #[test]
+    fn the_counter_steer_window_follows_the_path() {
+        use crate::path::{Pose, Segment};
+        // A first bend that reverses half way (a lane change): the window ends
+        // where its curvature crosses zero, 2 m into the second clothoid.
+        let path = Path::from_segments(
+            Pose::default(),
+            &[
+                Segment::Straight { length: 10.0 },
+                Segment::Clothoid {
+                    length: 4.0,
+                    start_curvature: 0.0,
+                    end_curvature: 0.2,
+                },
+                Segment::Clothoid {
+                    length: 4.0,
+                    start_curvature: 0.2,
+                    end_curvature: -0.2,
+                },
+                Segment::Arc {
+                    length: 5.0,
+                    curvature: -0.2,
+                },
+            ],
+        )
+        .expect("path");
+        let (d, w) = counter_steer_window(&path, 4.0, 2.0, 9.81);
+        assert_eq!(d, 1.0);
+        assert!((w.start - 0.5).abs() < 1e-12, "{w:?}");
+        assert!((w.end - 4.0).abs() < 1e-9, "{w:?}");
+        assert!((w.roll_in - 0.5 * (16.0 * 0.2 / 9.81_f64).atan()).abs() < 1e-12);
+        // A left curve entry never ends its first turn; a straight has none.
+        let (d, w) = counter_steer_window(&curve(4.0), 4.0, 2.0, 9.81);
+        assert_eq!((d, w.end), (-1.0, f64::INFINITY));
+        assert!((w.start - 3.0).abs() < 1e-12);
+        let straight = Path::from_segments(Pose::default(), &[Segment::Straight { length: 50.0 }])
+            .expect("path");
+        assert_eq!(
+            counter_steer_window(&straight, 4.0, 2.0, 9.81),
+            (0.0, CounterSteerWindow::NONE)
+        );
+    }
+
+    #[test]
+    fn a_run_beyond_the_path_limit_ends_as_lost_path_at_that_step() {
+        let plant = WhippleModel::benchmark();
+        let config = SimulationConfig {
+            path_limit: 0.002,
+            duration: 17.5,
+            ..Default::default()
+        };
+        let r = ride(&plant, &RiderProperties::default(), &curve(4.0), &config).expect("run");
+        assert_eq!(r.metrics.status, Status::LostPath);
+        assert!(r.metrics.fell && r.metrics.steady_roll.is_none());
+        let e = &r.history.lateral_deviation;
+        let last = *e.last().expect("recorded");
+        assert!(last.abs() > 0.002, "{last}");
+        assert!(e[..e.len() - 1].iter().all(|x| x.abs() <= 0.002));
+        assert_eq!(r.history.time.last().copied(), r.metrics.fall_time);
+        // The default limit (5 m) leaves the same run completed.
+        let config = SimulationConfig {
+            duration: 17.5,
+            ..Default::default()
+        };
+        let r = ride(&plant, &RiderProperties::default(), &curve(4.0), &config).expect("run");
+        assert_eq!(r.metrics.status, Status::Completed);
     }
 
     #[test]

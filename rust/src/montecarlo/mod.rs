@@ -49,7 +49,7 @@ pub const MAX_BATCH: u64 = 10_000_000;
 pub const MAX_HISTORIES: usize = 1000;
 
 /// Number of metric columns.
-pub const N_METRICS: usize = 14;
+pub const N_METRICS: usize = 16;
 
 /// Metric columns of the table, in order (see [`metric_values`]).
 pub const METRIC_NAMES: [&str; N_METRICS] = [
@@ -67,6 +67,8 @@ pub const METRIC_NAMES: [&str; N_METRICS] = [
     "counter_steer_torque",
     "steady_steer_torque",
     "turn_direction",
+    "peak_steer",
+    "within_linear_range",
 ];
 
 /// How a sample ended.
@@ -80,13 +82,15 @@ pub enum SampleStatus {
     Diverged,
     /// The draw could not be run (see the reason).
     Invalid,
+    /// The rider lost the path (|lateral deviation| beyond the path limit).
+    LostPath,
 }
 
 impl SampleStatus {
     /// Names, indexed by the status code of [`SampleStatus::code`].
-    pub const NAMES: [&'static str; 4] = ["completed", "fell", "diverged", "invalid"];
+    pub const NAMES: [&'static str; 5] = ["completed", "fell", "diverged", "invalid", "lost_path"];
 
-    /// 0 completed, 1 fell, 2 diverged, 3 invalid.
+    /// 0 completed, 1 fell, 2 diverged, 3 invalid, 4 lost path.
     pub fn code(&self) -> u8 {
         *self as u8
     }
@@ -155,6 +159,8 @@ pub fn metric_values(m: &Metrics) -> [f64; N_METRICS] {
         m.counter_steer_torque,
         m.steady_steer_torque.unwrap_or(f64::NAN),
         m.turn_direction,
+        m.peak_steer,
+        flag(Some(m.within_linear_range)),
     ]
 }
 
@@ -324,6 +330,7 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
         integrator: study.settings.integrator,
         fall_limit: study.settings.fall_limit,
         steer_limit: study.settings.steer_limit,
+        path_limit: study.settings.path_limit,
         disturbance,
         initial_state: None,
         system_lean: None,
@@ -352,6 +359,7 @@ fn outcome(metrics: Result<Metrics>) -> Outcome {
                 Status::Completed => SampleStatus::Completed,
                 Status::Fell => SampleStatus::Fell,
                 Status::Diverged => SampleStatus::Diverged,
+                Status::LostPath => SampleStatus::LostPath,
             },
             metrics: metric_values(&m),
             reason: None,

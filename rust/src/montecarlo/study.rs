@@ -18,7 +18,9 @@
 //! - `internal_model`: `follow` (default: the rider's internal model is the
 //!   Whipple reduction of each drawn bicycle) or `fixed` (the nominal bicycle);
 //! - `simulation`: `dt` [s], `integrator`, `fall_limit` and `steer_limit`
-//!   [rad] (the run falls when |roll| or |steer| exceeds them), `duration` [s];
+//!   [rad] (the run falls when |roll| or |steer| exceeds them), `path_limit`
+//!   [m] (the rider has lost the path when |lateral deviation| exceeds it),
+//!   `duration` [s];
 //! - `parameters`: the nominal `bicycle` (26 benchmark names; for the extended
 //!   and detailed plants the rear frame without the torso), `torso` and `tyres`;
 //! - `n`: the number of samples (checked here, used by the caller).
@@ -163,6 +165,8 @@ pub struct RunSettings {
     pub fall_limit: f64,
     /// Fall limit on |steer| [rad].
     pub steer_limit: f64,
+    /// Lost-path limit on |lateral deviation| [m].
+    pub path_limit: f64,
     /// Run length [s]; None: the manoeuvre's own.
     pub duration: Option<f64>,
 }
@@ -512,6 +516,7 @@ impl Study {
             integrator: defaults.integrator,
             fall_limit: defaults.fall_limit,
             steer_limit: defaults.steer_limit,
+            path_limit: defaults.path_limit,
             duration: None,
         };
         if let Some(s) = top.get("simulation") {
@@ -519,7 +524,14 @@ impl Study {
             check_keys(
                 s,
                 "simulation",
-                &["dt", "duration", "fall_limit", "integrator", "steer_limit"],
+                &[
+                    "dt",
+                    "duration",
+                    "fall_limit",
+                    "integrator",
+                    "path_limit",
+                    "steer_limit",
+                ],
             )?;
             if let Some(v) = s.get("dt") {
                 settings.dt = v.finite("simulation.dt")?;
@@ -537,6 +549,7 @@ impl Study {
             for (key, limit) in [
                 ("fall_limit", &mut settings.fall_limit),
                 ("steer_limit", &mut settings.steer_limit),
+                ("path_limit", &mut settings.path_limit),
             ] {
                 if let Some(v) = s.get(key) {
                     let name = format!("simulation.{key}");

@@ -370,6 +370,8 @@ fn metrics_to_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyD
     d.set_item("peak_steer_torque", m.peak_steer_torque)?;
     d.set_item("peak_lean_torque", m.peak_lean_torque)?;
     d.set_item("peak_roll", m.peak_roll)?;
+    d.set_item("peak_steer", m.peak_steer)?;
+    d.set_item("within_linear_range", m.within_linear_range)?;
     d.set_item("steady_roll", m.steady_roll)?;
     d.set_item("expected_steady_roll", m.expected_steady_roll)?;
     d.set_item("turn_direction", m.turn_direction)?;
@@ -394,7 +396,7 @@ fn python_interrupted() -> bool {
 #[pyfunction]
 #[pyo3(signature = (plant, internal, properties, path, speed, duration, plant_step, integrator,
     fall_limit, steer_limit, impulse=None, initial_state=None, system_lean=None,
-    record_every=1))]
+    record_every=1, path_limit=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -412,6 +414,7 @@ fn simulate<'py>(
     initial_state: Option<Vec<f64>>,
     system_lean: Option<Vec<f64>>,
     record_every: usize,
+    path_limit: Option<f64>,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
     let properties = properties_from_dict(properties)?;
     let disturbance = match impulse {
@@ -431,6 +434,7 @@ fn simulate<'py>(
         integrator: Integrator::from_name(integrator)?,
         fall_limit,
         steer_limit,
+        path_limit: path_limit.unwrap_or(SimulationConfig::default().path_limit),
         disturbance,
         initial_state,
         system_lean,
@@ -494,6 +498,11 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let defaults = SimulationConfig::default();
     m.add("FALL_LIMIT", defaults.fall_limit)?;
     m.add("STEER_LIMIT", defaults.steer_limit)?;
+    m.add("PATH_LIMIT", defaults.path_limit)?;
+    m.add(
+        "SMALL_ANGLE_LIMIT",
+        crate::closed_loop::metrics::SMALL_ANGLE_LIMIT,
+    )?;
     m.add_class::<PyPath>()?;
     m.add_function(wrap_pyfunction!(rider_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(validate_rider_properties, m)?)?;
