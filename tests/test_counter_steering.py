@@ -90,8 +90,9 @@ def test_a_straight_path_shows_no_counter_steering():
 
 
 def test_the_window_follows_the_path():
-    # A lane change's first bend ends half way (the curvature changes sign):
-    # the window ends there at the latest.
+    # A lane change's first bend ends before its inflection: largest |curvature|
+    # 0.2, so the turn runs from 0.02 (0.4 m into the first clothoid) until the
+    # curvature falls back to 0.02 (1.8 m into the second).
     segments = [
         ("straight", 10.0, 0.0, 0.0),
         ("clothoid", 4.0, 0.0, 0.2),
@@ -100,8 +101,14 @@ def test_the_window_follows_the_path():
     ]
     d, start, end, roll_in = ref_metrics.counter_steer_window(segments, 4.0, 2.0, 9.81)
     assert d == 1.0
-    assert start == pytest.approx(10.0 / 4.0 - 2.0)
-    assert end == pytest.approx((14.0 + 2.0) / 4.0)
+    assert start == pytest.approx(10.4 / 4.0 - 2.0)
+    assert end == pytest.approx(15.8 / 4.0)
     assert roll_in == pytest.approx(0.5 * math.atan(16.0 * 0.2 / 9.81))
     # A turn seen within the preview from the start: the window opens at once.
     assert ref_metrics.counter_steer_window(segments[1:], 4.0, 2.0, 9.81)[1] == 0.0
+    # The ringing of a waypoint spline on a straight is not a turn: the lane
+    # change's first turn is its first bend, to the side it changes lanes to.
+    for direction, sign in (("left", -1.0), ("right", 1.0)):
+        m = simulate_metrics(WhippleModel(), Rider(), paths.lane_change(direction=direction))
+        assert m.turn_direction == sign
+        assert m.counter_steer is True, m

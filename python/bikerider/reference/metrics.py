@@ -11,6 +11,8 @@ import numpy as np
 
 __all__ = ["counter_steer_window", "counter_steering"]
 
+#: Fraction of the path's largest |curvature| beyond which it turns.
+TURN_SIGNIFICANCE = 0.1
 #: Fraction of the first turn's steady lean that ends the window.
 TURN_IN_FRACTION = 0.5
 
@@ -22,34 +24,41 @@ def counter_steer_window(
     gravity: float,
 ) -> tuple[float, float, float, float]:
     """(d, start [s], end [s], roll_in [rad]) of a path given as segments
-    (kind, length, start curvature, end curvature), curvature linear on each:
-    d the sign of the first non-zero curvature; the first turn runs from there
-    until the curvature returns to 0 or changes sign; the rider sees it
-    ``preview_time`` early; the window closes when the roll is half the lean of
-    a steady turn on the first turn's sharpest curvature."""
+    (kind, length, start curvature, end curvature), curvature linear on each.
+
+    The first turn is where |curvature| first exceeds ``TURN_SIGNIFICANCE`` of
+    its largest value on the path (d its sign), until d curvature falls back to
+    that threshold; the rider sees it ``preview_time`` early; the window closes
+    when the roll is half the lean of a steady turn on the first turn's
+    sharpest curvature."""
+    pieces = [(length, k0, k1) for _, length, k0, k1 in segments if length > 0.0]
+    largest = max((max(abs(k0), abs(k1)) for _, k0, k1 in pieces), default=0.0)
+    if largest == 0.0:
+        return 0.0, math.inf, math.inf, math.inf
+    threshold = TURN_SIGNIFICANCE * largest
     s = 0.0
     d = 0.0
     begin = end = math.inf
     sharpest = 0.0
-    for _, length, k0, k1 in segments:
-        if length == 0.0:
-            continue
-        if d == 0.0 and (k0 != 0.0 or k1 != 0.0):
-            d = math.copysign(1.0, k0 if k0 != 0.0 else k1)
-            begin = s
+    for length, k0, k1 in pieces:
+        if d == 0.0 and max(abs(k0), abs(k1)) > threshold:
+            d = math.copysign(1.0, k0 if abs(k0) > threshold else k1)
+            # Where |k| passes the threshold on this linear piece.
+            begin = (
+                s
+                if abs(k0) > threshold
+                else s + length * (threshold - abs(k0)) / (abs(k1) - abs(k0))
+            )
         if d != 0.0:
             a, b = d * k0, d * k1
-            if a <= 0.0 and b <= 0.0 and s > begin:
+            if a <= threshold and b <= threshold and s > begin:
                 end = s
                 break
-            if a > 0.0 >= b:
-                sharpest = max(sharpest, a)
-                end = s + length * a / (a - b)
-                break
             sharpest = max(sharpest, a, b)
+            if a > threshold >= b:
+                end = s + length * (a - threshold) / (a - b)
+                break
         s += length
-    if d == 0.0:
-        return 0.0, math.inf, math.inf, math.inf
     roll_in = TURN_IN_FRACTION * math.atan(speed**2 * sharpest / gravity)
     return d, max(0.0, begin / speed - preview_time), end / speed, roll_in
 

@@ -13,6 +13,10 @@
 
 use super::config::Status;
 
+/// Fraction of the path's largest |curvature| beyond which the path turns
+/// (see [`CounterSteerWindow`]).
+pub const TURN_SIGNIFICANCE: f64 = 0.1;
+
 /// Fraction of the first turn's steady lean the roll must reach into the
 /// turn to end the counter-steering window: the bicycle has then turned in
 /// decisively (half way to the lean of a steady turn on the first turn's
@@ -93,12 +97,13 @@ pub struct Metrics {
 }
 
 /// Where counter-steering is looked for, from the path and the rider: from
-/// the time the rider first sees the path's first turn, `start` = (arc length
-/// of its start) / v − preview time (at least 0), until the roll first turns
-/// into the turn by `roll_in` = [`TURN_IN_FRACTION`] × atan(v² κ₁ / g), κ₁
-/// the largest |curvature| of the first turn, or until `end`, the time the
-/// first turn ends (its curvature returns to 0 or changes sign; a lane
-/// change's first bend), whichever comes first.
+/// the time the rider first sees the path's first turn (where the path first
+/// curves by more than [`TURN_SIGNIFICANCE`] of its largest |curvature|),
+/// `start` = (arc length of its start) / v − preview time (at least 0), until
+/// the roll first turns into the turn by `roll_in` = [`TURN_IN_FRACTION`] ×
+/// atan(v² κ₁ / g), κ₁ the largest |curvature| of the first turn, or until
+/// `end`, the time the first turn ends (its curvature falls back below the
+/// significance; a lane change's first bend), whichever comes first.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CounterSteerWindow {
     /// Start of the window [s].

@@ -25,7 +25,9 @@
 use super::augment::{augment, input_column, Augmentation, Neuromuscular};
 use super::config::{SimulationConfig, Status, MAX_HISTORY_VALUES};
 use super::history::{History, MetricsOnly, Observer, Snapshot, SCALAR_CHANNELS};
-use super::metrics::{CounterSteerWindow, Metrics, MetricsAccumulator, Sample, TURN_IN_FRACTION};
+use super::metrics::{
+    CounterSteerWindow, Metrics, MetricsAccumulator, Sample, TURN_IN_FRACTION, TURN_SIGNIFICANCE,
+};
 use super::preview::CurvatureProfile;
 use crate::error::{Error, Result};
 use crate::integrate::{HeadingTrig, Stepper};
@@ -52,47 +54,57 @@ fn state_row(model: &dyn LinearModel, name: &str, what: &str) -> Result<usize> {
 
 /// The direction d of the path's first turn (+1 right, −1 left, 0 for a
 /// straight path) and where to look for counter-steering
-/// ([`CounterSteerWindow`]): the first turn is the stretch from the first
-/// non-zero curvature until the curvature returns to 0 or changes sign; the
-/// rider sees it `preview_time` [s] before reaching it at `speed` [m/s].
+/// ([`CounterSteerWindow`]). The first turn is where the path first curves by
+/// more than [`TURN_SIGNIFICANCE`] of its largest |curvature|, until its
+/// curvature in that direction falls back below that (a curve entry's turn
+/// never ends; a lane change's first bend ends before its inflection): a
+/// relative threshold, so that the ringing of a waypoint spline on its
+/// straights (curvatures of 1e-5 1/m and less) is not a turn. The rider sees
+/// the turn `preview_time` [s] before reaching it at `speed` [m/s].
 pub fn counter_steer_window(
     path: &Path,
     speed: f64,
     preview_time: f64,
     gravity: f64,
 ) -> (f64, CounterSteerWindow) {
-    const ZERO: f64 = 1e-12;
+    let largest = path
+        .curvature_cells()
+        .fold(0.0_f64, |m, (_, _, k0, k1)| m.max(k0.abs()).max(k1.abs()));
+    if largest == 0.0 {
+        return (0.0, CounterSteerWindow::NONE);
+    }
+    let threshold = TURN_SIGNIFICANCE * largest;
+    // Where the linear curvature from x0 to x1 over a cell crosses `threshold`.
+    let crossing = |s0: f64, length: f64, x0: f64, x1: f64| {
+        s0 + length * ((threshold - x0) / (x1 - x0)).clamp(0.0, 1.0)
+    };
     let mut direction = 0.0;
     let mut start = 0.0;
     let mut sharpest: f64 = 0.0;
     let mut end = f64::INFINITY;
     for (s0, length, k0, k1) in path.curvature_cells() {
         if direction == 0.0 {
-            if k0.abs() <= ZERO && k1.abs() <= ZERO {
+            if k0.abs() <= threshold && k1.abs() <= threshold {
                 continue;
             }
-            direction = if k0.abs() > ZERO {
-                k0.signum()
+            if k0.abs() > threshold {
+                direction = k0.signum();
+                start = s0;
             } else {
-                k1.signum()
-            };
-            start = s0;
+                direction = k1.signum();
+                start = crossing(s0, length, k0.abs(), k1.abs());
+            }
         }
         let (a, b) = (direction * k0, direction * k1);
-        if a <= ZERO && b <= ZERO && s0 > start {
+        if a <= threshold && b <= threshold && s0 > start {
             end = s0;
             break;
         }
-        if a > ZERO && b <= ZERO {
-            // Linear on the cell: back to zero at a / (a - b) of its length.
-            sharpest = sharpest.max(a);
-            end = s0 + length * a / (a - b);
+        sharpest = sharpest.max(a).max(b);
+        if a > threshold && b <= threshold {
+            end = crossing(s0, length, a, b);
             break;
         }
-        sharpest = sharpest.max(a).max(b);
-    }
-    if direction == 0.0 {
-        return (0.0, CounterSteerWindow::NONE);
     }
     (
         direction,
@@ -646,8 +658,9 @@ mod tests {
     #[test]
     fn the_counter_steer_window_follows_the_path() {
         use crate::path::{Pose, Segment};
-        // A first bend that reverses half way (a lane change): the window ends
-        // where its curvature crosses zero, 2 m into the second clothoid.
+        // A first bend that reverses half way (a lane change): largest |curvature|
+        // 0.2, so the turn runs from 0.02 (0.4 m into the first clothoid) until
+        // the curvature falls back to 0.02, 1.8 m into the second.
         let path = Path::from_segments(
             Pose::default(),
             &[
@@ -671,13 +684,14 @@ mod tests {
         .expect("path");
         let (d, w) = counter_steer_window(&path, 4.0, 2.0, 9.81);
         assert_eq!(d, 1.0);
-        assert!((w.start - 0.5).abs() < 1e-12, "{w:?}");
-        assert!((w.end - 4.0).abs() < 1e-9, "{w:?}");
+        assert!((w.start - (10.4 / 4.0 - 2.0)).abs() < 1e-12, "{w:?}");
+        assert!((w.end - 15.8 / 4.0).abs() < 1e-9, "{w:?}");
         assert!((w.roll_in - 0.5 * (16.0 * 0.2 / 9.81_f64).atan()).abs() < 1e-12);
         // A left curve entry never ends its first turn; a straight has none.
         let (d, w) = counter_steer_window(&curve(4.0), 4.0, 2.0, 9.81);
         assert_eq!((d, w.end), (-1.0, f64::INFINITY));
-        assert!((w.start - 3.0).abs() < 1e-12);
+        // 10 % of 1/15 is reached 1 m into the 10 m clothoid.
+        assert!((w.start - (21.0 / 4.0 - 2.0)).abs() < 1e-12, "{w:?}");
         let straight = Path::from_segments(Pose::default(), &[Segment::Straight { length: 50.0 }])
             .expect("path");
         assert_eq!(
