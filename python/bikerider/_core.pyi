@@ -95,6 +95,8 @@ __all__ += [
     "FALL_LIMIT",
     "STEER_LIMIT",
     "DEFAULT_PLANT",
+    "PATH_LIMIT",
+    "SMALL_ANGLE_LIMIT",
     "TORSO_PARAMETER_NAMES",
     "TYRE_PARAMETER_NAMES",
     "Path",
@@ -123,6 +125,8 @@ RIDER_PROPERTIES: list[str]
 FALL_LIMIT: float
 STEER_LIMIT: float
 DEFAULT_PLANT: str
+PATH_LIMIT: float
+SMALL_ANGLE_LIMIT: float
 TORSO_PARAMETER_NAMES: list[str]
 TYRE_PARAMETER_NAMES: list[str]
 
@@ -168,6 +172,7 @@ def simulate(
     initial_state: list[float] | None = None,
     system_lean: list[float] | None = None,
     record_every: int = 1,
+    path_limit: float | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 def internal_model_is_exact(plant: Model, internal: Model | None, speed: float) -> bool: ...
 def nearest_sample(value: float, sample_time: float) -> float: ...

@@ -26,12 +26,13 @@
 //! - `internal_model`: `follow` (default: the rider's internal model is the
 //!   Whipple reduction of each drawn bicycle) or `fixed` (the nominal bicycle);
 //! - `simulation`: `dt` [s], `integrator`, `fall_limit` and `steer_limit`
-//!   [rad] (the run falls when |roll| or |steer| exceeds them), `duration` [s].
-//!   The integrator defaults to `exact` (the zero-order-hold step map of the
-//!   linear plant) and `dt` to the rider's sample time with it (the plant's
-//!   default step, 1 ms, with any other integrator): on these linear plants the
-//!   metrics are then those of a fine RK4 run to about 1e-4 relative, at a
-//!   fifth of the cost (docs/delay.rst);
+//!   [rad] (the run falls when |roll| or |steer| exceeds them), `path_limit`
+//!   [m] (the rider has lost the path when |lateral deviation| exceeds it),
+//!   `duration` [s]. The integrator defaults to `exact` (the zero-order-hold
+//!   step map of the linear plant) and `dt` to the rider's sample time with it
+//!   (the plant's default step, 1 ms, with any other integrator): on these
+//!   linear plants the metrics are then those of a fine RK4 run to about 1e-4
+//!   relative, at a fifth of the cost (docs/delay.rst);
 //! - `parameters`: the nominal `bicycle` (26 benchmark names), `torso` (only
 //!   for plants with one) and `tyres` (only for plants with slipping tyres).
 //!   With `plant` given as `extended` or `detailed` the bicycle is the rear frame
@@ -205,6 +206,8 @@ pub struct RunSettings {
     pub fall_limit: f64,
     /// Fall limit on |steer| [rad].
     pub steer_limit: f64,
+    /// Lost-path limit on |lateral deviation| [m].
+    pub path_limit: f64,
     /// Run length [s]; None: the manoeuvre's own.
     pub duration: Option<f64>,
 }
@@ -596,6 +599,7 @@ impl Study {
             integrator: STUDY_INTEGRATOR,
             fall_limit: defaults.fall_limit,
             steer_limit: defaults.steer_limit,
+            path_limit: defaults.path_limit,
             duration: None,
         };
         let mut dt_given = false;
@@ -604,7 +608,14 @@ impl Study {
             check_keys(
                 s,
                 "simulation",
-                &["dt", "duration", "fall_limit", "integrator", "steer_limit"],
+                &[
+                    "dt",
+                    "duration",
+                    "fall_limit",
+                    "integrator",
+                    "path_limit",
+                    "steer_limit",
+                ],
             )?;
             if let Some(v) = s.get("dt") {
                 dt_given = true;
@@ -623,6 +634,7 @@ impl Study {
             for (key, limit) in [
                 ("fall_limit", &mut settings.fall_limit),
                 ("steer_limit", &mut settings.steer_limit),
+                ("path_limit", &mut settings.path_limit),
             ] {
                 if let Some(v) = s.get(key) {
                     let name = format!("simulation.{key}");
