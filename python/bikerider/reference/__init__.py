@@ -5,6 +5,6 @@ the tests hold the core against them over random valid parameter sets, and the
 benchmarks time the core against them.
 """
 
-from . import detailed, extended, whipple
+from . import detailed, extended, nonlinear, whipple
 
-__all__ = ["detailed", "extended", "whipple"]
+__all__ = ["detailed", "extended", "nonlinear", "whipple"]
