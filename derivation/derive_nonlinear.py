@@ -55,6 +55,8 @@ from pathlib import Path
 
 import sympy as sp
 import sympy.physics.mechanics as me
+from sympy.printing.codeprinter import CodePrinter
+from sympy.printing.rust import RustCodePrinter
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATOR = "derivation/derive_nonlinear.py"
@@ -305,9 +307,18 @@ def _cse(exprs, rename):
     return sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic", order="canonical")
 
 
+class _RustPrinter(RustCodePrinter):
+    """sympy's Rust printer with the generic product printing: sympy 1.14's own
+    rebuilds a product before printing it and loses the parentheses of a sum in it
+    (rust_code(x*(c + d)/2) prints (1/2)*x*c + d; likewise with a real symbol)."""
+
+    def _print_Mul(self, expr):
+        return CodePrinter._print_Mul(self, expr)
+
+
 def _rust(expr) -> str:
-    """rust_code with every integer literal made an f64 (except powi exponents)."""
-    text = sp.rust_code(expr)
+    """Rust code with every integer literal made an f64 (except powi exponents)."""
+    text = _RustPrinter().doprint(expr)
     text = re.sub(r"(?<![\w.])(\d+)(?![\w.])", r"\1.0", text)
     return re.sub(r"powi\((\d+)\.0\)", r"powi(\1)", text)
 
@@ -324,9 +335,8 @@ def _used(subexpressions, reduced):
 def _rust_function(name: str, mat: sp.Matrix) -> list[str]:
     args, doc = FUNCTIONS[name]
     rename = {S[k]: sp.Symbol(f"p_{field}") for k, field in WHIPPLE.items()}
-    rename.update({Q[i]: sp.Symbol(f"q[{i}]") for i in range(8)})
-    rename.update({U[i]: sp.Symbol(f"u[{i}]") for i in range(8)})
-    rename.update({F_IN[i]: sp.Symbol(f"inputs[{i}]") for i in range(4)})
+    # The arrays' entries as plain symbols (no assumptions) of the same names.
+    rename.update({v: sp.Symbol(str(v)) for v in (*Q, *U, *F_IN)})
     flat = list(mat)
     subexpressions, reduced = _cse(flat, rename)
     used = _used(subexpressions, reduced)
@@ -345,6 +355,10 @@ def _rust_function(name: str, mat: sp.Matrix) -> list[str]:
     for field in WHIPPLE.values():
         if sp.Symbol(f"p_{field}") in used:
             lines.append(f"    let p_{field} = p.{field};")
+    # The arrays' entries by their symbols' names (q0..q7, u0..u7, the inputs').
+    for a in args:
+        names = ", ".join(str(v) for v in {"q": Q, "u": U, "inputs": F_IN}[a])
+        lines.append(f"    let [{names}] = *{a};")
     for sub, e in subexpressions:
         lines.append(f"    let {sub} = {_rust(e)};")
     if mat.cols == 1:

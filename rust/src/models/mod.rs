@@ -4,6 +4,7 @@
 pub mod detailed;
 pub mod extended;
 mod generated;
+pub mod nonlinear;
 pub mod torso;
 pub mod tyres;
 pub mod whipple;

@@ -18,19 +18,20 @@ pub(crate) fn height(p: &WhippleParameters, q: &[f64; 8]) -> [f64; 2] {
     let p_lam = p.lam;
     let p_r_r = p.r_r;
     let p_r_f = p.r_f;
-    let x0 = q[3.0].cos();
-    let x1 = q[4.0].cos();
-    let x2 = q[4.0].sin();
+    let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
+    let x0 = q3.cos();
+    let x1 = q4.cos();
+    let x2 = q4.sin();
     let x3 = p_c + p_w;
     let x4 = p_lam.sin();
     let x5 = p_lam.cos();
     let x6 = -x1 * x5 + x2 * x4;
     let x7 = x0.powi(2);
     let x8 = x6.powi(2) * x7;
-    let x9 = q[5.0].cos();
+    let x9 = q5.cos();
     let x10 = x1 * x4 + x2 * x5;
     let x11 = x0 * x10;
-    let x12 = x11 * x9 - q[3.0].sin() * q[5.0].sin();
+    let x12 = x11 * x9 - q3.sin() * q5.sin();
     let x13 = -x12;
     let x14 = x13.powi(2);
     let x15 = x14 + x8;
@@ -65,26 +66,27 @@ pub(crate) fn constraint(p: &WhippleParameters, q: &[f64; 8]) -> [[f64; 8]; 5] {
     let p_lam = p.lam;
     let p_r_r = p.r_r;
     let p_r_f = p.r_f;
-    let x0 = q[2.0].cos();
-    let x1 = q[2.0].sin();
+    let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
+    let x0 = q2.cos();
+    let x1 = q2.sin();
     let x2 = -x1;
-    let x3 = q[3.0].sin();
+    let x3 = q3.sin();
     let x4 = p_r_r * x3;
-    let x5 = q[4.0].cos();
-    let x6 = q[4.0].sin();
+    let x5 = q4.cos();
+    let x6 = q4.sin();
     let x7 = p_c + p_w;
     let x8 = x6 * x7;
     let x9 = p_lam.cos();
     let x10 = p_c * x9;
     let x11 = p_lam.sin();
     let x12 = -p_r_f * x11 + x10;
-    let x13 = q[3.0].cos();
+    let x13 = q3.cos();
     let x14 = x11 * x6 - x5 * x9;
     let x15 = -x14;
     let x16 = p_c * x11 + p_r_f * x9;
-    let x17 = q[5.0].sin();
+    let x17 = q5.sin();
     let x18 = x11 * x5 + x6 * x9;
-    let x19 = q[5.0].cos();
+    let x19 = q5.cos();
     let x20 = x13 * x19;
     let x21 = -x17 * x3 + x18 * x20;
     let x22 = -x21;
@@ -164,24 +166,26 @@ pub(crate) fn bias(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64; 5
     let p_lam = p.lam;
     let p_r_r = p.r_r;
     let p_r_f = p.r_f;
-    let x0 = q[3.0].sin();
+    let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
+    let [u0, u1, u2, u3, u4, u5, u6, u7] = *u;
+    let x0 = q3.sin();
     let x1 = x0.powi(2);
-    let x2 = q[3.0].cos();
+    let x2 = q3.cos();
     let x3 = x2.powi(2);
-    let x4 = u[2.0] * x2;
-    let x5 = u[3.0] * x4;
+    let x4 = u2 * x2;
+    let x5 = u3 * x4;
     let x6 = p_r_r * x5;
-    let x7 = q[4.0].cos();
+    let x7 = q4.cos();
     let x8 = p_c + p_w;
-    let x9 = u[2.0] * x0;
-    let x10 = u[4.0] + x9;
+    let x9 = u2 * x0;
+    let x10 = u4 + x9;
     let x11 = x10.powi(2);
-    let x12 = q[4.0].sin();
-    let x13 = u[3.0] * x12;
+    let x12 = q4.sin();
+    let x13 = u3 * x12;
     let x14 = x4 * x7;
     let x15 = x13 + x14;
     let x16 = x12 * x4;
-    let x17 = -u[3.0] * x7 + x16;
+    let x17 = -u3 * x7 + x16;
     let x18 = -x17;
     let x19 = p_r_r * x18 - x15 * x8;
     let x20 = -x19;
@@ -195,20 +199,19 @@ pub(crate) fn bias(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64; 5
     let x28 = x25 + x27;
     let x29 = p_c * x26 - p_r_f * x24;
     let x30 = -x29;
-    let x31 = q[5.0].sin();
-    let x32 = u[4.0] * x31;
-    let x33 = u[5.0] * x32;
+    let x31 = q5.sin();
+    let x32 = u4 * x31;
+    let x33 = u5 * x32;
     let x34 = x12 * x24;
-    let x35 = q[5.0].cos();
-    let x36 = u[5.0] * x35;
+    let x35 = q5.cos();
+    let x36 = u5 * x35;
     let x37 = x26 * x7;
     let x38 = x25 * x32 + x27 * x32 + x34 * x36 - x36 * x37;
     let x39 = x0 * x31;
-    let x40 = u[3.0] * x28;
-    let x41 = -u[3.0] * x2 * x35 + u[5.0] * x39
-        - x2 * (x25 * x36 + x27 * x36 - x32 * x34 + x32 * x37)
+    let x40 = u3 * x28;
+    let x41 = -u3 * x2 * x35 + u5 * x39 - x2 * (x25 * x36 + x27 * x36 - x32 * x34 + x32 * x37)
         + x39 * x40;
-    let x42 = -u[2.0] * x41 + u[3.0] * x38 - x33;
+    let x42 = -u2 * x41 + u3 * x38 - x33;
     let x43 = x34 - x37;
     let x44 = -x43;
     let x45 = x44.powi(2);
@@ -220,31 +223,29 @@ pub(crate) fn bias(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64; 5
     let x51 = p_r_f / x50.sqrt();
     let x52 = x2 * x31;
     let x53 = x0 * x35;
-    let x54 = u[4.0] * x35;
-    let x55 = u[5.0] * x31;
-    let x56 = u[3.0] * x52
-        + u[5.0] * x53
-        + x2 * (x25 * x55 + x27 * x55 + x34 * x54 - x37 * x54)
-        + x40 * x53;
-    let x57 = u[3.0] * x43;
+    let x54 = u4 * x35;
+    let x55 = u5 * x31;
+    let x56 =
+        u3 * x52 + u5 * x53 + x2 * (x25 * x55 + x27 * x55 + x34 * x54 - x37 * x54) + x40 * x53;
+    let x57 = u3 * x43;
     let x58 = x28 * x52 + x53;
-    let x59 = u[2.0] * x58 + x31 * x57 + x54;
-    let x60 = u[7.0] + x59;
+    let x59 = u2 * x58 + x31 * x57 + x54;
+    let x60 = u7 + x59;
     let x61 = x48 * x51;
     let x62 = p_c * x24 + p_r_f * x26;
     let x63 = x59 * x62;
     let x64 = x2 * x60;
     let x65 = x44 * x51;
-    let x66 = u[3.0] * x0 * x2;
-    let x67 = u[4.0] * x28;
+    let x66 = u3 * x0 * x2;
+    let x67 = u4 * x28;
     let x68 = x3 * x67;
     let x69 = x48 * x56;
     let x70 = x44 * x68 + x45 * x66 - x69;
     let x71 = p_r_f * x48;
     let x72 = x60 * x71;
-    let x73 = u[2.0] * x48 + x32;
-    let x74 = u[3.0] * x35 * x44 + x73;
-    let x75 = u[5.0] + x40;
+    let x73 = u2 * x48 + x32;
+    let x74 = u3 * x35 * x44 + x73;
+    let x75 = u5 + x40;
     let x76 = x4 * x44 + x75;
     let x77 = x30 * x42 + x42 * x61 + x51 * x56 * x60 + x59 * (-x63 + x64 * x65)
         - x74 * (-x2 * x65 * x74 + x30 * x76 + x61 * x76 + x62 * x74)
@@ -254,7 +255,7 @@ pub(crate) fn bias(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64; 5
     let x80 = x49 + x79;
     let x81 = x80.sqrt().recip();
     let x82 = p_r_f * x81;
-    let x83 = -u[2.0] * x41 + u[3.0] * x38 - x33;
+    let x83 = -u2 * x41 + u3 * x38 - x33;
     let x84 = x2 * x43;
     let x85 = x82 * x84;
     let x86 = x30 * x59 + x60 * x61;
@@ -265,18 +266,17 @@ pub(crate) fn bias(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64; 5
     let x91 = x73 - x90;
     let x92 = x48 * x82;
     let x93 = -x29 * x89 + x62 * x91 + x85 * x91 + x89 * x92;
-    let x94 = -p_r_f * u[3.0] * x0 * x43 * x60 * x81 - p_r_f * x2 * x43 * x60 * x87 * x88
+    let x94 = -p_r_f * u3 * x0 * x43 * x60 * x81 - p_r_f * x2 * x43 * x60 * x87 * x88
         + x59 * x86
         + x62 * x83
         + x64 * x67 * x82
         + x83 * x85
         + x89 * x93;
     let x95 = -x94;
-    let x96 = -u[2.0] * u[3.0] * x0 * x43 + u[4.0] * x57 + x4 * x67;
+    let x96 = -u2 * u3 * x0 * x43 + u4 * x57 + x4 * x67;
     let x97 = -x96;
     let x98 = x56 * x89;
-    let x99 =
-        u[2.0] * x56 - u[3.0] * (x25 * x54 + x27 * x54 - x34 * x55 + x37 * x55) + u[5.0] * x54;
+    let x99 = u2 * x56 - u3 * (x25 * x54 + x27 * x54 - x34 * x55 + x37 * x55) + u5 * x54;
     let x100 = x87 * x88;
     let x101 = x82 * x91;
     let x102 = x2 * x67;
@@ -289,20 +289,20 @@ pub(crate) fn bias(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64; 5
         + x85 * x99
         + x86 * x91
         + x92 * x97;
-    let x107 = u[2.0].powi(2);
+    let x107 = u2.powi(2);
     let x108 = x1 * x107;
-    let x109 = p_r_r * (u[3.0].powi(2) + x108);
-    let x110 = u[3.0] * x7;
-    let x111 = p_r_r * x10 * x15 + p_r_r * (u[4.0] * x13 + u[4.0] * x14 - x13 * x9)
+    let x109 = p_r_r * (u3.powi(2) + x108);
+    let x110 = u3 * x7;
+    let x111 = p_r_r * x10 * x15 + p_r_r * (u4 * x13 + u4 * x14 - x13 * x9)
         - x10 * x17 * x8
-        - x8 * (-u[4.0] * x110 + u[4.0] * x16 + x110 * x9);
-    let x112 = -u[2.0] * x47 + u[4.0] * x31 - x90;
+        - x8 * (-u4 * x110 + u4 * x16 + x110 * x9);
+    let x112 = -u2 * x47 + u4 * x31 - x90;
     let x113 = x47.powi(2) + x79;
     let x114 = p_r_f / x113.sqrt();
     let x115 = p_r_f * (x43 * x68 - x66 * x78 + x69) / x113.powf(3_f64 / 2.0);
     let x116 = x112 * x114;
     let mut out = [0.0; 5];
-    out[1] = -p_r_r * u[2.0] * (-u[4.0] - u[6.0]) * (x1 + x3);
+    out[1] = -p_r_r * u2 * (-u4 - u6) * (x1 + x3);
     out[2] = x106 * x31 * x43 - x12 * x23 - x21 * x7 - x28 * x77 - x35 * x43 * x95 - 2.0 * x6;
     out[3] = -p_r_r * x0 * x107 * x3 - x0 * x109 - x0 * x12 * x21 + x0 * x23 * x7
         - x0 * x43 * x77
@@ -359,33 +359,34 @@ pub(crate) fn mass(p: &WhippleParameters, q: &[f64; 8]) -> [[f64; 8]; 8] {
     let p_m_f = p.m_f;
     let p_i_fxx = p.i_fxx;
     let p_i_fyy = p.i_fyy;
+    let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
     let x0 = p_m_b + p_m_f + p_m_h + p_m_r;
-    let x1 = q[2.0].cos();
-    let x2 = q[3.0].sin();
+    let x1 = q2.cos();
+    let x2 = q3.sin();
     let x3 = p_r_r * x2;
     let x4 = x1 * x3;
-    let x5 = q[4.0].sin();
+    let x5 = q4.sin();
     let x6 = x1 * x5;
-    let x7 = q[2.0].sin();
-    let x8 = q[4.0].cos();
+    let x7 = q2.sin();
+    let x8 = q4.cos();
     let x9 = x7 * x8;
     let x10 = x2 * x9 + x6;
     let x11 = p_x_b * x10;
     let x12 = p_r_r + p_z_b;
     let x13 = p_x_b * x8 + x12 * x5;
-    let x14 = q[3.0].cos();
+    let x14 = q3.cos();
     let x15 = x14.powi(2);
     let x16 = x15 * x7;
     let x17 = x5 * x7;
     let x18 = -x1 * x8 + x17 * x2;
     let x19 = -x18;
-    let x20 = q[5.0].sin();
+    let x20 = q5.sin();
     let x21 = p_lam.sin();
     let x22 = p_lam.cos();
     let x23 = x21 * x5 - x22 * x8;
     let x24 = x20 * x23;
     let x25 = x1 * x24;
-    let x26 = q[5.0].cos();
+    let x26 = q5.cos();
     let x27 = x21 * x8 + x22 * x5;
     let x28 = x2 * x20;
     let x29 = -x14 * x26 + x27 * x28;
@@ -876,13 +877,16 @@ pub(crate) fn forcing(
     let p_m_f = p.m_f;
     let p_i_fxx = p.i_fxx;
     let p_i_fyy = p.i_fyy;
-    let x0 = q[2.0].sin();
-    let x1 = q[2.0].cos();
-    let x2 = q[3.0].cos();
+    let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
+    let [u0, u1, u2, u3, u4, u5, u6, u7] = *u;
+    let [roll_torque, steer_torque, drive_torque, lateral_force] = *inputs;
+    let x0 = q2.sin();
+    let x1 = q2.cos();
+    let x2 = q3.cos();
     let x3 = x2.powi(2);
     let x4 = x0 * x3;
-    let x5 = u[2.0].powi(2);
-    let x6 = q[3.0].sin();
+    let x5 = u2.powi(2);
+    let x6 = q3.sin();
     let x7 = p_m_b * x6;
     let x8 = x5 * x7;
     let x9 = p_r_r * x8;
@@ -891,32 +895,32 @@ pub(crate) fn forcing(
     let x12 = x10 * x11;
     let x13 = p_m_r * x10;
     let x14 = x6.powi(2);
-    let x15 = u[3.0].powi(2) + x14 * x5;
+    let x15 = u3.powi(2) + x14 * x5;
     let x16 = p_r_r * x15;
     let x17 = x0 * x16;
     let x18 = p_m_f * x16;
     let x19 = x0 * x6;
     let x20 = p_m_h * x16;
     let x21 = p_m_r * x6;
-    let x22 = q[4.0].cos();
+    let x22 = q4.cos();
     let x23 = x1 * x22;
-    let x24 = q[4.0].sin();
+    let x24 = q4.sin();
     let x25 = x0 * x24;
     let x26 = -x23 + x25 * x6;
-    let x27 = u[3.0] * x24;
-    let x28 = u[2.0] * x2;
+    let x27 = u3 * x24;
+    let x28 = u2 * x2;
     let x29 = x22 * x28;
     let x30 = x27 + x29;
     let x31 = p_x_b * x30;
     let x32 = p_r_r + p_z_b;
     let x33 = x24 * x28;
-    let x34 = -u[3.0] * x22 + x33;
+    let x34 = -u3 * x22 + x33;
     let x35 = -x34;
     let x36 = x31 - x32 * x35;
-    let x37 = u[2.0] * x6;
-    let x38 = u[4.0] + x37;
+    let x37 = u2 * x6;
+    let x38 = u4 + x37;
     let x39 = x38.powi(2);
-    let x40 = u[3.0] * x28;
+    let x40 = u3 * x28;
     let x41 = p_x_b * x39 - x32 * x40;
     let x42 = p_m_b * (x30 * x36 + x41);
     let x43 = p_r_r * x40;
@@ -933,14 +937,14 @@ pub(crate) fn forcing(
     let x54 = p_r_r * x39 + x40 * x44;
     let x55 = -x35 * x46 + x54;
     let x56 = x34 * x38;
-    let x57 = u[3.0] * x22;
-    let x58 = u[4.0] * x33 - u[4.0] * x57 + x37 * x57;
-    let x59 = u[4.0] * x27 + u[4.0] * x29 - x27 * x37;
+    let x57 = u3 * x22;
+    let x58 = u4 * x33 - u4 * x57 + x37 * x57;
+    let x59 = u4 * x27 + u4 * x29 - x27 * x37;
     let x60 = p_x_b * x56 + p_x_b * x58 - x30 * x32 * x38 - x32 * x59;
     let x61 = -x60;
     let x62 = x30 * x38;
     let x63 = p_r_r * x59 + p_r_r * x62 - x44 * x56 - x44 * x58;
-    let x64 = q[5.0].cos();
+    let x64 = q5.cos();
     let x65 = p_lam.sin();
     let x66 = x24 * x65;
     let x67 = p_lam.cos();
@@ -948,7 +952,7 @@ pub(crate) fn forcing(
     let x69 = x66 - x68;
     let x70 = -x69;
     let x71 = x1 * x70;
-    let x72 = q[5.0].sin();
+    let x72 = q5.sin();
     let x73 = x2 * x72;
     let x74 = x22 * x65;
     let x75 = x24 * x67;
@@ -958,31 +962,30 @@ pub(crate) fn forcing(
     let x79 = x0 * x78 - x64 * x71;
     let x80 = p_c * x67 - p_r_f * x65;
     let x81 = -x80;
-    let x82 = u[3.0] * x69;
+    let x82 = u3 * x69;
     let x83 = x73 * x76 + x77;
-    let x84 = u[4.0] * x64;
-    let x85 = u[2.0] * x83 + x84;
+    let x84 = u4 * x64;
+    let x85 = u2 * x83 + x84;
     let x86 = x72 * x82 + x85;
     let x87 = x86.powi(2);
     let x88 = p_c * x65 + p_r_f * x67;
-    let x89 = u[4.0] * x72;
-    let x90 = u[5.0] * x89;
-    let x91 = u[5.0] * x64;
+    let x89 = u4 * x72;
+    let x90 = u5 * x89;
+    let x91 = u5 * x64;
     let x92 = x66 * x91 - x68 * x91 + x74 * x89 + x75 * x89;
     let x93 = x6 * x72;
-    let x94 = u[3.0] * x76;
-    let x95 = -u[3.0] * x2 * x64 + u[5.0] * x93
-        - x2 * (-x66 * x89 + x68 * x89 + x74 * x91 + x75 * x91)
+    let x94 = u3 * x76;
+    let x95 = -u3 * x2 * x64 + u5 * x93 - x2 * (-x66 * x89 + x68 * x89 + x74 * x91 + x75 * x91)
         + x93 * x94;
-    let x96 = -u[2.0] * x95 + u[3.0] * x92 - x90;
+    let x96 = -u2 * x95 + u3 * x92 - x90;
     let x97 = x28 * x70;
-    let x98 = u[5.0] + x94;
+    let x98 = u5 + x94;
     let x99 = x97 + x98;
-    let x100 = u[3.0] * x70;
+    let x100 = u3 * x70;
     let x101 = x2 * x64;
     let x102 = x101 * x76 - x6 * x72;
     let x103 = -x102;
-    let x104 = u[2.0] * x103 + x89;
+    let x104 = u2 * x103 + x89;
     let x105 = x100 * x64 + x104;
     let x106 = x105 * x88 + x81 * x99;
     let x107 = p_m_f * (x106 * x99 + x81 * x87 + x88 * x96);
@@ -1004,273 +1007,272 @@ pub(crate) fn forcing(
     let x123 = -x2 * x64 + x76 * x93;
     let x124 = -x123;
     let x125 = x0 * x124 - x1 * x122;
-    let x126 = u[4.0] * x82;
-    let x127 = x28 * x76;
-    let x128 = u[4.0] * x127;
-    let x129 = x37 * x82;
-    let x130 = -x126 - x128 + x129;
-    let x131 = x28 * x69;
-    let x132 = -x131 + x98;
-    let x133 = x64 * x82;
-    let x134 = x104 - x133;
-    let x135 = x134 * x86;
-    let x136 = u[5.0] * x72;
-    let x137 = u[2.0]
-        * (u[3.0] * x73
-            + u[5.0] * x77
-            + x2 * (x136 * x74 + x136 * x75 + x66 * x84 - x68 * x84)
+    let x126 = x28 * x76;
+    let x127 = u4 * x126;
+    let x128 = u2 * u3 * x6 * x69 - u4 * x82 - x127;
+    let x129 = x28 * x69;
+    let x130 = -x129 + x98;
+    let x131 = x104 - x64 * x82;
+    let x132 = x131 * x86;
+    let x133 = u5 * x72;
+    let x134 = u2
+        * (u3 * x73
+            + u5 * x77
+            + x2 * (x133 * x74 + x133 * x75 + x66 * x84 - x68 * x84)
             + x77 * x94)
-        - u[3.0] * (-x136 * x66 + x136 * x68 + x74 * x84 + x75 * x84)
-        + u[5.0] * x84;
-    let x138 = x130 * x80 + x132 * x86 * x88 + x135 * x80 - x137 * x88;
+        - u3 * (-x133 * x66 + x133 * x68 + x74 * x84 + x75 * x84)
+        + u5 * x84;
+    let x135 = x128 * x80 + x130 * x86 * x88 + x132 * x80 - x134 * x88;
+    let x136 = -x135;
+    let x137 = -x113 * x65 + x117;
+    let x138 = x115 * x128 + x115 * x132 - x130 * x137 * x86 + x134 * x137;
     let x139 = -x138;
-    let x140 = -x113 * x65 + x117;
-    let x141 = x115 * x130 + x115 * x135 - x132 * x140 * x86 + x137 * x140;
-    let x142 = -x141;
-    let x143 = 2.0 * x43;
-    let x144 = x0 * x143;
-    let x145 = x1 * x3;
-    let x146 = x145 * x5;
-    let x147 = x10 * x146;
-    let x148 = x1 * x16;
-    let x149 = x1 * x6;
-    let x150 = x49 * x6 + x50;
-    let x151 = x150 * x47;
-    let x152 = -x23 * x6 + x25;
-    let x153 = p_m_b * x53;
-    let x154 = x152 * x55;
-    let x155 = x1 * x2;
-    let x156 = p_m_f * x63;
-    let x157 = p_m_h * x63;
-    let x158 = x1 * x78 - x108 * x64;
-    let x159 = -x0 * x76 + x6 * x71;
-    let x160 = p_m_f * x111;
-    let x161 = p_m_h * x121;
-    let x162 = -x1 * x123 + x108 * x72;
-    let x163 = p_m_f * x139;
-    let x164 = p_m_h * x142;
-    let x165 = p_i_ryy * x40;
-    let x166 = inputs[2.0] + x165;
-    let x167 = p_r_r.powi(2) * x2;
-    let x168 = 2.0 * u[3.0] * x37;
-    let x169 = x167 * x168;
-    let x170 = p_x_b * x24 - x22 * x32;
-    let x171 = x170 * x2;
-    let x172 = p_r_r * x22;
-    let x173 = x172 - x24 * x44;
-    let x174 = p_x_b * x22;
-    let x175 = x24 * x32;
-    let x176 = x174 + x175;
-    let x177 = p_r_r * x24;
-    let x178 = x177 + x22 * x44;
-    let x179 = x31 + x32 * x34;
-    let x180 = x7 * (x179 * x34 + x52);
-    let x181 = x179 * x30 + x41;
-    let x182 = -x30 * x45 + x39 * x44 - x43;
-    let x183 = -x34 * x45 + x54;
-    let x184 = p_m_f * x183;
-    let x185 = x44 * x6;
-    let x186 = p_m_h * x183;
-    let x187 = x177 * x6;
-    let x188 = p_m_f * x182;
-    let x189 = x172 * x6;
-    let x190 = p_m_h * x182;
-    let x191 = x70 * x81;
-    let x192 = x191 * x2;
-    let x193 = p_g * p_m_f;
-    let x194 = u[6.0] + x38;
-    let x195 = p_i_rxx * x194 * x30 - p_i_rxx * (u[6.0] * x30 + x59) - p_i_ryy * x194 * x30;
-    let x196 = p_i_rxx * x194 * x34 - p_i_rxx * (-u[6.0] * x35 + x58) - p_i_ryy * x194 * x34;
-    let x197 = p_i_byy * x40;
-    let x198 = -p_i_bxx * x34 + p_i_bxz * x30;
-    let x199 = x198 * x30;
-    let x200 = -p_i_bxz * x34 + p_i_bzz * x30;
-    let x201 = x200 * x34;
-    let x202 = x178 * x2;
-    let x203 = x72 * x83;
-    let x204 = x203 * x88;
-    let x205 = x103 * x88;
-    let x206 = x192 + x205;
-    let x207 = x204 - x206 * x64;
-    let x208 = x10 * x5;
-    let x209 = p_m_f * x2 * x208;
-    let x210 = p_i_bxz * x59 + p_i_byy * x56 + p_i_bzz * x58 + x198 * x38;
-    let x211 = -p_i_bxx * x59 - p_i_bxz * x58 - p_i_byy * x62 + x200 * x38;
-    let x212 = x112 + x113 * x67;
-    let x213 = x2 * x69;
-    let x214 = x102 * x140;
-    let x215 = x212 * x213 + x214;
-    let x216 = x140 * x203 + x215 * x64;
-    let x217 = u[2.0] * u[3.0];
-    let x218 = x127 + x82;
-    let x219 = u[5.0] * x218;
-    let x220 = u[5.0] * x38;
-    let x221 = x89 * x94;
-    let x222 = x131 * x89 + x220 * x72 - x221;
-    let x223 = x123 * x217 - x219 * x64 + x222;
-    let x224 = x76 * x80;
-    let x225 = x64 * x88;
-    let x226 = x225 * x69;
-    let x227 = x205 + x213 * x80;
-    let x228 = x225 * x83;
-    let x229 = x206 * x72;
-    let x230 = x64 * x69;
-    let x231 = x140 * x230;
-    let x232 = x80 * x83;
-    let x233 = x140 * x83;
-    let x234 = x115 * x83;
-    let x235 = -x103 * x140 + x115 * x213;
-    let x236 = x235 * x72;
-    let x237 = x140 * x67;
-    let x238 = u[7.0] + x86;
-    let x239 = -p_i_fxx * x134 * x238
-        - p_i_fxx * (-u[4.0] * x100 - u[7.0] * x105 + x100 * x37 + x128)
-        + p_i_fyy * x134 * x238;
-    let x240 = x132 * x238;
-    let x241 = x84 * x94;
-    let x242 = p_i_fxx * x240
-        + p_i_fxx * (-u[7.0] * x132 + x131 * x84 + x217 * x78 + x219 * x72 + x220 * x64 - x241)
-        - p_i_fyy * x240;
-    let x243 = -u[2.0] * x95 + u[3.0] * x92 - x90;
-    let x244 = x106 * x132 + x243 * x88 - x80 * x87;
-    let x245 = p_r_r * x65 - x44 * x67;
-    let x246 = x106 * x134 + x110 + x243 * x80;
-    let x247 = p_m_f * x246;
-    let x248 = p_m_f * x244;
-    let x249 = x248 * x88;
-    let x250 = p_r_r * x67;
-    let x251 = x44 * x65;
-    let x252 = x178 * x73 + x250 * x77 + x251 * x77;
-    let x253 = x115 * x132 + x134 * x140;
-    let x254 = p_m_h * (x115 * x87 + x132 * x253 + x140 * x243);
-    let x255 = p_r_r * x69;
-    let x256 = -x115 * x243 + x134 * x253 + x140 * x87;
-    let x257 = p_m_h * x256;
-    let x258 = p_m_f * x138;
-    let x259 = x255 * x93;
-    let x260 = -x101 * x178 + x250 * x93 + x251 * x93;
-    let x261 = p_m_h * x141;
-    let x262 = x124 * x217;
-    let x263 = u[3.0] * x70 - x127;
-    let x264 = -u[5.0] * x263 * x64 - u[5.0] * x38 * x72 + x221 + x262 + x89 * x97;
-    let x265 = x65 * x69;
-    let x266 = x2 * x265;
-    let x267 = x67 * x69;
-    let x268 = x267 * x64;
-    let x269 = x268 - x65 * x76;
-    let x270 = -x269;
-    let x271 = u[5.0] * x65;
-    let x272 = x271 + x67 * x89;
-    let x273 = u[2.0] * (x103 * x67 - x266) + u[3.0] * x270 + x272;
-    let x274 = x65 * x89;
-    let x275 = x67 * x76;
-    let x276 = x65 * x70;
-    let x277 = -x275 + x276 * x64;
-    let x278 = x67 * x70;
-    let x279 = -x103 * x65 + x2 * x278;
-    let x280 = u[2.0] * x279 - u[3.0] * x277 + u[5.0] * x67 - x274;
-    let x281 = p_i_hxz * x273 + p_i_hzz * x280;
-    let x282 = p_i_hxx * x273 + p_i_hxz * x280;
-    let x283 = p_i_hyy * x264 - x273 * x281 + x280 * x282;
-    let x284 = p_i_hyy * x86;
-    let x285 = x275 * x64;
-    let x286 = u[3.0] * u[4.0];
-    let x287 = u[5.0] * x67;
-    let x288 = x218 * x72;
-    let x289 = u[4.0] * x28;
-    let x290 = x38 * x64;
-    let x291 = x217 * (x265 * x6 + x67 * x78) + x287 * x290;
-    let x292 = -x270 * x289 - x286 * (x265 + x285) + x287 * x288 + x291;
-    let x293 = x271 * x290;
-    let x294 = x267 * x6 - x65 * x78;
-    let x295 =
-        u[2.0] * u[4.0] * x2 * x277 + u[3.0] * u[4.0] * (-x267 + x64 * x65 * x76) + x217 * x294
-            - x271 * x288
-            - x293;
-    let x296 = p_i_hxz * x292 + p_i_hzz * x295 + x273 * x284 - x282 * x86;
-    let x297 = p_i_hxx * x292 + p_i_hxz * x295 - x280 * x284 + x281 * x86;
-    let x298 = inputs[3.0] * x2;
-    let x299 = p_g * x7;
-    let x300 = p_g * p_m_h;
-    let x301 = x167 * x5;
-    let x302 = x301 * x6;
-    let x303 = x173 * x6;
-    let x304 = p_m_h * x2 * x208;
-    let x305 = x115 * x76;
-    let x306 = 2.0 * p_r_r * u[2.0] * x73 * x82;
-    let x307 = x72.powi(2);
-    let x308 = x307 * x69;
-    let x309 = x308 * x88;
-    let x310 = x76 * x81;
-    let x311 = x225 * x70 + x310;
-    let x312 = x309 - x311 * x64;
-    let x313 = p_m_b * x60;
-    let x314 = -x231 + x305;
-    let x315 = x140 * x308 - x314 * x64;
-    let x316 = p_i_fyy * x223;
-    let x317 = x69.powi(2);
-    let x318 = -x314;
-    let x319 = x265 * x64;
-    let x320 = x212 * x73;
-    let x321 = x248 * x72;
-    let x322 = x254 * x72;
-    let x323 = p_r_r * x64;
-    let x324 = x173 * x64;
-    let x325 = p_m_f * x143;
-    let x326 = p_m_h * x143;
-    let x327 = p_m_f * x47;
-    let x328 = p_m_h * x47;
-    let x329 = p_m_f * x55;
-    let x330 = p_m_h * x55;
-    let x331 = x64.powi(2);
-    let x332 = x331 * x70;
-    let x333 = x76 * x88;
-    let x334 = x116 * x64;
-    let x335 = x118 * x76;
-    let x336 = u[5.0] * x263;
-    let x337 = x67 * x88;
-    let x338 = x65 * x88;
-    let x339 = x118 * x65;
-    let x340 = x238 * x99;
-    let x341 = x250 + x251;
-    let x342 = x341 * x64;
-    let x343 = x341 * x72;
-    let x344 = x65 * x76;
-    let x345 = x278 * x64 + x344;
-    let x346 = u[2.0] * (x103 * x67 + x2 * x276) + u[3.0] * x345 + x272;
-    let x347 = -x277;
-    let x348 = u[2.0] * x279 + u[3.0] * x347 - x274 + x287;
-    let x349 = p_i_hxz * x346 + p_i_hzz * x348;
-    let x350 = p_i_hxx * x346 + p_i_hxz * x348;
-    let x351 = -x100 * x72 + x85;
-    let x352 = p_i_hyy * x351;
-    let x353 = x263 * x72;
-    let x354 = x286 * (x276 - x285) - x287 * x353 - x289 * x345 + x291;
-    let x355 = x217 * x294 + x271 * x353 + x286 * (x278 + x344 * x64) - x289 * x347 - x293;
-    let x356 = x65 * x72;
-    let x357 = p_r_r * x2;
-    let x358 = x5 * x77;
-    let x359 = -u[2.0] * x102 + u[4.0] * x72 - x133;
+    let x140 = 2.0 * x43;
+    let x141 = x0 * x140;
+    let x142 = x1 * x3;
+    let x143 = x142 * x5;
+    let x144 = x10 * x143;
+    let x145 = x1 * x16;
+    let x146 = x1 * x6;
+    let x147 = x49 * x6 + x50;
+    let x148 = x147 * x47;
+    let x149 = -x23 * x6 + x25;
+    let x150 = p_m_b * x53;
+    let x151 = x149 * x55;
+    let x152 = x1 * x2;
+    let x153 = p_m_f * x63;
+    let x154 = p_m_h * x63;
+    let x155 = x1 * x78 - x108 * x64;
+    let x156 = -x0 * x76 + x6 * x71;
+    let x157 = p_m_f * x111;
+    let x158 = p_m_h * x121;
+    let x159 = -x1 * x123 + x108 * x72;
+    let x160 = p_m_f * x136;
+    let x161 = p_m_h * x139;
+    let x162 = p_i_ryy * x40;
+    let x163 = drive_torque + x162;
+    let x164 = p_r_r.powi(2) * x2;
+    let x165 = 2.0 * u3 * x37;
+    let x166 = x164 * x165;
+    let x167 = p_x_b * x24 - x22 * x32;
+    let x168 = x167 * x2;
+    let x169 = p_r_r * x22;
+    let x170 = x169 - x24 * x44;
+    let x171 = p_x_b * x22;
+    let x172 = x24 * x32;
+    let x173 = x171 + x172;
+    let x174 = p_r_r * x24;
+    let x175 = x174 + x22 * x44;
+    let x176 = x31 + x32 * x34;
+    let x177 = x7 * (x176 * x34 + x52);
+    let x178 = x176 * x30 + x41;
+    let x179 = -x30 * x45 + x39 * x44 - x43;
+    let x180 = -x34 * x45 + x54;
+    let x181 = p_m_f * x180;
+    let x182 = x44 * x6;
+    let x183 = p_m_h * x180;
+    let x184 = x174 * x6;
+    let x185 = p_m_f * x179;
+    let x186 = x169 * x6;
+    let x187 = p_m_h * x179;
+    let x188 = x70 * x81;
+    let x189 = x188 * x2;
+    let x190 = p_g * p_m_f;
+    let x191 = u6 + x38;
+    let x192 = p_i_rxx * x191 * x30 - p_i_rxx * (u6 * x30 + x59) - p_i_ryy * x191 * x30;
+    let x193 = p_i_rxx * x191 * x34 - p_i_rxx * (-u6 * x35 + x58) - p_i_ryy * x191 * x34;
+    let x194 = p_i_byy * x40;
+    let x195 = -p_i_bxx * x34 + p_i_bxz * x30;
+    let x196 = x195 * x30;
+    let x197 = -p_i_bxz * x34 + p_i_bzz * x30;
+    let x198 = x197 * x34;
+    let x199 = x175 * x2;
+    let x200 = x72 * x83;
+    let x201 = x200 * x88;
+    let x202 = x103 * x88;
+    let x203 = x189 + x202;
+    let x204 = x201 - x203 * x64;
+    let x205 = x10 * x5;
+    let x206 = p_m_f * x2 * x205;
+    let x207 = p_i_bxz * x59 + p_i_byy * x56 + p_i_bzz * x58 + x195 * x38;
+    let x208 = -p_i_bxx * x59 - p_i_bxz * x58 - p_i_byy * x62 + x197 * x38;
+    let x209 = x112 + x113 * x67;
+    let x210 = x2 * x69;
+    let x211 = x102 * x137;
+    let x212 = x209 * x210 + x211;
+    let x213 = x137 * x200 + x212 * x64;
+    let x214 = u2 * u3;
+    let x215 = x126 + x82;
+    let x216 = u5 * x215;
+    let x217 = u5 * x38;
+    let x218 = x89 * x94;
+    let x219 = x129 * x89 + x217 * x72 - x218;
+    let x220 = x123 * x214 - x216 * x64 + x219;
+    let x221 = x76 * x80;
+    let x222 = x64 * x88;
+    let x223 = x222 * x69;
+    let x224 = x202 + x210 * x80;
+    let x225 = x222 * x83;
+    let x226 = x203 * x72;
+    let x227 = x64 * x69;
+    let x228 = x137 * x227;
+    let x229 = x80 * x83;
+    let x230 = x137 * x83;
+    let x231 = x115 * x83;
+    let x232 = -x103 * x137 + x115 * x210;
+    let x233 = x232 * x72;
+    let x234 = x137 * x67;
+    let x235 = u7 + x86;
+    let x236 = x131 * x235;
+    let x237 = p_i_fxx * x236;
+    let x238 = p_i_fyy * x236;
+    let x239 = p_i_fxx * (-u4 * x100 - u7 * x105 + x100 * x37 + x127);
+    let x240 = -x237 + x238 - x239;
+    let x241 = x130 * x235;
+    let x242 = x84 * x94;
+    let x243 = p_i_fxx * x241
+        + p_i_fxx * (-u7 * x130 + x129 * x84 + x214 * x78 + x216 * x72 + x217 * x64 - x242)
+        - p_i_fyy * x241;
+    let x244 = -u2 * x95 + u3 * x92 - x90;
+    let x245 = x106 * x130 + x244 * x88 - x80 * x87;
+    let x246 = p_r_r * x65 - x44 * x67;
+    let x247 = x106 * x131 + x110 + x244 * x80;
+    let x248 = p_m_f * x247;
+    let x249 = p_m_f * x245;
+    let x250 = x249 * x88;
+    let x251 = p_r_r * x67;
+    let x252 = x44 * x65;
+    let x253 = x175 * x73 + x251 * x77 + x252 * x77;
+    let x254 = x115 * x130 + x131 * x137;
+    let x255 = p_m_h * (x115 * x87 + x130 * x254 + x137 * x244);
+    let x256 = p_r_r * x69;
+    let x257 = -x115 * x244 + x131 * x254 + x137 * x87;
+    let x258 = p_m_h * x257;
+    let x259 = p_m_f * x135;
+    let x260 = x256 * x93;
+    let x261 = -x101 * x175 + x251 * x93 + x252 * x93;
+    let x262 = p_m_h * x138;
+    let x263 = x124 * x214;
+    let x264 = u3 * x70 - x126;
+    let x265 = -u5 * x264 * x64 - u5 * x38 * x72 + x218 + x263 + x89 * x97;
+    let x266 = x65 * x69;
+    let x267 = x2 * x266;
+    let x268 = x67 * x69;
+    let x269 = x268 * x64;
+    let x270 = x269 - x65 * x76;
+    let x271 = -x270;
+    let x272 = u5 * x65;
+    let x273 = x272 + x67 * x89;
+    let x274 = u2 * (x103 * x67 - x267) + u3 * x271 + x273;
+    let x275 = x65 * x89;
+    let x276 = x67 * x76;
+    let x277 = x65 * x70;
+    let x278 = -x276 + x277 * x64;
+    let x279 = x67 * x70;
+    let x280 = -x103 * x65 + x2 * x279;
+    let x281 = u2 * x280 - u3 * x278 + u5 * x67 - x275;
+    let x282 = p_i_hxz * x274 + p_i_hzz * x281;
+    let x283 = p_i_hxx * x274 + p_i_hxz * x281;
+    let x284 = p_i_hyy * x265 - x274 * x282 + x281 * x283;
+    let x285 = p_i_hyy * x86;
+    let x286 = x276 * x64;
+    let x287 = u3 * u4;
+    let x288 = u5 * x67;
+    let x289 = x215 * x72;
+    let x290 = u4 * x28;
+    let x291 = x38 * x64;
+    let x292 = x214 * (x266 * x6 + x67 * x78) + x288 * x291;
+    let x293 = -x271 * x290 - x287 * (x266 + x286) + x288 * x289 + x292;
+    let x294 = x272 * x291;
+    let x295 = x268 * x6 - x65 * x78;
+    let x296 = u2 * u4 * x2 * x278 + u3 * u4 * (-x268 + x64 * x65 * x76) + x214 * x295
+        - x272 * x289
+        - x294;
+    let x297 = p_i_hxz * x293 + p_i_hzz * x296 + x274 * x285 - x283 * x86;
+    let x298 = p_i_hxx * x293 + p_i_hxz * x296 - x281 * x285 + x282 * x86;
+    let x299 = lateral_force * x2;
+    let x300 = p_g * x7;
+    let x301 = p_g * p_m_h;
+    let x302 = x164 * x5;
+    let x303 = x302 * x6;
+    let x304 = x170 * x6;
+    let x305 = p_m_h * x2 * x205;
+    let x306 = x115 * x76;
+    let x307 = 2.0 * p_r_r * u2 * x73 * x82;
+    let x308 = p_m_h * x307;
+    let x309 = x72.powi(2);
+    let x310 = x309 * x69;
+    let x311 = x310 * x88;
+    let x312 = x76 * x81;
+    let x313 = x222 * x70 + x312;
+    let x314 = x311 - x313 * x64;
+    let x315 = p_m_b * x60;
+    let x316 = -x228 + x306;
+    let x317 = x137 * x310 - x316 * x64;
+    let x318 = p_i_fyy * x220;
+    let x319 = x69.powi(2);
+    let x320 = -x316;
+    let x321 = x266 * x64;
+    let x322 = x249 * x72;
+    let x323 = x255 * x72;
+    let x324 = p_r_r * x64;
+    let x325 = x170 * x64;
+    let x326 = p_m_f * x140;
+    let x327 = p_m_h * x140;
+    let x328 = p_m_f * x47;
+    let x329 = p_m_h * x47;
+    let x330 = p_m_f * x55;
+    let x331 = p_m_h * x55;
+    let x332 = x64.powi(2);
+    let x333 = x332 * x70;
+    let x334 = x76 * x88;
+    let x335 = x116 * x64;
+    let x336 = x118 * x76;
+    let x337 = u5 * x264;
+    let x338 = x67 * x88;
+    let x339 = x65 * x88;
+    let x340 = x118 * x65;
+    let x341 = x235 * x99;
+    let x342 = x251 + x252;
+    let x343 = x342 * x64;
+    let x344 = x342 * x72;
+    let x345 = x65 * x76;
+    let x346 = x279 * x64 + x345;
+    let x347 = u2 * (x103 * x67 + x2 * x277) + u3 * x346 + x273;
+    let x348 = -x278;
+    let x349 = u2 * x280 + u3 * x348 - x275 + x288;
+    let x350 = p_i_hxz * x347 + p_i_hzz * x349;
+    let x351 = p_i_hxx * x347 + p_i_hxz * x349;
+    let x352 = -x100 * x72 + x85;
+    let x353 = p_i_hyy * x352;
+    let x354 = x264 * x72;
+    let x355 = x287 * (x277 - x286) - x288 * x354 - x290 * x346 + x292;
+    let x356 = x214 * x295 + x272 * x354 + x287 * (x279 + x345 * x64) - x290 * x348 - x294;
+    let x357 = p_i_hxz * x355 + p_i_hzz * x356 + x347 * x353 - x351 * x352;
+    let x358 = x65 * x72;
+    let x359 = p_i_hxx * x355 + p_i_hxz * x356 - x349 * x353 + x350 * x352;
+    let x360 = p_r_r * x2;
+    let x361 = x5 * x77;
     let mut out = [0.0; 8];
-    out[0] = -inputs[3.0] * x0
-        + 2.0 * p_m_b * p_r_r * u[2.0] * u[3.0] * x1 * x2
+    out[0] = -lateral_force * x0
+        + 2.0 * p_m_b * p_r_r * u2 * u3 * x1 * x2
         + p_m_b * x0 * x2 * x61
         + p_m_b * x51 * x53
-        + 2.0 * p_m_f * p_r_r * u[2.0] * u[3.0] * x1 * x2
+        + 2.0 * p_m_f * p_r_r * u2 * u3 * x1 * x2
         + p_m_f * x0 * x2 * x63
         + p_m_f * x109 * x111
         - p_m_f * x12
-        + p_m_f * x125 * x139
+        + p_m_f * x125 * x136
         - p_m_f * x48
         + p_m_f * x51 * x55
-        + 2.0 * p_m_h * p_r_r * u[2.0] * u[3.0] * x1 * x2
+        + 2.0 * p_m_h * p_r_r * u2 * u3 * x1 * x2
         + p_m_h * x0 * x2 * x63
         + p_m_h * x109 * x121
         - p_m_h * x12
-        + p_m_h * x125 * x142
+        + p_m_h * x125 * x139
         - p_m_h * x48
         + p_m_h * x51 * x55
-        + 2.0 * p_m_r * p_r_r * u[2.0] * u[3.0] * x1 * x2
+        + 2.0 * p_m_r * p_r_r * u2 * u3 * x1 * x2
         - x107 * x79
         - x11 * x13
         - x120 * x79
@@ -1280,243 +1282,233 @@ pub(crate) fn forcing(
         - x19 * x20
         - x26 * x42
         - x4 * x9;
-    out[1] = inputs[3.0] * x1 + p_m_b * x144 - p_m_b * x155 * x61
+    out[1] = lateral_force * x1 + p_m_b * x141 - p_m_b * x152 * x61
+        + p_m_f * x141
         + p_m_f * x144
-        + p_m_f * x147
+        + p_m_f * x148
         + p_m_f * x151
-        + p_m_f * x154
+        + p_m_h * x141
         + p_m_h * x144
-        + p_m_h * x147
+        + p_m_h * x148
         + p_m_h * x151
-        + p_m_h * x154
-        + p_m_r * x144
-        + x107 * x158
-        + x120 * x158
-        + x13 * x146
-        + x145 * x9
-        + x148 * x21
-        + x148 * x7
-        + x149 * x18
-        + x149 * x20
-        + x150 * x42
-        + x152 * x153
-        - x155 * x156
-        - x155 * x157
+        + p_m_r * x141
+        + x107 * x155
+        + x120 * x155
+        + x13 * x143
+        + x142 * x9
+        + x145 * x21
+        + x145 * x7
+        + x146 * x18
+        + x146 * x20
+        + x147 * x42
+        + x149 * x150
+        - x152 * x153
+        - x152 * x154
+        - x156 * x157
+        - x156 * x158
         - x159 * x160
-        - x159 * x161
-        - x162 * x163
-        - x162 * x164;
-    out[2] = inputs[3.0] * (x14 * x174 + x14 * x175 + x176 * x3)
-        + p_i_fyy * x223 * x83
-        + p_m_b * p_r_r * x15 * x176 * x6
-        - p_m_b * p_r_r * x168 * x171
-        + p_m_b * p_r_r * x176 * x3 * x5 * x6
-        - p_m_b * x169
-        + p_m_b * x176 * x2 * x60
-        + p_m_b * x181 * x32 * x6
-        + 2.0 * p_m_f * p_r_r * u[2.0] * u[3.0] * x173 * x2 * x6
-        + 2.0 * p_m_f * p_r_r * u[2.0] * u[3.0] * x2 * (x122 * x227 + x224 * x83 + x226 * x83)
-        + p_m_f * p_r_r * x15 * x178 * x6
-        + p_m_f * p_r_r * x15 * (-x228 * x76 - x229 * x76 + x69 * x80 * x83)
-        + p_m_f * p_r_r * x178 * x3 * x5 * x6
-        + p_m_f * p_r_r * x182 * x6
-        + p_m_f * p_r_r * x244 * x6 * x64 * x69
-        + p_m_f * p_r_r * x246 * x6 * x76
-        + p_m_f * x138 * x227
-        - p_m_f * x169
-        + p_m_f * x183 * (x228 * x65 + x229 * x65 + x232 * x67)
-        + p_m_f * x207 * x63
-        + p_m_f * x244 * x252
-        + 2.0 * p_m_h * p_r_r * u[2.0] * u[3.0] * x173 * x2 * x6
-        + 2.0
-            * p_m_h
-            * p_r_r
-            * u[2.0]
-            * u[3.0]
-            * x2
-            * (x122 * x215 + x212 * x76 * x83 - x231 * x83)
-        + p_m_h * p_r_r * x15 * x178 * x6
-        + p_m_h * p_r_r * x15 * (x233 * x64 * x76 + x234 * x69 - x236 * x76)
-        + p_m_h * p_r_r * x178 * x3 * x5 * x6
-        + p_m_h * p_r_r * x182 * x6
-        + p_m_h * p_r_r * x2 * x216 * x5 * x6
-        + p_m_h * x141 * x215
-        - p_m_h * x169
-        + p_m_h * x212 * x256 * x83
-        + p_m_h * x245 * x256 * x6
-        - p_m_r * x169
-        - p_x_b * x180
-        - x10 * x257 * x76
-        + x102 * x242
-        - x156 * x202
-        - x157 * x202
-        - x157 * x216
-        - x166 * x6
-        - x172 * x181 * x7
-        - x177 * x180
-        - x184 * x185
-        - x184 * x187
+        - x159 * x161;
+    out[2] = lateral_force * (x14 * x171 + x14 * x172 + x173 * x3)
+        + p_i_fyy * x220 * x83
+        + p_m_b * p_r_r * x15 * x173 * x6
+        - p_m_b * p_r_r * x165 * x168
+        + p_m_b * p_r_r * x173 * x3 * x5 * x6
+        - p_m_b * x166
+        + p_m_b * x173 * x2 * x60
+        + p_m_b * x178 * x32 * x6
+        + 2.0 * p_m_f * p_r_r * u2 * u3 * x170 * x2 * x6
+        + 2.0 * p_m_f * p_r_r * u2 * u3 * x2 * (x122 * x224 + x221 * x83 + x223 * x83)
+        + p_m_f * p_r_r * x15 * x175 * x6
+        + p_m_f * p_r_r * x15 * (-x225 * x76 - x226 * x76 + x69 * x80 * x83)
+        + p_m_f * p_r_r * x175 * x3 * x5 * x6
+        + p_m_f * p_r_r * x179 * x6
+        + p_m_f * p_r_r * x245 * x6 * x64 * x69
+        + p_m_f * p_r_r * x247 * x6 * x76
+        + p_m_f * x135 * x224
+        - p_m_f * x166
+        + p_m_f * x180 * (x225 * x65 + x226 * x65 + x229 * x67)
+        + p_m_f * x204 * x63
+        + p_m_f * x245 * x253
+        + 2.0 * p_m_h * p_r_r * u2 * u3 * x170 * x2 * x6
+        + 2.0 * p_m_h * p_r_r * u2 * u3 * x2 * (x122 * x212 + x209 * x76 * x83 - x228 * x83)
+        + p_m_h * p_r_r * x15 * x175 * x6
+        + p_m_h * p_r_r * x15 * (x230 * x64 * x76 + x231 * x69 - x233 * x76)
+        + p_m_h * p_r_r * x175 * x3 * x5 * x6
+        + p_m_h * p_r_r * x179 * x6
+        + p_m_h * p_r_r * x2 * x213 * x5 * x6
+        + p_m_h * x138 * x212
+        - p_m_h * x166
+        + p_m_h * x209 * x257 * x83
+        + p_m_h * x246 * x257 * x6
+        - p_m_r * x166
+        - p_x_b * x177
+        - x10 * x258 * x76
+        + x102 * x243
+        - x153 * x199
+        - x154 * x199
+        - x154 * x213
+        - x163 * x6
+        - x169 * x178 * x7
+        - x174 * x177
+        - x181 * x182
+        - x181 * x184
+        - x182 * x183
+        - x183 * x184
+        - x183 * (x137 * x64 * x65 * x83 - x231 * x67 - x233 * x65)
         - x185 * x186
+        - x185 * (x225 * x67 + x226 * x67 - x229 * x65)
         - x186 * x187
-        - x186 * (x140 * x64 * x65 * x83 - x234 * x67 - x236 * x65)
-        - x188 * x189
-        - x188 * (x228 * x67 + x229 * x67 - x232 * x65)
-        - x189 * x190
-        - x190 * (-x234 * x65 + x235 * x67 * x72 - x237 * x64 * x83)
-        - x193 * x83 * (-x192 + x2 * x69 * x80)
-        + x195 * x2 * x24
-        - x196 * x2 * x22
-        + x2 * x210 * x22
-        + x2 * x211 * x24
-        + x2 * x239 * x69
-        - x207 * x209
-        - x232 * x247
-        - x233 * x254
-        - x245 * x247 * x6
-        - x249 * x83
-        - x252 * x254
-        - x254 * x255 * x77
-        - x258 * x259
-        - x258 * x260
+        - x187 * (-x231 * x65 + x232 * x67 * x72 - x234 * x64 * x83)
+        - x190 * x83 * (-x189 + x2 * x69 * x80)
+        + x192 * x2 * x24
+        - x193 * x2 * x22
+        + x2 * x207 * x22
+        + x2 * x208 * x24
+        + x2 * x240 * x69
+        - x204 * x206
+        - x229 * x248
+        - x230 * x255
+        - x246 * x248 * x6
+        - x250 * x83
+        - x253 * x255
+        - x255 * x256 * x77
+        - x259 * x260
         - x259 * x261
-        - x260 * x261
-        - x283 * x83
-        + x296 * (x103 * x65 + x2 * x267)
-        + x297 * (x102 * x67 + x266)
-        - x6 * (-inputs[2.0] + x197 + x199 + x201);
-    out[3] =
-        inputs[0.0] + p_g * x13 + p_m_f * x302 + p_m_h * x302 + p_m_h * x306 * (x212 * x76 - x305)
-            - p_r_r * x156
-            - p_r_r * x157
-            + p_r_r * x298
-            + p_r_r * x299
-            + p_r_r * x313
-            + p_r_r * x321
-            - p_r_r * x322
-            + x10 * x193
-            + x10 * x300
-            - x122 * x140 * x254
-            + x122 * x212 * x257
-            - x122 * x247 * x80
-            - x122 * x249
-            - x122 * x283
-            + x122 * x316
-            + x156 * x173
-            + x156 * x312
-            + x157 * x173
-            - x157 * x315
-            + x167 * x8
-            + x170 * x298
-            + x170 * x299
-            + x170 * x313
-            + x171 * x9
-            - x173 * x209
-            - x173 * x304
-            - x173 * x321
-            + x173 * x322
-            + x18 * x72 * (-x226 * x76 - x311 * x76 + x317 * x80)
-            + x184 * x72 * (x267 * x80 + x311 * x65 + x319 * x88)
-            - x186 * x72 * (-x115 * x267 + x140 * x64 * x65 * x69 - x318 * x65)
-            - x188 * x72 * (-x265 * x80 + x268 * x88 + x311 * x67)
-            - x190 * x72 * (-x115 * x265 - x140 * x268 + x318 * x67)
-            - x193 * x303
-            - x193 * (x122 * x205 - x311 * x83 + x317 * x73 * x80)
-            - x195 * x22
-            - x196 * x24
-            + x20 * x72 * (x115 * x317 + x231 * x76 - x318 * x76)
-            - x209 * x312
-            + x21 * x301
-            + x210 * x24
-            - x211 * x22
-            + x230 * x242
-            - x239 * x76
-            + x258 * x323
-            - x258 * x324
-            - x258 * (x224 + x226)
-            - x261 * x314
-            + x261 * x323
-            - x261 * x324
-            + x269 * x297
-            - x296 * (x275 + x319)
-            - x300 * x303
-            - x300 * (x122 * x214 + x314 * x83 + x317 * x320)
-            + x304 * x315;
-    out[4] = inputs[3.0] * x176 * x6 - p_g * p_m_b * x176 * x2
-        + p_i_fyy * x64 * (x222 - x262 + x336 * x64)
-        - p_m_b * x143 * x170
-        + p_m_b * x16 * x176
-        + p_r_r * x327
+        - x260 * x262
+        - x261 * x262
+        - x284 * x83
+        + x297 * (x103 * x65 + x2 * x268)
+        + x298 * (x102 * x67 + x267)
+        - x6 * (-drive_torque + x194 + x196 + x198);
+    out[3] = p_g * x13 + p_m_f * x303 + p_m_h * x303 - p_r_r * x153 - p_r_r * x154
+        + p_r_r * x299
+        + p_r_r * x300
+        + p_r_r * x315
+        + p_r_r * x322
+        - p_r_r * x323
+        + roll_torque
+        + x10 * x190
+        + x10 * x301
+        - x122 * x137 * x255
+        + x122 * x209 * x258
+        - x122 * x248 * x80
+        - x122 * x250
+        - x122 * x284
+        + x122 * x318
+        + x153 * x170
+        + x153 * x314
+        + x154 * x170
+        - x154 * x317
+        + x164 * x8
+        + x167 * x299
+        + x167 * x300
+        + x167 * x315
+        + x168 * x9
+        - x170 * x206
+        - x170 * x305
+        - x170 * x322
+        + x170 * x323
+        + x18 * x72 * (-x223 * x76 - x313 * x76 + x319 * x80)
+        + x181 * x72 * (x268 * x80 + x313 * x65 + x321 * x88)
+        - x183 * x72 * (-x115 * x268 + x137 * x64 * x65 * x69 - x320 * x65)
+        - x185 * x72 * (-x266 * x80 + x269 * x88 + x313 * x67)
+        - x187 * x72 * (-x115 * x266 - x137 * x269 + x320 * x67)
+        - x190 * x304
+        - x190 * (x122 * x202 - x313 * x83 + x319 * x73 * x80)
+        - x192 * x22
+        - x193 * x24
+        + x20 * x72 * (x115 * x319 + x228 * x76 - x320 * x76)
+        - x206 * x314
+        + x207 * x24
+        - x208 * x22
+        + x21 * x302
+        + x227 * x243
+        - x240 * x76
+        + x259 * x324
+        - x259 * x325
+        - x259 * (x221 + x223)
+        - x262 * x316
+        + x262 * x324
+        - x262 * x325
+        + x270 * x298
+        - x297 * (x276 + x321)
+        - x301 * x304
+        - x301 * (x122 * x211 + x209 * x319 * x73 + x316 * x83)
+        + x305 * x317
+        + x308 * (x209 * x76 - x306);
+    out[4] = lateral_force * x173 * x6 - p_g * p_m_b * x173 * x2
+        + p_i_fyy * x64 * (x219 - x263 + x337 * x64)
+        - p_m_b * x140 * x167
+        + p_m_b * x16 * x173
         + p_r_r * x328
-        - p_x_b * x153
-        - x107 * x225
-        + x107 * x342
-        + x115 * x161 * x64
-        + x120 * x140 * x64
-        + x120 * x342
-        + x140 * x164 * x72
-        + x160 * x245
-        + x160 * x64 * x80
-        + x161 * x245
-        + x163 * x343
-        - x163 * x72 * x88
-        + x164 * x343
-        - x165
-        + x173 * x325
-        + x173 * x326
-        + x178 * x18
-        + x178 * x20
-        + x18 * (-x307 * x333 - x331 * x333 + x64 * x70 * x81)
-        - x193 * x202
-        - x193 * (x101 * x191 - x204 + x205 * x64)
-        - x197
-        - x199
-        + x20 * (x307 * x335 + x331 * x335 + x334 * x70)
-        - x201
-        - x202 * x300
-        - x300 * (x101 * x116 * x70 - x103 * x118 * x64 + x118 * x203)
+        + p_r_r * x329
+        - p_x_b * x150
+        - x107 * x222
+        + x107 * x343
+        + x115 * x158 * x64
+        + x120 * x137 * x64
+        + x120 * x343
+        + x137 * x161 * x72
+        + x157 * x246
+        + x157 * x64 * x80
+        + x158 * x246
+        + x160 * x344
+        - x160 * x72 * x88
+        + x161 * x344
+        - x162
+        + x170 * x326
+        + x170 * x327
+        + x175 * x18
+        + x175 * x20
+        + x18 * (-x309 * x334 - x332 * x334 + x64 * x70 * x81)
+        - x190 * x199
+        - x190 * (x101 * x188 - x201 + x202 * x64)
+        - x194
+        - x196
+        - x198
+        - x199 * x301
+        + x20 * (x309 * x336 + x332 * x336 + x335 * x70)
+        - x301 * (x101 * x116 * x70 - x103 * x118 * x64 + x118 * x200)
         + x32 * x42
-        - x325 * (-x309 + x310 * x64 + x332 * x88)
-        - x326 * (x118 * x308 - x118 * x332 + x334 * x76)
-        + x327 * (-x307 * x337 - x331 * x337 + x64 * x65 * x80)
-        + x328 * (x115 * x64 * x65 + x237 * x307 + x237 * x331)
-        - x329 * x44
-        - x329 * (-x307 * x338 - x331 * x338 + x64 * x67 * x81)
+        - x326 * (-x311 + x312 * x64 + x333 * x88)
+        - x327 * (x118 * x310 - x118 * x333 + x335 * x76)
+        + x328 * (-x309 * x338 - x332 * x338 + x64 * x65 * x80)
+        + x329 * (x115 * x64 * x65 + x234 * x309 + x234 * x332)
         - x330 * x44
-        - x330 * (x116 * x64 * x67 + x307 * x339 + x331 * x339)
-        + x356 * (p_i_hxz * x354 + p_i_hzz * x355 + x346 * x352 - x350 * x351)
-        - x64 * (p_i_hyy * x264 - x346 * x349 + x348 * x350)
-        - x67 * x72 * (p_i_hxx * x354 + p_i_hxz * x355 - x348 * x352 + x349 * x351)
+        - x330 * (-x309 * x339 - x332 * x339 + x64 * x67 * x81)
+        - x331 * x44
+        - x331 * (x116 * x64 * x67 + x309 * x340 + x332 * x340)
+        + x357 * x358
+        - x359 * x67 * x72
+        - x64 * (p_i_hyy * x265 - x347 * x350 + x349 * x351)
         - x72
-            * (p_i_fxx * x340
+            * (p_i_fxx * x341
                 + p_i_fxx
-                    * (u[2.0] * u[3.0] * x78 + u[5.0] * x38 * x64
-                        - u[7.0] * x99
-                        - x241
-                        - x336 * x72
-                        - x84 * x97)
-                - p_i_fyy * x340);
-    out[5] = inputs[1.0] + p_i_fxx * x238 * x359 + p_i_fxx * (-u[7.0] * x134 + x126 + x128 - x129)
-        - p_i_fyy * x238 * x359
-        + p_m_f * p_r_r * x15 * x72 * x76 * x80
-        + p_m_f * x182 * x67 * x72 * x80
-        - p_m_f * x306 * x80
-        - p_m_f * x357 * x358 * x80
+                    * (u2 * u3 * x78 + u5 * x38 * x64 - u7 * x99 - x242 - x337 * x72 - x84 * x97)
+                - p_i_fyy * x341);
+    out[5] = p_m_f * p_r_r * x15 * x72 * x76 * x80 + p_m_f * x136 * x80
+        - p_m_f * x307 * x80
+        - p_m_f * x360 * x361 * x80
+        + p_m_f * x47 * x67 * x72 * x80
         + p_m_f * x63 * x64 * x80
-        - 2.0 * p_m_h * p_r_r * u[2.0] * x320 * x82
-        + p_m_h * p_r_r * x15 * x212 * x72 * x76
-        + p_m_h * x182 * x212 * x67 * x72
-        - p_m_h * x212 * x357 * x358
-        + p_m_h * x212 * x63 * x64
-        - x184 * x356 * x80
-        - x186 * x212 * x356
-        - x193 * x232
-        - x212 * x261
-        - x212 * x300 * x83
-        - x258 * x80
-        - x296 * x67
-        - x297 * x65;
-    out[6] = -x166;
-    out[7] = x316;
+        + p_m_h * p_r_r * x115 * x15 * x72 * x76
+        + p_m_h * x115 * x139
+        - p_m_h * x115 * x360 * x361
+        + p_m_h * x115 * x47 * x67 * x72
+        + p_m_h * x115 * x63 * x64
+        + steer_torque
+        - x115 * x308
+        - x115 * x331 * x358
+        - x190 * x229
+        - x231 * x301
+        + x237
+        - x238
+        + x239
+        - x330 * x358 * x80
+        - x357 * x67
+        - x359 * x65;
+    out[6] = -x163;
+    out[7] = x318;
     out
 }
 
@@ -1550,43 +1542,45 @@ pub(crate) fn energy(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64;
     let p_m_f = p.m_f;
     let p_i_fxx = p.i_fxx;
     let p_i_fyy = p.i_fyy;
-    let x0 = q[3.0].cos();
+    let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
+    let [u0, u1, u2, u3, u4, u5, u6, u7] = *u;
+    let x0 = q3.cos();
     let x1 = p_r_r * x0;
-    let x2 = q[3.0].sin();
-    let x3 = u[2.0] * x2;
-    let x4 = u[4.0] + x3;
+    let x2 = q3.sin();
+    let x3 = u2 * x2;
+    let x4 = u4 + x3;
     let x5 = p_i_byy * x4;
-    let x6 = (1_f64 / 2.0) * u[4.0];
-    let x7 = p_i_ryy * (u[6.0] + x4);
-    let x8 = q[4.0].sin();
+    let x6 = (1_f64 / 2.0) * u4;
+    let x7 = p_i_ryy * (u6 + x4);
+    let x8 = q4.sin();
     let x9 = p_x_b * x8;
-    let x10 = q[4.0].cos();
+    let x10 = q4.cos();
     let x11 = p_r_r + p_z_b;
     let x12 = x10 * x11;
     let x13 = -x12 + x9;
-    let x14 = u[2.0] * x0;
-    let x15 = -u[3.0] * x10 + x14 * x8;
-    let x16 = u[3.0] * x8 + x10 * x14;
-    let x17 = (1_f64 / 2.0) * u[3.0];
+    let x14 = u2 * x0;
+    let x15 = -u3 * x10 + x14 * x8;
+    let x16 = u3 * x8 + x10 * x14;
+    let x17 = (1_f64 / 2.0) * u3;
     let x18 = p_lam.sin();
     let x19 = p_lam.cos();
     let x20 = -x10 * x19 + x18 * x8;
     let x21 = x10 * x18 + x19 * x8;
-    let x22 = u[3.0] * x21 + u[5.0];
+    let x22 = u3 * x21 + u5;
     let x23 = -x14 * x20 + x22;
     let x24 = p_i_fxx * x23;
-    let x25 = (1_f64 / 2.0) * u[5.0];
+    let x25 = (1_f64 / 2.0) * u5;
     let x26 = x0 * x10;
     let x27 = x0 * x8;
-    let x28 = (1_f64 / 2.0) * u[2.0];
-    let x29 = q[5.0].cos();
-    let x30 = q[5.0].sin();
-    let x31 = u[3.0] * x30;
+    let x28 = (1_f64 / 2.0) * u2;
+    let x29 = q5.cos();
+    let x30 = q5.sin();
+    let x31 = u3 * x30;
     let x32 = x2 * x29;
     let x33 = x0 * x30;
     let x34 = x21 * x33 + x32;
-    let x35 = u[2.0] * x34 + u[4.0] * x29 + x20 * x31;
-    let x36 = u[7.0] + x35;
+    let x35 = u2 * x34 + u4 * x29 + x20 * x31;
+    let x36 = u7 + x35;
     let x37 = p_i_fyy * x36;
     let x38 = p_i_bxx * x15 - p_i_bxz * x16;
     let x39 = p_i_bxz * x15 - p_i_bzz * x16;
@@ -1600,42 +1594,42 @@ pub(crate) fn energy(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64;
     let x47 = x46 * x8;
     let x48 = p_r_r * x10;
     let x49 = x0 * x47 - x0 * x48 + x1;
-    let x50 = u[0.0].powi(2);
-    let x51 = u[1.0].powi(2);
+    let x50 = u0.powi(2);
+    let x51 = u1.powi(2);
     let x52 = p_r_r.powi(2);
-    let x53 = u[3.0].powi(2);
-    let x54 = u[2.0].powi(2);
+    let x53 = u3.powi(2);
+    let x54 = u2.powi(2);
     let x55 = x2.powi(2);
-    let x56 = q[2.0].cos();
-    let x57 = q[2.0].sin();
+    let x56 = q2.cos();
+    let x57 = q2.sin();
     let x58 = p_r_r * x3;
-    let x59 = x58 * (u[0.0] * x56 + u[1.0] * x57);
-    let x60 = u[0.0] * x57 - u[1.0] * x56;
-    let x61 = u[3.0] * x1 * x60;
-    let x62 = u[3.0] * x0;
-    let x63 = p_r_r * u[0.0] * (x3 * x56 + x57 * x62);
-    let x64 = p_r_r * u[1.0] * (x3 * x57 - x56 * x62);
+    let x59 = x58 * (u0 * x56 + u1 * x57);
+    let x60 = u0 * x57 - u1 * x56;
+    let x61 = u3 * x1 * x60;
+    let x62 = u3 * x0;
+    let x63 = p_r_r * u0 * (x3 * x56 + x57 * x62);
+    let x64 = p_r_r * u1 * (x3 * x57 - x56 * x62);
     let x65 = x50 + x51 + x52 * x53 + x52 * x54 * x55 - x59 - x61 - x63 - x64;
     let x66 = p_z_h * x18;
     let x67 = -p_x_h + x46;
     let x68 = x19 * x67 + x66;
     let x69 = p_z_h * x19 - x18 * x67;
-    let x70 = u[3.0] * x29;
+    let x70 = u3 * x29;
     let x71 = x20 * x70;
-    let x72 = p_i_fxx * (-u[2.0] * x42 + u[4.0] * x30 - x71);
+    let x72 = p_i_fxx * (-u2 * x42 + u4 * x30 - x71);
     let x73 = x20 * x30;
     let x74 = x20 * x29;
     let x75 = x19 * x29;
     let x76 = -x18 * x21 + x20 * x75;
     let x77 = x18 * x20;
     let x78 = x0 * x77;
-    let x79 = -u[2.0] * (x19 * x42 + x78) - u[3.0] * x76 + u[4.0] * x19 * x30 + u[5.0] * x18;
-    let x80 = u[4.0] * x30;
+    let x79 = -u2 * (x19 * x42 + x78) - u3 * x76 + u4 * x19 * x30 + u5 * x18;
+    let x80 = u4 * x30;
     let x81 = x19 * x21;
     let x82 = -x20;
     let x83 = x18 * x29;
     let x84 = -x0 * x19 * x82 + x18 * x43;
-    let x85 = u[2.0] * x84 + u[3.0] * (-x81 + x82 * x83) - u[5.0] * x19 + x18 * x80;
+    let x85 = u2 * x84 + u3 * (-x81 + x82 * x83) - u5 * x19 + x18 * x80;
     let x86 = p_i_hxx * x79 - p_i_hxz * x85;
     let x87 = p_i_hxz * x79 - p_i_hzz * x85;
     let x88 = p_i_hyy * x35;
@@ -1654,14 +1648,14 @@ pub(crate) fn energy(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64;
     let x101 = x4.powi(2);
     let x102 = x2 * x96 + x97;
     let x103 = x2 * x92 - x93;
-    let x104 = u[0.0] * x102 + u[1.0] * x94;
-    let x105 = u[0.0] * x103 - u[1.0] * x98;
-    let x106 = p_r_r * u[3.0];
+    let x104 = u0 * x102 + u1 * x94;
+    let x105 = u0 * x103 - u1 * x98;
+    let x106 = p_r_r * u3;
     let x107 = 2.0 * x106;
     let x108 = p_r_r * x4;
     let x109 = x108 * x3;
     let x110 = x19 * x43 - x78;
-    let x111 = u[2.0] * x110 - u[3.0] * x76 + u[5.0] * x18 + x19 * x80;
+    let x111 = u2 * x110 - u3 * x76 + u5 * x18 + x19 * x80;
     let x112 = -x85;
     let x113 = x46.powi(2);
     let x114 = x10 * x3 * x4 * x52;
@@ -1681,9 +1675,9 @@ pub(crate) fn energy(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64;
     let x128 = p_r_r * (x3 * x74 + x31);
     let x129 = -p_r_r * x15 - x116;
     let x130 = x0 * x129;
-    let x131 = u[0.0] * (x102 * x120 + x103 * x108 - x130 * x57);
-    let x132 = u[1.0] * (-x108 * x98 + x120 * x94 + x130 * x56);
-    let x133 = u[2.0] * x43 + x80;
+    let x131 = u0 * (x102 * x120 + x103 * x108 - x130 * x57);
+    let x132 = u1 * (-x108 * x98 + x120 * x94 + x130 * x56);
+    let x133 = u2 * x43 + x80;
     let x134 = x133 - x71;
     let x135 = -x134 * x44 + x23 * x40;
     let x136 = x108 * x75 + x117 * x30 + x120 * x83;
@@ -1692,14 +1686,14 @@ pub(crate) fn energy(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64;
     let x139 = x21 * x57;
     let x140 = x20 * x56;
     let x141 = x139 + x140 * x2;
-    let x142 = -u[0.0] * x138 + u[1.0] * x141;
+    let x142 = -u0 * x138 + u1 * x141;
     let x143 = x3 * x73 - x70;
     let x144 = x56 * x82;
     let x145 = x21 * x32 + x33;
     let x146 = -x144 * x29 + x145 * x57;
     let x147 = x137 * x29 - x145 * x56;
     let x148 = -x147;
-    let x149 = u[0.0] * x146 - u[1.0] * x148;
+    let x149 = u0 * x146 - u1 * x148;
     let x150 = -x40 * (x14 * x82 + x22) + x44 * (x133 + x70 * x82);
     let x151 = x127 * x30 - x150 * x29;
     let x152 = x108 * x89 + x120 * x90 + x129 * x29;
@@ -1707,7 +1701,7 @@ pub(crate) fn energy(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64;
     let x154 = x2 * x21 * x30 - x41;
     let x155 = -x153 - x154 * x57;
     let x156 = x137 * x30 - x154 * x56;
-    let x157 = u[0.0] * x155 - u[1.0] * x156;
+    let x157 = u0 * x155 - u1 * x156;
     let x158 = x150 * x30;
     let x159 = x134 * x69 + x23 * x68;
     let x160 = x19 * x67 + x66;
@@ -1722,94 +1716,98 @@ pub(crate) fn energy(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64;
         + p_g * p_m_h * (x43 * x68 + x45 * x69 + x49)
         + p_g * p_m_r * x1
         - p_i_rxx * x17 * (x10 * x15 - x16 * x8)
-        + (1_f64 / 2.0) * p_m_b * p_x_b.powi(2) * x101
-        - u[0.0] * (x100 * x57 + x102 * x95 + x103 * x99)
-        + u[1.0] * (x100 * x56 - x94 * x95 + x98 * x99)
-        - x100 * x60
-        + x101 * x11.powi(2)
-        - x104 * x95
-        - x105 * x99
-        + x107 * x91
-        - x109 * x12
-        + x109 * x13
-        + x109 * x9
-        + x65
-        + x91.powi(2)
-        + (1_f64 / 2.0) * p_m_f * p_r_r * u[2.0] * x2 * x4 * x46 * x8
-        + 2.0 * p_r_r * u[3.0] * x117
-        + p_r_r * x135 * x143
-        + u[0.0]
-            * (-x124 * x138 - x135 * (x153 + x154 * x57) + x35 * x44 * (x140 * x29 + x145 * x57))
-        - u[1.0] * (x124 * (-x139 + x144 * x2) + x127 * x148 - x150 * x156)
-        + x101 * x113
-        + x101 * x52
-        - x106 * x151
-        - x108 * (-x124 * x18 + x127 * x75 + x158 * x19)
-        - x114
-        - x115
-        - x117 * x151
-        + x118
-        - x119
-        - x120 * (x124 * x19 + x127 * x83 + x158 * x18)
-        - x121
-        - x122
-        + x123 * x40.powi(2)
-        + x123 * x44.powi(2)
-        - x125 * x58
-        + x126 * x35 * x4 * x40
-        - x127 * x128
-        - x127 * x136
-        - x131
-        - x132
-        + x135.powi(2)
-        + x135 * x152
-        + x135 * x157
-        + x142 * x35 * x40
-        + x149 * x35 * x44
-        + x50
-        + x51
-        + x52 * x53
-        + x52 * x54 * x55
-        - x58 * (x125 + x127 * x74 - x135 * x73)
-        - x59
-        - x61
-        - x63
-        - x64
-        + (1_f64 / 2.0) * p_m_h * p_r_r * x143 * x159
-        - u[0.0] * (x138 * x164 + x146 * x35 * x69 - x155 * x159)
-        + u[1.0] * (x141 * x161 - x147 * x162 - x156 * x159)
-        + x101 * x113
-        + x101 * x52
-        + x106 * x163
-        + x107 * x117
-        + x108 * (x162 * x75 + x164 * x18 + x165 * x19)
-        + x109 * x47
-        - x114
-        - x115
-        + x117 * x163
-        + x118
-        - x119
-        + x120 * (x162 * x83 - x164 * x19 + x165 * x18)
-        - x121
-        - x122
-        + x123 * x160.powi(2)
-        + x123 * x69.powi(2)
-        + x126 * x161 * x4
-        + x128 * x162
-        - x131
-        - x132
-        + x136 * x162
-        + x142 * x161
-        - x149 * x162
-        + x152 * x159
-        + x157 * x159
-        + x159.powi(2)
-        - x161 * x21 * x58
-        - x58 * (-x159 * x73 + x160 * x21 * x35 - x162 * x74)
-        + x65
+        + (1_f64 / 2.0)
+            * p_m_b
+            * (p_x_b.powi(2) * x101 - u0 * (x100 * x57 + x102 * x95 + x103 * x99)
+                + u1 * (x100 * x56 - x94 * x95 + x98 * x99)
+                - x100 * x60
+                + x101 * x11.powi(2)
+                - x104 * x95
+                - x105 * x99
+                + x107 * x91
+                - x109 * x12
+                + x109 * x13
+                + x109 * x9
+                + x65
+                + x91.powi(2))
+        + (1_f64 / 2.0)
+            * p_m_f
+            * (p_r_r * u2 * x2 * x4 * x46 * x8
+                + 2.0 * p_r_r * u3 * x117
+                + p_r_r * x135 * x143
+                + u0 * (-x124 * x138 - x135 * (x153 + x154 * x57)
+                    + x35 * x44 * (x140 * x29 + x145 * x57))
+                - u1 * (x124 * (-x139 + x144 * x2) + x127 * x148 - x150 * x156)
+                + x101 * x113
+                + x101 * x52
+                - x106 * x151
+                - x108 * (-x124 * x18 + x127 * x75 + x158 * x19)
+                - x114
+                - x115
+                - x117 * x151
+                + x118
+                - x119
+                - x120 * (x124 * x19 + x127 * x83 + x158 * x18)
+                - x121
+                - x122
+                + x123 * x40.powi(2)
+                + x123 * x44.powi(2)
+                - x125 * x58
+                + x126 * x35 * x4 * x40
+                - x127 * x128
+                - x127 * x136
+                - x131
+                - x132
+                + x135.powi(2)
+                + x135 * x152
+                + x135 * x157
+                + x142 * x35 * x40
+                + x149 * x35 * x44
+                + x50
+                + x51
+                + x52 * x53
+                + x52 * x54 * x55
+                - x58 * (x125 + x127 * x74 - x135 * x73)
+                - x59
+                - x61
+                - x63
+                - x64)
+        + (1_f64 / 2.0)
+            * p_m_h
+            * (p_r_r * x143 * x159 - u0 * (x138 * x164 + x146 * x35 * x69 - x155 * x159)
+                + u1 * (x141 * x161 - x147 * x162 - x156 * x159)
+                + x101 * x113
+                + x101 * x52
+                + x106 * x163
+                + x107 * x117
+                + x108 * (x162 * x75 + x164 * x18 + x165 * x19)
+                + x109 * x47
+                - x114
+                - x115
+                + x117 * x163
+                + x118
+                - x119
+                + x120 * (x162 * x83 - x164 * x19 + x165 * x18)
+                - x121
+                - x122
+                + x123 * x160.powi(2)
+                + x123 * x69.powi(2)
+                + x126 * x161 * x4
+                + x128 * x162
+                - x131
+                - x132
+                + x136 * x162
+                + x142 * x161
+                - x149 * x162
+                + x152 * x159
+                + x157 * x159
+                + x159.powi(2)
+                - x161 * x21 * x58
+                - x58 * (-x159 * x73 + x160 * x21 * x35 - x162 * x74)
+                + x65)
         + (1_f64 / 2.0) * p_m_r * x65
-        + (1_f64 / 2.0) * u[6.0] * x7
-        + (1_f64 / 2.0) * u[7.0] * x37
+        + (1_f64 / 2.0) * u6 * x7
+        + (1_f64 / 2.0) * u7 * x37
         - x17 * (x10 * x38 + x39 * x8)
         + x17 * (x21 * x24 + x37 * x73 - x72 * x74)
         + x17 * (x73 * x88 - x76 * x86 + x87 * (x29 * x77 + x81))

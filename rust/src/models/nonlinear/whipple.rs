@@ -1,0 +1,665 @@
+//! The nonlinear Carvallo–Whipple bicycle: four rigid bodies (rear wheel, rear
+//! frame with the rigid rider, front frame, front wheel), knife-edge wheels rolling
+//! without slip on flat level ground, the benchmark's 25 parameters plus g
+//! (Meijaard et al. 2007); checked against the nonlinear benchmark of Basu-Mandal,
+//! Chatterjee & Papadopoulos (2007), Table 1.
+//!
+//! State, 11 entries ([`NONLINEAR_STATE_NAMES`]): the eight coordinates
+//! `[x, y, yaw, roll, pitch, steer, rear_wheel, front_wheel]` and the three
+//! independent rates `[roll_rate, steer_rate, rear_wheel_rate]` [m, rad, rad/s].
+//! Benchmark axes: x forward, y right, z down; (x, y) is the rear contact point;
+//! pitch is the rear frame's, zero in the benchmark's reference configuration; the
+//! wheel angles are about the axles, relative to their frames, so rolling forward
+//! upright at speed v the rear wheel turns at −v/rR.
+//!
+//! Inputs, 4 entries ([`NONLINEAR_INPUT_NAMES`]): roll torque on the rear frame
+//! (about the yaw frame's x, reacted by the ground) [N m], steer torque between the
+//! rear and front frames [N m], drive torque on the rear wheel, reacted on the rear
+//! frame, positive forward [N m], and a horizontal lateral force at the rear frame's
+//! mass centre along the yaw frame's y [N].
+//!
+//! One evaluation, in order:
+//! 1. pitch from the front contact's height h(roll, pitch, steer) = 0 by Newton's
+//!    method from the state's pitch (bounded iterations; failure is an error);
+//! 2. the dependent rates (x', y', yaw rate, pitch rate, front wheel rate) from the
+//!    five contact constraints A(q) u = 0;
+//! 3. Kane's equations over all eight rates, M u' = f + Aᵀλ, projected onto the
+//!    independent rates with u = C u_i, u' = C u_i' + d (A d = −b), which removes
+//!    the contact forces λ: (Cᵀ M C) u_i' = Cᵀ (f − M d);
+//! 4. held speed: the rear wheel's rate is constant and the drive torque is the
+//!    unknown of the third equation (the drive torque's generalised force is −1 per
+//!    N m on the rear wheel's rate and nothing else, so it enters that equation
+//!    only); free speed: the drive torque is the input's.
+
+use nalgebra::{Matrix2, SMatrix, Vector2, Vector3};
+
+use super::generated as gen;
+use crate::error::{fmt_value, Error, Result};
+use crate::models::StateSpace;
+use crate::params::WhippleParameters;
+
+/// State names of [`NonlinearWhipple`], in state order.
+pub const NONLINEAR_STATE_NAMES: [&str; 11] = [
+    "x",
+    "y",
+    "yaw",
+    "roll",
+    "pitch",
+    "steer",
+    "rear_wheel",
+    "front_wheel",
+    "roll_rate",
+    "steer_rate",
+    "rear_wheel_rate",
+];
+
+/// Input names of [`NonlinearWhipple`], in input order.
+pub const NONLINEAR_INPUT_NAMES: [&str; 4] = [
+    "roll_torque",
+    "steer_torque",
+    "drive_torque",
+    "lateral_force",
+];
+
+/// Positions of the independent rates (roll, steer, rear wheel) among the eight.
+const INDEPENDENT: [usize; 3] = [3, 5, 6];
+/// Positions of the dependent rates (x, y, yaw, pitch, front wheel) among the eight.
+const DEPENDENT: [usize; 5] = [0, 1, 2, 4, 7];
+/// Newton iterations for pitch before the solve counts as failed; from a nearby
+/// pitch it converges quadratically in 3–5.
+const PITCH_ITERATIONS: usize = 50;
+/// The pitch solve stops when a step is below this [rad].
+const PITCH_STEP_TOLERANCE: f64 = 1e-15;
+/// A converged pitch leaves the front contact this close to the ground at most [m].
+const PITCH_HEIGHT_TOLERANCE: f64 = 1e-12;
+/// The physical branch of the pitch solution lies within ±this [rad].
+const PITCH_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
+/// Step of the central differences of [`NonlinearWhipple::linearised`] [rad, rad/s,
+/// N m]: with the fourth-order stencil the truncation error is of order h⁴, the
+/// rounding error of order 1e-16/h, both below 1e-11 relative.
+const LINEARISATION_STEP: f64 = 1e-3;
+
+/// LU factors of the constraints' columns of the dependent rates.
+type DependentLu = nalgebra::LU<f64, nalgebra::U5, nalgebra::U5>;
+
+/// Whether the speed is held (the drive torque that keeps the rear wheel's rate
+/// constant is computed) or free (the drive torque is the input's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpeedMode {
+    /// The rear wheel's rate is constant; the drive torque is an output.
+    Held,
+    /// The rear wheel's rate follows the dynamics; the drive torque is an input.
+    Free,
+}
+
+impl SpeedMode {
+    /// From its name, `held` or `free`.
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "held" => Ok(SpeedMode::Held),
+            "free" => Ok(SpeedMode::Free),
+            _ => Err(Error::argument(
+                "speed",
+                format!("'{name}'"),
+                "must be 'held' or 'free'",
+            )),
+        }
+    }
+}
+
+/// One evaluation of the equations of motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    /// Time derivative of the state (11 entries, state order): the eight
+    /// coordinates' rates, then the roll, steer and rear wheel accelerations.
+    pub derivative: [f64; 11],
+    /// The pitch that satisfies the front contact [rad] (the state's pitch is only
+    /// the solve's starting point).
+    pub pitch: f64,
+    /// The drive torque on the rear wheel [N m]: computed when the speed is held,
+    /// the input's when free.
+    pub drive_torque: f64,
+}
+
+/// The nonlinear Carvallo–Whipple bicycle (see the module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NonlinearWhipple {
+    parameters: WhippleParameters,
+    speed: SpeedMode,
+}
+
+impl NonlinearWhipple {
+    /// The bicycle from validated benchmark parameters; wheel radii must be
+    /// positive (a wheel of radius zero cannot roll).
+    pub fn new(parameters: WhippleParameters, speed: SpeedMode) -> Result<Self> {
+        parameters.validate()?;
+        for (name, value) in [("rR", parameters.r_r), ("rF", parameters.r_f)] {
+            if value <= 0.0 {
+                return Err(Error::InvalidParameter {
+                    name: name.into(),
+                    value,
+                    reason: "must be positive for the nonlinear bicycle (its wheels roll)".into(),
+                });
+            }
+        }
+        Ok(Self { parameters, speed })
+    }
+
+    /// The benchmark bicycle of Meijaard et al. (2007) with the speed held.
+    pub fn benchmark() -> Self {
+        Self {
+            parameters: WhippleParameters::benchmark(),
+            speed: SpeedMode::Held,
+        }
+    }
+
+    /// The benchmark parameters.
+    pub fn parameters(&self) -> &WhippleParameters {
+        &self.parameters
+    }
+
+    /// Held or free speed.
+    pub fn speed_mode(&self) -> SpeedMode {
+        self.speed
+    }
+
+    /// The front contact's height above the ground [m] (positive down) for the
+    /// coordinates `q` (8 entries); zero where the constraint holds.
+    pub fn contact_height(&self, q: &[f64; 8]) -> f64 {
+        gen::height(&self.parameters, q)[0]
+    }
+
+    /// The pitch [rad] at which the front wheel touches the ground at `roll` and
+    /// `steer`, by Newton's method from `guess`.
+    pub fn solve_pitch(&self, roll: f64, steer: f64, guess: f64) -> Result<f64> {
+        for (name, value) in [("roll", roll), ("steer", steer), ("pitch", guess)] {
+            if !value.is_finite() {
+                return Err(Error::argument(name, fmt_value(value), "must be finite"));
+            }
+        }
+        let failed = || {
+            Error::Numerical(format!(
+                "no pitch puts the front wheel on the ground at roll = {} rad, steer = {} rad",
+                fmt_value(roll),
+                fmt_value(steer)
+            ))
+        };
+        let mut q = [0.0; 8];
+        q[3] = roll;
+        q[4] = guess;
+        q[5] = steer;
+        for _ in 0..PITCH_ITERATIONS {
+            let [h, dh] = gen::height(&self.parameters, &q);
+            let step = h / dh;
+            if !step.is_finite() {
+                return Err(failed());
+            }
+            q[4] -= step;
+            if q[4].abs() > PITCH_LIMIT {
+                return Err(failed());
+            }
+            if step.abs() <= PITCH_STEP_TOLERANCE * q[4].abs().max(1.0) {
+                break;
+            }
+        }
+        if gen::height(&self.parameters, &q)[0].abs() > PITCH_HEIGHT_TOLERANCE {
+            return Err(failed());
+        }
+        Ok(q[4])
+    }
+
+    /// All eight coordinate rates at coordinates `q` (on the constraint) from the
+    /// independent ones `[roll_rate, steer_rate, rear_wheel_rate]`.
+    pub fn rates(&self, q: &[f64; 8], independent: &[f64; 3]) -> Result<[f64; 8]> {
+        let a = gen::constraint(&self.parameters, q);
+        let (dependent, _) = Self::split(&a)?;
+        let mut u = [0.0; 8];
+        for (k, &i) in INDEPENDENT.iter().enumerate() {
+            u[i] = independent[k];
+        }
+        let rhs = SMatrix::<f64, 5, 1>::from_fn(|r, _| {
+            -INDEPENDENT.iter().map(|&i| a[r][i] * u[i]).sum::<f64>()
+        });
+        let solved = dependent.solve(&rhs).ok_or_else(Self::singular)?;
+        for (k, &i) in DEPENDENT.iter().enumerate() {
+            u[i] = solved[k];
+        }
+        Ok(u)
+    }
+
+    /// The LU factors of the constraints' dependent columns and the independent
+    /// columns.
+    fn split(a: &[[f64; 8]; 5]) -> Result<(DependentLu, [[f64; 3]; 5])> {
+        let dependent = SMatrix::<f64, 5, 5>::from_fn(|r, k| a[r][DEPENDENT[k]]);
+        if !dependent.iter().all(|v| v.is_finite()) {
+            return Err(Self::singular());
+        }
+        let mut independent = [[0.0; 3]; 5];
+        for (r, row) in independent.iter_mut().enumerate() {
+            for (k, &i) in INDEPENDENT.iter().enumerate() {
+                row[k] = a[r][i];
+            }
+        }
+        Ok((dependent.lu(), independent))
+    }
+
+    fn singular() -> Error {
+        Error::Numerical(
+            "the contact constraints do not determine the dependent rates (singular configuration)"
+                .into(),
+        )
+    }
+
+    /// The state's coordinates with pitch solved, and all eight rates.
+    fn configuration(&self, state: &[f64; 11]) -> Result<([f64; 8], [f64; 8])> {
+        for (name, value) in NONLINEAR_STATE_NAMES.iter().zip(state) {
+            if !value.is_finite() {
+                return Err(Error::argument(name, fmt_value(*value), "must be finite"));
+            }
+        }
+        let mut q = [0.0; 8];
+        q.copy_from_slice(&state[..8]);
+        q[4] = self.solve_pitch(q[3], q[5], q[4])?;
+        let u = self.rates(&q, &[state[8], state[9], state[10]])?;
+        Ok((q, u))
+    }
+
+    /// The equations of motion at `state` under `inputs` (see the module doc).
+    pub fn evaluate(&self, state: &[f64; 11], inputs: &[f64; 4]) -> Result<Evaluation> {
+        for (name, value) in NONLINEAR_INPUT_NAMES.iter().zip(inputs) {
+            if !value.is_finite() {
+                return Err(Error::argument(name, fmt_value(*value), "must be finite"));
+            }
+        }
+        let p = &self.parameters;
+        let (q, u) = self.configuration(state)?;
+        let a = gen::constraint(p, &q);
+        let (dependent, independent) = Self::split(&a)?;
+        // C's dependent rows: −A_dep⁻¹ A_ind; d's dependent entries: −A_dep⁻¹ b.
+        let a_ind = SMatrix::<f64, 5, 3>::from_fn(|r, k| independent[r][k]);
+        let c_dep = dependent.solve(&(-a_ind)).ok_or_else(Self::singular)?;
+        let b = gen::bias(p, &q, &u);
+        let d_dep = dependent
+            .solve(&SMatrix::<f64, 5, 1>::from_fn(|r, _| -b[r]))
+            .ok_or_else(Self::singular)?;
+        let mut c = SMatrix::<f64, 8, 3>::zeros();
+        let mut d = SMatrix::<f64, 8, 1>::zeros();
+        for (k, &i) in INDEPENDENT.iter().enumerate() {
+            c[(i, k)] = 1.0;
+        }
+        for (k, &i) in DEPENDENT.iter().enumerate() {
+            c.set_row(i, &c_dep.row(k));
+            d[i] = d_dep[k];
+        }
+        let mut forces = *inputs;
+        if self.speed == SpeedMode::Held {
+            forces[2] = 0.0;
+        }
+        let mass = gen::mass(p, &q);
+        let m = SMatrix::<f64, 8, 8>::from_fn(|r, k| mass[r][k]);
+        let f = SMatrix::<f64, 8, 1>::from_row_slice(&gen::forcing(p, &q, &u, &forces));
+        let reduced_mass = c.transpose() * m * c;
+        let rhs = c.transpose() * (f - m * d);
+        let (accelerations, drive_torque) = match self.speed {
+            SpeedMode::Free => {
+                let solved = reduced_mass
+                    .lu()
+                    .solve(&rhs)
+                    .ok_or_else(|| Error::SingularMassMatrix("the reduced mass matrix".into()))?;
+                (Vector3::new(solved[0], solved[1], solved[2]), inputs[2])
+            }
+            SpeedMode::Held => {
+                let m2 = Matrix2::new(
+                    reduced_mass[(0, 0)],
+                    reduced_mass[(0, 1)],
+                    reduced_mass[(1, 0)],
+                    reduced_mass[(1, 1)],
+                );
+                let solved = m2
+                    .lu()
+                    .solve(&Vector2::new(rhs[0], rhs[1]))
+                    .ok_or_else(|| Error::SingularMassMatrix("the reduced mass matrix".into()))?;
+                // Third equation: M_r[2, :] u_i' = rhs[2] − T with the rear wheel's
+                // acceleration zero.
+                let torque =
+                    rhs[2] - reduced_mass[(2, 0)] * solved[0] - reduced_mass[(2, 1)] * solved[1];
+                (Vector3::new(solved[0], solved[1], 0.0), torque)
+            }
+        };
+        let mut derivative = [0.0; 11];
+        derivative[..8].copy_from_slice(&u);
+        derivative[8..].copy_from_slice(accelerations.as_slice());
+        if derivative.iter().any(|v| !v.is_finite()) || !drive_torque.is_finite() {
+            return Err(Error::Numerical(format!(
+                "the nonlinear bicycle's equations gave a non-finite result at {state:?}"
+            )));
+        }
+        Ok(Evaluation {
+            derivative,
+            pitch: q[4],
+            drive_torque,
+        })
+    }
+
+    /// All eight coordinates' second derivatives at `state` (the three independent
+    /// ones from [`Self::evaluate`], the others from A u' + b = 0).
+    pub fn coordinate_accelerations(
+        &self,
+        state: &[f64; 11],
+        inputs: &[f64; 4],
+    ) -> Result<[f64; 8]> {
+        let evaluation = self.evaluate(state, inputs)?;
+        let p = &self.parameters;
+        let mut q = [0.0; 8];
+        q.copy_from_slice(&state[..8]);
+        q[4] = evaluation.pitch;
+        let mut u = [0.0; 8];
+        u.copy_from_slice(&evaluation.derivative[..8]);
+        let a = gen::constraint(p, &q);
+        let b = gen::bias(p, &q, &u);
+        let (dependent, _) = Self::split(&a)?;
+        let mut udot = [0.0; 8];
+        for (k, &i) in INDEPENDENT.iter().enumerate() {
+            udot[i] = evaluation.derivative[8 + k];
+        }
+        let rhs = SMatrix::<f64, 5, 1>::from_fn(|r, _| {
+            -b[r] - INDEPENDENT.iter().map(|&i| a[r][i] * udot[i]).sum::<f64>()
+        });
+        let solved = dependent.solve(&rhs).ok_or_else(Self::singular)?;
+        for (k, &i) in DEPENDENT.iter().enumerate() {
+            udot[i] = solved[k];
+        }
+        Ok(udot)
+    }
+
+    /// Total mechanical energy of `state` [J]: kinetic plus gravitational, the
+    /// ground at zero (pitch and dependent rates solved first).
+    pub fn energy(&self, state: &[f64; 11]) -> Result<f64> {
+        let (q, u) = self.configuration(state)?;
+        Ok(gen::energy(&self.parameters, &q, &u)[0])
+    }
+
+    /// Upright straight running at `speed` [m/s]: all zero but the rear wheel's
+    /// rate, −speed/rR.
+    pub fn upright_state(&self, speed: f64) -> [f64; 11] {
+        let mut state = [0.0; 11];
+        state[10] = -speed / self.parameters.r_r;
+        state
+    }
+
+    /// The linearisation about upright straight running at `speed` [m/s] with the
+    /// speed held, in the order of the Whipple model's state space: states [roll,
+    /// steer, roll rate, steer rate], inputs [roll torque, steer torque]. Fourth-order
+    /// central differences of [`Self::evaluate`].
+    pub fn linearised(&self, speed: f64) -> Result<StateSpace> {
+        crate::limits::check_speed_magnitude(speed)?;
+        let held = Self {
+            parameters: self.parameters,
+            speed: SpeedMode::Held,
+        };
+        let base = self.upright_state(speed);
+        const INDEX: [usize; 4] = [3, 5, 8, 9];
+        let f = |x: [f64; 4], torques: [f64; 2]| -> Result<[f64; 4]> {
+            let mut state = base;
+            for (k, &i) in INDEX.iter().enumerate() {
+                state[i] = x[k];
+            }
+            let e = held.evaluate(&state, &[torques[0], torques[1], 0.0, 0.0])?;
+            Ok(INDEX.map(|i| e.derivative[i]))
+        };
+        let h = LINEARISATION_STEP;
+        let stencil = |g: &dyn Fn(f64) -> Result<[f64; 4]>| -> Result<[f64; 4]> {
+            let (p2, p1, m1, m2) = (g(2.0 * h)?, g(h)?, g(-h)?, g(-2.0 * h)?);
+            Ok(std::array::from_fn(|r| {
+                (-p2[r] + 8.0 * p1[r] - 8.0 * m1[r] + m2[r]) / (12.0 * h)
+            }))
+        };
+        let mut a = nalgebra::DMatrix::zeros(4, 4);
+        for j in 0..4 {
+            let column = stencil(&|s| {
+                let mut x = [0.0; 4];
+                x[j] = s;
+                f(x, [0.0; 2])
+            })?;
+            for r in 0..4 {
+                a[(r, j)] = column[r];
+            }
+        }
+        let mut b = nalgebra::DMatrix::zeros(4, 2);
+        for j in 0..2 {
+            let column = stencil(&|s| {
+                let mut t = [0.0; 2];
+                t[j] = s;
+                f([0.0; 4], t)
+            })?;
+            for r in 0..4 {
+                b[(r, j)] = column[r];
+            }
+        }
+        Ok(StateSpace { a, b })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::{LinearModel, WhippleModel};
+    use std::f64::consts::PI;
+
+    /// The published table (tests/data), read without a JSON library: the number
+    /// after `"key":`.
+    const BASU: &str = include_str!("../../../../tests/data/basu_mandal_2007.json");
+
+    fn basu(key: &str) -> f64 {
+        let pattern = format!("\"{key}\":");
+        let start = BASU.find(&pattern).expect("key in the table") + pattern.len();
+        let rest = &BASU[start..];
+        let end = rest.find([',', '}', '\n']).expect("end of the number");
+        rest[..end].trim().parse().expect("a number")
+    }
+
+    fn close(actual: f64, expected: f64, relative: f64, what: &str) {
+        assert!(
+            (actual - expected).abs() <= relative * expected.abs().max(1e-3),
+            "{what}: {actual} vs {expected}"
+        );
+    }
+
+    /// Basu-Mandal et al. (2007), Table 1, converted to bikerider's coordinates
+    /// (tests/data/basu_mandal_2007.json, "conversion").
+    fn basu_state() -> [f64; 11] {
+        let mut state = [0.0; 11];
+        state[2] = -basu("theta");
+        state[3] = PI / 2.0 - basu("psi");
+        state[4] = PI - basu("phi");
+        state[5] = -basu("psif");
+        state[6] = -basu("betar");
+        state[7] = -basu("betaf");
+        state[8] = -basu("psid");
+        state[9] = -basu("psifd");
+        state[10] = -basu("betard");
+        state
+    }
+
+    #[test]
+    fn basu_mandal_table_one_accelerations_to_ten_digits() {
+        let bike = NonlinearWhipple::new(WhippleParameters::benchmark(), SpeedMode::Free)
+            .expect("benchmark");
+        let state = basu_state();
+        let e = bike.evaluate(&state, &[0.0; 4]).expect("evaluation");
+        // The table's pitch and dependent rates follow from its roll, steer and rates.
+        close(e.pitch, PI - basu("phi"), 1e-11, "pitch");
+        close(e.derivative[2], -basu("thetad"), 1e-11, "yaw rate");
+        close(e.derivative[4], -basu("phid"), 1e-10, "pitch rate");
+        close(e.derivative[7], -basu("betafd"), 1e-11, "front wheel rate");
+        let udot = bike
+            .coordinate_accelerations(&state, &[0.0; 4])
+            .expect("accelerations");
+        close(udot[2], -basu("thetadd"), 1e-10, "yaw acceleration");
+        close(udot[3], -basu("psidd"), 1e-10, "roll acceleration");
+        close(udot[4], -basu("phidd"), 1e-10, "pitch acceleration");
+        close(udot[5], -basu("psifdd"), 1e-10, "steer acceleration");
+        close(udot[6], -basu("betardd"), 1e-10, "rear wheel acceleration");
+        close(udot[7], -basu("betafdd"), 1e-10, "front wheel acceleration");
+        // The rear wheel's centre: the rear contact plus rR sin(roll) along the yaw
+        // frame's y and rR cos(roll) up; Basu-Mandal's x points backwards.
+        let r = bike.parameters().r_r;
+        let (yaw, roll) = (state[2], state[3]);
+        let (yaw_rate, roll_rate) = (e.derivative[2], e.derivative[3]);
+        let (yaw_acc, roll_acc) = (udot[2], udot[3]);
+        let (s_roll, c_roll, s_yaw, c_yaw) = (roll.sin(), roll.cos(), yaw.sin(), yaw.cos());
+        let roll_sin_acc = -s_roll * roll_rate.powi(2) + c_roll * roll_acc;
+        let d2_sin_sin = roll_sin_acc * s_yaw
+            + 2.0 * c_roll * roll_rate * c_yaw * yaw_rate
+            + s_roll * (-s_yaw * yaw_rate.powi(2) + c_yaw * yaw_acc);
+        let d2_sin_cos = roll_sin_acc * c_yaw - 2.0 * c_roll * roll_rate * s_yaw * yaw_rate
+            + s_roll * (-c_yaw * yaw_rate.powi(2) - s_yaw * yaw_acc);
+        let centre_x = udot[0] - r * d2_sin_sin;
+        let centre_y = udot[1] + r * d2_sin_cos;
+        let centre_z = r * (-c_roll * roll_rate.powi(2) - s_roll * roll_acc);
+        close(-centre_x, basu("xdd"), 1e-10, "x acceleration");
+        close(centre_y, basu("ydd"), 1e-10, "y acceleration");
+        close(centre_z, basu("zdd"), 1e-10, "z acceleration");
+    }
+
+    /// Benchmark parameters and deterministic variations of them (each value scaled
+    /// by a factor in [0.8, 1.2) from a fixed sequence), all valid.
+    fn parameter_sets() -> Vec<WhippleParameters> {
+        let mut sets = vec![WhippleParameters::benchmark()];
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        for _ in 0..4 {
+            let mut values = WhippleParameters::benchmark().to_array();
+            for value in values.iter_mut() {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                *value *= 0.8 + 0.4 * (seed >> 11) as f64 / (1u64 << 53) as f64;
+            }
+            let p = WhippleParameters::from_array(values);
+            if p.validate().is_ok() {
+                sets.push(p);
+            }
+        }
+        assert!(sets.len() >= 4, "too few valid variations");
+        sets
+    }
+
+    #[test]
+    fn linearisation_equals_the_whipple_state_space() {
+        let mut worst: f64 = 0.0;
+        for p in parameter_sets() {
+            let bike = NonlinearWhipple::new(p, SpeedMode::Free).expect("valid");
+            let linear = WhippleModel::new(p).expect("valid");
+            for speed in [0.5, 2.0, 4.0, 6.5, 10.0] {
+                let nl = bike.linearised(speed).expect("linearised");
+                let lin = linear.state_space(speed).expect("state space");
+                for (what, a, b) in [("A", &nl.a, &lin.a), ("B", &nl.b, &lin.b)] {
+                    let scale = b.amax();
+                    let error = (a - b).amax();
+                    worst = worst.max(error / scale);
+                    assert!(
+                        error <= 1e-9 * scale,
+                        "{what} at {speed} m/s: error {error:e} of {scale} ({p:?})"
+                    );
+                }
+            }
+        }
+        println!("largest relative error of the linearisation {worst:e}");
+    }
+
+    #[test]
+    fn torque_free_energy_is_conserved_and_the_contact_kept() {
+        let bike = NonlinearWhipple::new(WhippleParameters::benchmark(), SpeedMode::Free)
+            .expect("benchmark");
+        let mut state = bike.upright_state(5.0);
+        state[3] = 0.2;
+        state[4] = bike.solve_pitch(0.2, 0.0, 0.0).expect("pitch");
+        let energy0 = bike.energy(&state).expect("energy");
+        let f = |s: &[f64; 11]| bike.evaluate(s, &[0.0; 4]).expect("evaluation").derivative;
+        let add = |s: &[f64; 11], k: &[f64; 11], h: f64| -> [f64; 11] {
+            std::array::from_fn(|i| s[i] + h * k[i])
+        };
+        let dt = 1e-3;
+        let mut worst_energy: f64 = 0.0;
+        let mut worst_height: f64 = 0.0;
+        for _ in 0..10_000 {
+            let k1 = f(&state);
+            let k2 = f(&add(&state, &k1, dt / 2.0));
+            let k3 = f(&add(&state, &k2, dt / 2.0));
+            let k4 = f(&add(&state, &k3, dt));
+            state = std::array::from_fn(|i| {
+                state[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+            // The integrated pitch, not re-solved: the drift from the constraint.
+            let mut q = [0.0; 8];
+            q.copy_from_slice(&state[..8]);
+            worst_height = worst_height.max(bike.contact_height(&q).abs());
+            let energy = bike.energy(&state).expect("energy");
+            worst_energy = worst_energy.max(((energy - energy0) / energy0).abs());
+        }
+        println!("relative energy drift {worst_energy:e}, front contact height {worst_height:e} m");
+        assert!(
+            worst_energy < 1e-9,
+            "relative energy drift {worst_energy:e}"
+        );
+        assert!(
+            worst_height < 1e-10,
+            "front contact height {worst_height:e} m"
+        );
+        // The motion did something: the roll is no longer 0.2.
+        assert!((state[3] - 0.2).abs() > 0.01, "roll {}", state[3]);
+    }
+
+    #[test]
+    fn held_speed_keeps_the_rear_wheel_rate_with_a_drive_torque() {
+        let bike = NonlinearWhipple::benchmark();
+        let mut state = bike.upright_state(4.0);
+        state[3] = 0.3;
+        state[5] = 0.1;
+        state[8] = 0.5;
+        let e = bike
+            .evaluate(&state, &[0.0, 1.0, 123.0, 5.0])
+            .expect("held");
+        assert_eq!(e.derivative[10], 0.0);
+        // The same torque applied with the speed free gives zero rear wheel
+        // acceleration and the same roll and steer accelerations.
+        let free = NonlinearWhipple::new(*bike.parameters(), SpeedMode::Free).expect("free");
+        let f = free
+            .evaluate(&state, &[0.0, 1.0, e.drive_torque, 5.0])
+            .expect("free");
+        assert!(f.derivative[10].abs() < 1e-10, "{}", f.derivative[10]);
+        for i in [8, 9] {
+            close(f.derivative[i], e.derivative[i], 1e-10, "acceleration");
+        }
+        // Upright straight running needs no drive torque.
+        let upright = bike
+            .evaluate(&bike.upright_state(4.0), &[0.0; 4])
+            .expect("upright");
+        assert!(upright.drive_torque.abs() < 1e-12);
+        assert!(upright.derivative[8..].iter().all(|a| a.abs() < 1e-12));
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let bike = NonlinearWhipple::benchmark();
+        let mut state = bike.upright_state(4.0);
+        state[9] = f64::NAN;
+        let message = bike.evaluate(&state, &[0.0; 4]).unwrap_err().to_string();
+        assert!(message.contains("steer_rate"), "{message}");
+        // Lying on the ground: no pitch puts the front wheel on it with the frame
+        // upright-ish.
+        let mut state = bike.upright_state(4.0);
+        state[3] = 1.9;
+        state[5] = 1.4;
+        let error = bike.evaluate(&state, &[0.0; 4]).unwrap_err();
+        assert!(matches!(error, Error::Numerical(_)), "{error}");
+        let mut p = WhippleParameters::benchmark();
+        p.r_f = 0.0;
+        p.i_fyy = 0.0;
+        let message = NonlinearWhipple::new(p, SpeedMode::Held)
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains("rF"), "{message}");
+        assert!(SpeedMode::from_name("fast").is_err());
+    }
+}
