@@ -4,6 +4,7 @@ Checked against the compiled module by ``python -m mypy.stubtest bikerider._core
 (scripts/test.sh). Ordered by area, each area with its own ``__all__`` entries.
 """
 
+from collections.abc import Sequence
 from typing import Any, final
 
 import numpy as np
@@ -207,3 +208,34 @@ def montecarlo_batch(
     histories: list[int] = ...,
     decimate: int = 10,
 ) -> dict[str, Any]: ...
+
+# The nonlinear Whipple bicycle's equations (rust/src/python/nonlinear.rs).
+
+__all__ += [
+    "NONLINEAR_STATE_NAMES",
+    "NONLINEAR_INPUT_NAMES",
+    "nonlinear_whipple_evaluate",
+    "nonlinear_whipple_accelerations",
+    "nonlinear_whipple_energy",
+    "nonlinear_whipple_linearised",
+]
+
+NONLINEAR_STATE_NAMES: list[str]
+NONLINEAR_INPUT_NAMES: list[str]
+
+def nonlinear_whipple_evaluate(
+    parameters: dict[str, float],
+    state: Sequence[float],
+    inputs: Sequence[float],
+    speed: str = "held",
+) -> tuple[list[float], float, float]: ...
+def nonlinear_whipple_accelerations(
+    parameters: dict[str, float],
+    state: Sequence[float],
+    inputs: Sequence[float],
+    speed: str = "held",
+) -> list[float]: ...
+def nonlinear_whipple_energy(parameters: dict[str, float], state: Sequence[float]) -> float: ...
+def nonlinear_whipple_linearised(
+    parameters: dict[str, float], speed: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...

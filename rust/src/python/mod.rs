@@ -10,6 +10,7 @@ use crate::error::Error;
 
 mod models;
 mod montecarlo;
+mod nonlinear;
 mod simulation;
 
 impl From<Error> for PyErr {
@@ -28,5 +29,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     models::register(m)?;
     simulation::register(m)?;
     montecarlo::register(m)?;
+    nonlinear::register(m)?;
     Ok(())
 }
