@@ -400,7 +400,7 @@ def _py_function(name: str, mat: sp.Matrix) -> list[str]:
     flat = list(mat)
     subexpressions, reduced = _cse(flat, rename)
     used = _used(subexpressions, reduced)
-    sig = ", ".join(["p: Mapping[str, float]", *[f"{a}: Sequence[float]" for a in args]])
+    sig = ", ".join(["p: Mapping[str, float]", *[f"{a}: np.ndarray" for a in args]])
     doc_lines = doc.splitlines()
     lines = [f"def {name}({sig}) -> np.ndarray:", f'    """{doc_lines[0]}']
     lines += [f"    {line}" for line in doc_lines[1:]]
@@ -433,7 +433,7 @@ def python_module(results: dict[str, sp.Matrix]) -> str:
         "from __future__ import annotations",
         "",
         "import math",
-        "from collections.abc import Mapping, Sequence",
+        "from collections.abc import Mapping",
         "",
         "import numpy as np",
         "",

@@ -8,12 +8,12 @@ see python/bikerider/reference/nonlinear.py.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 
 import numpy as np
 
 
-def height(p: Mapping[str, float], q: Sequence[float]) -> np.ndarray:
+def height(p: Mapping[str, float], q: np.ndarray) -> np.ndarray:
     """Height of the front contact point above the ground [m] (positive down: the
     ground's z) and its derivative with respect to pitch [m/rad]; the contact
     constraint is height = 0. Only roll, pitch and steer enter."""
@@ -66,7 +66,7 @@ def height(p: Mapping[str, float], q: Sequence[float]) -> np.ndarray:
     return out
 
 
-def constraint(p: Mapping[str, float], q: Sequence[float]) -> np.ndarray:
+def constraint(p: Mapping[str, float], q: np.ndarray) -> np.ndarray:
     """The contact constraints A(q) u = 0 (5 x 8): the rear contact's velocity along
     the yaw frame's x and y, the front contact's along x, y and the ground's z."""
     w = p["w"]
@@ -171,7 +171,7 @@ def constraint(p: Mapping[str, float], q: Sequence[float]) -> np.ndarray:
     return out
 
 
-def bias(p: Mapping[str, float], q: Sequence[float], u: Sequence[float]) -> np.ndarray:
+def bias(p: Mapping[str, float], q: np.ndarray, u: np.ndarray) -> np.ndarray:
     """b = (dA/dt) u, so that A u' + b = 0 [m/s^2]."""
     w = p["w"]
     c = p["c"]
@@ -377,7 +377,7 @@ def bias(p: Mapping[str, float], q: Sequence[float], u: Sequence[float]) -> np.n
     return out
 
 
-def mass(p: Mapping[str, float], q: Sequence[float]) -> np.ndarray:
+def mass(p: Mapping[str, float], q: np.ndarray) -> np.ndarray:
     """The mass matrix of Kane's equations over all eight speeds, without the
     constraints (8 x 8)."""
     w = p["w"]
@@ -962,9 +962,7 @@ def mass(p: Mapping[str, float], q: Sequence[float]) -> np.ndarray:
     return out
 
 
-def forcing(
-    p: Mapping[str, float], q: Sequence[float], u: Sequence[float], inputs: Sequence[float]
-) -> np.ndarray:
+def forcing(p: Mapping[str, float], q: np.ndarray, u: np.ndarray, inputs: np.ndarray) -> np.ndarray:
     """The forcing of Kane's equations over all eight speeds, without the constraint
     forces: M u' = forcing + A^T lambda. Inputs: roll torque [N m], steer torque
     [N m], drive torque [N m], lateral force [N]."""
@@ -1666,7 +1664,7 @@ def forcing(
     return out
 
 
-def energy(p: Mapping[str, float], q: Sequence[float], u: Sequence[float]) -> np.ndarray:
+def energy(p: Mapping[str, float], q: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Total mechanical energy, kinetic plus gravitational with the ground at zero [J]."""
     w = p["w"]
     c = p["c"]

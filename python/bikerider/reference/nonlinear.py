@@ -16,9 +16,10 @@ Inputs, 4 entries: ``[roll_torque, steer_torque, drive_torque, lateral_force]``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _generated_nonlinear as gen
 
@@ -54,7 +55,7 @@ def solve_pitch(p: Mapping[str, float], roll: float, steer: float, guess: float 
     raise ValueError(f"no pitch satisfies the front contact at roll={roll}, steer={steer}")
 
 
-def rates(p: Mapping[str, float], q: np.ndarray, independent: Sequence[float]) -> np.ndarray:
+def rates(p: Mapping[str, float], q: np.ndarray, independent: npt.ArrayLike) -> np.ndarray:
     """All eight coordinate rates from the three independent ones, on the constraint."""
     a = gen.constraint(p, q)
     ind, dep = list(INDEPENDENT), list(DEPENDENT)
@@ -66,17 +67,17 @@ def rates(p: Mapping[str, float], q: np.ndarray, independent: Sequence[float]) -
 
 def evaluate(
     p: Mapping[str, float],
-    state: Sequence[float],
-    inputs: Sequence[float],
+    state: npt.ArrayLike,
+    inputs: npt.ArrayLike,
     speed: str = "held",
 ) -> tuple[np.ndarray, float, float]:
     """The state's time derivative (11 entries), the solved pitch [rad] and the drive
     torque [N m]. ``speed="held"``: the drive torque is what keeps the rear wheel's
     rate constant (the drive-torque input is ignored); ``"free"``: the input's."""
-    state = np.asarray(state, dtype=float)
-    q = state[:8].copy()
+    values = np.asarray(state, dtype=float)
+    q = values[:8].copy()
     q[4] = solve_pitch(p, q[3], q[5], q[4])
-    u = rates(p, q, state[8:])
+    u = rates(p, q, values[8:])
     a = gen.constraint(p, q)
     ind, dep = list(INDEPENDENT), list(DEPENDENT)
     solve_dep = np.linalg.solve
@@ -113,12 +114,12 @@ def evaluate(
 
 
 def full_accelerations(
-    p: Mapping[str, float], state: Sequence[float], inputs: Sequence[float], speed: str = "held"
+    p: Mapping[str, float], state: npt.ArrayLike, inputs: npt.ArrayLike, speed: str = "held"
 ) -> np.ndarray:
     """All eight coordinates' second derivatives (for comparison with published tables)."""
     derivative, pitch, _ = evaluate(p, state, inputs, speed)
-    state = np.asarray(state, dtype=float)
-    q = state[:8].copy()
+    values = np.asarray(state, dtype=float)
+    q = values[:8].copy()
     q[4] = pitch
     u = derivative[:8]
     a = gen.constraint(p, q)
@@ -129,12 +130,12 @@ def full_accelerations(
     return udot
 
 
-def energy(p: Mapping[str, float], state: Sequence[float]) -> float:
+def energy(p: Mapping[str, float], state: npt.ArrayLike) -> float:
     """Total mechanical energy [J] of a state (pitch and dependent rates solved)."""
-    state = np.asarray(state, dtype=float)
-    q = state[:8].copy()
+    values = np.asarray(state, dtype=float)
+    q = values[:8].copy()
     q[4] = solve_pitch(p, q[3], q[5], q[4])
-    return float(gen.energy(p, q, rates(p, q, state[8:]))[0])
+    return float(gen.energy(p, q, rates(p, q, values[8:]))[0])
 
 
 def upright_state(p: Mapping[str, float], speed: float) -> np.ndarray:
@@ -153,23 +154,26 @@ def linearised(
     base = upright_state(p, speed)
     index = [3, 5, 8, 9]
 
-    def f(x, inputs):
+    def f(x: np.ndarray, inputs: np.ndarray) -> np.ndarray:
         state = base.copy()
         state[index] = x
         derivative, _, _ = evaluate(p, state, inputs)
         return derivative[index]
 
-    def derivative(g):
+    def derivative(g: Callable[[float], np.ndarray]) -> np.ndarray:
         return (-g(2 * h) + 8 * g(h) - 8 * g(-h) + g(-2 * h)) / (12 * h)
 
-    a = np.zeros((4, 4))
-    for j in range(4):
+    def column(j: int, of_input: bool) -> np.ndarray:
         e = np.zeros(4)
         e[j] = 1.0
-        a[:, j] = derivative(lambda s, e=e: f(s * e, np.zeros(4)))
-    b = np.zeros((4, 2))
-    for j in range(2):
-        e = np.zeros(4)
-        e[j] = 1.0
-        b[:, j] = derivative(lambda s, e=e: f(np.zeros(4), s * e))
+
+        def g(step: float) -> np.ndarray:
+            if of_input:
+                return f(np.zeros(4), step * e)
+            return f(step * e, np.zeros(4))
+
+        return derivative(g)
+
+    a = np.column_stack([column(j, False) for j in range(4)])
+    b = np.column_stack([column(j, True) for j in range(2)])
     return a, b
