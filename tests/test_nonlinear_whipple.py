@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import pickle
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bikerider import WhippleModel, WhippleParameters, _core
+from bikerider import NonlinearWhippleModel, WhippleModel, WhippleParameters, _core
 from bikerider.reference import nonlinear as ref
 from bikerider.reference import whipple as ref_whipple
 
@@ -216,3 +217,35 @@ def test_state_names() -> None:
         "drive_torque",
         "lateral_force",
     ]
+
+
+def test_public_model_class() -> None:
+    model = NonlinearWhippleModel()
+    assert model.speed == "held"
+    assert len(model.state_names) == 11 and model.state_names[10] == "rear_wheel_rate"
+    a, b = model.linearised(5.0)
+    a_lin, b_lin = WhippleModel().state_space(5.0)
+    assert np.abs(a - a_lin).max() <= 1e-9 * np.abs(a_lin).max()
+    assert np.abs(b - b_lin).max() <= 1e-9 * np.abs(b_lin).max()
+    free = NonlinearWhippleModel(DATA / "BenchmarkBenchmark.txt", speed="free")
+    evaluation = free.evaluate(basu_state())
+    expected, pitch, _ = ref.evaluate(BASU["parameters"], basu_state(), np.zeros(4), "free")
+    np.testing.assert_allclose(evaluation.derivative, expected, rtol=1e-10, atol=1e-12)
+    assert evaluation.pitch == pytest.approx(pitch, rel=1e-12)
+    assert free.energy(basu_state()) == pytest.approx(ref.energy(BASU["parameters"], basu_state()))
+    udot = free.coordinate_accelerations(basu_state())
+    assert udot[3] == pytest.approx(-BASU["accelerations"]["psidd"], rel=1e-10)
+    upright = model.upright_state(4.0)
+    assert upright[10] == pytest.approx(-4.0 / 0.3)
+    assert model.evaluate(upright).drive_torque == pytest.approx(0.0, abs=1e-12)
+    clone = pickle.loads(pickle.dumps(free))
+    assert clone.speed == "free" and clone.parameters == free.parameters
+
+
+def test_public_model_class_rejects_bad_input() -> None:
+    with pytest.raises(ValueError, match="speed"):
+        NonlinearWhippleModel(speed="fast")
+    with pytest.raises(ValueError, match="'rR' = 0"):
+        NonlinearWhippleModel(DATA / "TmsBenchmark.txt")
+    with pytest.raises(ValueError, match="mB"):
+        NonlinearWhippleModel({**ref_whipple.BENCHMARK, "mB": -1.0})

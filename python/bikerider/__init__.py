@@ -25,6 +25,7 @@ from .models import (
     merge_torso,
     split_torso,
 )
+from .nonlinear import NonlinearWhippleModel
 from .parameters import (
     PARAMETER_NAMES,
     ParameterWarning,
@@ -47,6 +48,7 @@ __all__ = [
     "ExtendedModel",
     "LinearModel",
     "Merge",
+    "NonlinearWhippleModel",
     "ParameterWarning",
     "StableRange",
     "StateSpace",

@@ -33,6 +33,14 @@ fn fixed<const N: usize>(name: &str, values: &[f64]) -> Result<[f64; N], Error> 
     })
 }
 
+/// Checks that the parameters and the speed mode make a nonlinear Whipple bicycle.
+#[pyfunction]
+#[pyo3(signature = (parameters, speed = "held"))]
+fn nonlinear_whipple_check(parameters: BTreeMap<String, f64>, speed: &str) -> PyResult<()> {
+    plant(&parameters, speed)?;
+    Ok(())
+}
+
 /// The state's time derivative (11 entries), the solved pitch [rad] and the drive
 /// torque [N m] of the nonlinear Whipple bicycle.
 #[pyfunction]
@@ -93,6 +101,7 @@ fn nonlinear_whipple_linearised<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NONLINEAR_STATE_NAMES", NONLINEAR_STATE_NAMES.to_vec())?;
     m.add("NONLINEAR_INPUT_NAMES", NONLINEAR_INPUT_NAMES.to_vec())?;
+    m.add_function(wrap_pyfunction!(nonlinear_whipple_check, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_accelerations, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_energy, m)?)?;

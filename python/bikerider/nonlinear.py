@@ -1,0 +1,133 @@
+"""The nonlinear Carvallo-Whipple bicycle: the benchmark bicycle at any lean.
+
+Four rigid bodies (rear wheel, rear frame with the rigid rider, front frame, front
+wheel), knife-edge wheels rolling without slip on flat level ground, the 25 benchmark
+parameters plus g of :class:`~bikerider.WhippleParameters` (Meijaard et al. 2007);
+derived symbolically (``derivation/derive_nonlinear.py``) and checked against the
+nonlinear benchmark of Basu-Mandal, Chatterjee & Papadopoulos (2007), Table 1.
+
+State, 11 entries (:attr:`NonlinearWhippleModel.state_names`): ``[x, y, yaw, roll,
+pitch, steer, rear_wheel, front_wheel, roll_rate, steer_rate, rear_wheel_rate]`` [m,
+rad, rad/s], benchmark axes (x forward, y right, z down), (x, y) the rear contact
+point, pitch the rear frame's (zero in the benchmark's reference configuration; it is
+solved from the front wheel's contact at every evaluation, the state's pitch being
+the solve's starting point). The wheel angles turn about the axles, so rolling forward
+upright at speed v the rear wheel turns at -v/rR.
+
+Inputs, 4 entries (:attr:`NonlinearWhippleModel.input_names`): roll torque on the rear
+frame [N m], steer torque [N m], drive torque on the rear wheel, positive forward
+[N m], lateral force at the rear frame's mass centre, horizontal [N].
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _core
+from .models import ParametersLike, _whipple_parameters
+from .parameters import WhippleParameters
+
+__all__ = ["NonlinearEvaluation", "NonlinearWhippleModel"]
+
+
+class NonlinearEvaluation(NamedTuple):
+    """One evaluation of the nonlinear bicycle's equations of motion."""
+
+    #: Time derivative of the state (11 entries, state order).
+    derivative: np.ndarray
+    #: The pitch that puts the front wheel on the ground [rad].
+    pitch: float
+    #: Drive torque on the rear wheel [N m]: computed with the speed held, the input's
+    #: when free.
+    drive_torque: float
+
+
+class NonlinearWhippleModel:
+    """The nonlinear Carvallo-Whipple bicycle (see the module doc).
+
+    Parameters
+    ----------
+    parameters
+        A :class:`WhippleParameters`, a mapping of the 26 benchmark names, a parameter
+        file path, or None for the benchmark bicycle. Both wheel radii must be
+        positive.
+    speed
+        ``"held"`` (default): the drive torque that keeps the rear wheel's rate
+        constant is computed at every evaluation (the linear models' constant speed,
+        exactly); ``"free"``: the drive torque is the input's, and torque-free the
+        energy is conserved.
+    """
+
+    state_names: tuple[str, ...] = tuple(_core.NONLINEAR_STATE_NAMES)
+    input_names: tuple[str, ...] = tuple(_core.NONLINEAR_INPUT_NAMES)
+
+    def __init__(self, parameters: ParametersLike = None, speed: str = "held") -> None:
+        if parameters is None:
+            parameters = WhippleParameters.benchmark()
+        elif isinstance(parameters, (str, os.PathLike)):
+            parameters = WhippleParameters.from_file(parameters)
+        else:
+            parameters = _whipple_parameters("parameters", parameters)
+        if not isinstance(speed, str):
+            raise ValueError(f"speed = {speed!r}: must be 'held' or 'free'")
+        _core.nonlinear_whipple_check(parameters.as_dict(), speed)
+        self._parameters = parameters
+        self._values = parameters.as_dict()
+        self._speed = speed
+
+    @property
+    def parameters(self) -> WhippleParameters:
+        """The benchmark parameters."""
+        return self._parameters
+
+    @property
+    def speed(self) -> str:
+        """``"held"`` or ``"free"``."""
+        return self._speed
+
+    def upright_state(self, speed: float) -> np.ndarray:
+        """Upright straight running at ``speed`` [m/s] (11 entries)."""
+        state = np.zeros(11)
+        state[10] = -float(speed) / self._parameters.rR
+        return state
+
+    def evaluate(
+        self, state: npt.ArrayLike, inputs: npt.ArrayLike | None = None
+    ) -> NonlinearEvaluation:
+        """The equations of motion at ``state`` under ``inputs`` (zero if None)."""
+        forces = [0.0] * 4 if inputs is None else np.asarray(inputs, dtype=float).tolist()
+        derivative, pitch, torque = _core.nonlinear_whipple_evaluate(
+            self._values, np.asarray(state, dtype=float).tolist(), forces, self._speed
+        )
+        return NonlinearEvaluation(np.array(derivative), pitch, torque)
+
+    def coordinate_accelerations(
+        self, state: npt.ArrayLike, inputs: npt.ArrayLike | None = None
+    ) -> np.ndarray:
+        """The eight coordinates' second derivatives at ``state``."""
+        forces = [0.0] * 4 if inputs is None else np.asarray(inputs, dtype=float).tolist()
+        return np.array(
+            _core.nonlinear_whipple_accelerations(
+                self._values, np.asarray(state, dtype=float).tolist(), forces, self._speed
+            )
+        )
+
+    def energy(self, state: npt.ArrayLike) -> float:
+        """Total mechanical energy of ``state`` [J], kinetic plus gravitational."""
+        return _core.nonlinear_whipple_energy(self._values, np.asarray(state, dtype=float).tolist())
+
+    def linearised(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) about upright straight running at ``speed`` [m/s] with the speed
+        held, in the order of :meth:`WhippleModel.state_space`: states ``[roll, steer,
+        roll_rate, steer_rate]``, inputs ``[roll_torque, steer_torque]``."""
+        return _core.nonlinear_whipple_linearised(self._values, float(speed))
+
+    def __repr__(self) -> str:
+        return f"NonlinearWhippleModel(speed={self._speed!r})"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self._parameters, self._speed))
