@@ -247,5 +247,12 @@ def test_public_model_class_rejects_bad_input() -> None:
         NonlinearWhippleModel(speed="fast")
     with pytest.raises(ValueError, match="'rR' = 0"):
         NonlinearWhippleModel(DATA / "TmsBenchmark.txt")
+    model = NonlinearWhippleModel()
+    state = model.upright_state(4.0)
+    state[3], state[5] = 0.3, 0.3
+    with pytest.raises(ValueError, match=r"pitch = 0: .* off the ground .*pitch = "):
+        model.check_state(state)
+    state[4] = model.evaluate(state).pitch
+    model.check_state(state)
     with pytest.raises(ValueError, match="mB"):
         NonlinearWhippleModel({**ref_whipple.BENCHMARK, "mB": -1.0})

@@ -215,6 +215,7 @@ __all__ += [
     "NONLINEAR_STATE_NAMES",
     "NONLINEAR_INPUT_NAMES",
     "nonlinear_whipple_check",
+    "nonlinear_whipple_check_state",
     "nonlinear_whipple_evaluate",
     "nonlinear_whipple_accelerations",
     "nonlinear_whipple_energy",
@@ -225,6 +226,7 @@ NONLINEAR_STATE_NAMES: list[str]
 NONLINEAR_INPUT_NAMES: list[str]
 
 def nonlinear_whipple_check(parameters: dict[str, float], speed: str = "held") -> None: ...
+def nonlinear_whipple_check_state(parameters: dict[str, float], state: Sequence[float]) -> None: ...
 def nonlinear_whipple_evaluate(
     parameters: dict[str, float],
     state: Sequence[float],

@@ -95,6 +95,12 @@ class NonlinearWhippleModel:
         state[10] = -float(speed) / self._parameters.rR
         return state
 
+    def check_state(self, state: npt.ArrayLike) -> None:
+        """Raises ValueError unless ``state`` (11 entries) is finite and puts the front
+        wheel on the ground at its own pitch (within 1e-9 m); the message names the
+        pitch that would."""
+        _core.nonlinear_whipple_check_state(self._values, np.asarray(state, dtype=float).tolist())
+
     def evaluate(
         self, state: npt.ArrayLike, inputs: npt.ArrayLike | None = None
     ) -> NonlinearEvaluation:

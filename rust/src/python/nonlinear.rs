@@ -41,6 +41,17 @@ fn nonlinear_whipple_check(parameters: BTreeMap<String, f64>, speed: &str) -> Py
     Ok(())
 }
 
+/// Checks a state from outside: finite, and the front wheel on the ground at its
+/// pitch.
+#[pyfunction]
+fn nonlinear_whipple_check_state(
+    parameters: BTreeMap<String, f64>,
+    state: Vec<f64>,
+) -> PyResult<()> {
+    let bike = plant(&parameters, "held")?;
+    Ok(bike.check_state(&fixed::<11>("state", &state)?)?)
+}
+
 /// The state's time derivative (11 entries), the solved pitch [rad] and the drive
 /// torque [N m] of the nonlinear Whipple bicycle.
 #[pyfunction]
@@ -102,6 +113,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NONLINEAR_STATE_NAMES", NONLINEAR_STATE_NAMES.to_vec())?;
     m.add("NONLINEAR_INPUT_NAMES", NONLINEAR_INPUT_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_check, m)?)?;
+    m.add_function(wrap_pyfunction!(nonlinear_whipple_check_state, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_accelerations, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_energy, m)?)?;

@@ -72,6 +72,9 @@ const PITCH_ITERATIONS: usize = 50;
 const PITCH_STEP_TOLERANCE: f64 = 1e-15;
 /// A converged pitch leaves the front contact this close to the ground at most [m].
 const PITCH_HEIGHT_TOLERANCE: f64 = 1e-12;
+/// A state given from outside may leave the front contact this far from the
+/// ground [m] (a pitch rounded to about 1e-10 rad).
+pub const STATE_HEIGHT_TOLERANCE: f64 = 1e-9;
 /// The physical branch of the pitch solution lies within ±this [rad].
 const PITCH_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
 /// Step of the central differences of [`NonlinearWhipple::linearised`] [rad, rad/s,
@@ -206,6 +209,35 @@ impl NonlinearWhipple {
             return Err(failed());
         }
         Ok(q[4])
+    }
+
+    /// Checks a state given from outside (an initial state): every entry finite and
+    /// the front wheel on the ground at the state's own pitch, within
+    /// [`STATE_HEIGHT_TOLERANCE`]; the error names the pitch that would satisfy it.
+    pub fn check_state(&self, state: &[f64; 11]) -> Result<()> {
+        for (name, value) in NONLINEAR_STATE_NAMES.iter().zip(state) {
+            if !value.is_finite() {
+                return Err(Error::argument(name, fmt_value(*value), "must be finite"));
+            }
+        }
+        let mut q = [0.0; 8];
+        q.copy_from_slice(&state[..8]);
+        let height = self.contact_height(&q);
+        if height.abs() > STATE_HEIGHT_TOLERANCE {
+            let reason = match self.solve_pitch(q[3], q[5], q[4]) {
+                Ok(pitch) => format!(
+                    "puts the front wheel {} m off the ground (the contact needs pitch = {} rad at this roll and steer)",
+                    fmt_value(-height),
+                    fmt_value(pitch)
+                ),
+                Err(_) => format!(
+                    "puts the front wheel {} m off the ground, and no pitch puts it on the ground at this roll and steer",
+                    fmt_value(-height)
+                ),
+            };
+            return Err(Error::argument("pitch", fmt_value(q[4]), &reason));
+        }
+        Ok(())
     }
 
     /// All eight coordinate rates at coordinates `q` (on the constraint) from the
@@ -661,5 +693,15 @@ mod tests {
             .to_string();
         assert!(message.contains("rF"), "{message}");
         assert!(SpeedMode::from_name("fast").is_err());
+        // A state off the contact constraint is named by its pitch.
+        // (Rolled with the steer straight, the frame keeps pitch 0; steered, not.)
+        let mut state = bike.upright_state(4.0);
+        state[3] = 0.3;
+        state[5] = 0.3;
+        let message = bike.check_state(&state).unwrap_err().to_string();
+        assert!(message.starts_with("pitch = 0:"), "{message}");
+        state[4] = bike.solve_pitch(0.3, 0.3, 0.0).expect("pitch");
+        assert!(state[4] != 0.0);
+        bike.check_state(&state).expect("on the ground");
     }
 }
