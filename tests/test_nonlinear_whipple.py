@@ -256,3 +256,29 @@ def test_public_model_class_rejects_bad_input() -> None:
     model.check_state(state)
     with pytest.raises(ValueError, match="mB"):
         NonlinearWhippleModel({**ref_whipple.BENCHMARK, "mB": -1.0})
+
+
+def test_torque_free_energy_is_conserved() -> None:
+    """Speed free, no torques, from a roll of 0.2 rad at 5 m/s for 10 s with an RK4 of
+    1 ms step (written here): the total energy stays constant to 1e-9 relative."""
+    model = NonlinearWhippleModel(speed="free")
+    state = model.upright_state(5.0)
+    state[3] = 0.2
+    energy0 = model.energy(state)
+
+    def f(s: np.ndarray) -> np.ndarray:
+        return model.evaluate(s).derivative
+
+    dt = 1e-3
+    worst = 0.0
+    for _ in range(10_000):
+        k1 = f(state)
+        k2 = f(state + dt / 2 * k1)
+        k3 = f(state + dt / 2 * k2)
+        k4 = f(state + dt * k3)
+        state = state + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        worst = max(worst, abs(model.energy(state) / energy0 - 1.0))
+    assert worst < 1e-9
+    # The integrated pitch kept the front wheel on the ground (within 1e-9 m).
+    model.check_state(state)
+    assert abs(state[3] - 0.2) > 0.01
