@@ -173,6 +173,9 @@ def test_core_equals_the_reference(
     assert np.abs(derivative - expected).max() <= 1e-10 * scale, (derivative, expected)
     assert core_pitch == pytest.approx(pitch, rel=1e-10, abs=1e-12)
     assert core_torque == pytest.approx(torque, rel=1e-10, abs=1e-10 * scale)
+    udot = _core.nonlinear_whipple_accelerations(p, list(state), list(forces), speed)
+    full = ref.full_accelerations(p, state, forces, speed)
+    assert np.abs(np.array(udot) - full).max() <= 1e-10 * np.abs(full).max()
     energy = _core.nonlinear_whipple_energy(p, list(state))
     assert energy == pytest.approx(ref.energy(p, state), rel=1e-10)
 
@@ -282,3 +285,19 @@ def test_torque_free_energy_is_conserved() -> None:
     # The integrated pitch kept the front wheel on the ground (within 1e-9 m).
     model.check_state(state)
     assert abs(state[3] - 0.2) > 0.01
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    values=st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=15, max_size=15),
+    speed=st.sampled_from(["held", "free"]),
+)
+def test_any_state_gives_a_result_or_a_clear_error(values: list[float], speed: str) -> None:
+    """Whatever the numbers, the core answers with finite values or a ValueError /
+    ArithmeticError, never a panic or NaN."""
+    state, forces = values[:11], values[11:]
+    try:
+        derivative, pitch, torque = core_evaluate(ref_whipple.BENCHMARK, state, forces, speed)
+    except (ValueError, ArithmeticError):
+        return
+    assert np.isfinite(derivative).all() and math.isfinite(pitch) and math.isfinite(torque)
