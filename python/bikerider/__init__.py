@@ -29,6 +29,7 @@ from .models import (
     merge_torso,
     split_torso,
 )
+from .nonlinear import NonlinearWhippleModel
 from .parameters import (
     PARAMETER_NAMES,
     ParameterWarning,
@@ -52,6 +53,7 @@ __all__ = [
     "ExtendedModel",
     "LinearModel",
     "Merge",
+    "NonlinearWhippleModel",
     "ParameterWarning",
     "PlantChoice",
     "StableRange",

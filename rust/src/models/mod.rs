@@ -6,6 +6,7 @@ pub mod detailed;
 pub mod detailed_no_torso;
 pub mod extended;
 mod generated;
+pub mod nonlinear;
 pub mod torso;
 pub mod tyres;
 pub mod whipple;
