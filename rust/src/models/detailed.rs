@@ -26,10 +26,11 @@ use num_complex::Complex64;
 
 use super::extended::{to_dmatrix, ExtendedModel, SteerReaction};
 use super::generated::detailed_matrices::{detailed_coefficients, DetailedCoefficients};
+use super::slipping::{check_slipping_speed, lean_row_by_name, SlipMatrices};
 use super::torso::{split_torso, TorsoParameters};
 use super::tyres::TyreParameters;
-use super::{check_mass_matrix, LinearModel, StateSpace};
-use crate::error::{Error, Result};
+use super::{LinearModel, StateSpace};
+use crate::error::Result;
 use crate::params::WhippleParameters;
 
 const STATES: [&str; 10] = [
@@ -58,13 +59,7 @@ pub struct DetailedModel {
     /// The same bodies on no-slip wheels: the limit of stiff tyres, and the
     /// reference for naming the modes.
     rigid: ExtendedModel,
-    mx: DMatrix<f64>,
-    a0: DMatrix<f64>,
-    a1: DMatrix<f64>,
-    a2: DMatrix<f64>,
-    b: DMatrix<f64>,
-    v0: DMatrix<f64>,
-    v1: DMatrix<f64>,
+    matrices: SlipMatrices,
 }
 
 impl DetailedModel {
@@ -96,18 +91,20 @@ impl DetailedModel {
             v0,
             v1,
         } = detailed_coefficients(&rear_frame, &torso, &tyres, steer_reaction.on_torso());
-        let mx = to_dmatrix(&mx);
-        check_mass_matrix(&mx.select_rows(&MECHANICAL).select_columns(&MECHANICAL))?;
+        let matrices = SlipMatrices::new(
+            to_dmatrix(&mx),
+            to_dmatrix(&a0),
+            to_dmatrix(&a1),
+            to_dmatrix(&a2),
+            to_dmatrix(&b),
+            to_dmatrix(&v0),
+            to_dmatrix(&v1),
+            &MECHANICAL,
+        )?;
         Ok(DetailedModel {
             tyres,
             rigid,
-            mx,
-            a0: to_dmatrix(&a0),
-            a1: to_dmatrix(&a1),
-            a2: to_dmatrix(&a2),
-            b: to_dmatrix(&b),
-            v0: to_dmatrix(&v0),
-            v1: to_dmatrix(&v1),
+            matrices,
         })
     }
 
@@ -143,7 +140,7 @@ impl DetailedModel {
     /// Lateral slip velocities [rear, front] [m/s] of the contacts as rows acting on
     /// the state, at a speed [m/s]; the slip angle is minus this over the speed.
     pub fn slip_velocity_rows(&self, speed: f64) -> DMatrix<f64> {
-        &self.v0 + &self.v1 * speed
+        self.matrices.slip_velocity_rows(speed)
     }
 
     /// Names the modes of the eigenvalues at `speed`: each mode of the no-slip
@@ -202,27 +199,12 @@ impl LinearModel for DetailedModel {
 
     /// Speeds must be positive and at most [`crate::limits::MAX_SPEED`].
     fn check_speed(&self, speed: f64) -> Result<()> {
-        if speed > 0.0 {
-            crate::limits::check_speed_magnitude(speed)
-        } else {
-            Err(Error::InvalidSpeed {
-                value: speed,
-                reason: "must be positive for the detailed model: its tyre lag \
-                         (sigma / v) F' scales with 1/v"
-                    .into(),
-            })
-        }
+        check_slipping_speed(speed)
     }
 
     fn state_space(&self, speed: f64) -> Result<StateSpace> {
         self.check_speed(speed)?;
-        let lu = self.mx.clone().lu();
-        let system = &self.a0 + &self.a1 * speed + &self.a2 * speed.powi(2);
-        let singular =
-            || Error::SingularMassMatrix("the descriptor matrix Mx cannot be inverted".into());
-        let a = lu.solve(&system).ok_or_else(singular)?;
-        let b = lu.solve(&self.b).ok_or_else(singular)?;
-        Ok(StateSpace { a, b })
+        self.matrices.state_space(speed)
     }
 
     fn whipple_reduction(&self) -> WhippleParameters {
@@ -232,26 +214,11 @@ impl LinearModel for DetailedModel {
     /// The rigid-tyre model's row, placed by state name: the tyre states carry no
     /// gravitational moment.
     fn system_lean_row(&self) -> DVector<f64> {
-        let rigid = self.rigid.system_lean_row();
-        let mut row = DVector::zeros(STATES.len());
-        for (j, name) in self.rigid.state_names().iter().enumerate() {
-            if let Some(i) = STATES.iter().position(|s| s == name) {
-                row[i] = rigid[j];
-            }
-        }
-        row
+        lean_row_by_name(&self.rigid, &STATES)
     }
 
     fn coefficient_matrices(&self) -> Vec<(&'static str, DMatrix<f64>)> {
-        vec![
-            ("Mx", self.mx.clone()),
-            ("A0", self.a0.clone()),
-            ("A1", self.a1.clone()),
-            ("A2", self.a2.clone()),
-            ("B", self.b.clone()),
-            ("V0", self.v0.clone()),
-            ("V1", self.v1.clone()),
-        ]
+        self.matrices.by_name()
     }
 
     /// See [`DetailedModel::mode_names_at`].

@@ -34,10 +34,11 @@ use super::extended::to_dmatrix;
 use super::generated::detailed_no_torso_matrices::{
     detailed_no_torso_coefficients, DetailedNoTorsoCoefficients,
 };
+use super::slipping::{check_slipping_speed, lean_row_by_name, SlipMatrices};
 use super::tyres::TyreParameters;
 use super::whipple::WhippleModel;
-use super::{check_mass_matrix, LinearModel, StateSpace};
-use crate::error::{Error, Result};
+use super::{LinearModel, StateSpace};
+use crate::error::Result;
 use crate::params::WhippleParameters;
 
 const STATES: [&str; 8] = [
@@ -63,13 +64,7 @@ pub struct DetailedNoTorsoModel {
     /// The same bicycle on no-slip wheels: the limit of stiff tyres, the reference
     /// for naming the modes, and the rider's internal model.
     rigid: WhippleModel,
-    mx: DMatrix<f64>,
-    a0: DMatrix<f64>,
-    a1: DMatrix<f64>,
-    a2: DMatrix<f64>,
-    b: DMatrix<f64>,
-    v0: DMatrix<f64>,
-    v1: DMatrix<f64>,
+    matrices: SlipMatrices,
 }
 
 impl DetailedNoTorsoModel {
@@ -87,18 +82,20 @@ impl DetailedNoTorsoModel {
             v0,
             v1,
         } = detailed_no_torso_coefficients(&parameters, &tyres);
-        let mx = to_dmatrix(&mx);
-        check_mass_matrix(&mx.select_rows(&MECHANICAL).select_columns(&MECHANICAL))?;
+        let matrices = SlipMatrices::new(
+            to_dmatrix(&mx),
+            to_dmatrix(&a0),
+            to_dmatrix(&a1),
+            to_dmatrix(&a2),
+            to_dmatrix(&b),
+            to_dmatrix(&v0),
+            to_dmatrix(&v1),
+            &MECHANICAL,
+        )?;
         Ok(DetailedNoTorsoModel {
             tyres,
             rigid,
-            mx,
-            a0: to_dmatrix(&a0),
-            a1: to_dmatrix(&a1),
-            a2: to_dmatrix(&a2),
-            b: to_dmatrix(&b),
-            v0: to_dmatrix(&v0),
-            v1: to_dmatrix(&v1),
+            matrices,
         })
     }
 
@@ -134,7 +131,7 @@ impl DetailedNoTorsoModel {
     /// Lateral slip velocities [rear, front] [m/s] of the contacts as rows acting on
     /// the state, at a speed [m/s]; the slip angle is minus this over the speed.
     pub fn slip_velocity_rows(&self, speed: f64) -> DMatrix<f64> {
-        &self.v0 + &self.v1 * speed
+        self.matrices.slip_velocity_rows(speed)
     }
 
     /// Names the modes of the eigenvalues at `speed`: the four modes of the no-slip
@@ -205,27 +202,12 @@ impl LinearModel for DetailedNoTorsoModel {
 
     /// Speeds must be positive and at most [`crate::limits::MAX_SPEED`].
     fn check_speed(&self, speed: f64) -> Result<()> {
-        if speed > 0.0 {
-            crate::limits::check_speed_magnitude(speed)
-        } else {
-            Err(Error::InvalidSpeed {
-                value: speed,
-                reason: "must be positive for the detailed model: its tyre lag \
-                         (sigma / v) F' scales with 1/v"
-                    .into(),
-            })
-        }
+        check_slipping_speed(speed)
     }
 
     fn state_space(&self, speed: f64) -> Result<StateSpace> {
         self.check_speed(speed)?;
-        let lu = self.mx.clone().lu();
-        let system = &self.a0 + &self.a1 * speed + &self.a2 * speed.powi(2);
-        let singular =
-            || Error::SingularMassMatrix("the descriptor matrix Mx cannot be inverted".into());
-        let a = lu.solve(&system).ok_or_else(singular)?;
-        let b = lu.solve(&self.b).ok_or_else(singular)?;
-        Ok(StateSpace { a, b })
+        self.matrices.state_space(speed)
     }
 
     /// The bicycle itself: there is no torso to lock.
@@ -236,26 +218,11 @@ impl LinearModel for DetailedNoTorsoModel {
     /// The Whipple model's row, placed by state name: the tyre states and the
     /// lateral motion carry no gravitational moment.
     fn system_lean_row(&self) -> DVector<f64> {
-        let rigid = self.rigid.system_lean_row();
-        let mut row = DVector::zeros(STATES.len());
-        for (j, name) in self.rigid.state_names().iter().enumerate() {
-            if let Some(i) = STATES.iter().position(|s| s == name) {
-                row[i] = rigid[j];
-            }
-        }
-        row
+        lean_row_by_name(&self.rigid, &STATES)
     }
 
     fn coefficient_matrices(&self) -> Vec<(&'static str, DMatrix<f64>)> {
-        vec![
-            ("Mx", self.mx.clone()),
-            ("A0", self.a0.clone()),
-            ("A1", self.a1.clone()),
-            ("A2", self.a2.clone()),
-            ("B", self.b.clone()),
-            ("V0", self.v0.clone()),
-            ("V1", self.v1.clone()),
-        ]
+        self.matrices.by_name()
     }
 
     /// See [`DetailedNoTorsoModel::mode_names_at`].
@@ -443,7 +410,12 @@ mod tests {
         // the one of the benchmark's rear body moved (xB, zB) -> force point.
         let p = WhippleParameters::benchmark();
         let model = DetailedNoTorsoModel::new(p, TyreParameters::default()).expect("model");
-        let b = &model.b;
+        let b = &model
+            .coefficient_matrices()
+            .into_iter()
+            .find(|(name, _)| *name == "B")
+            .expect("B")
+            .1;
         // Rows of the lateral, yaw and roll equations (x order: u, r, phi, phi').
         assert!((b[(0, 1)] - 1.0).abs() < 1e-12, "{}", b[(0, 1)]);
         assert!((b[(1, 1)] - p.x_b).abs() < 1e-12, "{}", b[(1, 1)]);

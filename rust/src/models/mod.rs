@@ -7,6 +7,7 @@ pub mod detailed_no_torso;
 pub mod extended;
 mod generated;
 pub mod nonlinear;
+mod slipping;
 pub mod torso;
 pub mod tyres;
 pub mod whipple;

@@ -462,7 +462,7 @@ mod tests {
             (
                 "torque_scale",
                 RiderProperties {
-                    torque_scale: 1e308,
+                    torque_scale: Some(1e308),
                     ..Default::default()
                 },
             ),
@@ -481,7 +481,7 @@ mod tests {
         let ends = RiderProperties {
             neuromuscular_frequency: NEUROMUSCULAR_FREQUENCY_RANGE.0,
             lateral_deviation_scale: BRYSON_SCALE_RANGE.1,
-            torque_scale: BRYSON_SCALE_RANGE.0,
+            torque_scale: Some(BRYSON_SCALE_RANGE.0),
             heading_error_scale: f64::INFINITY,
             ..Default::default()
         };
