@@ -169,3 +169,19 @@ def test_the_cli_summary_names_plant_and_internal_model(plant, exact):
     assert data["plant"] == (plant or "detailed")
     assert data["internal_model"]["exact_copy_of_plant"] is exact
     assert data["internal_model"]["prediction_cancels_delay"] is exact
+
+
+@pytest.mark.parametrize("plant", [bikerider.WhippleModel(), bikerider.DetailedModel()])
+@pytest.mark.parametrize("speed", [3.0, 5.0, 7.0])
+def test_exact_at_the_rider_sample_time_is_as_accurate_as_rk4(plant, speed):
+    # Why a study rides `exact` at 10 ms by default: every metric within 2.5e-4
+    # of an RK4 run at 0.5 ms (measured: at most 1.9e-4, the RMS deviation, which
+    # exact at 10 ms samples twenty times less often; docs/delay.rst).
+    manoeuvre = paths.curve_entry(speed=speed)
+    fine = simulate_metrics(plant, Rider(), manoeuvre, dt=0.0005, integrator="rk4").as_dict()
+    exact = simulate_metrics(plant, Rider(), manoeuvre, dt=0.01, integrator="exact").as_dict()
+    for name, value in fine.items():
+        if isinstance(value, float) and value != 0.0:
+            assert exact[name] == pytest.approx(value, rel=2.5e-4), name
+        else:
+            assert exact[name] == value, name
