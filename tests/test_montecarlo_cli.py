@@ -88,7 +88,10 @@ def test_csv_plot_and_plant_override(study_file, tmp_path):
     )
     assert result.returncode == 0, result.stderr
     assert "fall probability" in result.stdout
-    header = csv.read_text().splitlines()[0].split(",")
+    # After the metadata comment line (pandas: read_csv(path, comment="#")).
+    lines = csv.read_text().splitlines()
+    assert lines[0].startswith("# metadata: ")
+    header = lines[1].split(",")
     assert header[:3] == ["index", "status", "fell"]
     assert png.stat().st_size > 1000
 

@@ -179,7 +179,9 @@ def test_ctrl_c_with_partial_writes_the_finished_samples_marked_incomplete(study
     assert summary["incomplete"] == f"{done} finished of 1000000 asked"
     text = (tmp_path / "t.csv").read_text().splitlines()
     assert text[0] == f"# incomplete: {done} finished of 1000000 asked"
-    assert len(text) == 2 + done  # the mark, the header, one row per finished sample
+    assert text[1].startswith("# metadata: ")
+    # The mark, the metadata, the header, one row per finished sample.
+    assert len(text) == 3 + done
     assert (tmp_path / "h.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert leftovers(tmp_path) == ["h.png", "t.csv"]
 
@@ -234,7 +236,9 @@ def test_the_table_is_whole_when_written(study, tmp_path):
     result = cli("montecarlo", "--study", str(study), "--n", "40", "--out", "t.csv", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     rows = (tmp_path / "t.csv").read_text().splitlines()
-    assert len(rows) == 41 and rows[0].startswith("index,status,")
+    # The metadata line, the header and one row per sample.
+    assert len(rows) == 42 and rows[0].startswith("# metadata: ")
+    assert rows[1].startswith("index,status,")
     assert leftovers(tmp_path) == ["t.csv"]
 
 
@@ -498,6 +502,7 @@ def _numeric_options() -> list[tuple[list[str], str]]:
                     "input",
                     "output",
                     "out",
+                    "scheduler",
                     "help",
                 }, (prefix, action.dest)
 

@@ -74,13 +74,18 @@ def test_bad_path_limits_are_refused_by_name(limit):
 
 
 def test_cli_shows_the_lost_path_and_the_linear_range():
-    result = run("simulate", "curve-entry", "--speed", "1e3", "--json")
-    assert result.returncode == 0, result.stderr
-    out = json.loads(result.stdout)
-    assert out["status"] == "lost_path" and out["fell"] is True
-    assert out["max_lateral_deviation"] < 2 * PATH_LIMIT
-    text = run("simulate", "curve-entry", "--speed", "1e3").stdout
-    assert "lost_path" in text and "beyond 5 m" in text
+    # The issue's run rode the Whipple plant (then the default); the default
+    # plant's tyre modes at 1 km/h need exact (RK4 at 1 ms is refused by name).
+    for plant in (["--plant", "whipple"], ["--integrator", "exact", "--dt", "0.01"]):
+        result = run("simulate", "curve-entry", "--speed", "1e3", "--json", *plant)
+        assert result.returncode == 0, result.stderr
+        out = json.loads(result.stdout)
+        assert out["status"] == "lost_path" and out["fell"] is True
+        assert out["max_lateral_deviation"] < 2 * PATH_LIMIT
+        text = run("simulate", "curve-entry", "--speed", "1e3", *plant).stdout
+        assert "lost_path" in text and "beyond 5 m" in text
+    refused = run("simulate", "curve-entry", "--speed", "1e3")
+    assert refused.returncode == 2 and "RK4's stability limit" in refused.stderr
     detailed = run("simulate", "curve-entry", "--plant", "detailed", "--speed", "10")
     assert "linear range:           LEFT" in detailed.stdout, detailed.stdout
     data = json.loads(

@@ -139,6 +139,8 @@ COLUMN_UNITS: dict[str, str] = {
     "peak_steer_torque": "N m",
     "peak_lean_torque": "N m",
     "peak_roll": "rad",
+    "peak_steer": "rad",
+    "within_linear_range": "1",
     "steady_roll": "rad",
     "expected_steady_roll": "rad",
     "fall_time": "s",

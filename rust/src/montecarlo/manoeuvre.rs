@@ -187,6 +187,17 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
             let kappa = turn(direction)? / positive("manoeuvre.radius", radius)?;
             let arc_time = non_negative("manoeuvre.arc_time", arc_time)?;
             let arc = speed * (arc_time + PATH_MARGIN_TIME);
+            if arc < MIN_SEGMENT_LENGTH {
+                return Err(Error::argument(
+                    "speed",
+                    speed,
+                    &format!(
+                        "is too slow for the curve entry: its final arc, speed x (arc_time + \
+                         {PATH_MARGIN_TIME} s) = {arc:e} m, would be shorter than \
+                         {MIN_SEGMENT_LENGTH} m"
+                    ),
+                ));
+            }
             let path = Path::from_segments(
                 Pose::default(),
                 &[
