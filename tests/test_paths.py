@@ -229,3 +229,14 @@ def test_a_study_refuses_a_tiny_clothoid_by_name() -> None:
         montecarlo.run(
             {"n": 2, "manoeuvre": {"kind": "curve_entry", "clothoid": 1e-320}}, progress=False
         )
+
+
+@pytest.mark.parametrize(
+    "builder", [paths.curve_entry, paths.s_bend, paths.lane_change, paths.straight_with_impulse]
+)
+def test_a_crawl_too_slow_for_the_paths_margin_is_refused_by_speed(builder) -> None:
+    # The path runs on for a margin of time beyond the manoeuvre; at 1e-5 m/s that
+    # margin is below the shortest segment (1 mm): refused naming the speed.
+    with pytest.raises(ValueError, match=r"^speed = .*too slow for a manoeuvre"):
+        builder(speed=1e-5)
+    assert builder(speed=2e-4).path.length > 0.0

@@ -170,6 +170,19 @@ pub fn build_named(kind: Kind, speed: f64, named: &[(String, f64)]) -> Result<Bu
 /// [`Kind::parameters`].
 pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
     let speed = positive("speed", speed)?;
+    // Every path runs on for PATH_MARGIN_TIME beyond the manoeuvre (delay and
+    // preview): at a crawl that margin would be a segment below the shortest.
+    if speed * PATH_MARGIN_TIME < MIN_SEGMENT_LENGTH {
+        return Err(Error::argument(
+            "speed",
+            crate::error::fmt_value(speed),
+            &format!(
+                "is too slow for a manoeuvre: the path's margin, speed x {PATH_MARGIN_TIME} s, \
+                 would be shorter than {MIN_SEGMENT_LENGTH} m (ride at least {:.3e} m/s)",
+                MIN_SEGMENT_LENGTH / PATH_MARGIN_TIME
+            ),
+        ));
+    }
     let turn = |x: f64| -> Result<f64> {
         if x == 1.0 || x == -1.0 {
             Ok(x)
@@ -187,17 +200,6 @@ pub fn build(kind: Kind, speed: f64, p: &[f64]) -> Result<Built> {
             let kappa = turn(direction)? / positive("manoeuvre.radius", radius)?;
             let arc_time = non_negative("manoeuvre.arc_time", arc_time)?;
             let arc = speed * (arc_time + PATH_MARGIN_TIME);
-            if arc < MIN_SEGMENT_LENGTH {
-                return Err(Error::argument(
-                    "speed",
-                    speed,
-                    &format!(
-                        "is too slow for the curve entry: its final arc, speed x (arc_time + \
-                         {PATH_MARGIN_TIME} s) = {arc:e} m, would be shorter than \
-                         {MIN_SEGMENT_LENGTH} m"
-                    ),
-                ));
-            }
             let path = Path::from_segments(
                 Pose::default(),
                 &[
