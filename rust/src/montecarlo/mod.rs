@@ -657,8 +657,9 @@ mod tests {
     #[test]
     fn an_impulse_after_the_end_of_the_run_is_refused() {
         let p = [2.0, 50.0, 1.0, 0.1, 5.0]; // duration, force, height, length, start
-        let Err(err) = manoeuvre::build(manoeuvre::Kind::StraightWithImpulse, 4.0, &p) else {
-            panic!("a start after the end was accepted");
+        let err = match manoeuvre::build(manoeuvre::Kind::StraightWithImpulse, 4.0, &p) {
+            Ok(_) => Error::Numerical("a start after the end was accepted".into()),
+            Err(err) => err,
         };
         assert!(err.to_string().contains("manoeuvre.start = 5 s"), "{err}");
         let p = [2.0, 50.0, 1.0, 0.1, 1.0];

@@ -960,7 +960,13 @@ mod tests {
         for index in 0..20 {
             let draw = study.draw(5, index);
             let setup = study.sample_setup(&draw.values, 0).expect("setup");
-            let at = |name: &str| study.column_names().iter().position(|c| c == name).unwrap();
+            let at = |name: &str| {
+                study
+                    .column_names()
+                    .iter()
+                    .position(|c| c == name)
+                    .expect("column")
+            };
             let (c, w) = (draw.values[at("bicycle.c")], draw.values[at("bicycle.w")]);
             assert!((0.06..=0.1).contains(&c), "{c}");
             assert_eq!(setup.bicycle.c, c);
