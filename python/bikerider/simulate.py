@@ -164,8 +164,6 @@ class SimulationResult:
     path: Path
     speed: float
     integrator: str
-    plant_name: str
-    """The plant ridden (``detailed``, ``detailed_no_torso``, ``whipple`` ...)."""
     plant_reason: str
     """Which plant and why: the default plant's reason (e.g. "detailed, no torso:
     the parameters carry no rider (...)") or "<description>: as given"."""
@@ -183,6 +181,11 @@ class SimulationResult:
     """Whether the rider's sensing or commands were noisy."""
     plant: LinearModel | None = None
     """The model ridden."""
+
+    @property
+    def plant_name(self) -> str:
+        """The plant ridden (``detailed``, ``detailed_no_torso``, ``whipple`` ...)."""
+        return "" if self.plant is None else self.plant.name
 
     @property
     def prediction_cancels_delay(self) -> bool:
@@ -389,7 +392,6 @@ def simulate(
         path=path,
         speed=speed,
         integrator=str(integrator),
-        plant_name=plant.name,
         plant_reason=plant_reason,
         internal_model=rider.internal_model_for(plant),
         internal_model_source="plant" if rider.internal_model is None else "rider",
