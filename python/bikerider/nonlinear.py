@@ -31,7 +31,7 @@ from . import _core
 from .models import ParametersLike, _whipple_parameters
 from .parameters import WhippleParameters
 
-__all__ = ["NonlinearEvaluation", "NonlinearWhippleModel"]
+__all__ = ["NonlinearEvaluation", "NonlinearModel", "NonlinearWhippleModel"]
 
 
 class NonlinearEvaluation(NamedTuple):
@@ -46,7 +46,67 @@ class NonlinearEvaluation(NamedTuple):
     drive_torque: float
 
 
-class NonlinearWhippleModel:
+class NonlinearModel:
+    """What every nonlinear plant offers (the core's plant in :attr:`_core`): names,
+    the equations of motion, the energy and the linearisation. Not built directly:
+    use :class:`NonlinearWhippleModel` (or the extended plant with the torso)."""
+
+    _core: _core.NonlinearModel
+    _speed: str
+
+    @property
+    def name(self) -> str:
+        """Short name, as in a study file (``nonlinear_whipple``)."""
+        return self._core.name
+
+    @property
+    def description(self) -> str:
+        """One line: what is simulated."""
+        return self._core.description
+
+    @property
+    def speed(self) -> str:
+        """``"held"`` or ``"free"``."""
+        return self._speed
+
+    @property
+    def n_states(self) -> int:
+        """Number of states."""
+        return len(self._core.state_names)
+
+    def upright_state(self, speed: float) -> np.ndarray:
+        """Upright straight running at ``speed`` [m/s]."""
+        return np.array(self._core.upright_state(float(speed)))
+
+    def check_state(self, state: npt.ArrayLike) -> None:
+        """Raises ValueError unless ``state`` is finite and satisfies the contact
+        constraints (within 1e-9 m); the message names the value that would."""
+        self._core.check_state(np.asarray(state, dtype=float).ravel().tolist())
+
+    def derivative(
+        self, state: npt.ArrayLike, inputs: npt.ArrayLike | None = None
+    ) -> tuple[np.ndarray, float]:
+        """The state's time derivative under ``inputs`` (zero if None) and the drive
+        torque on the rear wheel [N m] (computed with the speed held)."""
+        n_inputs = len(self._core.input_names)
+        forces = [0.0] * n_inputs if inputs is None else np.asarray(inputs, dtype=float).tolist()
+        derivative, torque = self._core.derivative(
+            np.asarray(state, dtype=float).ravel().tolist(), forces
+        )
+        return np.array(derivative), torque
+
+    def energy(self, state: npt.ArrayLike) -> float:
+        """Total mechanical energy of ``state`` [J], kinetic plus gravitational."""
+        return self._core.energy(np.asarray(state, dtype=float).ravel().tolist())
+
+    def linearised(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) about upright straight running at ``speed`` [m/s] with the speed
+        held, in the state and input order of the corresponding linear model's
+        ``state_space(speed)``."""
+        return self._core.linearised(float(speed))
+
+
+class NonlinearWhippleModel(NonlinearModel):
     """The nonlinear Carvallo-Whipple bicycle (see the module doc).
 
     Parameters
@@ -74,7 +134,7 @@ class NonlinearWhippleModel:
             parameters = _whipple_parameters("parameters", parameters)
         if not isinstance(speed, str):
             raise ValueError(f"speed = {speed!r}: must be 'held' or 'free'")
-        _core.nonlinear_whipple_check(parameters.as_dict(), speed)
+        self._core = _core.NonlinearModel("nonlinear_whipple", parameters.as_dict(), None, speed)
         self._parameters = parameters
         self._values = parameters.as_dict()
         self._speed = speed
@@ -83,23 +143,6 @@ class NonlinearWhippleModel:
     def parameters(self) -> WhippleParameters:
         """The benchmark parameters."""
         return self._parameters
-
-    @property
-    def speed(self) -> str:
-        """``"held"`` or ``"free"``."""
-        return self._speed
-
-    def upright_state(self, speed: float) -> np.ndarray:
-        """Upright straight running at ``speed`` [m/s] (11 entries)."""
-        state = np.zeros(11)
-        state[10] = -float(speed) / self._parameters.rR
-        return state
-
-    def check_state(self, state: npt.ArrayLike) -> None:
-        """Raises ValueError unless ``state`` (11 entries) is finite and puts the front
-        wheel on the ground at its own pitch (within 1e-9 m); the message names the
-        pitch that would."""
-        _core.nonlinear_whipple_check_state(self._values, np.asarray(state, dtype=float).tolist())
 
     def evaluate(
         self, state: npt.ArrayLike, inputs: npt.ArrayLike | None = None
@@ -121,16 +164,6 @@ class NonlinearWhippleModel:
                 self._values, np.asarray(state, dtype=float).tolist(), forces, self._speed
             )
         )
-
-    def energy(self, state: npt.ArrayLike) -> float:
-        """Total mechanical energy of ``state`` [J], kinetic plus gravitational."""
-        return _core.nonlinear_whipple_energy(self._values, np.asarray(state, dtype=float).tolist())
-
-    def linearised(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) about upright straight running at ``speed`` [m/s] with the speed
-        held, in the order of :meth:`WhippleModel.state_space`: states ``[roll, steer,
-        roll_rate, steer_rate]``, inputs ``[roll_torque, steer_torque]``."""
-        return _core.nonlinear_whipple_linearised(self._values, float(speed))
 
     def __repr__(self) -> str:
         return f"NonlinearWhippleModel(speed={self._speed!r})"

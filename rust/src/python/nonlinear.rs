@@ -1,7 +1,10 @@
-//! Python bindings of the nonlinear Whipple bicycle's equations of motion, for the
-//! cross-checks against the NumPy reference (no public Python class yet).
+//! Python bindings of the nonlinear plants: [`NonlinearModel`], any nonlinear
+//! plant of the core as one class (what `simulate` rides), and the nonlinear
+//! Whipple bicycle's equations as functions, for the cross-checks against the
+//! NumPy reference.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use numpy::{IntoPyArray, PyArray2};
 use pyo3::prelude::*;
@@ -9,7 +12,7 @@ use pyo3::prelude::*;
 use super::models::matrix_to_array;
 use crate::error::Error;
 use crate::models::nonlinear::{
-    NonlinearWhipple, SpeedMode, NONLINEAR_INPUT_NAMES, NONLINEAR_STATE_NAMES,
+    NonlinearPlant, NonlinearWhipple, SpeedMode, NONLINEAR_INPUT_NAMES, NONLINEAR_STATE_NAMES,
 };
 use crate::params::WhippleParameters;
 
@@ -31,6 +34,127 @@ fn fixed<const N: usize>(name: &str, values: &[f64]) -> Result<[f64; N], Error> 
             &format!("must have {N} entries"),
         )
     })
+}
+
+/// A nonlinear plant of the core.
+#[pyclass(module = "bikerider._core", frozen)]
+pub(crate) struct NonlinearModel {
+    pub(crate) inner: Arc<dyn NonlinearPlant>,
+}
+
+#[pymethods]
+impl NonlinearModel {
+    /// The plant `kind` (`nonlinear_whipple`) from the benchmark parameters (of
+    /// the rear frame without the torso where the plant has one), the torso's
+    /// (None for a plant without) and the speed mode (`held`, `free`).
+    #[new]
+    #[pyo3(signature = (kind, parameters, torso = None, speed = "held"))]
+    fn new(
+        kind: &str,
+        parameters: BTreeMap<String, f64>,
+        torso: Option<BTreeMap<String, f64>>,
+        speed: &str,
+    ) -> PyResult<Self> {
+        let mode = SpeedMode::from_name(speed)?;
+        let parameters = WhippleParameters::from_map(&parameters)?;
+        let inner: Arc<dyn NonlinearPlant> = match (kind, torso) {
+            ("nonlinear_whipple", None) => Arc::new(NonlinearWhipple::new(parameters, mode)?),
+            ("nonlinear_whipple", Some(_)) => {
+                return Err(Error::argument(
+                    "torso",
+                    "a torso",
+                    "the nonlinear Whipple bicycle has no torso (its rider is rigid)",
+                )
+                .into())
+            }
+            (other, _) => {
+                return Err(Error::argument(
+                    "nonlinear plant",
+                    format!("'{other}'"),
+                    "must be nonlinear_whipple",
+                )
+                .into())
+            }
+        };
+        Ok(NonlinearModel { inner })
+    }
+
+    /// Short name (`nonlinear_whipple`).
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+
+    /// One line: what is simulated.
+    #[getter]
+    fn description(&self) -> &'static str {
+        self.inner.description()
+    }
+
+    /// State names, in state order.
+    #[getter]
+    fn state_names(&self) -> Vec<&'static str> {
+        self.inner.state_names().to_vec()
+    }
+
+    /// Input names, in input order.
+    #[getter]
+    fn input_names(&self) -> Vec<&'static str> {
+        self.inner.input_names().to_vec()
+    }
+
+    /// Gravitational acceleration [m/s²].
+    #[getter]
+    fn gravity(&self) -> f64 {
+        self.inner.gravity()
+    }
+
+    /// Upright straight running at `speed` [m/s].
+    fn upright_state(&self, speed: f64) -> Vec<f64> {
+        self.inner.upright_state(speed)
+    }
+
+    /// Raises ValueError unless `state` is finite and on the contact constraints.
+    fn check_state(&self, state: Vec<f64>) -> PyResult<()> {
+        Ok(self.inner.check_state(&state)?)
+    }
+
+    /// The state's time derivative under `inputs` and the drive torque [N m].
+    fn derivative(&self, state: Vec<f64>, inputs: Vec<f64>) -> PyResult<(Vec<f64>, f64)> {
+        check_length("state", &state, self.inner.n_states())?;
+        check_length("inputs", &inputs, self.inner.input_names().len())?;
+        let mut out = vec![0.0; state.len()];
+        let torque = self.inner.derivative(&state, &inputs, &mut out)?;
+        Ok((out, torque))
+    }
+
+    /// Total mechanical energy [J].
+    fn energy(&self, state: Vec<f64>) -> PyResult<f64> {
+        check_length("state", &state, self.inner.n_states())?;
+        Ok(self.inner.energy(&state)?)
+    }
+
+    /// (A, B) about upright straight running at `speed`, speed held, in the
+    /// corresponding linear model's state and input order.
+    fn linearised<'py>(&self, py: Python<'py>, speed: f64) -> PyResult<MatrixPair<'py>> {
+        let ss = self.inner.linearised(speed)?;
+        Ok((
+            matrix_to_array(&ss.a).into_pyarray(py),
+            matrix_to_array(&ss.b).into_pyarray(py),
+        ))
+    }
+}
+
+fn check_length(name: &str, values: &[f64], n: usize) -> Result<(), Error> {
+    if values.len() == n {
+        Ok(())
+    } else {
+        Err(Error::argument(
+            name,
+            format!("{} entries", values.len()),
+            &format!("must have {n} entries"),
+        ))
+    }
 }
 
 /// Checks that the parameters and the speed mode make a nonlinear Whipple bicycle.
@@ -110,6 +234,7 @@ fn nonlinear_whipple_linearised<'py>(
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NonlinearModel>()?;
     m.add("NONLINEAR_STATE_NAMES", NONLINEAR_STATE_NAMES.to_vec())?;
     m.add("NONLINEAR_INPUT_NAMES", NONLINEAR_INPUT_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_check, m)?)?;

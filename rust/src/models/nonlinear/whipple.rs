@@ -34,8 +34,9 @@
 use nalgebra::{Matrix2, SMatrix, Vector2, Vector3};
 
 use super::generated as gen;
+use super::plant::NonlinearPlant;
 use crate::error::{fmt_value, Error, Result};
-use crate::models::StateSpace;
+use crate::models::{LinearModel, StateSpace, WhippleModel};
 use crate::params::WhippleParameters;
 
 /// State names of [`NonlinearWhipple`], in state order.
@@ -129,6 +130,9 @@ pub struct Evaluation {
 pub struct NonlinearWhipple {
     parameters: WhippleParameters,
     speed: SpeedMode,
+    /// The Whipple model's system-lean coefficient of steer, S_A / (m_T h_T)
+    /// ([`LinearModel::system_lean_row`]).
+    lean_per_steer: f64,
 }
 
 impl NonlinearWhipple {
@@ -145,14 +149,21 @@ impl NonlinearWhipple {
                 });
             }
         }
-        Ok(Self { parameters, speed })
+        let lean_per_steer = WhippleModel::new(parameters)?.system_lean_row()[1];
+        Ok(Self {
+            parameters,
+            speed,
+            lean_per_steer,
+        })
     }
 
     /// The benchmark bicycle of Meijaard et al. (2007) with the speed held.
     pub fn benchmark() -> Self {
+        let parameters = WhippleParameters::benchmark();
         Self {
-            parameters: WhippleParameters::benchmark(),
+            parameters,
             speed: SpeedMode::Held,
+            lean_per_steer: WhippleModel::benchmark().system_lean_row()[1],
         }
     }
 
@@ -426,8 +437,8 @@ impl NonlinearWhipple {
     pub fn linearised(&self, speed: f64) -> Result<StateSpace> {
         crate::limits::check_speed_magnitude(speed)?;
         let held = Self {
-            parameters: self.parameters,
             speed: SpeedMode::Held,
+            ..self.clone()
         };
         let base = self.upright_state(speed);
         const INDEX: [usize; 4] = [3, 5, 8, 9];
@@ -470,6 +481,95 @@ impl NonlinearWhipple {
         }
         Ok(StateSpace { a, b })
     }
+}
+
+impl NonlinearPlant for NonlinearWhipple {
+    fn name(&self) -> &'static str {
+        "nonlinear_whipple"
+    }
+
+    fn description(&self) -> &'static str {
+        "nonlinear Whipple (any lean, rigid rider, knife-edge wheels)"
+    }
+
+    fn state_names(&self) -> &'static [&'static str] {
+        &NONLINEAR_STATE_NAMES
+    }
+
+    fn input_names(&self) -> &'static [&'static str] {
+        &NONLINEAR_INPUT_NAMES
+    }
+
+    fn speed_mode(&self) -> SpeedMode {
+        self.speed
+    }
+
+    fn gravity(&self) -> f64 {
+        self.parameters.g
+    }
+
+    fn whipple_reduction(&self) -> WhippleParameters {
+        self.parameters
+    }
+
+    fn linear_model(&self) -> Result<Box<dyn LinearModel>> {
+        Ok(Box::new(WhippleModel::new(self.parameters)?))
+    }
+
+    fn upright_state(&self, speed: f64) -> Vec<f64> {
+        NonlinearWhipple::upright_state(self, speed).to_vec()
+    }
+
+    fn check_state(&self, state: &[f64]) -> Result<()> {
+        NonlinearWhipple::check_state(self, &fixed_state(state)?)
+    }
+
+    fn derivative(&self, state: &[f64], inputs: &[f64], derivative: &mut [f64]) -> Result<f64> {
+        let inputs: [f64; 4] = inputs.try_into().map_err(|_| {
+            Error::argument(
+                "inputs",
+                format!("{} entries", inputs.len()),
+                "must have 4 entries",
+            )
+        })?;
+        let e = self.evaluate(&fixed_state(state)?, &inputs)?;
+        derivative.copy_from_slice(&e.derivative);
+        Ok(e.drive_torque)
+    }
+
+    fn project(&self, state: &mut [f64]) -> Result<()> {
+        let n = state.len();
+        let state: &mut [f64; 11] = state.try_into().map_err(|_| {
+            Error::argument("state", format!("{n} entries"), "must have 11 entries")
+        })?;
+        state[4] = self.solve_pitch(state[3], state[5], state[4])?;
+        Ok(())
+    }
+
+    fn energy(&self, state: &[f64]) -> Result<f64> {
+        NonlinearWhipple::energy(self, &fixed_state(state)?)
+    }
+
+    fn system_lean(&self, state: &[f64]) -> f64 {
+        // The Whipple model's row, φ + S_A δ / (m_T h_T), on the nonlinear roll
+        // and steer.
+        state[3] + self.lean_per_steer * state[5]
+    }
+
+    fn linearised(&self, speed: f64) -> Result<StateSpace> {
+        NonlinearWhipple::linearised(self, speed)
+    }
+}
+
+/// An 11-entry state from a slice, or an error naming its length.
+fn fixed_state(state: &[f64]) -> Result<[f64; 11]> {
+    state.try_into().map_err(|_| {
+        Error::argument(
+            "state",
+            format!("{} entries", state.len()),
+            "must have 11 entries (x, y, yaw, roll, pitch, steer, rear_wheel, front_wheel, roll_rate, steer_rate, rear_wheel_rate)",
+        )
+    })
 }
 
 #[cfg(test)]
