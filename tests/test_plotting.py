@@ -309,7 +309,7 @@ def test_a_lateral_impulse_is_shaded_while_it_acts():
     from bikerider.simulate import simulate
 
     impulse = paths.LateralImpulse(force=40.0, start=1.0, duration=0.2)
-    run = simulate(WhippleModel(), None, paths.straight_with_impulse(speed=4.0, impulse=impulse))
+    run = simulate(WhippleModel(), path=paths.straight_with_impulse(speed=4.0, impulse=impulse))
     panels = _panels(run.plot())
     for name in ("run:torque", "run:steer", "run:roll", "run:lateral_deviation"):
         (span,) = [p for p in panels[name].patches if p.get_gid() == "impulse:0"]

@@ -97,6 +97,8 @@ __all__ += [
     "STEER_LIMIT",
     "DEFAULT_PLANT",
     "PATH_LIMIT",
+    "PLANT_STEP",
+    "NONLINEAR_PLANT_STEP",
     "SMALL_ANGLE_LIMIT",
     "TORSO_PARAMETER_NAMES",
     "TYRE_PARAMETER_NAMES",
@@ -127,6 +129,8 @@ FALL_LIMIT: float
 STEER_LIMIT: float
 DEFAULT_PLANT: str
 PATH_LIMIT: float
+PLANT_STEP: float
+NONLINEAR_PLANT_STEP: float
 SMALL_ANGLE_LIMIT: float
 TORSO_PARAMETER_NAMES: list[str]
 TYRE_PARAMETER_NAMES: list[str]
@@ -159,9 +163,9 @@ def closed_loop_system(
 def whipple_reduction(model: Model) -> dict[str, float]: ...
 def system_lean_row(model: Model) -> NDArray[np.float64]: ...
 def simulate(
-    plant: Model,
+    plant: Model | NonlinearModel,
     internal: Model | None,
-    properties: dict[str, Any],
+    properties: dict[str, Any] | None,
     path: Path,
     speed: float,
     duration: float,
@@ -175,7 +179,9 @@ def simulate(
     record_every: int = 1,
     path_limit: float | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
-def internal_model_is_exact(plant: Model, internal: Model | None, speed: float) -> bool: ...
+def internal_model_is_exact(
+    plant: Model | NonlinearModel, internal: Model | None, speed: float
+) -> bool: ...
 def nearest_sample(value: float, sample_time: float) -> float: ...
 def merge_torso_parameters(
     bicycle: dict[str, float], torso: dict[str, float]
@@ -272,7 +278,11 @@ class NonlinearModel:
     @property
     def gravity(self) -> float: ...
     def upright_state(self, speed: float) -> list[float]: ...
+    def project(self, state: Sequence[float]) -> list[float]: ...
     def check_state(self, state: Sequence[float]) -> None: ...
+    def channels(
+        self, states: NDArray[np.float64], inputs: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
     def derivative(
         self, state: Sequence[float], inputs: Sequence[float]
     ) -> tuple[list[float], float]: ...

@@ -1082,7 +1082,7 @@ def _assemble(
     codes = table["status"].astype(np.intp)
     table["status"] = np.asarray(STATUSES)[codes] if codes.size else np.zeros(0, dtype="<U9")
     # A lost path is a failed run like a fall (docs/metrics.rst).
-    table["fell"] = np.isin(table["status"], ("fell", "diverged", "lost_path"))
+    table["fell"] = np.isin(table["status"], ("fell", "diverged", "lost_path", "contact_lost"))
     reasons: dict[int, str] = {}
     histories: dict[int, dict[str, NDArray[np.float64]]] = {}
     for p in parts:

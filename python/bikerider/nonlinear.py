@@ -28,7 +28,8 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core
-from .models import ParametersLike, _whipple_parameters
+from ._validate import real
+from .models import LinearModel, ParametersLike, WhippleModel, _whipple_parameters
 from .parameters import WhippleParameters
 
 __all__ = ["NonlinearEvaluation", "NonlinearModel", "NonlinearWhippleModel"]
@@ -74,9 +75,45 @@ class NonlinearModel:
         """Number of states."""
         return len(self._core.state_names)
 
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """State names, in state order."""
+        return tuple(self._core.state_names)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Input names, in input order."""
+        return tuple(self._core.input_names)
+
+    def linear_model(self) -> LinearModel:
+        """The linear model this plant linearises to about upright straight
+        running."""
+        raise NotImplementedError
+
+    def whipple_reduction(self) -> WhippleModel:
+        """The Whipple model of the same bicycle (torso locked): the rider's
+        default internal model of this plant."""
+        return self.linear_model().whipple_reduction()
+
     def upright_state(self, speed: float) -> np.ndarray:
         """Upright straight running at ``speed`` [m/s]."""
         return np.array(self._core.upright_state(float(speed)))
+
+    def state(self, speed: float, **values: float) -> np.ndarray:
+        """A state on the contact constraint: upright straight running at ``speed``
+        [m/s] with the named entries set (any of :attr:`state_names` but pitch,
+        e.g. ``roll=0.2, steer_rate=0.1``) and the pitch solved from the front
+        wheel's contact. ValueError names an unknown entry, a non-finite value,
+        or a roll and steer at which the front wheel cannot touch the ground."""
+        state = self.upright_state(speed)
+        for name, value in values.items():
+            if name not in self.state_names or name == "pitch":
+                raise ValueError(
+                    f"{name} = {value!r}: not a state to set (states: "
+                    f"{', '.join(n for n in self.state_names if n != 'pitch')}; pitch is solved)"
+                )
+            state[self.state_names.index(name)] = real(name, value)
+        return np.array(self._core.project(state.tolist()))
 
     def check_state(self, state: npt.ArrayLike) -> None:
         """Raises ValueError unless ``state`` is finite and satisfies the contact
@@ -122,9 +159,6 @@ class NonlinearWhippleModel(NonlinearModel):
         energy is conserved.
     """
 
-    state_names: tuple[str, ...] = tuple(_core.NONLINEAR_STATE_NAMES)
-    input_names: tuple[str, ...] = tuple(_core.NONLINEAR_INPUT_NAMES)
-
     def __init__(self, parameters: ParametersLike = None, speed: str = "held") -> None:
         if parameters is None:
             parameters = WhippleParameters.benchmark()
@@ -143,6 +177,10 @@ class NonlinearWhippleModel(NonlinearModel):
     def parameters(self) -> WhippleParameters:
         """The benchmark parameters."""
         return self._parameters
+
+    def linear_model(self) -> WhippleModel:
+        """The Whipple benchmark model of the same bicycle."""
+        return WhippleModel(self._parameters)
 
     def evaluate(
         self, state: npt.ArrayLike, inputs: npt.ArrayLike | None = None

@@ -41,6 +41,7 @@ from . import _core
 from .models import LinearModel, WhippleModel
 
 if TYPE_CHECKING:
+    from .nonlinear import NonlinearModel
     from .paths import Path
 
 __all__ = [
@@ -271,7 +272,7 @@ class Rider:
             out[name] = value
         return out
 
-    def internal_model_for(self, plant: LinearModel | None = None) -> LinearModel:
+    def internal_model_for(self, plant: LinearModel | NonlinearModel | None = None) -> LinearModel:
         """The internal model this rider rides ``plant`` with: its own, or the
         plant's Whipple reduction (the benchmark bicycle without a plant)."""
         if self.internal_model is not None:
@@ -280,7 +281,9 @@ class Rider:
             return WhippleModel()
         return plant.whipple_reduction()
 
-    def design(self, speed: float, plant: LinearModel | None = None) -> RiderDesign:
+    def design(
+        self, speed: float, plant: LinearModel | NonlinearModel | None = None
+    ) -> RiderDesign:
         """The LQ preview design at ``speed`` [m/s] on the internal model the
         rider uses for ``plant`` (see :meth:`internal_model_for`)."""
         internal = self.internal_model_for(plant)

@@ -3,8 +3,11 @@
 The loop runs in Rust: the plant x' = A x + B u at constant speed with the
 rider's neuromuscular states appended and the heading ψ' = r, the rear contact
 point by the nonlinear kinematics X' = v cos ψ − u sin ψ, Y' = v sin ψ + u cos ψ;
-fixed plant step ``dt``; the rider samples every ``rider.sample_time`` and holds
-its command. Integrators (one step t → t + h, input held):
+or a nonlinear plant (:class:`~bikerider.NonlinearWhippleModel`: any lean, its
+own rear contact point and yaw, RK4 with the pitch solved at every stage and
+the state put back on the contact after each step); fixed plant step ``dt``;
+the rider samples every ``rider.sample_time`` and holds its command.
+Integrators of a linear plant (one step t → t + h, input held):
 
 - ``rk4``: classical Runge–Kutta on the whole state (order 4);
 - ``trapezoidal``: implicit trapezoidal rule for the linear part with a cached
@@ -40,15 +43,19 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from ._validate import integer, real
 from .models import LinearModel, default_plant, default_plant_choice
-from .paths import LateralImpulse, Manoeuvre, Path, curve_entry
+from .nonlinear import NonlinearModel
+from .paths import LateralImpulse, Manoeuvre, Path, Straight, curve_entry
 from .rider import Rider
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
+    "DEFAULT_RIDER",
     "INTEGRATORS",
+    "NONLINEAR_PLANT_STEP",
     "PATH_LIMIT",
+    "PLANT_STEP",
     "SMALL_ANGLE_LIMIT",
     "Metrics",
     "SimulationResult",
@@ -61,6 +68,18 @@ __all__ = [
 ]
 
 INTEGRATORS: tuple[str, ...] = tuple(_core.INTEGRATORS)
+#: Default plant step of the linear plants [s].
+PLANT_STEP: float = float(_core.PLANT_STEP)
+#: Default plant step of the nonlinear plants [s]: the rider's sample time (RK4
+#: there keeps every metric within 1e-4 relative of a ten times finer step;
+#: docs/nonlinear.rst).
+NONLINEAR_PLANT_STEP: float = float(_core.NONLINEAR_PLANT_STEP)
+#: The rider :func:`simulate` rides when none is named: :class:`Rider` with the
+#: core's defaults. ``rider=None`` rides no rider (an uncontrolled run).
+DEFAULT_RIDER: Rider = Rider()
+
+#: A plant :func:`simulate` rides: a linear model or a nonlinear one.
+Plant = LinearModel | NonlinearModel
 #: Default |lateral deviation| beyond which a run has lost the path [m].
 PATH_LIMIT: float = float(_core.PATH_LIMIT)
 #: Largest |roll| and |steer| of the linear range [rad]: x / sin x − 1 = 2 %
@@ -78,10 +97,13 @@ class Metrics:
     """
 
     status: str
-    """``"completed"``, ``"fell"``, ``"diverged"`` or ``"lost_path"`` (the
-    lateral deviation passed ``path_limit``)."""
+    """``"completed"``, ``"fell"``, ``"diverged"``, ``"lost_path"`` (the
+    lateral deviation passed ``path_limit``) or ``"contact_lost"`` (a nonlinear
+    plant's front wheel could not touch the ground: no pitch satisfies the
+    contact)."""
     fell: bool
-    """True when the run did not complete: it fell, diverged or lost the path."""
+    """True when the run did not complete: it fell, diverged, lost the path or
+    the contact."""
     fall_time: float | None
     """When the run ended early [s]; None when it completed."""
     max_lateral_deviation: float
@@ -167,11 +189,11 @@ class SimulationResult:
     plant_reason: str
     """Which plant and why: the default plant's reason (e.g. "detailed, no torso:
     the parameters carry no rider (...)") or "<description>: as given"."""
-    internal_model: LinearModel
-    """The rider's internal model in this run."""
+    internal_model: LinearModel | None
+    """The rider's internal model in this run (None without a rider)."""
     internal_model_source: str
-    """``"plant"`` (the Whipple reduction of the plant's own bicycle) or
-    ``"rider"`` (the model the rider brought)."""
+    """``"plant"`` (the Whipple reduction of the plant's own bicycle),
+    ``"rider"`` (the model the rider brought) or ``"none"`` (no rider)."""
     exact_internal_model: bool
     """Whether the rider's internal model is an exact copy of the plant (a Whipple
     plant ridden with its own reduction)."""
@@ -179,8 +201,15 @@ class SimulationResult:
     """Whether the rider predicted over its perception delay."""
     noise: bool
     """Whether the rider's sensing or commands were noisy."""
-    plant: LinearModel | None = None
+    plant: Plant | None = None
     """The model ridden."""
+    energy: NDArray[np.float64] | None = None
+    """Total mechanical energy, kinetic plus gravitational [J], of a nonlinear
+    plant at each recorded step (None on a linear plant)."""
+    drive_torque: NDArray[np.float64] | None = None
+    """Drive torque on the rear wheel [N m] of a nonlinear plant at each
+    recorded step: the torque that holds the speed (``speed="held"``), else the
+    input's (None on a linear plant)."""
 
     @property
     def plant_name(self) -> str:
@@ -223,12 +252,12 @@ class SimulationResult:
 
 
 def _run(
-    plant: LinearModel | None,
+    plant: Plant | None,
     rider: Rider | None,
     path: Path | Manoeuvre | None,
     speed: float | None,
     duration: float | None,
-    dt: float,
+    dt: float | None,
     integrator: str,
     fall_limit: float,
     steer_limit: float,
@@ -237,17 +266,22 @@ def _run(
     system_lean: ArrayLike | None,
     record_every: int,
     path_limit: float = _core.PATH_LIMIT,
-) -> tuple[dict[str, Any], Metrics, LinearModel, Rider, Path, float, str]:
+) -> tuple[dict[str, Any], Metrics, Plant, Rider | None, Path, float, str]:
     if plant is None:
         choice = default_plant_choice()
         plant, plant_reason = choice.model, choice.reason
+    elif isinstance(plant, (LinearModel, NonlinearModel)):
+        plant_reason = f"{plant.description}: as given"
     else:
-        plant_reason = f"{plant.description}: as given" if isinstance(plant, LinearModel) else ""
-    rider = Rider() if rider is None else rider
-    if not isinstance(plant, LinearModel):
         raise TypeError(f"plant = {plant!r:.80}: must be a bikerider model or None")
-    if not isinstance(rider, Rider):
-        raise TypeError(f"rider = {rider!r:.80}: must be a Rider or None")
+    if rider is not None and not isinstance(rider, Rider):
+        raise TypeError(f"rider = {rider!r:.80}: must be a Rider or None (no rider)")
+    if path is None and rider is None:
+        if speed is None or duration is None:
+            raise ValueError("speed and duration are needed for a run without a rider")
+        # Without a rider the path is only measured against: straight ahead.
+        length = real("speed", speed) * real("duration", duration) + 1.0
+        path = Path.from_segments([Straight(max(length, 1.0))])
     if path is None:
         path = curve_entry(speed=4.0 if speed is None else speed)
     if isinstance(path, Manoeuvre):
@@ -261,10 +295,13 @@ def _run(
         raise ValueError("speed and duration are needed when path is a Path")
     if not isinstance(integrator, str):
         raise TypeError(f"integrator = {integrator!r:.80}: must be one of {INTEGRATORS}")
+    if dt is None:
+        dt = NONLINEAR_PLANT_STEP if isinstance(plant, NonlinearModel) else PLANT_STEP
+    internal = None if rider is None or rider.internal_model is None else rider.internal_model
     arrays, metrics = _core.simulate(
         plant._core,
-        None if rider.internal_model is None else rider.internal_model._core,
-        rider.properties(),
+        None if internal is None else internal._core,
+        None if rider is None else rider.properties(),
         path._core,
         real("speed", speed),
         real("duration", duration),
@@ -284,12 +321,12 @@ def _run(
 
 
 def simulate(
-    plant: LinearModel | None = None,
-    rider: Rider | None = None,
+    plant: Plant | None = None,
+    rider: Rider | None = DEFAULT_RIDER,
     path: Path | Manoeuvre | None = None,
     speed: float | None = None,
     duration: float | None = None,
-    dt: float = 0.001,
+    dt: float | None = None,
     integrator: str = "rk4",
     fall_limit: float = _core.FALL_LIMIT,
     steer_limit: float = _core.STEER_LIMIT,
@@ -305,10 +342,16 @@ def simulate(
     ----------
     plant
         The simulated bicycle(-rider) model (default: :func:`default_plant`, the
-        paper's detailed model with torso and slipping tyres).
+        paper's detailed model with torso and slipping tyres): a linear model or
+        a nonlinear one (:class:`~bikerider.NonlinearWhippleModel`, any lean;
+        its rear contact point and yaw are its own states, integrated by RK4
+        with the pitch solved from the front contact at every stage).
     rider
-        The rider (default: :class:`Rider` with the core's defaults, riding with
-        the plant's own bicycle as its internal model).
+        The rider (default :data:`DEFAULT_RIDER`: :class:`Rider` with the
+        core's defaults, riding with the plant's own bicycle as its internal
+        model). None rides no rider: the plant runs from ``initial_state``
+        under the disturbance alone (then ``speed`` and ``duration`` are needed,
+        and the path, straight ahead by default, is only measured against).
     path
         A :class:`Path` or a :class:`Manoeuvre` (default: :func:`curve_entry`);
         a manoeuvre supplies speed, duration and disturbance unless given.
@@ -317,7 +360,9 @@ def simulate(
     duration
         Length of the run [s], rounded to whole plant steps.
     dt
-        Plant step h [s] (1 ms); the rider sample time must be a whole multiple.
+        Plant step h [s]; None for :data:`PLANT_STEP` (1 ms) on a linear plant,
+        :data:`NONLINEAR_PLANT_STEP` (the rider's 10 ms) on a nonlinear one. The
+        rider sample time must be a whole multiple.
     integrator
         ``"rk4"``, ``"trapezoidal"`` or ``"exact"``.
     fall_limit
@@ -330,7 +375,10 @@ def simulate(
     disturbance
         A lateral force pulse at the seat.
     initial_state
-        Initial plant state (default zero).
+        Initial plant state (default zero; on a nonlinear plant upright
+        straight running at ``speed`` at the path's start, and a given state
+        must satisfy the contact: :meth:`~bikerider.NonlinearModel.state`
+        builds one).
     system_lean
         Row over the plant states whose product with the state is the lean of the
         whole system, for ``steady_roll`` (default: the plant's
@@ -341,7 +389,8 @@ def simulate(
     path_limit
         |lateral deviation| beyond which the run ends with status
         ``"lost_path"`` [m] (5: beyond any lane the path runs in, about three
-        bicycle lengths; docs/metrics.rst); ``math.inf`` turns it off.
+        bicycle lengths; docs/metrics.rst); ``math.inf`` turns it off. Without
+        a rider there is no path to lose: no limit.
 
     Raises
     ------
@@ -393,26 +442,46 @@ def simulate(
         speed=speed,
         integrator=str(integrator),
         plant_reason=plant_reason,
-        internal_model=rider.internal_model_for(plant),
-        internal_model_source="plant" if rider.internal_model is None else "rider",
-        exact_internal_model=_core.internal_model_is_exact(
+        internal_model=None if rider is None else rider.internal_model_for(plant),
+        internal_model_source=(
+            "none" if rider is None else "plant" if rider.internal_model is None else "rider"
+        ),
+        exact_internal_model=rider is not None
+        and _core.internal_model_is_exact(
             plant._core,
             None if rider.internal_model is None else rider.internal_model._core,
             speed,
         ),
-        prediction=bool(rider.prediction),
-        noise=rider.sensory_noise > 0.0 or rider.motor_noise > 0.0,
+        prediction=rider is not None and bool(rider.prediction),
+        noise=rider is not None and (rider.sensory_noise > 0.0 or rider.motor_noise > 0.0),
         plant=plant,
+        **_nonlinear_channels(plant, arrays),
     )
 
 
+def _nonlinear_channels(plant: Plant, arrays: dict[str, Any]) -> dict[str, Any]:
+    """The energy and drive-torque histories of a run on a nonlinear plant (from
+    the core, at each recorded state under that row's plant inputs); nothing for
+    a linear plant."""
+    if not isinstance(plant, NonlinearModel):
+        return {}
+    names = list(plant.input_names)
+    inputs = np.zeros((len(arrays["time"]), len(names)))
+    for j, name in enumerate(arrays["input_names"]):
+        inputs[:, names.index(name)] += arrays["applied"][:, j]
+    if arrays["disturbance_input"]:
+        inputs[:, names.index(arrays["disturbance_input"])] += arrays["disturbance"]
+    energy, drive_torque = plant._core.channels(arrays["states"], inputs)
+    return {"energy": energy, "drive_torque": drive_torque}
+
+
 def simulate_metrics(
-    plant: LinearModel | None = None,
-    rider: Rider | None = None,
+    plant: Plant | None = None,
+    rider: Rider | None = DEFAULT_RIDER,
     path: Path | Manoeuvre | None = None,
     speed: float | None = None,
     duration: float | None = None,
-    dt: float = 0.001,
+    dt: float | None = None,
     integrator: str = "rk4",
     fall_limit: float = _core.FALL_LIMIT,
     steer_limit: float = _core.STEER_LIMIT,

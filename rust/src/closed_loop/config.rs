@@ -1,8 +1,8 @@
 //! Settings of one closed-loop run and how a run can end.
 
+use super::plant::Plant;
 use crate::error::{Error, Result};
 use crate::integrate::Integrator;
-use crate::models::LinearModel;
 
 /// Smallest plant step accepted [s].
 pub const MIN_PLANT_STEP: f64 = 1e-6;
@@ -17,6 +17,15 @@ pub use crate::limits::{MAX_HISTORY_VALUES, MAX_SIMULATION_STEPS as MAX_STEPS};
 /// numbers describe a rider who is not following the path at all (at 1000 m/s
 /// a "completed" curve entry ended 9,989 m away).
 pub const DEFAULT_PATH_LIMIT: f64 = 5.0;
+
+/// Default plant step of a nonlinear plant [s]: the rider's default sample time,
+/// so that the plant steps once per rider sample. Classical RK4 at this step
+/// keeps every metric of the curve entry (4 and 7 m/s, 15 and 200 m) within
+/// 1e-4 relative of a run at a ten times finer step (the test
+/// `the_default_nonlinear_step_is_converged` and docs/nonlinear.rst); the
+/// fastest mode it integrates, the neuromuscular low pass up to 40 rad/s, is at
+/// ωh = 0.4, well inside RK4's stability limit (2.78).
+pub const NONLINEAR_PLANT_STEP: f64 = 0.01;
 
 /// A rectangular pulse on one plant input.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,17 +44,18 @@ impl Disturbance {
     /// A lateral force `force` [N] at the seat, `height` [m] above the ground, for
     /// `duration` [s] from `start` [s], on the plant's own input for it: the
     /// `lateral_force` input where the plant has one (the detailed model applies
-    /// it at the seat, the torso-free detailed model at the rear body's centre of
-    /// mass; `height` does not enter), else the roll torque `force · height` it
+    /// it at the seat, the torso-free detailed model and the nonlinear Whipple
+    /// bicycle at the rear body's centre of mass; `height` does not enter), else the roll torque `force · height` it
     /// exerts about the ground line (the no-slip models take the lateral force up
     /// at the wheels). docs/models.rst compares the conventions.
-    pub fn lateral_impulse(
-        plant: &dyn LinearModel,
+    pub fn lateral_impulse<'a>(
+        plant: impl Into<Plant<'a>>,
         start: f64,
         duration: f64,
         force: f64,
         height: f64,
     ) -> Result<Self> {
+        let plant = plant.into();
         if !(height.is_finite() && height > 0.0) {
             return Err(Error::argument(
                 "impulse height",
@@ -229,16 +239,20 @@ pub enum Status {
     Diverged,
     /// |lateral deviation| exceeded the path limit: the rider lost the path.
     LostPath,
+    /// A nonlinear plant's contact constraint had no solution (the front
+    /// wheel could not touch the ground): the bicycle has fallen.
+    ContactLost,
 }
 
 impl Status {
-    /// `completed`, `fell`, `diverged` or `lost_path`.
+    /// `completed`, `fell`, `diverged`, `lost_path` or `contact_lost`.
     pub fn name(&self) -> &'static str {
         match self {
             Status::Completed => "completed",
             Status::Fell => "fell",
             Status::Diverged => "diverged",
             Status::LostPath => "lost_path",
+            Status::ContactLost => "contact_lost",
         }
     }
 }
@@ -247,26 +261,32 @@ impl Status {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::models::{DetailedModel, ExtendedModel, WhippleModel};
+    use crate::models::{DetailedModel, ExtendedModel, LinearModel, WhippleModel};
 
     #[test]
     fn a_lateral_impulse_is_the_plants_own_input() {
         // The detailed model takes the force at the seat; the Whipple model the
         // roll torque it exerts about the ground line, force times height.
         let detailed = DetailedModel::benchmark_with_rider();
-        let d = Disturbance::lateral_impulse(&detailed, 1.0, 0.1, 50.0, 1.2).expect("force");
+        let d = Disturbance::lateral_impulse(&detailed as &dyn LinearModel, 1.0, 0.1, 50.0, 1.2)
+            .expect("force");
         assert_eq!((d.input.as_str(), d.amplitude), ("lateral_force", 50.0));
         let whipple = WhippleModel::benchmark();
-        let d = Disturbance::lateral_impulse(&whipple, 1.0, 0.1, 50.0, 1.2).expect("torque");
+        let d = Disturbance::lateral_impulse(&whipple as &dyn LinearModel, 1.0, 0.1, 50.0, 1.2)
+            .expect("torque");
         assert_eq!(d.input, "roll_torque");
         assert!((d.amplitude - 60.0).abs() < 1e-12, "{}", d.amplitude);
         assert_eq!((d.start, d.duration), (1.0, 0.1));
         // The extended model has neither input.
         let extended = ExtendedModel::benchmark_with_rider();
-        assert!(Disturbance::lateral_impulse(&extended, 1.0, 0.1, 50.0, 1.2).is_err());
+        assert!(
+            Disturbance::lateral_impulse(&extended as &dyn LinearModel, 1.0, 0.1, 50.0, 1.2)
+                .is_err()
+        );
         for height in [0.0, -1.2, f64::INFINITY, f64::NAN] {
             assert!(
-                Disturbance::lateral_impulse(&whipple, 1.0, 0.1, 50.0, height).is_err(),
+                Disturbance::lateral_impulse(&whipple as &dyn LinearModel, 1.0, 0.1, 50.0, height)
+                    .is_err(),
                 "{height}"
             );
         }
@@ -390,8 +410,12 @@ mod tests {
             Status::Fell,
             Status::Diverged,
             Status::LostPath,
+            Status::ContactLost,
         ]
         .map(|s| s.name());
-        assert_eq!(names, ["completed", "fell", "diverged", "lost_path"]);
+        assert_eq!(
+            names,
+            ["completed", "fell", "diverged", "lost_path", "contact_lost"]
+        );
     }
 }

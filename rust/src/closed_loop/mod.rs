@@ -17,6 +17,8 @@ pub mod config;
 pub mod history;
 pub mod linear_loop;
 pub mod metrics;
+pub mod nonlinear_step;
+pub mod plant;
 pub mod preview;
 pub mod run;
 
@@ -24,6 +26,7 @@ pub use config::{Disturbance, SimulationConfig, Status};
 pub use history::{History, MetricsOnly, Observer, SimulationResult};
 pub use linear_loop::LinearLoop;
 pub use metrics::Metrics;
+pub use plant::Plant;
 pub use run::ClosedLoop;
 
 use crate::error::Result;
@@ -44,7 +47,7 @@ pub enum InternalModel<'a> {
 /// The model `internal` stands for when riding `plant` (its Whipple reduction
 /// is built into `own`).
 fn resolve<'a>(
-    plant: &dyn LinearModel,
+    plant: Plant<'_>,
     internal: InternalModel<'a>,
     own: &'a mut Option<WhippleModel>,
 ) -> Result<&'a dyn LinearModel> {
@@ -64,26 +67,30 @@ pub fn linear_loop_at(
     speed: f64,
 ) -> Result<LinearLoop> {
     let mut own = None;
-    let internal = resolve(plant, internal, &mut own)?;
+    let internal = resolve(Plant::Linear(plant), internal, &mut own)?;
     properties.validate()?;
     let d = design(internal, properties, speed)?;
     linear_loop::linear_loop(plant, &d, properties)
 }
 
-/// Resolves `internal` for `plant` and designs the rider at `config.speed`.
+/// Resolves `internal` for `plant` and designs the rider at `config.speed`
+/// (no rider: an uncontrolled run).
 fn prepare(
-    plant: &dyn LinearModel,
+    plant: Plant<'_>,
     internal: InternalModel<'_>,
-    properties: &RiderProperties,
+    properties: Option<&RiderProperties>,
     path: &Path,
     config: &SimulationConfig,
 ) -> Result<ClosedLoop> {
+    let Some(properties) = properties else {
+        return ClosedLoop::build(plant, None, path, config);
+    };
     let mut own = None;
     let internal = resolve(plant, internal, &mut own)?;
     properties.validate()?;
     config.check(properties.sample_time)?;
     let d = design(internal, properties, config.speed)?;
-    ClosedLoop::new(plant, &d, properties, path, config)
+    ClosedLoop::build(plant, Some((&d, properties)), path, config)
 }
 
 /// Runs the closed loop once with histories of every `record_every`-th step.
@@ -92,6 +99,28 @@ pub fn simulate(
     plant: &dyn LinearModel,
     internal: InternalModel<'_>,
     properties: &RiderProperties,
+    path: &Path,
+    config: &SimulationConfig,
+    record_every: usize,
+    interrupted: &mut dyn FnMut() -> bool,
+) -> Result<SimulationResult> {
+    simulate_plant(
+        Plant::Linear(plant),
+        internal,
+        Some(properties),
+        path,
+        config,
+        record_every,
+        interrupted,
+    )
+}
+
+/// As [`simulate`] on any plant, linear or nonlinear, and with or without a
+/// rider (`None`: the plant from its initial state under the disturbance alone).
+pub fn simulate_plant(
+    plant: Plant<'_>,
+    internal: InternalModel<'_>,
+    properties: Option<&RiderProperties>,
     path: &Path,
     config: &SimulationConfig,
     record_every: usize,
@@ -113,6 +142,23 @@ pub fn simulate_metrics(
     plant: &dyn LinearModel,
     internal: InternalModel<'_>,
     properties: &RiderProperties,
+    path: &Path,
+    config: &SimulationConfig,
+) -> Result<Metrics> {
+    simulate_plant_metrics(
+        Plant::Linear(plant),
+        internal,
+        Some(properties),
+        path,
+        config,
+    )
+}
+
+/// As [`simulate_metrics`] on any plant, with or without a rider.
+pub fn simulate_plant_metrics(
+    plant: Plant<'_>,
+    internal: InternalModel<'_>,
+    properties: Option<&RiderProperties>,
     path: &Path,
     config: &SimulationConfig,
 ) -> Result<Metrics> {

@@ -22,15 +22,18 @@
 //! [`ClosedLoop::new`]; [`ClosedLoop::run`] allocates its buffers once and
 //! nothing per step.
 
-use super::augment::{augment, input_column, Augmentation, Neuromuscular};
+use super::augment::{augment, Augmentation, Neuromuscular};
 use super::config::{SimulationConfig, Status, MAX_HISTORY_VALUES};
 use super::history::{History, MetricsOnly, Observer, Snapshot, SCALAR_CHANNELS};
 use super::metrics::{
     CounterSteerWindow, Metrics, MetricsAccumulator, Sample, TURN_IN_FRACTION, TURN_SIGNIFICANCE,
 };
+use super::nonlinear_step::{NonlinearStepper, Scratch, StepFailure};
+use super::plant::Plant;
 use super::preview::CurvatureProfile;
-use crate::error::{Error, Result};
+use crate::error::{fmt_value, Error, Result};
 use crate::integrate::{HeadingTrig, Stepper};
+use crate::models::nonlinear::{NonlinearPlant, SpeedMode};
 use crate::models::LinearModel;
 use crate::path::{Path, Projection};
 use crate::rider::{RiderController, RiderDesign, RiderProperties, RiderRuntime};
@@ -39,17 +42,7 @@ use crate::rider::{RiderController, RiderDesign, RiderProperties, RiderRuntime};
 pub const CHECK_EVERY: usize = 100_000;
 
 pub(super) fn state_row(model: &dyn LinearModel, name: &str, what: &str) -> Result<usize> {
-    model.state_index(name).ok_or_else(|| {
-        Error::argument(
-            what,
-            format!("'{name}'"),
-            &format!(
-                "is not a state of the {} plant (states: {})",
-                model.name(),
-                model.state_names().join(", ")
-            ),
-        )
-    })
+    Plant::Linear(model).state_row(name, what)
 }
 
 /// The direction d of the path's first turn (+1 right, −1 left, 0 for a
@@ -116,11 +109,61 @@ pub fn counter_steer_window(
     )
 }
 
-/// A closed loop ready to run: plant, rider and path at one speed.
+/// How the plant's part of the loop state advances over one step.
+#[derive(Debug, Clone)]
+enum Dynamics {
+    /// A linear plant: z = [x_p, n, ψ], the step maps of [`Stepper`], the rear
+    /// contact point by quadrature.
+    Linear(Stepper),
+    /// A nonlinear plant: z = [x_p, n], the rear contact point and yaw among
+    /// the plant's own states ([`super::nonlinear_step`]).
+    Nonlinear {
+        stepper: NonlinearStepper,
+        x_index: usize,
+        y_index: usize,
+    },
+}
+
+/// The lean of the whole bicycle–rider system.
+#[derive(Debug, Clone)]
+enum SystemLean {
+    /// A row over the plant states.
+    Row(Vec<f64>),
+    /// The nonlinear plant's own ([`crate::models::nonlinear::NonlinearPlant::system_lean`]).
+    Plant,
+}
+
+/// With the speed held, the rear wheel's rate of a nonlinear plant's initial
+/// `state` must be the one of the run's `speed` (the rate is never changed).
+fn check_held_speed(plant: &dyn NonlinearPlant, state: &[f64], speed: f64) -> Result<()> {
+    if plant.speed_mode() != SpeedMode::Held {
+        return Ok(());
+    }
+    let Some(i) = plant.state_index("rear_wheel_rate") else {
+        return Ok(());
+    };
+    let wanted = plant.upright_state(speed)[i];
+    if (state[i] - wanted).abs() > 1e-9 * wanted.abs().max(1.0) {
+        return Err(Error::argument(
+            "initial_state rear_wheel_rate",
+            fmt_value(state[i]),
+            &format!(
+                "is not the rate of the run's speed {speed} m/s ({} rad/s); the speed is \
+                 held, so the rate stays what it starts at",
+                fmt_value(wanted)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A closed loop ready to run: plant, rider (or none: an uncontrolled run) and
+/// path at one speed.
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
-    controller: RiderController,
-    stepper: Stepper,
+    controller: Option<RiderController>,
+    dynamics: Dynamics,
+    n_z: usize,
     profile: CurvatureProfile,
     path: Path,
     speed: f64,
@@ -143,7 +186,7 @@ pub struct ClosedLoop {
     /// (start, duration, amplitude) of the disturbance pulse.
     disturbance: Option<(f64, f64, f64)>,
     initial_state: Vec<f64>,
-    lean_row: Vec<f64>,
+    lean: SystemLean,
     direction: f64,
     window: CounterSteerWindow,
     expected_steady_roll: f64,
@@ -162,21 +205,54 @@ impl ClosedLoop {
         path: &Path,
         config: &SimulationConfig,
     ) -> Result<Self> {
-        properties.validate()?;
-        let (steps, per_sample) = config.check(properties.sample_time)?;
+        Self::build(
+            Plant::Linear(plant),
+            Some((design, properties)),
+            path,
+            config,
+        )
+    }
+
+    /// Prepares `plant` (linear or nonlinear) ridden by the rider of `rider`
+    /// (its design and properties, as for [`Self::new`]) along `path`; `None`
+    /// rides no rider (an uncontrolled run: the plant from its initial state
+    /// under the disturbance alone, the path only measured against).
+    pub fn build(
+        plant: Plant<'_>,
+        rider: Option<(&RiderDesign, &RiderProperties)>,
+        path: &Path,
+        config: &SimulationConfig,
+    ) -> Result<Self> {
         let v = config.speed;
         let h = config.plant_step;
-        if (design.speed - v).abs() > 1e-12 * v || design.sample_time != properties.sample_time {
-            return Err(Error::argument(
-                "rider design",
-                format!("at {} m/s, Ts {} s", design.speed, design.sample_time),
-                &format!(
-                    "was made for another run (speed {v} m/s, sample time {} s)",
-                    properties.sample_time
-                ),
-            ));
-        }
-        let needed = v * (steps as f64 * h + properties.perception_delay + properties.preview_time);
+        let (steps, per_sample, lookahead) = match rider {
+            Some((design, properties)) => {
+                properties.validate()?;
+                let (steps, per_sample) = config.check(properties.sample_time)?;
+                if (design.speed - v).abs() > 1e-12 * v
+                    || design.sample_time != properties.sample_time
+                {
+                    return Err(Error::argument(
+                        "rider design",
+                        format!("at {} m/s, Ts {} s", design.speed, design.sample_time),
+                        &format!(
+                            "was made for another run (speed {v} m/s, sample time {} s)",
+                            properties.sample_time
+                        ),
+                    ));
+                }
+                (
+                    steps,
+                    per_sample,
+                    properties.perception_delay + properties.preview_time,
+                )
+            }
+            None => {
+                let (steps, _) = config.check(h)?;
+                (steps, 1, 0.0)
+            }
+        };
+        let needed = v * (steps as f64 * h + lookahead);
         if path.length() < needed * (1.0 - 1e-12) {
             return Err(Error::argument(
                 "path length",
@@ -188,23 +264,29 @@ impl ClosedLoop {
             ));
         }
         let n_p = plant.n_states();
-        let m = properties.inputs.len();
-        let measure_rows: Vec<usize> = design.state_names[2..design.n_sensed]
-            .iter()
-            .map(|name| state_row(plant, name, "internal-model state"))
-            .collect::<Result<_>>()?;
-        let commanded = properties
-            .inputs
-            .iter()
-            .map(|name| input_column(plant, name, "plant input", "plant"))
-            .collect::<Result<Vec<_>>>()?;
-        let direct = match &config.disturbance {
-            Some(d) => vec![input_column(plant, &d.input, "plant input", "plant")?],
+        let inputs: &[String] = match rider {
+            Some((_, properties)) => &properties.inputs,
+            None => &[],
+        };
+        let m = inputs.len();
+        let measure_rows: Vec<usize> = match rider {
+            Some((design, _)) => design.state_names[2..design.n_sensed]
+                .iter()
+                .map(|name| plant.state_row(name, "internal-model state"))
+                .collect::<Result<_>>()?,
             None => Vec::new(),
         };
-        let roll_index = state_row(plant, "roll", "fall detection state")?;
-        let lean_row = match &config.system_lean {
-            Some(row) => {
+        let commanded = inputs
+            .iter()
+            .map(|name| plant.input_column(name, "plant input"))
+            .collect::<Result<Vec<_>>>()?;
+        let direct = match &config.disturbance {
+            Some(d) => Some(plant.input_column(&d.input, "plant input")?),
+            None => None,
+        };
+        let roll_index = plant.state_row("roll", "fall detection state")?;
+        let lean = match (&config.system_lean, plant) {
+            (Some(row), _) => {
                 if row.len() != n_p || row.iter().any(|x| !x.is_finite()) {
                     return Err(Error::argument(
                         "system_lean",
@@ -212,63 +294,119 @@ impl ClosedLoop {
                         &format!("must hold {n_p} finite values, one per plant state"),
                     ));
                 }
-                row.clone()
+                SystemLean::Row(row.clone())
             }
-            None => plant.system_lean_row().iter().copied().collect(),
+            (None, Plant::Linear(model)) => {
+                SystemLean::Row(model.system_lean_row().iter().copied().collect())
+            }
+            (None, Plant::Nonlinear(_)) => SystemLean::Plant,
         };
-        let initial_state = match &config.initial_state {
-            Some(x) => {
-                if x.len() != n_p || x.iter().any(|x| !x.is_finite()) {
-                    return Err(Error::argument(
-                        "initial_state",
-                        format!("{x:?}"),
-                        &format!("must hold {n_p} finite values"),
-                    ));
-                }
+        let start = path.start();
+        let initial_state = match (&config.initial_state, plant) {
+            (Some(x), _) if x.len() != n_p || x.iter().any(|x| !x.is_finite()) => {
+                return Err(Error::argument(
+                    "initial_state",
+                    format!("{x:?}"),
+                    &format!("must hold {n_p} finite values"),
+                ));
+            }
+            (Some(x), Plant::Linear(_)) => x.clone(),
+            (None, Plant::Linear(_)) => vec![0.0; n_p],
+            (Some(x), Plant::Nonlinear(model)) => {
+                model.check_state(x)?;
+                check_held_speed(&**model, x, v)?;
                 x.clone()
             }
-            None => vec![0.0; n_p],
+            (None, Plant::Nonlinear(model)) => {
+                let mut x = model.upright_state(v);
+                for (name, value) in [("x", start.x), ("y", start.y), ("yaw", start.heading)] {
+                    x[plant.state_row(name, "path start")?] = value;
+                }
+                x
+            }
+        };
+        let neuromuscular = rider.map(|(_, properties)| Neuromuscular {
+            frequency: properties.neuromuscular_frequency,
+            damping: properties.neuromuscular_damping,
+        });
+
+        let (dynamics, n_z, heading_index) = match plant {
+            Plant::Linear(model) => {
+                let direct: Vec<usize> = direct.into_iter().collect();
+                let system = augment(
+                    model,
+                    v,
+                    &commanded,
+                    &direct,
+                    inputs,
+                    &Augmentation {
+                        path_errors: false,
+                        neuromuscular,
+                        heading: true,
+                        lateral_position: false,
+                    },
+                )?;
+                let n_z = system.n_states();
+                let heading_index = system.heading_index.unwrap_or(n_z - 1);
+                let mut b = nalgebra::DMatrix::zeros(n_z, m + direct.len());
+                b.view_mut((0, 0), (n_z, m)).copy_from(&system.b);
+                if !direct.is_empty() {
+                    b.view_mut((0, m), (n_z, direct.len())).copy_from(&system.d);
+                }
+                let mut heading = vec![0.0; n_z];
+                heading[heading_index] = 1.0;
+                let mut lateral = vec![0.0; n_z];
+                for (i, value) in model.lateral_velocity_row().iter().enumerate() {
+                    lateral[i] = *value;
+                }
+                let stepper =
+                    Stepper::new(config.integrator, &system.a, &b, h, &heading, &lateral)?;
+                (Dynamics::Linear(stepper), n_z, heading_index)
+            }
+            Plant::Nonlinear(model) => {
+                if config.integrator != crate::integrate::Integrator::Rk4 {
+                    return Err(Error::argument(
+                        "integrator",
+                        format!("'{}'", config.integrator.name()),
+                        &format!(
+                            "the nonlinear {} plant is integrated by rk4 only (the others \
+                             are maps of a linear plant)",
+                            model.name()
+                        ),
+                    ));
+                }
+                let low_pass = neuromuscular.unwrap_or(Neuromuscular {
+                    frequency: 0.0,
+                    damping: 0.0,
+                });
+                let stepper = NonlinearStepper::new(
+                    model.clone(),
+                    commanded,
+                    direct,
+                    low_pass.frequency,
+                    low_pass.damping,
+                    h,
+                )?;
+                let n_z = stepper.n_z();
+                let dynamics = Dynamics::Nonlinear {
+                    stepper,
+                    x_index: plant.state_row("x", "rear contact point")?,
+                    y_index: plant.state_row("y", "rear contact point")?,
+                };
+                (dynamics, n_z, plant.state_row("yaw", "heading")?)
+            }
         };
 
-        let system = augment(
-            plant,
-            v,
-            &commanded,
-            &direct,
-            &properties.inputs,
-            &Augmentation {
-                path_errors: false,
-                neuromuscular: Some(Neuromuscular {
-                    frequency: properties.neuromuscular_frequency,
-                    damping: properties.neuromuscular_damping,
-                }),
-                heading: true,
-                lateral_position: false,
-            },
-        )?;
-        let n_z = system.n_states();
-        let heading_index = system.heading_index.unwrap_or(n_z - 1);
-        let mut b = nalgebra::DMatrix::zeros(n_z, m + direct.len());
-        b.view_mut((0, 0), (n_z, m)).copy_from(&system.b);
-        if !direct.is_empty() {
-            b.view_mut((0, m), (n_z, direct.len())).copy_from(&system.d);
-        }
-        let mut heading = vec![0.0; n_z];
-        heading[heading_index] = 1.0;
-        let mut lateral = vec![0.0; n_z];
-        for (i, value) in plant.lateral_velocity_row().iter().enumerate() {
-            lateral[i] = *value;
-        }
-        let stepper = Stepper::new(config.integrator, &system.a, &b, h, &heading, &lateral)?;
-
         let profile = CurvatureProfile::new(path);
-        let (direction, window) =
-            counter_steer_window(path, v, properties.preview_time, plant.gravity());
+        let preview_time = rider.map_or(0.0, |(_, p)| p.preview_time);
+        let (direction, window) = counter_steer_window(path, v, preview_time, plant.gravity());
         let final_curvature = path.curvature(path.length());
-        let channel = |name: &str| properties.inputs.iter().position(|s| s == name);
+        let channel = |name: &str| inputs.iter().position(|s| s == name);
         Ok(ClosedLoop {
-            controller: RiderController::new(design.clone(), properties),
-            stepper,
+            controller: rider
+                .map(|(design, properties)| RiderController::new(design.clone(), properties)),
+            dynamics,
+            n_z,
             profile,
             path: path.clone(),
             speed: v,
@@ -277,10 +415,16 @@ impl ClosedLoop {
             per_sample,
             fall_limit: config.fall_limit,
             steer_limit: config.steer_limit,
-            path_limit: config.path_limit,
+            // Without a rider there is nobody to lose the path: the path is
+            // only measured against.
+            path_limit: if rider.is_some() {
+                config.path_limit
+            } else {
+                f64::INFINITY
+            },
             n_p,
             m,
-            n_w: m + direct.len(),
+            n_w: m + usize::from(config.disturbance.is_some()),
             heading_index,
             roll_index,
             steer_index: plant.state_index("steer"),
@@ -292,12 +436,12 @@ impl ClosedLoop {
                 .as_ref()
                 .map(|d| (d.start, d.duration, d.amplitude)),
             initial_state,
-            lean_row,
+            lean,
             direction,
             window,
             expected_steady_roll: (v * v * final_curvature / plant.gravity()).atan(),
             state_names: plant.state_names().iter().map(|s| s.to_string()).collect(),
-            input_names: properties.inputs.clone(),
+            input_names: inputs.to_vec(),
         })
     }
 
@@ -344,22 +488,36 @@ impl ClosedLoop {
         interrupted: &mut dyn FnMut() -> bool,
     ) -> Result<Metrics> {
         let (n_p, m, h, v) = (self.n_p, self.m, self.step, self.speed);
-        let n_z = n_p + 2 * m + 1;
+        let n_z = self.n_z;
         let psi = self.heading_index;
         let mut z = vec![0.0; n_z];
         z[..n_p].copy_from_slice(&self.initial_state);
         let mut next = vec![0.0; n_z];
         let mut w = vec![0.0; self.n_w];
         let mut applied = vec![0.0; m];
-        let n_sensed = self.controller.sensed();
+        let n_sensed = self.controller.as_ref().map_or(0, |c| c.sensed());
         let mut measured = vec![0.0; n_sensed];
         let start = self.path.start();
-        z[psi] = start.heading;
-        let mut position = (start.x, start.y);
+        let mut position = match &self.dynamics {
+            Dynamics::Linear(_) => {
+                z[psi] = start.heading;
+                (start.x, start.y)
+            }
+            Dynamics::Nonlinear {
+                x_index, y_index, ..
+            } => (z[*x_index], z[*y_index]),
+        };
+        let mut scratch: Option<Scratch> = match &self.dynamics {
+            Dynamics::Nonlinear { stepper, .. } => Some(stepper.scratch()),
+            Dynamics::Linear(_) => None,
+        };
 
         let first = self.path.project(position.0, position.1, z[psi], 0.0);
         self.measure(&z, &first, &mut measured);
-        let mut rider = RiderRuntime::new(&self.controller, &measured, first.arc_length);
+        let mut rider = self
+            .controller
+            .as_ref()
+            .map(|c| RiderRuntime::new(c, &measured, first.arc_length));
         let mut metrics =
             MetricsAccumulator::new(self.direction, self.window, self.steps as f64 * h);
 
@@ -400,10 +558,11 @@ impl ClosedLoop {
                     sample_advance = p.arc_length - sample_arc;
                 }
                 sample_arc = p.arc_length;
-                self.measure(&z, &p, &mut measured);
-                let command =
-                    rider.sample(&self.controller, &measured, p.arc_length, &self.profile);
-                w[..m].copy_from_slice(command);
+                if let (Some(rider), Some(controller)) = (rider.as_mut(), &self.controller) {
+                    self.measure(&z, &p, &mut measured);
+                    let command = rider.sample(controller, &measured, p.arc_length, &self.profile);
+                    w[..m].copy_from_slice(command);
+                }
                 Some(p)
             } else {
                 None
@@ -438,11 +597,7 @@ impl ClosedLoop {
             // The system's lean is read in the metrics' steady window only,
             // and by the observer.
             let system_lean: f64 = if wanted || metrics.reads_system_lean(t) {
-                self.lean_row
-                    .iter()
-                    .zip(&z[..n_p])
-                    .map(|(a, b)| a * b)
-                    .sum()
+                self.system_lean(&z[..n_p])
             } else {
                 0.0
             };
@@ -481,8 +636,30 @@ impl ClosedLoop {
             if last {
                 break;
             }
-            self.stepper
-                .step(&z, &mut next, &mut position, &w, v, &mut heading_trig);
+            match (&self.dynamics, scratch.as_mut()) {
+                (Dynamics::Linear(stepper), _) => {
+                    stepper.step(&z, &mut next, &mut position, &w, v, &mut heading_trig);
+                }
+                (
+                    Dynamics::Nonlinear {
+                        stepper,
+                        x_index,
+                        y_index,
+                    },
+                    Some(scratch),
+                ) => match stepper.step(&z, &mut next, &w, scratch) {
+                    Ok(()) => position = (next[*x_index], next[*y_index]),
+                    Err(StepFailure::Contact(_)) => {
+                        status = Status::ContactLost;
+                        fall_time = Some((k + 1) as f64 * h);
+                        // No state on the constraint to record: end here.
+                        break;
+                    }
+                },
+                (Dynamics::Nonlinear { .. }, None) => {
+                    return Err(Error::Numerical("the nonlinear step has no buffers".into()))
+                }
+            }
             std::mem::swap(&mut z, &mut next);
             // One sum tells whether anything is non-finite (a NaN or an
             // infinity carries into it); only an overflowing sum of finite
@@ -513,10 +690,26 @@ impl ClosedLoop {
         ))
     }
 
+    /// The lean of the whole system at plant state `x`.
+    #[inline]
+    fn system_lean(&self, x: &[f64]) -> f64 {
+        match (&self.lean, &self.dynamics) {
+            (SystemLean::Row(row), _) => row.iter().zip(x).map(|(a, b)| a * b).sum(),
+            (SystemLean::Plant, Dynamics::Nonlinear { stepper, .. }) => {
+                stepper.plant().system_lean(x)
+            }
+            (SystemLean::Plant, Dynamics::Linear(_)) => x[self.roll_index],
+        }
+    }
+
     /// The rider's sensed state from the plant: path errors, then the
     /// internal-model states by name.
     #[inline]
     fn measure(&self, z: &[f64], projection: &Projection, out: &mut [f64]) {
+        if out.len() < 2 {
+            // No rider: nothing is sensed.
+            return;
+        }
         out[0] = projection.lateral_deviation;
         out[1] = projection.heading_error;
         for (slot, &row) in out[2..].iter_mut().zip(&self.measure_rows) {
@@ -988,8 +1181,14 @@ mod tests {
                 };
                 let length = 4.0 * config.duration + 100.0;
                 let path = Path::curve_entry(20.0, 10.0, 15.0, false, length).expect("path");
-                super::super::prepare(plant, InternalModel::Plant, properties, &path, &config)
-                    .expect("prepare")
+                super::super::prepare(
+                    Plant::Linear(plant),
+                    InternalModel::Plant,
+                    Some(properties),
+                    &path,
+                    &config,
+                )
+                .expect("prepare")
             };
             for every in [1, 3] {
                 let run = loop_for(widest, every);

@@ -88,13 +88,22 @@ pub enum SampleStatus {
     Invalid,
     /// The rider lost the path (|lateral deviation| beyond the path limit).
     LostPath,
+    /// A nonlinear plant's contact constraint had no solution.
+    ContactLost,
 }
 
 impl SampleStatus {
     /// Names, indexed by the status code of [`SampleStatus::code`].
-    pub const NAMES: [&'static str; 5] = ["completed", "fell", "diverged", "invalid", "lost_path"];
+    pub const NAMES: [&'static str; 6] = [
+        "completed",
+        "fell",
+        "diverged",
+        "invalid",
+        "lost_path",
+        "contact_lost",
+    ];
 
-    /// 0 completed, 1 fell, 2 diverged, 3 invalid, 4 lost path.
+    /// 0 completed, 1 fell, 2 diverged, 3 invalid, 4 lost path, 5 contact lost.
     pub fn code(&self) -> u8 {
         *self as u8
     }
@@ -388,6 +397,7 @@ fn outcome(metrics: Result<Metrics>) -> Outcome {
                 Status::Fell => SampleStatus::Fell,
                 Status::Diverged => SampleStatus::Diverged,
                 Status::LostPath => SampleStatus::LostPath,
+                Status::ContactLost => SampleStatus::ContactLost,
             },
             metrics: metric_values(&m),
             reason: None,

@@ -6,15 +6,18 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use numpy::{IntoPyArray, PyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use super::models::matrix_to_array;
-use crate::error::Error;
+use crate::error::{fmt_value, Error};
 use crate::models::nonlinear::{
     NonlinearPlant, NonlinearWhipple, SpeedMode, NONLINEAR_INPUT_NAMES, NONLINEAR_STATE_NAMES,
 };
 use crate::params::WhippleParameters;
+
+/// A pair of vectors handed to Python.
+type VectorPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
 /// A pair of matrices handed to Python, (A, B).
 type MatrixPair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
@@ -114,6 +117,22 @@ impl NonlinearModel {
         self.inner.upright_state(speed)
     }
 
+    /// `state` with its dependent coordinate (pitch) solved from the contact.
+    fn project(&self, state: Vec<f64>) -> PyResult<Vec<f64>> {
+        check_length("state", &state, self.inner.n_states())?;
+        let mut state = state;
+        for (name, value) in self.inner.state_names().iter().zip(&state) {
+            if !value.is_finite() {
+                return Err(Error::argument(name, fmt_value(*value), "must be finite").into());
+            }
+        }
+        self.inner.project(&mut state).map_err(|e| match e {
+            Error::Numerical(message) => Error::argument("state", "its roll and steer", &message),
+            other => other,
+        })?;
+        Ok(state)
+    }
+
     /// Raises ValueError unless `state` is finite and on the contact constraints.
     fn check_state(&self, state: Vec<f64>) -> PyResult<()> {
         Ok(self.inner.check_state(&state)?)
@@ -132,6 +151,45 @@ impl NonlinearModel {
     fn energy(&self, state: Vec<f64>) -> PyResult<f64> {
         check_length("state", &state, self.inner.n_states())?;
         Ok(self.inner.energy(&state)?)
+    }
+
+    /// The total energy [J] and the drive torque [N m] at each row of `states`
+    /// (rows of the plant's states) under the plant inputs of the same row of
+    /// `inputs`: the output channels of a recorded run.
+    fn channels<'py>(
+        &self,
+        py: Python<'py>,
+        states: PyReadonlyArray2<'py, f64>,
+        inputs: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<VectorPair<'py>> {
+        let (states, inputs) = (states.as_array(), inputs.as_array());
+        let (n, m) = (self.inner.n_states(), self.inner.input_names().len());
+        if states.ncols() != n || inputs.ncols() != m || states.nrows() != inputs.nrows() {
+            return Err(Error::argument(
+                "channels",
+                format!("states {:?}, inputs {:?}", states.shape(), inputs.shape()),
+                &format!("need rows of {n} states and of {m} inputs, as many of each"),
+            )
+            .into());
+        }
+        let rows: Vec<(Vec<f64>, Vec<f64>)> = states
+            .rows()
+            .into_iter()
+            .zip(inputs.rows())
+            .map(|(x, u)| (x.to_vec(), u.to_vec()))
+            .collect();
+        let plant = &self.inner;
+        let (energy, torque) = py.detach(|| -> Result<(Vec<f64>, Vec<f64>), Error> {
+            let mut derivative = vec![0.0; n];
+            let mut energy = Vec::with_capacity(rows.len());
+            let mut torque = Vec::with_capacity(rows.len());
+            for (x, u) in &rows {
+                energy.push(plant.energy(x)?);
+                torque.push(plant.derivative(x, u, &mut derivative)?);
+            }
+            Ok((energy, torque))
+        })?;
+        Ok((energy.into_pyarray(py), torque.into_pyarray(py)))
     }
 
     /// (A, B) about upright straight running at `speed`, speed held, in the

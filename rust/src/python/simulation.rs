@@ -9,7 +9,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
 
 use super::models::{matrix_to_array, Model};
-use crate::closed_loop::{self, Disturbance, InternalModel, Metrics, SimulationConfig};
+use super::nonlinear::NonlinearModel;
+use crate::closed_loop::{self, Disturbance, InternalModel, Metrics, Plant, SimulationConfig};
 use crate::error::fmt_value;
 use crate::error::Error;
 use crate::integrate::Integrator;
@@ -443,10 +444,29 @@ fn python_interrupted() -> bool {
     Python::attach(|py| py.check_signals().is_err())
 }
 
+/// The core plant behind a Python model object: a linear [`Model`] or a
+/// [`NonlinearModel`].
+pub(crate) fn plant_of<'a>(plant: &'a Bound<'_, PyAny>) -> PyResult<Plant<'a>> {
+    if let Ok(model) = plant.cast::<Model>() {
+        return Ok(Plant::Linear(&*model.get().inner));
+    }
+    if let Ok(model) = plant.cast::<NonlinearModel>() {
+        return Ok(Plant::Nonlinear(&model.get().inner));
+    }
+    Err(Error::argument(
+        "plant",
+        shown(plant),
+        "must be a linear or nonlinear model of the core",
+    )
+    .into())
+}
+
 /// One closed-loop run; returns a dict of arrays (empty with `record_every` 0,
-/// which keeps only the metrics) and a dict of metrics. `internal` None rides
-/// with the plant's own Whipple reduction as the internal model. `impulse` is a
-/// lateral force pulse at the seat: (start, duration, force, height).
+/// which keeps only the metrics) and a dict of metrics. `plant` is a linear
+/// `Model` or a `NonlinearModel`; `properties` None rides no rider (an
+/// uncontrolled run). `internal` None rides with the plant's own Whipple
+/// reduction as the internal model. `impulse` is a lateral force pulse at the
+/// seat: (start, duration, force, height).
 #[pyfunction]
 #[pyo3(signature = (plant, internal, properties, path, speed, duration, plant_step, integrator,
     fall_limit, steer_limit, impulse=None, initial_state=None, system_lean=None,
@@ -454,9 +474,9 @@ fn python_interrupted() -> bool {
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
-    plant: &Model,
+    plant: &Bound<'py, PyAny>,
     internal: Option<&Model>,
-    properties: &Bound<'py, PyDict>,
+    properties: Option<&Bound<'py, PyDict>>,
     path: &PyPath,
     speed: f64,
     duration: f64,
@@ -470,14 +490,11 @@ fn simulate<'py>(
     record_every: usize,
     path_limit: Option<f64>,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-    let properties = properties_from_dict(properties)?;
+    let plant = plant_of(plant)?;
+    let properties = properties.map(properties_from_dict).transpose()?;
     let disturbance = match impulse {
         Some((start, length, force, height)) => Some(Disturbance::lateral_impulse(
-            &*plant.inner,
-            start,
-            length,
-            force,
-            height,
+            plant, start, length, force, height,
         )?),
         None => None,
     };
@@ -493,24 +510,27 @@ fn simulate<'py>(
         initial_state,
         system_lean,
     };
-    let plant = &*plant.inner;
     let internal = match internal {
         Some(model) => InternalModel::Given(&*model.inner),
         None => InternalModel::Plant,
     };
     let path = &path.inner;
     let arrays = PyDict::new(py);
+    arrays.set_item(
+        "disturbance_input",
+        config.disturbance.as_ref().map_or("", |d| d.input.as_str()),
+    )?;
     if record_every == 0 {
         let metrics = py.detach(|| {
-            closed_loop::simulate_metrics(plant, internal, &properties, path, &config)
+            closed_loop::simulate_plant_metrics(plant, internal, properties.as_ref(), path, &config)
         })?;
         return Ok((arrays, metrics_to_dict(py, &metrics)?));
     }
     let r = py.detach(|| {
-        closed_loop::simulate(
+        closed_loop::simulate_plant(
             plant,
             internal,
-            &properties,
+            properties.as_ref(),
             path,
             &config,
             record_every,
@@ -548,13 +568,21 @@ fn simulate<'py>(
 /// Whether the rider's internal model (the plant's own Whipple reduction when
 /// None) is an exact copy of the plant at `speed`.
 #[pyfunction]
-fn internal_model_is_exact(plant: &Model, internal: Option<&Model>, speed: f64) -> PyResult<bool> {
+fn internal_model_is_exact(
+    plant: &Bound<'_, PyAny>,
+    internal: Option<&Model>,
+    speed: f64,
+) -> PyResult<bool> {
+    let Ok(plant) = plant.cast::<Model>() else {
+        // A nonlinear plant is never a copy of a linear model.
+        return Ok(false);
+    };
     let internal = match internal {
         Some(model) => InternalModel::Given(&*model.inner),
         None => InternalModel::Plant,
     };
     Ok(closed_loop::internal_model_is_exact(
-        &*plant.inner,
+        &*plant.get().inner,
         internal,
         speed,
     )?)
@@ -575,6 +603,11 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("STEER_LIMIT", defaults.steer_limit)?;
     m.add("DEFAULT_PLANT", PlantKind::DEFAULT.name())?;
     m.add("PATH_LIMIT", defaults.path_limit)?;
+    m.add("PLANT_STEP", defaults.plant_step)?;
+    m.add(
+        "NONLINEAR_PLANT_STEP",
+        crate::closed_loop::config::NONLINEAR_PLANT_STEP,
+    )?;
     m.add(
         "SMALL_ANGLE_LIMIT",
         crate::closed_loop::metrics::SMALL_ANGLE_LIMIT,
