@@ -205,6 +205,7 @@ def default_tyre_parameters() -> dict[str, float]: ...
 __all__ += [
     "MONTECARLO_METRICS",
     "MONTECARLO_STATUSES",
+    "MONTECARLO_PLANTS",
     "MONTECARLO_MAX_SAMPLES",
     "MONTECARLO_MAX_BATCH",
     "MONTECARLO_MAX_THREADS",
@@ -219,6 +220,7 @@ __all__ += [
 
 MONTECARLO_METRICS: list[str]
 MONTECARLO_STATUSES: list[str]
+MONTECARLO_PLANTS: list[str]
 MONTECARLO_MAX_SAMPLES: int
 MONTECARLO_MAX_BATCH: int
 MONTECARLO_MAX_THREADS: int

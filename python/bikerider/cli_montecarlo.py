@@ -41,6 +41,7 @@ from .clitools import (
     write_bytes,
 )
 from .models import MODELS
+from .nonlinear import NONLINEAR_MODELS, load_nonlinear
 
 __all__ = ["TABLE_FORMATS", "add_montecarlo_parser", "strict_json"]
 
@@ -69,7 +70,7 @@ def add_montecarlo_parser(subparsers: Any) -> argparse.ArgumentParser:
     mc.add_argument(
         "--plant",
         type=plant_name,
-        choices=("whipple", "extended", "detailed", "detailed_no_torso"),
+        choices=tuple(_core.MONTECARLO_PLANTS),
         help="override the study's plant",
     )
     mc.add_argument(
@@ -240,7 +241,7 @@ def _print_summary(
         else "the Whipple reduction of the nominal bicycle (internal_model: fixed)"
     )
     print(
-        f"  plant: {MODELS[info['plant']].description}; rider's internal "
+        f"  plant: {_description(info['plant'])}; rider's internal "
         f"model: {internal}; {info['integrator']} at {info['dt']:g} s"
     )
     print(
@@ -275,6 +276,13 @@ def _run_on_cluster(args: argparse.Namespace, study: dict[str, Any]) -> montecar
         ) from None
     with client:
         return montecarlo.run(study, n=args.n, rng=args.seed, threads=args.threads, executor=client)
+
+
+def _description(plant: str) -> str:
+    """One line on the study's plant."""
+    if plant in NONLINEAR_MODELS:
+        return load_nonlinear(plant).description
+    return MODELS[plant].description
 
 
 def _run(args: argparse.Namespace) -> None:

@@ -16,13 +16,22 @@ from typing import Any
 from . import paths
 from .clitools import dump_json, parse_integer, parse_real, plot_path, save_figure
 from .models import LinearModel, WhippleModel, default_plant_choice, load_model
+from .nonlinear import NONLINEAR_MODELS, NonlinearModel, load_nonlinear
 from .rider import RIDER_DEFAULTS, Rider
-from .simulate import INTEGRATORS, PATH_LIMIT, SMALL_ANGLE_LIMIT, SimulationResult, simulate
+from .simulate import (
+    INTEGRATORS,
+    NONLINEAR_PLANT_STEP,
+    PATH_LIMIT,
+    PLANT_STEP,
+    SMALL_ANGLE_LIMIT,
+    SimulationResult,
+    simulate,
+)
 
 __all__ = ["PLANTS", "add_simulate_parser", "plant_name"]
 
 
-PLANTS = ("whipple", "extended", "detailed", "detailed_no_torso")
+PLANTS = ("whipple", "extended", "detailed", "detailed_no_torso", *NONLINEAR_MODELS)
 
 
 def plant_name(text: str) -> str:
@@ -113,7 +122,8 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="simulated model (default: the paper's setting for the bicycle, "
         "bikerider.default_plant: detailed, with torso and slipping tyres, or "
-        "detailed-no-torso for a bicycle that carries no rider)",
+        "detailed-no-torso for a bicycle that carries no rider; nonlinear-whipple: "
+        "the Whipple bicycle at any lean)",
     )
     parser.add_argument(
         "--parameters",
@@ -156,7 +166,11 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         "--integrator", choices=INTEGRATORS, default="rk4", help="plant integrator (default: rk4)"
     )
     parser.add_argument(
-        "--dt", type=_positive, default=0.001, help="plant step [s] (default: 0.001)"
+        "--dt",
+        type=_positive,
+        default=None,
+        help=f"plant step [s] (default: {PLANT_STEP:g}, on a nonlinear plant the rider's "
+        f"sample time {NONLINEAR_PLANT_STEP:g})",
     )
     parser.add_argument("--json", action="store_true", help="print strict JSON on stdout")
     parser.add_argument("--plot", type=plot_path, metavar="FILE", help="draw the run to FILE")
@@ -217,7 +231,9 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
     return sim
 
 
-def _internal_model(args: argparse.Namespace, plant: LinearModel) -> tuple[LinearModel, str]:
+def _internal_model(
+    args: argparse.Namespace, plant: LinearModel | NonlinearModel
+) -> tuple[LinearModel, str]:
     if args.rider_parameters is None:
         return plant.whipple_reduction(), "plant"
     return WhippleModel(args.rider_parameters), args.rider_parameters
@@ -235,13 +251,18 @@ def _record_every(duration: float, dt: float) -> int:
 
 
 def _run_manoeuvre(args: argparse.Namespace) -> None:
-    plant: LinearModel
+    plant: LinearModel | NonlinearModel
     if args.plant is None:
         choice = default_plant_choice(args.parameters)
         plant, args.plant, args.plant_reason = choice.model, choice.name, choice.reason
+    elif args.plant in NONLINEAR_MODELS:
+        plant = load_nonlinear(args.plant, args.parameters)
+        args.plant_reason = f"{plant.description}: as asked"
     else:
         plant = load_model(args.plant, args.parameters)
         args.plant_reason = f"{plant.description}: as asked"
+    if args.dt is None:
+        args.dt = NONLINEAR_PLANT_STEP if isinstance(plant, NonlinearModel) else PLANT_STEP
     internal, source = _internal_model(args, plant)
     rider = Rider(
         internal_model=None if args.rider_parameters is None else internal,

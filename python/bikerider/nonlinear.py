@@ -32,7 +32,13 @@ from ._validate import real
 from .models import LinearModel, ParametersLike, WhippleModel, _whipple_parameters
 from .parameters import WhippleParameters
 
-__all__ = ["NonlinearEvaluation", "NonlinearModel", "NonlinearWhippleModel"]
+__all__ = [
+    "NONLINEAR_MODELS",
+    "NonlinearEvaluation",
+    "NonlinearModel",
+    "NonlinearWhippleModel",
+    "load_nonlinear",
+]
 
 
 class NonlinearEvaluation(NamedTuple):
@@ -208,3 +214,20 @@ class NonlinearWhippleModel(NonlinearModel):
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (type(self), (self._parameters, self._speed))
+
+
+#: Every nonlinear plant by its command-line name.
+NONLINEAR_MODELS: dict[str, type[NonlinearModel]] = {
+    "nonlinear_whipple": NonlinearWhippleModel,
+}
+
+
+def load_nonlinear(name: str, parameters: str | os.PathLike[str] | None = None) -> NonlinearModel:
+    """The nonlinear plant called ``name`` (``nonlinear_whipple``) from a parameter
+    file, or with its defaults when ``parameters`` is None."""
+    if name not in NONLINEAR_MODELS:
+        raise ValueError(
+            f"unknown nonlinear plant '{name:.80}' (expected one of {', '.join(NONLINEAR_MODELS)})"
+        )
+    cls: Any = NONLINEAR_MODELS[name]
+    return cls() if parameters is None else cls(parameters)

@@ -71,7 +71,7 @@ INTEGRATORS: tuple[str, ...] = tuple(_core.INTEGRATORS)
 #: Default plant step of the linear plants [s].
 PLANT_STEP: float = float(_core.PLANT_STEP)
 #: Default plant step of the nonlinear plants [s]: the rider's sample time (RK4
-#: there keeps every metric within 1e-4 relative of a ten times finer step;
+#: there keeps every metric within 1e-4 of a ten times finer step;
 #: docs/nonlinear.rst).
 NONLINEAR_PLANT_STEP: float = float(_core.NONLINEAR_PLANT_STEP)
 #: The rider :func:`simulate` rides when none is named: :class:`Rider` with the

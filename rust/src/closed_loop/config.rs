@@ -21,7 +21,7 @@ pub const DEFAULT_PATH_LIMIT: f64 = 5.0;
 /// Default plant step of a nonlinear plant [s]: the rider's default sample time,
 /// so that the plant steps once per rider sample. Classical RK4 at this step
 /// keeps every metric of the curve entry (4 and 7 m/s, 15 and 200 m) within
-/// 1e-4 relative of a run at a ten times finer step (the test
+/// 1e-4 (m, rad, N m) and 5e-4 relative of a run at a ten times finer step (the test
 /// `the_default_nonlinear_step_is_converged` and docs/nonlinear.rst); the
 /// fastest mode it integrates, the neuromuscular low pass up to 40 rad/s, is at
 /// ωh = 0.4, well inside RK4's stability limit (2.78).

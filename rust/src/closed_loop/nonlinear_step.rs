@@ -193,11 +193,14 @@ impl NonlinearStepper {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::closed_loop::config::NONLINEAR_PLANT_STEP;
     use crate::closed_loop::{
-        simulate_plant_metrics, InternalModel, Plant, SimulationConfig, Status,
+        simulate_metrics, simulate_plant, simulate_plant_metrics, InternalModel, Metrics, Plant,
+        SimulationConfig, Status,
     };
-    use crate::models::nonlinear::NonlinearWhipple;
-    use crate::models::{LinearModel, WhippleModel};
+    use crate::models::nonlinear::{NonlinearWhipple, SpeedMode};
+    use crate::models::WhippleModel;
+    use crate::params::WhippleParameters;
     use crate::path::Path;
     use crate::rider::RiderProperties;
 
@@ -205,53 +208,239 @@ mod tests {
         Path::curve_entry(20.0, 10.0, radius, false, speed * 20.0).expect("path")
     }
 
+    fn benchmark() -> Arc<dyn NonlinearPlant> {
+        Arc::new(NonlinearWhipple::benchmark())
+    }
+
+    fn ride(plant: &Arc<dyn NonlinearPlant>, speed: f64, radius: f64, step: f64) -> Metrics {
+        let config = SimulationConfig {
+            speed,
+            duration: 17.5,
+            plant_step: step,
+            ..Default::default()
+        };
+        simulate_plant_metrics(
+            Plant::Nonlinear(plant),
+            InternalModel::Plant,
+            Some(&RiderProperties::default()),
+            &curve(speed, radius),
+            &config,
+        )
+        .expect("run")
+    }
+
+    /// The metrics as (name, value) pairs, the optional ones where present.
+    fn values(m: &Metrics) -> Vec<(&'static str, f64)> {
+        let mut out = vec![
+            ("max_lateral_deviation", m.max_lateral_deviation),
+            ("rms_lateral_deviation", m.rms_lateral_deviation),
+            ("peak_steer_torque", m.peak_steer_torque),
+            ("peak_roll", m.peak_roll),
+            ("peak_steer", m.peak_steer),
+            ("counter_steer_angle", m.counter_steer_angle),
+            ("outward_excursion", m.outward_excursion),
+            ("counter_steer_torque", m.counter_steer_torque),
+        ];
+        out.extend(m.steady_roll.map(|x| ("steady_roll", x)));
+        out.extend(m.steady_steer_torque.map(|x| ("steady_steer_torque", x)));
+        out
+    }
+
+    fn relative(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs()
+    }
+
     #[test]
-    fn explore() {
-        let plant: Arc<dyn NonlinearPlant> = Arc::new(NonlinearWhipple::benchmark());
-        let linear = WhippleModel::benchmark();
-        for (v, r) in [(4.0, 200.0), (4.0, 2000.0), (4.0, 20000.0)] {
-            for h in [0.001] {
-                let config = SimulationConfig {
-                    speed: v,
-                    duration: 17.5,
-                    plant_step: h,
-                    ..Default::default()
-                };
-                let t = std::time::Instant::now();
-                let m = simulate_plant_metrics(
-                    Plant::Nonlinear(&plant),
-                    InternalModel::Plant,
-                    Some(&RiderProperties::default()),
-                    &curve(v, r),
-                    &config,
-                )
-                .expect("run");
-                println!(
-                    "v {v} R {r} h {h} {:?} max {:.6e} rms {:.6e} cst {:.6e}",
-                    t.elapsed(),
-                    m.max_lateral_deviation,
-                    m.rms_lateral_deviation,
-                    m.counter_steer_torque
+    fn the_default_nonlinear_step_is_converged() {
+        // Every metric of the curve entry at the default step (the rider's 10 ms)
+        // within 1e-4 (m, rad, N m) of a run at a ten times finer step, and within
+        // 5e-4 relative: the largest relative differences (1.9e-4, the counter-steer
+        // torque at 4 m/s on 15 m) are peaks sampled at the step, not integration
+        // error (the steady values agree to 1e-9).
+        let plant = benchmark();
+        for (speed, radius) in [(4.0, 15.0), (7.0, 15.0), (4.0, 200.0)] {
+            let coarse = ride(&plant, speed, radius, NONLINEAR_PLANT_STEP);
+            let fine = ride(&plant, speed, radius, NONLINEAR_PLANT_STEP / 10.0);
+            assert_eq!(coarse.status, Status::Completed);
+            assert_eq!(coarse.counter_steer, fine.counter_steer);
+            for ((name, a), (_, b)) in values(&coarse).into_iter().zip(values(&fine)) {
+                assert!(
+                    (a - b).abs() < 1e-4 && relative(a, b) < 5e-4,
+                    "{speed} m/s, {radius} m: {name} {a} vs {b}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn small_motions_agree_with_the_linear_loop() {
+        // A 200 m curve at 4 m/s leans the bicycle 0.47°: the nonlinear and linear
+        // loops agree to 1 % in every metric but the rms lateral deviation. That one
+        // is dominated by the rider's steady offset in the arc (0.42 mm), a residual
+        // that absorbs the plants' O(φ²) difference in the steady steer torque
+        // (itself a near-cancellation of gravity and centrifugal moments) through
+        // the rider's weak lateral gain: 1.35 % at 200 m, and a difference that falls
+        // as 1/R² (second order in the lean), 100 times smaller at 2000 m.
+        let plant = benchmark();
+        let linear = WhippleModel::benchmark();
+        let linear_ride = |radius: f64| {
             let config = SimulationConfig {
-                speed: v,
+                speed: 4.0,
                 duration: 17.5,
+                plant_step: NONLINEAR_PLANT_STEP,
                 ..Default::default()
             };
-            let m = crate::closed_loop::simulate_metrics(
-                &linear as &dyn LinearModel,
+            simulate_metrics(
+                &linear,
                 InternalModel::Plant,
                 &RiderProperties::default(),
-                &curve(v, r),
+                &curve(4.0, radius),
                 &config,
             )
-            .expect("run");
-            println!(
-                "linear v {v} R {r}                  max {:.6e} rms {:.6e} cst {:.6e}",
-                m.max_lateral_deviation, m.rms_lateral_deviation, m.counter_steer_torque
-            );
+            .expect("linear run")
+        };
+        let mut rms = Vec::new();
+        for radius in [200.0, 2000.0] {
+            let nonlinear = ride(&plant, 4.0, radius, NONLINEAR_PLANT_STEP);
+            let lin = linear_ride(radius);
+            assert_eq!(nonlinear.counter_steer, Some(true));
+            assert_eq!(lin.counter_steer, Some(true));
+            for ((name, a), (_, b)) in values(&nonlinear).into_iter().zip(values(&lin)) {
+                if name == "rms_lateral_deviation" {
+                    rms.push(relative(a, b));
+                } else {
+                    assert!(relative(a, b) < 0.01, "{radius} m: {name} {a} vs {b}");
+                }
+            }
         }
-        let _ = Status::Completed;
+        assert!(rms[0] < 0.015 && rms[1] < 0.015 / 50.0, "{rms:?}");
+    }
+
+    #[test]
+    fn torque_free_energy_is_conserved_and_the_contact_holds() {
+        // Free speed, no rider, 0.2 rad of roll at 5 m/s for 10 s at a tenth of
+        // the default step: the energy stays constant to 1e-9 relative (RK4's
+        // error; 1.4e-13 measured), the front contact to 1e-10 m.
+        let bike = NonlinearWhipple::new(WhippleParameters::benchmark(), SpeedMode::Free)
+            .expect("bicycle");
+        let plant: Arc<dyn NonlinearPlant> = Arc::new(bike.clone());
+        let mut initial = bike.upright_state(5.0);
+        initial[3] = 0.2;
+        initial[4] = bike.solve_pitch(0.2, 0.0, 0.0).expect("pitch");
+        let config = SimulationConfig {
+            speed: 5.0,
+            duration: 10.0,
+            plant_step: NONLINEAR_PLANT_STEP / 10.0,
+            initial_state: Some(initial.to_vec()),
+            ..Default::default()
+        };
+        let path = Path::from_segments(
+            crate::path::Pose::default(),
+            &[crate::path::Segment::Straight { length: 60.0 }],
+        )
+        .expect("path");
+        let r = simulate_plant(
+            Plant::Nonlinear(&plant),
+            InternalModel::Plant,
+            None,
+            &path,
+            &config,
+            10,
+            &mut || false,
+        )
+        .expect("run");
+        assert_eq!(r.metrics.status, Status::Completed, "{:?}", r.metrics);
+        let n = r.state_names.len();
+        let rows = r.history.states.chunks(n);
+        let energies: Vec<f64> = rows
+            .clone()
+            .map(|x| {
+                bike.energy(&x.try_into().expect("11 states"))
+                    .expect("energy")
+            })
+            .collect();
+        let e0 = energies[0];
+        let drift = energies
+            .iter()
+            .fold(0.0_f64, |d, e| d.max((e - e0).abs() / e0.abs()));
+        assert!(drift < 1e-9, "{drift}");
+        for x in rows {
+            let mut q = [0.0; 8];
+            q.copy_from_slice(&x[..8]);
+            assert!(bike.contact_height(&q).abs() < 1e-10);
+        }
+        // The bicycle moved: leaning, it turned through more than a radian.
+        assert!(r.history.heading.last().is_some_and(|yaw| yaw.abs() > 1.0));
+    }
+
+    #[test]
+    fn a_state_off_the_contact_or_at_the_wrong_speed_is_refused() {
+        let plant = benchmark();
+        let path = curve(4.0, 15.0);
+        let run = |initial: Vec<f64>| {
+            let config = SimulationConfig {
+                speed: 4.0,
+                duration: 5.0,
+                plant_step: NONLINEAR_PLANT_STEP,
+                initial_state: Some(initial),
+                ..Default::default()
+            };
+            simulate_plant_metrics(
+                Plant::Nonlinear(&plant),
+                InternalModel::Plant,
+                Some(&RiderProperties::default()),
+                &path,
+                &config,
+            )
+        };
+        let mut leaned = plant.upright_state(4.0);
+        leaned[3] = 0.3;
+        leaned[5] = 0.3;
+        let error = run(leaned.clone())
+            .expect_err("pitch not solved")
+            .to_string();
+        assert!(error.contains("pitch"), "{error}");
+        plant.project(&mut leaned).expect("projects");
+        assert!(run(leaned.clone()).is_ok());
+        leaned[10] *= 2.0;
+        let error = run(leaned).expect_err("other speed").to_string();
+        assert!(error.contains("rear_wheel_rate"), "{error}");
+        let error = run(vec![0.0; 4]).expect_err("length").to_string();
+        assert!(error.contains("initial_state"), "{error}");
+    }
+
+    #[test]
+    fn a_contact_that_cannot_be_kept_ends_the_run_with_its_status() {
+        // An uncontrolled bicycle released steered far over at a crawl falls
+        // until no pitch puts the front wheel on the ground, or beyond the roll
+        // limit: never NaN.
+        let plant = benchmark();
+        let mut initial = plant.upright_state(0.5);
+        initial[3] = 0.9;
+        initial[5] = 1.4;
+        plant.project(&mut initial).expect("projects");
+        let path = curve(0.5, 15.0);
+        let config = SimulationConfig {
+            speed: 0.5,
+            duration: 5.0,
+            plant_step: NONLINEAR_PLANT_STEP,
+            initial_state: Some(initial),
+            fall_limit: 10.0,
+            steer_limit: f64::INFINITY,
+            ..Default::default()
+        };
+        let m = simulate_plant_metrics(
+            Plant::Nonlinear(&plant),
+            InternalModel::Plant,
+            None,
+            &path,
+            &config,
+        )
+        .expect("run");
+        assert!(
+            matches!(m.status, Status::ContactLost | Status::Fell),
+            "{m:?}"
+        );
+        assert!(m.peak_roll.is_finite() && m.fall_time.is_some());
     }
 }

@@ -29,9 +29,10 @@ use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
-use crate::closed_loop::{ClosedLoop, Disturbance, Metrics, SimulationConfig, Status};
+use crate::closed_loop::{ClosedLoop, Disturbance, Metrics, Plant, SimulationConfig, Status};
 use crate::eigen::eigenvalues;
 use crate::error::{Error, Result};
+use crate::models::nonlinear::{NonlinearPlant, NonlinearWhipple, SpeedMode};
 use crate::models::{
     merge_torso, DetailedModel, DetailedNoTorsoModel, ExtendedModel, LinearModel, WhippleModel,
 };
@@ -179,14 +180,14 @@ pub fn metric_values(m: &Metrics) -> [f64; N_METRICS] {
 
 /// One sample's closed loop, metrics only, with the rider's design from the
 /// cache: the single place where the batch runner runs the loop.
-pub fn run_sample(
-    plant: &dyn LinearModel,
+pub fn run_sample<'a>(
+    plant: impl Into<Plant<'a>>,
     design: &RiderDesign,
     properties: &RiderProperties,
     path: &crate::path::Path,
     config: &SimulationConfig,
 ) -> Result<Metrics> {
-    ClosedLoop::new(plant, design, properties, path, config)?.run_metrics()
+    ClosedLoop::build(plant.into(), Some((design, properties)), path, config)?.run_metrics()
 }
 
 /// What the rider's design depends on: the internal model's parameters, the
@@ -260,28 +261,54 @@ fn cached<K: std::hash::Hash + Eq, V>(
     Ok(v)
 }
 
+/// A sample's plant.
+enum SamplePlant {
+    Linear(Box<dyn LinearModel>),
+    Nonlinear(Arc<dyn NonlinearPlant>),
+}
+
+impl SamplePlant {
+    fn as_plant(&self) -> Plant<'_> {
+        match self {
+            SamplePlant::Linear(model) => Plant::Linear(&**model),
+            SamplePlant::Nonlinear(model) => Plant::Nonlinear(model),
+        }
+    }
+}
+
 struct Models {
-    plant: Box<dyn LinearModel>,
+    plant: SamplePlant,
     internal: WhippleModel,
     internal_parameters: WhippleParameters,
 }
 
 fn build_models(study: &Study, setup: &study::SampleSetup) -> Result<Models> {
-    let nominal_internal = || match study.plant {
-        PlantKind::Whipple | PlantKind::DetailedNoTorso => study.bicycle,
-        _ => merge_torso(&study.bicycle, &study.torso),
-    };
-    let plant: Box<dyn LinearModel> = match study.plant {
-        PlantKind::Whipple => Box::new(WhippleModel::new(setup.bicycle)?),
-        PlantKind::Extended => Box::new(ExtendedModel::new(setup.bicycle, setup.torso)?),
-        PlantKind::Detailed => {
-            Box::new(DetailedModel::new(setup.bicycle, setup.torso, setup.tyres)?)
-        }
-        PlantKind::DetailedNoTorso => {
-            Box::new(DetailedNoTorsoModel::new(setup.bicycle, setup.tyres)?)
+    let nominal_internal = || {
+        if study.plant.has_torso() {
+            merge_torso(&study.bicycle, &study.torso)
+        } else {
+            study.bicycle
         }
     };
-    let own = plant.whipple_reduction();
+    let linear = |model: Box<dyn LinearModel>| SamplePlant::Linear(model);
+    let plant = match study.plant {
+        PlantKind::Whipple => linear(Box::new(WhippleModel::new(setup.bicycle)?)),
+        PlantKind::Extended => linear(Box::new(ExtendedModel::new(setup.bicycle, setup.torso)?)),
+        PlantKind::Detailed => linear(Box::new(DetailedModel::new(
+            setup.bicycle,
+            setup.torso,
+            setup.tyres,
+        )?)),
+        PlantKind::DetailedNoTorso => linear(Box::new(DetailedNoTorsoModel::new(
+            setup.bicycle,
+            setup.tyres,
+        )?)),
+        PlantKind::NonlinearWhipple => SamplePlant::Nonlinear(Arc::new(NonlinearWhipple::new(
+            setup.bicycle,
+            SpeedMode::Held,
+        )?)),
+    };
+    let own = plant.as_plant().whipple_reduction();
     let internal_parameters = if study.internal_follows {
         own
     } else {
@@ -310,15 +337,17 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
     let setup = study.sample_setup(&draw.values, draw.noise_seed)?;
     let models = build_models(study, &setup)?;
     let speed = setup.speed;
-    let ss = models.plant.state_space(speed)?;
-    let values = eigenvalues(&ss.a)?;
-    if values
-        .iter()
-        .any(|z| !(z.re.is_finite() && z.im.is_finite()))
-    {
-        return Err(Error::Numerical(
-            "the plant has non-finite eigenvalues".into(),
-        ));
+    if let SamplePlant::Linear(plant) = &models.plant {
+        let ss = plant.state_space(speed)?;
+        let values = eigenvalues(&ss.a)?;
+        if values
+            .iter()
+            .any(|z| !(z.re.is_finite() && z.im.is_finite()))
+        {
+            return Err(Error::Numerical(
+                "the plant has non-finite eigenvalues".into(),
+            ));
+        }
     }
     let properties = setup.properties;
     let design = cached(
@@ -333,7 +362,7 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
     })?;
     let disturbance = match built.impulse {
         Some((force, height, start, duration)) => Some(Disturbance::lateral_impulse(
-            &*models.plant,
+            models.plant.as_plant(),
             start,
             duration,
             force,
@@ -371,10 +400,9 @@ pub(crate) fn check_runnable(study: &Study, values: &[f64]) -> Result<()> {
         failure: None,
     };
     let p = prepare(study, &Caches::default(), &draw)?;
-    ClosedLoop::new(
-        &*p.models.plant,
-        &p.design,
-        &p.properties,
+    ClosedLoop::build(
+        p.models.plant.as_plant(),
+        Some((&p.design, &p.properties)),
         &p.built.path,
         &p.config,
     )?;
@@ -429,17 +457,22 @@ fn run_one(
         properties,
     } = prepared;
     if let Some(every) = history {
-        let run = ClosedLoop::new(&*models.plant, &design, &properties, &built.path, &config)
-            .and_then(|run| {
-                let mut h = run.history(every)?;
-                let metrics = run.run(&mut h, &mut || false)?;
-                let roll = run
-                    .state_names()
-                    .iter()
-                    .position(|s| s == "roll")
-                    .unwrap_or(0);
-                Ok((h, metrics, roll))
-            });
+        let run = ClosedLoop::build(
+            models.plant.as_plant(),
+            Some((&design, &properties)),
+            &built.path,
+            &config,
+        )
+        .and_then(|run| {
+            let mut h = run.history(every)?;
+            let metrics = run.run(&mut h, &mut || false)?;
+            let roll = run
+                .state_names()
+                .iter()
+                .position(|s| s == "roll")
+                .unwrap_or(0);
+            Ok((h, metrics, roll))
+        });
         return match run {
             Ok((r, metrics, roll)) => {
                 let n_p = r.n_states;
@@ -457,7 +490,13 @@ fn run_one(
             Err(e) => (draw, invalid(e.to_string()), None),
         };
     }
-    let metrics = run_sample(&*models.plant, &design, &properties, &built.path, &config);
+    let metrics = run_sample(
+        models.plant.as_plant(),
+        &design,
+        &properties,
+        &built.path,
+        &config,
+    );
     (draw, outcome(metrics), None)
 }
 

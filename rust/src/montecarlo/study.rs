@@ -83,11 +83,22 @@ pub enum PlantKind {
     Detailed,
     /// With slipping tyres, the rider (if any) rigid on the rear body.
     DetailedNoTorso,
+    /// The nonlinear Whipple bicycle (any lean), rider rigid on the rear frame.
+    NonlinearWhipple,
 }
 
 impl PlantKind {
     /// The plant a study rides unless it names one: the paper's setting.
     pub const DEFAULT: PlantKind = PlantKind::Detailed;
+
+    /// Every plant's name.
+    pub const NAMES: [&'static str; 5] = [
+        "whipple",
+        "extended",
+        "detailed",
+        "detailed_no_torso",
+        "nonlinear_whipple",
+    ];
 
     /// The plant named `name`.
     pub fn from_name(name: &str) -> Result<Self> {
@@ -96,10 +107,11 @@ impl PlantKind {
             "extended" => Ok(PlantKind::Extended),
             "detailed" => Ok(PlantKind::Detailed),
             "detailed_no_torso" => Ok(PlantKind::DetailedNoTorso),
+            "nonlinear_whipple" => Ok(PlantKind::NonlinearWhipple),
             _ => Err(Error::argument(
                 "plant",
                 format!("'{name}'"),
-                "must be whipple, extended, detailed or detailed_no_torso",
+                &format!("must be one of {}", PlantKind::NAMES.join(", ")),
             )),
         }
     }
@@ -111,7 +123,14 @@ impl PlantKind {
             PlantKind::Extended => "extended",
             PlantKind::Detailed => "detailed",
             PlantKind::DetailedNoTorso => "detailed_no_torso",
+            PlantKind::NonlinearWhipple => "nonlinear_whipple",
         }
+    }
+
+    /// Whether the plant is nonlinear (integrated by RK4 at
+    /// [`crate::closed_loop::config::NONLINEAR_PLANT_STEP`] by default).
+    pub fn is_nonlinear(&self) -> bool {
+        matches!(self, PlantKind::NonlinearWhipple)
     }
 
     /// Whether the plant has the rider's torso as a body of its own.
@@ -656,7 +675,28 @@ impl Study {
                 settings.duration = Some(d);
             }
         }
-        if !dt_given && settings.integrator == Integrator::Exact {
+        if plant.is_nonlinear() {
+            let integrator_given = top
+                .get("simulation")
+                .and_then(|s| s.map("simulation").ok())
+                .is_some_and(|s| s.get("integrator").is_some());
+            if !integrator_given {
+                settings.integrator = Integrator::Rk4;
+            } else if settings.integrator != Integrator::Rk4 {
+                return Err(Error::argument(
+                    "simulation.integrator",
+                    format!("'{}'", settings.integrator.name()),
+                    &format!(
+                        "the {} plant is integrated by rk4 only (exact and trapezoidal \
+                         are maps of a linear plant)",
+                        plant.name()
+                    ),
+                ));
+            }
+            if !dt_given {
+                settings.dt = crate::closed_loop::config::NONLINEAR_PLANT_STEP;
+            }
+        } else if !dt_given && settings.integrator == Integrator::Exact {
             settings.dt = rider.sample_time;
         }
 

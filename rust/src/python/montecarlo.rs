@@ -12,7 +12,9 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use super::simulation::PyPath;
 use crate::error::Error;
 use crate::montecarlo::value::Budget;
-use crate::montecarlo::{manoeuvre, run_batch, SampleStatus, Study, Value, METRIC_NAMES};
+use crate::montecarlo::{
+    manoeuvre, run_batch, PlantKind, SampleStatus, Study, Value, METRIC_NAMES,
+};
 
 /// The study as a [`Value`] tree, within the [`Budget`] of one study: every
 /// node reached counts, so a structure that shares one list many times (a
@@ -294,6 +296,7 @@ fn manoeuvre_defaults(kind: &str) -> PyResult<BTreeMap<String, f64>> {
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MONTECARLO_METRICS", METRIC_NAMES.to_vec())?;
     m.add("MONTECARLO_STATUSES", SampleStatus::NAMES.to_vec())?;
+    m.add("MONTECARLO_PLANTS", PlantKind::NAMES.to_vec())?;
     m.add(
         "MONTECARLO_MAX_SAMPLES",
         crate::montecarlo::study::MAX_SAMPLES,
