@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm, lu_factor, lu_solve, solve_discrete_are
 
+from . import nonlinear as reference_nonlinear
 from . import whipple
 from .paths import ReferencePath
 
@@ -173,28 +174,49 @@ def simulate(
     integrator: str,
     fall_limit: float = 1.0,
     steer_limit: float = math.pi / 2,
+    nonlinear: Mapping[str, float] | None = None,
 ) -> dict[str, np.ndarray]:
     """The closed loop (docs/rider.rst), step by step as documented in
-    ``bikerider.simulate`` (no noise, no disturbance)."""
+    ``bikerider.simulate`` (no noise, no disturbance).
+
+    ``nonlinear``: the benchmark parameters of a nonlinear Whipple plant (speed
+    held) to ride instead of the linear ``plant_a``, ``plant_b`` (then only
+    ``plant_states`` and ``plant_inputs`` are read, its names): RK4 on its state
+    and the neuromuscular states, the pitch solved at every stage and after every
+    step, the rear contact point and yaw its own states."""
     path = ReferencePath(segments)
     v, h = speed, dt
-    n_p = plant_a.shape[0]
+    n_p = len(plant_states) if nonlinear is not None else plant_a.shape[0]
     inputs = list(props["inputs"])
     m = len(inputs)
-    n_z = n_p + 2 * m + 1
-    ipsi = n_z - 1
+    n_z = n_p + 2 * m + (0 if nonlinear is not None else 1)
+    ipsi = 2 if nonlinear is not None else n_z - 1
     w, zeta = props["neuromuscular_frequency"], props["neuromuscular_damping"]
     a = np.zeros((n_z, n_z))
     b = np.zeros((n_z, m))
-    a[:n_p, :n_p] = plant_a
+    if nonlinear is None:
+        a[:n_p, :n_p] = plant_a
     for k, name in enumerate(inputs):
         t = n_p + 2 * k
-        a[:n_p, t] += plant_b[:, list(plant_inputs).index(name)]
+        if nonlinear is None:
+            a[:n_p, t] += plant_b[:, list(plant_inputs).index(name)]
         a[t, t + 1] = 1.0
         a[t + 1, t] = -w * w
         a[t + 1, t + 1] = -2.0 * zeta * w
         b[t + 1, k] = w * w
-    a[ipsi, :n_p] = plant_yaw_row
+    if nonlinear is None:
+        a[ipsi, :n_p] = plant_yaw_row
+
+    def nonlinear_rate(z: np.ndarray, u: np.ndarray) -> np.ndarray:
+        forces = np.zeros(len(plant_inputs))
+        for k, name in enumerate(inputs):
+            forces[list(plant_inputs).index(name)] += z[n_p + 2 * k]
+        assert nonlinear is not None
+        derivative = np.zeros(n_z)
+        derivative[:n_p] = reference_nonlinear.evaluate(nonlinear, z[:n_p], forces)[0]
+        # The neuromuscular rows of a (nothing else is in a for a nonlinear plant).
+        derivative[n_p:] = a[n_p:] @ z + b[n_p:] @ u
+        return derivative
 
     def rate(z: np.ndarray) -> np.ndarray:
         u = float(plant_lateral_row @ z[:n_p])
@@ -213,6 +235,14 @@ def simulate(
         phi2, gam2 = _discretise(a, b, 0.5 * h)
 
     def step(z: np.ndarray, q: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if nonlinear is not None:
+            k1 = nonlinear_rate(z, u)
+            k2 = nonlinear_rate(z + 0.5 * h * k1, u)
+            k3 = nonlinear_rate(z + 0.5 * h * k2, u)
+            k4 = nonlinear_rate(z + h * k3, u)
+            nxt = z + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            nxt[4] = reference_nonlinear.solve_pitch(nonlinear, nxt[3], nxt[5], nxt[4])
+            return nxt, nxt[:2].copy()
         if integrator == "rk4":
             bw = b @ u
             k1 = a @ z + bw
@@ -244,6 +274,8 @@ def simulate(
     limit = props["torque_limit"]
 
     z = np.zeros(n_z)
+    if nonlinear is not None:
+        z[:n_p] = reference_nonlinear.upright_state(nonlinear, v)
     q = np.zeros(2)
     steps = int(round(duration / h))
 

@@ -133,23 +133,25 @@ enum SystemLean {
     Plant,
 }
 
-/// With the speed held, the rear wheel's rate of a nonlinear plant's initial
-/// `state` must be the one of the run's `speed` (the rate is never changed).
-fn check_held_speed(plant: &dyn NonlinearPlant, state: &[f64], speed: f64) -> Result<()> {
-    if plant.speed_mode() != SpeedMode::Held {
-        return Ok(());
-    }
+/// The rear wheel's rate of a nonlinear plant's initial `state` must be the one
+/// of the run's `speed` (the speed the rider is designed for): held, the rate
+/// never changes; free, it starts there (a free bicycle cannot start from rest:
+/// the run's speed must be positive).
+fn check_initial_speed(plant: &dyn NonlinearPlant, state: &[f64], speed: f64) -> Result<()> {
     let Some(i) = plant.state_index("rear_wheel_rate") else {
         return Ok(());
     };
     let wanted = plant.upright_state(speed)[i];
     if (state[i] - wanted).abs() > 1e-9 * wanted.abs().max(1.0) {
+        let mode = match plant.speed_mode() {
+            SpeedMode::Held => "the speed is held, so the rate stays what it starts at",
+            SpeedMode::Free => "the free bicycle starts at the run's speed",
+        };
         return Err(Error::argument(
             "initial_state rear_wheel_rate",
             fmt_value(state[i]),
             &format!(
-                "is not the rate of the run's speed {speed} m/s ({} rad/s); the speed is \
-                 held, so the rate stays what it starts at",
+                "is not the rate of the run's speed {speed} m/s ({} rad/s); {mode}",
                 fmt_value(wanted)
             ),
         ));
@@ -314,7 +316,7 @@ impl ClosedLoop {
             (None, Plant::Linear(_)) => vec![0.0; n_p],
             (Some(x), Plant::Nonlinear(model)) => {
                 model.check_state(x)?;
-                check_held_speed(&**model, x, v)?;
+                check_initial_speed(&**model, x, v)?;
                 x.clone()
             }
             (None, Plant::Nonlinear(model)) => {
