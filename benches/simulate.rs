@@ -8,7 +8,12 @@
 //!   what a Monte Carlo study pays per sample;
 //! * `full/<plant>/rk4` — `closed_loop::simulate`: the rider designed inside
 //!   the run and every step recorded, what `bikerider.simulate` pays;
-//! * `design/<plant>` — the rider's LQ preview design alone.
+//! * `design/<plant>` — the rider's LQ preview design alone;
+//! * `metrics/nonlinear_whipple/rk4_10ms` — the nonlinear Whipple bicycle at its
+//!   default step (the rider's 10 ms), RK4 with the pitch solved at every stage;
+//!   after the Criterion groups the run prints it beside the linear Whipple
+//!   plant (rk4 at 1 ms and exact at 10 ms), timed back to back in one run, and
+//!   their ratios.
 //!
 //! Run with `cargo bench --bench simulate`; `benches/README.md` has the figures.
 
@@ -17,8 +22,13 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use bikerider::closed_loop::{self, ClosedLoop, InternalModel, SimulationConfig};
+use std::sync::Arc;
+use std::time::Instant;
+
+use bikerider::closed_loop::config::NONLINEAR_PLANT_STEP;
+use bikerider::closed_loop::{self, ClosedLoop, InternalModel, Plant, SimulationConfig};
 use bikerider::integrate::Integrator;
+use bikerider::models::nonlinear::{NonlinearPlant, NonlinearWhipple};
 use bikerider::models::{DetailedModel, ExtendedModel};
 use bikerider::path::Path;
 use bikerider::rider::{design, RiderProperties};
@@ -112,5 +122,70 @@ fn curve_entry(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, curve_entry);
+/// The nonlinear Whipple bicycle's curve entry at its default step, and the
+/// ratios to the linear Whipple plant's timed in the same run.
+fn nonlinear(c: &mut Criterion) {
+    let internal = WhippleModel::benchmark();
+    let path = Path::curve_entry(20.0, 10.0, 15.0, false, SPEED * 16.0).expect("path");
+    let rider = RiderProperties::default();
+    let rider_design = design(&internal, &rider, SPEED).expect("design");
+    let bike: Arc<dyn NonlinearPlant> = Arc::new(NonlinearWhipple::benchmark());
+    let prepared = |plant: Plant<'_>, integrator: Integrator, step: f64| {
+        ClosedLoop::build(
+            plant,
+            Some((&rider_design, &rider)),
+            &path,
+            &config(integrator, step),
+        )
+        .expect("prepared loop")
+    };
+    let runs = [
+        (
+            "nonlinear_whipple/rk4_10ms",
+            prepared(
+                Plant::Nonlinear(&bike),
+                Integrator::Rk4,
+                NONLINEAR_PLANT_STEP,
+            ),
+        ),
+        (
+            "whipple/rk4",
+            prepared(Plant::Linear(&internal), Integrator::Rk4, 0.001),
+        ),
+        (
+            "whipple/exact_10ms",
+            prepared(Plant::Linear(&internal), Integrator::Exact, 0.01),
+        ),
+    ];
+    let mut group = c.benchmark_group("metrics");
+    group
+        .measurement_time(Duration::from_secs(4))
+        .sample_size(30);
+    group.bench_function(runs[0].0, |b| {
+        b.iter(|| black_box(&runs[0].1).run_metrics().expect("run"))
+    });
+    group.finish();
+
+    // Back to back, interleaved, the best of several rounds of each.
+    let mut best = [f64::INFINITY; 3];
+    for _ in 0..7 {
+        for (k, (_, run)) in runs.iter().enumerate() {
+            let start = Instant::now();
+            for _ in 0..5 {
+                black_box(run.run_metrics().expect("run"));
+            }
+            best[k] = best[k].min(start.elapsed().as_secs_f64() / 5.0);
+        }
+    }
+    println!("\ncurve entry, 17.5 s, metrics only, one core (best of 7 rounds of 5):");
+    for ((name, _), time) in runs.iter().zip(best) {
+        println!(
+            "  {name:<28} {:8.3} ms   nonlinear / this = {:6.2}",
+            1e3 * time,
+            best[0] / time
+        );
+    }
+}
+
+criterion_group!(benches, curve_entry, nonlinear);
 criterion_main!(benches);
