@@ -31,6 +31,11 @@ Extra measurements (each adds keys to the JSON line):
 * ``--defaults N``: samples per second of the default study (the paper's
   setting, ``exact`` at the rider's sample time) and of the former default
   ``WHIPPLE_STUDY`` (RK4, 1 ms), side by side, with their ratio;
+* ``--nonlinear N``: samples per second of the default study (speed grid 2–5
+  m/s, drawn riders and masses) on the nonlinear Whipple bicycle (RK4 at its
+  default step, the rider's 10 ms) and on the linear Whipple plant (``exact`` at
+  the rider's sample time, and RK4 at 1 ms) on the same draws, one after the
+  other, with the ratios;
 * ``--accuracy``: the largest relative difference of each metric of the
   default curve entry ridden ``exact`` at the rider's sample time, and RK4 at
   1 ms, from RK4 at 0.5 ms, on the Whipple and detailed plants at 3, 5 and 7 m/s.
@@ -39,7 +44,7 @@ Usage::
 
     python benches/compare.py [--n 1000] [--n-ivp 3] [--threads T]
         [--convergence 10000 40000] [--memory 2000 8000] [--floors] [--defaults 2000]
-        [--accuracy]
+        [--nonlinear 400] [--accuracy]
 """
 
 from __future__ import annotations
@@ -289,6 +294,27 @@ def defaults(n: int, threads: int | None) -> dict[str, Any]:
     return out
 
 
+def nonlinear(n: int, threads: int | None) -> dict[str, Any]:
+    """The default study on the nonlinear and the linear Whipple plants, same draws."""
+    out: dict[str, Any] = {}
+    for label, plant, simulation in [
+        ("nonlinear_whipple_rk4_10ms", "nonlinear_whipple", None),
+        ("whipple_exact_10ms", "whipple", None),
+        ("whipple_rk4_1ms", "whipple", {"integrator": "rk4"}),
+    ]:
+        study = montecarlo.default_study()
+        study["plant"] = plant
+        if simulation is not None:
+            study["simulation"] = simulation
+        r = montecarlo.run(study, n=n, rng=11, threads=threads, progress=False)
+        out[f"{label}_samples_per_second"] = r.samples_per_second
+        out[f"{label}_fell_fraction"] = r.fell_fraction()["estimate"]
+    base = out["nonlinear_whipple_rk4_10ms_samples_per_second"]
+    for label in ("whipple_exact_10ms", "whipple_rk4_1ms"):
+        out[f"{label}_over_nonlinear"] = out[f"{label}_samples_per_second"] / base
+    return out
+
+
 def accuracy() -> dict[str, Any]:
     """Largest relative difference over the metrics of ``exact`` at the rider's
     sample time and of RK4 at 1 ms from RK4 at 0.5 ms, per plant and speed."""
@@ -331,6 +357,7 @@ def main() -> None:
     parser.add_argument("--memory", type=int, nargs=2, metavar=("N1", "N2"))
     parser.add_argument("--floors", type=int, nargs="?", const=200, metavar="N")
     parser.add_argument("--defaults", type=int, nargs="?", const=2000, metavar="N")
+    parser.add_argument("--nonlinear", type=int, nargs="?", const=400, metavar="N")
     parser.add_argument("--accuracy", action="store_true")
     parser.add_argument("--skip-comparison", action="store_true")
     args = parser.parse_args()
@@ -345,6 +372,8 @@ def main() -> None:
         out.update(convergence(*args.convergence, args.threads))
     if args.defaults:
         out.update(defaults(args.defaults, args.threads))
+    if args.nonlinear:
+        out.update(nonlinear(args.nonlinear, args.threads))
     if args.accuracy:
         out.update(accuracy())
     print(json.dumps(out))
