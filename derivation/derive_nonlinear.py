@@ -3,7 +3,10 @@
 Run ``python derivation/derive_nonlinear.py`` to regenerate
 
 - ``rust/src/models/nonlinear/generated.rs`` and
-- ``python/bikerider/reference/_generated_nonlinear.py``,
+- ``python/bikerider/reference/_generated_nonlinear.py`` (the Whipple bicycle),
+- ``rust/src/models/nonlinear/generated_extended.rs`` and
+- ``python/bikerider/reference/_generated_nonlinear_extended.py`` (the extended
+  plant, below),
 
 or ``python derivation/derive_nonlinear.py --check`` to regenerate in memory and exit
 with status 1 when a committed file differs from what the derivation gives today.
@@ -41,6 +44,24 @@ ground; the linear models' first input), the steer torque on the front frame abo
 steer axis (reacted on the rear frame), the drive torque on the rear wheel (reacted on
 the rear frame; positive drives forward, i.e. about -y), and a lateral force at the
 rear frame's mass centre along the yaw frame's y axis (horizontal).
+
+The extended plant (``derive(torso=True)``)
+-------------------------------------------
+Five bodies: the rear frame B is now the bicycle without the rider's upper torso T,
+an inverted pendulum hinged on B about B's x axis; the hinge passes hinge_height
+above the ground in the reference configuration, directly below the torso's mass
+centre (x, z of the torso's parameters), as ``derive_models.py`` places it. The
+torso's inertia is (Ixx, Ixx + Izz, Izz, Ixz) in its own axes: the pitch inertia of
+a body thin in y, which is what ``merge_torso`` counts, so that the torso locked is
+the merged rear body. Coordinates q = [x, y, yaw, roll, pitch, steer, lean, rear
+wheel, front wheel], lean the torso's relative to B (positive right); the
+independent speeds are roll, steer, lean and rear wheel rates. Inputs [roll torque,
+steer torque, lean torque, drive torque, lateral force]: the hinge torque
+lean_torque - stiffness lean - damping lean' acts on T about B.x and is reacted on
+B; the steer torque is reacted on T (the hands on the handlebar, the linear
+extended model's default); the lateral force acts at the seat, the hinge's point in
+B's plane of symmetry, where the linear detailed model applies its disturbance. The
+energy includes the hinge spring's, stiffness lean^2 / 2.
 """
 
 from __future__ import annotations
@@ -52,6 +73,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import sympy as sp
 import sympy.physics.mechanics as me
@@ -91,7 +113,19 @@ WHIPPLE = {
     "IFxx": "i_fxx",
     "IFyy": "i_fyy",
 }
-S = {name: sp.Symbol(name, real=True) for name in WHIPPLE}
+# Torso parameters of the extended plant: symbol name -> (Rust field, Python key).
+TORSO = {
+    "mT": ("mass", "mass"),
+    "xT": ("x", "x"),
+    "zT": ("z", "z"),
+    "ITxx": ("i_xx", "Ixx"),
+    "ITxz": ("i_xz", "Ixz"),
+    "ITzz": ("i_zz", "Izz"),
+    "hT": ("hinge_height", "hinge_height"),
+    "kT": ("stiffness", "stiffness"),
+    "cT": ("damping", "damping"),
+}
+S = {name: sp.Symbol(name, real=True) for name in [*WHIPPLE, *TORSO]}
 
 COORDINATES = ["x", "y", "yaw", "roll", "pitch", "steer", "rear_wheel", "front_wheel"]
 INPUTS = ["roll_torque", "steer_torque", "drive_torque", "lateral_force"]
@@ -101,17 +135,32 @@ Q = sp.symbols("q0:8", real=True)
 U = sp.symbols("u0:8", real=True)
 F_IN = sp.symbols(" ".join(INPUTS), real=True)
 
+# The extended plant's: the lean coordinate after steer, the lean torque after the
+# steer torque.
+EXTENDED_COORDINATES = [*COORDINATES[:6], "lean", *COORDINATES[6:]]
+EXTENDED_INPUTS = [*INPUTS[:2], "lean_torque", *INPUTS[2:]]
+Q_EXT = sp.symbols("q0:9", real=True)
+U_EXT = sp.symbols("u0:9", real=True)
+F_IN_EXT = sp.symbols(" ".join(EXTENDED_INPUTS), real=True)
 
-def derive() -> dict[str, sp.Matrix]:
+
+def derive(torso: bool = False) -> dict[str, sp.Matrix]:
     """The front contact's height and its pitch derivative, the constraint matrix A
     (5 x 8) and bias b, the mass matrix M (8 x 8) and forcing f, and the total
-    mechanical energy, as expressions in the plain symbols Q, U, F_IN and S."""
+    mechanical energy, as expressions in the plain symbols Q, U, F_IN and S.
+
+    ``torso=True``: the extended plant (see ``derive_extended``), nine coordinates
+    (Q_EXT, U_EXT) and five inputs (F_IN_EXT)."""
     s = S
     t = me.dynamicsymbols._t
-    q = me.dynamicsymbols("q0:8")
+    n = 9 if torso else 8
+    q = me.dynamicsymbols(f"q0:{n}")
     qd = [qi.diff(t) for qi in q]
     qdd = [qi.diff(t, 2) for qi in q]
-    x, y, yaw, roll, pitch, steer, th_r, th_f = q
+    if torso:
+        x, y, yaw, roll, pitch, steer, lean, th_r, th_f = q
+    else:
+        x, y, yaw, roll, pitch, steer, th_r, th_f = q
 
     N = me.ReferenceFrame("N")
     Y = N.orientnew("Y", "Axis", [yaw, N.z])
@@ -122,6 +171,9 @@ def derive() -> dict[str, sp.Matrix]:
     HB = H.orientnew("HB", "Axis", [-s["lam"], H.y])  # front frame's benchmark axes
     WR = B.orientnew("WR", "Axis", [th_r, B.y])
     WF = H.orientnew("WF", "Axis", [th_f, H.y])
+    if torso:
+        # The torso, hinged on the rear frame about the rear frame's x axis.
+        T = B.orientnew("T", "Axis", [lean, B.x])
 
     origin = me.Point("O")
     origin.set_vel(N, 0)
@@ -154,9 +206,10 @@ def derive() -> dict[str, sp.Matrix]:
     to_contact_f = s["rF"] * (nzx / norm * H.x + nzz / norm * H.z)
     contact_f = centre_f.locatenew("P_F", to_contact_f)
 
+    q_plain, u_plain = (Q_EXT, U_EXT) if torso else (Q, U)
     plain = {}
-    plain.update({qd[i]: U[i] for i in range(8)})
-    plain.update({q[i]: Q[i] for i in range(8)})
+    plain.update({qd[i]: u_plain[i] for i in range(n)})
+    plain.update({q[i]: q_plain[i] for i in range(n)})
 
     def to_plain(expr):
         return sp.sympify(expr).xreplace(plain)
@@ -173,6 +226,14 @@ def derive() -> dict[str, sp.Matrix]:
     vel_axis = vel_centre_r + omega["B"].cross(axis.pos_from(centre_r))
     vel_cm_h = vel_axis + omega["H"].cross(cm_h.pos_from(axis))
     vel_centre_f = vel_axis + omega["H"].cross(centre_f.pos_from(axis))
+    if torso:
+        # The hinge axis passes hinge_height above the ground in the reference
+        # configuration, below the torso's mass centre (as derive_models.py has it).
+        hinge = rear_point("T_h", s["xT"], -s["hT"])
+        cm_t = hinge.locatenew("T_o", (s["zT"] + s["hT"]) * T.z)
+        omega["T"] = T.ang_vel_in(N)
+        vel_hinge = vel_centre_r + omega["B"].cross(hinge.pos_from(centre_r))
+        vel_cm_t = vel_hinge + omega["T"].cross(cm_t.pos_from(hinge))
 
     # Material contact points' velocities (rolling without slip: all zero). A holds
     # their partial velocities; b is their time derivative with the accelerations
@@ -185,7 +246,7 @@ def derive() -> dict[str, sp.Matrix]:
     ]
     a_rows, bias_rows = [], []
     for slip, directions in slips:
-        partials = [slip.diff(qd[j], N, var_in_dcm=False) for j in range(8)]
+        partials = [slip.diff(qd[j], N, var_in_dcm=False) for j in range(n)]
         slip_rate = slip.dt(N).xreplace(no_accelerations)
         for e in directions:
             a_rows.append([to_plain(pv.dot(e)) for pv in partials])
@@ -207,40 +268,58 @@ def derive() -> dict[str, sp.Matrix]:
         (s["mH"], vel_cm_h, cm_h, omega["H"], dyad(HB, s["IHxx"], s["IHyy"], s["IHzz"], s["IHxz"])),
         (s["mF"], vel_centre_f, centre_f, omega["WF"], dyad(H, s["IFxx"], s["IFyy"], s["IFxx"], 0)),
     ]
-    roll_torque, steer_torque, drive_torque, lateral_force = F_IN
+    if torso:
+        roll_torque, steer_torque, lean_torque, drive_torque, lateral_force = F_IN_EXT
+    else:
+        roll_torque, steer_torque, drive_torque, lateral_force = F_IN
+    # With the torso, the lateral force acts at the seat and the steer torque is
+    # reacted on the torso (both added below), not on the rear frame.
+    lateral_on_b = 0 if torso else lateral_force
+    steer_on_b = 0 if torso else steer_torque
     forces = [
         N.z * s["g"] * s["mR"],
-        N.z * s["g"] * s["mB"] + lateral_force * Y.y,
+        N.z * s["g"] * s["mB"] + lateral_on_b * Y.y,
         N.z * s["g"] * s["mH"],
         N.z * s["g"] * s["mF"],
     ]
     torques = [
         -drive_torque * B.y,
-        roll_torque * Y.x - steer_torque * S_.z + drive_torque * B.y,
+        roll_torque * Y.x - steer_on_b * S_.z + drive_torque * B.y,
         steer_torque * S_.z,
         0 * N.x,
     ]
+    if torso:
+        # The torso's pitch inertia Ixx + Izz (a body thin in y), as merge_torso
+        # counts it, so that the locked torso is the merged rear body exactly.
+        t_inertia = dyad(T, s["ITxx"], s["ITxx"] + s["ITzz"], s["ITzz"], s["ITxz"])
+        bodies.append((s["mT"], vel_cm_t, cm_t, omega["T"], t_inertia))
+        forces.append(N.z * s["g"] * s["mT"])
+        # The hinge: lean torque, spring and damper on the torso, reacted on the
+        # rear frame; the steer torque's reaction on the torso (hands on the bars).
+        hinge_torque = (lean_torque - s["kT"] * lean - s["cT"] * qd[6]) * B.x
+        torques[1] -= hinge_torque
+        torques.append(hinge_torque - steer_torque * S_.z)
 
     # Kane's equations over all eight rates: M from the partial velocities, the
     # forcing from the accelerations' remainder (the terms without q'').
-    mass_matrix = sp.zeros(8, 8)
-    forcing = sp.zeros(8, 1)
+    mass_matrix = sp.zeros(n, n)
+    forcing = sp.zeros(n, 1)
     energy = sp.S.Zero
     for (mass, vel, point, om, inertia), force, torque in zip(bodies, forces, torques, strict=True):
-        v_j = [vel.diff(qd[j], N, var_in_dcm=False) for j in range(8)]
-        w_j = [om.diff(qd[j], N, var_in_dcm=False) for j in range(8)]
+        v_j = [vel.diff(qd[j], N, var_in_dcm=False) for j in range(n)]
+        w_j = [om.diff(qd[j], N, var_in_dcm=False) for j in range(n)]
         acc = vel.dt(N).xreplace(no_accelerations)
         alpha = om.dt(N).xreplace(no_accelerations)
         active_force = force - mass * acc
         active_torque = torque - inertia.dot(alpha) - om.cross(inertia.dot(om))
-        for j in range(8):
+        for j in range(n):
             term = sp.S.Zero
             if v_j[j] != 0:
                 term += active_force.dot(v_j[j])
             if w_j[j] != 0:
                 term += active_torque.dot(w_j[j])
             forcing[j] += to_plain(term)
-            for k in range(j, 8):
+            for k in range(j, n):
                 entry = sp.S.Zero
                 if v_j[j] != 0 and v_j[k] != 0:
                     entry += mass * v_j[j].dot(v_j[k])
@@ -252,6 +331,14 @@ def derive() -> dict[str, sp.Matrix]:
                     mass_matrix[k, j] += entry
         energy += mass * vel.dot(vel) / 2 + om.dot(inertia.dot(om)) / 2
         energy -= mass * s["g"] * point.pos_from(origin).dot(N.z)
+    if torso:
+        # The lateral force at the seat (the hinge point, common to rear frame and
+        # torso), as the linear detailed model applies it; the hinge spring's energy.
+        for j in range(n):
+            partial = vel_hinge.diff(qd[j], N, var_in_dcm=False)
+            if partial != 0:
+                forcing[j] += to_plain((lateral_force * Y.y).dot(partial))
+        energy += s["kT"] * lean**2 / 2
 
     return {
         "height": sp.Matrix([height, d_height]),
@@ -301,6 +388,77 @@ FUNCTIONS = {
     ),
 }
 
+# The extended plant's: the same functions over nine speeds and five inputs.
+EXTENDED_FUNCTIONS = {
+    **FUNCTIONS,
+    "constraint": (
+        ("q",),
+        "The contact constraints A(q) u = 0 (5 x 9): the rear contact's velocity along\n"
+        "the yaw frame's x and y, the front contact's along x, y and the ground's z.",
+    ),
+    "mass": (
+        ("q",),
+        "The mass matrix of Kane's equations over all nine speeds, without the\n"
+        "constraints (9 x 9).",
+    ),
+    "forcing": (
+        ("q", "u", "inputs"),
+        "The forcing of Kane's equations over all nine speeds, without the constraint\n"
+        "forces: M u' = forcing + A^T lambda. Inputs: roll torque [N m], steer torque\n"
+        "[N m] (reacted on the torso), lean torque [N m], drive torque [N m], lateral\n"
+        "force at the seat [N].",
+    ),
+    "energy": (
+        ("q", "u"),
+        "Total mechanical energy, kinetic plus gravitational with the ground at zero,\n"
+        "plus the hinge spring's [J].",
+    ),
+}
+
+
+class Target(NamedTuple):
+    """One generated pair of modules: its functions, the symbols of their array
+    arguments, whether they take the torso's parameters, and the modules' doc."""
+
+    functions: dict
+    arrays: dict
+    torso: bool
+    rust_doc: tuple[str, ...]
+    python_doc: tuple[str, ...]
+
+
+WHIPPLE_TARGET = Target(
+    FUNCTIONS,
+    {"q": Q, "u": U, "inputs": F_IN},
+    False,
+    (
+        "The nonlinear Carvallo-Whipple bicycle's equations over all eight coordinate",
+        "rates, q = [x, y, yaw, roll, pitch, steer, rear wheel, front wheel], u = q':",
+        "M u' = f + A^T lambda with the contact constraints A u = 0, A u' + b = 0 (see",
+        "the derivation's docstring and `super::whipple` for their use).",
+    ),
+    (
+        "The nonlinear Carvallo-Whipple bicycle's equations over all eight coordinate rates;",
+        "see python/bikerider/reference/nonlinear.py.",
+    ),
+)
+EXTENDED_TARGET = Target(
+    EXTENDED_FUNCTIONS,
+    {"q": Q_EXT, "u": U_EXT, "inputs": F_IN_EXT},
+    True,
+    (
+        "The nonlinear extended plant's equations (the Carvallo-Whipple bicycle with the",
+        "rider's upper torso hinged on the rear frame) over all nine coordinate rates,",
+        "q = [x, y, yaw, roll, pitch, steer, lean, rear wheel, front wheel], u = q':",
+        "M u' = f + A^T lambda with the contact constraints A u = 0, A u' + b = 0 (see",
+        "the derivation's docstring and `super::extended` for their use).",
+    ),
+    (
+        "The nonlinear extended plant's equations over all nine coordinate rates; see",
+        "python/bikerider/reference/nonlinear_extended.py.",
+    ),
+)
+
 
 def _cse(exprs, rename):
     exprs = [e.xreplace(rename) for e in exprs]
@@ -332,16 +490,17 @@ def _used(subexpressions, reduced):
     return used
 
 
-def _rust_function(name: str, mat: sp.Matrix) -> list[str]:
-    args, doc = FUNCTIONS[name]
+def _rust_function(name: str, mat: sp.Matrix, target: Target = WHIPPLE_TARGET) -> list[str]:
+    args, doc = target.functions[name]
     rename = {S[k]: sp.Symbol(f"p_{field}") for k, field in WHIPPLE.items()}
+    rename.update({S[k]: sp.Symbol(f"t_{field}") for k, (field, _) in TORSO.items()})
     # The arrays' entries as plain symbols (no assumptions) of the same names.
-    rename.update({v: sp.Symbol(str(v)) for v in (*Q, *U, *F_IN)})
+    rename.update({v: sp.Symbol(str(v)) for a in target.arrays.values() for v in a})
     flat = list(mat)
     subexpressions, reduced = _cse(flat, rename)
     used = _used(subexpressions, reduced)
-    sig = ["p: &WhippleParameters"]
-    sig += [f"{a}: &[f64; {4 if a == 'inputs' else 8}]" for a in args]
+    sig = ["p: &WhippleParameters", *(["t: &TorsoParameters"] if target.torso else [])]
+    sig += [f"{a}: &[f64; {len(target.arrays[a])}]" for a in args]
     if mat.cols == 1:
         ret = f"[f64; {mat.rows}]"
     else:
@@ -355,9 +514,12 @@ def _rust_function(name: str, mat: sp.Matrix) -> list[str]:
     for field in WHIPPLE.values():
         if sp.Symbol(f"p_{field}") in used:
             lines.append(f"    let p_{field} = p.{field};")
+    for field, _ in TORSO.values():
+        if sp.Symbol(f"t_{field}") in used:
+            lines.append(f"    let t_{field} = t.{field};")
     # The arrays' entries by their symbols' names (q0..q7, u0..u7, the inputs').
     for a in args:
-        names = ", ".join(str(v) for v in {"q": Q, "u": U, "inputs": F_IN}[a])
+        names = ", ".join(str(v) for v in target.arrays[a])
         lines.append(f"    let [{names}] = *{a};")
     for sub, e in subexpressions:
         lines.append(f"    let {sub} = {_rust(e)};")
@@ -375,32 +537,31 @@ def _rust_function(name: str, mat: sp.Matrix) -> list[str]:
     return lines
 
 
-def rust_module(results: dict[str, sp.Matrix]) -> str:
+def rust_module(results: dict[str, sp.Matrix], target: Target = WHIPPLE_TARGET) -> str:
     lines = [
         f"//! {HEADER}",
         "//!",
-        "//! The nonlinear Carvallo-Whipple bicycle's equations over all eight coordinate",
-        "//! rates, q = [x, y, yaw, roll, pitch, steer, rear wheel, front wheel], u = q':",
-        "//! M u' = f + A^T lambda with the contact constraints A u = 0, A u' + b = 0 (see",
-        "//! the derivation's docstring and `super::whipple` for their use).",
+        *[f"//! {line}" for line in target.rust_doc],
         "",
+        *(["use crate::models::torso::TorsoParameters;"] if target.torso else []),
         "use crate::params::WhippleParameters;",
         "",
     ]
     for name, mat in results.items():
-        lines += _rust_function(name, mat)
+        lines += _rust_function(name, mat, target)
     return "\n".join(lines)
 
 
-def _py_function(name: str, mat: sp.Matrix) -> list[str]:
-    args, doc = FUNCTIONS[name]
-    rename = {Q[i]: sp.Symbol(f"q[{i}]") for i in range(8)}
-    rename.update({U[i]: sp.Symbol(f"u[{i}]") for i in range(8)})
-    rename.update({F_IN[i]: sp.Symbol(f"inputs[{i}]") for i in range(4)})
+def _py_function(name: str, mat: sp.Matrix, target: Target = WHIPPLE_TARGET) -> list[str]:
+    args, doc = target.functions[name]
+    rename = {
+        v: sp.Symbol(f"{a}[{i}]") for a, vs in target.arrays.items() for i, v in enumerate(vs)
+    }
     flat = list(mat)
     subexpressions, reduced = _cse(flat, rename)
     used = _used(subexpressions, reduced)
-    sig = ", ".join(["p: Mapping[str, float]", *[f"{a}: np.ndarray" for a in args]])
+    mappings = ["p: Mapping[str, float]", *(["torso: Mapping[str, float]"] if target.torso else [])]
+    sig = ", ".join([*mappings, *[f"{a}: np.ndarray" for a in args]])
     doc_lines = doc.splitlines()
     lines = [f"def {name}({sig}) -> np.ndarray:", f'    """{doc_lines[0]}']
     lines += [f"    {line}" for line in doc_lines[1:]]
@@ -408,6 +569,9 @@ def _py_function(name: str, mat: sp.Matrix) -> list[str]:
     for k in WHIPPLE:
         if S[k] in used:
             lines.append(f'    {k} = p["{k}"]')
+    for k, (_, key) in TORSO.items():
+        if S[k] in used:
+            lines.append(f'    {k} = torso["{key}"]')
     for sub, e in subexpressions:
         lines.append(f"    {sub} = {sp.pycode(e)}")
     shape = f"{mat.rows}" if mat.cols == 1 else f"({mat.rows}, {mat.cols})"
@@ -421,12 +585,11 @@ def _py_function(name: str, mat: sp.Matrix) -> list[str]:
     return lines
 
 
-def python_module(results: dict[str, sp.Matrix]) -> str:
+def python_module(results: dict[str, sp.Matrix], target: Target = WHIPPLE_TARGET) -> str:
     lines = [
         f'"""{HEADER}',
         "",
-        "The nonlinear Carvallo-Whipple bicycle's equations over all eight coordinate rates;",
-        "see python/bikerider/reference/nonlinear.py.",
+        *target.python_doc,
         '"""',
         "",
         "# ruff: noqa: E501",
@@ -440,18 +603,21 @@ def python_module(results: dict[str, sp.Matrix]) -> str:
         "",
     ]
     for name, mat in results.items():
-        lines += _py_function(name, mat)
+        lines += _py_function(name, mat, target)
     return "\n".join(lines).rstrip() + "\n"
 
 
 def generate() -> dict[Path, str]:
     """Every generated file by path, from a fresh derivation."""
     results = derive()
+    extended = derive(torso=True)
+    rust_dir = ROOT / "rust" / "src" / "models" / "nonlinear"
+    py_dir = ROOT / "python" / "bikerider" / "reference"
     return {
-        ROOT / "rust" / "src" / "models" / "nonlinear" / "generated.rs": rust_module(results),
-        ROOT / "python" / "bikerider" / "reference" / "_generated_nonlinear.py": python_module(
-            results
-        ),
+        rust_dir / "generated.rs": rust_module(results),
+        py_dir / "_generated_nonlinear.py": python_module(results),
+        rust_dir / "generated_extended.rs": rust_module(extended, EXTENDED_TARGET),
+        py_dir / "_generated_nonlinear_extended.py": python_module(extended, EXTENDED_TARGET),
     }
 
 
