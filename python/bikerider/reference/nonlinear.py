@@ -16,7 +16,7 @@ Inputs, 4 entries: ``[roll_torque, steer_torque, drive_torque, lateral_force]``.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -39,30 +39,93 @@ INDEPENDENT = (3, 5, 6)
 DEPENDENT = (0, 1, 2, 4, 7)
 
 
+def newton_pitch(
+    height: Callable[[float], np.ndarray], roll: float, steer: float, guess: float
+) -> float:
+    """The pitch [rad] at which ``height(pitch)`` (the front contact's height and its
+    pitch derivative) is zero, by Newton's method from ``guess``."""
+    pitch = guess
+    for _ in range(50):
+        h, dh = height(pitch)
+        step = h / dh
+        pitch -= step
+        if abs(step) < 1e-15 * max(1.0, abs(pitch)):
+            return float(pitch)
+    h, _ = height(pitch)
+    if abs(h) < 1e-13:
+        return float(pitch)
+    raise ValueError(f"no pitch satisfies the front contact at roll={roll}, steer={steer}")
+
+
 def solve_pitch(p: Mapping[str, float], roll: float, steer: float, guess: float = 0.0) -> float:
     """The pitch [rad] at which the front wheel touches the ground, by Newton's method."""
     q = np.zeros(8)
-    q[3], q[4], q[5] = roll, guess, steer
-    for _ in range(50):
-        h, dh = gen.height(p, q)
-        step = h / dh
-        q[4] -= step
-        if abs(step) < 1e-15 * max(1.0, abs(q[4])):
-            return float(q[4])
-    h, _ = gen.height(p, q)
-    if abs(h) < 1e-13:
-        return float(q[4])
-    raise ValueError(f"no pitch satisfies the front contact at roll={roll}, steer={steer}")
+    q[3], q[5] = roll, steer
+
+    def height(pitch: float) -> np.ndarray:
+        q[4] = pitch
+        return gen.height(p, q)
+
+    return newton_pitch(height, roll, steer, guess)
+
+
+def dependent_rates(
+    a: np.ndarray, ind: Sequence[int], dep: Sequence[int], independent: npt.ArrayLike
+) -> np.ndarray:
+    """All coordinate rates from the independent ones, on the constraints ``a``."""
+    u = np.zeros(a.shape[1])
+    u[list(ind)] = independent
+    u[list(dep)] = np.linalg.solve(a[:, list(dep)], -a[:, list(ind)] @ u[list(ind)])
+    return u
 
 
 def rates(p: Mapping[str, float], q: np.ndarray, independent: npt.ArrayLike) -> np.ndarray:
     """All eight coordinate rates from the three independent ones, on the constraint."""
-    a = gen.constraint(p, q)
-    ind, dep = list(INDEPENDENT), list(DEPENDENT)
-    u = np.zeros(8)
-    u[ind] = independent
-    u[dep] = np.linalg.solve(a[:, dep], -a[:, ind] @ u[ind])
-    return u
+    return dependent_rates(gen.constraint(p, q), INDEPENDENT, DEPENDENT, independent)
+
+
+def projected(
+    a: np.ndarray,
+    bias: np.ndarray,
+    m: np.ndarray,
+    forcing: Callable[[np.ndarray], np.ndarray],
+    inputs: np.ndarray,
+    ind: Sequence[int],
+    dep: Sequence[int],
+    drive: int,
+    speed: str,
+) -> tuple[np.ndarray, float]:
+    """Kane's equations ``m u' = forcing(inputs) + A^T lambda`` projected onto the
+    independent rates (``ind``, the rear wheel's last): their accelerations and the
+    drive torque (``inputs[drive]``). ``speed="held"``: the drive torque is what keeps
+    the rear wheel's rate constant (the input's is ignored); ``"free"``: the input's."""
+    ind, dep = list(ind), list(dep)
+    n, k = a.shape[1], len(ind)
+    # u = C u_ind, u' = C u_ind' + d with A_dep d_dep = -b.
+    c = np.zeros((n, k))
+    c[ind, :] = np.eye(k)
+    c[dep, :] = np.linalg.solve(a[:, dep], -a[:, ind])
+    d = np.zeros(n)
+    d[dep] = np.linalg.solve(a[:, dep], -bias)
+    forces = np.array(inputs, dtype=float)
+    if speed == "held":
+        forces[drive] = 0.0
+    elif speed != "free":
+        raise ValueError(f"speed = {speed!r}: must be 'held' or 'free'")
+    f = forcing(forces)
+    m_red = c.T @ m @ c
+    rhs = c.T @ (f - m @ d)
+    if speed == "free":
+        return np.linalg.solve(m_red, rhs), float(forces[drive])
+    # The drive torque's generalised force per newton metre, from the forcing's
+    # linearity in the inputs.
+    unit = np.zeros(len(forces))
+    unit[drive] = 1.0
+    per_torque = c.T @ (forcing(unit) - forcing(np.zeros(len(forces))))
+    # Unknowns: the other independent accelerations, the drive torque.
+    system = np.column_stack([m_red[:, :-1], -per_torque])
+    solved = np.linalg.solve(system, rhs)
+    return np.append(solved[:-1], 0.0), float(solved[-1])
 
 
 def evaluate(
@@ -78,39 +141,19 @@ def evaluate(
     q = values[:8].copy()
     q[4] = solve_pitch(p, q[3], q[5], q[4])
     u = rates(p, q, values[8:])
-    a = gen.constraint(p, q)
-    ind, dep = list(INDEPENDENT), list(DEPENDENT)
-    solve_dep = np.linalg.solve
-    # u = C u_ind, u' = C u_ind' + d with A_dep d_dep = -b.
-    c = np.zeros((8, 3))
-    c[ind, :] = np.eye(3)
-    c[dep, :] = solve_dep(a[:, dep], -a[:, ind])
-    d = np.zeros(8)
-    d[dep] = solve_dep(a[:, dep], -gen.bias(p, q, u))
-    forces = np.array(inputs, dtype=float)
-    if speed == "held":
-        forces[2] = 0.0
-    elif speed != "free":
-        raise ValueError(f"speed = {speed!r}: must be 'held' or 'free'")
-    m = gen.mass(p, q)
-    f = gen.forcing(p, q, u, forces)
-    m_red = c.T @ m @ c
-    rhs = c.T @ (f - m @ d)
-    if speed == "held":
-        # The drive torque's generalised force per newton metre, from the forcing's
-        # linearity in the inputs.
-        unit = np.zeros(4)
-        unit[2] = 1.0
-        drive = c.T @ (gen.forcing(p, q, u, unit) - gen.forcing(p, q, u, np.zeros(4)))
-        # Unknowns: roll and steer accelerations, the drive torque.
-        system = np.column_stack([m_red[:, 0], m_red[:, 1], -drive])
-        roll_acc, steer_acc, torque = np.linalg.solve(system, rhs)
-        acc = np.array([roll_acc, steer_acc, 0.0])
-    else:
-        acc = np.linalg.solve(m_red, rhs)
-        torque = float(forces[2])
+    acc, torque = projected(
+        gen.constraint(p, q),
+        gen.bias(p, q, u),
+        gen.mass(p, q),
+        lambda forces: gen.forcing(p, q, u, forces),
+        np.asarray(inputs, dtype=float),
+        INDEPENDENT,
+        DEPENDENT,
+        2,
+        speed,
+    )
     derivative = np.concatenate([u, acc])
-    return derivative, float(q[4]), float(torque)
+    return derivative, float(q[4]), torque
 
 
 def full_accelerations(
@@ -123,10 +166,17 @@ def full_accelerations(
     q[4] = pitch
     u = derivative[:8]
     a = gen.constraint(p, q)
-    ind, dep = list(INDEPENDENT), list(DEPENDENT)
-    udot = np.zeros(8)
-    udot[ind] = derivative[8:]
-    udot[dep] = np.linalg.solve(a[:, dep], -a[:, ind] @ udot[ind] - gen.bias(p, q, u))
+    return dependent_accelerations(a, gen.bias(p, q, u), INDEPENDENT, DEPENDENT, derivative[8:])
+
+
+def dependent_accelerations(
+    a: np.ndarray, bias: np.ndarray, ind: Sequence[int], dep: Sequence[int], independent: np.ndarray
+) -> np.ndarray:
+    """All coordinates' second derivatives from the independent ones: A u' + b = 0."""
+    ind, dep = list(ind), list(dep)
+    udot = np.zeros(a.shape[1])
+    udot[ind] = independent
+    udot[dep] = np.linalg.solve(a[:, dep], -a[:, ind] @ udot[ind] - bias)
     return udot
 
 
@@ -154,26 +204,31 @@ def linearised(
     base = upright_state(p, speed)
     index = [3, 5, 8, 9]
 
-    def f(x: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+    def f(x: np.ndarray, torques: np.ndarray) -> np.ndarray:
         state = base.copy()
         state[index] = x
-        derivative, _, _ = evaluate(p, state, inputs)
+        derivative, _, _ = evaluate(p, state, [torques[0], torques[1], 0.0, 0.0])
         return derivative[index]
 
-    def derivative(g: Callable[[float], np.ndarray]) -> np.ndarray:
-        return (-g(2 * h) + 8 * g(h) - 8 * g(-h) + g(-2 * h)) / (12 * h)
+    return central_differences(f, 4, 2, h)
+
+
+def central_differences(
+    f: Callable[[np.ndarray, np.ndarray], np.ndarray], nx: int, nu: int, h: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of ``f(x, u)`` at zero by fourth-order central differences of step h."""
 
     def column(j: int, of_input: bool) -> np.ndarray:
-        e = np.zeros(4)
+        e = np.zeros(nu if of_input else nx)
         e[j] = 1.0
 
         def g(step: float) -> np.ndarray:
             if of_input:
-                return f(np.zeros(4), step * e)
-            return f(step * e, np.zeros(4))
+                return f(np.zeros(nx), step * e)
+            return f(step * e, np.zeros(nu))
 
-        return derivative(g)
+        return (-g(2 * h) + 8 * g(h) - 8 * g(-h) + g(-2 * h)) / (12 * h)
 
-    a = np.column_stack([column(j, False) for j in range(4)])
-    b = np.column_stack([column(j, True) for j in range(2)])
+    a = np.column_stack([column(j, False) for j in range(nx)])
+    b = np.column_stack([column(j, True) for j in range(nu)])
     return a, b
