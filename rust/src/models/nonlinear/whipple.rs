@@ -31,11 +31,10 @@
 //!    N m on the rear wheel's rate and nothing else, so it enters that equation
 //!    only); free speed: the drive torque is the input's.
 
-use nalgebra::{Matrix2, SMatrix, Vector2, Vector3};
-
+use super::constrained::{self, Layout};
 use super::generated as gen;
 use super::plant::NonlinearPlant;
-use crate::error::{fmt_value, Error, Result};
+use crate::error::{Error, Result};
 use crate::models::{LinearModel, StateSpace, WhippleModel};
 use crate::params::WhippleParameters;
 
@@ -62,29 +61,15 @@ pub const NONLINEAR_INPUT_NAMES: [&str; 4] = [
     "lateral_force",
 ];
 
-/// Positions of the independent rates (roll, steer, rear wheel) among the eight.
-const INDEPENDENT: [usize; 3] = [3, 5, 6];
-/// Positions of the dependent rates (x, y, yaw, pitch, front wheel) among the eight.
-const DEPENDENT: [usize; 5] = [0, 1, 2, 4, 7];
-/// Newton iterations for pitch before the solve counts as failed; from a nearby
-/// pitch it converges quadratically in 3–5.
-const PITCH_ITERATIONS: usize = 50;
-/// The pitch solve stops when a step is below this [rad].
-const PITCH_STEP_TOLERANCE: f64 = 1e-15;
-/// A converged pitch leaves the front contact this close to the ground at most [m].
-const PITCH_HEIGHT_TOLERANCE: f64 = 1e-12;
+/// The independent rates (roll, steer, rear wheel) and the dependent ones (x, y,
+/// yaw, pitch, front wheel), by position among the eight.
+const LAYOUT: Layout<3> = Layout {
+    independent: [3, 5, 6],
+    dependent: [0, 1, 2, 4, 7],
+};
 /// A state given from outside may leave the front contact this far from the
 /// ground [m] (a pitch rounded to about 1e-10 rad).
 pub const STATE_HEIGHT_TOLERANCE: f64 = 1e-9;
-/// The physical branch of the pitch solution lies within ±this [rad].
-const PITCH_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
-/// Step of the central differences of [`NonlinearWhipple::linearised`] [rad, rad/s,
-/// N m]: with the fourth-order stencil the truncation error is of order h⁴, the
-/// rounding error of order 1e-16/h, both below 1e-11 relative.
-const LINEARISATION_STEP: f64 = 1e-3;
-
-/// LU factors of the constraints' columns of the dependent rates.
-type DependentLu = nalgebra::LU<f64, nalgebra::U5, nalgebra::U5>;
 
 /// Whether the speed is held (the drive torque that keeps the rear wheel's rate
 /// constant is computed) or free (the drive torque is the input's).
@@ -111,12 +96,13 @@ impl SpeedMode {
     }
 }
 
-/// One evaluation of the equations of motion.
+/// One evaluation of the equations of motion (of a plant with `N` states: 11 for
+/// [`NonlinearWhipple`], 13 for [`super::NonlinearExtended`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Evaluation {
-    /// Time derivative of the state (11 entries, state order): the eight
-    /// coordinates' rates, then the roll, steer and rear wheel accelerations.
-    pub derivative: [f64; 11],
+pub struct Evaluation<const N: usize = 11> {
+    /// Time derivative of the state (state order): the coordinates' rates, then
+    /// the independent rates' accelerations (roll, steer, [lean,] rear wheel).
+    pub derivative: [f64; N],
     /// The pitch that satisfies the front contact [rad] (the state's pitch is only
     /// the solve's starting point).
     pub pitch: f64,
@@ -140,15 +126,7 @@ impl NonlinearWhipple {
     /// positive (a wheel of radius zero cannot roll).
     pub fn new(parameters: WhippleParameters, speed: SpeedMode) -> Result<Self> {
         parameters.validate()?;
-        for (name, value) in [("rR", parameters.r_r), ("rF", parameters.r_f)] {
-            if value <= 0.0 {
-                return Err(Error::InvalidParameter {
-                    name: name.into(),
-                    value,
-                    reason: "must be positive for the nonlinear bicycle (its wheels roll)".into(),
-                });
-            }
-        }
+        constrained::require_rolling_wheels(&parameters)?;
         let lean_per_steer = WhippleModel::new(parameters)?.system_lean_row()[1];
         Ok(Self {
             parameters,
@@ -186,67 +164,28 @@ impl NonlinearWhipple {
     /// The pitch [rad] at which the front wheel touches the ground at `roll` and
     /// `steer`, by Newton's method from `guess`.
     pub fn solve_pitch(&self, roll: f64, steer: f64, guess: f64) -> Result<f64> {
-        for (name, value) in [("roll", roll), ("steer", steer), ("pitch", guess)] {
-            if !value.is_finite() {
-                return Err(Error::argument(name, fmt_value(value), "must be finite"));
-            }
-        }
-        let failed = || {
-            Error::Numerical(format!(
-                "no pitch puts the front wheel on the ground at roll = {} rad, steer = {} rad",
-                fmt_value(roll),
-                fmt_value(steer)
-            ))
-        };
         let mut q = [0.0; 8];
         q[3] = roll;
-        q[4] = guess;
         q[5] = steer;
-        for _ in 0..PITCH_ITERATIONS {
-            let [h, dh] = gen::height(&self.parameters, &q);
-            let step = h / dh;
-            if !step.is_finite() {
-                return Err(failed());
-            }
-            q[4] -= step;
-            if q[4].abs() > PITCH_LIMIT {
-                return Err(failed());
-            }
-            if step.abs() <= PITCH_STEP_TOLERANCE * q[4].abs().max(1.0) {
-                break;
-            }
-        }
-        if gen::height(&self.parameters, &q)[0].abs() > PITCH_HEIGHT_TOLERANCE {
-            return Err(failed());
-        }
-        Ok(q[4])
+        let height = |pitch: f64| {
+            let mut q = q;
+            q[4] = pitch;
+            gen::height(&self.parameters, &q)
+        };
+        constrained::solve_pitch(height, roll, steer, guess)
     }
 
     /// Checks a state given from outside (an initial state): every entry finite and
     /// the front wheel on the ground at the state's own pitch, within
     /// [`STATE_HEIGHT_TOLERANCE`]; the error names the pitch that would satisfy it.
     pub fn check_state(&self, state: &[f64; 11]) -> Result<()> {
-        for (name, value) in NONLINEAR_STATE_NAMES.iter().zip(state) {
-            if !value.is_finite() {
-                return Err(Error::argument(name, fmt_value(*value), "must be finite"));
-            }
-        }
+        constrained::require_finite(&NONLINEAR_STATE_NAMES, state)?;
         let mut q = [0.0; 8];
         q.copy_from_slice(&state[..8]);
         let height = self.contact_height(&q);
         if height.abs() > STATE_HEIGHT_TOLERANCE {
-            let reason = match self.solve_pitch(q[3], q[5], q[4]) {
-                Ok(pitch) => format!(
-                    "puts the front wheel {} m off the ground (the contact needs pitch = {} rad at this roll and steer)",
-                    fmt_value(-height),
-                    fmt_value(pitch)
-                ),
-                Err(_) => format!(
-                    "puts the front wheel {} m off the ground, and no pitch puts it on the ground at this roll and steer",
-                    fmt_value(-height)
-                ),
-            };
-            return Err(Error::argument("pitch", fmt_value(q[4]), &reason));
+            let solved = self.solve_pitch(q[3], q[5], q[4]);
+            return Err(constrained::contact_error(height, q[4], solved));
         }
         Ok(())
     }
@@ -254,52 +193,12 @@ impl NonlinearWhipple {
     /// All eight coordinate rates at coordinates `q` (on the constraint) from the
     /// independent ones `[roll_rate, steer_rate, rear_wheel_rate]`.
     pub fn rates(&self, q: &[f64; 8], independent: &[f64; 3]) -> Result<[f64; 8]> {
-        let a = gen::constraint(&self.parameters, q);
-        let (dependent, _) = Self::split(&a)?;
-        let mut u = [0.0; 8];
-        for (k, &i) in INDEPENDENT.iter().enumerate() {
-            u[i] = independent[k];
-        }
-        let rhs = SMatrix::<f64, 5, 1>::from_fn(|r, _| {
-            -INDEPENDENT.iter().map(|&i| a[r][i] * u[i]).sum::<f64>()
-        });
-        let solved = dependent.solve(&rhs).ok_or_else(Self::singular)?;
-        for (k, &i) in DEPENDENT.iter().enumerate() {
-            u[i] = solved[k];
-        }
-        Ok(u)
-    }
-
-    /// The LU factors of the constraints' dependent columns and the independent
-    /// columns.
-    fn split(a: &[[f64; 8]; 5]) -> Result<(DependentLu, [[f64; 3]; 5])> {
-        let dependent = SMatrix::<f64, 5, 5>::from_fn(|r, k| a[r][DEPENDENT[k]]);
-        if !dependent.iter().all(|v| v.is_finite()) {
-            return Err(Self::singular());
-        }
-        let mut independent = [[0.0; 3]; 5];
-        for (r, row) in independent.iter_mut().enumerate() {
-            for (k, &i) in INDEPENDENT.iter().enumerate() {
-                row[k] = a[r][i];
-            }
-        }
-        Ok((dependent.lu(), independent))
-    }
-
-    fn singular() -> Error {
-        Error::Numerical(
-            "the contact constraints do not determine the dependent rates (singular configuration)"
-                .into(),
-        )
+        LAYOUT.rates(&gen::constraint(&self.parameters, q), independent)
     }
 
     /// The state's coordinates with pitch solved, and all eight rates.
     fn configuration(&self, state: &[f64; 11]) -> Result<([f64; 8], [f64; 8])> {
-        for (name, value) in NONLINEAR_STATE_NAMES.iter().zip(state) {
-            if !value.is_finite() {
-                return Err(Error::argument(name, fmt_value(*value), "must be finite"));
-            }
-        }
+        constrained::require_finite(&NONLINEAR_STATE_NAMES, state)?;
         let mut q = [0.0; 8];
         q.copy_from_slice(&state[..8]);
         q[4] = self.solve_pitch(q[3], q[5], q[4])?;
@@ -309,70 +208,25 @@ impl NonlinearWhipple {
 
     /// The equations of motion at `state` under `inputs` (see the module doc).
     pub fn evaluate(&self, state: &[f64; 11], inputs: &[f64; 4]) -> Result<Evaluation> {
-        for (name, value) in NONLINEAR_INPUT_NAMES.iter().zip(inputs) {
-            if !value.is_finite() {
-                return Err(Error::argument(name, fmt_value(*value), "must be finite"));
-            }
-        }
+        constrained::require_finite(&NONLINEAR_INPUT_NAMES, inputs)?;
         let p = &self.parameters;
         let (q, u) = self.configuration(state)?;
-        let a = gen::constraint(p, &q);
-        let (dependent, independent) = Self::split(&a)?;
-        // C's dependent rows: −A_dep⁻¹ A_ind; d's dependent entries: −A_dep⁻¹ b.
-        let a_ind = SMatrix::<f64, 5, 3>::from_fn(|r, k| independent[r][k]);
-        let c_dep = dependent.solve(&(-a_ind)).ok_or_else(Self::singular)?;
-        let b = gen::bias(p, &q, &u);
-        let d_dep = dependent
-            .solve(&SMatrix::<f64, 5, 1>::from_fn(|r, _| -b[r]))
-            .ok_or_else(Self::singular)?;
-        let mut c = SMatrix::<f64, 8, 3>::zeros();
-        let mut d = SMatrix::<f64, 8, 1>::zeros();
-        for (k, &i) in INDEPENDENT.iter().enumerate() {
-            c[(i, k)] = 1.0;
-        }
-        for (k, &i) in DEPENDENT.iter().enumerate() {
-            c.set_row(i, &c_dep.row(k));
-            d[i] = d_dep[k];
-        }
         let mut forces = *inputs;
         if self.speed == SpeedMode::Held {
             forces[2] = 0.0;
         }
-        let mass = gen::mass(p, &q);
-        let m = SMatrix::<f64, 8, 8>::from_fn(|r, k| mass[r][k]);
-        let f = SMatrix::<f64, 8, 1>::from_row_slice(&gen::forcing(p, &q, &u, &forces));
-        let reduced_mass = c.transpose() * m * c;
-        let rhs = c.transpose() * (f - m * d);
-        let (accelerations, drive_torque) = match self.speed {
-            SpeedMode::Free => {
-                let solved = reduced_mass
-                    .lu()
-                    .solve(&rhs)
-                    .ok_or_else(|| Error::SingularMassMatrix("the reduced mass matrix".into()))?;
-                (Vector3::new(solved[0], solved[1], solved[2]), inputs[2])
-            }
-            SpeedMode::Held => {
-                let m2 = Matrix2::new(
-                    reduced_mass[(0, 0)],
-                    reduced_mass[(0, 1)],
-                    reduced_mass[(1, 0)],
-                    reduced_mass[(1, 1)],
-                );
-                let solved = m2
-                    .lu()
-                    .solve(&Vector2::new(rhs[0], rhs[1]))
-                    .ok_or_else(|| Error::SingularMassMatrix("the reduced mass matrix".into()))?;
-                // Third equation: M_r[2, :] u_i' = rhs[2] − T with the rear wheel's
-                // acceleration zero.
-                let torque =
-                    rhs[2] - reduced_mass[(2, 0)] * solved[0] - reduced_mass[(2, 1)] * solved[1];
-                (Vector3::new(solved[0], solved[1], 0.0), torque)
-            }
-        };
+        let projected = LAYOUT.project(
+            &gen::constraint(p, &q),
+            &gen::bias(p, &q, &u),
+            &gen::mass(p, &q),
+            &gen::forcing(p, &q, &u, &forces),
+            self.speed,
+            inputs[2],
+        )?;
         let mut derivative = [0.0; 11];
         derivative[..8].copy_from_slice(&u);
-        derivative[8..].copy_from_slice(accelerations.as_slice());
-        if derivative.iter().any(|v| !v.is_finite()) || !drive_torque.is_finite() {
+        derivative[8..].copy_from_slice(&projected.accelerations);
+        if derivative.iter().any(|v| !v.is_finite()) || !projected.drive_torque.is_finite() {
             return Err(Error::Numerical(format!(
                 "the nonlinear bicycle's equations gave a non-finite result at {state:?}"
             )));
@@ -380,7 +234,7 @@ impl NonlinearWhipple {
         Ok(Evaluation {
             derivative,
             pitch: q[4],
-            drive_torque,
+            drive_torque: projected.drive_torque,
         })
     }
 
@@ -398,21 +252,12 @@ impl NonlinearWhipple {
         q[4] = evaluation.pitch;
         let mut u = [0.0; 8];
         u.copy_from_slice(&evaluation.derivative[..8]);
-        let a = gen::constraint(p, &q);
-        let b = gen::bias(p, &q, &u);
-        let (dependent, _) = Self::split(&a)?;
-        let mut udot = [0.0; 8];
-        for (k, &i) in INDEPENDENT.iter().enumerate() {
-            udot[i] = evaluation.derivative[8 + k];
-        }
-        let rhs = SMatrix::<f64, 5, 1>::from_fn(|r, _| {
-            -b[r] - INDEPENDENT.iter().map(|&i| a[r][i] * udot[i]).sum::<f64>()
-        });
-        let solved = dependent.solve(&rhs).ok_or_else(Self::singular)?;
-        for (k, &i) in DEPENDENT.iter().enumerate() {
-            udot[i] = solved[k];
-        }
-        Ok(udot)
+        let independent = [
+            evaluation.derivative[8],
+            evaluation.derivative[9],
+            evaluation.derivative[10],
+        ];
+        LAYOUT.accelerations(&gen::constraint(p, &q), &gen::bias(p, &q, &u), &independent)
     }
 
     /// Total mechanical energy of `state` [J]: kinetic plus gravitational, the
@@ -442,44 +287,14 @@ impl NonlinearWhipple {
         };
         let base = self.upright_state(speed);
         const INDEX: [usize; 4] = [3, 5, 8, 9];
-        let f = |x: [f64; 4], torques: [f64; 2]| -> Result<[f64; 4]> {
+        constrained::central_differences(4, 2, &|x, torques| {
             let mut state = base;
             for (k, &i) in INDEX.iter().enumerate() {
                 state[i] = x[k];
             }
             let e = held.evaluate(&state, &[torques[0], torques[1], 0.0, 0.0])?;
-            Ok(INDEX.map(|i| e.derivative[i]))
-        };
-        let h = LINEARISATION_STEP;
-        let stencil = |g: &dyn Fn(f64) -> Result<[f64; 4]>| -> Result<[f64; 4]> {
-            let (p2, p1, m1, m2) = (g(2.0 * h)?, g(h)?, g(-h)?, g(-2.0 * h)?);
-            Ok(std::array::from_fn(|r| {
-                (-p2[r] + 8.0 * p1[r] - 8.0 * m1[r] + m2[r]) / (12.0 * h)
-            }))
-        };
-        let mut a = nalgebra::DMatrix::zeros(4, 4);
-        for j in 0..4 {
-            let column = stencil(&|s| {
-                let mut x = [0.0; 4];
-                x[j] = s;
-                f(x, [0.0; 2])
-            })?;
-            for r in 0..4 {
-                a[(r, j)] = column[r];
-            }
-        }
-        let mut b = nalgebra::DMatrix::zeros(4, 2);
-        for j in 0..2 {
-            let column = stencil(&|s| {
-                let mut t = [0.0; 2];
-                t[j] = s;
-                f([0.0; 4], t)
-            })?;
-            for r in 0..4 {
-                b[(r, j)] = column[r];
-            }
-        }
-        Ok(StateSpace { a, b })
+            Ok(INDEX.iter().map(|&i| e.derivative[i]).collect())
+        })
     }
 }
 
@@ -525,24 +340,15 @@ impl NonlinearPlant for NonlinearWhipple {
     }
 
     fn derivative(&self, state: &[f64], inputs: &[f64], derivative: &mut [f64]) -> Result<f64> {
-        let inputs: [f64; 4] = inputs.try_into().map_err(|_| {
-            Error::argument(
-                "inputs",
-                format!("{} entries", inputs.len()),
-                "must have 4 entries",
-            )
-        })?;
+        let inputs = constrained::fixed("inputs", inputs, &NONLINEAR_INPUT_NAMES)?;
         let e = self.evaluate(&fixed_state(state)?, &inputs)?;
         derivative.copy_from_slice(&e.derivative);
         Ok(e.drive_torque)
     }
 
     fn project(&self, state: &mut [f64]) -> Result<()> {
-        let n = state.len();
-        let state: &mut [f64; 11] = state.try_into().map_err(|_| {
-            Error::argument("state", format!("{n} entries"), "must have 11 entries")
-        })?;
-        state[4] = self.solve_pitch(state[3], state[5], state[4])?;
+        let [_, _, _, roll, pitch, steer, ..] = fixed_state(state)?;
+        state[4] = self.solve_pitch(roll, steer, pitch)?;
         Ok(())
     }
 
@@ -563,13 +369,7 @@ impl NonlinearPlant for NonlinearWhipple {
 
 /// An 11-entry state from a slice, or an error naming its length.
 fn fixed_state(state: &[f64]) -> Result<[f64; 11]> {
-    state.try_into().map_err(|_| {
-        Error::argument(
-            "state",
-            format!("{} entries", state.len()),
-            "must have 11 entries (x, y, yaw, roll, pitch, steer, rear_wheel, front_wheel, roll_rate, steer_rate, rear_wheel_rate)",
-        )
-    })
+    constrained::fixed("state", state, &NONLINEAR_STATE_NAMES)
 }
 
 #[cfg(test)]
