@@ -29,7 +29,7 @@ from .models import (
     merge_torso,
     split_torso,
 )
-from .nonlinear import NonlinearModel, NonlinearWhippleModel
+from .nonlinear import NonlinearExtendedModel, NonlinearModel, NonlinearWhippleModel
 from .parameters import (
     PARAMETER_NAMES,
     ParameterWarning,
@@ -53,6 +53,7 @@ __all__ = [
     "ExtendedModel",
     "LinearModel",
     "Merge",
+    "NonlinearExtendedModel",
     "NonlinearModel",
     "NonlinearWhippleModel",
     "ParameterWarning",

@@ -241,6 +241,8 @@ __all__ += [
     "NonlinearModel",
     "NONLINEAR_STATE_NAMES",
     "NONLINEAR_INPUT_NAMES",
+    "EXTENDED_STATE_NAMES",
+    "EXTENDED_INPUT_NAMES",
     "nonlinear_whipple_check",
     "nonlinear_whipple_check_state",
     "nonlinear_whipple_evaluate",
@@ -251,6 +253,8 @@ __all__ += [
 
 NONLINEAR_STATE_NAMES: list[str]
 NONLINEAR_INPUT_NAMES: list[str]
+EXTENDED_STATE_NAMES: list[str]
+EXTENDED_INPUT_NAMES: list[str]
 
 @final
 class NonlinearModel:

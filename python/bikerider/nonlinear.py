@@ -17,21 +17,36 @@ upright at speed v the rear wheel turns at -v/rR.
 Inputs, 4 entries (:attr:`NonlinearWhippleModel.input_names`): roll torque on the rear
 frame [N m], steer torque [N m], drive torque on the rear wheel, positive forward
 [N m], lateral force at the rear frame's mass centre, horizontal [N].
+
+:class:`NonlinearExtendedModel` is the same bicycle with the rider's upper torso
+hinged on the rear frame (the bodies and hinge of :class:`~bikerider.ExtendedModel`).
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
 from . import _core
-from .models import ParametersLike, _whipple_parameters
-from .parameters import WhippleParameters
+from .models import (
+    ParametersLike,
+    _no_overrides,
+    _read_rider_tables,
+    _torso_tables,
+    _whipple_parameters,
+)
+from .parameters import TorsoParameters, WhippleParameters
 
-__all__ = ["NonlinearEvaluation", "NonlinearModel", "NonlinearWhippleModel"]
+__all__ = [
+    "NonlinearEvaluation",
+    "NonlinearExtendedModel",
+    "NonlinearModel",
+    "NonlinearWhippleModel",
+]
 
 
 class NonlinearEvaluation(NamedTuple):
@@ -49,14 +64,14 @@ class NonlinearEvaluation(NamedTuple):
 class NonlinearModel:
     """What every nonlinear plant offers (the core's plant in :attr:`_core`): names,
     the equations of motion, the energy and the linearisation. Not built directly:
-    use :class:`NonlinearWhippleModel` (or the extended plant with the torso)."""
+    use :class:`NonlinearWhippleModel` or :class:`NonlinearExtendedModel`."""
 
     _core: _core.NonlinearModel
     _speed: str
 
     @property
     def name(self) -> str:
-        """Short name, as in a study file (``nonlinear_whipple``)."""
+        """Short name, as in a study file (``nonlinear_whipple``, ``nonlinear_extended``)."""
         return self._core.name
 
     @property
@@ -170,3 +185,75 @@ class NonlinearWhippleModel(NonlinearModel):
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (type(self), (self._parameters, self._speed))
+
+
+class NonlinearExtendedModel(NonlinearModel):
+    """The nonlinear extended plant: the Carvallo-Whipple bicycle at any lean with the
+    rider's upper torso hinged on the rear frame, as :class:`~bikerider.ExtendedModel`
+    has it (spring and damper at the hinge, lean torque between torso and rear frame,
+    steer torque reacted on the torso), without linearising.
+
+    State, 13 entries (:attr:`state_names`): ``[x, y, yaw, roll, pitch, steer, lean,
+    rear_wheel, front_wheel, roll_rate, steer_rate, lean_rate, rear_wheel_rate]``, lean
+    the torso's relative to the rear frame, positive to the right; the rest as in
+    :class:`NonlinearWhippleModel`. Inputs, 5 entries (:attr:`input_names`): roll
+    torque on the rear frame, steer torque, lean torque, drive torque on the rear wheel
+    [N m], and a horizontal lateral force at the seat (the torso's hinge, where
+    :class:`~bikerider.DetailedModel` applies its lateral force) [N].
+
+    Parameters
+    ----------
+    rear_frame
+        Benchmark parameters whose rear body is the rear frame *without* the torso;
+        None for the benchmark bicycle with ``torso`` split off its rear body; or a
+        parameter file, read as :class:`~bikerider.ExtendedModel` reads it (then
+        ``torso`` must be None: the file's tables give it). Both wheel radii must be
+        positive.
+    torso
+        :class:`TorsoParameters` or a mapping of them, or None for the default rider.
+    speed
+        ``"held"`` (default) or ``"free"``, as for :class:`NonlinearWhippleModel`
+        (torque-free and undamped, ``"free"`` conserves the energy, the hinge
+        spring's included).
+    """
+
+    state_names: tuple[str, ...] = tuple(_core.EXTENDED_STATE_NAMES)
+    input_names: tuple[str, ...] = tuple(_core.EXTENDED_INPUT_NAMES)
+
+    def __init__(
+        self,
+        rear_frame: ParametersLike = None,
+        torso: TorsoParameters | Mapping[str, Any] | None = None,
+        speed: str = "held",
+    ) -> None:
+        if isinstance(rear_frame, (str, os.PathLike)):
+            _no_overrides(rear_frame, torso=torso)
+            rear_frame, torso, _ = _read_rider_tables(rear_frame)
+        self._rear_frame, self._torso = _torso_tables(rear_frame, torso)
+        if not isinstance(speed, str):
+            raise ValueError(f"speed = {speed!r}: must be 'held' or 'free'")
+        self._core = _core.NonlinearModel(
+            "nonlinear_extended", self._rear_frame.as_dict(), self._torso.as_dict(), speed
+        )
+        self._speed = speed
+
+    @property
+    def parameters(self) -> WhippleParameters:
+        """The rear frame's benchmark parameters (the rear body without the torso)."""
+        return self._rear_frame
+
+    @property
+    def rear_frame(self) -> WhippleParameters:
+        """The rear frame's benchmark parameters (as :attr:`parameters`)."""
+        return self._rear_frame
+
+    @property
+    def torso(self) -> TorsoParameters:
+        """The rider's upper torso."""
+        return self._torso
+
+    def __repr__(self) -> str:
+        return f"NonlinearExtendedModel(speed={self._speed!r})"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self._rear_frame, self._torso, self._speed))

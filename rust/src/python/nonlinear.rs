@@ -12,8 +12,10 @@ use pyo3::prelude::*;
 use super::models::matrix_to_array;
 use crate::error::Error;
 use crate::models::nonlinear::{
-    NonlinearPlant, NonlinearWhipple, SpeedMode, NONLINEAR_INPUT_NAMES, NONLINEAR_STATE_NAMES,
+    NonlinearExtended, NonlinearPlant, NonlinearWhipple, SpeedMode, EXTENDED_INPUT_NAMES,
+    EXTENDED_STATE_NAMES, NONLINEAR_INPUT_NAMES, NONLINEAR_STATE_NAMES,
 };
+use crate::models::torso::TorsoParameters;
 use crate::params::WhippleParameters;
 
 /// A pair of matrices handed to Python, (A, B).
@@ -44,9 +46,10 @@ pub(crate) struct NonlinearModel {
 
 #[pymethods]
 impl NonlinearModel {
-    /// The plant `kind` (`nonlinear_whipple`) from the benchmark parameters (of
-    /// the rear frame without the torso where the plant has one), the torso's
-    /// (None for a plant without) and the speed mode (`held`, `free`).
+    /// The plant `kind` (`nonlinear_whipple`, `nonlinear_extended`) from the
+    /// benchmark parameters (of the rear frame without the torso where the plant
+    /// has one), the torso's (None for a plant without, required with) and the
+    /// speed mode (`held`, `free`).
     #[new]
     #[pyo3(signature = (kind, parameters, torso = None, speed = "held"))]
     fn new(
@@ -67,11 +70,24 @@ impl NonlinearModel {
                 )
                 .into())
             }
+            ("nonlinear_extended", Some(torso)) => Arc::new(NonlinearExtended::new(
+                parameters,
+                TorsoParameters::from_map(&torso)?,
+                mode,
+            )?),
+            ("nonlinear_extended", None) => {
+                return Err(Error::argument(
+                    "torso",
+                    "None",
+                    "the nonlinear extended plant needs the torso's parameters",
+                )
+                .into())
+            }
             (other, _) => {
                 return Err(Error::argument(
                     "nonlinear plant",
                     format!("'{other}'"),
-                    "must be nonlinear_whipple",
+                    "must be nonlinear_whipple or nonlinear_extended",
                 )
                 .into())
             }
@@ -79,7 +95,7 @@ impl NonlinearModel {
         Ok(NonlinearModel { inner })
     }
 
-    /// Short name (`nonlinear_whipple`).
+    /// Short name (`nonlinear_whipple`, `nonlinear_extended`).
     #[getter]
     fn name(&self) -> &'static str {
         self.inner.name()
@@ -237,6 +253,8 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NonlinearModel>()?;
     m.add("NONLINEAR_STATE_NAMES", NONLINEAR_STATE_NAMES.to_vec())?;
     m.add("NONLINEAR_INPUT_NAMES", NONLINEAR_INPUT_NAMES.to_vec())?;
+    m.add("EXTENDED_STATE_NAMES", EXTENDED_STATE_NAMES.to_vec())?;
+    m.add("EXTENDED_INPUT_NAMES", EXTENDED_INPUT_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_check, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_check_state, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_evaluate, m)?)?;
