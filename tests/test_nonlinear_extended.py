@@ -27,6 +27,7 @@ from bikerider import (
     _core,
 )
 from bikerider.reference import extended as ref_extended
+from bikerider.reference import nonlinear as ref_whipple_nl
 from bikerider.reference import nonlinear_extended as ref
 
 from conftest import DATA
@@ -232,6 +233,28 @@ def test_the_damper_dissipates() -> None:
     assert lost > 0.0
     # The trapezoid rule's error is of order dt^2 of the power's curvature.
     assert lost == pytest.approx(dissipated, rel=1e-4)
+
+
+def test_reference_with_the_torso_locked_is_the_whipple_reference_of_the_merged_body() -> None:
+    """At zero lean and lean rate, the lean torque that makes the lean acceleration
+    zero locks the hinge: every coordinate's acceleration is then the nonlinear
+    Whipple bicycle's with rear frame and torso merged (the two NumPy twins)."""
+    merged = ref_extended.merge_torso(REAR, TORSO)
+    w_state = ref_whipple_nl.upright_state(merged, 4.0)
+    w_state[2:4], w_state[5], w_state[8:10] = [0.3, 0.35], 0.15, [0.2, -0.4]
+    state = np.insert(np.insert(w_state, 6, 0.0), 11, 0.0)
+
+    def lean_acc(torque: float) -> float:
+        return ref.evaluate(REAR, TORSO, state, [0.5, 1.0, torque, 0.0, 0.0])[0][11]
+
+    a0, a1 = lean_acc(0.0), lean_acc(1.0)
+    forces = [0.5, 1.0, -a0 / (a1 - a0), 0.0, 0.0]
+    udot = ref.full_accelerations(REAR, TORSO, state, forces)
+    want = ref_whipple_nl.full_accelerations(merged, w_state, [0.5, 1.0, 0.0, 0.0])
+    assert abs(udot[6]) < 1e-10
+    np.testing.assert_allclose(np.delete(udot, 6), want, rtol=1e-9, atol=1e-10)
+    _, _, torque = ref.evaluate(REAR, TORSO, state, forces)
+    assert torque == pytest.approx(ref_whipple_nl.evaluate(merged, w_state, forces[:2] + [0, 0])[2])
 
 
 @pytest.mark.parametrize("speed", [2.0, 5.0])

@@ -507,6 +507,21 @@ mod tests {
                 "{what}: {got} vs {want}"
             );
         }
+        // Every coordinate's acceleration, the dependent ones from the constraints.
+        let udot = plant
+            .coordinate_accelerations(&state, &[0.5, 1.0, locking, 0.0, 0.0])
+            .expect("accelerations");
+        let w_udot = whipple
+            .coordinate_accelerations(&w_state, &[0.5, 1.0, 0.0, 0.0])
+            .expect("whipple accelerations");
+        assert!(udot[6].abs() < 1e-10, "lean acceleration {}", udot[6]);
+        let others = [0, 1, 2, 3, 4, 5, 7, 8].map(|i| udot[i]);
+        for (k, (got, want)) in others.iter().zip(w_udot).enumerate() {
+            assert!(
+                (got - want).abs() < 1e-9 * want.abs().max(1.0),
+                "coordinate {k}: {got} vs {want}"
+            );
+        }
     }
 
     #[test]
