@@ -308,6 +308,7 @@ def test_public_model_class() -> None:
     assert model.rear_frame == linear.rear_frame == model.parameters
     assert model.torso == linear.torso == TorsoParameters.default()
     assert_linearisation(model, linear, 5.0)
+    assert_linearisation(model, model.linear_model(), 7.0)
     torso = {**TORSO, "stiffness": 300.0}
     given_torso = NonlinearExtendedModel(torso=TorsoParameters(torso), speed="free")
     assert given_torso.torso == ExtendedModel(torso=torso).torso

@@ -33,6 +33,7 @@ import numpy.typing as npt
 
 from . import _core
 from .models import (
+    ExtendedModel,
     ParametersLike,
     _no_overrides,
     _read_rider_tables,
@@ -251,6 +252,11 @@ class NonlinearExtendedModel(NonlinearModel):
     def torso(self) -> TorsoParameters:
         """The rider's upper torso."""
         return self._torso
+
+    def linear_model(self) -> ExtendedModel:
+        """The extended model of the same bicycle and torso, which this plant
+        linearises to about upright straight running."""
+        return ExtendedModel(self._rear_frame, self._torso)
 
     def __repr__(self) -> str:
         return f"NonlinearExtendedModel(speed={self._speed!r})"
