@@ -442,7 +442,7 @@ mod tests {
         };
         let dt = 1e-3;
         let (mut worst_energy, mut worst_height, mut largest_lean) = (0.0_f64, 0.0_f64, 0.0_f64);
-        for _ in 0..5_000 {
+        for _ in 0..10_000 {
             let k1 = f(&state);
             let k2 = f(&add(&state, &k1, dt / 2.0));
             let k3 = f(&add(&state, &k2, dt / 2.0));
