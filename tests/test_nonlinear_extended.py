@@ -235,6 +235,78 @@ def test_the_damper_dissipates() -> None:
     assert lost == pytest.approx(dissipated, rel=1e-4)
 
 
+def hinge_point(rear: Any, torso: Any, q: np.ndarray) -> np.ndarray:
+    """The seat (the hinge's point in the rear frame's plane) in the ground frame
+    from the coordinates, by rotation matrices written here: yaw about the ground's
+    z, roll about the yaw frame's x, pitch about the roll frame's y."""
+    x, y, yaw, roll, pitch = q[:5]
+
+    def rotation(axis: int, angle: float) -> np.ndarray:
+        c, s = math.cos(angle), math.sin(angle)
+        i, j = [k for k in range(3) if k != axis]
+        r = np.eye(3)
+        r[i, i], r[j, j] = c, c
+        r[i, j], r[j, i] = (-s, s) if axis != 1 else (s, -s)
+        return r
+
+    to_roll = rotation(2, yaw) @ rotation(0, roll)
+    to_rear = to_roll @ rotation(1, pitch)
+    centre = np.array([x, y, 0.0]) - rear["rR"] * to_roll[:, 2]
+    return (
+        centre + torso["x"] * to_rear[:, 0] + (rear["rR"] - torso["hinge_height"]) * to_rear[:, 2]
+    )
+
+
+@settings(max_examples=30, deadline=None)
+@given(sets=rider_sets(), state=states(), forces=inputs)
+def test_energy_balance_places_every_input(sets: Any, state: np.ndarray, forces: list) -> None:
+    """The energy's rate along the motion (speed free) equals the inputs' power minus
+    the damper's, each written here from where the issue puts it: roll torque times
+    roll rate; steer torque times the front frame's rate relative to the torso
+    (steer rate - sin(lam) lean rate: the torso takes the reaction); lean torque times
+    lean rate; drive torque times -rear wheel rate; the lateral force (along the yaw
+    frame's y) times the seat's velocity along it; -damping lean_rate^2."""
+    rear, torso, _ = sets
+    plant = core(rear, torso, "free")
+    try:
+        derivative, _ = core_derivative(plant, state, forces)
+    except ArithmeticError:
+        return  # no pitch puts the front wheel on the ground
+    # The state's pitch is only the solve's guess: the motion starts on the contact.
+    q = state[:9].copy()
+    q[4] = ref.solve_pitch(rear, torso, q[3], q[5], q[4])
+    on_contact = state.copy()
+    on_contact[4] = q[4]
+    eps = 1e-4
+
+    def energy_at(step: float) -> float:
+        return plant.energy(list(on_contact + step * derivative))
+
+    # Fourth-order central differences along the motion (its steps leave the
+    # contact by O(eps^2), which the energy's own pitch solve takes back).
+    rate = (
+        -energy_at(2 * eps) + 8 * energy_at(eps) - 8 * energy_at(-eps) + energy_at(-2 * eps)
+    ) / (12 * eps)
+    qdot = derivative[:9]
+    seat_velocity = (
+        hinge_point(rear, torso, q + eps * qdot) - hinge_point(rear, torso, q - eps * qdot)
+    ) / (2 * eps)
+    yaw = q[2]
+    lateral = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+    roll_rate, steer_rate, lean_rate, wheel_rate = on_contact[9:]
+    powers = [
+        forces[0] * roll_rate,
+        forces[1] * (steer_rate - math.sin(rear["lam"]) * lean_rate),
+        forces[2] * lean_rate,
+        -forces[3] * wheel_rate,
+        forces[4] * lateral @ seat_velocity,
+        -torso["damping"] * lean_rate**2,
+    ]
+    # The differences' rounding, about 1e-16 |E| / eps = 1e-12 |E|, with a margin.
+    tolerance = 1e-7 * sum(abs(p) for p in powers) + 1e-10 * abs(energy_at(0.0))
+    assert rate == pytest.approx(sum(powers), abs=tolerance), (rate, powers)
+
+
 def test_reference_with_the_torso_locked_is_the_whipple_reference_of_the_merged_body() -> None:
     """At zero lean and lean rate, the lean torque that makes the lean acceleration
     zero locks the hinge: every coordinate's acceleration is then the nonlinear
