@@ -13,8 +13,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from physics_sets import rider_sets
 
-from bikerider import NonlinearWhippleModel, WhippleModel, montecarlo, paths
+from bikerider import (
+    ExtendedModel,
+    NonlinearExtendedModel,
+    NonlinearModel,
+    NonlinearWhippleModel,
+    WhippleModel,
+    montecarlo,
+    paths,
+)
 from bikerider.reference import _generated_nonlinear as gen
 from bikerider.reference import paths as refpaths
 from bikerider.reference import rider as ref
@@ -27,7 +36,8 @@ from conftest import whipple_parameters
 PLANT = NonlinearWhippleModel()
 
 
-def _reference_run(p: dict[str, float], rider: Rider, speed: float, duration: float, dt: float):
+def _reference_run(plant: NonlinearModel, rider: Rider, speed: float, duration: float, dt: float):
+    p = plant.whipple_reduction().parameters.as_dict()
     scale = math.cos(p["lam"]) / p["w"]
     yaw = np.array([0.0, speed * scale, 0.0, p["c"] * scale])
     a_m, b_m = rw.state_space(p, speed)
@@ -38,8 +48,8 @@ def _reference_run(p: dict[str, float], rider: Rider, speed: float, duration: fl
     return ref.simulate(
         np.zeros((0, 0)),
         np.zeros((0, 0)),
-        PLANT.state_names,
-        PLANT.input_names,
+        plant.state_names,
+        plant.input_names,
         np.zeros(0),
         np.zeros(0),
         design,
@@ -50,7 +60,11 @@ def _reference_run(p: dict[str, float], rider: Rider, speed: float, duration: fl
         duration,
         dt,
         "rk4",
-        nonlinear=p,
+        nonlinear=(
+            (plant.rear_frame.as_dict(), plant.torso.as_dict())
+            if isinstance(plant, NonlinearExtendedModel)
+            else p
+        ),
     )
 
 
@@ -59,13 +73,24 @@ def _reference_run(p: dict[str, float], rider: Rider, speed: float, duration: fl
 def test_rust_equals_the_reference_closed_loop(p: dict[str, float], speed: float, delay: float):
     # Into the curve: the rider turns and leans the bicycle; every state of the
     # nonlinear run, the applied torque and the rear contact point agree.
-    rider = Rider(perception_delay=delay)
+    _agrees_with_the_reference(NonlinearWhippleModel(p), Rider(perception_delay=delay), speed)
+
+
+@settings(max_examples=3, deadline=None)
+@given(sets=rider_sets(), speed=st.floats(3.0, 7.0), delay=st.sampled_from([0.0, 0.1]))
+def test_rust_equals_the_reference_closed_loop_with_a_torso(
+    sets: tuple[dict, dict, dict], speed: float, delay: float
+) -> None:
+    rear, torso, _ = sets
+    plant = NonlinearExtendedModel(rear, torso)
+    _agrees_with_the_reference(plant, Rider(perception_delay=delay), speed)
+
+
+def _agrees_with_the_reference(plant: NonlinearModel, rider: Rider, speed: float) -> None:
     duration = 30.0 / speed + 2.0
-    want = _reference_run(p, rider, speed, duration, NONLINEAR_PLANT_STEP)
-    got = simulate(
-        NonlinearWhippleModel(p), rider, paths.curve_entry(speed=speed), duration=duration
-    )
-    assert got.state_names == list(PLANT.state_names)
+    want = _reference_run(plant, rider, speed, duration, NONLINEAR_PLANT_STEP)
+    got = simulate(plant, rider, paths.curve_entry(speed=speed), duration=duration)
+    assert got.state_names == list(plant.state_names)
     for name, ours in (
         ("states", got.states),
         ("applied", got.applied_torque),
@@ -90,8 +115,11 @@ def test_rust_equals_the_reference_closed_loop(p: dict[str, float], speed: float
     ],
     ids=["curve_entry", "lane_change", "s_bend", "impulse"],
 )
-def test_every_manoeuvre_rides_on_the_nonlinear_plant(manoeuvre: paths.Manoeuvre) -> None:
-    run = simulate(PLANT, path=manoeuvre)
+@pytest.mark.parametrize("plant", [PLANT, NonlinearExtendedModel()], ids=["whipple", "extended"])
+def test_every_manoeuvre_rides_on_the_nonlinear_plant(
+    manoeuvre: paths.Manoeuvre, plant: NonlinearModel
+) -> None:
+    run = simulate(plant, path=manoeuvre)
     assert run.metrics.status == "completed", run.metrics
     assert run.metrics.max_lateral_deviation < 0.15
     # The rear contact point and yaw are the plant's own states.
@@ -100,10 +128,10 @@ def test_every_manoeuvre_rides_on_the_nonlinear_plant(manoeuvre: paths.Manoeuvre
     assert np.array_equal(run.heading, run.state("yaw"))
     # Held speed: the rear wheel's rate never changes; the drive torque holding it
     # is reported, as is the energy.
-    assert np.all(run.state("rear_wheel_rate") == -4.0 / PLANT.parameters.rR)
+    assert np.all(run.state("rear_wheel_rate") == -4.0 / plant.parameters.rR)
     assert run.drive_torque is not None and run.energy is not None
     assert np.isfinite(run.drive_torque).all() and np.isfinite(run.energy).all()
-    assert run.plant_name == "nonlinear_whipple"
+    assert run.plant_name == plant.name
     assert not run.exact_internal_model
     if manoeuvre.disturbance is not None:
         # The impulse is the plant's lateral force at the rear frame's mass centre.
@@ -140,13 +168,18 @@ def test_a_linear_plant_runs_without_a_rider_too() -> None:
     assert run.energy is None and run.input_names == []
 
 
-def test_small_motions_agree_with_the_linear_loop() -> None:
+@pytest.mark.parametrize(
+    "plants",
+    [(PLANT, WhippleModel()), (NonlinearExtendedModel(), ExtendedModel())],
+    ids=["whipple", "extended"],
+)
+def test_small_motions_agree_with_the_linear_loop(plants: tuple) -> None:
     # 200 m at 4 m/s (0.47 deg of lean): every metric within 1 % but the rms lateral
     # deviation, a residual (the rider's steady offset in the arc, 0.42 mm) that is
     # off by 1.3 % and converges as 1/R^2 (docs/nonlinear.rst).
     manoeuvre = paths.curve_entry(speed=4.0, radius=200.0)
-    nonlinear = simulate_metrics(PLANT, path=manoeuvre).as_dict()
-    linear = simulate_metrics(WhippleModel(), path=manoeuvre).as_dict()
+    nonlinear = simulate_metrics(plants[0], path=manoeuvre).as_dict()
+    linear = simulate_metrics(plants[1], path=manoeuvre).as_dict()
     for name in (
         "max_lateral_deviation",
         "peak_steer_torque",
@@ -157,8 +190,9 @@ def test_small_motions_agree_with_the_linear_loop() -> None:
         "outward_excursion",
         "counter_steer_torque",
         "steady_steer_torque",
+        "peak_lean_torque",
     ):
-        assert nonlinear[name] == pytest.approx(linear[name], rel=0.01), name
+        assert nonlinear[name] == pytest.approx(linear[name], rel=0.01, abs=1e-12), name
     assert nonlinear["rms_lateral_deviation"] == pytest.approx(
         linear["rms_lateral_deviation"], rel=0.015
     )

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.linalg import expm, lu_factor, lu_solve, solve_discrete_are
 
 from . import nonlinear as reference_nonlinear
+from . import nonlinear_extended as reference_extended
 from . import whipple
 from .paths import ReferencePath
 
@@ -174,18 +175,43 @@ def simulate(
     integrator: str,
     fall_limit: float = 1.0,
     steer_limit: float = math.pi / 2,
-    nonlinear: Mapping[str, float] | None = None,
+    nonlinear: Mapping[str, float] | tuple[Mapping[str, float], Mapping[str, float]] | None = None,
 ) -> dict[str, np.ndarray]:
     """The closed loop (docs/rider.rst), step by step as documented in
     ``bikerider.simulate`` (no noise, no disturbance).
 
-    ``nonlinear``: the benchmark parameters of a nonlinear Whipple plant (speed
-    held) to ride instead of the linear ``plant_a``, ``plant_b`` (then only
+    ``nonlinear``: the benchmark parameters of a nonlinear Whipple plant, or the
+    rear frame's and the torso's of a nonlinear extended plant (speed held), to
+    ride instead of the linear ``plant_a``, ``plant_b`` (then only
     ``plant_states`` and ``plant_inputs`` are read, its names): RK4 on its state
     and the neuromuscular states, the pitch solved at every stage and after every
     step, the rear contact point and yaw its own states."""
     path = ReferencePath(segments)
     v, h = speed, dt
+    if isinstance(nonlinear, tuple):
+        rear_frame, torso = nonlinear
+
+        def plant_rates(x: np.ndarray, forces: np.ndarray) -> np.ndarray:
+            return reference_extended.evaluate(rear_frame, torso, x, forces)[0]
+
+        def pitch(x: np.ndarray) -> float:
+            return reference_extended.solve_pitch(rear_frame, torso, x[3], x[5], x[4])
+
+        def upright() -> np.ndarray:
+            return reference_extended.upright_state(rear_frame, v)
+
+    elif nonlinear is not None:
+        bicycle = nonlinear
+
+        def plant_rates(x: np.ndarray, forces: np.ndarray) -> np.ndarray:
+            return reference_nonlinear.evaluate(bicycle, x, forces)[0]
+
+        def pitch(x: np.ndarray) -> float:
+            return reference_nonlinear.solve_pitch(bicycle, x[3], x[5], x[4])
+
+        def upright() -> np.ndarray:
+            return reference_nonlinear.upright_state(bicycle, v)
+
     n_p = len(plant_states) if nonlinear is not None else plant_a.shape[0]
     inputs = list(props["inputs"])
     m = len(inputs)
@@ -211,9 +237,8 @@ def simulate(
         forces = np.zeros(len(plant_inputs))
         for k, name in enumerate(inputs):
             forces[list(plant_inputs).index(name)] += z[n_p + 2 * k]
-        assert nonlinear is not None
         derivative = np.zeros(n_z)
-        derivative[:n_p] = reference_nonlinear.evaluate(nonlinear, z[:n_p], forces)[0]
+        derivative[:n_p] = plant_rates(z[:n_p], forces)
         # The neuromuscular rows of a (nothing else is in a for a nonlinear plant).
         derivative[n_p:] = a[n_p:] @ z + b[n_p:] @ u
         return derivative
@@ -241,7 +266,7 @@ def simulate(
             k3 = nonlinear_rate(z + 0.5 * h * k2, u)
             k4 = nonlinear_rate(z + h * k3, u)
             nxt = z + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            nxt[4] = reference_nonlinear.solve_pitch(nonlinear, nxt[3], nxt[5], nxt[4])
+            nxt[4] = pitch(nxt)
             return nxt, nxt[:2].copy()
         if integrator == "rk4":
             bw = b @ u
@@ -275,7 +300,7 @@ def simulate(
 
     z = np.zeros(n_z)
     if nonlinear is not None:
-        z[:n_p] = reference_nonlinear.upright_state(nonlinear, v)
+        z[:n_p] = upright()
     q = np.zeros(2)
     steps = int(round(duration / h))
 

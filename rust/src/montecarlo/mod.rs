@@ -32,7 +32,7 @@ use rayon::prelude::*;
 use crate::closed_loop::{ClosedLoop, Disturbance, Metrics, Plant, SimulationConfig, Status};
 use crate::eigen::eigenvalues;
 use crate::error::{Error, Result};
-use crate::models::nonlinear::{NonlinearPlant, NonlinearWhipple, SpeedMode};
+use crate::models::nonlinear::{NonlinearExtended, NonlinearPlant, NonlinearWhipple, SpeedMode};
 use crate::models::{
     merge_torso, DetailedModel, DetailedNoTorsoModel, ExtendedModel, LinearModel, WhippleModel,
 };
@@ -305,6 +305,11 @@ fn build_models(study: &Study, setup: &study::SampleSetup) -> Result<Models> {
         )?)),
         PlantKind::NonlinearWhipple => SamplePlant::Nonlinear(Arc::new(NonlinearWhipple::new(
             setup.bicycle,
+            SpeedMode::Held,
+        )?)),
+        PlantKind::NonlinearExtended => SamplePlant::Nonlinear(Arc::new(NonlinearExtended::new(
+            setup.bicycle,
+            setup.torso,
             SpeedMode::Held,
         )?)),
     };

@@ -85,6 +85,8 @@ pub enum PlantKind {
     DetailedNoTorso,
     /// The nonlinear Whipple bicycle (any lean), rider rigid on the rear frame.
     NonlinearWhipple,
+    /// The nonlinear bicycle with the upper torso leaning.
+    NonlinearExtended,
 }
 
 impl PlantKind {
@@ -92,12 +94,13 @@ impl PlantKind {
     pub const DEFAULT: PlantKind = PlantKind::Detailed;
 
     /// Every plant's name.
-    pub const NAMES: [&'static str; 5] = [
+    pub const NAMES: [&'static str; 6] = [
         "whipple",
         "extended",
         "detailed",
         "detailed_no_torso",
         "nonlinear_whipple",
+        "nonlinear_extended",
     ];
 
     /// The plant named `name`.
@@ -108,6 +111,7 @@ impl PlantKind {
             "detailed" => Ok(PlantKind::Detailed),
             "detailed_no_torso" => Ok(PlantKind::DetailedNoTorso),
             "nonlinear_whipple" => Ok(PlantKind::NonlinearWhipple),
+            "nonlinear_extended" => Ok(PlantKind::NonlinearExtended),
             _ => Err(Error::argument(
                 "plant",
                 format!("'{name}'"),
@@ -124,18 +128,25 @@ impl PlantKind {
             PlantKind::Detailed => "detailed",
             PlantKind::DetailedNoTorso => "detailed_no_torso",
             PlantKind::NonlinearWhipple => "nonlinear_whipple",
+            PlantKind::NonlinearExtended => "nonlinear_extended",
         }
     }
 
     /// Whether the plant is nonlinear (integrated by RK4 at
     /// [`crate::closed_loop::config::NONLINEAR_PLANT_STEP`] by default).
     pub fn is_nonlinear(&self) -> bool {
-        matches!(self, PlantKind::NonlinearWhipple)
+        matches!(
+            self,
+            PlantKind::NonlinearWhipple | PlantKind::NonlinearExtended
+        )
     }
 
     /// Whether the plant has the rider's torso as a body of its own.
     pub fn has_torso(&self) -> bool {
-        matches!(self, PlantKind::Extended | PlantKind::Detailed)
+        matches!(
+            self,
+            PlantKind::Extended | PlantKind::Detailed | PlantKind::NonlinearExtended
+        )
     }
 
     /// Whether the plant's tyres slip.
