@@ -21,6 +21,7 @@ pub mod rider;
 pub mod rng;
 pub mod roots;
 pub mod stability;
+pub mod steady_turn;
 pub mod transfer;
 
 #[cfg(feature = "python")]

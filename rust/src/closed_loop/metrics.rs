@@ -25,19 +25,23 @@ pub const TURN_IN_FRACTION: f64 = 0.5;
 /// Length of the final stretch over which steady values are averaged [s].
 pub const STEADY_WINDOW: f64 = 3.0;
 
-/// Relative error of the small-angle approximation at the edge of the linear
-/// range: the linear models replace sin x by x, which overestimates it by
-/// x / sin x − 1.
+/// Tolerance of the linear range: the largest relative difference between a
+/// linear plant's steady turns and the nonlinear bicycle's that the range allows.
 pub const SMALL_ANGLE_ERROR: f64 = 0.02;
 
-/// The largest |angle| [rad] at which x / sin x − 1 ≤ [`SMALL_ANGLE_ERROR`]:
-/// the root of x − 1.02 sin x on (0, π/2), 0.34401361917805165 rad (19.71°),
-/// found by root finding to 40 digits and checked to within an ulp by the
-/// crate's Brent method in a test. A run whose roll or steer angle goes beyond
+/// The largest |angle| [rad] up to which the linear plants describe the bicycle
+/// to [`SMALL_ANGLE_ERROR`]: the nonlinear Whipple benchmark bicycle's steady
+/// roll where its linear model's steady roll, steer angle or steer torque at the
+/// same lateral acceleration first differs from the nonlinear one by 2 %, the
+/// smallest over 4 and 7 m/s ([`crate::steady_turn::linear_range`];
+/// docs/nonlinear.rst). It is the steer torque at 4 m/s, 2 % off at 0.0525 g
+/// (roll 2.98°; roll and steer angle alone stay within 2 % up to 8.4°). Rounded
+/// to 6 decimals; a test in `steady_turn` recomputes it and fails when they
+/// differ by more than the rounding. A run whose roll or steer angle goes beyond
 /// it is outside the range where the linearised plant describes the bicycle
-/// (the steer enters the linear models' kinematics, sin δ and cos δ replaced by
-/// δ and 1, the same way the roll enters its gravity terms).
-pub const SMALL_ANGLE_LIMIT: f64 = 0.344_013_619_178_051_7;
+/// (the steer angle is held to the same bound: it enters the linear models'
+/// kinematics and front-frame geometry as the roll enters their gravity terms).
+pub const SMALL_ANGLE_LIMIT: f64 = 0.051_993;
 
 /// Summary of a run. Angles in rad, torques in N m, lengths in m.
 #[derive(Debug, Clone, PartialEq)]
@@ -564,23 +568,6 @@ mod tests {
     }
 
     #[test]
-    fn the_small_angle_limit_is_the_root_of_its_definition() {
-        let f = |x: f64| x - (1.0 + SMALL_ANGLE_ERROR) * x.sin();
-        let root = crate::roots::brent(f, 0.1, 1.0, 1e-300).expect("root");
-        assert!(
-            (root - SMALL_ANGLE_LIMIT).abs() <= f64::EPSILON * root,
-            "{root}"
-        );
-        // x / sin x - 1 crosses 2 % there (its slope, 0.12 /rad, resolves a
-        // relative step of 1e-12 but not of a few ulps).
-        let below = SMALL_ANGLE_LIMIT * (1.0 - 1e-12);
-        let above = SMALL_ANGLE_LIMIT * (1.0 + 1e-12);
-        assert!(below / below.sin() - 1.0 < SMALL_ANGLE_ERROR);
-        assert!(above / above.sin() - 1.0 > SMALL_ANGLE_ERROR);
-        assert!((SMALL_ANGLE_LIMIT.to_degrees() - 19.7105).abs() < 1e-4);
-    }
-
-    #[test]
     fn the_linear_range_flag_reads_the_peak_roll_and_steer() {
         let run = |roll: f64, steer: f64| {
             let mut acc = MetricsAccumulator::new(1.0, CounterSteerWindow::NONE, 5.0);
@@ -597,8 +584,8 @@ mod tests {
             }
             acc.finish(Status::Completed, None, 0.0, true)
         };
-        let m = run(0.3, 0.05);
-        assert!(m.within_linear_range && m.peak_steer == 0.05 && m.peak_roll == 0.3);
+        let m = run(0.05, 0.03);
+        assert!(m.within_linear_range && m.peak_steer == 0.03 && m.peak_roll == 0.05);
         assert!(run(SMALL_ANGLE_LIMIT, SMALL_ANGLE_LIMIT).within_linear_range);
         let beyond = SMALL_ANGLE_LIMIT * (1.0 + f64::EPSILON);
         assert!(!run(beyond, 0.0).within_linear_range);
