@@ -39,6 +39,7 @@ from .parameters import (
     WhippleParameters,
     read_parameter_file,
 )
+from .steady import SteadyTurn, steady_turn
 
 __version__: str = _core.__version__
 
@@ -59,6 +60,7 @@ __all__ = [
     "PlantChoice",
     "StableRange",
     "StateSpace",
+    "SteadyTurn",
     "TorsoParameters",
     "Tyre",
     "TyreParameters",
@@ -71,4 +73,5 @@ __all__ = [
     "merge_torso",
     "read_parameter_file",
     "split_torso",
+    "steady_turn",
 ]

@@ -297,3 +297,33 @@ def nonlinear_whipple_energy(parameters: dict[str, float], state: Sequence[float
 def nonlinear_whipple_linearised(
     parameters: dict[str, float], speed: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+
+# Steady turns (rust/src/python/steady.rs).
+
+__all__ += [
+    "STEADY_COMPARED",
+    "STEADY_RANGE_SPEEDS",
+    "STEADY_RANGE_MAX_LATERAL_ACCELERATION",
+    "SMALL_ANGLE_ERROR",
+    "steady_turn_linear",
+    "steady_turn_nonlinear",
+    "steady_linear_range",
+]
+
+STEADY_COMPARED: list[str]
+STEADY_RANGE_SPEEDS: list[float]
+STEADY_RANGE_MAX_LATERAL_ACCELERATION: float
+SMALL_ANGLE_ERROR: float
+
+def steady_turn_linear(
+    model: Model, speed: float, lateral_accelerations: Sequence[float]
+) -> dict[str, Any]: ...
+def steady_turn_nonlinear(
+    plant: NonlinearModel, speed: float, lateral_accelerations: Sequence[float]
+) -> dict[str, Any]: ...
+def steady_linear_range(
+    plant: NonlinearModel,
+    speeds: Sequence[float],
+    tolerance: float,
+    max_lateral_acceleration: float,
+) -> tuple[float, list[tuple[float, str, float | None, float | None]]]: ...

@@ -514,6 +514,13 @@ pub struct LinearRange {
     pub edges: Vec<RangeEdge>,
 }
 
+/// The speeds [m/s] at which the small-angle limit compares the steady turns
+/// (as the paper's curve entries: 4 m/s, and 7 m/s, above the weave and the
+/// capsize speeds of the benchmark bicycle).
+pub const RANGE_SPEEDS: [f64; 2] = [4.0, 7.0];
+/// The largest lateral acceleration the comparison searches, in g.
+pub const RANGE_MAX_LATERAL_ACCELERATION: f64 = 1.0;
+
 /// Steps of lateral acceleration in which [`linear_range`] searches, as a
 /// fraction of g; the edge is then found within a step by Brent's method.
 const RANGE_SEARCH_STEP: f64 = 0.01;
@@ -908,7 +915,13 @@ mod tests {
         // SMALL_ANGLE_LIMIT is documented as the steady-turn comparison at 4 and
         // 7 m/s rounded to 6 decimals; recomputed here.
         let bike = NonlinearWhipple::benchmark();
-        let range = linear_range(&bike, &[4.0, 7.0], SMALL_ANGLE_ERROR, g()).expect("range");
+        let range = linear_range(
+            &bike,
+            &RANGE_SPEEDS,
+            SMALL_ANGLE_ERROR,
+            RANGE_MAX_LATERAL_ACCELERATION * g(),
+        )
+        .expect("range");
         for e in &range.edges {
             println!(
                 "{} m/s {}: a = {:?} g, roll {:?} deg",

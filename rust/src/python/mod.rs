@@ -12,6 +12,7 @@ mod models;
 mod montecarlo;
 mod nonlinear;
 mod simulation;
+mod steady;
 
 impl From<Error> for PyErr {
     fn from(error: Error) -> PyErr {
@@ -30,5 +31,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     simulation::register(m)?;
     montecarlo::register(m)?;
     nonlinear::register(m)?;
+    steady::register(m)?;
     Ok(())
 }
