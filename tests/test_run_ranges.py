@@ -9,18 +9,20 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
 from test_cli import run
 
 from bikerider import DetailedModel, WhippleModel, montecarlo, paths
+from bikerider.reference import steady as ref_steady
 from bikerider.rider import Rider
 from bikerider.simulate import PATH_LIMIT, SMALL_ANGLE_LIMIT, simulate, simulate_metrics
 
 
-def test_the_small_angle_limit_is_where_sin_is_off_by_two_percent():
-    root = brentq(lambda x: x / math.sin(x) - 1.02, 0.1, 1.0, xtol=1e-17)
-    assert SMALL_ANGLE_LIMIT == pytest.approx(root, rel=2e-15)
-    assert math.degrees(SMALL_ANGLE_LIMIT) == pytest.approx(19.7105, abs=1e-4)
+def test_the_small_angle_limit_is_the_linear_range_of_the_steady_turns():
+    # Issue 18: the bound is where the linear steady turns leave the nonlinear
+    # bicycle's by 2 % (tests/test_steady_turn.py recomputes it in the core), no
+    # longer where x / sin x is 2 % off (19.71 deg), which no steady turn showed.
+    assert math.degrees(SMALL_ANGLE_LIMIT) == pytest.approx(2.979, abs=1e-3)
+    assert ref_steady.benchmark_small_angle_limit() == SMALL_ANGLE_LIMIT
 
 
 def test_the_detailed_plant_at_10_m_s_leaves_the_linear_range_without_falling():
@@ -29,9 +31,13 @@ def test_the_detailed_plant_at_10_m_s_leaves_the_linear_range_without_falling():
     assert m.status == "completed" and not m.fell
     assert math.degrees(m.peak_roll) == pytest.approx(39.7, abs=0.1)
     assert m.within_linear_range is False
-    nominal = simulate_metrics(DetailedModel(), Rider(), paths.curve_entry(speed=4.0))
+    # The paper's 15 m curve at 4 m/s leaves it too (6.2 deg of roll: the linear
+    # steady steer torque is 8 % off there); a 200 m curve stays within.
+    paper = simulate_metrics(DetailedModel(), Rider(), paths.curve_entry(speed=4.0))
+    assert paper.within_linear_range is False and paper.status == "completed"
+    nominal = simulate_metrics(DetailedModel(), Rider(), paths.curve_entry(speed=4.0, radius=200.0))
     assert nominal.within_linear_range is True
-    assert 0.0 < nominal.peak_steer < SMALL_ANGLE_LIMIT
+    assert 0.0 < nominal.peak_steer < SMALL_ANGLE_LIMIT and nominal.peak_roll < SMALL_ANGLE_LIMIT
 
 
 def test_the_flag_reads_the_peak_roll_and_steer_of_the_histories():

@@ -14,6 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from physics_sets import rider_sets
+from scipy.optimize import brentq
 
 import bikerider
 from bikerider import (
@@ -28,6 +29,7 @@ from bikerider.reference import analysis as ref_analysis
 from bikerider.reference import detailed as ref_detailed
 from bikerider.reference import extended as ref_extended
 from bikerider.reference import nonlinear as ref
+from bikerider.reference import steady as ref_steady
 from bikerider.reference import whipple as ref_whipple
 from bikerider.simulate import SMALL_ANGLE_LIMIT
 
@@ -209,3 +211,41 @@ def test_the_figure_has_its_panels_and_lines() -> None:
     assert "nonlinear_whipple, 7 m/s" in labels and "whipple, 4 m/s" in labels
     with pytest.raises(ValueError, match="points"):
         steady.plot_steady_turns([WhippleModel()], [4.0], points=1)
+
+
+def test_the_core_range_and_turns_equal_the_reference_ones() -> None:
+    # The reference solves its own equations by fsolve and brentq.
+    p = bikerider.WhippleParameters.benchmark().as_dict()
+    plant = NonlinearWhippleModel()
+    for v, fraction in ((2.0, 0.3), (4.0, 0.8), (7.0, -0.5)):
+        expected = ref_steady.nonlinear_turn(p, v, fraction * G)
+        t = steady_turn(plant, v, fraction * G)
+        got = np.array([float(t.roll), float(t.steer), float(t.steer_torque)])
+        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(
+            [float(steady_turn(WhippleModel(), v, fraction * G).roll)],
+            [ref_steady.linear_turn(p, v, fraction * G)[0]],
+            rtol=1e-12,
+        )
+    core = steady.linear_range(plant).roll
+    assert ref_steady.linear_range(p, steady.RANGE_SPEEDS) == pytest.approx(core, abs=1e-9)
+
+
+@pytest.mark.parametrize("v", [1.5, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0])
+def test_the_flag_on_roll_and_steer_trips_near_the_edge_at_every_speed(v: float) -> None:
+    # The bound comes from 4 and 7 m/s; held to both roll and steer angle it also
+    # trips at the other speeds no later than where the linear turn leaves 2.5 %
+    # (the steer angle catches the slow, tight turns, the roll the fast ones; from
+    # 7 m/s on it trips early, at 0.1-0.2 %). Not near the capsize speed (6.02
+    # m/s), where the linear steady steer torque is nearly zero and its relative
+    # difference means nothing.
+    plant, linear = NonlinearWhippleModel(), WhippleModel()
+
+    def largest_angle(a: float) -> float:
+        t = steady_turn(plant, v, a)
+        return max(abs(float(t.roll)), abs(float(t.steer))) - SMALL_ANGLE_LIMIT
+
+    trip = brentq(largest_angle, 1e-4, 0.5 * G, xtol=1e-12)
+    nl, lin = steady_turn(plant, v, trip), steady_turn(linear, v, trip)
+    worst = max(abs(float(getattr(lin, q) / getattr(nl, q)) - 1.0) for q in steady.COMPARED)
+    assert worst < 0.025, worst

@@ -63,8 +63,11 @@ __all__ = [
 INTEGRATORS: tuple[str, ...] = tuple(_core.INTEGRATORS)
 #: Default |lateral deviation| beyond which a run has lost the path [m].
 PATH_LIMIT: float = float(_core.PATH_LIMIT)
-#: Largest |roll| and |steer| of the linear range [rad]: x / sin x − 1 = 2 %
-#: there (0.344 rad, 19.7°), the root computed in the core.
+#: Largest roll and steer angle in magnitude of the linear range [rad] (0.051993
+#: rad, 2.98°): up to this roll the linear Whipple model's steady turns are within
+#: 2 % of the nonlinear bicycle's in roll, steer angle and steer torque at 4 and
+#: 7 m/s (:func:`bikerider.steady.linear_range`, docs/nonlinear.rst); defined in
+#: the core.
 SMALL_ANGLE_LIMIT: float = float(_core.SMALL_ANGLE_LIMIT)
 
 
@@ -94,8 +97,8 @@ class Metrics:
     """max |steer| [rad]."""
     within_linear_range: bool
     """Whether peak roll and peak steer stayed within :data:`SMALL_ANGLE_LIMIT`
-    (0.344 rad, 19.7°, where x / sin x − 1 reaches 2 %), the range the linear
-    plants describe; not a fall."""
+    (0.051993 rad, 2.98°: where the linear steady turns first differ from the
+    nonlinear bicycle's by 2 %), the range the linear plants describe; not a fall."""
     steady_roll: float | None
     """Mean lean of the whole bicycle–rider system (the plant's
     ``system_lean_row``) over the last 3 s, signed; None unless the run completed."""

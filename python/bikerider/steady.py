@@ -297,7 +297,11 @@ def plot_steady_turns(
             axes[2].plot(x, turn.steer_torque, style, color=colour, label=label)
     for ax, (title, unit) in zip(
         axes,
-        (("steady roll", "roll [deg]"), ("steer angle", "steer [deg]"), ("steer torque", "[N m]")),
+        (
+            ("steady roll", "roll [deg]"),
+            ("steer angle", "steer [deg]"),
+            ("steer torque", "steer torque [N m]"),
+        ),
         strict=True,
     ):
         ax.set_xlabel("lateral acceleration a [g]")

@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
-from scipy.optimize import brentq
 
+from . import steady as steady_reference
 from . import whipple
 from .paths import _NODES, _WEIGHTS, ReferencePath
 from .rider import design
@@ -323,8 +323,9 @@ def run_batch(
         beyond = (np.abs(z[:, 0]) > fall_limit) | (np.abs(z[:, 1]) > steer_limit)
         status[active & beyond] = 1
 
-    # x / sin x = 1.02: the edge of the small-angle range, by SciPy's brentq.
-    small_angle_limit = brentq(lambda x: x - 1.02 * math.sin(x), 0.1, 1.0, xtol=1e-300)
+    # The edge of the linear range: the benchmark's steady turns, linear against
+    # nonlinear, 2 % apart (the reference's own steady turns, rounded as the core's).
+    small_angle_limit = steady_reference.benchmark_small_angle_limit()
     steady = np.zeros(S)
     for i in range(S):
         t_end = last_k[i] * h
