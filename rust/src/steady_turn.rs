@@ -840,6 +840,137 @@ mod tests {
         assert!(worst_plain > 0.05, "atan alone is off by {worst_plain}");
     }
 
+    /// The nonlinear Whipple bicycle with a stand-in torso: a lean coordinate
+    /// after `steer` and its rate after `steer_rate`, driven by the roll through a
+    /// spring, lean'' = −k lean − c lean' − 0.1 roll + lean torque, and an extra
+    /// `lean_torque` input; the bicycle does not feel it. It has the state and
+    /// input names of the nonlinear extended plant, so the solver's bookkeeping of
+    /// the lean is tested before that plant exists.
+    struct WithLean(NonlinearWhipple);
+
+    const LEAN_STATES: [&str; 13] = [
+        "x",
+        "y",
+        "yaw",
+        "roll",
+        "pitch",
+        "steer",
+        "lean",
+        "rear_wheel",
+        "front_wheel",
+        "roll_rate",
+        "steer_rate",
+        "lean_rate",
+        "rear_wheel_rate",
+    ];
+    const LEAN_INPUTS: [&str; 5] = [
+        "roll_torque",
+        "steer_torque",
+        "lean_torque",
+        "drive_torque",
+        "lateral_force",
+    ];
+    const LEAN_STIFFNESS: f64 = 20.0;
+
+    impl WithLean {
+        /// The Whipple state from this plant's.
+        fn inner(state: &[f64]) -> Vec<f64> {
+            let mut s = state.to_vec();
+            s.remove(11);
+            s.remove(6);
+            s
+        }
+    }
+
+    impl NonlinearPlant for WithLean {
+        fn name(&self) -> &'static str {
+            "with_lean"
+        }
+        fn description(&self) -> &'static str {
+            "test plant"
+        }
+        fn state_names(&self) -> &'static [&'static str] {
+            &LEAN_STATES
+        }
+        fn input_names(&self) -> &'static [&'static str] {
+            &LEAN_INPUTS
+        }
+        fn speed_mode(&self) -> SpeedMode {
+            SpeedMode::Held
+        }
+        fn gravity(&self) -> f64 {
+            self.0.parameters().g
+        }
+        fn whipple_reduction(&self) -> WhippleParameters {
+            *self.0.parameters()
+        }
+        fn linear_model(&self) -> Result<Box<dyn LinearModel>> {
+            NonlinearPlant::linear_model(&self.0)
+        }
+        fn upright_state(&self, speed: f64) -> Vec<f64> {
+            let mut s = NonlinearPlant::upright_state(&self.0, speed);
+            s.insert(6, 0.0);
+            s.insert(11, 0.0);
+            s
+        }
+        fn check_state(&self, state: &[f64]) -> Result<()> {
+            NonlinearPlant::check_state(&self.0, &Self::inner(state))
+        }
+        fn derivative(&self, state: &[f64], inputs: &[f64], out: &mut [f64]) -> Result<f64> {
+            let whipple_inputs = [inputs[0], inputs[1], inputs[3], inputs[4]];
+            let mut d = vec![0.0; 11];
+            let torque =
+                NonlinearPlant::derivative(&self.0, &Self::inner(state), &whipple_inputs, &mut d)?;
+            d.insert(6, state[11]);
+            d.insert(
+                11,
+                -LEAN_STIFFNESS * state[6] - 2.0 * state[11] - 0.1 * state[3] + inputs[2],
+            );
+            out.copy_from_slice(&d);
+            Ok(torque)
+        }
+        fn project(&self, state: &mut [f64]) -> Result<()> {
+            let mut inner = Self::inner(state);
+            NonlinearPlant::project(&self.0, &mut inner)?;
+            state[4] = inner[4];
+            Ok(())
+        }
+        fn energy(&self, state: &[f64]) -> Result<f64> {
+            NonlinearPlant::energy(&self.0, &Self::inner(state))
+        }
+        fn system_lean(&self, state: &[f64]) -> f64 {
+            NonlinearPlant::system_lean(&self.0, &Self::inner(state)) + 0.5 * state[6]
+        }
+        fn linearised(&self, speed: f64) -> Result<crate::models::StateSpace> {
+            NonlinearPlant::linearised(&self.0, speed)
+        }
+    }
+
+    #[test]
+    fn a_plant_with_a_torso_has_its_lean_solved() {
+        let whipple = NonlinearWhipple::benchmark();
+        let plant = WithLean(NonlinearWhipple::benchmark());
+        for (v, a) in [(4.0, 2.0), (7.0, -5.0), (2.0, 7.0)] {
+            let bare = nonlinear_steady_turn(&whipple, v, a).expect("whipple");
+            let t = nonlinear_steady_turn(&plant, v, a).expect("with lean");
+            let lean = t.lean.expect("a lean");
+            // The stand-in's lean equation at rest: k lean = −0.1 roll.
+            assert!(
+                (lean + 0.1 * t.roll / LEAN_STIFFNESS).abs() < 1e-12,
+                "{lean} {}",
+                t.roll
+            );
+            // The bicycle does not feel the stand-in: roll, steer, steer torque and
+            // radius as without it; the system lean carries its lean.
+            let (q_bare, q_lean) = (quantities(&bare), quantities(&t));
+            for k in [0, 1, 2, 4] {
+                let (x, y) = (q_bare[k], q_lean[k]);
+                assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{k}: {x} {y}");
+            }
+            assert!((t.system_lean - bare.system_lean - 0.5 * lean).abs() < 1e-9);
+        }
+    }
+
     #[test]
     fn the_direct_start_and_the_continuation_find_the_same_turn() {
         let bike = NonlinearWhipple::benchmark();
