@@ -146,6 +146,15 @@ def test_the_benchmark_turns_solve_the_reference_equations_up_to_0_8_g() -> None
             assert np.abs(residual).max() < 1e-9, (v, k, residual)
 
 
+def test_a_free_speed_plant_has_the_same_turns_and_no_drive_torque() -> None:
+    a = np.array([0.5, 2.0, 6.0])
+    held = steady_turn(NonlinearWhippleModel(), 4.0, a)
+    free = steady_turn(NonlinearWhippleModel(speed="free"), 4.0, a)
+    for name in ("roll", "steer", "steer_torque", "pitch", "radius"):
+        np.testing.assert_allclose(getattr(free, name), getattr(held, name), rtol=1e-9)
+    assert np.abs(free.drive_torque).max() < 1e-9 and np.abs(held.drive_torque).max() < 1e-9
+
+
 def test_the_arrays_follow_the_shape_of_the_lateral_accelerations() -> None:
     plant = NonlinearWhippleModel()
     one = steady_turn(plant, 5.0, 2.0)

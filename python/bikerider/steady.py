@@ -46,6 +46,7 @@ __all__ = [
     "COMPARED",
     "RANGE_MAX_LATERAL_ACCELERATION",
     "RANGE_SPEEDS",
+    "STEADY_STYLES",
     "LinearRange",
     "RangeEdge",
     "SteadyTurn",
