@@ -39,6 +39,7 @@ from .parameters import (
     WhippleParameters,
     read_parameter_file,
 )
+from .steady import SteadyTurn, steady_turn
 
 __version__: str = _core.__version__
 
@@ -60,6 +61,7 @@ __all__ = [
     "PlantChoice",
     "StableRange",
     "StateSpace",
+    "SteadyTurn",
     "TorsoParameters",
     "Tyre",
     "TyreParameters",
@@ -72,4 +74,5 @@ __all__ = [
     "merge_torso",
     "read_parameter_file",
     "split_torso",
+    "steady_turn",
 ]
