@@ -2,8 +2,9 @@
 ==================================
 
 Steady roll, steer angle and steer torque against the lateral acceleration of
-the rear contact point, 0 to 0.8 g, for the linear Whipple model (dashed) and
-the nonlinear Whipple bicycle (solid), the benchmark bicycle at 4 and 7 m/s
+the rear contact point, 0 to 0.8 g, for the linear (dashed) and nonlinear
+(solid) Whipple and extended (torso) plants, the benchmark bicycle and rider at 4
+and 7 m/s
 (:func:`bikerider.steady_turn`; docs/nonlinear.rst). The dots mark, on each
 nonlinear curve, where the linear value first differs from it by 2 %
 (:func:`bikerider.steady.linear_range`); the smallest nonlinear roll at those
@@ -15,11 +16,21 @@ import math
 
 import numpy as np
 
-from bikerider import NonlinearModel, NonlinearWhippleModel, WhippleModel, steady, steady_turn
+from bikerider import (
+    ExtendedModel,
+    NonlinearExtendedModel,
+    NonlinearModel,
+    NonlinearWhippleModel,
+    WhippleModel,
+    steady,
+    steady_turn,
+)
 
 PLANTS = [
     WhippleModel(),
     NonlinearWhippleModel(),
+    ExtendedModel(),
+    NonlinearExtendedModel(),
 ]
 SPEEDS = [4.0, 7.0]
 
