@@ -52,6 +52,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import sympy as sp
 import sympy.physics.mechanics as me
@@ -392,6 +393,275 @@ def rust_module(results: dict[str, sp.Matrix]) -> str:
     return "\n".join(lines)
 
 
+# ---------------------------------------------------------------------------
+# The cached Rust printer: per-bicycle constants, per-configuration angles
+# ---------------------------------------------------------------------------
+#
+# The plain printer above gives each output its own function that reads the
+# parameters and takes the sines and cosines of the coordinates afresh. Evaluated
+# thousands of times per run with the same bicycle, that repeats two kinds of work,
+# which the cached printer moves out:
+#
+# - the subexpressions that depend on the parameters only (sin(lam), products and
+#   sums of lengths and masses) become fields of a generated `Constants` struct,
+#   built once per bicycle;
+# - the sines and cosines of the coordinates come in a generated `Angles` struct,
+#   computed once per configuration and shared by the functions (the pitch solve
+#   updates only pitch's).
+#
+# Nothing else changes: the expressions are the same, evaluated in another order
+# (the NumPy twin keeps the plain form). Printing the bias, mass matrix and forcing
+# as one function with one cse has fewer operations but measured slower than the
+# three apart (1.14 us against 0.70 us at the benchmark state, best of 300 batches
+# in one run), so each output keeps its own function. The plain printer stays for a
+# system not moved onto this one.
+
+
+class RustSystem(NamedTuple):
+    """What the cached Rust printer needs of one system.
+
+    parameters: each parameter symbol (as in the derivation) -> how `Constants::new`
+        reads it from its arguments, e.g. ``"p.w"``;
+    constructor: `Constants::new`'s arguments, e.g. ``("p: &WhippleParameters",)``;
+    coordinates: the coordinate symbols (their sines and cosines go in `Angles`);
+    arrays: each array argument's name -> its symbols (``"q" -> Q``);
+    functions: each generated function, named as the derivation's output it
+        returns -> (its array arguments, its doc);
+    doc: the module's doc lines; uses: its `use` lines.
+    """
+
+    parameters: dict
+    constructor: tuple[str, ...]
+    coordinates: tuple
+    arrays: dict
+    functions: dict
+    doc: tuple[str, ...]
+    uses: tuple[str, ...]
+
+
+WHIPPLE_RUST = RustSystem(
+    parameters={S[k]: f"p.{field}" for k, field in WHIPPLE.items()},
+    constructor=("p: &WhippleParameters",),
+    coordinates=Q,
+    arrays={"q": Q, "u": U, "inputs": F_IN},
+    functions=FUNCTIONS,
+    doc=(
+        "The nonlinear Carvallo-Whipple bicycle's equations over all eight coordinate",
+        "rates, q = [x, y, yaw, roll, pitch, steer, rear wheel, front wheel], u = q':",
+        "M u' = f + A^T lambda with the contact constraints A u = 0, A u' + b = 0 (see",
+        "the derivation's docstring and `super::whipple` for their use). The functions",
+        "take the bicycle's `Constants` (built once) and the coordinates' `Angles`",
+        "(computed once per configuration).",
+    ),
+    uses=("use crate::params::WhippleParameters;",),
+)
+
+
+class _Constants:
+    """The parameter-only subexpressions of a system's functions, collected as they
+    are found; each a field `kN` of the generated `Constants`."""
+
+    def __init__(self, parameters):
+        self.base = set(parameters)
+        self.parameters = set(parameters)
+        self.fields: dict[sp.Expr, sp.Symbol] = {}
+        self._hoisted: dict[sp.Expr, sp.Expr] = {}
+
+    def is_constant(self, expr) -> bool:
+        return expr.free_symbols <= self.parameters
+
+    def field(self, expr) -> sp.Symbol:
+        if expr not in self.fields:
+            symbol = sp.Symbol(f"k.k{len(self.fields)}")
+            self.fields[expr] = symbol
+            self.parameters.add(symbol)
+        return self.fields[expr]
+
+    def hoist(self, expr):
+        """expr with its parameter-only parts replaced by fields: whole subtrees,
+        and the parameter-only factors of a product or terms of a sum together."""
+        if expr in self._hoisted:
+            return self._hoisted[expr]
+        if expr in self.base:
+            out = self.field(expr)
+        elif expr.is_Atom:
+            out = expr
+        elif self.is_constant(expr):
+            out = self.field(expr)
+        elif expr.is_Add or expr.is_Mul:
+            constant = [a for a in expr.args if self.is_constant(a)]
+            rest = [self.hoist(a) for a in expr.args if not self.is_constant(a)]
+            if len(constant) > 1:
+                constant = [self.field(expr.func(*constant))]
+            out = expr.func(*[self.hoist(a) for a in constant], *rest)
+        else:
+            out = expr.func(*[self.hoist(a) for a in expr.args])
+        self._hoisted[expr] = out
+        return out
+
+
+class _RustFastPrinter(_RustPrinter):
+    """The Rust printer with x^(±3/2) as x sqrt(x) (a square root and a product
+    instead of powf)."""
+
+    def _print_Pow(self, expr):
+        if expr.exp in (sp.Rational(3, 2), sp.Rational(-3, 2)):
+            base = self.parenthesize(expr.base, sp.printing.precedence.PRECEDENCE["Atom"])
+            text = f"({base} * {base}.sqrt())"
+            return text if expr.exp > 0 else f"{text}.recip()"
+        return super()._print_Pow(expr)
+
+
+def _rust_fast(expr) -> str:
+    """Like _rust, with the fast printer."""
+    text = _RustFastPrinter().doprint(expr)
+    text = re.sub(r"(?<![\w.])(\d+)(?![\w.])", r"\1.0", text)
+    return re.sub(r"powi\((\d+)\.0\)", r"powi(\1)", text)
+
+
+def _angles(system: RustSystem) -> dict:
+    """sin(q_i), cos(q_i) -> the symbols s_i, c_i read from `Angles`."""
+    table = {}
+    for i, qi in enumerate(system.coordinates):
+        table[sp.sin(qi)] = sp.Symbol(f"s{i}")
+        table[sp.cos(qi)] = sp.Symbol(f"c{i}")
+    return table
+
+
+def _rust_cached_function(
+    name: str, results: dict[str, sp.Matrix], system: RustSystem, constants: _Constants
+) -> tuple[list[str], set[int]]:
+    """One function of the cached printer, and the coordinates whose sine or cosine
+    it reads."""
+    args, doc = system.functions[name]
+    mat = results[name]
+    angles = _angles(system)
+    rename = {v: sp.Symbol(str(v)) for a in system.arrays.values() for v in a}
+    flat = [constants.hoist(e.xreplace(angles)) for e in mat]
+    subexpressions, reduced = _cse(flat, rename)
+    # The cse's own parameter-only subexpressions (products of fields) are fields too.
+    moved: dict[sp.Symbol, sp.Symbol] = {}
+    kept = []
+    for sub, e in subexpressions:
+        e = e.xreplace(moved)
+        if constants.is_constant(e):
+            moved[sub] = constants.field(e)
+        else:
+            kept.append((sub, constants.hoist(e)))
+    reduced = [constants.hoist(e.xreplace(moved)) for e in reduced]
+    used = _used(kept, reduced)
+    read = sorted(
+        i
+        for i in range(len(system.coordinates))
+        if sp.Symbol(f"s{i}") in used or sp.Symbol(f"c{i}") in used
+    )
+
+    sig = ["k: &Constants", "a: &Angles"]
+    sig += [f"{arg}: &[f64; {len(system.arrays[arg])}]" for arg in args]
+    ret = f"[f64; {mat.rows}]" if mat.cols == 1 else f"[[f64; {mat.cols}]; {mat.rows}]"
+    lines = [f"/// {line}" for line in doc.splitlines()]
+    lines += [
+        "#[allow(clippy::too_many_lines, clippy::excessive_precision)]",
+        "#[allow(unused_mut, unused_variables, clippy::unreadable_literal)]",
+        f"pub(crate) fn {name}({', '.join(sig)}) -> {ret} {{",
+    ]
+    for i in read:
+        for kind, prefix in (("sin", "s"), ("cos", "c")):
+            if sp.Symbol(f"{prefix}{i}") in used:
+                lines.append(f"    let {prefix}{i} = a.{kind}[{i}];")
+    for arg in args:
+        names = ", ".join(str(v) for v in system.arrays[arg])
+        lines.append(f"    let [{names}] = *{arg};")
+    for sub, e in kept:
+        lines.append(f"    let {sub} = {_rust_fast(e)};")
+    if mat.cols == 1:
+        lines.append(f"    let mut out = [0.0; {mat.rows}];")
+    else:
+        lines.append(f"    let mut out = [[0.0; {mat.cols}]; {mat.rows}];")
+    for k, e in enumerate(reduced):
+        if e != 0:
+            index = f"[{k}]" if mat.cols == 1 else f"[{k // mat.cols}][{k % mat.cols}]"
+            lines.append(f"    out{index} = {_rust_fast(e)};")
+    lines += ["    out", "}", ""]
+    return lines, set(read)
+
+
+def rust_cached_module(results: dict[str, sp.Matrix], system: RustSystem) -> str:
+    """A Rust module of the cached printer: `Constants`, `Angles` and the functions."""
+    constants = _Constants(system.parameters)
+    bodies: list[str] = []
+    read: set[int] = set()
+    for name in system.functions:
+        lines, angles = _rust_cached_function(name, results, system, constants)
+        bodies += lines
+        read |= angles
+    n = len(system.coordinates)
+    names = ", ".join(str(system.coordinates[i]) for i in sorted(read))
+    # Constants::new: the parameters it reads, then each field in order (a field
+    # may use earlier ones).
+    local = {field: sp.Symbol(str(field).removeprefix("k.")) for field in constants.fields.values()}
+    plain = {p: sp.Symbol(access.replace(".", "_")) for p, access in system.parameters.items()}
+    free = set().union(*(e.free_symbols for e in constants.fields)) if constants.fields else set()
+    lines = [
+        f"//! {HEADER}",
+        "//!",
+        *[f"//! {line}" for line in system.doc],
+        "",
+        *system.uses,
+        "",
+        "/// The equations' subexpressions that depend on the parameters only, computed",
+        "/// once per bicycle.",
+        "#[derive(Debug, Clone, PartialEq)]",
+        "pub(crate) struct Constants {",
+        *[f"    {local[f]}: f64," for f in constants.fields.values()],
+        "}",
+        "",
+        "impl Constants {",
+        "    #[allow(clippy::too_many_lines, clippy::excessive_precision)]",
+        "    #[allow(clippy::unreadable_literal)]",
+        f"    pub(crate) fn new({', '.join(system.constructor)}) -> Self {{",
+    ]
+    for p, access in system.parameters.items():
+        if p in free:
+            lines.append(f"        let {plain[p]} = {access};")
+    for expr, field in constants.fields.items():
+        value = _rust_fast(expr.xreplace(local).xreplace(plain))
+        lines.append(f"        let {local[field]} = {value};")
+    lines += [
+        "        Self {",
+        *[f"            {local[f]}," for f in constants.fields.values()],
+        "        }",
+        "    }",
+        "}",
+        "",
+        "/// The sines and cosines of the coordinates that enter the functions below",
+        f"/// ({names}); the other entries are zero.",
+        "#[derive(Debug, Clone, Copy, PartialEq)]",
+        "pub(crate) struct Angles {",
+        f"    pub(crate) sin: [f64; {n}],",
+        f"    pub(crate) cos: [f64; {n}],",
+        "}",
+        "",
+        "impl Angles {",
+        f"    pub(crate) fn new(q: &[f64; {n}]) -> Self {{",
+        f"        let mut sin = [0.0; {n}];",
+        f"        let mut cos = [0.0; {n}];",
+        f"        for i in [{', '.join(str(i) for i in sorted(read))}] {{",
+        "            (sin[i], cos[i]) = q[i].sin_cos();",
+        "        }",
+        "        Self { sin, cos }",
+        "    }",
+        "",
+        "    /// Coordinate `i` set to `angle` (its sine and cosine).",
+        "    pub(crate) fn set(&mut self, i: usize, angle: f64) {",
+        "        (self.sin[i], self.cos[i]) = angle.sin_cos();",
+        "    }",
+        "}",
+        "",
+    ]
+    return "\n".join(lines + bodies)
+
+
 def _py_function(name: str, mat: sp.Matrix) -> list[str]:
     args, doc = FUNCTIONS[name]
     rename = {Q[i]: sp.Symbol(f"q[{i}]") for i in range(8)}
@@ -448,7 +718,9 @@ def generate() -> dict[Path, str]:
     """Every generated file by path, from a fresh derivation."""
     results = derive()
     return {
-        ROOT / "rust" / "src" / "models" / "nonlinear" / "generated.rs": rust_module(results),
+        ROOT / "rust" / "src" / "models" / "nonlinear" / "generated.rs": rust_cached_module(
+            results, WHIPPLE_RUST
+        ),
         ROOT / "python" / "bikerider" / "reference" / "_generated_nonlinear.py": python_module(
             results
         ),

@@ -3,56 +3,802 @@
 //! The nonlinear Carvallo-Whipple bicycle's equations over all eight coordinate
 //! rates, q = [x, y, yaw, roll, pitch, steer, rear wheel, front wheel], u = q':
 //! M u' = f + A^T lambda with the contact constraints A u = 0, A u' + b = 0 (see
-//! the derivation's docstring and `super::whipple` for their use).
+//! the derivation's docstring and `super::whipple` for their use). The functions
+//! take the bicycle's `Constants` (built once) and the coordinates' `Angles`
+//! (computed once per configuration).
 
 use crate::params::WhippleParameters;
+
+/// The equations' subexpressions that depend on the parameters only, computed
+/// once per bicycle.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Constants {
+    k0: f64,
+    k1: f64,
+    k2: f64,
+    k3: f64,
+    k4: f64,
+    k5: f64,
+    k6: f64,
+    k7: f64,
+    k8: f64,
+    k9: f64,
+    k10: f64,
+    k11: f64,
+    k12: f64,
+    k13: f64,
+    k14: f64,
+    k15: f64,
+    k16: f64,
+    k17: f64,
+    k18: f64,
+    k19: f64,
+    k20: f64,
+    k21: f64,
+    k22: f64,
+    k23: f64,
+    k24: f64,
+    k25: f64,
+    k26: f64,
+    k27: f64,
+    k28: f64,
+    k29: f64,
+    k30: f64,
+    k31: f64,
+    k32: f64,
+    k33: f64,
+    k34: f64,
+    k35: f64,
+    k36: f64,
+    k37: f64,
+    k38: f64,
+    k39: f64,
+    k40: f64,
+    k41: f64,
+    k42: f64,
+    k43: f64,
+    k44: f64,
+    k45: f64,
+    k46: f64,
+    k47: f64,
+    k48: f64,
+    k49: f64,
+    k50: f64,
+    k51: f64,
+    k52: f64,
+    k53: f64,
+    k54: f64,
+    k55: f64,
+    k56: f64,
+    k57: f64,
+    k58: f64,
+    k59: f64,
+    k60: f64,
+    k61: f64,
+    k62: f64,
+    k63: f64,
+    k64: f64,
+    k65: f64,
+    k66: f64,
+    k67: f64,
+    k68: f64,
+    k69: f64,
+    k70: f64,
+    k71: f64,
+    k72: f64,
+    k73: f64,
+    k74: f64,
+    k75: f64,
+    k76: f64,
+    k77: f64,
+    k78: f64,
+    k79: f64,
+    k80: f64,
+    k81: f64,
+    k82: f64,
+    k83: f64,
+    k84: f64,
+    k85: f64,
+    k86: f64,
+    k87: f64,
+    k88: f64,
+    k89: f64,
+    k90: f64,
+    k91: f64,
+    k92: f64,
+    k93: f64,
+    k94: f64,
+    k95: f64,
+    k96: f64,
+    k97: f64,
+    k98: f64,
+    k99: f64,
+    k100: f64,
+    k101: f64,
+    k102: f64,
+    k103: f64,
+    k104: f64,
+    k105: f64,
+    k106: f64,
+    k107: f64,
+    k108: f64,
+    k109: f64,
+    k110: f64,
+    k111: f64,
+    k112: f64,
+    k113: f64,
+    k114: f64,
+    k115: f64,
+    k116: f64,
+    k117: f64,
+    k118: f64,
+    k119: f64,
+    k120: f64,
+    k121: f64,
+    k122: f64,
+    k123: f64,
+    k124: f64,
+    k125: f64,
+    k126: f64,
+    k127: f64,
+    k128: f64,
+    k129: f64,
+    k130: f64,
+    k131: f64,
+    k132: f64,
+    k133: f64,
+    k134: f64,
+    k135: f64,
+    k136: f64,
+    k137: f64,
+    k138: f64,
+    k139: f64,
+    k140: f64,
+    k141: f64,
+    k142: f64,
+    k143: f64,
+    k144: f64,
+    k145: f64,
+    k146: f64,
+    k147: f64,
+    k148: f64,
+    k149: f64,
+    k150: f64,
+    k151: f64,
+    k152: f64,
+    k153: f64,
+    k154: f64,
+    k155: f64,
+    k156: f64,
+    k157: f64,
+    k158: f64,
+    k159: f64,
+    k160: f64,
+    k161: f64,
+    k162: f64,
+    k163: f64,
+    k164: f64,
+    k165: f64,
+    k166: f64,
+    k167: f64,
+    k168: f64,
+    k169: f64,
+    k170: f64,
+    k171: f64,
+    k172: f64,
+    k173: f64,
+    k174: f64,
+    k175: f64,
+    k176: f64,
+    k177: f64,
+    k178: f64,
+    k179: f64,
+    k180: f64,
+    k181: f64,
+    k182: f64,
+    k183: f64,
+    k184: f64,
+    k185: f64,
+    k186: f64,
+    k187: f64,
+    k188: f64,
+    k189: f64,
+    k190: f64,
+    k191: f64,
+    k192: f64,
+    k193: f64,
+    k194: f64,
+    k195: f64,
+    k196: f64,
+    k197: f64,
+    k198: f64,
+    k199: f64,
+    k200: f64,
+    k201: f64,
+    k202: f64,
+    k203: f64,
+    k204: f64,
+    k205: f64,
+    k206: f64,
+    k207: f64,
+    k208: f64,
+    k209: f64,
+    k210: f64,
+    k211: f64,
+    k212: f64,
+    k213: f64,
+    k214: f64,
+    k215: f64,
+    k216: f64,
+    k217: f64,
+    k218: f64,
+    k219: f64,
+    k220: f64,
+    k221: f64,
+    k222: f64,
+    k223: f64,
+}
+
+impl Constants {
+    #[allow(clippy::too_many_lines, clippy::excessive_precision)]
+    #[allow(clippy::unreadable_literal)]
+    pub(crate) fn new(p: &WhippleParameters) -> Self {
+        let p_w = p.w;
+        let p_c = p.c;
+        let p_lam = p.lam;
+        let p_g = p.g;
+        let p_r_r = p.r_r;
+        let p_m_r = p.m_r;
+        let p_i_rxx = p.i_rxx;
+        let p_i_ryy = p.i_ryy;
+        let p_x_b = p.x_b;
+        let p_z_b = p.z_b;
+        let p_m_b = p.m_b;
+        let p_i_bxx = p.i_bxx;
+        let p_i_byy = p.i_byy;
+        let p_i_bzz = p.i_bzz;
+        let p_i_bxz = p.i_bxz;
+        let p_x_h = p.x_h;
+        let p_z_h = p.z_h;
+        let p_m_h = p.m_h;
+        let p_i_hxx = p.i_hxx;
+        let p_i_hyy = p.i_hyy;
+        let p_i_hzz = p.i_hzz;
+        let p_i_hxz = p.i_hxz;
+        let p_r_f = p.r_f;
+        let p_m_f = p.m_f;
+        let p_i_fxx = p.i_fxx;
+        let p_i_fyy = p.i_fyy;
+        let k0 = -p_lam.sin();
+        let k1 = -p_lam.cos();
+        let k2 = p_lam.cos();
+        let k3 = p_r_f;
+        let k4 = -p_c * p_lam.cos() + p_r_f * p_lam.sin();
+        let k5 = -p_r_r;
+        let k6 = p_r_r;
+        let k7 = -p_c * p_lam.sin() - p_r_f * p_lam.cos();
+        let k8 = -p_c - p_w;
+        let k9 = p_lam.sin();
+        let k10 = -2.0 * p_lam.sin();
+        let k11 = -2.0 * p_lam.cos();
+        let k12 = p_c * p_lam.cos() - p_r_f * p_lam.sin();
+        let k13 = -p_r_f;
+        let k14 = p_c * p_lam.sin() + p_r_f * p_lam.cos();
+        let k15 = p_c + p_w;
+        let k16 = -2.0 * p_r_r;
+        let k17 = -k5;
+        let k18 = 2.0 * k14;
+        let k19 = 2.0 * k4;
+        let k20 = (1_f64 / 2.0) * k12;
+        let k21 = -1_f64 / 2.0 * k13;
+        let k22 = (1_f64 / 2.0) * k7;
+        let k23 = (1_f64 / 2.0) * k3;
+        let k24 = (1_f64 / 2.0) * k14;
+        let k25 = (1_f64 / 2.0) * k4;
+        let k26 = -k6;
+        let k27 = p_m_b + p_m_f + p_m_h + p_m_r;
+        let k28 = p_r_r + p_z_b;
+        let k29 = p_x_b;
+        let k30 = -p_x_b;
+        let k31 = p_m_b;
+        let k32 = p_m_f;
+        let k33 = -p_z_h * p_lam.cos() - (-p_c - p_w + p_x_h) * p_lam.sin();
+        let k34 = -p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos();
+        let k35 = p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin();
+        let k36 = p_z_h * p_lam.sin() - (-p_c - p_w + p_x_h) * p_lam.cos();
+        let k37 = p_m_h;
+        let k38 = -p_m_r * p_r_r;
+        let k39 = -p_r_r - p_z_b;
+        let k40 = p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k41 = p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k42 = p_m_r * p_r_r;
+        let k43 = p_i_byy;
+        let k44 = p_i_fxx;
+        let k45 = p_i_fyy;
+        let k46 = p_i_hyy;
+        let k47 = p_i_ryy;
+        let k48 = p_r_r.powi(2);
+        let k49 = p_x_b.powi(2);
+        let k50 = (p_r_r + p_z_b).powi(2);
+        let k51 = p_r_r * p_x_b;
+        let k52 = -p_r_r * (p_r_r + p_z_b);
+        let k53 = (p_c + p_w).powi(2);
+        let k54 = (-p_c * p_lam.cos() + p_r_f * p_lam.sin()).powi(2);
+        let k55 = (-p_c * p_lam.sin() - p_r_f * p_lam.cos()).powi(2);
+        let k56 = -p_r_r * p_lam.cos();
+        let k57 = -(p_c + p_w) * p_lam.sin();
+        let k58 = 2.0 * p_r_r.powi(2);
+        let k59 = -(-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
+        let k60 = (-p_c * p_lam.sin() - p_r_f * p_lam.cos()) * p_lam.cos();
+        let k61 = p_r_r * p_lam.cos();
+        let k62 = (p_c + p_w) * p_lam.sin();
+        let k63 = -p_r_r.powi(2);
+        let k64 = -(-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.cos();
+        let k65 = -(-p_c * p_lam.sin() - p_r_f * p_lam.cos()) * p_lam.sin();
+        let k66 = p_r_r * p_lam.sin();
+        let k67 = -(p_c + p_w) * p_lam.cos();
+        let k68 = p_r_r * (p_c + p_w);
+        let k69 = p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k70 = -p_r_r * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k71 = (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin()).powi(2);
+        let k72 = (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()).powi(2);
+        let k73 = -(-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.sin();
+        let k74 = (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin()) * p_lam.cos();
+        let k75 = -(-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.cos();
+        let k76 = -(p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin()) * p_lam.sin();
+        let k77 = p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k78 = -p_r_r * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k79 = p_i_hxx;
+        let k80 = p_i_hxz;
+        let k81 = p_i_hzz;
+        let k82 = p_i_bzz;
+        let k83 = -p_i_bxz;
+        let k84 = p_i_rxx;
+        let k85 = p_m_r * p_r_r.powi(2);
+        let k86 = p_i_bxz;
+        let k87 = -p_i_bxx;
+        let k88 = p_r_r * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k89 = p_r_r * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k90 = p_i_bxx;
+        let k91 = -p_i_hyy;
+        let k92 = (-p_c - p_w) * p_lam.sin();
+        let k93 = -(-p_c - p_w) * p_lam.sin();
+        let k94 = -(-p_c - p_w) * (p_c + p_w);
+        let k95 = -(-p_c * p_lam.cos() + p_r_f * p_lam.sin())
+            * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
+        let k96 = -(p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos())
+            * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k97 = p_i_hxx * p_lam.cos();
+        let k98 = -p_i_hxz * p_lam.sin();
+        let k99 = p_i_hxz * p_lam.cos();
+        let k100 = -p_i_hzz * p_lam.sin();
+        let k101 = -p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k102 = -p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.cos();
+        let k103 = -(p_c + p_w) * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
+        let k104 = -p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k105 =
+            -p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.cos();
+        let k106 = -(p_c + p_w)
+            * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos())
+            * p_lam.sin();
+        let k107 = p_i_hxx * p_lam.sin() + p_i_hxz * p_lam.cos();
+        let k108 = p_i_hxz * p_lam.sin() + p_i_hzz * p_lam.cos();
+        let k109 = 2.0 * p_r_r;
+        let k110 = p_r_r.powi(2) + (-p_c - p_w).powi(2);
+        let k111 = p_i_byy + p_i_ryy + p_m_b * (p_x_b.powi(2) + (p_r_r + p_z_b).powi(2));
+        let k112 = -(-p_c * p_lam.sin() - p_r_f * p_lam.cos())
+            * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k113 = (-p_c - p_w) * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
+        let k114 = -(-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos())
+            * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k115 = (-p_c - p_w)
+            * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos())
+            * p_lam.sin();
+        let k116 = (p_i_hxx * p_lam.sin() + p_i_hxz * p_lam.cos()) * p_lam.cos();
+        let k117 = -(p_i_hxz * p_lam.sin() + p_i_hzz * p_lam.cos()) * p_lam.sin();
+        let k118 = p_i_fxx
+            + p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()).powi(2)
+            + p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()).powi(2)
+            + (p_i_hxx * p_lam.sin() + p_i_hxz * p_lam.cos()) * p_lam.sin()
+            + (p_i_hxz * p_lam.sin() + p_i_hzz * p_lam.cos()) * p_lam.cos();
+        let k119 = k40 + k41;
+        let k120 = -k12;
+        let k121 = -k36;
+        let k122 = k66 + k67;
+        let k123 = k100 + k99;
+        let k124 = k97 + k98;
+        let k125 = k56 + k92;
+        let k126 = k61 + k93;
+        let k127 = k126 * k35;
+        let k128 = k49 + k50;
+        let k129 = k126 * k7;
+        let k130 = k116 + k117 + k32 * (k102 + k112 + k113) + k37 * (k105 + k114 + k115);
+        let k131 = k0 * k123;
+        let k132 = k124 * k2;
+        let k133 = -p_m_b;
+        let k134 = -p_m_f;
+        let k135 = -p_m_h;
+        let k136 = -p_m_r;
+        let k137 = -p_m_b * p_r_r;
+        let k138 = -p_m_f * p_r_r;
+        let k139 = -p_m_h * p_r_r;
+        let k140 = 2.0 * p_m_b * p_r_r;
+        let k141 = 2.0 * p_m_f * p_r_r;
+        let k142 = 2.0 * p_m_h * p_r_r;
+        let k143 = 2.0 * p_m_r * p_r_r;
+        let k144 = p_m_r;
+        let k145 = p_m_b * p_r_r;
+        let k146 = p_m_f * p_r_r;
+        let k147 = p_m_h * p_r_r;
+        let k148 = -p_i_ryy;
+        let k149 = -p_i_byy;
+        let k150 = -p_i_fxx;
+        let k151 = -p_i_hxx;
+        let k152 = -p_i_hxz;
+        let k153 = -p_i_hzz;
+        let k154 = -p_i_rxx;
+        let k155 = -p_i_bzz;
+        let k156 = -p_i_fyy;
+        let k157 = p_g * p_m_b;
+        let k158 = p_g * p_m_f;
+        let k159 = p_g * p_m_h;
+        let k160 = p_m_b * p_x_b;
+        let k161 = p_m_f * (p_c + p_w);
+        let k162 = p_m_h * (p_c + p_w);
+        let k163 = -p_m_b * (p_r_r + p_z_b);
+        let k164 = -p_m_f * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k165 = -p_m_h * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k166 = -2.0 * p_m_b * p_r_r.powi(2);
+        let k167 = -2.0 * p_m_f * p_r_r.powi(2);
+        let k168 = -2.0 * p_m_h * p_r_r.powi(2);
+        let k169 = -2.0 * p_m_r * p_r_r.powi(2);
+        let k170 = p_g * p_m_b * p_r_r;
+        let k171 = p_g * p_m_f * p_r_r;
+        let k172 = p_g * p_m_h * p_r_r;
+        let k173 = p_g * p_m_r * p_r_r;
+        let k174 = p_m_b * p_r_r.powi(2);
+        let k175 = p_m_f * p_r_r.powi(2);
+        let k176 = p_m_h * p_r_r.powi(2);
+        let k177 = -p_m_f * (-p_c - p_w);
+        let k178 = -p_m_f * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
+        let k179 = -p_m_h * (-p_c - p_w);
+        let k180 = -p_m_h * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
+        let k181 = p_m_f * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k182 = p_m_h * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k183 = -p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k184 = -p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k185 = p_g * p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k186 = p_g * p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k187 = p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.cos();
+        let k188 =
+            p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.cos();
+        let k189 = -p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
+        let k190 =
+            -p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.sin();
+        let k191 = p_m_f * p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k192 = p_m_h * p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k193 = 2.0 * p_m_f * p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k194 =
+            2.0 * p_m_h * p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k195 = -k39;
+        let k196 = -k28;
+        let k197 = -k154;
+        let k198 = -k86;
+        let k199 = -k90;
+        let k200 = -k43;
+        let k201 = -k150;
+        let k202 = -k32;
+        let k203 = -k37;
+        let k204 = -k31;
+        let k205 = -k134;
+        let k206 = -k135;
+        let k207 = -k137;
+        let k208 = -k138;
+        let k209 = -k139;
+        let k210 = -k183;
+        let k211 = -k184;
+        let k212 = (1_f64 / 2.0) * p_m_b;
+        let k213 = (1_f64 / 2.0) * p_m_f;
+        let k214 = (1_f64 / 2.0) * p_m_h;
+        let k215 = (1_f64 / 2.0) * p_m_r;
+        let k216 = (1_f64 / 2.0) * p_i_byy;
+        let k217 = (1_f64 / 2.0) * p_i_fxx;
+        let k218 = (1_f64 / 2.0) * p_i_fyy;
+        let k219 = (1_f64 / 2.0) * p_i_ryy;
+        let k220 = -p_g * p_m_b;
+        let k221 = -p_g * p_m_f;
+        let k222 = -p_g * p_m_h;
+        let k223 = -k84;
+        Self {
+            k0,
+            k1,
+            k2,
+            k3,
+            k4,
+            k5,
+            k6,
+            k7,
+            k8,
+            k9,
+            k10,
+            k11,
+            k12,
+            k13,
+            k14,
+            k15,
+            k16,
+            k17,
+            k18,
+            k19,
+            k20,
+            k21,
+            k22,
+            k23,
+            k24,
+            k25,
+            k26,
+            k27,
+            k28,
+            k29,
+            k30,
+            k31,
+            k32,
+            k33,
+            k34,
+            k35,
+            k36,
+            k37,
+            k38,
+            k39,
+            k40,
+            k41,
+            k42,
+            k43,
+            k44,
+            k45,
+            k46,
+            k47,
+            k48,
+            k49,
+            k50,
+            k51,
+            k52,
+            k53,
+            k54,
+            k55,
+            k56,
+            k57,
+            k58,
+            k59,
+            k60,
+            k61,
+            k62,
+            k63,
+            k64,
+            k65,
+            k66,
+            k67,
+            k68,
+            k69,
+            k70,
+            k71,
+            k72,
+            k73,
+            k74,
+            k75,
+            k76,
+            k77,
+            k78,
+            k79,
+            k80,
+            k81,
+            k82,
+            k83,
+            k84,
+            k85,
+            k86,
+            k87,
+            k88,
+            k89,
+            k90,
+            k91,
+            k92,
+            k93,
+            k94,
+            k95,
+            k96,
+            k97,
+            k98,
+            k99,
+            k100,
+            k101,
+            k102,
+            k103,
+            k104,
+            k105,
+            k106,
+            k107,
+            k108,
+            k109,
+            k110,
+            k111,
+            k112,
+            k113,
+            k114,
+            k115,
+            k116,
+            k117,
+            k118,
+            k119,
+            k120,
+            k121,
+            k122,
+            k123,
+            k124,
+            k125,
+            k126,
+            k127,
+            k128,
+            k129,
+            k130,
+            k131,
+            k132,
+            k133,
+            k134,
+            k135,
+            k136,
+            k137,
+            k138,
+            k139,
+            k140,
+            k141,
+            k142,
+            k143,
+            k144,
+            k145,
+            k146,
+            k147,
+            k148,
+            k149,
+            k150,
+            k151,
+            k152,
+            k153,
+            k154,
+            k155,
+            k156,
+            k157,
+            k158,
+            k159,
+            k160,
+            k161,
+            k162,
+            k163,
+            k164,
+            k165,
+            k166,
+            k167,
+            k168,
+            k169,
+            k170,
+            k171,
+            k172,
+            k173,
+            k174,
+            k175,
+            k176,
+            k177,
+            k178,
+            k179,
+            k180,
+            k181,
+            k182,
+            k183,
+            k184,
+            k185,
+            k186,
+            k187,
+            k188,
+            k189,
+            k190,
+            k191,
+            k192,
+            k193,
+            k194,
+            k195,
+            k196,
+            k197,
+            k198,
+            k199,
+            k200,
+            k201,
+            k202,
+            k203,
+            k204,
+            k205,
+            k206,
+            k207,
+            k208,
+            k209,
+            k210,
+            k211,
+            k212,
+            k213,
+            k214,
+            k215,
+            k216,
+            k217,
+            k218,
+            k219,
+            k220,
+            k221,
+            k222,
+            k223,
+        }
+    }
+}
+
+/// The sines and cosines of the coordinates that enter the functions below
+/// (q2, q3, q4, q5); the other entries are zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Angles {
+    pub(crate) sin: [f64; 8],
+    pub(crate) cos: [f64; 8],
+}
+
+impl Angles {
+    pub(crate) fn new(q: &[f64; 8]) -> Self {
+        let mut sin = [0.0; 8];
+        let mut cos = [0.0; 8];
+        for i in [2, 3, 4, 5] {
+            (sin[i], cos[i]) = q[i].sin_cos();
+        }
+        Self { sin, cos }
+    }
+
+    /// Coordinate `i` set to `angle` (its sine and cosine).
+    pub(crate) fn set(&mut self, i: usize, angle: f64) {
+        (self.sin[i], self.cos[i]) = angle.sin_cos();
+    }
+}
 
 /// Height of the front contact point above the ground [m] (positive down: the
 /// ground's z) and its derivative with respect to pitch [m/rad]; the contact
 /// constraint is height = 0. Only roll, pitch and steer enter.
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn height(p: &WhippleParameters, q: &[f64; 8]) -> [f64; 2] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_r_r = p.r_r;
-    let p_r_f = p.r_f;
+pub(crate) fn height(k: &Constants, a: &Angles, q: &[f64; 8]) -> [f64; 2] {
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
-    let x0 = q3.cos();
-    let x1 = q4.cos();
-    let x2 = q4.sin();
-    let x3 = p_c + p_w;
-    let x4 = p_lam.sin();
-    let x5 = p_lam.cos();
-    let x6 = -x1 * x5 + x2 * x4;
-    let x7 = x0.powi(2);
-    let x8 = x6.powi(2) * x7;
-    let x9 = q5.cos();
-    let x10 = x1 * x4 + x2 * x5;
-    let x11 = x0 * x10;
-    let x12 = x11 * x9 - q3.sin() * q5.sin();
-    let x13 = -x12;
-    let x14 = x13.powi(2);
-    let x15 = x14 + x8;
-    let x16 = p_r_f / x15.sqrt();
-    let x17 = x0 * x16 * x6;
-    let x18 = p_c * x4 + p_r_f * x5;
-    let x19 = p_c * x5;
-    let x20 = -x6;
-    let x21 = x13 * x16;
-    let x22 = x6 * x9;
-    let x23 = x15.recip();
-    let x24 = -x11 * x20 + x13 * x6 * x9;
+    let x0 = c4 * k.k2 + k.k0 * s4;
+    let x1 = c4 * k.k0;
+    let x2 = k.k1 * s4;
+    let x3 = x1 + x2;
+    let x4 = c3 * c5 * x3 + s3 * s5;
+    let x5 = c3.powi(2) * x0.powi(2) + x4.powi(2);
+    let x6 = k.k3 / x5.sqrt();
+    let x7 = c3 * x0;
+    let x8 = x6 * x7;
+    let x9 = k.k7 + x8;
+    let x10 = x4 * x6;
+    let x11 = k.k4 + x10;
+    let x12 = c5 * (c4 * k.k1 + k.k9 * s4);
+    let x13 = 2.0 * x12;
+    let x14 = (x13 * x4 + x7 * (c4 * k.k10 + k.k11 * s4)) / x5;
     let mut out = [0.0; 2];
-    out[0] = p_r_r * x0 * x1 - p_r_r * x0 - x0 * x2 * x3 + x0 * x6 * (x17 + x18)
-        - x12 * (-p_r_f * x12 / (x12.powi(2) + x8).sqrt() + p_r_f * x4 - x19);
-    out[1] = x0
-        * (-p_r_r * x2 - x1 * x3
-            + x10 * (-p_r_f * x0 * x20 / (x14 + x20.powi(2) * x7).sqrt() + x18)
-            - x17 * (x0 * x23 * x24 * x6 - x10)
-            + x21 * (-x13 * x23 * x24 + x22)
-            + x22 * (p_r_f * x4 - x19 + x21));
+    out[0] = c3 * c4 * k.k6 + c3 * k.k5 + c3 * k.k8 * s4 + x11 * x4 + x7 * x9;
+    out[1] = c3
+        * (c4 * k.k8
+            + k.k5 * s4
+            + (1_f64 / 2.0) * x10 * (x13 - x14 * x4)
+            + x11 * x12
+            + x3 * x9
+            + (1_f64 / 2.0) * x8 * (2.0 * x1 - x14 * x7 + 2.0 * x2));
     out
 }
 
@@ -60,272 +806,223 @@ pub(crate) fn height(p: &WhippleParameters, q: &[f64; 8]) -> [f64; 2] {
 /// the yaw frame's x and y, the front contact's along x, y and the ground's z.
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn constraint(p: &WhippleParameters, q: &[f64; 8]) -> [[f64; 8]; 5] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_r_r = p.r_r;
-    let p_r_f = p.r_f;
+pub(crate) fn constraint(k: &Constants, a: &Angles, q: &[f64; 8]) -> [[f64; 8]; 5] {
+    let s2 = a.sin[2];
+    let c2 = a.cos[2];
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
-    let x0 = q2.cos();
-    let x1 = q2.sin();
-    let x2 = -x1;
-    let x3 = q3.sin();
-    let x4 = p_r_r * x3;
-    let x5 = q4.cos();
-    let x6 = q4.sin();
-    let x7 = p_c + p_w;
-    let x8 = x6 * x7;
-    let x9 = p_lam.cos();
-    let x10 = p_c * x9;
-    let x11 = p_lam.sin();
-    let x12 = -p_r_f * x11 + x10;
-    let x13 = q3.cos();
-    let x14 = x11 * x6 - x5 * x9;
-    let x15 = -x14;
-    let x16 = p_c * x11 + p_r_f * x9;
-    let x17 = q5.sin();
-    let x18 = x11 * x5 + x6 * x9;
-    let x19 = q5.cos();
-    let x20 = x13 * x19;
-    let x21 = -x17 * x3 + x18 * x20;
-    let x22 = -x21;
-    let x23 = x16 * x22;
-    let x24 = -x12 * x13 * x15 + x23;
-    let x25 = x14 * x17;
-    let x26 = x19 * x3;
-    let x27 = x13 * x17;
-    let x28 = x18 * x27 + x26;
-    let x29 = x13.powi(2);
-    let x30 = x14.powi(2);
-    let x31 = x29 * x30;
-    let x32 = x22.powi(2);
-    let x33 = (x31 + x32).sqrt().recip();
-    let x34 = p_r_f * x33;
-    let x35 = x13 * x14;
-    let x36 = x16 + x34 * x35;
-    let x37 = x14 * x19;
-    let x38 = (x15.powi(2) * x29 + x32).sqrt().recip();
-    let x39 = p_r_f * x22;
-    let x40 = p_r_f * x11 - x10;
-    let x41 = x38 * x39 + x40;
-    let x42 = x18 * x41;
-    let x43 = x20 * x30;
-    let x44 = -p_r_f * x18 * x22 * x33 + x12 * x18 + x16 * x37 + x34 * x43;
-    let x45 = p_r_f * x13 * x15 * x38 - x16;
-    let x46 = p_r_f / (x21.powi(2) + x31).sqrt();
-    let x47 = -x12 - x21 * x46;
-    let x48 = x3.powi(2);
-    let x49 = p_r_r * x6;
-    let x50 = x5 * x7;
-    let x51 = x49 + x50;
-    let x52 = x17 * x3;
-    let x53 = x18 * x52 - x20;
-    let x54 = x18 * x26 + x27;
-    let x55 = x36 * x54;
-    let x56 = x33 * x39 + x40;
-    let x57 = x14 * x56;
-    let x58 = p_r_r * x5 - x8;
-    let x59 = x22 * x36;
+    let x0 = -s2;
+    let x1 = k.k5 * s3;
+    let x2 = c4 * k.k6;
+    let x3 = k.k8 * s4;
+    let x4 = c4 * k.k2 + k.k0 * s4;
+    let x5 = c3 * x4;
+    let x6 = s3 * s5;
+    let x7 = c4 * k.k0 + k.k1 * s4;
+    let x8 = c3 * c5;
+    let x9 = x6 + x7 * x8;
+    let x10 = k.k14 * x9 + k.k4 * x5;
+    let x11 = c4 * k.k1 + k.k9 * s4;
+    let x12 = s5 * x11;
+    let x13 = c5 * s3;
+    let x14 = c4 * k.k9 + k.k2 * s4;
+    let x15 = c3 * s5;
+    let x16 = x13 + x14 * x15;
+    let x17 = c3.powi(2);
+    let x18 = x4.powi(2);
+    let x19 = (x17 * x18 + x9.powi(2)).sqrt().recip();
+    let x20 = x19 * x5;
+    let x21 = k.k3 * x20 + k.k7;
+    let x22 = c5 * x4;
+    let x23 = x21 * x22;
+    let x24 = x19 * x9;
+    let x25 = k.k12 + k.k13 * x24;
+    let x26 = x14 * x25;
+    let x27 = x18 * x8;
+    let x28 = k.k3 * x24;
+    let x29 = k.k13 * x19 * x27 + k.k14 * x22 + k.k4 * x14 + x14 * x28;
+    let x30 = k.k13 * x20 + k.k14;
+    let x31 = k.k4 + x28;
+    let x32 = s3.powi(2);
+    let x33 = c4 * k.k15;
+    let x34 = k.k6 * s4;
+    let x35 = x33 + x34;
+    let x36 = -x14 * x6 + x8;
+    let x37 = -x13 * x7 + x15;
+    let x38 = x21 * x37;
+    let x39 = x25 * x4;
+    let x40 = c4 * k.k5 + k.k15 * s4;
+    let x41 = x11 * x39;
+    let x42 = s5 * x30;
+    let x43 = c3 * s3;
+    let x44 = c4 * k.k8;
+    let x45 = c3 * s4;
+    let x46 = x21 * x9;
     let mut out = [[0.0; 8]; 5];
-    out[0][0] = x0;
-    out[0][1] = x1;
-    out[0][4] = p_r_r;
-    out[0][6] = p_r_r;
-    out[1][0] = x2;
-    out[1][1] = x0;
-    out[2][0] = x0;
-    out[2][1] = x1;
-    out[2][2] = x24 * x25 + x28 * x36 * x37 - x28 * x42 - x3 * x8 + x4 * x5 - x4;
-    out[2][3] = x25 * (x14 * x19 * x36 - x42 - x44);
-    out[2][4] = p_r_r * x5 - x14 * x17.powi(2) * x45 + x14 * x19.powi(2) * x36 - x19 * x42 - x8;
-    out[2][5] = x25 * x47;
-    out[2][7] = x34 * (-x18 * x22 + x43);
-    out[3][0] = x2;
-    out[3][1] = x0;
-    out[3][2] =
-        -x28 * x3 * x57 - x28 * x55 + x29 * x51 + x48 * x49 + x48 * x50 - x53 * (x12 * x35 + x23);
-    out[3][3] = p_r_r * x13 - x13 * x58 - x25 * x55 - x30 * x41 * x52 + x44 * x53;
-    out[3][4] = p_r_r * x3 * x6 - x17 * x36 * x53 - x19 * x55 - x26 * x57 + x3 * x5 * x7;
-    out[3][5] = -x47 * x53;
-    out[3][7] = x14 * x46 * (-x13 * x54 + x21 * x3);
-    out[4][2] = x13 * x14 * x28 * x41 - x13 * x3 * x50 + x13 * x3 * x51 - x13 * x4 * x6 + x24 * x28
-        - x28 * x59;
-    out[4][3] = x21 * x25 * x36 + x27 * x30 * x56 - x28 * x44 - x3 * x58 + x4;
-    out[4][4] = x13 * x14 * x19 * x41 - x13 * x49 - x13 * x50 - x17 * x28 * x45 - x19 * x59;
-    out[4][5] = x28 * x47;
+    out[0][0] = c2;
+    out[0][1] = s2;
+    out[0][4] = k.k6;
+    out[0][6] = k.k6;
+    out[1][0] = x0;
+    out[1][1] = c2;
+    out[2][0] = c2;
+    out[2][1] = s2;
+    out[2][2] = s3 * x2 + s3 * x3 + x1 + x10 * x12 + x16 * x23 + x16 * x26;
+    out[2][3] = x12 * (x23 + x26 + x29);
+    out[2][4] = c5.powi(2) * x21 * x4 + c5 * x26 + s5.powi(2) * x11 * x30 + x2 + x3;
+    out[2][5] = x12 * x31;
+    out[2][7] = x19 * (k.k13 * x14 * x9 + k.k3 * x27);
+    out[3][0] = x0;
+    out[3][1] = c2;
+    out[3][2] = -s3 * x16 * x39 + x10 * x36 + x16 * x38 + x17 * x35 + x32 * x33 + x32 * x34;
+    out[3][3] = c3 * k.k6 + c3 * x40 + x12 * x38 + x29 * x36 - x41 * x6;
+    out[3][4] = c5 * x38 + s3 * x33 + s3 * x34 - x13 * x39 + x36 * x42;
+    out[3][5] = x31 * x36;
+    out[3][7] = k.k3 * x19 * x4 * (c3 * x37 + s3 * x9);
+    out[4][2] = x1 * x45 + x10 * x16 + x16 * x25 * x5 + x16 * x46 + x35 * x43 + x43 * x44;
+    out[4][3] = k.k6 * s3 + s3 * x40 + x12 * x46 + x15 * x41 + x16 * x29;
+    out[4][4] = c3 * x44 + c5 * x46 + k.k5 * x45 + x16 * x42 + x39 * x8;
+    out[4][5] = x16 * x31;
     out
 }
 
 /// b = (dA/dt) u, so that A u' + b = 0 [m/s^2].
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn bias(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64; 5] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_r_r = p.r_r;
-    let p_r_f = p.r_f;
+pub(crate) fn bias(k: &Constants, a: &Angles, q: &[f64; 8], u: &[f64; 8]) -> [f64; 5] {
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
     let [u0, u1, u2, u3, u4, u5, u6, u7] = *u;
-    let x0 = q3.sin();
-    let x1 = x0.powi(2);
-    let x2 = q3.cos();
-    let x3 = x2.powi(2);
-    let x4 = u2 * x2;
+    let x0 = c3.powi(2);
+    let x1 = s3.powi(2);
+    let x2 = s3 * u2;
+    let x3 = u4 + x2;
+    let x4 = c3 * u2;
     let x5 = u3 * x4;
-    let x6 = p_r_r * x5;
-    let x7 = q4.cos();
-    let x8 = p_c + p_w;
-    let x9 = u2 * x0;
-    let x10 = u4 + x9;
-    let x11 = x10.powi(2);
-    let x12 = q4.sin();
-    let x13 = u3 * x12;
-    let x14 = x4 * x7;
-    let x15 = x13 + x14;
-    let x16 = x12 * x4;
-    let x17 = -u3 * x7 + x16;
-    let x18 = -x17;
-    let x19 = p_r_r * x18 - x15 * x8;
-    let x20 = -x19;
-    let x21 = x11 * x8 + x15 * x20 - x6;
-    let x22 = p_r_r * x11 + x5 * x8;
-    let x23 = -x18 * x20 + x22;
-    let x24 = p_lam.sin();
-    let x25 = x24 * x7;
-    let x26 = p_lam.cos();
-    let x27 = x12 * x26;
-    let x28 = x25 + x27;
-    let x29 = p_c * x26 - p_r_f * x24;
-    let x30 = -x29;
-    let x31 = q5.sin();
-    let x32 = u4 * x31;
-    let x33 = u5 * x32;
-    let x34 = x12 * x24;
-    let x35 = q5.cos();
-    let x36 = u5 * x35;
-    let x37 = x26 * x7;
-    let x38 = x25 * x32 + x27 * x32 + x34 * x36 - x36 * x37;
-    let x39 = x0 * x31;
-    let x40 = u3 * x28;
-    let x41 = -u3 * x2 * x35 + u5 * x39 - x2 * (x25 * x36 + x27 * x36 - x32 * x34 + x32 * x37)
-        + x39 * x40;
-    let x42 = -u2 * x41 + u3 * x38 - x33;
-    let x43 = x34 - x37;
-    let x44 = -x43;
-    let x45 = x44.powi(2);
-    let x46 = x2 * x35;
-    let x47 = -x0 * x31 + x28 * x46;
-    let x48 = -x47;
-    let x49 = x48.powi(2);
-    let x50 = x3 * x45 + x49;
-    let x51 = p_r_f / x50.sqrt();
-    let x52 = x2 * x31;
-    let x53 = x0 * x35;
-    let x54 = u4 * x35;
-    let x55 = u5 * x31;
-    let x56 =
-        u3 * x52 + u5 * x53 + x2 * (x25 * x55 + x27 * x55 + x34 * x54 - x37 * x54) + x40 * x53;
-    let x57 = u3 * x43;
-    let x58 = x28 * x52 + x53;
-    let x59 = u2 * x58 + x31 * x57 + x54;
-    let x60 = u7 + x59;
-    let x61 = x48 * x51;
-    let x62 = p_c * x24 + p_r_f * x26;
-    let x63 = x59 * x62;
-    let x64 = x2 * x60;
-    let x65 = x44 * x51;
-    let x66 = u3 * x0 * x2;
-    let x67 = u4 * x28;
-    let x68 = x3 * x67;
-    let x69 = x48 * x56;
-    let x70 = x44 * x68 + x45 * x66 - x69;
-    let x71 = p_r_f * x48;
-    let x72 = x60 * x71;
-    let x73 = u2 * x48 + x32;
-    let x74 = u3 * x35 * x44 + x73;
-    let x75 = u5 + x40;
-    let x76 = x4 * x44 + x75;
-    let x77 = x30 * x42 + x42 * x61 + x51 * x56 * x60 + x59 * (-x63 + x64 * x65)
-        - x74 * (-x2 * x65 * x74 + x30 * x76 + x61 * x76 + x62 * x74)
-        + x70 * x72 / x50.powf(3_f64 / 2.0);
-    let x78 = x43.powi(2);
-    let x79 = x3 * x78;
-    let x80 = x49 + x79;
-    let x81 = x80.sqrt().recip();
-    let x82 = p_r_f * x81;
-    let x83 = -u2 * x41 + u3 * x38 - x33;
-    let x84 = x2 * x43;
-    let x85 = x82 * x84;
-    let x86 = x30 * x59 + x60 * x61;
-    let x87 = x80.powf(-3_f64 / 2.0);
-    let x88 = -x70;
-    let x89 = -x4 * x43 + x75;
-    let x90 = x35 * x57;
-    let x91 = x73 - x90;
-    let x92 = x48 * x82;
-    let x93 = -x29 * x89 + x62 * x91 + x85 * x91 + x89 * x92;
-    let x94 = -p_r_f * u3 * x0 * x43 * x60 * x81 - p_r_f * x2 * x43 * x60 * x87 * x88
-        + x59 * x86
-        + x62 * x83
-        + x64 * x67 * x82
-        + x83 * x85
-        + x89 * x93;
-    let x95 = -x94;
-    let x96 = -u2 * u3 * x0 * x43 + u4 * x57 + x4 * x67;
-    let x97 = -x96;
-    let x98 = x56 * x89;
-    let x99 = u2 * x56 - u3 * (x25 * x54 + x27 * x54 - x34 * x55 + x37 * x55) + u5 * x54;
-    let x100 = x87 * x88;
-    let x101 = x82 * x91;
-    let x102 = x2 * x67;
-    let x103 = x0 * x57;
-    let x104 = x60 * x85 + x63;
-    let x105 = -x104 * x89 + x62 * x99;
-    let x106 = -p_r_f * x100 * x84 * x91 - x100 * x71 * x89 + x101 * x102 - x101 * x103 + x105
-        - x29 * x97
-        + x82 * x98
-        + x85 * x99
-        + x86 * x91
-        + x92 * x97;
-    let x107 = u2.powi(2);
-    let x108 = x1 * x107;
-    let x109 = p_r_r * (u3.powi(2) + x108);
-    let x110 = u3 * x7;
-    let x111 = p_r_r * x10 * x15 + p_r_r * (u4 * x13 + u4 * x14 - x13 * x9)
-        - x10 * x17 * x8
-        - x8 * (-u4 * x110 + u4 * x16 + x110 * x9);
-    let x112 = -u2 * x47 + u4 * x31 - x90;
-    let x113 = x47.powi(2) + x79;
-    let x114 = p_r_f / x113.sqrt();
-    let x115 = p_r_f * (x43 * x68 - x66 * x78 + x69) / x113.powf(3_f64 / 2.0);
-    let x116 = x112 * x114;
+    let x6 = x3.powi(2);
+    let x7 = s4 * u3;
+    let x8 = c4 * x4;
+    let x9 = x7 + x8;
+    let x10 = c4 * u3;
+    let x11 = s4 * x4;
+    let x12 = -x10 + x11;
+    let x13 = k.k15 * x9 + k.k17 * x12;
+    let x14 = k.k6 * x5 + k.k8 * x6 - x13 * x9;
+    let x15 = k.k5 * x6 + k.k8 * x5 - x12 * x13;
+    let x16 = c4 * k.k9;
+    let x17 = k.k2 * s4;
+    let x18 = x16 + x17;
+    let x19 = s5 * u4;
+    let x20 = c4 * k.k1;
+    let x21 = c5 * u5;
+    let x22 = k.k9 * s4;
+    let x23 = c3 * c5;
+    let x24 = s3 * s5;
+    let x25 = u3 * x18;
+    let x26 = c4 * k.k2;
+    let x27 = k.k0 * s4;
+    let x28 = 2.0
+        * u2
+        * (c3 * (x16 * x21 + x17 * x21 + x19 * x26 + x19 * x27) + u3 * x23 - u5 * x24 - x24 * x25)
+        + 2.0 * u3 * (x16 * x19 + x17 * x19 + x20 * x21 + x21 * x22)
+        - 2.0 * u5 * x19;
+    let x29 = c3 * s5;
+    let x30 = c5 * s3;
+    let x31 = c4 * k.k0;
+    let x32 = k.k1 * s4;
+    let x33 = x31 + x32;
+    let x34 = x30 * x33;
+    let x35 = c5 * u4;
+    let x36 = s5 * u5;
+    let x37 = c3 * (x16 * x36 + x17 * x36 + x20 * x35 + x22 * x35) + u3 * x29 - u3 * x34 + u5 * x30;
+    let x38 = 2.0 * x37;
+    let x39 = x26 + x27;
+    let x40 = x39.powi(2);
+    let x41 = x23 * x33 + x24;
+    let x42 = x0 * x40 + x41.powi(2);
+    let x43 = x42.sqrt().recip();
+    let x44 = s5 * (x20 + x22);
+    let x45 = x18 * x29 + x30;
+    let x46 = u2 * x45 + u3 * x44 + x35;
+    let x47 = u7 + x46;
+    let x48 = x43 * x47;
+    let x49 = k.k13 * x48;
+    let x50 = x41 * x43;
+    let x51 = k.k13 * x50;
+    let x52 = c3 * x39;
+    let x53 = k.k3 * x52;
+    let x54 = k.k7 * x46 + x48 * x53;
+    let x55 = 2.0 * x46;
+    let x56 = ((x42) * (x42).sqrt()).recip();
+    let x57 = 2.0 * c3;
+    let x58 = -s3 * u3 * x40 * x57 + u4 * x0 * x39 * (c4 * k.k10 + k.k11 * s4) + x38 * x41;
+    let x59 = x41 * x56 * x58;
+    let x60 = u3 * x39;
+    let x61 = c5 * x60 + u2 * x41 + x19;
+    let x62 = u5 + x25 + x39 * x4;
+    let x63 = k.k3 * x50;
+    let x64 = k.k13 * x43;
+    let x65 = x52 * x64;
+    let x66 = k.k18 * x61 + k.k19 * x62 + 2.0 * x61 * x65 + 2.0 * x62 * x63;
+    let x67 =
+        k.k20 * x28 + k.k21 * x47 * x59 + (1_f64 / 2.0) * x28 * x51 + (1_f64 / 2.0) * x38 * x49
+            - 1_f64 / 2.0 * x54 * x55
+            + (1_f64 / 2.0) * x61 * x66;
+    let x68 = u4 * x33;
+    let x69 = s3 * x60;
+    let x70 = k.k12 * x46 + x47 * x51;
+    let x71 = x56 * x58;
+    let x72 = k.k22 * x28 + k.k23 * x48 * x57 * x68 + (1_f64 / 2.0) * x28 * x43 * x53
+        - 1_f64 / 2.0 * x47 * x53 * x71
+        + x49 * x69
+        + (1_f64 / 2.0) * x55 * x70
+        - 1_f64 / 2.0 * x62 * x66;
+    let x73 = 2.0 * u4 * x60 - 2.0 * x2 * x60 + 2.0 * x4 * x68;
+    let x74 = 2.0 * x61;
+    let x75 = 2.0 * u2 * x37
+        + 2.0 * u3 * (x20 * x36 + x22 * x36 + x31 * x35 + x32 * x35)
+        + 2.0 * u5 * x35;
+    let x76 = k.k3 * x62;
+    let x77 = (1_f64 / 2.0) * c3 * x64 * x68 * x74
+        + k.k21 * x52 * x61 * x71
+        + k.k23 * x43 * x69 * x74
+        + k.k24 * x75
+        + k.k25 * x73
+        + (1_f64 / 2.0) * x38 * x43 * x76
+        + x54 * x62
+        - 1_f64 / 2.0 * x59 * x76
+        + (1_f64 / 2.0) * x63 * x73
+        + (1_f64 / 2.0) * x65 * x75
+        - 1_f64 / 2.0 * x70 * x74;
+    let x78 = u2.powi(2);
+    let x79 = x1 * x78;
+    let x80 = k.k6 * (u3.powi(2) + x79);
+    let x81 = s4 * x14;
+    let x82 = c4 * x15;
+    let x83 = k.k15 * x12 * x3
+        + k.k15 * (-u4 * x10 + u4 * x11 + x10 * x2)
+        + k.k26 * x3 * x9
+        + k.k5 * (u4 * x7 + u4 * x8 - x2 * x7);
+    let x84 = x39 * x67;
     let mut out = [0.0; 5];
-    out[1] = -p_r_r * u2 * (-u4 - u6) * (x1 + x3);
-    out[2] = x106 * x31 * x43 - x12 * x23 - x21 * x7 - x28 * x77 - x35 * x43 * x95 - 2.0 * x6;
-    out[3] = -p_r_r * x0 * x107 * x3 - x0 * x109 - x0 * x12 * x21 + x0 * x23 * x7
-        - x0 * x43 * x77
-        - x106 * (x28 * x39 - x46)
-        + x111 * x2
-        + x95 * (x28 * x53 + x52);
-    out[4] = -p_r_r * x108 * x2 + x0 * x111 + x109 * x2 + x12 * x2 * (x11 * x8 - x15 * x19 - x6)
-        - x2 * x7 * (-x17 * x19 + x22)
-        + x47 * x94
-        + x58
-            * (x102 * x116 - x103 * x116 + x105 - x112 * x115 * x84
-                + x112 * (-x29 * x59 + x60 * x92)
-                + x114 * x47 * x96
-                + x114 * x84 * x99
-                + x114 * x98
-                + x115 * x47 * x89
-                + x29 * x96)
-        + x84
-            * (p_r_f * x48 * x81 * x83 + p_r_f * x56 * x60 * x81
-                - x100 * x72
-                - x104 * x59
-                - x29 * x83
-                - x91 * x93);
+    out[1] = u2 * (x0 + x1) * (k.k5 * x2 + k.k6 * (u6 + x3));
+    out[2] = c4 * x14 + c5 * x39 * x72 + k.k16 * x5 + s4 * x15 + x18 * x67 + x44 * x77;
+    out[3] = -c3 * x83 + k.k5 * s3 * x0 * x78 - s3 * x80 + s3 * x81 - s3 * x82 - s3 * x84
+        + x72 * (x29 - x34)
+        + x77 * (-x18 * x24 + x23);
+    out[4] = c3 * k.k5 * x79 + c3 * x80 - c3 * x81 + c3 * x82 + c3 * x84 - s3 * x83
+        + x41 * x72
+        + x45 * x77;
     out
 }
 
@@ -333,510 +1030,450 @@ pub(crate) fn bias(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64; 5
 /// constraints (8 x 8).
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn mass(p: &WhippleParameters, q: &[f64; 8]) -> [[f64; 8]; 8] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_r_r = p.r_r;
-    let p_m_r = p.m_r;
-    let p_i_rxx = p.i_rxx;
-    let p_i_ryy = p.i_ryy;
-    let p_x_b = p.x_b;
-    let p_z_b = p.z_b;
-    let p_m_b = p.m_b;
-    let p_i_bxx = p.i_bxx;
-    let p_i_byy = p.i_byy;
-    let p_i_bzz = p.i_bzz;
-    let p_i_bxz = p.i_bxz;
-    let p_x_h = p.x_h;
-    let p_z_h = p.z_h;
-    let p_m_h = p.m_h;
-    let p_i_hxx = p.i_hxx;
-    let p_i_hyy = p.i_hyy;
-    let p_i_hzz = p.i_hzz;
-    let p_i_hxz = p.i_hxz;
-    let p_r_f = p.r_f;
-    let p_m_f = p.m_f;
-    let p_i_fxx = p.i_fxx;
-    let p_i_fyy = p.i_fyy;
+pub(crate) fn mass(k: &Constants, a: &Angles, q: &[f64; 8]) -> [[f64; 8]; 8] {
+    let s2 = a.sin[2];
+    let c2 = a.cos[2];
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
-    let x0 = p_m_b + p_m_f + p_m_h + p_m_r;
-    let x1 = q2.cos();
-    let x2 = q3.sin();
-    let x3 = p_r_r * x2;
-    let x4 = x1 * x3;
-    let x5 = q4.sin();
-    let x6 = x1 * x5;
-    let x7 = q2.sin();
-    let x8 = q4.cos();
-    let x9 = x7 * x8;
-    let x10 = x2 * x9 + x6;
-    let x11 = p_x_b * x10;
-    let x12 = p_r_r + p_z_b;
-    let x13 = p_x_b * x8 + x12 * x5;
-    let x14 = q3.cos();
-    let x15 = x14.powi(2);
-    let x16 = x15 * x7;
-    let x17 = x5 * x7;
-    let x18 = -x1 * x8 + x17 * x2;
-    let x19 = -x18;
-    let x20 = q5.sin();
-    let x21 = p_lam.sin();
-    let x22 = p_lam.cos();
-    let x23 = x21 * x5 - x22 * x8;
-    let x24 = x20 * x23;
-    let x25 = x1 * x24;
-    let x26 = q5.cos();
-    let x27 = x21 * x8 + x22 * x5;
-    let x28 = x2 * x20;
-    let x29 = -x14 * x26 + x27 * x28;
-    let x30 = x25 + x29 * x7;
-    let x31 = p_c * x22 - p_r_f * x21;
-    let x32 = -x31;
-    let x33 = -x23;
-    let x34 = x14 * x33;
-    let x35 = x32 * x34;
-    let x36 = p_c * x21 + p_r_f * x22;
-    let x37 = x14 * x26;
-    let x38 = -x2 * x20 + x27 * x37;
-    let x39 = -x38;
-    let x40 = x36 * x39;
-    let x41 = x35 + x40;
-    let x42 = x2 * x26;
-    let x43 = x14 * x20;
-    let x44 = x27 * x43 + x42;
-    let x45 = x26 * x33;
-    let x46 = x27 * x42 + x43;
-    let x47 = x1 * x45 - x46 * x7;
-    let x48 = x44 * x47;
-    let x49 = x2 * x7;
-    let x50 = x1 * x27 + x33 * x49;
-    let x51 = x44 * x50;
-    let x52 = p_r_r * x5;
-    let x53 = p_c + p_w;
-    let x54 = x52 + x53 * x8;
-    let x55 = x10 * x53;
-    let x56 = x16 * x54 - x19 * x3 + x2 * x55 + x4;
-    let x57 = p_z_h * x21;
-    let x58 = -p_x_h + x53;
-    let x59 = -x58;
-    let x60 = -x22 * x59 + x57;
-    let x61 = -x60;
-    let x62 = x34 * x61;
-    let x63 = p_z_h * x22;
-    let x64 = x21 * x59 + x63;
-    let x65 = x39 * x64;
-    let x66 = -p_m_b * (x11 * x2 - x12 * x19 * x2 + x13 * x16 + x4)
-        - p_m_f * (-x30 * x41 + x32 * x51 + x36 * x48 + x56)
-        - p_m_h * (-x30 * (x62 - x65) - x48 * x64 + x51 * x61 + x56)
-        - p_m_r * x4;
-    let x67 = x14 * x7;
-    let x68 = p_r_r * x67;
-    let x69 = p_x_b * x5 - x12 * x8;
-    let x70 = p_m_b * (p_r_r + x69);
-    let x71 = x27 * x32 + x36 * x45;
-    let x72 = x24 * x47;
-    let x73 = x24 * x50;
-    let x74 = p_r_r * x8;
-    let x75 = -x5 * x53 + x74;
-    let x76 = -x67 * x75 + x68;
-    let x77 = -p_m_f * (-x30 * x71 + x32 * x73 + x36 * x72 + x76)
-        - p_m_h * (-x30 * (x27 * x61 - x45 * x64) + x61 * x73 - x64 * x72 + x76)
-        - p_m_r * x68
-        - x67 * x70;
-    let x78 = -x20 * x30;
-    let x79 = x26 * (x1 * x27 - x23 * x49);
-    let x80 = -x26 * x47;
-    let x81 = p_r_r * x18 + x55;
-    let x82 = -x21 * x58 + x63;
-    let x83 = -p_m_b * (x11 + x12 * x18)
-        - p_m_f * (-x31 * x79 + x36 * x78 - x36 * x80 + x81)
-        - p_m_h * (-x60 * x79 - x78 * x82 + x80 * x82 + x81);
-    let x84 = p_m_f * x31;
-    let x85 = x22 * x58 + x57;
-    let x86 = -(x25 + x29 * x7) * (p_m_h * x85 + x84);
-    let x87 = x3 * x7;
-    let x88 = -x1 * x2 * x8 + x17;
-    let x89 = p_x_b * x88;
-    let x90 = x1 * x15;
-    let x91 = x2 * x6 + x9;
-    let x92 = x12 * x91;
-    let x93 = x53 * x88;
-    let x94 = x2 * x93;
-    let x95 = x27 * x7;
-    let x96 = x1 * x2;
-    let x97 = x33 * x96 - x95;
-    let x98 = x44 * x97;
-    let x99 = x23 * x26;
-    let x100 = -x1 * x46 + x7 * x99;
-    let x101 = -x100;
-    let x102 = x101 * x44;
-    let x103 = -x1 * x29 + x24 * x7;
-    let x104 = p_r_r * x91;
-    let x105 = x14 * x23;
-    let x106 = x105 * x60 - x39 * x82;
-    let x107 = -p_m_b * (-x13 * x90 + x2 * x89 - x2 * x92 + x87)
-        + p_m_f
-            * (p_r_r * x2 * x91 + x1 * x15 * x54 - x102 * x36 + x103 * x41 - x31 * x98 - x87 - x94)
-        + p_m_h * (x102 * x82 + x103 * x106 + x104 * x2 + x54 * x90 - x60 * x98 - x87 - x94)
-        - p_m_r * x87;
-    let x108 = x1 * x14;
-    let x109 = p_r_r * x108;
-    let x110 = x108 * x75;
-    let x111 = x27 * x60;
-    let x112 = x82 * x99;
-    let x113 = x111 - x112;
-    let x114 = -p_m_f * (x101 * x24 * x36 - x103 * x71 - x109 + x110 + x24 * x31 * x97)
-        + p_m_h * (-x100 * x24 * x82 - x103 * x113 + x109 - x110 + x24 * x85 * (x23 * x96 + x95))
-        + p_m_r * x109
-        + x108 * x70;
-    let x115 = x26 * x97;
-    let x116 = x101 * x26;
-    let x117 = x103 * x20;
-    let x118 = -x104 + x93;
-    let x119 = -p_m_b * (x89 - x92)
-        - p_m_f * (x115 * x31 + x116 * x36 - x117 * x36 + x118)
-        - p_m_h * (x115 * x60 - x116 * x82 + x117 * x82 + x118);
-    let x120 = p_m_h * x60;
-    let x121 = -x103 * (x120 + x84);
-    let x122 = x2.powi(2);
-    let x123 = p_r_r.powi(2);
-    let x124 = x122 * x123;
-    let x125 = p_i_rxx * x5.powi(2);
-    let x126 = p_i_rxx * x8.powi(2);
-    let x127 = p_i_bxz * x8;
-    let x128 = p_i_bxz * x5;
-    let x129 = x23.powi(2);
-    let x130 = p_i_fxx * x129;
-    let x131 = x44.powi(2);
-    let x132 = p_x_b.powi(2);
-    let x133 = x122 * x52;
-    let x134 = x12.powi(2);
-    let x135 = p_r_r * x69;
-    let x136 = x105 * x21;
-    let x137 = x136 + x22 * x38;
-    let x138 = x105 * x22 + x21 * x39;
-    let x139 = x124 * x8;
-    let x140 = x53.powi(2);
-    let x141 = p_r_r * x75;
-    let x142 = x122 * x141;
-    let x143 = x54.powi(2);
-    let x144 = x36.powi(2);
-    let x145 = x31.powi(2);
-    let x146 = x27 * x31;
-    let x147 = x146 * x44;
-    let x148 = p_r_r * x21 - x22 * x53;
-    let x149 = x36 * x44;
-    let x150 = p_r_r * x23 * x42;
-    let x151 = x105 * x31 + x40;
-    let x152 = p_r_r * x22;
-    let x153 = x21 * x53;
-    let x154 = x152 * x42 + x153 * x42 + x43 * x54;
-    let x155 = p_r_r * x28;
-    let x156 = x155 * x23;
-    let x157 = x152 * x28 + x153 * x28 - x37 * x54;
-    let x158 = x149 * x20;
-    let x159 = x14 * x54;
-    let x160 = x31 * x44;
-    let x161 = x22 * x26;
-    let x162 = x20 * x41;
-    let x163 = x2 * x53;
-    let x164 = x85.powi(2);
-    let x165 = x82.powi(2);
-    let x166 = x148 * x85;
-    let x167 = x166 * x44;
-    let x168 = x27 * x44 * x85;
-    let x169 = x44 * x82;
-    let x170 = x105 * x85 + x38 * x82;
-    let x171 = x169 * x20;
-    let x172 = x170 * x26;
-    let x173 = x44 * x60;
-    let x174 = p_i_bzz * x5 + x127;
-    let x175 = p_i_bxx * x8 + x128;
-    let x176 = p_i_fxx * x27;
-    let x177 = p_i_fyy * x44;
-    let x178 = x24 * x44;
-    let x179 = p_i_fxx * x38;
-    let x180 = -x21 * x27 + x22 * x99;
-    let x181 = x21 * x99 + x22 * x27;
-    let x182 = -p_i_hxx * x180 + p_i_hxz * x181;
-    let x183 = -p_i_hxz * x180 + p_i_hzz * x181;
-    let x184 = x159 * x75;
-    let x185 = x26 * x75;
-    let x186 = x20.powi(2);
-    let x187 = x186 * x23;
-    let x188 = x187 * x36;
-    let x189 = x188 - x26 * x71;
-    let x190 = x36 * x99;
-    let x191 = x146 + x190;
-    let x192 = x23 * x31;
-    let x193 = x28 * x53;
-    let x194 = x187 * x82;
-    let x195 = x113 * x26;
-    let x196 = x194 - x195;
-    let x197 = x23 * x60;
-    let x198 = -x113;
-    let x199 = p_i_hyy * x178
-        + p_m_f
-            * (p_r_r * x14 * x54 + p_r_r * x151 * x26 - p_r_r * x158
-                + x144 * x20 * x23 * x44
-                + x145 * x20 * x23 * x44
-                - x151 * x185
-                - x151 * x191
-                - x155 * (x190 * x22 - x192 * x21 + x22 * x71)
-                - x159 * x189
-                - x184
-                - x193 * (x190 * x21 + x192 * x22 + x21 * x71)
-                + x20 * x36 * x44 * x75)
-        + p_m_h
-            * (p_r_r * x159 + p_r_r * x171 + p_r_r * x172
-                - x113 * x170
-                - x155 * (-x112 * x22 - x197 * x21 + x198 * x22)
-                - x156 * (-x111 + x27 * x85)
-                + x159 * x196
-                + x164 * x178
-                + x165 * x178
-                - x171 * x75
-                - x172 * x75
-                - x184
-                + x193 * (-x197 * x22 - x198 * x21 + x21 * x23 * x26 * x82))
-        - x105 * x176
-        + x13 * x14 * x70
-        - x137 * x182
-        - x138 * x183
-        + x14 * x174 * x8
-        - x14 * x175 * x5
-        + x177 * x24
-        + x179 * x99;
-    let x200 = p_i_ryy * x2;
-    let x201 = x26 * x44;
-    let x202 = x132 + x134;
-    let x203 = p_i_hxz * x21;
-    let x204 = p_i_hxx * x22 - x203;
-    let x205 = p_i_hxz * x22;
-    let x206 = -p_i_hzz * x21 + x205;
-    let x207 = x151 * x20;
-    let x208 = x26.powi(2);
-    let x209 = x208 * x36;
-    let x210 = x186 * x36;
-    let x211 = x26 * x31;
-    let x212 = p_r_r * (x209 * x22 - x21 * x211 + x210 * x22);
-    let x213 = x53 * (x209 * x21 + x21 * x210 + x211 * x22);
-    let x214 = x152 + x153;
-    let x215 = x214 * x26;
-    let x216 = x123 * x2 + x140 * x2 - x3 * x75;
-    let x217 = x208 * x82;
-    let x218 = x26 * x85;
-    let x219 = x186 * x82;
-    let x220 = p_r_r * (x21 * x218 + x217 * x22 + x219 * x22);
-    let x221 = x53 * (-x161 * x60 + x21 * x217 + x21 * x219);
-    let x222 = x170 * x20;
-    let x223 = p_i_byy * x2
-        + p_i_hyy * x201
-        + p_m_b * x2 * (x135 + x202)
-        + p_m_f
-            * (x144 * x201 + x145 * x201 + x148 * x160
-                - x149 * x215
-                - x2 * x212
-                - x2 * x213
-                - x207 * x214
-                + x207 * x36
-                + x216
-                - x3 * (x146 * x26 + x188 + x209 * x23))
-        + p_m_h
-            * (x164 * x201 + x165 * x201 + x167 + x169 * x215 + x2 * x220 + x2 * x221
-                - x214 * x222
-                + x216
-                - x222 * x82
-                + x3 * (-x111 * x26 + x194 + x217 * x23))
-        - x137 * x20 * x204
-        - x138 * x20 * x206
-        + x177 * x26
-        - x179 * x20
-        + x200;
-    let x224 = p_i_hzz * x22 + x203;
-    let x225 = p_i_hxx * x21 + x205;
-    let x226 = x156 + x157;
-    let x227 = p_m_f * x32;
-    let x228 = p_m_h * x61;
-    let x229 = -p_i_fxx * x105 - x224 * (x21 * x39 - x22 * x34) + x225 * (-x136 + x22 * x39)
-        - x227 * (x226 - x35 - x40)
-        - x228 * (x226 - x62 + x65);
-    let x230 = x129 * x186;
-    let x231 = x144 * x186;
-    let x232 = p_r_r * x26;
-    let x233 = x123 - 2.0 * x141 + x75.powi(2);
-    let x234 = x165 * x186;
-    let x235 = p_i_fyy * x26;
-    let x236 = x20
-        * (-p_i_fxx * x99
-            + p_i_hyy * x99
-            + p_m_f
-                * (x144 * x99 + x145 * x99 + x148 * x192 - x190 * x214 + x191 * x214 - x191 * x36)
-            + p_m_h
-                * (x112 * x214 + x113 * x214 + x113 * x82 + x164 * x99 + x165 * x99 + x166 * x23)
-            - x180 * x204
-            + x181 * x206
-            + x23 * x235);
-    let x237 = -x120 * (-x111 + x112 - x185 + x232) + x176 - x180 * x225
-        + x181 * x224
-        + x84 * (x185 + x191 - x232);
-    let x238 = p_i_fyy * x24;
-    let x239 = x123 + x140;
-    let x240 = x20
-        * (-x21 * x224 + x22 * x225 - x227 * (p_r_r * x22 + x21 * x53 - x36) - x228 * (x214 + x64));
+    let x0 = c2 * s3;
+    let x1 = k.k5 * x0;
+    let x2 = c2 * s4;
+    let x3 = c4 * s2;
+    let x4 = s3 * x3 + x2;
+    let x5 = k.k30 * x4;
+    let x6 = c2 * c4;
+    let x7 = s2 * s4;
+    let x8 = -s3 * x7 + x6;
+    let x9 = k.k28 * x8;
+    let x10 = c4 * k.k29 + k.k28 * s4;
+    let x11 = c3.powi(2);
+    let x12 = s2 * x11;
+    let x13 = c4 * k.k2 + k.k0 * s4;
+    let x14 = c3 * x13;
+    let x15 = s3 * s5;
+    let x16 = c4 * k.k0 + k.k1 * s4;
+    let x17 = c3 * c5;
+    let x18 = x15 + x16 * x17;
+    let x19 = k.k14 * x18 + k.k4 * x14;
+    let x20 = c4 * k.k1 + k.k9 * s4;
+    let x21 = s5 * x20;
+    let x22 = c4 * k.k9 + k.k2 * s4;
+    let x23 = -x15 * x22 + x17;
+    let x24 = c2 * x21 - s2 * x23;
+    let x25 = c5 * s3;
+    let x26 = c3 * s5;
+    let x27 = x22 * x26 + x25;
+    let x28 = s2 * s3;
+    let x29 = c2 * x22 + x13 * x28;
+    let x30 = x27 * x29;
+    let x31 = c5 * x13;
+    let x32 = -x16 * x25 + x26;
+    let x33 = c2 * x31 - s2 * x32;
+    let x34 = x27 * x33;
+    let x35 = k.k6 * x8;
+    let x36 = k.k8 * x4;
+    let x37 = c4 * k.k15 + k.k6 * s4;
+    let x38 = s3 * x35 + s3 * x36 + x1 - x12 * x37;
+    let x39 = k.k33 * x18 + k.k34 * x14;
+    let x40 = k.k31 * (s3 * x5 + s3 * x9 + x1 - x10 * x12)
+        + k.k32 * (k.k12 * x30 + k.k7 * x34 + x19 * x24 + x38)
+        + k.k37 * (k.k35 * x34 + k.k36 * x30 + x24 * x39 + x38)
+        + k.k38 * x0;
+    let x41 = c3 * s2;
+    let x42 = c4 * k.k39 + k.k29 * s4;
+    let x43 = k.k14 * x31 + k.k4 * x22;
+    let x44 = x21 * x29;
+    let x45 = x21 * x33;
+    let x46 = c4 * k.k5 + k.k15 * s4;
+    let x47 = k.k5 * x41 - x41 * x46;
+    let x48 = k.k33 * x31 + k.k34 * x22;
+    let x49 = k.k31 * x41 * (k.k5 - x42)
+        + k.k32 * (k.k12 * x44 + k.k7 * x45 + x24 * x43 + x47)
+        + k.k37 * (k.k35 * x45 + k.k36 * x44 + x24 * x48 + x47)
+        + k.k38 * x41;
+    let x50 = c5 * x29;
+    let x51 = c5 * x33;
+    let x52 = s5 * x24;
+    let x53 = x35 + x36;
+    let x54 = k.k31 * (x5 + x9)
+        + k.k32 * (k.k12 * x50 + k.k14 * x52 + k.k7 * x51 + x53)
+        + k.k37 * (k.k33 * x52 + k.k35 * x51 + k.k36 * x50 + x53);
+    let x56 = k.k119 * x24;
+    let x57 = k.k5 * x28;
+    let x58 = s3 * x2 + x3;
+    let x59 = k.k28 * x58;
+    let x60 = c2 * x11;
+    let x61 = s3 * x6 - x7;
+    let x62 = k.k30 * x61;
+    let x63 = c2 * x23 + s2 * x21;
+    let x64 = c2 * x32 + s2 * x31;
+    let x65 = x27 * x64;
+    let x66 = -s2 * x22 + x0 * x13;
+    let x67 = x27 * x66;
+    let x68 = k.k6 * x58;
+    let x69 = k.k8 * x61;
+    let x70 = s3 * x68 - s3 * x69 + x37 * x60 + x57;
+    let x71 = k.k31 * (s3 * x59 - s3 * x62 + x10 * x60 + x57)
+        + k.k32 * (k.k120 * x67 + k.k7 * x65 + x19 * x63 + x70)
+        + k.k37 * (k.k121 * x67 + k.k35 * x65 + x39 * x63 + x70)
+        + k.k38 * x28;
+    let x72 = c2 * c3;
+    let x73 = k.k31 * (k.k6 + x42);
+    let x74 = x21 * x64;
+    let x75 = x21 * x66;
+    let x76 = k.k6 * x72 + x46 * x72;
+    let x77 = k.k32 * (k.k120 * x75 + k.k7 * x74 + x43 * x63 + x76)
+        + k.k37 * (k.k121 * x75 + k.k35 * x74 + x48 * x63 + x76)
+        + k.k42 * x72
+        + x72 * x73;
+    let x78 = c5 * x64;
+    let x79 = s5 * x63;
+    let x80 = c5 * x66;
+    let x81 = x68 - x69;
+    let x82 = k.k31 * (x59 - x62)
+        + k.k32 * (k.k120 * x80 + k.k14 * x79 + k.k7 * x78 + x81)
+        + k.k37 * (k.k121 * x80 + k.k33 * x79 + k.k35 * x78 + x81);
+    let x83 = k.k119 * x63;
+    let x84 = s3.powi(2);
+    let x85 = c4.powi(2) * k.k84;
+    let x86 = k.k84 * s4.powi(2);
+    let x87 = c4 * k.k86;
+    let x88 = x13.powi(2);
+    let x89 = k.k44 * x88;
+    let x90 = x27.powi(2);
+    let x91 = c5 * s3 - x16 * x26;
+    let x92 = c4 * x84;
+    let x93 = s4 * x84;
+    let x94 = k.k5 * (c4 * k.k28 + k.k30 * s4);
+    let x95 = k.k2 * x18 + k.k9 * x14;
+    let x96 = k.k0 * x18 + k.k2 * x14;
+    let x97 = x17 * x37;
+    let x98 = k.k56 * x15 + k.k57 * x15 + x97;
+    let x99 = k.k7 * x27;
+    let x100 = s5 * x99;
+    let x101 = c5 * x19;
+    let x102 = c3 * x37;
+    let x103 = k.k12 * x22;
+    let x104 = k.k5 * s3;
+    let x105 = c5 * x27;
+    let x106 = s5 * x19;
+    let x107 = k.k6 * s3;
+    let x108 = k.k61 * x25 + k.k62 * x25 + x26 * x37;
+    let x109 = k.k8 * s3;
+    let x110 = s3 * x27;
+    let x111 = k.k122 * x110;
+    let x112 = x110 * x22;
+    let x113 = x13 * x25 * x27;
+    let x114 = x15 * x20;
+    let x115 = k.k5 * x114;
+    let x116 = c4 * k.k6 + k.k8 * s4;
+    let x117 = k.k5 * x116 * x84
+        + k.k53 * x84
+        + k.k58 * x84
+        + k.k63 * x92
+        + k.k68 * x93
+        + x11 * x37.powi(2);
+    let x118 = k.k35 * x27;
+    let x119 = s5 * x118;
+    let x120 = c5 * x39;
+    let x121 = k.k36 * x22;
+    let x122 = s5 * x39;
+    let x123 = k.k82 * s4 + x87;
+    let x124 = c4 * k.k90 + k.k86 * s4;
+    let x125 = k.k44 * x22;
+    let x126 = k.k44 * x18;
+    let x127 = k.k45 * x27;
+    let x128 = k.k2 * x31 + k.k9 * x22;
+    let x129 = k.k0 * x31 + k.k2 * x22;
+    let x130 = k.k79 * x128 + k.k80 * x129;
+    let x131 = k.k80 * x128 + k.k81 * x129;
+    let x132 = s5.powi(2);
+    let x133 = x132 * x20;
+    let x134 = k.k7 * x133;
+    let x135 = c5 * x43;
+    let x136 = x134 + x135;
+    let x137 = s5 * x27;
+    let x138 = x21 * x27;
+    let x139 = c5 * x20;
+    let x140 = k.k6 * x15;
+    let x141 = k.k8 * x15;
+    let x142 = k.k6 * x102 + x102 * x46;
+    let x143 = k.k35 * x133;
+    let x144 = c5 * x48;
+    let x145 = x143 + x144;
+    let x146 = c3 * c4 * x123 - c3 * s4 * x124
+        + c3 * x10 * x73
+        + k.k32
+            * (k.k54 * x138
+                + k.k55 * x138
+                + k.k6 * x101
+                + k.k88 * x137
+                + x100 * x46
+                + x101 * x46
+                + x102 * x136
+                + x115 * (k.k7 * x31 + x103 + x43)
+                + x140 * (k.k1 * x43 + k.k59 * x20 + k.k60 * x139)
+                + x141 * (k.k64 * x20 + k.k65 * x139 + k.k9 * x43)
+                + x142
+                + x19 * x43)
+        + k.k37
+            * (k.k6 * x120
+                + k.k71 * x138
+                + k.k72 * x138
+                + k.k89 * x137
+                + x102 * x145
+                + x115 * (k.k35 * x31 + x121 + x48)
+                + x119 * x46
+                + x120 * x46
+                + x140 * (k.k1 * x48 + k.k73 * x20 + k.k74 * x139)
+                + x141 * (k.k75 * x20 + k.k76 * x139 + k.k9 * x48)
+                + x142
+                + x39 * x48)
+        + k.k91 * s5 * x13 * x91
+        + x125 * x14
+        + x126 * x31
+        + x127 * x21
+        + x130 * x95
+        + x131 * x96;
+    let x147 = k.k47 * s3;
+    let x150 = c5.powi(2);
+    let x151 = x13 * x150;
+    let x152 = k.k6 * (c5 * k.k59 + k.k60 * x132 + k.k60 * x150);
+    let x153 = k.k8 * (c5 * k.k64 + k.k65 * x132 + k.k65 * x150);
+    let x156 = k.k48 * s3 + k.k94 * s3 + x104 * x116;
+    let x157 = k.k6 * (c5 * k.k73 + k.k74 * x132 + k.k74 * x150);
+    let x158 = k.k8 * (c5 * k.k75 + k.k76 * x132 + k.k76 * x150);
+    let x160 = c5 * k.k46 * x91
+        + c5 * x127
+        + k.k123 * s5 * x96
+        + k.k124 * s5 * x95
+        + k.k31 * s3 * (k.k128 + x94)
+        + k.k32
+            * (c5 * k.k126 * x99
+                + k.k125 * x106
+                + k.k14 * x106
+                + k.k54 * x105
+                + k.k55 * x105
+                + k.k95 * x27
+                + s3 * x152
+                + s3 * x153
+                + x104 * (c5 * x103 + k.k14 * x133 + k.k7 * x151)
+                + x156)
+        + k.k37
+            * (k.k125 * x122
+                + k.k127 * x105
+                + k.k33 * x122
+                + k.k71 * x105
+                + k.k72 * x105
+                + k.k96 * x27
+                + s3 * x157
+                + s3 * x158
+                + x104 * (c5 * x121 + k.k33 * x133 + k.k35 * x151)
+                + x156)
+        + k.k43 * s3
+        + s5 * x126
+        + x147;
+    let x161 = k.k107 * x95
+        + k.k108 * x96
+        + k.k32 * (k.k101 * x114 + k.k102 * x15 + k.k103 * x15 + k.k4 * x19 + k.k4 * x97)
+        + k.k37 * (k.k104 * x114 + k.k105 * x15 + k.k106 * x15 + k.k34 * x39 + k.k34 * x97)
+        + k.k44 * x14;
+    let x162 = x20.powi(2);
+    let x163 = x132 * x162;
+    let x164 = k.k55 * x132;
+    let x165 = k.k109 * x46 + k.k48 + x46.powi(2);
+    let x166 = k.k71 * x132;
+    let x167 = c5 * k.k45;
+    let x168 = s5
+        * (k.k123 * x129
+            + k.k124 * x128
+            + k.k32
+                * (k.k125 * x43
+                    + k.k129 * x139
+                    + k.k14 * x43
+                    + k.k54 * x139
+                    + k.k55 * x139
+                    + k.k95 * x20)
+            + k.k37
+                * (k.k125 * x48
+                    + k.k127 * x139
+                    + k.k33 * x48
+                    + k.k71 * x139
+                    + k.k72 * x139
+                    + k.k96 * x20)
+            + k.k44 * x31
+            + k.k91 * x31
+            + x167 * x20);
+    let x169 = c5 * x46;
+    let x170 = k.k107 * x128
+        + k.k108 * x129
+        + k.k32 * (c5 * k.k69 + k.k4 * x169 + k.k4 * x43)
+        + k.k37 * (c5 * k.k77 + k.k34 * x169 + k.k34 * x48)
+        + x125;
+    let x171 = k.k45 * x21;
+    let x172 = k.k126 * x150;
+    let x173 = k.k125 * x132;
+    let x174 = k.k130 * s5;
     let mut out = [[0.0; 8]; 8];
-    out[0][0] = x0;
-    out[0][2] = x66;
-    out[0][3] = x77;
-    out[0][4] = x83;
-    out[0][5] = x86;
-    out[1][1] = x0;
-    out[1][2] = x107;
-    out[1][3] = x114;
-    out[1][4] = x119;
-    out[1][5] = x121;
-    out[2][0] = x66;
-    out[2][1] = x107;
-    out[2][2] = p_i_byy * x122
-        + p_i_fxx * x38.powi(2)
-        + p_i_fyy * x131
-        + p_i_hyy * x131
-        + p_i_ryy * x122
-        + p_m_b
-            * (p_x_b * x133 - x12 * x122 * x74
-                + x122 * x132
-                + x122 * x134
-                + x122 * x135
-                + x124
-                + x13.powi(2) * x15)
-        + p_m_f
-            * (p_r_r * x122 * x5 * x53
-                + 2.0 * x122 * x123
-                + x122 * x140
-                + x131 * x144
-                + x131 * x145
-                - x139
-                - x142
-                + x143 * x15
-                - x147 * x3
-                + x148 * x2 * x31 * x44
-                - x149 * x150
-                - x149 * x154
-                + x151.powi(2)
-                - x151 * x156
-                - x151 * x157
-                - x159 * (x158 - x26 * x41)
-                - x163 * (x149 * x21 * x26 + x160 * x22 + x162 * x21)
-                - x3 * (x147 + x149 * x99 + x151 * x24)
-                - x3 * (x149 * x161 - x160 * x21 + x162 * x22))
-        + p_m_h
-            * (x122 * x140 + 2.0 * x124 + x131 * x164 + x131 * x165 + x133 * x53 - x139 - x142
-                + x143 * x15
-                + x150 * x169
-                + x154 * x169
-                - x156 * x170
-                - x157 * x170
-                + x159 * (x171 + x172)
-                + x163 * (-x106 * x20 * x21 - x173 * x22 + x21 * x26 * x44 * x82)
-                + x167 * x2
-                - x168 * x3
-                + x170.powi(2)
-                - x3 * (-x112 * x44 + x168 + x170 * x24)
-                - x3 * (x106 * x20 * x22 - x161 * x169 - x173 * x21))
-        + p_m_r * x124
-        + x125 * x15
-        + x126 * x15
-        + x130 * x15
-        + x137 * (p_i_hxx * x137 + p_i_hxz * x138)
-        + x138 * (p_i_hxz * x137 + p_i_hzz * x138)
-        + x15 * x5 * (p_i_bxx * x5 - x127)
-        - x15 * x8 * (-p_i_bzz * x8 + x128);
-    out[2][3] = x199;
-    out[2][4] = x223;
-    out[2][5] = x229;
-    out[2][6] = x200;
-    out[2][7] = x177;
-    out[3][0] = x77;
-    out[3][1] = x114;
-    out[3][2] = x199;
-    out[3][3] = p_i_fxx * x27.powi(2)
-        + p_i_fyy * x230
-        + p_i_hyy * x230
-        + p_m_b * (x123 + 2.0 * x135 + x69.powi(2))
-        + p_m_f
-            * (-p_r_r * x188 - p_r_r * x189
-                + x129 * x231
-                + x145 * x230
-                + x185 * x191
-                + x188 * x75
-                + x189 * x75
-                + x191.powi(2)
-                - x191 * x232
-                + x233)
-        + p_m_h
-            * (p_r_r * x194 - p_r_r * x195
-                + p_r_r * x196
-                + x113.powi(2)
-                + x129 * x234
-                + x164 * x230
-                - x194 * x75
-                + x195 * x75
-                - x196 * x75
-                + x233)
-        + p_m_r * x123
-        + x125
-        + x126
-        + x130 * x208
-        + x174 * x5
-        + x175 * x8
-        - x180 * x182
-        + x181 * x183;
-    out[3][4] = x236;
-    out[3][5] = x237;
-    out[3][7] = x238;
-    out[4][0] = x83;
-    out[4][1] = x119;
-    out[4][2] = x223;
-    out[4][3] = x236;
-    out[4][4] = p_i_byy
-        + p_i_fxx * x186
-        + p_i_fyy * x208
-        + p_i_hyy * x208
-        + p_i_ryy
-        + p_m_b * x202
-        + p_m_f
-            * (x144 * x208 + x145 * x208 + x148 * x211 - x209 * x214 - x210 * x214 - x212 - x213
-                + x231
-                + x239)
-        + p_m_h
-            * (x148 * x218
-                + x164 * x208
-                + x165 * x208
-                + x214 * x217
-                + x214 * x219
-                + x220
-                + x221
-                + x234
-                + x239)
-        + x186 * x204 * x22
-        - x186 * x206 * x21;
-    out[4][5] = x240;
-    out[4][6] = p_i_ryy;
-    out[4][7] = x235;
-    out[5][0] = x86;
-    out[5][1] = x121;
-    out[5][2] = x229;
-    out[5][3] = x237;
-    out[5][4] = x240;
-    out[5][5] = p_i_fxx + p_m_f * x145 + p_m_h * x164 + x21 * x225 + x22 * x224;
-    out[6][2] = x200;
-    out[6][4] = p_i_ryy;
-    out[6][6] = p_i_ryy;
-    out[7][2] = x177;
-    out[7][3] = x238;
-    out[7][4] = x235;
-    out[7][7] = p_i_fyy;
+    out[0][0] = k.k27;
+    out[0][2] = x40;
+    out[0][3] = x49;
+    out[0][4] = x54;
+    out[0][5] = x56;
+    out[1][1] = k.k27;
+    out[1][2] = x71;
+    out[1][3] = x77;
+    out[1][4] = x82;
+    out[1][5] = x83;
+    out[2][0] = x40;
+    out[2][1] = x71;
+    out[2][2] = c4 * x11 * (c4 * k.k82 + k.k83 * s4)
+        + k.k31
+            * (k.k48 * x84
+                + k.k49 * x84
+                + k.k50 * x84
+                + k.k51 * x93
+                + k.k52 * x92
+                + x10.powi(2) * x11
+                + x84 * x94)
+        + k.k32
+            * (k.k12 * x111
+                + k.k54 * x90
+                + k.k55 * x90
+                + k.k69 * x112
+                + k.k70 * x113
+                + x102 * (x100 + x101)
+                + x104 * (x103 * x27 + x19 * x21 + x31 * x99)
+                + x107 * (k.k1 * x106 + k.k59 * x27 + k.k60 * x105)
+                + x108 * x99
+                + x109 * (k.k64 * x27 + k.k65 * x105 + k.k9 * x106)
+                + x115 * x19
+                + x117
+                + x19.powi(2)
+                + x19 * x98)
+        + k.k37
+            * (k.k36 * x111
+                + k.k71 * x90
+                + k.k72 * x90
+                + k.k77 * x112
+                + k.k78 * x113
+                + x102 * (x119 + x120)
+                + x104 * (x118 * x31 + x121 * x27 + x21 * x39)
+                + x107 * (k.k1 * x122 + k.k73 * x27 + k.k74 * x105)
+                + x108 * x118
+                + x109 * (k.k75 * x27 + k.k76 * x105 + k.k9 * x122)
+                + x115 * x39
+                + x117
+                + x39.powi(2)
+                + x39 * x98)
+        + k.k43 * x84
+        + k.k44 * x18.powi(2)
+        + k.k45 * x90
+        + k.k46 * x91.powi(2)
+        + k.k47 * x84
+        + k.k85 * x84
+        - s4 * x11 * (k.k87 * s4 + x87)
+        + x11 * x85
+        + x11 * x86
+        + x11 * x89
+        + x95 * (k.k79 * x95 + k.k80 * x96)
+        + x96 * (k.k80 * x95 + k.k81 * x96);
+    out[2][3] = x146;
+    out[2][4] = x160;
+    out[2][5] = x161;
+    out[2][6] = x147;
+    out[2][7] = x127;
+    out[3][0] = x49;
+    out[3][1] = x77;
+    out[3][2] = x146;
+    out[3][3] = c4 * x124
+        + k.k31 * (k.k109 * x42 + k.k48 + x42.powi(2))
+        + k.k32
+            * (k.k54 * x163
+                + k.k6 * x135
+                + k.k6 * x136
+                + k.k88 * x133
+                + x134 * x46
+                + x135 * x46
+                + x136 * x46
+                + x162 * x164
+                + x165
+                + x43.powi(2))
+        + k.k37
+            * (k.k6 * x144
+                + k.k6 * x145
+                + k.k72 * x163
+                + k.k89 * x133
+                + x143 * x46
+                + x144 * x46
+                + x145 * x46
+                + x162 * x166
+                + x165
+                + x48.powi(2))
+        + k.k44 * x22.powi(2)
+        + k.k45 * x163
+        + k.k46 * x132 * x88
+        + k.k85
+        + s4 * x123
+        + x128 * x130
+        + x129 * x131
+        + x150 * x89
+        + x85
+        + x86;
+    out[3][4] = x168;
+    out[3][5] = x170;
+    out[3][7] = x171;
+    out[4][0] = x54;
+    out[4][1] = x82;
+    out[4][2] = x160;
+    out[4][3] = x168;
+    out[4][4] = k.k111
+        + k.k131 * x132
+        + k.k132 * x132
+        + k.k32
+            * (c5 * k.k95
+                + k.k110
+                + k.k14 * x173
+                + k.k54 * x150
+                + k.k55 * x150
+                + k.k7 * x172
+                + x152
+                + x153
+                + x164)
+        + k.k37
+            * (c5 * k.k96
+                + k.k110
+                + k.k33 * x173
+                + k.k35 * x172
+                + k.k71 * x150
+                + k.k72 * x150
+                + x157
+                + x158
+                + x166)
+        + k.k44 * x132
+        + k.k45 * x150
+        + k.k46 * x150;
+    out[4][5] = x174;
+    out[4][6] = k.k47;
+    out[4][7] = x167;
+    out[5][0] = x56;
+    out[5][1] = x83;
+    out[5][2] = x161;
+    out[5][3] = x170;
+    out[5][4] = x174;
+    out[5][5] = k.k118;
+    out[6][2] = x147;
+    out[6][4] = k.k47;
+    out[6][6] = k.k47;
+    out[7][2] = x127;
+    out[7][3] = x171;
+    out[7][4] = x167;
+    out[7][7] = k.k45;
     out
 }
 
@@ -846,982 +1483,787 @@ pub(crate) fn mass(p: &WhippleParameters, q: &[f64; 8]) -> [[f64; 8]; 8] {
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
 pub(crate) fn forcing(
-    p: &WhippleParameters,
+    k: &Constants,
+    a: &Angles,
     q: &[f64; 8],
     u: &[f64; 8],
     inputs: &[f64; 4],
 ) -> [f64; 8] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_g = p.g;
-    let p_r_r = p.r_r;
-    let p_m_r = p.m_r;
-    let p_i_rxx = p.i_rxx;
-    let p_i_ryy = p.i_ryy;
-    let p_x_b = p.x_b;
-    let p_z_b = p.z_b;
-    let p_m_b = p.m_b;
-    let p_i_bxx = p.i_bxx;
-    let p_i_byy = p.i_byy;
-    let p_i_bzz = p.i_bzz;
-    let p_i_bxz = p.i_bxz;
-    let p_x_h = p.x_h;
-    let p_z_h = p.z_h;
-    let p_m_h = p.m_h;
-    let p_i_hxx = p.i_hxx;
-    let p_i_hyy = p.i_hyy;
-    let p_i_hzz = p.i_hzz;
-    let p_i_hxz = p.i_hxz;
-    let p_r_f = p.r_f;
-    let p_m_f = p.m_f;
-    let p_i_fxx = p.i_fxx;
-    let p_i_fyy = p.i_fyy;
+    let s2 = a.sin[2];
+    let c2 = a.cos[2];
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
     let [u0, u1, u2, u3, u4, u5, u6, u7] = *u;
     let [roll_torque, steer_torque, drive_torque, lateral_force] = *inputs;
-    let x0 = q2.sin();
-    let x1 = q2.cos();
-    let x2 = q3.cos();
-    let x3 = x2.powi(2);
-    let x4 = x0 * x3;
-    let x5 = u2.powi(2);
-    let x6 = q3.sin();
-    let x7 = p_m_b * x6;
-    let x8 = x5 * x7;
-    let x9 = p_r_r * x8;
-    let x10 = p_r_r * x6;
-    let x11 = x4 * x5;
-    let x12 = x10 * x11;
-    let x13 = p_m_r * x10;
-    let x14 = x6.powi(2);
-    let x15 = u3.powi(2) + x14 * x5;
-    let x16 = p_r_r * x15;
-    let x17 = x0 * x16;
-    let x18 = p_m_f * x16;
-    let x19 = x0 * x6;
-    let x20 = p_m_h * x16;
-    let x21 = p_m_r * x6;
-    let x22 = q4.cos();
-    let x23 = x1 * x22;
-    let x24 = q4.sin();
-    let x25 = x0 * x24;
-    let x26 = -x23 + x25 * x6;
-    let x27 = u3 * x24;
-    let x28 = u2 * x2;
-    let x29 = x22 * x28;
-    let x30 = x27 + x29;
-    let x31 = p_x_b * x30;
-    let x32 = p_r_r + p_z_b;
-    let x33 = x24 * x28;
-    let x34 = -u3 * x22 + x33;
-    let x35 = -x34;
-    let x36 = x31 - x32 * x35;
-    let x37 = u2 * x6;
-    let x38 = u4 + x37;
-    let x39 = x38.powi(2);
-    let x40 = u3 * x28;
-    let x41 = p_x_b * x39 - x32 * x40;
-    let x42 = p_m_b * (x30 * x36 + x41);
-    let x43 = p_r_r * x40;
-    let x44 = p_c + p_w;
-    let x45 = p_r_r * x35 - x30 * x44;
-    let x46 = -x45;
-    let x47 = x30 * x46 + x39 * x44 - x43;
-    let x48 = x26 * x47;
-    let x49 = x1 * x24;
-    let x50 = x0 * x22;
-    let x51 = x49 + x50 * x6;
-    let x52 = p_x_b * x40 + x32 * x39;
-    let x53 = -x35 * x36 + x52;
-    let x54 = p_r_r * x39 + x40 * x44;
-    let x55 = -x35 * x46 + x54;
-    let x56 = x34 * x38;
-    let x57 = u3 * x22;
-    let x58 = u4 * x33 - u4 * x57 + x37 * x57;
-    let x59 = u4 * x27 + u4 * x29 - x27 * x37;
-    let x60 = p_x_b * x56 + p_x_b * x58 - x30 * x32 * x38 - x32 * x59;
-    let x61 = -x60;
-    let x62 = x30 * x38;
-    let x63 = p_r_r * x59 + p_r_r * x62 - x44 * x56 - x44 * x58;
-    let x64 = q5.cos();
-    let x65 = p_lam.sin();
-    let x66 = x24 * x65;
-    let x67 = p_lam.cos();
-    let x68 = x22 * x67;
-    let x69 = x66 - x68;
-    let x70 = -x69;
-    let x71 = x1 * x70;
-    let x72 = q5.sin();
-    let x73 = x2 * x72;
-    let x74 = x22 * x65;
-    let x75 = x24 * x67;
-    let x76 = x74 + x75;
-    let x77 = x6 * x64;
-    let x78 = x73 + x76 * x77;
-    let x79 = x0 * x78 - x64 * x71;
-    let x80 = p_c * x67 - p_r_f * x65;
-    let x81 = -x80;
-    let x82 = u3 * x69;
-    let x83 = x73 * x76 + x77;
-    let x84 = u4 * x64;
-    let x85 = u2 * x83 + x84;
-    let x86 = x72 * x82 + x85;
-    let x87 = x86.powi(2);
-    let x88 = p_c * x65 + p_r_f * x67;
-    let x89 = u4 * x72;
-    let x90 = u5 * x89;
-    let x91 = u5 * x64;
-    let x92 = x66 * x91 - x68 * x91 + x74 * x89 + x75 * x89;
-    let x93 = x6 * x72;
-    let x94 = u3 * x76;
-    let x95 = -u3 * x2 * x64 + u5 * x93 - x2 * (-x66 * x89 + x68 * x89 + x74 * x91 + x75 * x91)
-        + x93 * x94;
-    let x96 = -u2 * x95 + u3 * x92 - x90;
-    let x97 = x28 * x70;
-    let x98 = u5 + x94;
-    let x99 = x97 + x98;
-    let x100 = u3 * x70;
-    let x101 = x2 * x64;
-    let x102 = x101 * x76 - x6 * x72;
-    let x103 = -x102;
-    let x104 = u2 * x103 + x89;
-    let x105 = x100 * x64 + x104;
-    let x106 = x105 * x88 + x81 * x99;
-    let x107 = p_m_f * (x106 * x99 + x81 * x87 + x88 * x96);
-    let x108 = x0 * x69;
-    let x109 = x1 * x76 - x108 * x6;
-    let x110 = x87 * x88;
-    let x111 = -x105 * x106 - x110 + x81 * x96;
-    let x112 = p_z_h * x65;
-    let x113 = -p_x_h + x44;
-    let x114 = -x113;
-    let x115 = x112 - x114 * x67;
-    let x116 = -x115;
-    let x117 = p_z_h * x67;
-    let x118 = x114 * x65 + x117;
-    let x119 = -x105 * x118 + x116 * x99;
-    let x120 = p_m_h * (x116 * x87 - x118 * x96 + x119 * x99);
-    let x121 = -x105 * x119 + x116 * x96 + x118 * x87;
-    let x122 = x69 * x72;
-    let x123 = -x2 * x64 + x76 * x93;
-    let x124 = -x123;
-    let x125 = x0 * x124 - x1 * x122;
-    let x126 = x28 * x76;
-    let x127 = u4 * x126;
-    let x128 = u2 * u3 * x6 * x69 - u4 * x82 - x127;
-    let x129 = x28 * x69;
-    let x130 = -x129 + x98;
-    let x131 = x104 - x64 * x82;
-    let x132 = x131 * x86;
-    let x133 = u5 * x72;
-    let x134 = u2
-        * (u3 * x73
-            + u5 * x77
-            + x2 * (x133 * x74 + x133 * x75 + x66 * x84 - x68 * x84)
-            + x77 * x94)
-        - u3 * (-x133 * x66 + x133 * x68 + x74 * x84 + x75 * x84)
-        + u5 * x84;
-    let x135 = x128 * x80 + x130 * x86 * x88 + x132 * x80 - x134 * x88;
-    let x136 = -x135;
-    let x137 = -x113 * x65 + x117;
-    let x138 = x115 * x128 + x115 * x132 - x130 * x137 * x86 + x134 * x137;
-    let x139 = -x138;
-    let x140 = 2.0 * x43;
-    let x141 = x0 * x140;
-    let x142 = x1 * x3;
-    let x143 = x142 * x5;
-    let x144 = x10 * x143;
-    let x145 = x1 * x16;
-    let x146 = x1 * x6;
-    let x147 = x49 * x6 + x50;
-    let x148 = x147 * x47;
-    let x149 = -x23 * x6 + x25;
-    let x150 = p_m_b * x53;
-    let x151 = x149 * x55;
-    let x152 = x1 * x2;
-    let x153 = p_m_f * x63;
-    let x154 = p_m_h * x63;
-    let x155 = x1 * x78 - x108 * x64;
-    let x156 = -x0 * x76 + x6 * x71;
-    let x157 = p_m_f * x111;
-    let x158 = p_m_h * x121;
-    let x159 = -x1 * x123 + x108 * x72;
-    let x160 = p_m_f * x136;
-    let x161 = p_m_h * x139;
-    let x162 = p_i_ryy * x40;
-    let x163 = drive_torque + x162;
-    let x164 = p_r_r.powi(2) * x2;
-    let x165 = 2.0 * u3 * x37;
-    let x166 = x164 * x165;
-    let x167 = p_x_b * x24 - x22 * x32;
-    let x168 = x167 * x2;
-    let x169 = p_r_r * x22;
-    let x170 = x169 - x24 * x44;
-    let x171 = p_x_b * x22;
-    let x172 = x24 * x32;
-    let x173 = x171 + x172;
-    let x174 = p_r_r * x24;
-    let x175 = x174 + x22 * x44;
-    let x176 = x31 + x32 * x34;
-    let x177 = x7 * (x176 * x34 + x52);
-    let x178 = x176 * x30 + x41;
-    let x179 = -x30 * x45 + x39 * x44 - x43;
-    let x180 = -x34 * x45 + x54;
-    let x181 = p_m_f * x180;
-    let x182 = x44 * x6;
-    let x183 = p_m_h * x180;
-    let x184 = x174 * x6;
-    let x185 = p_m_f * x179;
-    let x186 = x169 * x6;
-    let x187 = p_m_h * x179;
-    let x188 = x70 * x81;
-    let x189 = x188 * x2;
-    let x190 = p_g * p_m_f;
-    let x191 = u6 + x38;
-    let x192 = p_i_rxx * x191 * x30 - p_i_rxx * (u6 * x30 + x59) - p_i_ryy * x191 * x30;
-    let x193 = p_i_rxx * x191 * x34 - p_i_rxx * (-u6 * x35 + x58) - p_i_ryy * x191 * x34;
-    let x194 = p_i_byy * x40;
-    let x195 = -p_i_bxx * x34 + p_i_bxz * x30;
-    let x196 = x195 * x30;
-    let x197 = -p_i_bxz * x34 + p_i_bzz * x30;
-    let x198 = x197 * x34;
-    let x199 = x175 * x2;
-    let x200 = x72 * x83;
-    let x201 = x200 * x88;
-    let x202 = x103 * x88;
-    let x203 = x189 + x202;
-    let x204 = x201 - x203 * x64;
-    let x205 = x10 * x5;
-    let x206 = p_m_f * x2 * x205;
-    let x207 = p_i_bxz * x59 + p_i_byy * x56 + p_i_bzz * x58 + x195 * x38;
-    let x208 = -p_i_bxx * x59 - p_i_bxz * x58 - p_i_byy * x62 + x197 * x38;
-    let x209 = x112 + x113 * x67;
-    let x210 = x2 * x69;
-    let x211 = x102 * x137;
-    let x212 = x209 * x210 + x211;
-    let x213 = x137 * x200 + x212 * x64;
-    let x214 = u2 * u3;
-    let x215 = x126 + x82;
-    let x216 = u5 * x215;
-    let x217 = u5 * x38;
-    let x218 = x89 * x94;
-    let x219 = x129 * x89 + x217 * x72 - x218;
-    let x220 = x123 * x214 - x216 * x64 + x219;
-    let x221 = x76 * x80;
-    let x222 = x64 * x88;
-    let x223 = x222 * x69;
-    let x224 = x202 + x210 * x80;
-    let x225 = x222 * x83;
-    let x226 = x203 * x72;
-    let x227 = x64 * x69;
-    let x228 = x137 * x227;
-    let x229 = x80 * x83;
-    let x230 = x137 * x83;
-    let x231 = x115 * x83;
-    let x232 = -x103 * x137 + x115 * x210;
-    let x233 = x232 * x72;
-    let x234 = x137 * x67;
-    let x235 = u7 + x86;
-    let x236 = x131 * x235;
-    let x237 = p_i_fxx * x236;
-    let x238 = p_i_fyy * x236;
-    let x239 = p_i_fxx * (-u4 * x100 - u7 * x105 + x100 * x37 + x127);
-    let x240 = -x237 + x238 - x239;
-    let x241 = x130 * x235;
-    let x242 = x84 * x94;
-    let x243 = p_i_fxx * x241
-        + p_i_fxx * (-u7 * x130 + x129 * x84 + x214 * x78 + x216 * x72 + x217 * x64 - x242)
-        - p_i_fyy * x241;
-    let x244 = -u2 * x95 + u3 * x92 - x90;
-    let x245 = x106 * x130 + x244 * x88 - x80 * x87;
-    let x246 = p_r_r * x65 - x44 * x67;
-    let x247 = x106 * x131 + x110 + x244 * x80;
-    let x248 = p_m_f * x247;
-    let x249 = p_m_f * x245;
-    let x250 = x249 * x88;
-    let x251 = p_r_r * x67;
-    let x252 = x44 * x65;
-    let x253 = x175 * x73 + x251 * x77 + x252 * x77;
-    let x254 = x115 * x130 + x131 * x137;
-    let x255 = p_m_h * (x115 * x87 + x130 * x254 + x137 * x244);
-    let x256 = p_r_r * x69;
-    let x257 = -x115 * x244 + x131 * x254 + x137 * x87;
-    let x258 = p_m_h * x257;
-    let x259 = p_m_f * x135;
-    let x260 = x256 * x93;
-    let x261 = -x101 * x175 + x251 * x93 + x252 * x93;
-    let x262 = p_m_h * x138;
-    let x263 = x124 * x214;
-    let x264 = u3 * x70 - x126;
-    let x265 = -u5 * x264 * x64 - u5 * x38 * x72 + x218 + x263 + x89 * x97;
-    let x266 = x65 * x69;
-    let x267 = x2 * x266;
-    let x268 = x67 * x69;
-    let x269 = x268 * x64;
-    let x270 = x269 - x65 * x76;
-    let x271 = -x270;
-    let x272 = u5 * x65;
-    let x273 = x272 + x67 * x89;
-    let x274 = u2 * (x103 * x67 - x267) + u3 * x271 + x273;
-    let x275 = x65 * x89;
-    let x276 = x67 * x76;
-    let x277 = x65 * x70;
-    let x278 = -x276 + x277 * x64;
-    let x279 = x67 * x70;
-    let x280 = -x103 * x65 + x2 * x279;
-    let x281 = u2 * x280 - u3 * x278 + u5 * x67 - x275;
-    let x282 = p_i_hxz * x274 + p_i_hzz * x281;
-    let x283 = p_i_hxx * x274 + p_i_hxz * x281;
-    let x284 = p_i_hyy * x265 - x274 * x282 + x281 * x283;
-    let x285 = p_i_hyy * x86;
-    let x286 = x276 * x64;
-    let x287 = u3 * u4;
-    let x288 = u5 * x67;
-    let x289 = x215 * x72;
-    let x290 = u4 * x28;
-    let x291 = x38 * x64;
-    let x292 = x214 * (x266 * x6 + x67 * x78) + x288 * x291;
-    let x293 = -x271 * x290 - x287 * (x266 + x286) + x288 * x289 + x292;
-    let x294 = x272 * x291;
-    let x295 = x268 * x6 - x65 * x78;
-    let x296 = u2 * u4 * x2 * x278 + u3 * u4 * (-x268 + x64 * x65 * x76) + x214 * x295
-        - x272 * x289
-        - x294;
-    let x297 = p_i_hxz * x293 + p_i_hzz * x296 + x274 * x285 - x283 * x86;
-    let x298 = p_i_hxx * x293 + p_i_hxz * x296 - x281 * x285 + x282 * x86;
-    let x299 = lateral_force * x2;
-    let x300 = p_g * x7;
-    let x301 = p_g * p_m_h;
-    let x302 = x164 * x5;
-    let x303 = x302 * x6;
-    let x304 = x170 * x6;
-    let x305 = p_m_h * x2 * x205;
-    let x306 = x115 * x76;
-    let x307 = 2.0 * p_r_r * u2 * x73 * x82;
-    let x308 = p_m_h * x307;
-    let x309 = x72.powi(2);
-    let x310 = x309 * x69;
-    let x311 = x310 * x88;
-    let x312 = x76 * x81;
-    let x313 = x222 * x70 + x312;
-    let x314 = x311 - x313 * x64;
-    let x315 = p_m_b * x60;
-    let x316 = -x228 + x306;
-    let x317 = x137 * x310 - x316 * x64;
-    let x318 = p_i_fyy * x220;
-    let x319 = x69.powi(2);
-    let x320 = -x316;
-    let x321 = x266 * x64;
-    let x322 = x249 * x72;
-    let x323 = x255 * x72;
-    let x324 = p_r_r * x64;
-    let x325 = x170 * x64;
-    let x326 = p_m_f * x140;
-    let x327 = p_m_h * x140;
-    let x328 = p_m_f * x47;
-    let x329 = p_m_h * x47;
-    let x330 = p_m_f * x55;
-    let x331 = p_m_h * x55;
-    let x332 = x64.powi(2);
-    let x333 = x332 * x70;
-    let x334 = x76 * x88;
-    let x335 = x116 * x64;
-    let x336 = x118 * x76;
-    let x337 = u5 * x264;
-    let x338 = x67 * x88;
-    let x339 = x65 * x88;
-    let x340 = x118 * x65;
-    let x341 = x235 * x99;
-    let x342 = x251 + x252;
-    let x343 = x342 * x64;
-    let x344 = x342 * x72;
-    let x345 = x65 * x76;
-    let x346 = x279 * x64 + x345;
-    let x347 = u2 * (x103 * x67 + x2 * x277) + u3 * x346 + x273;
-    let x348 = -x278;
-    let x349 = u2 * x280 + u3 * x348 - x275 + x288;
-    let x350 = p_i_hxz * x347 + p_i_hzz * x349;
-    let x351 = p_i_hxx * x347 + p_i_hxz * x349;
-    let x352 = -x100 * x72 + x85;
-    let x353 = p_i_hyy * x352;
-    let x354 = x264 * x72;
-    let x355 = x287 * (x277 - x286) - x288 * x354 - x290 * x346 + x292;
-    let x356 = x214 * x295 + x272 * x354 + x287 * (x279 + x345 * x64) - x290 * x348 - x294;
-    let x357 = p_i_hxz * x355 + p_i_hzz * x356 + x347 * x353 - x351 * x352;
-    let x358 = x65 * x72;
-    let x359 = p_i_hxx * x355 + p_i_hxz * x356 - x349 * x353 + x350 * x352;
-    let x360 = p_r_r * x2;
-    let x361 = x5 * x77;
+    let x0 = c3 * u2;
+    let x1 = u3 * x0;
+    let x2 = c2 * x1;
+    let x3 = s2 * s3;
+    let x4 = u2.powi(2);
+    let x5 = c3.powi(2);
+    let x6 = x4 * x5;
+    let x7 = x3 * x6;
+    let x8 = s3.powi(2);
+    let x9 = k.k6 * (u3.powi(2) + x4 * x8);
+    let x10 = k.k133 * x9;
+    let x11 = k.k134 * x9;
+    let x12 = k.k135 * x9;
+    let x13 = c2 * c4;
+    let x14 = s2 * s4;
+    let x15 = -s3 * x14 + x13;
+    let x16 = s3 * u2;
+    let x17 = u4 + x16;
+    let x18 = x17.powi(2);
+    let x19 = s4 * u3;
+    let x20 = c4 * x0;
+    let x21 = x19 + x20;
+    let x22 = c4 * u3;
+    let x23 = s4 * x0;
+    let x24 = -x22 + x23;
+    let x25 = k.k195 * x24 + k.k29 * x21;
+    let x26 = k.k28 * x1 + k.k30 * x18 - x21 * x25;
+    let x27 = k.k133 * x26;
+    let x28 = c2 * s4;
+    let x29 = c4 * s2;
+    let x30 = s3 * x29 + x28;
+    let x31 = k.k30 * x1 + k.k39 * x18 - x24 * x25;
+    let x32 = k.k133 * x31;
+    let x33 = k.k15 * x21 + k.k17 * x24;
+    let x34 = k.k6 * x1 + k.k8 * x18 - x21 * x33;
+    let x35 = x15 * x34;
+    let x36 = k.k5 * x18 + k.k8 * x1 - x24 * x33;
+    let x37 = x30 * x36;
+    let x38 = x17 * x21;
+    let x39 = x17 * x24;
+    let x40 = -u4 * x22 + u4 * x23 + x16 * x22;
+    let x41 = u4 * x19 + u4 * x20 - x16 * x19;
+    let x42 = k.k196 * x38 + k.k29 * x39 + k.k29 * x40 + k.k39 * x41;
+    let x43 = c3 * s2;
+    let x44 = k.k15 * x39 + k.k15 * x40 + k.k26 * x38 + k.k5 * x41;
+    let x45 = x43 * x44;
+    let x46 = c4 * k.k9;
+    let x47 = k.k2 * s4;
+    let x48 = x46 + x47;
+    let x49 = c4 * k.k2;
+    let x50 = k.k0 * s4;
+    let x51 = x49 + x50;
+    let x52 = s2 * x51;
+    let x53 = c2 * x48 + s3 * x52;
+    let x54 = c5 * u4;
+    let x55 = c4 * k.k1;
+    let x56 = k.k9 * s4;
+    let x57 = x55 + x56;
+    let x58 = s5 * x57;
+    let x59 = c5 * s3;
+    let x60 = c3 * s5;
+    let x61 = x48 * x60 + x59;
+    let x62 = u2 * x61 + u3 * x58 + x54;
+    let x63 = x62.powi(2);
+    let x64 = s5 * u4;
+    let x65 = c5 * u5;
+    let x66 = c3 * c5;
+    let x67 = s3 * s5;
+    let x68 = u3 * x48;
+    let x69 = u2
+        * (c3 * (x46 * x65 + x47 * x65 + x49 * x64 + x50 * x64) + u3 * x66 - u5 * x67 - x67 * x68)
+        + u3 * (x46 * x64 + x47 * x64 + x55 * x65 + x56 * x65)
+        - u5 * x64;
+    let x70 = u3 * x51;
+    let x71 = c4 * k.k0;
+    let x72 = k.k1 * s4;
+    let x73 = x71 + x72;
+    let x74 = x66 * x73 + x67;
+    let x75 = c5 * x70 + u2 * x74 + x64;
+    let x76 = x0 * x51;
+    let x77 = u5 + x68 + x76;
+    let x78 = k.k14 * x75 + k.k4 * x77;
+    let x79 = k.k12 * x69 + k.k14 * x63 + x75 * x78;
+    let x80 = k.k134 * x79;
+    let x81 = k.k33 * x75 + k.k34 * x77;
+    let x82 = k.k33 * x63 + k.k36 * x69 + x75 * x81;
+    let x83 = k.k135 * x82;
+    let x84 = c2 * x51;
+    let x85 = x59 * x73;
+    let x86 = x60 - x85;
+    let x87 = c5 * x84 - s2 * x86;
+    let x88 = k.k12 * x63 + k.k7 * x69 - x77 * x78;
+    let x89 = k.k134 * x88;
+    let x90 = k.k35 * x69 + k.k36 * x63 - x77 * x81;
+    let x91 = k.k135 * x90;
+    let x92 = -x48 * x67 + x66;
+    let x93 = c2 * x58 - s2 * x92;
+    let x94 = u4 * x70;
+    let x95 = x0 * x73;
+    let x96 = x16 * x70;
+    let x97 = u4 * x95 + x94 - x96;
+    let x98 = x62 * x77;
+    let x99 = x62 * x75;
+    let x100 = s5 * u5;
+    let x101 = u3 * x60;
+    let x102 = u2
+        * (c3 * (x100 * x46 + x100 * x47 + x54 * x55 + x54 * x56) - u3 * x85 + u5 * x59 + x101)
+        + u3 * (x100 * x55 + x100 * x56 + x54 * x71 + x54 * x72)
+        + u5 * x54;
+    let x103 = k.k14 * x102 + k.k4 * x97 + k.k4 * x99 + k.k7 * x98;
+    let x104 = k.k134 * x103;
+    let x105 = k.k33 * x102 + k.k34 * x97 + k.k34 * x99 + k.k35 * x98;
+    let x106 = k.k135 * x105;
+    let x107 = s2 * x1;
+    let x108 = k.k145 * s3;
+    let x109 = c2 * s3;
+    let x110 = x109 * x6;
+    let x111 = x109 * x9;
+    let x112 = s3 * x28 + x29;
+    let x113 = x112 * x34;
+    let x114 = s3 * x13 - x14;
+    let x115 = x114 * x36;
+    let x116 = k.k133 * x42;
+    let x117 = c2 * c3;
+    let x118 = k.k134 * x44;
+    let x119 = k.k135 * x44;
+    let x120 = c2 * x86 + c5 * x52;
+    let x121 = -s2 * x48 + s3 * x84;
+    let x122 = c2 * x92 + s2 * x58;
+    let x123 = c3 * u3 * x16;
+    let x124 = k.k148 * x1;
+    let x125 = -drive_torque + x124;
+    let x126 = k.k140 * (c4 * k.k28 + k.k30 * s4);
+    let x127 = c4 * k.k6 + k.k8 * s4;
+    let x128 = x123 * x127;
+    let x129 = c4 * k.k29;
+    let x130 = k.k28 * s4;
+    let x131 = x129 + x130;
+    let x132 = x131 * x5;
+    let x133 = c4 * k.k15 + k.k6 * s4;
+    let x134 = s3 * x133 * x6;
+    let x135 = c4 * k.k30 + k.k39 * s4;
+    let x136 = k.k157 * s3;
+    let x137 = c4 * k.k8 + k.k5 * s4;
+    let x138 = c3 * s3;
+    let x139 = x138 * (x133 + x137);
+    let x140 = x10 * x135;
+    let x141 = x11 * x137;
+    let x142 = x12 * x137;
+    let x143 = k.k138 * x34;
+    let x144 = k.k139 * x34;
+    let x145 = k.k163 * x26;
+    let x146 = k.k160 * x31;
+    let x147 = s3 * x36;
+    let x148 = c4 * s3;
+    let x149 = x148 * x34;
+    let x150 = s4 * x147;
+    let x151 = s5 * x61;
+    let x152 = c3 * x51;
+    let x153 = k.k14 * x74 + k.k4 * x152;
+    let x154 = c5 * x153 + k.k7 * x151;
+    let x155 = x138 * x4;
+    let x156 = k.k146 * x155;
+    let x157 = k.k33 * x74 + k.k34 * x152;
+    let x158 = c5 * x157 + k.k35 * x151;
+    let x159 = k.k147 * x155;
+    let x160 = u6 + x17;
+    let x161 = x160 * x21;
+    let x162 = k.k154 * x161 + k.k197 * (u6 * x21 + x41) + k.k47 * x161;
+    let x163 = c3 * s4;
+    let x164 = x160 * x24;
+    let x165 = k.k148 * x164 + k.k154 * (u6 * x24 + x40) + k.k84 * x164;
+    let x166 = c3 * c4;
+    let x167 = k.k7 * x74;
+    let x168 = k.k35 * x74;
+    let x169 = k.k198 * x24 + k.k82 * x21;
+    let x170 = k.k199 * x24 + k.k86 * x21;
+    let x171 = k.k149 * x1 - x169 * x24 - x170 * x21;
+    let x172 = c3 * x133;
+    let x173 = k.k200 * x38 + k.k83 * x40 + k.k87 * x41 + x169 * x17;
+    let x174 = k.k149 * x39 + k.k155 * x40 + k.k83 * x41 - x17 * x170;
+    let x175 = k.k12 * x48;
+    let x176 = c5 * x51;
+    let x177 = k.k7 * x176;
+    let x178 = k.k141 * x1;
+    let x179 = k.k36 * x48;
+    let x180 = k.k35 * x176;
+    let x181 = k.k142 * x1;
+    let x182 = x70 + x95;
+    let x183 = u5 * x182;
+    let x184 = u5 * x17;
+    let x185 = u2 * u3;
+    let x186 = c5 * x183 + s5 * x184 - x185 * x92;
+    let x187 = k.k156 * (x0 * x57 * x64 + x186 - x64 * x68);
+    let x188 = x51 * x61;
+    let x189 = c5 * x73;
+    let x190 = x189 * x61;
+    let x191 = s5 * x153;
+    let x192 = s5 * x157;
+    let x193 = c5 * x61;
+    let x194 = k.k134 * x34;
+    let x195 = k.k135 * x34;
+    let x196 = k.k134 * x36;
+    let x197 = k.k135 * x36;
+    let x198 = x51 * x59;
+    let x199 = u7 + x62;
+    let x200 = x199 * x75;
+    let x201 = u4 * x0;
+    let x202 = k.k156 * x200 + k.k201 * (-u7 * x75 + x201 * x48 - x94 + x96) + k.k44 * x200;
+    let x203 = k.k122 * s3;
+    let x204 = k.k164 * x88;
+    let x205 = k.k165 * x90;
+    let x206 = s3 * x48;
+    let x207 = k.k61 * x59 + k.k62 * x59 + x133 * x60;
+    let x208 = k.k40 * x79;
+    let x209 = k.k41 * x82;
+    let x210 = x199 * x77;
+    let x211 = c5 * x184;
+    let x212 = u3 * x73;
+    let x213 = s5 * x183;
+    let x214 = k.k150 * x210
+        + k.k201 * (u7 * x77 - x185 * x86 - x211 - x212 * x54 + x213 + x54 * x76)
+        + k.k45 * x210;
+    let x215 = x57 * x67;
+    let x216 = k.k56 * x67 + k.k57 * x67 + x133 * x66;
+    let x217 = c5 * s3 - x60 * x73;
+    let x218 = k.k2 * u5;
+    let x219 = k.k0 * x176 + k.k2 * x48;
+    let x220 = k.k2 * x51;
+    let x221 = c3 * x220 + k.k0 * x74;
+    let x222 = k.k0 * x64 + u2 * x221 + u3 * x219 + x218;
+    let x223 = k.k9 * u5;
+    let x224 = c5 * x220 + k.k9 * x48;
+    let x225 = k.k9 * x51;
+    let x226 = c3 * x225 + k.k2 * x74;
+    let x227 = k.k2 * x64 + u2 * x226 + u3 * x224 + x223;
+    let x228 = k.k79 * x227 + k.k80 * x222;
+    let x229 = k.k80 * x227 + k.k81 * x222;
+    let x230 = k.k91 * (x186 + x212 * x64 - x64 * x76) + x222 * x228 - x227 * x229;
+    let x231 = -s5 * x70 + u2 * x217 + x54;
+    let x232 = u3 * u4;
+    let x233 = s3 * x57;
+    let x234 = x48 * x59 + x60;
+    let x235 = c5 * x17 * x218 + k.k1 * x213 + x185 * (k.k2 * x234 + k.k9 * x233) - x201 * x224
+        + x232 * (k.k2 * x189 + x225);
+    let x236 = k.k0 * x211 + s5 * x182 * x223 + x185 * (k.k0 * x234 + k.k2 * x233) - x201 * x219
+        + x232 * (k.k0 * x189 + x220);
+    let x237 = k.k152 * x235 + k.k153 * x236 + k.k91 * x227 * x231 + x228 * x231;
+    let x238 = k.k151 * x235 + k.k152 * x236 + k.k46 * x222 * x231 - x229 * x231;
+    let x239 = c3 * lateral_force;
+    let x240 = c4 * k.k39 + k.k29 * s4;
+    let x241 = c4 * k.k5 + k.k15 * s4;
+    let x242 = s3 * x241;
+    let x243 = c3 * x4;
+    let x244 = x242 * x243;
+    let x245 = s5.powi(2);
+    let x246 = x245 * x57;
+    let x247 = k.k14 * x176 + k.k4 * x48;
+    let x248 = c5 * x247 + k.k7 * x246;
+    let x249 = k.k33 * x176 + k.k34 * x48;
+    let x250 = c5 * x249 + k.k35 * x246;
+    let x251 = u2 * x101 * x57;
+    let x252 = x51 * x57;
+    let x253 = k.k12 * x252;
+    let x254 = x189 * x57;
+    let x255 = k.k36 * x252;
+    let x256 = c5 * x57;
+    let x257 = s5 * x241;
+    let x258 = c5 * x241;
+    let x259 = x51 * x66;
+    let x260 = c3 * x137;
+    let x261 = c5.powi(2);
+    let x262 = c5 * k.k126;
+    let x263 = x261 * x73;
+    let x264 = x245 * x48;
+    let x265 = k.k125 * s5;
+    let x266 = x261 * x51;
+    let x267 = s5 * x34;
+    let x268 = s5 * x36;
+    let x269 = c5 * x44;
+    let x270 = x243 * x59;
+    let x271 = s5 * x48 * x9;
     let mut out = [0.0; 8];
-    out[0] = -lateral_force * x0
-        + 2.0 * p_m_b * p_r_r * u2 * u3 * x1 * x2
-        + p_m_b * x0 * x2 * x61
-        + p_m_b * x51 * x53
-        + 2.0 * p_m_f * p_r_r * u2 * u3 * x1 * x2
-        + p_m_f * x0 * x2 * x63
-        + p_m_f * x109 * x111
-        - p_m_f * x12
-        + p_m_f * x125 * x136
-        - p_m_f * x48
-        + p_m_f * x51 * x55
-        + 2.0 * p_m_h * p_r_r * u2 * u3 * x1 * x2
-        + p_m_h * x0 * x2 * x63
-        + p_m_h * x109 * x121
-        - p_m_h * x12
-        + p_m_h * x125 * x139
-        - p_m_h * x48
-        + p_m_h * x51 * x55
-        + 2.0 * p_m_r * p_r_r * u2 * u3 * x1 * x2
-        - x107 * x79
-        - x11 * x13
-        - x120 * x79
-        - x17 * x21
-        - x17 * x7
-        - x18 * x19
-        - x19 * x20
-        - x26 * x42
-        - x4 * x9;
-    out[1] = lateral_force * x1 + p_m_b * x141 - p_m_b * x152 * x61
-        + p_m_f * x141
-        + p_m_f * x144
-        + p_m_f * x148
-        + p_m_f * x151
-        + p_m_h * x141
-        + p_m_h * x144
-        + p_m_h * x148
-        + p_m_h * x151
-        + p_m_r * x141
-        + x107 * x155
-        + x120 * x155
-        + x13 * x143
-        + x142 * x9
-        + x145 * x21
-        + x145 * x7
-        + x146 * x18
-        + x146 * x20
-        + x147 * x42
-        + x149 * x150
-        - x152 * x153
-        - x152 * x154
-        - x156 * x157
-        - x156 * x158
-        - x159 * x160
-        - x159 * x161;
-    out[2] = lateral_force * (x14 * x171 + x14 * x172 + x173 * x3)
-        + p_i_fyy * x220 * x83
-        + p_m_b * p_r_r * x15 * x173 * x6
-        - p_m_b * p_r_r * x165 * x168
-        + p_m_b * p_r_r * x173 * x3 * x5 * x6
-        - p_m_b * x166
-        + p_m_b * x173 * x2 * x60
-        + p_m_b * x178 * x32 * x6
-        + 2.0 * p_m_f * p_r_r * u2 * u3 * x170 * x2 * x6
-        + 2.0 * p_m_f * p_r_r * u2 * u3 * x2 * (x122 * x224 + x221 * x83 + x223 * x83)
-        + p_m_f * p_r_r * x15 * x175 * x6
-        + p_m_f * p_r_r * x15 * (-x225 * x76 - x226 * x76 + x69 * x80 * x83)
-        + p_m_f * p_r_r * x175 * x3 * x5 * x6
-        + p_m_f * p_r_r * x179 * x6
-        + p_m_f * p_r_r * x245 * x6 * x64 * x69
-        + p_m_f * p_r_r * x247 * x6 * x76
-        + p_m_f * x135 * x224
-        - p_m_f * x166
-        + p_m_f * x180 * (x225 * x65 + x226 * x65 + x229 * x67)
-        + p_m_f * x204 * x63
-        + p_m_f * x245 * x253
-        + 2.0 * p_m_h * p_r_r * u2 * u3 * x170 * x2 * x6
-        + 2.0 * p_m_h * p_r_r * u2 * u3 * x2 * (x122 * x212 + x209 * x76 * x83 - x228 * x83)
-        + p_m_h * p_r_r * x15 * x175 * x6
-        + p_m_h * p_r_r * x15 * (x230 * x64 * x76 + x231 * x69 - x233 * x76)
-        + p_m_h * p_r_r * x175 * x3 * x5 * x6
-        + p_m_h * p_r_r * x179 * x6
-        + p_m_h * p_r_r * x2 * x213 * x5 * x6
-        + p_m_h * x138 * x212
-        - p_m_h * x166
-        + p_m_h * x209 * x257 * x83
-        + p_m_h * x246 * x257 * x6
-        - p_m_r * x166
-        - p_x_b * x177
-        - x10 * x258 * x76
-        + x102 * x243
-        - x153 * x199
-        - x154 * x199
-        - x154 * x213
-        - x163 * x6
-        - x169 * x178 * x7
-        - x174 * x177
-        - x181 * x182
-        - x181 * x184
-        - x182 * x183
-        - x183 * x184
-        - x183 * (x137 * x64 * x65 * x83 - x231 * x67 - x233 * x65)
-        - x185 * x186
-        - x185 * (x225 * x67 + x226 * x67 - x229 * x65)
-        - x186 * x187
-        - x187 * (-x231 * x65 + x232 * x67 * x72 - x234 * x64 * x83)
-        - x190 * x83 * (-x189 + x2 * x69 * x80)
-        + x192 * x2 * x24
-        - x193 * x2 * x22
-        + x2 * x207 * x22
-        + x2 * x208 * x24
-        + x2 * x240 * x69
-        - x204 * x206
-        - x229 * x248
-        - x230 * x255
-        - x246 * x248 * x6
-        - x250 * x83
-        - x253 * x255
-        - x255 * x256 * x77
-        - x259 * x260
-        - x259 * x261
-        - x260 * x262
-        - x261 * x262
-        - x284 * x83
-        + x297 * (x103 * x65 + x2 * x268)
-        + x298 * (x102 * x67 + x267)
-        - x6 * (-drive_torque + x194 + x196 + x198);
-    out[3] = p_g * x13 + p_m_f * x303 + p_m_h * x303 - p_r_r * x153 - p_r_r * x154
-        + p_r_r * x299
-        + p_r_r * x300
-        + p_r_r * x315
-        + p_r_r * x322
-        - p_r_r * x323
+    out[0] = k.k134 * x35
+        + k.k134 * x37
+        + k.k135 * x35
+        + k.k135 * x37
+        + k.k136 * x3 * x9
+        + k.k137 * x7
+        + k.k138 * x7
+        + k.k139 * x7
+        + k.k140 * x2
+        + k.k141 * x2
+        + k.k142 * x2
+        + k.k143 * x2
+        + k.k202 * x45
+        + k.k203 * x45
+        + k.k204 * x42 * x43
+        + k.k38 * x7
+        - lateral_force * s2
+        + x10 * x3
+        + x104 * x93
+        + x106 * x93
+        + x11 * x3
+        + x12 * x3
+        + x15 * x27
+        + x30 * x32
+        + x53 * x80
+        + x53 * x83
+        + x87 * x89
+        + x87 * x91;
+    out[1] = c2 * lateral_force
+        + c2 * x108 * x6
+        + k.k134 * x113
+        + k.k135 * x113
+        + k.k140 * x107
+        + k.k141 * x107
+        + k.k142 * x107
+        + k.k143 * x107
+        + k.k144 * x111
+        + k.k146 * x110
+        + k.k147 * x110
+        + k.k205 * x115
+        + k.k206 * x115
+        + k.k31 * x111
+        + k.k32 * x111
+        + k.k37 * x111
+        + k.k42 * x110
+        + x104 * x122
+        + x106 * x122
+        + x112 * x27
+        - x114 * x32
+        - x116 * x117
+        - x117 * x118
+        - x117 * x119
+        + x120 * x89
+        + x120 * x91
+        - x121 * x80
+        - x121 * x83;
+    out[2] = -c3 * x116 * x131
+        + c3 * x136 * (x131 + x135)
+        + k.k141 * x128
+        + k.k142 * x128
+        + k.k145 * x148 * x26
+        + k.k146 * x103 * x215
+        + k.k146 * x134
+        + k.k146 * x149
+        + k.k146 * x150
+        + k.k146 * x198 * x88
+        + k.k146 * x206 * x79
+        + k.k147 * x105 * x215
+        + k.k147 * x134
+        + k.k147 * x149
+        + k.k147 * x150
+        + k.k147 * x198 * x90
+        + k.k147 * x206 * x82
+        + k.k158 * x139
+        + k.k158 * x61 * (k.k12 * x152 + x153 + x167)
+        + k.k159 * x139
+        + k.k159 * x61 * (k.k36 * x152 + x157 + x168)
+        + k.k161 * x147
+        + k.k162 * x147
+        + k.k166 * x123
+        + k.k167 * x123
+        + k.k168 * x123
+        + k.k169 * x123
+        + lateral_force * (x129 * x8 + x130 * x8 + x132)
+        + s3 * x125
+        + s3 * x140
+        + s3 * x141
+        + s3 * x142
+        + s3 * x143
+        + s3 * x144
+        + s3 * x145
+        + s3 * x146
+        + s3 * (drive_torque + x171)
+        + s4 * x108 * x31
+        + x104 * x153
+        + x104 * x216
+        + x106 * x157
+        + x106 * x216
+        + x108 * x132 * x4
+        + x11 * (k.k12 * x188 + k.k7 * x190 + x191 * x48)
+        - x118 * x154
+        - x118 * x172
+        - x119 * x158
+        - x119 * x172
+        + x12 * (k.k35 * x190 + k.k36 * x188 + x192 * x48)
+        + x123 * x126
+        + x152 * x202
+        + x154 * x156
+        + x158 * x159
+        - x162 * x163
+        + x163 * x173
+        - x165 * x166
+        - x166 * x174
+        + x178 * (x153 * x58 + x175 * x61 + x177 * x61)
+        + x181 * (x157 * x58 + x179 * x61 + x180 * x61)
+        - x187 * x61
+        + x194 * (k.k1 * x191 + k.k59 * x61 + k.k60 * x193)
+        + x195 * (k.k1 * x192 + k.k73 * x61 + k.k74 * x193)
+        + x196 * (k.k64 * x61 + k.k65 * x193 + k.k9 * x191)
+        + x197 * (k.k75 * x61 + k.k76 * x193 + k.k9 * x192)
+        + x203 * x80
+        + x203 * x83
+        + x204 * x61
+        + x205 * x61
+        + x207 * x89
+        + x207 * x91
+        + x208 * x61
+        + x209 * x61
+        + x214 * x74
+        - x217 * x230
+        + x221 * x237
+        + x226 * x238;
+    out[3] = c4 * x162 - c4 * x173
+        + c5 * k.k138 * x103
+        + c5 * k.k139 * x105
+        + k.k138 * s5 * x88
+        + k.k139 * s5 * x90
+        + k.k141 * x251 * (x175 + x177 + x247)
+        + k.k142 * x251 * (x179 + x180 + x249)
+        + k.k145 * x155 * x240
+        + k.k146 * x244
+        + k.k147 * x244
+        + k.k158 * x242
+        + k.k158 * (x167 * x58 + x247 * x61 + x253 * x60)
+        + k.k159 * x242
+        + k.k159 * (x168 * x58 + x249 * x61 + x255 * x60)
+        + k.k170 * s3
+        + k.k171 * s3
+        + k.k172 * s3
+        + k.k173 * s3
+        + k.k174 * x155
+        + k.k175 * x155
+        + k.k176 * x155
+        + k.k207 * x42
+        + k.k208 * x44
+        + k.k209 * x44
+        + k.k6 * x239
+        + k.k85 * x155
         + roll_torque
-        + x10 * x190
-        + x10 * x301
-        - x122 * x137 * x255
-        + x122 * x209 * x258
-        - x122 * x248 * x80
-        - x122 * x250
-        - x122 * x284
-        + x122 * x318
-        + x153 * x170
-        + x153 * x314
-        + x154 * x170
-        - x154 * x317
-        + x164 * x8
-        + x167 * x299
-        + x167 * x300
-        + x167 * x315
-        + x168 * x9
-        - x170 * x206
-        - x170 * x305
-        - x170 * x322
-        + x170 * x323
-        + x18 * x72 * (-x223 * x76 - x313 * x76 + x319 * x80)
-        + x181 * x72 * (x268 * x80 + x313 * x65 + x321 * x88)
-        - x183 * x72 * (-x115 * x268 + x137 * x64 * x65 * x69 - x320 * x65)
-        - x185 * x72 * (-x266 * x80 + x269 * x88 + x313 * x67)
-        - x187 * x72 * (-x115 * x266 - x137 * x269 + x320 * x67)
-        - x190 * x304
-        - x190 * (x122 * x202 - x313 * x83 + x319 * x73 * x80)
-        - x192 * x22
-        - x193 * x24
-        + x20 * x72 * (x115 * x319 + x228 * x76 - x320 * x76)
-        - x206 * x314
-        + x207 * x24
-        - x208 * x22
-        + x21 * x302
-        + x227 * x243
-        - x240 * x76
-        + x259 * x324
-        - x259 * x325
-        - x259 * (x221 + x223)
-        - x262 * x316
-        + x262 * x324
-        - x262 * x325
-        + x270 * x298
-        - x297 * (x276 + x321)
-        - x301 * x304
-        - x301 * (x122 * x211 + x209 * x319 * x73 + x316 * x83)
-        + x305 * x317
-        + x308 * (x209 * x76 - x306);
-    out[4] = lateral_force * x173 * x6 - p_g * p_m_b * x173 * x2
-        + p_i_fyy * x64 * (x219 - x263 + x337 * x64)
-        - p_m_b * x140 * x167
-        + p_m_b * x16 * x173
-        + p_r_r * x328
-        + p_r_r * x329
-        - p_x_b * x150
-        - x107 * x222
-        + x107 * x343
-        + x115 * x158 * x64
-        + x120 * x137 * x64
-        + x120 * x343
-        + x137 * x161 * x72
-        + x157 * x246
-        + x157 * x64 * x80
-        + x158 * x246
-        + x160 * x344
-        - x160 * x72 * x88
-        + x161 * x344
-        - x162
-        + x170 * x326
-        + x170 * x327
-        + x175 * x18
-        + x175 * x20
-        + x18 * (-x309 * x334 - x332 * x334 + x64 * x70 * x81)
-        - x190 * x199
-        - x190 * (x101 * x188 - x201 + x202 * x64)
-        - x194
-        - x196
-        - x198
-        - x199 * x301
-        + x20 * (x309 * x336 + x332 * x336 + x335 * x70)
-        - x301 * (x101 * x116 * x70 - x103 * x118 * x64 + x118 * x200)
-        + x32 * x42
-        - x326 * (-x311 + x312 * x64 + x333 * x88)
-        - x327 * (x118 * x310 - x118 * x333 + x335 * x76)
-        + x328 * (-x309 * x338 - x332 * x338 + x64 * x65 * x80)
-        + x329 * (x115 * x64 * x65 + x234 * x309 + x234 * x332)
-        - x330 * x44
-        - x330 * (-x309 * x339 - x332 * x339 + x64 * x67 * x81)
-        - x331 * x44
-        - x331 * (x116 * x64 * x67 + x309 * x340 + x332 * x340)
-        + x357 * x358
-        - x359 * x67 * x72
-        - x64 * (p_i_hyy * x265 - x347 * x350 + x349 * x351)
-        - x72
-            * (p_i_fxx * x341
-                + p_i_fxx
-                    * (u2 * u3 * x78 + u5 * x38 * x64 - u7 * x99 - x242 - x337 * x72 - x84 * x97)
-                - p_i_fyy * x341);
-    out[5] = p_m_f * p_r_r * x15 * x72 * x76 * x80 + p_m_f * x136 * x80
-        - p_m_f * x307 * x80
-        - p_m_f * x360 * x361 * x80
-        + p_m_f * x47 * x67 * x72 * x80
-        + p_m_f * x63 * x64 * x80
-        + p_m_h * p_r_r * x115 * x15 * x72 * x76
-        + p_m_h * x115 * x139
-        - p_m_h * x115 * x360 * x361
-        + p_m_h * x115 * x47 * x67 * x72
-        + p_m_h * x115 * x63 * x64
+        - s4 * x165
+        - s4 * x174
+        + s5 * x11 * (k.k7 * x254 + x247 * x48 + x253)
+        + s5 * x12 * (k.k35 * x254 + x249 * x48 + x255)
+        + s5 * x194 * (k.k1 * x247 + k.k59 * x57 + k.k60 * x256)
+        + s5 * x195 * (k.k1 * x249 + k.k73 * x57 + k.k74 * x256)
+        + s5 * x196 * (k.k64 * x57 + k.k65 * x256 + k.k9 * x247)
+        + s5 * x197 * (k.k75 * x57 + k.k76 * x256 + k.k9 * x249)
+        + s5 * x230 * x51
+        + x104 * x247
+        + x104 * x258
+        + x106 * x249
+        + x106 * x258
+        - x116 * x240
+        - x118 * x241
+        - x118 * x248
+        - x119 * x241
+        - x119 * x250
+        + x136 * x240
+        + x156 * x248
+        + x159 * x250
+        + x176 * x214
+        - x187 * x58
+        + x202 * x48
+        + x204 * x58
+        + x205 * x58
+        + x208 * x58
+        + x209 * x58
+        + x219 * x237
+        + x224 * x238
+        + x239 * x240
+        + x257 * x89
+        + x257 * x91;
+    out[4] = c3 * k.k157 * x135 - c5 * x187 + c5 * x204 + c5 * x205 + c5 * x208 + c5 * x209
+        - c5 * x230
+        + k.k0 * s5 * x237
+        + k.k158 * x260
+        + k.k158 * (c5 * x167 + k.k12 * x259 + k.k14 * x151)
+        + k.k159 * x260
+        + k.k159 * (c5 * x168 + k.k33 * x151 + k.k36 * x259)
+        + k.k177 * x36
+        + k.k178 * x79
+        + k.k179 * x36
+        + k.k180 * x82
+        + k.k181 * s5 * x103
+        + k.k182 * s5 * x105
+        + k.k2 * s5 * x238
+        + lateral_force * s3 * x131
+        + s5 * x214
+        + x1 * x126
+        + x104 * x265
+        + x106 * x265
+        + x11 * (k.k12 * x176 + k.k14 * x264 + k.k7 * x263)
+        + x12 * (k.k33 * x264 + k.k35 * x263 + k.k36 * x176)
+        + x124
+        + x127 * x178
+        + x127 * x181
+        + x140
+        + x141
+        + x142
+        + x143
+        + x144
+        + x145
+        + x146
+        + x171
+        + x178 * (c5 * x175 + k.k14 * x246 + k.k7 * x266)
+        + x181 * (c5 * x179 + k.k33 * x246 + k.k35 * x266)
+        + x194 * (c5 * k.k59 + k.k60 * x245 + k.k60 * x261)
+        + x195 * (c5 * k.k73 + k.k74 * x245 + k.k74 * x261)
+        + x196 * (c5 * k.k64 + k.k65 * x245 + k.k65 * x261)
+        + x197 * (c5 * k.k75 + k.k76 * x245 + k.k76 * x261)
+        + x262 * x89
+        + x262 * x91;
+    out[5] = k.k183 * x103
+        + k.k183 * x271
+        + k.k184 * x105
+        + k.k184 * x271
+        + k.k185 * x61
+        + k.k186 * x61
+        + k.k187 * x267
+        + k.k188 * x267
+        + k.k189 * x268
+        + k.k190 * x268
+        + k.k191 * x270
+        + k.k192 * x270
+        + k.k193 * x251
+        + k.k194 * x251
+        + k.k2 * x237
+        + k.k210 * x269
+        + k.k211 * x269
+        + k.k9 * x238
         + steer_torque
-        - x115 * x308
-        - x115 * x331 * x358
-        - x190 * x229
-        - x231 * x301
-        + x237
-        - x238
-        + x239
-        - x330 * x358 * x80
-        - x357 * x67
-        - x359 * x65;
-    out[6] = -x163;
-    out[7] = x318;
+        + x202;
+    out[6] = x125;
+    out[7] = -x187;
     out
 }
 
 /// Total mechanical energy, kinetic plus gravitational with the ground at zero [J].
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn energy(p: &WhippleParameters, q: &[f64; 8], u: &[f64; 8]) -> [f64; 1] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_g = p.g;
-    let p_r_r = p.r_r;
-    let p_m_r = p.m_r;
-    let p_i_rxx = p.i_rxx;
-    let p_i_ryy = p.i_ryy;
-    let p_x_b = p.x_b;
-    let p_z_b = p.z_b;
-    let p_m_b = p.m_b;
-    let p_i_bxx = p.i_bxx;
-    let p_i_byy = p.i_byy;
-    let p_i_bzz = p.i_bzz;
-    let p_i_bxz = p.i_bxz;
-    let p_x_h = p.x_h;
-    let p_z_h = p.z_h;
-    let p_m_h = p.m_h;
-    let p_i_hxx = p.i_hxx;
-    let p_i_hyy = p.i_hyy;
-    let p_i_hzz = p.i_hzz;
-    let p_i_hxz = p.i_hxz;
-    let p_r_f = p.r_f;
-    let p_m_f = p.m_f;
-    let p_i_fxx = p.i_fxx;
-    let p_i_fyy = p.i_fyy;
+pub(crate) fn energy(k: &Constants, a: &Angles, q: &[f64; 8], u: &[f64; 8]) -> [f64; 1] {
+    let s2 = a.sin[2];
+    let c2 = a.cos[2];
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
     let [u0, u1, u2, u3, u4, u5, u6, u7] = *u;
-    let x0 = q3.cos();
-    let x1 = p_r_r * x0;
-    let x2 = q3.sin();
-    let x3 = u2 * x2;
-    let x4 = u4 + x3;
-    let x5 = p_i_byy * x4;
-    let x6 = (1_f64 / 2.0) * u4;
-    let x7 = p_i_ryy * (u6 + x4);
-    let x8 = q4.sin();
-    let x9 = p_x_b * x8;
-    let x10 = q4.cos();
-    let x11 = p_r_r + p_z_b;
-    let x12 = x10 * x11;
-    let x13 = -x12 + x9;
-    let x14 = u2 * x0;
-    let x15 = -u3 * x10 + x14 * x8;
-    let x16 = u3 * x8 + x10 * x14;
-    let x17 = (1_f64 / 2.0) * u3;
-    let x18 = p_lam.sin();
-    let x19 = p_lam.cos();
-    let x20 = -x10 * x19 + x18 * x8;
-    let x21 = x10 * x18 + x19 * x8;
-    let x22 = u3 * x21 + u5;
-    let x23 = -x14 * x20 + x22;
-    let x24 = p_i_fxx * x23;
-    let x25 = (1_f64 / 2.0) * u5;
-    let x26 = x0 * x10;
-    let x27 = x0 * x8;
-    let x28 = (1_f64 / 2.0) * u2;
-    let x29 = q5.cos();
-    let x30 = q5.sin();
-    let x31 = u3 * x30;
-    let x32 = x2 * x29;
-    let x33 = x0 * x30;
-    let x34 = x21 * x33 + x32;
-    let x35 = u2 * x34 + u4 * x29 + x20 * x31;
-    let x36 = u7 + x35;
-    let x37 = p_i_fyy * x36;
-    let x38 = p_i_bxx * x15 - p_i_bxz * x16;
-    let x39 = p_i_bxz * x15 - p_i_bzz * x16;
-    let x40 = p_c * x19 - p_r_f * x18;
-    let x41 = x0 * x29;
-    let x42 = -x2 * x30 + x21 * x41;
-    let x43 = -x42;
-    let x44 = p_c * x18 + p_r_f * x19;
-    let x45 = x0 * x20;
-    let x46 = p_c + p_w;
-    let x47 = x46 * x8;
-    let x48 = p_r_r * x10;
-    let x49 = x0 * x47 - x0 * x48 + x1;
-    let x50 = u0.powi(2);
-    let x51 = u1.powi(2);
-    let x52 = p_r_r.powi(2);
-    let x53 = u3.powi(2);
-    let x54 = u2.powi(2);
-    let x55 = x2.powi(2);
-    let x56 = q2.cos();
-    let x57 = q2.sin();
-    let x58 = p_r_r * x3;
-    let x59 = x58 * (u0 * x56 + u1 * x57);
-    let x60 = u0 * x57 - u1 * x56;
-    let x61 = u3 * x1 * x60;
-    let x62 = u3 * x0;
-    let x63 = p_r_r * u0 * (x3 * x56 + x57 * x62);
-    let x64 = p_r_r * u1 * (x3 * x57 - x56 * x62);
-    let x65 = x50 + x51 + x52 * x53 + x52 * x54 * x55 - x59 - x61 - x63 - x64;
-    let x66 = p_z_h * x18;
-    let x67 = -p_x_h + x46;
-    let x68 = x19 * x67 + x66;
-    let x69 = p_z_h * x19 - x18 * x67;
-    let x70 = u3 * x29;
-    let x71 = x20 * x70;
-    let x72 = p_i_fxx * (-u2 * x42 + u4 * x30 - x71);
-    let x73 = x20 * x30;
-    let x74 = x20 * x29;
-    let x75 = x19 * x29;
-    let x76 = -x18 * x21 + x20 * x75;
-    let x77 = x18 * x20;
-    let x78 = x0 * x77;
-    let x79 = -u2 * (x19 * x42 + x78) - u3 * x76 + u4 * x19 * x30 + u5 * x18;
-    let x80 = u4 * x30;
-    let x81 = x19 * x21;
-    let x82 = -x20;
-    let x83 = x18 * x29;
-    let x84 = -x0 * x19 * x82 + x18 * x43;
-    let x85 = u2 * x84 + u3 * (-x81 + x82 * x83) - u5 * x19 + x18 * x80;
-    let x86 = p_i_hxx * x79 - p_i_hxz * x85;
-    let x87 = p_i_hxz * x79 - p_i_hzz * x85;
-    let x88 = p_i_hyy * x35;
-    let x89 = x19 * x30;
-    let x90 = x18 * x30;
-    let x91 = p_x_b * x16 + x11 * x15;
-    let x92 = x57 * x8;
-    let x93 = x10 * x56;
-    let x94 = -x2 * x93 + x92;
-    let x95 = p_x_b * x4;
-    let x96 = x10 * x57;
-    let x97 = x56 * x8;
-    let x98 = x2 * x97 + x96;
-    let x99 = x11 * x4;
-    let x100 = x0 * x91;
-    let x101 = x4.powi(2);
-    let x102 = x2 * x96 + x97;
-    let x103 = x2 * x92 - x93;
-    let x104 = u0 * x102 + u1 * x94;
-    let x105 = u0 * x103 - u1 * x98;
-    let x106 = p_r_r * u3;
-    let x107 = 2.0 * x106;
-    let x108 = p_r_r * x4;
-    let x109 = x108 * x3;
-    let x110 = x19 * x43 - x78;
-    let x111 = u2 * x110 - u3 * x76 + u5 * x18 + x19 * x80;
-    let x112 = -x85;
-    let x113 = x46.powi(2);
-    let x114 = x10 * x3 * x4 * x52;
-    let x115 = x109 * (-x47 + x48);
-    let x116 = x16 * x46;
-    let x117 = p_r_r * x15 + x116;
-    let x118 = x117.powi(2);
-    let x119 = x105 * x108;
-    let x120 = x4 * x46;
-    let x121 = x104 * x120;
-    let x122 = x0 * x117 * x60;
-    let x123 = x35.powi(2);
-    let x124 = x35 * x40;
-    let x125 = x124 * x21;
-    let x126 = p_r_r * x18 - x19 * x46;
-    let x127 = x35 * x44;
-    let x128 = p_r_r * (x3 * x74 + x31);
-    let x129 = -p_r_r * x15 - x116;
-    let x130 = x0 * x129;
-    let x131 = u0 * (x102 * x120 + x103 * x108 - x130 * x57);
-    let x132 = u1 * (-x108 * x98 + x120 * x94 + x130 * x56);
-    let x133 = u2 * x43 + x80;
-    let x134 = x133 - x71;
-    let x135 = -x134 * x44 + x23 * x40;
-    let x136 = x108 * x75 + x117 * x30 + x120 * x83;
-    let x137 = x20 * x57;
-    let x138 = x137 * x2 - x21 * x56;
-    let x139 = x21 * x57;
-    let x140 = x20 * x56;
-    let x141 = x139 + x140 * x2;
-    let x142 = -u0 * x138 + u1 * x141;
-    let x143 = x3 * x73 - x70;
-    let x144 = x56 * x82;
-    let x145 = x21 * x32 + x33;
-    let x146 = -x144 * x29 + x145 * x57;
-    let x147 = x137 * x29 - x145 * x56;
-    let x148 = -x147;
-    let x149 = u0 * x146 - u1 * x148;
-    let x150 = -x40 * (x14 * x82 + x22) + x44 * (x133 + x70 * x82);
-    let x151 = x127 * x30 - x150 * x29;
-    let x152 = x108 * x89 + x120 * x90 + x129 * x29;
-    let x153 = x140 * x30;
-    let x154 = x2 * x21 * x30 - x41;
-    let x155 = -x153 - x154 * x57;
-    let x156 = x137 * x30 - x154 * x56;
-    let x157 = u0 * x155 - u1 * x156;
-    let x158 = x150 * x30;
-    let x159 = x134 * x69 + x23 * x68;
-    let x160 = x19 * x67 + x66;
-    let x161 = x160 * x35;
-    let x162 = x35 * x69;
-    let x163 = -x159 * x29 + x162 * x30;
-    let x164 = x35 * x68;
-    let x165 = x159 * x30;
+    let x0 = s3 * u2;
+    let x1 = u4 + x0;
+    let x2 = u6 + x1;
+    let x3 = k.k219 * x2;
+    let x4 = c4 * k.k28 + k.k30 * s4;
+    let x5 = c4 * k.k9 + k.k2 * s4;
+    let x6 = c4 * k.k2 + k.k0 * s4;
+    let x7 = c3 * u2;
+    let x8 = u3 * x5 + u5 + x6 * x7;
+    let x9 = -c4 * u3 + s4 * x7;
+    let x10 = c4 * x7 + s4 * u3;
+    let x11 = (1_f64 / 2.0) * u3;
+    let x12 = c5 * u4;
+    let x13 = s5 * (c4 * k.k1 + k.k9 * s4);
+    let x14 = c5 * s3;
+    let x15 = c3 * s5;
+    let x16 = x14 + x15 * x5;
+    let x17 = u2 * x16 + u3 * x13 + x12;
+    let x18 = u7 + x17;
+    let x19 = c3 * c4;
+    let x20 = c3 * s4;
+    let x21 = (1_f64 / 2.0) * u2;
+    let x22 = s3 * s5;
+    let x23 = c4 * k.k0 + k.k1 * s4;
+    let x24 = c3 * c5;
+    let x25 = x22 + x23 * x24;
+    let x26 = c3 * x6;
+    let x27 = c4 * k.k6;
+    let x28 = k.k8 * s4;
+    let x29 = c3 * k.k5 + c3 * x27 + c3 * x28;
+    let x30 = k.k199 * x9 + k.k86 * x10;
+    let x31 = k.k198 * x9 + k.k82 * x10;
+    let x32 = k.k5 * x0;
+    let x33 = c3 * s2;
+    let x34 = c2 * u1 - s2 * u0;
+    let x35 = k.k6 * u3;
+    let x36 = c3 * x35;
+    let x37 = k.k48 * s3.powi(2) * u2.powi(2)
+        + k.k48 * u3.powi(2)
+        + k.k5 * u0 * (c2 * x0 + u3 * x33)
+        + u0.powi(2)
+        + u1.powi(2)
+        + u1 * (c2 * x36 + s2 * x32)
+        + x32 * (c2 * u0 + s2 * u1)
+        + x34 * x36;
+    let x38 = s5 * u4;
+    let x39 = c5 * x6;
+    let x40 = u2 * x25 + u3 * x39 + x38;
+    let x41 = k.k44 * x40;
+    let x42 = k.k45 * x18;
+    let x43 = (1_f64 / 2.0) * u4;
+    let x44 = k.k44 * x8;
+    let x45 = k.k2 * x39 + k.k9 * x5;
+    let x46 = k.k2 * x25 + k.k9 * x26;
+    let x47 = k.k2 * x38 + k.k9 * u5 + u2 * x46 + u3 * x45;
+    let x48 = k.k0 * x39 + k.k2 * x5;
+    let x49 = k.k0 * x25 + k.k2 * x26;
+    let x50 = k.k0 * x38 + k.k2 * u5 + u2 * x49 + u3 * x48;
+    let x51 = k.k80 * x47 + k.k81 * x50;
+    let x52 = k.k79 * x47 + k.k80 * x50;
+    let x53 = s5 * x6;
+    let x54 = c5 * s3 - x15 * x23;
+    let x55 = u2 * x54 - u3 * x53 + x12;
+    let x56 = k.k46 * x55;
+    let x57 = k.k195 * x9 + k.k29 * x10;
+    let x58 = x1.powi(2);
+    let x59 = c2 * s4;
+    let x60 = c4 * s2;
+    let x61 = s3 * x60 + x59;
+    let x62 = k.k30 * x1;
+    let x63 = c2 * c4;
+    let x64 = s2 * s4;
+    let x65 = -s3 * x64 + x63;
+    let x66 = k.k28 * x1;
+    let x67 = c3 * x57;
+    let x68 = s3 * x59 + x60;
+    let x69 = s3 * x63 - x64;
+    let x70 = k.k109 * u3;
+    let x71 = u0 * x65 + u1 * x68;
+    let x72 = u0 * x61 - u1 * x69;
+    let x73 = x0 * x1;
+    let x74 = c4 * x73;
+    let x75 = x1 * x32;
+    let x76 = s4 * x73;
+    let x77 = k.k14 * x40 + k.k4 * x8;
+    let x78 = x17.powi(2);
+    let x79 = s3 * x6;
+    let x80 = c2 * x5 + s2 * x79;
+    let x81 = k.k12 * x17;
+    let x82 = -x14 * x23 + x15;
+    let x83 = c2 * x39 - s2 * x82;
+    let x84 = k.k7 * x17;
+    let x85 = -x22 * x5 + x24;
+    let x86 = c2 * x13 - s2 * x85;
+    let x87 = c2 * x79 - s2 * x5;
+    let x88 = c2 * x82 + s2 * x39;
+    let x89 = c2 * x85 + s2 * x13;
+    let x90 = k.k15 * x10 + k.k17 * x9;
+    let x91 = c5 * x77 + s5 * x84;
+    let x92 = u0 * x86 + u1 * x89;
+    let x93 = c5 * x35 + x13 * x32;
+    let x94 = s5 * x1;
+    let x95 = c5 * x90 + k.k56 * x94 + k.k57 * x94;
+    let x96 = u0 * x80 - u1 * x87;
+    let x97 = c5 * x17;
+    let x98 = s5 * x77;
+    let x99 = k.k6 * x1;
+    let x100 = u0 * x83 + u1 * x88;
+    let x101 = s5 * x35 + x32 * x39;
+    let x102 = c5 * x1;
+    let x103 = k.k61 * x102 + k.k62 * x102 + s5 * x90;
+    let x104 = k.k8 * x1;
+    let x105 = k.k122 * x1;
+    let x106 = x0 * x17 * x5;
+    let x107 = c3 * x90;
+    let x108 = k.k48 * x58
+        + k.k53 * x58
+        + k.k63 * x74
+        + k.k68 * x76
+        + u0 * (x104 * x61 - x33 * x90 + x65 * x99)
+        + u1 * (c2 * x107 - x104 * x69 + x68 * x99)
+        + x104 * x72
+        + x107 * x34
+        + x37
+        + x70 * x90
+        + x71 * x99
+        + x75 * (x27 + x28)
+        + x90.powi(2);
+    let x109 = k.k33 * x40 + k.k34 * x8;
+    let x110 = k.k36 * x17;
+    let x111 = k.k35 * x17;
+    let x112 = c5 * x109 + s5 * x111;
+    let x113 = s5 * x109;
     let mut out = [0.0; 1];
-    out[0] = p_g * p_m_b * x0 * (p_r_r + x13)
-        + p_g * p_m_f * (x40 * x43 - x44 * x45 + x49)
-        + p_g * p_m_h * (x43 * x68 + x45 * x69 + x49)
-        + p_g * p_m_r * x1
-        - p_i_rxx * x17 * (x10 * x15 - x16 * x8)
-        + (1_f64 / 2.0)
-            * p_m_b
-            * (p_x_b.powi(2) * x101 - u0 * (x100 * x57 + x102 * x95 + x103 * x99)
-                + u1 * (x100 * x56 - x94 * x95 + x98 * x99)
-                - x100 * x60
-                + x101 * x11.powi(2)
-                - x104 * x95
-                - x105 * x99
-                + x107 * x91
-                - x109 * x12
-                + x109 * x13
-                + x109 * x9
-                + x65
-                + x91.powi(2))
-        + (1_f64 / 2.0)
-            * p_m_f
-            * (p_r_r * u2 * x2 * x4 * x46 * x8
-                + 2.0 * p_r_r * u3 * x117
-                + p_r_r * x135 * x143
-                + u0 * (-x124 * x138 - x135 * (x153 + x154 * x57)
-                    + x35 * x44 * (x140 * x29 + x145 * x57))
-                - u1 * (x124 * (-x139 + x144 * x2) + x127 * x148 - x150 * x156)
-                + x101 * x113
-                + x101 * x52
-                - x106 * x151
-                - x108 * (-x124 * x18 + x127 * x75 + x158 * x19)
-                - x114
-                - x115
-                - x117 * x151
-                + x118
-                - x119
-                - x120 * (x124 * x19 + x127 * x83 + x158 * x18)
-                - x121
-                - x122
-                + x123 * x40.powi(2)
-                + x123 * x44.powi(2)
-                - x125 * x58
-                + x126 * x35 * x4 * x40
-                - x127 * x128
-                - x127 * x136
-                - x131
-                - x132
-                + x135.powi(2)
-                + x135 * x152
-                + x135 * x157
-                + x142 * x35 * x40
-                + x149 * x35 * x44
-                + x50
-                + x51
-                + x52 * x53
-                + x52 * x54 * x55
-                - x58 * (x125 + x127 * x74 - x135 * x73)
-                - x59
-                - x61
-                - x63
-                - x64)
-        + (1_f64 / 2.0)
-            * p_m_h
-            * (p_r_r * x143 * x159 - u0 * (x138 * x164 + x146 * x35 * x69 - x155 * x159)
-                + u1 * (x141 * x161 - x147 * x162 - x156 * x159)
-                + x101 * x113
-                + x101 * x52
-                + x106 * x163
-                + x107 * x117
-                + x108 * (x162 * x75 + x164 * x18 + x165 * x19)
-                + x109 * x47
-                - x114
-                - x115
-                + x117 * x163
-                + x118
-                - x119
-                + x120 * (x162 * x83 - x164 * x19 + x165 * x18)
-                - x121
-                - x122
-                + x123 * x160.powi(2)
-                + x123 * x69.powi(2)
-                + x126 * x161 * x4
-                + x128 * x162
-                - x131
-                - x132
-                + x136 * x162
-                + x142 * x161
-                - x149 * x162
-                + x152 * x159
-                + x157 * x159
-                + x159.powi(2)
-                - x161 * x21 * x58
-                - x58 * (-x159 * x73 + x160 * x21 * x35 - x162 * x74)
-                + x65)
-        + (1_f64 / 2.0) * p_m_r * x65
-        + (1_f64 / 2.0) * u6 * x7
-        + (1_f64 / 2.0) * u7 * x37
-        - x17 * (x10 * x38 + x39 * x8)
-        + x17 * (x21 * x24 + x37 * x73 - x72 * x74)
-        + x17 * (x73 * x88 - x76 * x86 + x87 * (x29 * x77 + x81))
-        + x24 * x25
-        + x25 * (x18 * x86 + x19 * x87)
-        - x28
-            * (-x110 * (p_i_hxx * x111 + p_i_hxz * x112) - x34 * x88
-                + x84 * (p_i_hxz * x111 + p_i_hzz * x112))
-        + x28 * (x2 * x5 - x26 * x39 + x27 * x38)
-        + x28 * (p_i_fyy * x34 * x36 - x24 * x45 - x42 * x72)
-        + x28 * (p_i_rxx * x15 * x27 + p_i_rxx * x16 * x26 + x2 * x7)
-        + x5 * x6
-        + x6 * x7
-        + x6 * (x29 * x37 + x30 * x72)
-        + x6 * (x29 * x88 + x86 * x89 - x87 * x90);
+    out[0] = c3 * k.k173
+        + c3 * k.k220 * (k.k5 + x4)
+        + k.k212
+            * (k.k49 * x58
+                + k.k50 * x58
+                + k.k51 * x76
+                + k.k52 * x74
+                + u0 * (-s2 * x67 + x61 * x62 + x65 * x66)
+                + u1 * (c2 * x67 - x62 * x69 + x66 * x68)
+                + x34 * x67
+                + x37
+                + x4 * x75
+                + x57.powi(2)
+                + x57 * x70
+                + x62 * x72
+                + x66 * x71)
+        + k.k213
+            * (k.k54 * x78
+                + k.k55 * x78
+                + k.k69 * x106
+                + u0 * (x77 * x86 + x80 * x81 + x83 * x84)
+                + u1 * (x77 * x89 - x81 * x87 + x84 * x88)
+                + x100 * x84
+                + x101 * x84
+                + x103 * x84
+                + x104 * (k.k64 * x17 + k.k65 * x97 + k.k9 * x98)
+                + x105 * x81
+                + x108
+                + x32 * (x13 * x77 + x39 * x84 + x5 * x81)
+                + x35 * x91
+                + x77.powi(2)
+                + x77 * x92
+                + x77 * x93
+                + x77 * x95
+                + x81 * x96
+                + x90 * x91
+                + x99 * (k.k1 * x98 + k.k59 * x17 + k.k60 * x97))
+        + k.k214
+            * (k.k71 * x78
+                + k.k72 * x78
+                + k.k77 * x106
+                + u0 * (x109 * x86 + x110 * x80 + x111 * x83)
+                + u1 * (x109 * x89 - x110 * x87 + x111 * x88)
+                + x100 * x111
+                + x101 * x111
+                + x103 * x111
+                + x104 * (k.k75 * x17 + k.k76 * x97 + k.k9 * x113)
+                + x105 * x110
+                + x108
+                + x109.powi(2)
+                + x109 * x92
+                + x109 * x93
+                + x109 * x95
+                + x110 * x96
+                + x112 * x35
+                + x112 * x90
+                + x32 * (x109 * x13 + x110 * x5 + x111 * x39)
+                + x99 * (k.k1 * x113 + k.k73 * x17 + k.k74 * x97))
+        + k.k215 * x37
+        + k.k216 * u4 * x1
+        + k.k217 * u5 * x8
+        + k.k218 * u7 * x18
+        + k.k221 * (k.k4 * x25 + k.k7 * x26 + x29)
+        + k.k222 * (k.k34 * x25 + k.k35 * x26 + x29)
+        + k.k223 * x11 * (c4 * x9 - s4 * x10)
+        + u4 * x3
+        + (1_f64 / 2.0) * u5 * (k.k2 * x51 + k.k9 * x52)
+        + u6 * x3
+        + x11 * (c4 * x30 + s4 * x31)
+        + x11 * (x13 * x42 + x39 * x41 + x44 * x5)
+        + x11 * (k.k91 * x53 * x55 + x45 * x52 + x48 * x51)
+        + x21 * (x16 * x42 + x25 * x41 + x26 * x44)
+        + x21 * (x46 * x52 + x49 * x51 + x54 * x56)
+        + x21 * (k.k197 * x20 * x9 + k.k47 * s3 * x2 + k.k84 * x10 * x19)
+        + x21 * (k.k43 * s3 * x1 + x19 * x31 - x20 * x30)
+        + x43 * (c5 * x42 + s5 * x41)
+        + x43 * (c5 * x56 + k.k0 * s5 * x51 + k.k2 * s5 * x52);
     out
 }

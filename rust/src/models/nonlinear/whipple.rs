@@ -22,7 +22,8 @@
 //! 1. pitch from the front contact's height h(roll, pitch, steer) = 0 by Newton's
 //!    method from the state's pitch (bounded iterations; failure is an error);
 //! 2. the dependent rates (x', y', yaw rate, pitch rate, front wheel rate) from the
-//!    five contact constraints A(q) u = 0;
+//!    five contact constraints A(q) u = 0 (A's dependent columns factored once per
+//!    evaluation and used for u, C and d below);
 //! 3. Kane's equations over all eight rates, M u' = f + Aᵀλ, projected onto the
 //!    independent rates with u = C u_i, u' = C u_i' + d (A d = −b), which removes
 //!    the contact forces λ: (Cᵀ M C) u_i' = Cᵀ (f − M d);
@@ -30,8 +31,6 @@
 //!    unknown of the third equation (the drive torque's generalised force is −1 per
 //!    N m on the rear wheel's rate and nothing else, so it enters that equation
 //!    only); free speed: the drive torque is the input's.
-
-use nalgebra::{Matrix2, SMatrix, Vector2, Vector3};
 
 use super::generated as gen;
 use super::plant::NonlinearPlant;
@@ -83,9 +82,6 @@ const PITCH_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
 /// rounding error of order 1e-16/h, both below 1e-11 relative.
 const LINEARISATION_STEP: f64 = 1e-3;
 
-/// LU factors of the constraints' columns of the dependent rates.
-type DependentLu = nalgebra::LU<f64, nalgebra::U5, nalgebra::U5>;
-
 /// Whether the speed is held (the drive torque that keeps the rear wheel's rate
 /// constant is computed) or free (the drive torque is the input's).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -133,6 +129,8 @@ pub struct NonlinearWhipple {
     /// The Whipple model's system-lean coefficient of steer, S_A / (m_T h_T)
     /// ([`LinearModel::system_lean_row`]).
     lean_per_steer: f64,
+    /// The generated equations' parameter-only subexpressions, computed once.
+    constants: gen::Constants,
 }
 
 impl NonlinearWhipple {
@@ -154,6 +152,7 @@ impl NonlinearWhipple {
             parameters,
             speed,
             lean_per_steer,
+            constants: gen::Constants::new(&parameters),
         })
     }
 
@@ -164,6 +163,7 @@ impl NonlinearWhipple {
             parameters,
             speed: SpeedMode::Held,
             lean_per_steer: WhippleModel::benchmark().system_lean_row()[1],
+            constants: gen::Constants::new(&parameters),
         }
     }
 
@@ -180,7 +180,7 @@ impl NonlinearWhipple {
     /// The front contact's height above the ground [m] (positive down) for the
     /// coordinates `q` (8 entries); zero where the constraint holds.
     pub fn contact_height(&self, q: &[f64; 8]) -> f64 {
-        gen::height(&self.parameters, q)[0]
+        gen::height(&self.constants, &gen::Angles::new(q), q)[0]
     }
 
     /// The pitch [rad] at which the front wheel touches the ground at `roll` and
@@ -191,6 +191,19 @@ impl NonlinearWhipple {
                 return Err(Error::argument(name, fmt_value(value), "must be finite"));
             }
         }
+        let mut q = [0.0; 8];
+        q[3] = roll;
+        q[4] = guess;
+        q[5] = steer;
+        let mut angles = gen::Angles::new(&q);
+        self.newton_pitch(&mut q, &mut angles)?;
+        Ok(q[4])
+    }
+
+    /// Pitch `q[4]` solved in place by Newton's method from its value, `angles`
+    /// (those of `q`) kept in step.
+    fn newton_pitch(&self, q: &mut [f64; 8], angles: &mut gen::Angles) -> Result<()> {
+        let (roll, steer) = (q[3], q[5]);
         let failed = || {
             Error::Numerical(format!(
                 "no pitch puts the front wheel on the ground at roll = {} rad, steer = {} rad",
@@ -198,12 +211,10 @@ impl NonlinearWhipple {
                 fmt_value(steer)
             ))
         };
-        let mut q = [0.0; 8];
-        q[3] = roll;
-        q[4] = guess;
-        q[5] = steer;
+        // The previous iterate's step and height slope, for the curvature of h.
+        let mut previous: Option<(f64, f64)> = None;
         for _ in 0..PITCH_ITERATIONS {
-            let [h, dh] = gen::height(&self.parameters, &q);
+            let [h, dh] = gen::height(&self.constants, angles, q);
             let step = h / dh;
             if !step.is_finite() {
                 return Err(failed());
@@ -212,14 +223,38 @@ impl NonlinearWhipple {
             if q[4].abs() > PITCH_LIMIT {
                 return Err(failed());
             }
-            if step.abs() <= PITCH_STEP_TOLERANCE * q[4].abs().max(1.0) {
-                break;
+            angles.set(4, q[4]);
+            let tolerance = PITCH_STEP_TOLERANCE * q[4].abs().max(1.0);
+            // Converged when this step is below the tolerance, or when the step
+            // after it would be: Newton's next step is (h''/2h') step² to leading
+            // order, with h'' from the change of the slope over the previous step
+            // (from a pitch 1e-6 rad off, two evaluations). The height after the
+            // step is bounded without evaluating it again: by the height before
+            // it, |h| (Newton reduces it), or by |h'| times the next step.
+            let next = match previous {
+                Some((previous_step, previous_dh)) if step.abs() < previous_step.abs() => {
+                    ((previous_dh - dh) / previous_step / (2.0 * dh)).abs() * step * step
+                }
+                _ => f64::INFINITY,
+            };
+            if step.abs() <= tolerance || next <= tolerance {
+                let height = if step.abs() <= tolerance {
+                    h.abs()
+                } else {
+                    (dh * next).abs()
+                };
+                if height > PITCH_HEIGHT_TOLERANCE {
+                    return Err(failed());
+                }
+                return Ok(());
             }
+            previous = Some((step, dh));
         }
-        if gen::height(&self.parameters, &q)[0].abs() > PITCH_HEIGHT_TOLERANCE {
+        // Not converged in the iterations: accept only a pitch on the ground.
+        if gen::height(&self.constants, angles, q)[0].abs() > PITCH_HEIGHT_TOLERANCE {
             return Err(failed());
         }
-        Ok(q[4])
+        Ok(())
     }
 
     /// Checks a state given from outside (an initial state): every entry finite and
@@ -254,36 +289,8 @@ impl NonlinearWhipple {
     /// All eight coordinate rates at coordinates `q` (on the constraint) from the
     /// independent ones `[roll_rate, steer_rate, rear_wheel_rate]`.
     pub fn rates(&self, q: &[f64; 8], independent: &[f64; 3]) -> Result<[f64; 8]> {
-        let a = gen::constraint(&self.parameters, q);
-        let (dependent, _) = Self::split(&a)?;
-        let mut u = [0.0; 8];
-        for (k, &i) in INDEPENDENT.iter().enumerate() {
-            u[i] = independent[k];
-        }
-        let rhs = SMatrix::<f64, 5, 1>::from_fn(|r, _| {
-            -INDEPENDENT.iter().map(|&i| a[r][i] * u[i]).sum::<f64>()
-        });
-        let solved = dependent.solve(&rhs).ok_or_else(Self::singular)?;
-        for (k, &i) in DEPENDENT.iter().enumerate() {
-            u[i] = solved[k];
-        }
-        Ok(u)
-    }
-
-    /// The LU factors of the constraints' dependent columns and the independent
-    /// columns.
-    fn split(a: &[[f64; 8]; 5]) -> Result<(DependentLu, [[f64; 3]; 5])> {
-        let dependent = SMatrix::<f64, 5, 5>::from_fn(|r, k| a[r][DEPENDENT[k]]);
-        if !dependent.iter().all(|v| v.is_finite()) {
-            return Err(Self::singular());
-        }
-        let mut independent = [[0.0; 3]; 5];
-        for (r, row) in independent.iter_mut().enumerate() {
-            for (k, &i) in INDEPENDENT.iter().enumerate() {
-                row[k] = a[r][i];
-            }
-        }
-        Ok((dependent.lu(), independent))
+        let a = gen::constraint(&self.constants, &gen::Angles::new(q), q);
+        Ok(Constraints::new(&a)?.rates(independent))
     }
 
     fn singular() -> Error {
@@ -293,8 +300,9 @@ impl NonlinearWhipple {
         )
     }
 
-    /// The state's coordinates with pitch solved, and all eight rates.
-    fn configuration(&self, state: &[f64; 11]) -> Result<([f64; 8], [f64; 8])> {
+    /// The state's coordinates with pitch solved and their angles, the factored
+    /// constraints there and all eight rates.
+    fn configuration(&self, state: &[f64; 11]) -> Result<Configuration> {
         for (name, value) in NONLINEAR_STATE_NAMES.iter().zip(state) {
             if !value.is_finite() {
                 return Err(Error::argument(name, fmt_value(*value), "must be finite"));
@@ -302,9 +310,16 @@ impl NonlinearWhipple {
         }
         let mut q = [0.0; 8];
         q.copy_from_slice(&state[..8]);
-        q[4] = self.solve_pitch(q[3], q[5], q[4])?;
-        let u = self.rates(&q, &[state[8], state[9], state[10]])?;
-        Ok((q, u))
+        let mut angles = gen::Angles::new(&q);
+        self.newton_pitch(&mut q, &mut angles)?;
+        let constraints = Constraints::new(&gen::constraint(&self.constants, &angles, &q))?;
+        let u = constraints.rates(&[state[8], state[9], state[10]]);
+        Ok(Configuration {
+            q,
+            angles,
+            constraints,
+            u,
+        })
     }
 
     /// The equations of motion at `state` under `inputs` (see the module doc).
@@ -314,64 +329,50 @@ impl NonlinearWhipple {
                 return Err(Error::argument(name, fmt_value(*value), "must be finite"));
             }
         }
-        let p = &self.parameters;
-        let (q, u) = self.configuration(state)?;
-        let a = gen::constraint(p, &q);
-        let (dependent, independent) = Self::split(&a)?;
-        // C's dependent rows: −A_dep⁻¹ A_ind; d's dependent entries: −A_dep⁻¹ b.
-        let a_ind = SMatrix::<f64, 5, 3>::from_fn(|r, k| independent[r][k]);
-        let c_dep = dependent.solve(&(-a_ind)).ok_or_else(Self::singular)?;
-        let b = gen::bias(p, &q, &u);
-        let d_dep = dependent
-            .solve(&SMatrix::<f64, 5, 1>::from_fn(|r, _| -b[r]))
-            .ok_or_else(Self::singular)?;
-        let mut c = SMatrix::<f64, 8, 3>::zeros();
-        let mut d = SMatrix::<f64, 8, 1>::zeros();
-        for (k, &i) in INDEPENDENT.iter().enumerate() {
-            c[(i, k)] = 1.0;
-        }
-        for (k, &i) in DEPENDENT.iter().enumerate() {
-            c.set_row(i, &c_dep.row(k));
-            d[i] = d_dep[k];
-        }
+        let Configuration {
+            q,
+            angles,
+            constraints,
+            u,
+        } = self.configuration(state)?;
+        // C's dependent rows, −A_dep⁻¹ A_ind (C's independent rows are the
+        // identity), and d's dependent entries, −A_dep⁻¹ b (its independent ones
+        // are zero).
+        let c_dep = constraints.c_dependent();
         let mut forces = *inputs;
         if self.speed == SpeedMode::Held {
             forces[2] = 0.0;
         }
-        let mass = gen::mass(p, &q);
-        let m = SMatrix::<f64, 8, 8>::from_fn(|r, k| mass[r][k]);
-        let f = SMatrix::<f64, 8, 1>::from_row_slice(&gen::forcing(p, &q, &u, &forces));
-        let reduced_mass = c.transpose() * m * c;
-        let rhs = c.transpose() * (f - m * d);
+        let k = &self.constants;
+        let b = gen::bias(k, &angles, &q, &u);
+        let d_dep = constraints.solve(&b.map(|v| -v));
+        let m = gen::mass(k, &angles, &q);
+        let f = gen::forcing(k, &angles, &q, &u, &forces);
+        let (reduced_mass, rhs) = project(&m, &f, &c_dep, &d_dep);
+        let singular_mass = || Error::SingularMassMatrix("the reduced mass matrix".into());
         let (accelerations, drive_torque) = match self.speed {
-            SpeedMode::Free => {
-                let solved = reduced_mass
-                    .lu()
-                    .solve(&rhs)
-                    .ok_or_else(|| Error::SingularMassMatrix("the reduced mass matrix".into()))?;
-                (Vector3::new(solved[0], solved[1], solved[2]), inputs[2])
-            }
+            SpeedMode::Free => (
+                Lu::new(reduced_mass).ok_or_else(singular_mass)?.solve(&rhs),
+                inputs[2],
+            ),
             SpeedMode::Held => {
-                let m2 = Matrix2::new(
-                    reduced_mass[(0, 0)],
-                    reduced_mass[(0, 1)],
-                    reduced_mass[(1, 0)],
-                    reduced_mass[(1, 1)],
-                );
-                let solved = m2
-                    .lu()
-                    .solve(&Vector2::new(rhs[0], rhs[1]))
-                    .ok_or_else(|| Error::SingularMassMatrix("the reduced mass matrix".into()))?;
+                let m2 = [
+                    [reduced_mass[0][0], reduced_mass[0][1]],
+                    [reduced_mass[1][0], reduced_mass[1][1]],
+                ];
+                let solved = Lu::new(m2)
+                    .ok_or_else(singular_mass)?
+                    .solve(&[rhs[0], rhs[1]]);
                 // Third equation: M_r[2, :] u_i' = rhs[2] − T with the rear wheel's
                 // acceleration zero.
                 let torque =
-                    rhs[2] - reduced_mass[(2, 0)] * solved[0] - reduced_mass[(2, 1)] * solved[1];
-                (Vector3::new(solved[0], solved[1], 0.0), torque)
+                    rhs[2] - reduced_mass[2][0] * solved[0] - reduced_mass[2][1] * solved[1];
+                ([solved[0], solved[1], 0.0], torque)
             }
         };
         let mut derivative = [0.0; 11];
         derivative[..8].copy_from_slice(&u);
-        derivative[8..].copy_from_slice(accelerations.as_slice());
+        derivative[8..].copy_from_slice(&accelerations);
         if derivative.iter().any(|v| !v.is_finite()) || !drive_torque.is_finite() {
             return Err(Error::Numerical(format!(
                 "the nonlinear bicycle's equations gave a non-finite result at {state:?}"
@@ -392,23 +393,25 @@ impl NonlinearWhipple {
         inputs: &[f64; 4],
     ) -> Result<[f64; 8]> {
         let evaluation = self.evaluate(state, inputs)?;
-        let p = &self.parameters;
         let mut q = [0.0; 8];
         q.copy_from_slice(&state[..8]);
         q[4] = evaluation.pitch;
         let mut u = [0.0; 8];
         u.copy_from_slice(&evaluation.derivative[..8]);
-        let a = gen::constraint(p, &q);
-        let b = gen::bias(p, &q, &u);
-        let (dependent, _) = Self::split(&a)?;
+        let angles = gen::Angles::new(&q);
+        let constraints = Constraints::new(&gen::constraint(&self.constants, &angles, &q))?;
+        let b = gen::bias(&self.constants, &angles, &q, &u);
         let mut udot = [0.0; 8];
         for (k, &i) in INDEPENDENT.iter().enumerate() {
             udot[i] = evaluation.derivative[8 + k];
         }
-        let rhs = SMatrix::<f64, 5, 1>::from_fn(|r, _| {
-            -b[r] - INDEPENDENT.iter().map(|&i| a[r][i] * udot[i]).sum::<f64>()
+        let rhs: [f64; 5] = std::array::from_fn(|r| {
+            -b[r]
+                - (0..3)
+                    .map(|k| constraints.independent[r][k] * udot[INDEPENDENT[k]])
+                    .sum::<f64>()
         });
-        let solved = dependent.solve(&rhs).ok_or_else(Self::singular)?;
+        let solved = constraints.solve(&rhs);
         for (k, &i) in DEPENDENT.iter().enumerate() {
             udot[i] = solved[k];
         }
@@ -418,8 +421,8 @@ impl NonlinearWhipple {
     /// Total mechanical energy of `state` [J]: kinetic plus gravitational, the
     /// ground at zero (pitch and dependent rates solved first).
     pub fn energy(&self, state: &[f64; 11]) -> Result<f64> {
-        let (q, u) = self.configuration(state)?;
-        Ok(gen::energy(&self.parameters, &q, &u)[0])
+        let c = self.configuration(state)?;
+        Ok(gen::energy(&self.constants, &c.angles, &c.q, &c.u)[0])
     }
 
     /// Upright straight running at `speed` [m/s]: all zero but the rear wheel's
@@ -480,6 +483,177 @@ impl NonlinearWhipple {
             }
         }
         Ok(StateSpace { a, b })
+    }
+}
+
+/// A state's configuration, solved once per evaluation.
+struct Configuration {
+    /// The coordinates, pitch solved.
+    q: [f64; 8],
+    /// Their sines and cosines.
+    angles: gen::Angles,
+    /// The contact constraints at `q`, factored.
+    constraints: Constraints,
+    /// All eight rates.
+    u: [f64; 8],
+}
+
+/// The contact constraints A(q) u = 0 at one configuration: the columns of the
+/// dependent rates factored, the columns of the independent ones.
+struct Constraints {
+    dependent: Lu<5>,
+    independent: [[f64; 3]; 5],
+}
+
+impl Constraints {
+    fn new(a: &[[f64; 8]; 5]) -> Result<Self> {
+        let dependent: [[f64; 5]; 5] =
+            std::array::from_fn(|r| std::array::from_fn(|k| a[r][DEPENDENT[k]]));
+        let independent = std::array::from_fn(|r| std::array::from_fn(|k| a[r][INDEPENDENT[k]]));
+        let dependent = Lu::new(dependent).ok_or_else(NonlinearWhipple::singular)?;
+        Ok(Self {
+            dependent,
+            independent,
+        })
+    }
+
+    /// x with A_dep x = rhs.
+    fn solve(&self, rhs: &[f64; 5]) -> [f64; 5] {
+        self.dependent.solve(rhs)
+    }
+
+    /// All eight rates from the independent ones (A u = 0).
+    fn rates(&self, independent: &[f64; 3]) -> [f64; 8] {
+        let rhs: [f64; 5] = std::array::from_fn(|r| {
+            -(0..3)
+                .map(|k| self.independent[r][k] * independent[k])
+                .sum::<f64>()
+        });
+        let solved = self.solve(&rhs);
+        let mut u = [0.0; 8];
+        for (k, &i) in INDEPENDENT.iter().enumerate() {
+            u[i] = independent[k];
+        }
+        for (k, &i) in DEPENDENT.iter().enumerate() {
+            u[i] = solved[k];
+        }
+        u
+    }
+
+    /// C's dependent rows, −A_dep⁻¹ A_ind (5 × 3), with u = C u_ind.
+    fn c_dependent(&self) -> [[f64; 3]; 5] {
+        let columns: [[f64; 5]; 3] =
+            std::array::from_fn(|k| self.solve(&std::array::from_fn(|r| -self.independent[r][k])));
+        std::array::from_fn(|r| std::array::from_fn(|k| columns[k][r]))
+    }
+}
+
+/// Kane's equations over all eight rates, M u' = f + Aᵀλ, projected onto the
+/// independent rates with u' = C u_i' + d: the reduced mass matrix Cᵀ M C and the
+/// right-hand side Cᵀ (f − M d), from C's and d's dependent parts (C's independent
+/// rows are the identity, d's independent entries zero, so the dense 8 × 8
+/// products are not needed).
+fn project(
+    m: &[[f64; 8]; 8],
+    f: &[f64; 8],
+    c_dep: &[[f64; 3]; 5],
+    d_dep: &[f64; 5],
+) -> ([[f64; 3]; 3], [f64; 3]) {
+    // G = M C (8 × 3) and g = f − M d.
+    let mut g = [[0.0; 3]; 8];
+    let mut residual = [0.0; 8];
+    for r in 0..8 {
+        for j in 0..3 {
+            g[r][j] = m[r][INDEPENDENT[j]];
+        }
+        residual[r] = f[r];
+        for (k, &i) in DEPENDENT.iter().enumerate() {
+            for j in 0..3 {
+                g[r][j] += m[r][i] * c_dep[k][j];
+            }
+            residual[r] -= m[r][i] * d_dep[k];
+        }
+    }
+    // Cᵀ G and Cᵀ g.
+    let mut reduced = [[0.0; 3]; 3];
+    let mut rhs = [0.0; 3];
+    for (i, &row) in INDEPENDENT.iter().enumerate() {
+        reduced[i] = g[row];
+        rhs[i] = residual[row];
+        for (k, &dependent) in DEPENDENT.iter().enumerate() {
+            for j in 0..3 {
+                reduced[i][j] += c_dep[k][i] * g[dependent][j];
+            }
+            rhs[i] += c_dep[k][i] * residual[dependent];
+        }
+    }
+    (reduced, rhs)
+}
+
+/// LU factors of a small square matrix with partial (row) pivoting, on fixed-size
+/// arrays: the factorisation is computed once and used for several right-hand
+/// sides, without allocation.
+struct Lu<const N: usize> {
+    /// U above the diagonal, L's multipliers below it (L's diagonal is one).
+    factors: [[f64; N]; N],
+    /// The reciprocals of U's diagonal (the pivots).
+    inverse_pivots: [f64; N],
+    /// Row `k` of the factors is row `pivots[k]` of the matrix.
+    pivots: [usize; N],
+}
+
+// Index loops read as the textbook elimination they are.
+#[allow(clippy::needless_range_loop)]
+impl<const N: usize> Lu<N> {
+    /// The factors, or None when a pivot is zero or not finite (singular).
+    fn new(mut a: [[f64; N]; N]) -> Option<Self> {
+        let mut pivots: [usize; N] = std::array::from_fn(|k| k);
+        let mut inverse_pivots = [0.0; N];
+        for k in 0..N {
+            let mut best = k;
+            for r in k + 1..N {
+                if a[r][k].abs() > a[best][k].abs() {
+                    best = r;
+                }
+            }
+            let pivot = a[best][k];
+            if pivot == 0.0 || !pivot.is_finite() {
+                return None;
+            }
+            a.swap(k, best);
+            pivots.swap(k, best);
+            inverse_pivots[k] = pivot.recip();
+            for r in k + 1..N {
+                let factor = a[r][k] * inverse_pivots[k];
+                a[r][k] = factor;
+                for c in k + 1..N {
+                    a[r][c] -= factor * a[k][c];
+                }
+            }
+        }
+        Some(Self {
+            factors: a,
+            inverse_pivots,
+            pivots,
+        })
+    }
+
+    /// x with A x = rhs.
+    fn solve(&self, rhs: &[f64; N]) -> [f64; N] {
+        let a = &self.factors;
+        let mut x: [f64; N] = std::array::from_fn(|k| rhs[self.pivots[k]]);
+        for r in 1..N {
+            for c in 0..r {
+                x[r] -= a[r][c] * x[c];
+            }
+        }
+        for r in (0..N).rev() {
+            for c in r + 1..N {
+                x[r] -= a[r][c] * x[c];
+            }
+            x[r] *= self.inverse_pivots[r];
+        }
+        x
     }
 }
 
@@ -652,6 +826,162 @@ mod tests {
         close(-centre_x, basu("xdd"), 1e-10, "x acceleration");
         close(centre_y, basu("ydd"), 1e-10, "y acceleration");
         close(centre_z, basu("zdd"), 1e-10, "z acceleration");
+    }
+
+    /// The equations as first written, kept to check the structured evaluation
+    /// against: pitch by Newton's method to a step below 1e-15 rad, nalgebra's LU
+    /// of the constraints' dependent columns and the dense products Cᵀ M C and
+    /// Cᵀ (f − M d).
+    fn dense_evaluate(bike: &NonlinearWhipple, state: &[f64; 11], inputs: &[f64; 4]) -> [f64; 12] {
+        use nalgebra::{SMatrix, Vector2};
+        let k = &bike.constants;
+        let mut q = [0.0; 8];
+        q.copy_from_slice(&state[..8]);
+        for _ in 0..PITCH_ITERATIONS {
+            let [h, dh] = gen::height(k, &gen::Angles::new(&q), &q);
+            q[4] -= h / dh;
+            if (h / dh).abs() <= 1e-15 {
+                break;
+            }
+        }
+        let angles = gen::Angles::new(&q);
+        let a = gen::constraint(k, &angles, &q);
+        let a_dep = SMatrix::<f64, 5, 5>::from_fn(|r, k| a[r][DEPENDENT[k]]);
+        let a_ind = SMatrix::<f64, 5, 3>::from_fn(|r, k| a[r][INDEPENDENT[k]]);
+        let lu = a_dep.lu();
+        let u_ind = SMatrix::<f64, 3, 1>::new(state[8], state[9], state[10]);
+        let c_dep = lu.solve(&(-a_ind)).expect("regular");
+        let u_dep = lu.solve(&(-a_ind * u_ind)).expect("regular");
+        let mut u = [0.0; 8];
+        let mut c = SMatrix::<f64, 8, 3>::zeros();
+        for (k, &i) in INDEPENDENT.iter().enumerate() {
+            u[i] = u_ind[k];
+            c[(i, k)] = 1.0;
+        }
+        for (k, &i) in DEPENDENT.iter().enumerate() {
+            u[i] = u_dep[k];
+            c.set_row(i, &c_dep.row(k));
+        }
+        let mut forces = *inputs;
+        forces[2] = 0.0;
+        let b = gen::bias(k, &angles, &q, &u);
+        let d_dep = lu
+            .solve(&SMatrix::<f64, 5, 1>::from_fn(|r, _| -b[r]))
+            .expect("regular");
+        let mut d = SMatrix::<f64, 8, 1>::zeros();
+        for (k, &i) in DEPENDENT.iter().enumerate() {
+            d[i] = d_dep[k];
+        }
+        let mass = gen::mass(k, &angles, &q);
+        let m = SMatrix::<f64, 8, 8>::from_fn(|r, c| mass[r][c]);
+        let f = SMatrix::<f64, 8, 1>::from_row_slice(&gen::forcing(k, &angles, &q, &u, &forces));
+        let reduced = c.transpose() * m * c;
+        let rhs = c.transpose() * (f - m * d);
+        let m2 = reduced.fixed_view::<2, 2>(0, 0).into_owned();
+        let solved = m2
+            .lu()
+            .solve(&Vector2::new(rhs[0], rhs[1]))
+            .expect("regular");
+        let torque = rhs[2] - reduced[(2, 0)] * solved[0] - reduced[(2, 1)] * solved[1];
+        let mut out = [0.0; 12];
+        out[..8].copy_from_slice(&u);
+        out[8] = solved[0];
+        out[9] = solved[1];
+        out[10] = q[4];
+        out[11] = torque;
+        out
+    }
+
+    #[test]
+    fn the_structured_evaluation_equals_the_dense_one() {
+        // Deterministic pseudo-random leaned, steered, turning states with the
+        // pitch 1e-6 rad off the contact (as an integrator's stages give it).
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst: f64 = 0.0;
+        for p in parameter_sets() {
+            let bike = NonlinearWhipple::new(p, SpeedMode::Held).expect("valid");
+            for _ in 0..50 {
+                let mut state = bike.upright_state(uniform(0.5, 10.0));
+                state[0] = uniform(-10.0, 10.0);
+                state[1] = uniform(-10.0, 10.0);
+                state[2] = uniform(-PI, PI);
+                state[3] = uniform(-1.0, 1.0);
+                state[5] = uniform(-1.0, 1.0);
+                state[6] = uniform(-PI, PI);
+                state[7] = uniform(-PI, PI);
+                state[8] = uniform(-2.0, 2.0);
+                state[9] = uniform(-2.0, 2.0);
+                state[4] = bike.solve_pitch(state[3], state[5], 0.0).expect("pitch")
+                    + uniform(-1e-6, 1e-6);
+                let inputs = [
+                    uniform(-5.0, 5.0),
+                    uniform(-5.0, 5.0),
+                    uniform(-5.0, 5.0),
+                    uniform(-50.0, 50.0),
+                ];
+                let e = bike.evaluate(&state, &inputs).expect("evaluation");
+                let dense = dense_evaluate(&bike, &state, &inputs);
+                let mut structured = [0.0; 12];
+                structured[..10].copy_from_slice(&e.derivative[..10]);
+                structured[10] = e.pitch;
+                structured[11] = e.drive_torque;
+                assert_eq!(e.derivative[10], 0.0);
+                let scale = dense.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+                for (k, (a, b)) in structured.iter().zip(&dense).enumerate() {
+                    let error = (a - b).abs() / scale;
+                    worst = worst.max(error);
+                    assert!(error <= 1e-12, "entry {k}: {a} vs {b} at {state:?}");
+                }
+            }
+        }
+        println!("largest difference from the dense evaluation {worst:e} of the largest entry");
+    }
+
+    #[test]
+    fn the_small_lu_solves_with_pivoting() {
+        // A zero leading entry needs the row exchange.
+        let a = [[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]];
+        let x = [1.0, -2.0, 0.5];
+        let rhs: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| a[r][c] * x[c]).sum());
+        let solved = Lu::new(a).expect("regular").solve(&rhs);
+        for k in 0..3 {
+            assert!((solved[k] - x[k]).abs() < 1e-15, "{solved:?}");
+        }
+        assert!(Lu::new([[1.0, 2.0], [2.0, 4.0]]).is_none());
+        assert!(Lu::new([[f64::NAN, 0.0], [0.0, 1.0]]).is_none());
+    }
+
+    #[test]
+    fn newton_for_pitch_stops_at_the_converged_pitch() {
+        // From guesses up to 0.1 rad off, the pitch equals the one iterated until
+        // the step is below 1e-16 rad, and the front contact is on the ground.
+        let bike = NonlinearWhipple::benchmark();
+        for (roll, steer) in [(0.0, 0.0), (0.3, 0.1), (-0.9, 0.8), (1.2, -0.5)] {
+            let mut q = [0.0; 8];
+            q[3] = roll;
+            q[5] = steer;
+            for _ in 0..60 {
+                let [h, dh] = gen::height(&bike.constants, &gen::Angles::new(&q), &q);
+                q[4] -= h / dh;
+            }
+            for offset in [0.0, 1e-12, -1e-9, 1e-6, -1e-4, 1e-2, -0.1] {
+                let pitch = bike.solve_pitch(roll, steer, q[4] + offset).expect("pitch");
+                assert!(
+                    (pitch - q[4]).abs() <= 1e-15,
+                    "{pitch} vs {} from {offset}",
+                    q[4]
+                );
+                let mut on = q;
+                on[4] = pitch;
+                assert!(bike.contact_height(&on).abs() <= PITCH_HEIGHT_TOLERANCE);
+            }
+        }
     }
 
     /// Benchmark parameters and deterministic variations of them (each value scaled
