@@ -427,7 +427,10 @@ class RustSystem(NamedTuple):
     arrays: each array argument's name -> its symbols (``"q" -> Q``);
     functions: each generated function, named as the derivation's output it
         returns -> (its array arguments, its doc);
-    doc: the module's doc lines; uses: its `use` lines.
+    doc: the module's doc lines; uses: its `use` lines;
+    fixed: coordinates the Rust functions are printed at (symbol -> value), for a
+        coordinate the equations do not depend on but through directions the caller
+        rotates (the yaw).
     """
 
     parameters: dict
@@ -437,6 +440,7 @@ class RustSystem(NamedTuple):
     functions: dict
     doc: tuple[str, ...]
     uses: tuple[str, ...]
+    fixed: dict
 
 
 WHIPPLE_RUST = RustSystem(
@@ -452,8 +456,13 @@ WHIPPLE_RUST = RustSystem(
         "the derivation's docstring and `super::whipple` for their use). The functions",
         "take the bicycle's `Constants` (built once) and the coordinates' `Angles`",
         "(computed once per configuration).",
+        "",
+        "Printed at yaw zero: nothing depends on the yaw but the directions of x' and",
+        "y', so here u[0], u[1] (and their derivatives) are the rear contact's velocity",
+        "along the yaw frame's x and y; the caller rotates them by the yaw.",
     ),
     uses=("use crate::params::WhippleParameters;",),
+    fixed={Q[2]: 0},
 )
 
 
@@ -537,7 +546,7 @@ def _rust_cached_function(
     mat = results[name]
     angles = _angles(system)
     rename = {v: sp.Symbol(str(v)) for a in system.arrays.values() for v in a}
-    flat = [constants.hoist(e.xreplace(angles)) for e in mat]
+    flat = [constants.hoist(e.xreplace(system.fixed).xreplace(angles)) for e in mat]
     subexpressions, reduced = _cse(flat, rename)
     # The cse's own parameter-only subexpressions (products of fields) are fields too.
     moved: dict[sp.Symbol, sp.Symbol] = {}

@@ -6,6 +6,10 @@
 //! the derivation's docstring and `super::whipple` for their use). The functions
 //! take the bicycle's `Constants` (built once) and the coordinates' `Angles`
 //! (computed once per configuration).
+//!
+//! Printed at yaw zero: nothing depends on the yaw but the directions of x' and
+//! y', so here u[0], u[1] (and their derivatives) are the rear contact's velocity
+//! along the yaw frame's x and y; the caller rotates them by the yaw.
 
 use crate::params::WhippleParameters;
 
@@ -231,12 +235,6 @@ pub(crate) struct Constants {
     k215: f64,
     k216: f64,
     k217: f64,
-    k218: f64,
-    k219: f64,
-    k220: f64,
-    k221: f64,
-    k222: f64,
-    k223: f64,
 }
 
 impl Constants {
@@ -298,19 +296,19 @@ impl Constants {
         let k26 = -k6;
         let k27 = p_m_b + p_m_f + p_m_h + p_m_r;
         let k28 = p_r_r + p_z_b;
-        let k29 = p_x_b;
-        let k30 = -p_x_b;
-        let k31 = p_m_b;
-        let k32 = p_m_f;
-        let k33 = -p_z_h * p_lam.cos() - (-p_c - p_w + p_x_h) * p_lam.sin();
-        let k34 = -p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos();
-        let k35 = p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin();
-        let k36 = p_z_h * p_lam.sin() - (-p_c - p_w + p_x_h) * p_lam.cos();
-        let k37 = p_m_h;
-        let k38 = -p_m_r * p_r_r;
-        let k39 = -p_r_r - p_z_b;
-        let k40 = p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
-        let k41 = p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k29 = -p_x_b;
+        let k30 = p_m_b;
+        let k31 = p_m_f;
+        let k32 = -p_z_h * p_lam.cos() - (-p_c - p_w + p_x_h) * p_lam.sin();
+        let k33 = -p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos();
+        let k34 = p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin();
+        let k35 = p_z_h * p_lam.sin() - (-p_c - p_w + p_x_h) * p_lam.cos();
+        let k36 = p_m_h;
+        let k37 = -p_m_r * p_r_r;
+        let k38 = p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k39 = p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k40 = p_x_b;
+        let k41 = -p_r_r - p_z_b;
         let k42 = p_m_r * p_r_r;
         let k43 = p_i_byy;
         let k44 = p_i_fxx;
@@ -401,114 +399,108 @@ impl Constants {
             + p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()).powi(2)
             + (p_i_hxx * p_lam.sin() + p_i_hxz * p_lam.cos()) * p_lam.sin()
             + (p_i_hxz * p_lam.sin() + p_i_hzz * p_lam.cos()) * p_lam.cos();
-        let k119 = k40 + k41;
-        let k120 = -k12;
-        let k121 = -k36;
-        let k122 = k66 + k67;
-        let k123 = k100 + k99;
-        let k124 = k97 + k98;
-        let k125 = k56 + k92;
-        let k126 = k61 + k93;
-        let k127 = k126 * k35;
-        let k128 = k49 + k50;
-        let k129 = k126 * k7;
-        let k130 = k116 + k117 + k32 * (k102 + k112 + k113) + k37 * (k105 + k114 + k115);
-        let k131 = k0 * k123;
-        let k132 = k124 * k2;
-        let k133 = -p_m_b;
-        let k134 = -p_m_f;
-        let k135 = -p_m_h;
-        let k136 = -p_m_r;
-        let k137 = -p_m_b * p_r_r;
-        let k138 = -p_m_f * p_r_r;
-        let k139 = -p_m_h * p_r_r;
-        let k140 = 2.0 * p_m_b * p_r_r;
-        let k141 = 2.0 * p_m_f * p_r_r;
-        let k142 = 2.0 * p_m_h * p_r_r;
-        let k143 = 2.0 * p_m_r * p_r_r;
-        let k144 = p_m_r;
-        let k145 = p_m_b * p_r_r;
-        let k146 = p_m_f * p_r_r;
-        let k147 = p_m_h * p_r_r;
-        let k148 = -p_i_ryy;
-        let k149 = -p_i_byy;
-        let k150 = -p_i_fxx;
-        let k151 = -p_i_hxx;
-        let k152 = -p_i_hxz;
-        let k153 = -p_i_hzz;
-        let k154 = -p_i_rxx;
-        let k155 = -p_i_bzz;
-        let k156 = -p_i_fyy;
-        let k157 = p_g * p_m_b;
-        let k158 = p_g * p_m_f;
-        let k159 = p_g * p_m_h;
-        let k160 = p_m_b * p_x_b;
-        let k161 = p_m_f * (p_c + p_w);
-        let k162 = p_m_h * (p_c + p_w);
-        let k163 = -p_m_b * (p_r_r + p_z_b);
-        let k164 = -p_m_f * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
-        let k165 = -p_m_h * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
-        let k166 = -2.0 * p_m_b * p_r_r.powi(2);
-        let k167 = -2.0 * p_m_f * p_r_r.powi(2);
-        let k168 = -2.0 * p_m_h * p_r_r.powi(2);
-        let k169 = -2.0 * p_m_r * p_r_r.powi(2);
-        let k170 = p_g * p_m_b * p_r_r;
-        let k171 = p_g * p_m_f * p_r_r;
-        let k172 = p_g * p_m_h * p_r_r;
-        let k173 = p_g * p_m_r * p_r_r;
-        let k174 = p_m_b * p_r_r.powi(2);
-        let k175 = p_m_f * p_r_r.powi(2);
-        let k176 = p_m_h * p_r_r.powi(2);
-        let k177 = -p_m_f * (-p_c - p_w);
-        let k178 = -p_m_f * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
-        let k179 = -p_m_h * (-p_c - p_w);
-        let k180 = -p_m_h * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
-        let k181 = p_m_f * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
-        let k182 = p_m_h * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
-        let k183 = -p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
-        let k184 = -p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
-        let k185 = p_g * p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
-        let k186 = p_g * p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
-        let k187 = p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.cos();
-        let k188 =
+        let k119 = k38 + k39;
+        let k120 = k66 + k67;
+        let k121 = k100 + k99;
+        let k122 = k97 + k98;
+        let k123 = k56 + k92;
+        let k124 = k61 + k93;
+        let k125 = k124 * k34;
+        let k126 = k49 + k50;
+        let k127 = k124 * k7;
+        let k128 = k116 + k117 + k31 * (k102 + k112 + k113) + k36 * (k105 + k114 + k115);
+        let k129 = k0 * k121;
+        let k130 = k122 * k2;
+        let k131 = -p_m_b;
+        let k132 = -p_m_f;
+        let k133 = -p_m_h;
+        let k134 = 2.0 * p_m_b * p_r_r;
+        let k135 = 2.0 * p_m_f * p_r_r;
+        let k136 = 2.0 * p_m_h * p_r_r;
+        let k137 = 2.0 * p_m_r * p_r_r;
+        let k138 = p_m_r;
+        let k139 = p_m_b * p_r_r;
+        let k140 = p_m_f * p_r_r;
+        let k141 = p_m_h * p_r_r;
+        let k142 = -p_i_ryy;
+        let k143 = -p_i_byy;
+        let k144 = -p_i_fxx;
+        let k145 = -p_i_hxx;
+        let k146 = -p_i_hxz;
+        let k147 = -p_i_hzz;
+        let k148 = -p_i_rxx;
+        let k149 = -p_i_bzz;
+        let k150 = -p_i_fyy;
+        let k151 = p_g * p_m_b;
+        let k152 = p_g * p_m_f;
+        let k153 = p_g * p_m_h;
+        let k154 = p_m_b * p_x_b;
+        let k155 = p_m_f * (p_c + p_w);
+        let k156 = p_m_h * (p_c + p_w);
+        let k157 = -p_m_b * (p_r_r + p_z_b);
+        let k158 = -p_m_f * p_r_r;
+        let k159 = -p_m_h * p_r_r;
+        let k160 = -p_m_f * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k161 = -p_m_h * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k162 = -2.0 * p_m_b * p_r_r.powi(2);
+        let k163 = -2.0 * p_m_f * p_r_r.powi(2);
+        let k164 = -2.0 * p_m_h * p_r_r.powi(2);
+        let k165 = -2.0 * p_m_r * p_r_r.powi(2);
+        let k166 = -p_m_b * p_r_r;
+        let k167 = p_g * p_m_b * p_r_r;
+        let k168 = p_g * p_m_f * p_r_r;
+        let k169 = p_g * p_m_h * p_r_r;
+        let k170 = p_g * p_m_r * p_r_r;
+        let k171 = p_m_b * p_r_r.powi(2);
+        let k172 = p_m_f * p_r_r.powi(2);
+        let k173 = p_m_h * p_r_r.powi(2);
+        let k174 = -p_m_f * (-p_c - p_w);
+        let k175 = -p_m_f * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
+        let k176 = -p_m_h * (-p_c - p_w);
+        let k177 = -p_m_h * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
+        let k178 = p_m_f * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k179 = p_m_h * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k180 = -p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k181 = -p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k182 = p_g * p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k183 = p_g * p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k184 = p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.cos();
+        let k185 =
             p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.cos();
-        let k189 = -p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
-        let k190 =
+        let k186 = -p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
+        let k187 =
             -p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.sin();
-        let k191 = p_m_f * p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
-        let k192 = p_m_h * p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
-        let k193 = 2.0 * p_m_f * p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
-        let k194 =
+        let k188 = p_m_f * p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k189 = p_m_h * p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k190 = 2.0 * p_m_f * p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k191 =
             2.0 * p_m_h * p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
-        let k195 = -k39;
-        let k196 = -k28;
-        let k197 = -k154;
-        let k198 = -k86;
-        let k199 = -k90;
-        let k200 = -k43;
-        let k201 = -k150;
-        let k202 = -k32;
-        let k203 = -k37;
-        let k204 = -k31;
-        let k205 = -k134;
-        let k206 = -k135;
-        let k207 = -k137;
-        let k208 = -k138;
-        let k209 = -k139;
-        let k210 = -k183;
-        let k211 = -k184;
-        let k212 = (1_f64 / 2.0) * p_m_b;
-        let k213 = (1_f64 / 2.0) * p_m_f;
-        let k214 = (1_f64 / 2.0) * p_m_h;
-        let k215 = (1_f64 / 2.0) * p_m_r;
-        let k216 = (1_f64 / 2.0) * p_i_byy;
-        let k217 = (1_f64 / 2.0) * p_i_fxx;
-        let k218 = (1_f64 / 2.0) * p_i_fyy;
-        let k219 = (1_f64 / 2.0) * p_i_ryy;
-        let k220 = -p_g * p_m_b;
-        let k221 = -p_g * p_m_f;
-        let k222 = -p_g * p_m_h;
-        let k223 = -k84;
+        let k192 = -k41;
+        let k193 = -k28;
+        let k194 = -k148;
+        let k195 = -k86;
+        let k196 = -k90;
+        let k197 = -k43;
+        let k198 = -k144;
+        let k199 = -k158;
+        let k200 = -k159;
+        let k201 = -k166;
+        let k202 = -k180;
+        let k203 = -k181;
+        let k204 = (1_f64 / 2.0) * p_m_b;
+        let k205 = (1_f64 / 2.0) * p_m_f;
+        let k206 = (1_f64 / 2.0) * p_m_h;
+        let k207 = (1_f64 / 2.0) * p_m_r;
+        let k208 = (1_f64 / 2.0) * p_i_byy;
+        let k209 = (1_f64 / 2.0) * p_i_fxx;
+        let k210 = (1_f64 / 2.0) * p_i_fyy;
+        let k211 = (1_f64 / 2.0) * p_i_ryy;
+        let k212 = -p_g * p_m_b;
+        let k213 = -p_g * p_m_f;
+        let k214 = -p_g * p_m_h;
+        let k215 = -k8;
+        let k216 = -k29;
+        let k217 = -k84;
         Self {
             k0,
             k1,
@@ -728,18 +720,12 @@ impl Constants {
             k215,
             k216,
             k217,
-            k218,
-            k219,
-            k220,
-            k221,
-            k222,
-            k223,
         }
     }
 }
 
 /// The sines and cosines of the coordinates that enter the functions below
-/// (q2, q3, q4, q5); the other entries are zero.
+/// (q3, q4, q5); the other entries are zero.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Angles {
     pub(crate) sin: [f64; 8],
@@ -750,7 +736,7 @@ impl Angles {
     pub(crate) fn new(q: &[f64; 8]) -> Self {
         let mut sin = [0.0; 8];
         let mut cos = [0.0; 8];
-        for i in [2, 3, 4, 5] {
+        for i in [3, 4, 5] {
             (sin[i], cos[i]) = q[i].sin_cos();
         }
         Self { sin, cos }
@@ -807,8 +793,6 @@ pub(crate) fn height(k: &Constants, a: &Angles, q: &[f64; 8]) -> [f64; 2] {
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
 pub(crate) fn constraint(k: &Constants, a: &Angles, q: &[f64; 8]) -> [[f64; 8]; 5] {
-    let s2 = a.sin[2];
-    let c2 = a.cos[2];
     let s3 = a.sin[3];
     let c3 = a.cos[3];
     let s4 = a.sin[4];
@@ -816,78 +800,73 @@ pub(crate) fn constraint(k: &Constants, a: &Angles, q: &[f64; 8]) -> [[f64; 8]; 
     let s5 = a.sin[5];
     let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
-    let x0 = -s2;
-    let x1 = k.k5 * s3;
-    let x2 = c4 * k.k6;
-    let x3 = k.k8 * s4;
-    let x4 = c4 * k.k2 + k.k0 * s4;
-    let x5 = c3 * x4;
-    let x6 = s3 * s5;
-    let x7 = c4 * k.k0 + k.k1 * s4;
-    let x8 = c3 * c5;
-    let x9 = x6 + x7 * x8;
-    let x10 = k.k14 * x9 + k.k4 * x5;
-    let x11 = c4 * k.k1 + k.k9 * s4;
-    let x12 = s5 * x11;
-    let x13 = c5 * s3;
-    let x14 = c4 * k.k9 + k.k2 * s4;
-    let x15 = c3 * s5;
-    let x16 = x13 + x14 * x15;
-    let x17 = c3.powi(2);
-    let x18 = x4.powi(2);
-    let x19 = (x17 * x18 + x9.powi(2)).sqrt().recip();
-    let x20 = x19 * x5;
-    let x21 = k.k3 * x20 + k.k7;
-    let x22 = c5 * x4;
-    let x23 = x21 * x22;
-    let x24 = x19 * x9;
-    let x25 = k.k12 + k.k13 * x24;
-    let x26 = x14 * x25;
-    let x27 = x18 * x8;
-    let x28 = k.k3 * x24;
-    let x29 = k.k13 * x19 * x27 + k.k14 * x22 + k.k4 * x14 + x14 * x28;
-    let x30 = k.k13 * x20 + k.k14;
-    let x31 = k.k4 + x28;
-    let x32 = s3.powi(2);
-    let x33 = c4 * k.k15;
-    let x34 = k.k6 * s4;
-    let x35 = x33 + x34;
-    let x36 = -x14 * x6 + x8;
-    let x37 = -x13 * x7 + x15;
-    let x38 = x21 * x37;
-    let x39 = x25 * x4;
-    let x40 = c4 * k.k5 + k.k15 * s4;
-    let x41 = x11 * x39;
-    let x42 = s5 * x30;
-    let x43 = c3 * s3;
-    let x44 = c4 * k.k8;
-    let x45 = c3 * s4;
-    let x46 = x21 * x9;
+    let x0 = k.k5 * s3;
+    let x1 = c4 * k.k6;
+    let x2 = k.k8 * s4;
+    let x3 = c4 * k.k2 + k.k0 * s4;
+    let x4 = c3 * x3;
+    let x5 = s3 * s5;
+    let x6 = c4 * k.k0 + k.k1 * s4;
+    let x7 = c3 * c5;
+    let x8 = x5 + x6 * x7;
+    let x9 = k.k14 * x8 + k.k4 * x4;
+    let x10 = c4 * k.k1 + k.k9 * s4;
+    let x11 = s5 * x10;
+    let x12 = c5 * s3;
+    let x13 = c4 * k.k9 + k.k2 * s4;
+    let x14 = c3 * s5;
+    let x15 = x12 + x13 * x14;
+    let x16 = c3.powi(2);
+    let x17 = x3.powi(2);
+    let x18 = (x16 * x17 + x8.powi(2)).sqrt().recip();
+    let x19 = x18 * x4;
+    let x20 = k.k3 * x19 + k.k7;
+    let x21 = c5 * x3;
+    let x22 = x20 * x21;
+    let x23 = x18 * x8;
+    let x24 = k.k12 + k.k13 * x23;
+    let x25 = x13 * x24;
+    let x26 = x17 * x7;
+    let x27 = k.k3 * x23;
+    let x28 = k.k13 * x18 * x26 + k.k14 * x21 + k.k4 * x13 + x13 * x27;
+    let x29 = k.k13 * x19 + k.k14;
+    let x30 = k.k4 + x27;
+    let x31 = s3.powi(2);
+    let x32 = c4 * k.k15;
+    let x33 = k.k6 * s4;
+    let x34 = x32 + x33;
+    let x35 = -x13 * x5 + x7;
+    let x36 = -x12 * x6 + x14;
+    let x37 = x20 * x36;
+    let x38 = x24 * x3;
+    let x39 = c4 * k.k5 + k.k15 * s4;
+    let x40 = x10 * x38;
+    let x41 = s5 * x29;
+    let x42 = c3 * s3;
+    let x43 = c4 * k.k8;
+    let x44 = c3 * s4;
+    let x45 = x20 * x8;
     let mut out = [[0.0; 8]; 5];
-    out[0][0] = c2;
-    out[0][1] = s2;
+    out[0][0] = 1.0;
     out[0][4] = k.k6;
     out[0][6] = k.k6;
-    out[1][0] = x0;
-    out[1][1] = c2;
-    out[2][0] = c2;
-    out[2][1] = s2;
-    out[2][2] = s3 * x2 + s3 * x3 + x1 + x10 * x12 + x16 * x23 + x16 * x26;
-    out[2][3] = x12 * (x23 + x26 + x29);
-    out[2][4] = c5.powi(2) * x21 * x4 + c5 * x26 + s5.powi(2) * x11 * x30 + x2 + x3;
-    out[2][5] = x12 * x31;
-    out[2][7] = x19 * (k.k13 * x14 * x9 + k.k3 * x27);
-    out[3][0] = x0;
-    out[3][1] = c2;
-    out[3][2] = -s3 * x16 * x39 + x10 * x36 + x16 * x38 + x17 * x35 + x32 * x33 + x32 * x34;
-    out[3][3] = c3 * k.k6 + c3 * x40 + x12 * x38 + x29 * x36 - x41 * x6;
-    out[3][4] = c5 * x38 + s3 * x33 + s3 * x34 - x13 * x39 + x36 * x42;
-    out[3][5] = x31 * x36;
-    out[3][7] = k.k3 * x19 * x4 * (c3 * x37 + s3 * x9);
-    out[4][2] = x1 * x45 + x10 * x16 + x16 * x25 * x5 + x16 * x46 + x35 * x43 + x43 * x44;
-    out[4][3] = k.k6 * s3 + s3 * x40 + x12 * x46 + x15 * x41 + x16 * x29;
-    out[4][4] = c3 * x44 + c5 * x46 + k.k5 * x45 + x16 * x42 + x39 * x8;
-    out[4][5] = x16 * x31;
+    out[1][1] = 1.0;
+    out[2][0] = 1.0;
+    out[2][2] = s3 * x1 + s3 * x2 + x0 + x11 * x9 + x15 * x22 + x15 * x25;
+    out[2][3] = x11 * (x22 + x25 + x28);
+    out[2][4] = c5.powi(2) * x20 * x3 + c5 * x25 + s5.powi(2) * x10 * x29 + x1 + x2;
+    out[2][5] = x11 * x30;
+    out[2][7] = x18 * (k.k13 * x13 * x8 + k.k3 * x26);
+    out[3][1] = 1.0;
+    out[3][2] = -s3 * x15 * x38 + x15 * x37 + x16 * x34 + x31 * x32 + x31 * x33 + x35 * x9;
+    out[3][3] = c3 * k.k6 + c3 * x39 + x11 * x37 + x28 * x35 - x40 * x5;
+    out[3][4] = c5 * x37 + s3 * x32 + s3 * x33 - x12 * x38 + x35 * x41;
+    out[3][5] = x30 * x35;
+    out[3][7] = k.k3 * x18 * x3 * (c3 * x36 + s3 * x8);
+    out[4][2] = x0 * x44 + x15 * x24 * x4 + x15 * x45 + x15 * x9 + x34 * x42 + x42 * x43;
+    out[4][3] = k.k6 * s3 + s3 * x39 + x11 * x45 + x14 * x40 + x15 * x28;
+    out[4][4] = c3 * x43 + c5 * x45 + k.k5 * x44 + x15 * x41 + x38 * x7;
+    out[4][5] = x15 * x30;
     out
 }
 
@@ -1031,8 +1010,6 @@ pub(crate) fn bias(k: &Constants, a: &Angles, q: &[f64; 8], u: &[f64; 8]) -> [f6
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
 pub(crate) fn mass(k: &Constants, a: &Angles, q: &[f64; 8]) -> [[f64; 8]; 8] {
-    let s2 = a.sin[2];
-    let c2 = a.cos[2];
     let s3 = a.sin[3];
     let c3 = a.cos[3];
     let s4 = a.sin[4];
@@ -1040,439 +1017,410 @@ pub(crate) fn mass(k: &Constants, a: &Angles, q: &[f64; 8]) -> [[f64; 8]; 8] {
     let s5 = a.sin[5];
     let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7] = *q;
-    let x0 = c2 * s3;
-    let x1 = k.k5 * x0;
-    let x2 = c2 * s4;
-    let x3 = c4 * s2;
-    let x4 = s3 * x3 + x2;
-    let x5 = k.k30 * x4;
-    let x6 = c2 * c4;
-    let x7 = s2 * s4;
-    let x8 = -s3 * x7 + x6;
-    let x9 = k.k28 * x8;
-    let x10 = c4 * k.k29 + k.k28 * s4;
-    let x11 = c3.powi(2);
-    let x12 = s2 * x11;
-    let x13 = c4 * k.k2 + k.k0 * s4;
-    let x14 = c3 * x13;
-    let x15 = s3 * s5;
-    let x16 = c4 * k.k0 + k.k1 * s4;
-    let x17 = c3 * c5;
-    let x18 = x15 + x16 * x17;
-    let x19 = k.k14 * x18 + k.k4 * x14;
-    let x20 = c4 * k.k1 + k.k9 * s4;
-    let x21 = s5 * x20;
-    let x22 = c4 * k.k9 + k.k2 * s4;
-    let x23 = -x15 * x22 + x17;
-    let x24 = c2 * x21 - s2 * x23;
-    let x25 = c5 * s3;
-    let x26 = c3 * s5;
-    let x27 = x22 * x26 + x25;
-    let x28 = s2 * s3;
-    let x29 = c2 * x22 + x13 * x28;
-    let x30 = x27 * x29;
-    let x31 = c5 * x13;
-    let x32 = -x16 * x25 + x26;
-    let x33 = c2 * x31 - s2 * x32;
-    let x34 = x27 * x33;
-    let x35 = k.k6 * x8;
-    let x36 = k.k8 * x4;
-    let x37 = c4 * k.k15 + k.k6 * s4;
-    let x38 = s3 * x35 + s3 * x36 + x1 - x12 * x37;
-    let x39 = k.k33 * x18 + k.k34 * x14;
-    let x40 = k.k31 * (s3 * x5 + s3 * x9 + x1 - x10 * x12)
-        + k.k32 * (k.k12 * x30 + k.k7 * x34 + x19 * x24 + x38)
-        + k.k37 * (k.k35 * x34 + k.k36 * x30 + x24 * x39 + x38)
-        + k.k38 * x0;
-    let x41 = c3 * s2;
-    let x42 = c4 * k.k39 + k.k29 * s4;
-    let x43 = k.k14 * x31 + k.k4 * x22;
-    let x44 = x21 * x29;
-    let x45 = x21 * x33;
-    let x46 = c4 * k.k5 + k.k15 * s4;
-    let x47 = k.k5 * x41 - x41 * x46;
-    let x48 = k.k33 * x31 + k.k34 * x22;
-    let x49 = k.k31 * x41 * (k.k5 - x42)
-        + k.k32 * (k.k12 * x44 + k.k7 * x45 + x24 * x43 + x47)
-        + k.k37 * (k.k35 * x45 + k.k36 * x44 + x24 * x48 + x47)
-        + k.k38 * x41;
-    let x50 = c5 * x29;
-    let x51 = c5 * x33;
-    let x52 = s5 * x24;
-    let x53 = x35 + x36;
-    let x54 = k.k31 * (x5 + x9)
-        + k.k32 * (k.k12 * x50 + k.k14 * x52 + k.k7 * x51 + x53)
-        + k.k37 * (k.k33 * x52 + k.k35 * x51 + k.k36 * x50 + x53);
-    let x56 = k.k119 * x24;
-    let x57 = k.k5 * x28;
-    let x58 = s3 * x2 + x3;
-    let x59 = k.k28 * x58;
-    let x60 = c2 * x11;
-    let x61 = s3 * x6 - x7;
-    let x62 = k.k30 * x61;
-    let x63 = c2 * x23 + s2 * x21;
-    let x64 = c2 * x32 + s2 * x31;
-    let x65 = x27 * x64;
-    let x66 = -s2 * x22 + x0 * x13;
-    let x67 = x27 * x66;
-    let x68 = k.k6 * x58;
-    let x69 = k.k8 * x61;
-    let x70 = s3 * x68 - s3 * x69 + x37 * x60 + x57;
-    let x71 = k.k31 * (s3 * x59 - s3 * x62 + x10 * x60 + x57)
-        + k.k32 * (k.k120 * x67 + k.k7 * x65 + x19 * x63 + x70)
-        + k.k37 * (k.k121 * x67 + k.k35 * x65 + x39 * x63 + x70)
-        + k.k38 * x28;
-    let x72 = c2 * c3;
-    let x73 = k.k31 * (k.k6 + x42);
-    let x74 = x21 * x64;
-    let x75 = x21 * x66;
-    let x76 = k.k6 * x72 + x46 * x72;
-    let x77 = k.k32 * (k.k120 * x75 + k.k7 * x74 + x43 * x63 + x76)
-        + k.k37 * (k.k121 * x75 + k.k35 * x74 + x48 * x63 + x76)
-        + k.k42 * x72
-        + x72 * x73;
-    let x78 = c5 * x64;
-    let x79 = s5 * x63;
-    let x80 = c5 * x66;
-    let x81 = x68 - x69;
-    let x82 = k.k31 * (x59 - x62)
-        + k.k32 * (k.k120 * x80 + k.k14 * x79 + k.k7 * x78 + x81)
-        + k.k37 * (k.k121 * x80 + k.k33 * x79 + k.k35 * x78 + x81);
-    let x83 = k.k119 * x63;
-    let x84 = s3.powi(2);
-    let x85 = c4.powi(2) * k.k84;
-    let x86 = k.k84 * s4.powi(2);
-    let x87 = c4 * k.k86;
-    let x88 = x13.powi(2);
-    let x89 = k.k44 * x88;
-    let x90 = x27.powi(2);
-    let x91 = c5 * s3 - x16 * x26;
-    let x92 = c4 * x84;
-    let x93 = s4 * x84;
-    let x94 = k.k5 * (c4 * k.k28 + k.k30 * s4);
-    let x95 = k.k2 * x18 + k.k9 * x14;
-    let x96 = k.k0 * x18 + k.k2 * x14;
-    let x97 = x17 * x37;
-    let x98 = k.k56 * x15 + k.k57 * x15 + x97;
-    let x99 = k.k7 * x27;
-    let x100 = s5 * x99;
-    let x101 = c5 * x19;
-    let x102 = c3 * x37;
-    let x103 = k.k12 * x22;
-    let x104 = k.k5 * s3;
-    let x105 = c5 * x27;
-    let x106 = s5 * x19;
-    let x107 = k.k6 * s3;
-    let x108 = k.k61 * x25 + k.k62 * x25 + x26 * x37;
-    let x109 = k.k8 * s3;
-    let x110 = s3 * x27;
-    let x111 = k.k122 * x110;
-    let x112 = x110 * x22;
-    let x113 = x13 * x25 * x27;
-    let x114 = x15 * x20;
-    let x115 = k.k5 * x114;
-    let x116 = c4 * k.k6 + k.k8 * s4;
-    let x117 = k.k5 * x116 * x84
-        + k.k53 * x84
-        + k.k58 * x84
-        + k.k63 * x92
-        + k.k68 * x93
-        + x11 * x37.powi(2);
-    let x118 = k.k35 * x27;
-    let x119 = s5 * x118;
-    let x120 = c5 * x39;
-    let x121 = k.k36 * x22;
-    let x122 = s5 * x39;
-    let x123 = k.k82 * s4 + x87;
-    let x124 = c4 * k.k90 + k.k86 * s4;
-    let x125 = k.k44 * x22;
-    let x126 = k.k44 * x18;
-    let x127 = k.k45 * x27;
-    let x128 = k.k2 * x31 + k.k9 * x22;
-    let x129 = k.k0 * x31 + k.k2 * x22;
-    let x130 = k.k79 * x128 + k.k80 * x129;
-    let x131 = k.k80 * x128 + k.k81 * x129;
-    let x132 = s5.powi(2);
-    let x133 = x132 * x20;
-    let x134 = k.k7 * x133;
-    let x135 = c5 * x43;
-    let x136 = x134 + x135;
-    let x137 = s5 * x27;
-    let x138 = x21 * x27;
-    let x139 = c5 * x20;
-    let x140 = k.k6 * x15;
-    let x141 = k.k8 * x15;
-    let x142 = k.k6 * x102 + x102 * x46;
-    let x143 = k.k35 * x133;
-    let x144 = c5 * x48;
-    let x145 = x143 + x144;
-    let x146 = c3 * c4 * x123 - c3 * s4 * x124
-        + c3 * x10 * x73
-        + k.k32
-            * (k.k54 * x138
-                + k.k55 * x138
-                + k.k6 * x101
-                + k.k88 * x137
-                + x100 * x46
-                + x101 * x46
-                + x102 * x136
-                + x115 * (k.k7 * x31 + x103 + x43)
-                + x140 * (k.k1 * x43 + k.k59 * x20 + k.k60 * x139)
-                + x141 * (k.k64 * x20 + k.k65 * x139 + k.k9 * x43)
-                + x142
-                + x19 * x43)
-        + k.k37
-            * (k.k6 * x120
-                + k.k71 * x138
-                + k.k72 * x138
-                + k.k89 * x137
-                + x102 * x145
-                + x115 * (k.k35 * x31 + x121 + x48)
-                + x119 * x46
-                + x120 * x46
-                + x140 * (k.k1 * x48 + k.k73 * x20 + k.k74 * x139)
-                + x141 * (k.k75 * x20 + k.k76 * x139 + k.k9 * x48)
-                + x142
-                + x39 * x48)
-        + k.k91 * s5 * x13 * x91
-        + x125 * x14
-        + x126 * x31
-        + x127 * x21
-        + x130 * x95
-        + x131 * x96;
-    let x147 = k.k47 * s3;
-    let x150 = c5.powi(2);
-    let x151 = x13 * x150;
-    let x152 = k.k6 * (c5 * k.k59 + k.k60 * x132 + k.k60 * x150);
-    let x153 = k.k8 * (c5 * k.k64 + k.k65 * x132 + k.k65 * x150);
-    let x156 = k.k48 * s3 + k.k94 * s3 + x104 * x116;
-    let x157 = k.k6 * (c5 * k.k73 + k.k74 * x132 + k.k74 * x150);
-    let x158 = k.k8 * (c5 * k.k75 + k.k76 * x132 + k.k76 * x150);
-    let x160 = c5 * k.k46 * x91
-        + c5 * x127
-        + k.k123 * s5 * x96
-        + k.k124 * s5 * x95
-        + k.k31 * s3 * (k.k128 + x94)
-        + k.k32
-            * (c5 * k.k126 * x99
-                + k.k125 * x106
-                + k.k14 * x106
-                + k.k54 * x105
-                + k.k55 * x105
-                + k.k95 * x27
-                + s3 * x152
-                + s3 * x153
-                + x104 * (c5 * x103 + k.k14 * x133 + k.k7 * x151)
-                + x156)
-        + k.k37
-            * (k.k125 * x122
-                + k.k127 * x105
-                + k.k33 * x122
-                + k.k71 * x105
-                + k.k72 * x105
-                + k.k96 * x27
-                + s3 * x157
-                + s3 * x158
-                + x104 * (c5 * x121 + k.k33 * x133 + k.k35 * x151)
-                + x156)
+    let x0 = c4 * k.k28 + k.k29 * s4;
+    let x1 = k.k30 * s3;
+    let x2 = c5 * s3;
+    let x3 = c4 * k.k9 + k.k2 * s4;
+    let x4 = c3 * s5;
+    let x5 = x2 + x3 * x4;
+    let x6 = k.k12 * x3;
+    let x7 = c4 * k.k2 + k.k0 * s4;
+    let x8 = c5 * x7;
+    let x9 = k.k7 * x8;
+    let x10 = c3 * x7;
+    let x11 = s3 * s5;
+    let x12 = c4 * k.k0 + k.k1 * s4;
+    let x13 = c3 * c5;
+    let x14 = x11 + x12 * x13;
+    let x15 = k.k14 * x14 + k.k4 * x10;
+    let x16 = c4 * k.k1 + k.k9 * s4;
+    let x17 = s5 * x16;
+    let x18 = x15 * x17;
+    let x19 = x18 + x5 * x6 + x5 * x9;
+    let x20 = k.k5 * s3;
+    let x21 = c4 * k.k6;
+    let x22 = k.k8 * s4;
+    let x23 = s3 * x21 + s3 * x22 + x20;
+    let x24 = k.k35 * x3;
+    let x25 = k.k34 * x8;
+    let x26 = k.k32 * x14 + k.k33 * x10;
+    let x27 = x17 * x26;
+    let x28 = x24 * x5 + x25 * x5 + x27;
+    let x29 = k.k31 * (x19 + x23) + k.k36 * (x23 + x28) + k.k37 * s3 + x1 * (k.k5 + x0);
+    let x30 = k.k14 * x8 + k.k4 * x3;
+    let x31 = x30 + x6 + x9;
+    let x32 = k.k32 * x8 + k.k33 * x3;
+    let x33 = x24 + x25 + x32;
+    let x34 = x17 * (k.k31 * x31 + k.k36 * x33);
+    let x35 = x21 + x22;
+    let x36 = c5.powi(2);
+    let x37 = x36 * x7;
+    let x38 = s5.powi(2);
+    let x39 = x16 * x38;
+    let x40 = c5 * x6 + k.k14 * x39 + k.k7 * x37;
+    let x41 = c5 * x24 + k.k32 * x39 + k.k34 * x37;
+    let x42 = k.k30 * x0 + k.k31 * (x35 + x40) + k.k36 * (x35 + x41);
+    let x44 = k.k119 * x17;
+    let x45 = s3.powi(2);
+    let x46 = c4 * k.k40;
+    let x47 = k.k28 * s4;
+    let x48 = c3.powi(2);
+    let x49 = x46 + x47;
+    let x50 = -x11 * x3 + x13;
+    let x51 = -x12 * x2 + x4;
+    let x52 = x5 * x51;
+    let x53 = k.k4 * x7;
+    let x54 = s3 * x5;
+    let x55 = c4 * k.k15;
+    let x56 = k.k6 * s4;
+    let x57 = x55 + x56;
+    let x58 = x45 * x55 + x45 * x56 + x48 * x57;
+    let x59 = k.k33 * x7;
+    let x60 = k.k30 * (x45 * x46 + x45 * x47 + x48 * x49)
+        + k.k31 * (k.k7 * x52 + x15 * x50 + x53 * x54 + x58)
+        + k.k36 * (k.k34 * x52 + x26 * x50 + x54 * x59 + x58);
+    let x61 = c4 * k.k41 + k.k40 * s4;
+    let x62 = c3 * k.k30 * (k.k6 + x61);
+    let x63 = x17 * x51;
+    let x64 = x11 * x16;
+    let x65 = c3 * k.k6;
+    let x66 = c4 * k.k5 + k.k15 * s4;
+    let x67 = c3 * x66;
+    let x68 = x65 + x67;
+    let x69 = c3 * k.k42
+        + k.k31 * (k.k7 * x63 + x30 * x50 + x53 * x64 + x68)
+        + k.k36 * (k.k34 * x63 + x32 * x50 + x59 * x64 + x68)
+        + x62;
+    let x70 = c5 * x51;
+    let x71 = s5 * x50;
+    let x72 = s3 * x55 + s3 * x56;
+    let x73 = k.k31 * (k.k14 * x71 + k.k7 * x70 + x2 * x53 + x72)
+        + k.k36 * (k.k32 * x71 + k.k34 * x70 + x2 * x59 + x72)
+        + x1 * x49;
+    let x74 = k.k119 * x50;
+    let x75 = c4.powi(2) * k.k84;
+    let x76 = k.k84 * s4.powi(2);
+    let x77 = c4 * k.k86;
+    let x78 = x7.powi(2);
+    let x79 = k.k44 * x78;
+    let x80 = x5.powi(2);
+    let x81 = c5 * s3 - x12 * x4;
+    let x82 = c4 * x45;
+    let x83 = s4 * x45;
+    let x84 = k.k5 * x0;
+    let x85 = k.k2 * x14 + k.k9 * x10;
+    let x86 = k.k0 * x14 + k.k2 * x10;
+    let x87 = x13 * x57;
+    let x88 = k.k56 * x11 + k.k57 * x11 + x87;
+    let x89 = k.k7 * x5;
+    let x90 = s5 * x89;
+    let x91 = c5 * x15;
+    let x92 = c3 * x57;
+    let x93 = c5 * x5;
+    let x94 = s5 * x15;
+    let x95 = k.k6 * s3;
+    let x96 = k.k61 * x2 + k.k62 * x2 + x4 * x57;
+    let x97 = k.k8 * s3;
+    let x98 = k.k120 * x54;
+    let x99 = x3 * x54;
+    let x100 = x2 * x5 * x7;
+    let x101 = k.k5 * x35 * x45
+        + k.k53 * x45
+        + k.k58 * x45
+        + k.k63 * x82
+        + k.k68 * x83
+        + x48 * x57.powi(2);
+    let x102 = k.k34 * x5;
+    let x103 = s5 * x102;
+    let x104 = c5 * x26;
+    let x105 = s5 * x26;
+    let x106 = k.k82 * s4 + x77;
+    let x107 = c4 * k.k90 + k.k86 * s4;
+    let x108 = k.k44 * x3;
+    let x109 = k.k44 * x14;
+    let x110 = k.k45 * x5;
+    let x111 = k.k2 * x8 + k.k9 * x3;
+    let x112 = k.k0 * x8 + k.k2 * x3;
+    let x113 = k.k79 * x111 + k.k80 * x112;
+    let x114 = k.k80 * x111 + k.k81 * x112;
+    let x115 = k.k7 * x39;
+    let x116 = c5 * x30;
+    let x117 = x115 + x116;
+    let x118 = s5 * x5;
+    let x119 = x17 * x5;
+    let x120 = c5 * x16;
+    let x121 = k.k6 * x11;
+    let x122 = k.k8 * x11;
+    let x123 = x17 * x20;
+    let x124 = x57 * x65 + x57 * x67;
+    let x125 = k.k34 * x39;
+    let x126 = c5 * x32;
+    let x127 = x125 + x126;
+    let x128 = c3 * c4 * x106 - c3 * s4 * x107
+        + k.k31
+            * (k.k54 * x119
+                + k.k55 * x119
+                + k.k6 * x91
+                + k.k88 * x118
+                + x117 * x92
+                + x121 * (k.k1 * x30 + k.k59 * x16 + k.k60 * x120)
+                + x122 * (k.k64 * x16 + k.k65 * x120 + k.k9 * x30)
+                + x123 * x31
+                + x124
+                + x15 * x30
+                + x66 * x90
+                + x66 * x91)
+        + k.k36
+            * (k.k6 * x104
+                + k.k71 * x119
+                + k.k72 * x119
+                + k.k89 * x118
+                + x103 * x66
+                + x104 * x66
+                + x121 * (k.k1 * x32 + k.k73 * x16 + k.k74 * x120)
+                + x122 * (k.k75 * x16 + k.k76 * x120 + k.k9 * x32)
+                + x123 * x33
+                + x124
+                + x127 * x92
+                + x26 * x32)
+        + k.k91 * s5 * x7 * x81
+        + x10 * x108
+        + x109 * x8
+        + x110 * x17
+        + x113 * x85
+        + x114 * x86
+        + x49 * x62;
+    let x129 = k.k47 * s3;
+    let x132 = k.k6 * (c5 * k.k59 + k.k60 * x36 + k.k60 * x38);
+    let x133 = k.k8 * (c5 * k.k64 + k.k65 * x36 + k.k65 * x38);
+    let x136 = k.k48 * s3 + k.k94 * s3 + x20 * x35;
+    let x137 = k.k6 * (c5 * k.k73 + k.k74 * x36 + k.k74 * x38);
+    let x138 = k.k8 * (c5 * k.k75 + k.k76 * x36 + k.k76 * x38);
+    let x140 = c5 * k.k46 * x81
+        + c5 * x110
+        + k.k121 * s5 * x86
+        + k.k122 * s5 * x85
+        + k.k31
+            * (c5 * k.k124 * x89
+                + k.k123 * x94
+                + k.k14 * x94
+                + k.k54 * x93
+                + k.k55 * x93
+                + k.k95 * x5
+                + s3 * x132
+                + s3 * x133
+                + x136
+                + x20 * x40)
+        + k.k36
+            * (k.k123 * x105
+                + k.k125 * x93
+                + k.k32 * x105
+                + k.k71 * x93
+                + k.k72 * x93
+                + k.k96 * x5
+                + s3 * x137
+                + s3 * x138
+                + x136
+                + x20 * x41)
         + k.k43 * s3
-        + s5 * x126
-        + x147;
-    let x161 = k.k107 * x95
-        + k.k108 * x96
-        + k.k32 * (k.k101 * x114 + k.k102 * x15 + k.k103 * x15 + k.k4 * x19 + k.k4 * x97)
-        + k.k37 * (k.k104 * x114 + k.k105 * x15 + k.k106 * x15 + k.k34 * x39 + k.k34 * x97)
-        + k.k44 * x14;
-    let x162 = x20.powi(2);
-    let x163 = x132 * x162;
-    let x164 = k.k55 * x132;
-    let x165 = k.k109 * x46 + k.k48 + x46.powi(2);
-    let x166 = k.k71 * x132;
-    let x167 = c5 * k.k45;
-    let x168 = s5
-        * (k.k123 * x129
-            + k.k124 * x128
-            + k.k32
-                * (k.k125 * x43
-                    + k.k129 * x139
-                    + k.k14 * x43
-                    + k.k54 * x139
-                    + k.k55 * x139
-                    + k.k95 * x20)
-            + k.k37
-                * (k.k125 * x48
-                    + k.k127 * x139
-                    + k.k33 * x48
-                    + k.k71 * x139
-                    + k.k72 * x139
-                    + k.k96 * x20)
-            + k.k44 * x31
-            + k.k91 * x31
-            + x167 * x20);
-    let x169 = c5 * x46;
-    let x170 = k.k107 * x128
-        + k.k108 * x129
-        + k.k32 * (c5 * k.k69 + k.k4 * x169 + k.k4 * x43)
-        + k.k37 * (c5 * k.k77 + k.k34 * x169 + k.k34 * x48)
-        + x125;
-    let x171 = k.k45 * x21;
-    let x172 = k.k126 * x150;
-    let x173 = k.k125 * x132;
-    let x174 = k.k130 * s5;
+        + s5 * x109
+        + x1 * (k.k126 + x84)
+        + x129;
+    let x141 = k.k107 * x85
+        + k.k108 * x86
+        + k.k31 * (k.k101 * x64 + k.k102 * x11 + k.k103 * x11 + k.k4 * x15 + k.k4 * x87)
+        + k.k36 * (k.k104 * x64 + k.k105 * x11 + k.k106 * x11 + k.k33 * x26 + k.k33 * x87)
+        + k.k44 * x10;
+    let x142 = x16.powi(2);
+    let x143 = x142 * x38;
+    let x144 = k.k55 * x38;
+    let x145 = k.k109 * x66 + k.k48 + x66.powi(2);
+    let x146 = k.k71 * x38;
+    let x147 = c5 * k.k45;
+    let x148 = s5
+        * (k.k121 * x112
+            + k.k122 * x111
+            + k.k31
+                * (k.k123 * x30
+                    + k.k127 * x120
+                    + k.k14 * x30
+                    + k.k54 * x120
+                    + k.k55 * x120
+                    + k.k95 * x16)
+            + k.k36
+                * (k.k123 * x32
+                    + k.k125 * x120
+                    + k.k32 * x32
+                    + k.k71 * x120
+                    + k.k72 * x120
+                    + k.k96 * x16)
+            + k.k44 * x8
+            + k.k91 * x8
+            + x147 * x16);
+    let x149 = c5 * x66;
+    let x150 = k.k107 * x111
+        + k.k108 * x112
+        + k.k31 * (c5 * k.k69 + k.k4 * x149 + k.k4 * x30)
+        + k.k36 * (c5 * k.k77 + k.k33 * x149 + k.k33 * x32)
+        + x108;
+    let x151 = k.k45 * x17;
+    let x152 = k.k124 * x36;
+    let x153 = k.k123 * x38;
+    let x154 = k.k128 * s5;
     let mut out = [[0.0; 8]; 8];
     out[0][0] = k.k27;
-    out[0][2] = x40;
-    out[0][3] = x49;
-    out[0][4] = x54;
-    out[0][5] = x56;
+    out[0][2] = x29;
+    out[0][3] = x34;
+    out[0][4] = x42;
+    out[0][5] = x44;
     out[1][1] = k.k27;
-    out[1][2] = x71;
-    out[1][3] = x77;
-    out[1][4] = x82;
-    out[1][5] = x83;
-    out[2][0] = x40;
-    out[2][1] = x71;
-    out[2][2] = c4 * x11 * (c4 * k.k82 + k.k83 * s4)
+    out[1][2] = x60;
+    out[1][3] = x69;
+    out[1][4] = x73;
+    out[1][5] = x74;
+    out[2][0] = x29;
+    out[2][1] = x60;
+    out[2][2] = c4 * x48 * (c4 * k.k82 + k.k83 * s4)
+        + k.k30
+            * (k.k48 * x45
+                + k.k49 * x45
+                + k.k50 * x45
+                + k.k51 * x83
+                + k.k52 * x82
+                + x45 * x84
+                + x48 * x49.powi(2))
         + k.k31
-            * (k.k48 * x84
-                + k.k49 * x84
-                + k.k50 * x84
-                + k.k51 * x93
-                + k.k52 * x92
-                + x10.powi(2) * x11
-                + x84 * x94)
-        + k.k32
-            * (k.k12 * x111
-                + k.k54 * x90
-                + k.k55 * x90
-                + k.k69 * x112
-                + k.k70 * x113
-                + x102 * (x100 + x101)
-                + x104 * (x103 * x27 + x19 * x21 + x31 * x99)
-                + x107 * (k.k1 * x106 + k.k59 * x27 + k.k60 * x105)
-                + x108 * x99
-                + x109 * (k.k64 * x27 + k.k65 * x105 + k.k9 * x106)
-                + x115 * x19
-                + x117
-                + x19.powi(2)
-                + x19 * x98)
-        + k.k37
-            * (k.k36 * x111
-                + k.k71 * x90
-                + k.k72 * x90
-                + k.k77 * x112
-                + k.k78 * x113
-                + x102 * (x119 + x120)
-                + x104 * (x118 * x31 + x121 * x27 + x21 * x39)
-                + x107 * (k.k1 * x122 + k.k73 * x27 + k.k74 * x105)
-                + x108 * x118
-                + x109 * (k.k75 * x27 + k.k76 * x105 + k.k9 * x122)
-                + x115 * x39
-                + x117
-                + x39.powi(2)
-                + x39 * x98)
-        + k.k43 * x84
-        + k.k44 * x18.powi(2)
-        + k.k45 * x90
-        + k.k46 * x91.powi(2)
-        + k.k47 * x84
-        + k.k85 * x84
-        - s4 * x11 * (k.k87 * s4 + x87)
-        + x11 * x85
-        + x11 * x86
-        + x11 * x89
-        + x95 * (k.k79 * x95 + k.k80 * x96)
-        + x96 * (k.k80 * x95 + k.k81 * x96);
-    out[2][3] = x146;
-    out[2][4] = x160;
-    out[2][5] = x161;
-    out[2][6] = x147;
-    out[2][7] = x127;
-    out[3][0] = x49;
-    out[3][1] = x77;
-    out[3][2] = x146;
-    out[3][3] = c4 * x124
-        + k.k31 * (k.k109 * x42 + k.k48 + x42.powi(2))
-        + k.k32
-            * (k.k54 * x163
-                + k.k6 * x135
-                + k.k6 * x136
-                + k.k88 * x133
-                + x134 * x46
-                + x135 * x46
-                + x136 * x46
-                + x162 * x164
-                + x165
-                + x43.powi(2))
-        + k.k37
-            * (k.k6 * x144
-                + k.k6 * x145
-                + k.k72 * x163
-                + k.k89 * x133
-                + x143 * x46
-                + x144 * x46
-                + x145 * x46
-                + x162 * x166
-                + x165
-                + x48.powi(2))
-        + k.k44 * x22.powi(2)
-        + k.k45 * x163
-        + k.k46 * x132 * x88
+            * (k.k12 * x98
+                + k.k54 * x80
+                + k.k55 * x80
+                + k.k69 * x99
+                + k.k70 * x100
+                + x101
+                + x15.powi(2)
+                + x15 * x88
+                + x18 * x20
+                + x19 * x20
+                + x89 * x96
+                + x92 * (x90 + x91)
+                + x95 * (k.k1 * x94 + k.k59 * x5 + k.k60 * x93)
+                + x97 * (k.k64 * x5 + k.k65 * x93 + k.k9 * x94))
+        + k.k36
+            * (k.k35 * x98
+                + k.k71 * x80
+                + k.k72 * x80
+                + k.k77 * x99
+                + k.k78 * x100
+                + x101
+                + x102 * x96
+                + x20 * x27
+                + x20 * x28
+                + x26.powi(2)
+                + x26 * x88
+                + x92 * (x103 + x104)
+                + x95 * (k.k1 * x105 + k.k73 * x5 + k.k74 * x93)
+                + x97 * (k.k75 * x5 + k.k76 * x93 + k.k9 * x105))
+        + k.k43 * x45
+        + k.k44 * x14.powi(2)
+        + k.k45 * x80
+        + k.k46 * x81.powi(2)
+        + k.k47 * x45
+        + k.k85 * x45
+        - s4 * x48 * (k.k87 * s4 + x77)
+        + x48 * x75
+        + x48 * x76
+        + x48 * x79
+        + x85 * (k.k79 * x85 + k.k80 * x86)
+        + x86 * (k.k80 * x85 + k.k81 * x86);
+    out[2][3] = x128;
+    out[2][4] = x140;
+    out[2][5] = x141;
+    out[2][6] = x129;
+    out[2][7] = x110;
+    out[3][0] = x34;
+    out[3][1] = x69;
+    out[3][2] = x128;
+    out[3][3] = c4 * x107
+        + k.k30 * (k.k109 * x61 + k.k48 + x61.powi(2))
+        + k.k31
+            * (k.k54 * x143
+                + k.k6 * x116
+                + k.k6 * x117
+                + k.k88 * x39
+                + x115 * x66
+                + x116 * x66
+                + x117 * x66
+                + x142 * x144
+                + x145
+                + x30.powi(2))
+        + k.k36
+            * (k.k6 * x126
+                + k.k6 * x127
+                + k.k72 * x143
+                + k.k89 * x39
+                + x125 * x66
+                + x126 * x66
+                + x127 * x66
+                + x142 * x146
+                + x145
+                + x32.powi(2))
+        + k.k44 * x3.powi(2)
+        + k.k45 * x143
+        + k.k46 * x38 * x78
         + k.k85
-        + s4 * x123
-        + x128 * x130
-        + x129 * x131
-        + x150 * x89
-        + x85
-        + x86;
-    out[3][4] = x168;
-    out[3][5] = x170;
-    out[3][7] = x171;
-    out[4][0] = x54;
-    out[4][1] = x82;
-    out[4][2] = x160;
-    out[4][3] = x168;
+        + s4 * x106
+        + x111 * x113
+        + x112 * x114
+        + x36 * x79
+        + x75
+        + x76;
+    out[3][4] = x148;
+    out[3][5] = x150;
+    out[3][7] = x151;
+    out[4][0] = x42;
+    out[4][1] = x73;
+    out[4][2] = x140;
+    out[4][3] = x148;
     out[4][4] = k.k111
-        + k.k131 * x132
-        + k.k132 * x132
-        + k.k32
+        + k.k129 * x38
+        + k.k130 * x38
+        + k.k31
             * (c5 * k.k95
                 + k.k110
-                + k.k14 * x173
-                + k.k54 * x150
-                + k.k55 * x150
-                + k.k7 * x172
-                + x152
-                + x153
-                + x164)
-        + k.k37
+                + k.k14 * x153
+                + k.k54 * x36
+                + k.k55 * x36
+                + k.k7 * x152
+                + x132
+                + x133
+                + x144)
+        + k.k36
             * (c5 * k.k96
                 + k.k110
-                + k.k33 * x173
-                + k.k35 * x172
-                + k.k71 * x150
-                + k.k72 * x150
-                + x157
-                + x158
-                + x166)
-        + k.k44 * x132
-        + k.k45 * x150
-        + k.k46 * x150;
-    out[4][5] = x174;
+                + k.k32 * x153
+                + k.k34 * x152
+                + k.k71 * x36
+                + k.k72 * x36
+                + x137
+                + x138
+                + x146)
+        + k.k44 * x38
+        + k.k45 * x36
+        + k.k46 * x36;
+    out[4][5] = x154;
     out[4][6] = k.k47;
-    out[4][7] = x167;
-    out[5][0] = x56;
-    out[5][1] = x83;
-    out[5][2] = x161;
-    out[5][3] = x170;
-    out[5][4] = x174;
+    out[4][7] = x147;
+    out[5][0] = x44;
+    out[5][1] = x74;
+    out[5][2] = x141;
+    out[5][3] = x150;
+    out[5][4] = x154;
     out[5][5] = k.k118;
-    out[6][2] = x147;
+    out[6][2] = x129;
     out[6][4] = k.k47;
     out[6][6] = k.k47;
-    out[7][2] = x127;
-    out[7][3] = x171;
-    out[7][4] = x167;
+    out[7][2] = x110;
+    out[7][3] = x151;
+    out[7][4] = x147;
     out[7][7] = k.k45;
     out
 }
@@ -1489,8 +1437,6 @@ pub(crate) fn forcing(
     u: &[f64; 8],
     inputs: &[f64; 4],
 ) -> [f64; 8] {
-    let s2 = a.sin[2];
-    let c2 = a.cos[2];
     let s3 = a.sin[3];
     let c3 = a.cos[3];
     let s4 = a.sin[4];
@@ -1502,541 +1448,505 @@ pub(crate) fn forcing(
     let [roll_torque, steer_torque, drive_torque, lateral_force] = *inputs;
     let x0 = c3 * u2;
     let x1 = u3 * x0;
-    let x2 = c2 * x1;
-    let x3 = s2 * s3;
-    let x4 = u2.powi(2);
-    let x5 = c3.powi(2);
-    let x6 = x4 * x5;
-    let x7 = x3 * x6;
-    let x8 = s3.powi(2);
-    let x9 = k.k6 * (u3.powi(2) + x4 * x8);
-    let x10 = k.k133 * x9;
-    let x11 = k.k134 * x9;
-    let x12 = k.k135 * x9;
-    let x13 = c2 * c4;
-    let x14 = s2 * s4;
-    let x15 = -s3 * x14 + x13;
-    let x16 = s3 * u2;
-    let x17 = u4 + x16;
-    let x18 = x17.powi(2);
-    let x19 = s4 * u3;
-    let x20 = c4 * x0;
-    let x21 = x19 + x20;
-    let x22 = c4 * u3;
-    let x23 = s4 * x0;
-    let x24 = -x22 + x23;
-    let x25 = k.k195 * x24 + k.k29 * x21;
-    let x26 = k.k28 * x1 + k.k30 * x18 - x21 * x25;
-    let x27 = k.k133 * x26;
-    let x28 = c2 * s4;
-    let x29 = c4 * s2;
-    let x30 = s3 * x29 + x28;
-    let x31 = k.k30 * x1 + k.k39 * x18 - x24 * x25;
-    let x32 = k.k133 * x31;
-    let x33 = k.k15 * x21 + k.k17 * x24;
-    let x34 = k.k6 * x1 + k.k8 * x18 - x21 * x33;
-    let x35 = x15 * x34;
-    let x36 = k.k5 * x18 + k.k8 * x1 - x24 * x33;
-    let x37 = x30 * x36;
-    let x38 = x17 * x21;
-    let x39 = x17 * x24;
-    let x40 = -u4 * x22 + u4 * x23 + x16 * x22;
-    let x41 = u4 * x19 + u4 * x20 - x16 * x19;
-    let x42 = k.k196 * x38 + k.k29 * x39 + k.k29 * x40 + k.k39 * x41;
-    let x43 = c3 * s2;
-    let x44 = k.k15 * x39 + k.k15 * x40 + k.k26 * x38 + k.k5 * x41;
-    let x45 = x43 * x44;
-    let x46 = c4 * k.k9;
-    let x47 = k.k2 * s4;
-    let x48 = x46 + x47;
-    let x49 = c4 * k.k2;
-    let x50 = k.k0 * s4;
+    let x2 = k.k134 * x1;
+    let x3 = k.k135 * x1;
+    let x4 = k.k136 * x1;
+    let x5 = s3 * u2;
+    let x6 = u4 + x5;
+    let x7 = x6.powi(2);
+    let x8 = s4 * u3;
+    let x9 = c4 * x0;
+    let x10 = x8 + x9;
+    let x11 = c4 * u3;
+    let x12 = s4 * x0;
+    let x13 = -x11 + x12;
+    let x14 = k.k192 * x13 + k.k40 * x10;
+    let x15 = k.k28 * x1 + k.k29 * x7 - x10 * x14;
+    let x16 = k.k131 * x15;
+    let x17 = k.k15 * x10 + k.k17 * x13;
+    let x18 = k.k6 * x1 + k.k8 * x7 - x10 * x17;
+    let x19 = c4 * x18;
+    let x20 = k.k29 * x1 + k.k41 * x7 - x13 * x14;
+    let x21 = s4 * x20;
+    let x22 = k.k5 * x7 + k.k8 * x1 - x13 * x17;
+    let x23 = s4 * x22;
+    let x24 = c5 * u4;
+    let x25 = c4 * k.k1;
+    let x26 = k.k9 * s4;
+    let x27 = x25 + x26;
+    let x28 = s5 * x27;
+    let x29 = c5 * s3;
+    let x30 = c4 * k.k9;
+    let x31 = k.k2 * s4;
+    let x32 = x30 + x31;
+    let x33 = c3 * s5;
+    let x34 = x29 + x32 * x33;
+    let x35 = u2 * x34 + u3 * x28 + x24;
+    let x36 = x35.powi(2);
+    let x37 = s5 * u4;
+    let x38 = c5 * u5;
+    let x39 = c3 * c5;
+    let x40 = s3 * s5;
+    let x41 = u3 * x32;
+    let x42 = c4 * k.k2;
+    let x43 = k.k0 * s4;
+    let x44 = u2
+        * (c3 * (x30 * x38 + x31 * x38 + x37 * x42 + x37 * x43) + u3 * x39 - u5 * x40 - x40 * x41)
+        + u3 * (x25 * x38 + x26 * x38 + x30 * x37 + x31 * x37)
+        - u5 * x37;
+    let x45 = x42 + x43;
+    let x46 = x0 * x45;
+    let x47 = u5 + x41 + x46;
+    let x48 = u3 * x45;
+    let x49 = c4 * k.k0;
+    let x50 = k.k1 * s4;
     let x51 = x49 + x50;
-    let x52 = s2 * x51;
-    let x53 = c2 * x48 + s3 * x52;
-    let x54 = c5 * u4;
-    let x55 = c4 * k.k1;
-    let x56 = k.k9 * s4;
-    let x57 = x55 + x56;
-    let x58 = s5 * x57;
-    let x59 = c5 * s3;
-    let x60 = c3 * s5;
-    let x61 = x48 * x60 + x59;
-    let x62 = u2 * x61 + u3 * x58 + x54;
-    let x63 = x62.powi(2);
-    let x64 = s5 * u4;
-    let x65 = c5 * u5;
-    let x66 = c3 * c5;
-    let x67 = s3 * s5;
-    let x68 = u3 * x48;
-    let x69 = u2
-        * (c3 * (x46 * x65 + x47 * x65 + x49 * x64 + x50 * x64) + u3 * x66 - u5 * x67 - x67 * x68)
-        + u3 * (x46 * x64 + x47 * x64 + x55 * x65 + x56 * x65)
-        - u5 * x64;
-    let x70 = u3 * x51;
-    let x71 = c4 * k.k0;
-    let x72 = k.k1 * s4;
-    let x73 = x71 + x72;
-    let x74 = x66 * x73 + x67;
-    let x75 = c5 * x70 + u2 * x74 + x64;
-    let x76 = x0 * x51;
-    let x77 = u5 + x68 + x76;
-    let x78 = k.k14 * x75 + k.k4 * x77;
-    let x79 = k.k12 * x69 + k.k14 * x63 + x75 * x78;
-    let x80 = k.k134 * x79;
-    let x81 = k.k33 * x75 + k.k34 * x77;
-    let x82 = k.k33 * x63 + k.k36 * x69 + x75 * x81;
-    let x83 = k.k135 * x82;
-    let x84 = c2 * x51;
-    let x85 = x59 * x73;
-    let x86 = x60 - x85;
-    let x87 = c5 * x84 - s2 * x86;
-    let x88 = k.k12 * x63 + k.k7 * x69 - x77 * x78;
-    let x89 = k.k134 * x88;
-    let x90 = k.k35 * x69 + k.k36 * x63 - x77 * x81;
-    let x91 = k.k135 * x90;
-    let x92 = -x48 * x67 + x66;
-    let x93 = c2 * x58 - s2 * x92;
-    let x94 = u4 * x70;
-    let x95 = x0 * x73;
-    let x96 = x16 * x70;
-    let x97 = u4 * x95 + x94 - x96;
-    let x98 = x62 * x77;
-    let x99 = x62 * x75;
-    let x100 = s5 * u5;
-    let x101 = u3 * x60;
-    let x102 = u2
-        * (c3 * (x100 * x46 + x100 * x47 + x54 * x55 + x54 * x56) - u3 * x85 + u5 * x59 + x101)
-        + u3 * (x100 * x55 + x100 * x56 + x54 * x71 + x54 * x72)
-        + u5 * x54;
-    let x103 = k.k14 * x102 + k.k4 * x97 + k.k4 * x99 + k.k7 * x98;
-    let x104 = k.k134 * x103;
-    let x105 = k.k33 * x102 + k.k34 * x97 + k.k34 * x99 + k.k35 * x98;
-    let x106 = k.k135 * x105;
-    let x107 = s2 * x1;
-    let x108 = k.k145 * s3;
-    let x109 = c2 * s3;
-    let x110 = x109 * x6;
-    let x111 = x109 * x9;
-    let x112 = s3 * x28 + x29;
-    let x113 = x112 * x34;
-    let x114 = s3 * x13 - x14;
-    let x115 = x114 * x36;
-    let x116 = k.k133 * x42;
-    let x117 = c2 * c3;
-    let x118 = k.k134 * x44;
-    let x119 = k.k135 * x44;
-    let x120 = c2 * x86 + c5 * x52;
-    let x121 = -s2 * x48 + s3 * x84;
-    let x122 = c2 * x92 + s2 * x58;
-    let x123 = c3 * u3 * x16;
-    let x124 = k.k148 * x1;
-    let x125 = -drive_torque + x124;
-    let x126 = k.k140 * (c4 * k.k28 + k.k30 * s4);
-    let x127 = c4 * k.k6 + k.k8 * s4;
-    let x128 = x123 * x127;
-    let x129 = c4 * k.k29;
-    let x130 = k.k28 * s4;
-    let x131 = x129 + x130;
-    let x132 = x131 * x5;
-    let x133 = c4 * k.k15 + k.k6 * s4;
-    let x134 = s3 * x133 * x6;
-    let x135 = c4 * k.k30 + k.k39 * s4;
-    let x136 = k.k157 * s3;
-    let x137 = c4 * k.k8 + k.k5 * s4;
-    let x138 = c3 * s3;
-    let x139 = x138 * (x133 + x137);
-    let x140 = x10 * x135;
-    let x141 = x11 * x137;
-    let x142 = x12 * x137;
-    let x143 = k.k138 * x34;
-    let x144 = k.k139 * x34;
-    let x145 = k.k163 * x26;
-    let x146 = k.k160 * x31;
-    let x147 = s3 * x36;
-    let x148 = c4 * s3;
-    let x149 = x148 * x34;
-    let x150 = s4 * x147;
-    let x151 = s5 * x61;
-    let x152 = c3 * x51;
-    let x153 = k.k14 * x74 + k.k4 * x152;
-    let x154 = c5 * x153 + k.k7 * x151;
-    let x155 = x138 * x4;
-    let x156 = k.k146 * x155;
-    let x157 = k.k33 * x74 + k.k34 * x152;
-    let x158 = c5 * x157 + k.k35 * x151;
-    let x159 = k.k147 * x155;
-    let x160 = u6 + x17;
-    let x161 = x160 * x21;
-    let x162 = k.k154 * x161 + k.k197 * (u6 * x21 + x41) + k.k47 * x161;
-    let x163 = c3 * s4;
-    let x164 = x160 * x24;
-    let x165 = k.k148 * x164 + k.k154 * (u6 * x24 + x40) + k.k84 * x164;
-    let x166 = c3 * c4;
-    let x167 = k.k7 * x74;
-    let x168 = k.k35 * x74;
-    let x169 = k.k198 * x24 + k.k82 * x21;
-    let x170 = k.k199 * x24 + k.k86 * x21;
-    let x171 = k.k149 * x1 - x169 * x24 - x170 * x21;
-    let x172 = c3 * x133;
-    let x173 = k.k200 * x38 + k.k83 * x40 + k.k87 * x41 + x169 * x17;
-    let x174 = k.k149 * x39 + k.k155 * x40 + k.k83 * x41 - x17 * x170;
-    let x175 = k.k12 * x48;
-    let x176 = c5 * x51;
-    let x177 = k.k7 * x176;
-    let x178 = k.k141 * x1;
-    let x179 = k.k36 * x48;
-    let x180 = k.k35 * x176;
-    let x181 = k.k142 * x1;
-    let x182 = x70 + x95;
-    let x183 = u5 * x182;
-    let x184 = u5 * x17;
-    let x185 = u2 * u3;
-    let x186 = c5 * x183 + s5 * x184 - x185 * x92;
-    let x187 = k.k156 * (x0 * x57 * x64 + x186 - x64 * x68);
-    let x188 = x51 * x61;
-    let x189 = c5 * x73;
-    let x190 = x189 * x61;
-    let x191 = s5 * x153;
-    let x192 = s5 * x157;
-    let x193 = c5 * x61;
-    let x194 = k.k134 * x34;
-    let x195 = k.k135 * x34;
-    let x196 = k.k134 * x36;
-    let x197 = k.k135 * x36;
-    let x198 = x51 * x59;
-    let x199 = u7 + x62;
-    let x200 = x199 * x75;
-    let x201 = u4 * x0;
-    let x202 = k.k156 * x200 + k.k201 * (-u7 * x75 + x201 * x48 - x94 + x96) + k.k44 * x200;
-    let x203 = k.k122 * s3;
-    let x204 = k.k164 * x88;
-    let x205 = k.k165 * x90;
-    let x206 = s3 * x48;
-    let x207 = k.k61 * x59 + k.k62 * x59 + x133 * x60;
-    let x208 = k.k40 * x79;
-    let x209 = k.k41 * x82;
-    let x210 = x199 * x77;
-    let x211 = c5 * x184;
-    let x212 = u3 * x73;
-    let x213 = s5 * x183;
-    let x214 = k.k150 * x210
-        + k.k201 * (u7 * x77 - x185 * x86 - x211 - x212 * x54 + x213 + x54 * x76)
-        + k.k45 * x210;
-    let x215 = x57 * x67;
-    let x216 = k.k56 * x67 + k.k57 * x67 + x133 * x66;
-    let x217 = c5 * s3 - x60 * x73;
-    let x218 = k.k2 * u5;
-    let x219 = k.k0 * x176 + k.k2 * x48;
-    let x220 = k.k2 * x51;
-    let x221 = c3 * x220 + k.k0 * x74;
-    let x222 = k.k0 * x64 + u2 * x221 + u3 * x219 + x218;
-    let x223 = k.k9 * u5;
-    let x224 = c5 * x220 + k.k9 * x48;
-    let x225 = k.k9 * x51;
-    let x226 = c3 * x225 + k.k2 * x74;
-    let x227 = k.k2 * x64 + u2 * x226 + u3 * x224 + x223;
-    let x228 = k.k79 * x227 + k.k80 * x222;
-    let x229 = k.k80 * x227 + k.k81 * x222;
-    let x230 = k.k91 * (x186 + x212 * x64 - x64 * x76) + x222 * x228 - x227 * x229;
-    let x231 = -s5 * x70 + u2 * x217 + x54;
-    let x232 = u3 * u4;
-    let x233 = s3 * x57;
-    let x234 = x48 * x59 + x60;
-    let x235 = c5 * x17 * x218 + k.k1 * x213 + x185 * (k.k2 * x234 + k.k9 * x233) - x201 * x224
-        + x232 * (k.k2 * x189 + x225);
-    let x236 = k.k0 * x211 + s5 * x182 * x223 + x185 * (k.k0 * x234 + k.k2 * x233) - x201 * x219
-        + x232 * (k.k0 * x189 + x220);
-    let x237 = k.k152 * x235 + k.k153 * x236 + k.k91 * x227 * x231 + x228 * x231;
-    let x238 = k.k151 * x235 + k.k152 * x236 + k.k46 * x222 * x231 - x229 * x231;
-    let x239 = c3 * lateral_force;
-    let x240 = c4 * k.k39 + k.k29 * s4;
-    let x241 = c4 * k.k5 + k.k15 * s4;
-    let x242 = s3 * x241;
-    let x243 = c3 * x4;
-    let x244 = x242 * x243;
-    let x245 = s5.powi(2);
-    let x246 = x245 * x57;
-    let x247 = k.k14 * x176 + k.k4 * x48;
-    let x248 = c5 * x247 + k.k7 * x246;
-    let x249 = k.k33 * x176 + k.k34 * x48;
-    let x250 = c5 * x249 + k.k35 * x246;
-    let x251 = u2 * x101 * x57;
-    let x252 = x51 * x57;
-    let x253 = k.k12 * x252;
-    let x254 = x189 * x57;
-    let x255 = k.k36 * x252;
-    let x256 = c5 * x57;
-    let x257 = s5 * x241;
-    let x258 = c5 * x241;
-    let x259 = x51 * x66;
-    let x260 = c3 * x137;
-    let x261 = c5.powi(2);
-    let x262 = c5 * k.k126;
-    let x263 = x261 * x73;
-    let x264 = x245 * x48;
-    let x265 = k.k125 * s5;
-    let x266 = x261 * x51;
-    let x267 = s5 * x34;
-    let x268 = s5 * x36;
-    let x269 = c5 * x44;
-    let x270 = x243 * x59;
-    let x271 = s5 * x48 * x9;
+    let x52 = x39 * x51 + x40;
+    let x53 = c5 * x48 + u2 * x52 + x37;
+    let x54 = k.k14 * x53 + k.k4 * x47;
+    let x55 = k.k12 * x36 + k.k7 * x44 - x47 * x54;
+    let x56 = k.k132 * x55;
+    let x57 = c5 * x45;
+    let x58 = k.k32 * x53 + k.k33 * x47;
+    let x59 = k.k34 * x44 + k.k35 * x36 - x47 * x58;
+    let x60 = k.k133 * x59;
+    let x61 = k.k12 * x44 + k.k14 * x36 + x53 * x54;
+    let x62 = k.k132 * x61;
+    let x63 = k.k32 * x36 + k.k35 * x44 + x53 * x58;
+    let x64 = k.k133 * x63;
+    let x65 = u4 * x48;
+    let x66 = x0 * x51;
+    let x67 = x48 * x5;
+    let x68 = u4 * x66 + x65 - x67;
+    let x69 = x35 * x47;
+    let x70 = x35 * x53;
+    let x71 = s5 * u5;
+    let x72 = u3 * x33;
+    let x73 = x29 * x51;
+    let x74 = u2
+        * (c3 * (x24 * x25 + x24 * x26 + x30 * x71 + x31 * x71) - u3 * x73 + u5 * x29 + x72)
+        + u3 * (x24 * x49 + x24 * x50 + x25 * x71 + x26 * x71)
+        + u5 * x24;
+    let x75 = k.k14 * x74 + k.k4 * x68 + k.k4 * x70 + k.k7 * x69;
+    let x76 = k.k132 * x75;
+    let x77 = k.k32 * x74 + k.k33 * x68 + k.k33 * x70 + k.k34 * x69;
+    let x78 = k.k133 * x77;
+    let x79 = k.k139 * s3;
+    let x80 = u2.powi(2);
+    let x81 = c3.powi(2);
+    let x82 = x80 * x81;
+    let x83 = s3 * x82;
+    let x84 = k.k140 * x83;
+    let x85 = k.k141 * x83;
+    let x86 = s3.powi(2);
+    let x87 = k.k6 * (u3.powi(2) + x80 * x86);
+    let x88 = s3 * x87;
+    let x89 = k.k30 * s3;
+    let x90 = s3 * s4;
+    let x91 = k.k132 * x18;
+    let x92 = k.k133 * x18;
+    let x93 = s3 * x22;
+    let x94 = c4 * x93;
+    let x95 = x10 * x6;
+    let x96 = x13 * x6;
+    let x97 = -u4 * x11 + u4 * x12 + x11 * x5;
+    let x98 = u4 * x8 + u4 * x9 - x5 * x8;
+    let x99 = k.k193 * x95 + k.k40 * x96 + k.k40 * x97 + k.k41 * x98;
+    let x100 = k.k131 * x99;
+    let x101 = c3 * x100;
+    let x102 = k.k15 * x96 + k.k15 * x97 + k.k26 * x95 + k.k5 * x98;
+    let x103 = c3 * x102;
+    let x104 = k.k132 * x103;
+    let x105 = k.k133 * x103;
+    let x106 = x33 - x73;
+    let x107 = s3 * x45;
+    let x108 = -x32 * x40 + x39;
+    let x109 = c3 * u3 * x5;
+    let x110 = k.k142 * x1;
+    let x111 = -drive_torque + x110;
+    let x112 = c4 * k.k28 + k.k29 * s4;
+    let x113 = c4 * k.k6 + k.k8 * s4;
+    let x114 = x109 * x113;
+    let x115 = c4 * k.k40;
+    let x116 = k.k28 * s4;
+    let x117 = x115 + x116;
+    let x118 = x117 * x81;
+    let x119 = x79 * x80;
+    let x120 = c4 * k.k15 + k.k6 * s4;
+    let x121 = c4 * k.k29 + k.k41 * s4;
+    let x122 = k.k151 * s3;
+    let x123 = c4 * k.k8 + k.k5 * s4;
+    let x124 = c3 * s3;
+    let x125 = x124 * (x120 + x123);
+    let x126 = k.k131 * x121;
+    let x127 = x123 * x88;
+    let x128 = k.k157 * x15;
+    let x129 = k.k158 * x18;
+    let x130 = k.k159 * x18;
+    let x131 = k.k154 * x20;
+    let x132 = s3 * x19;
+    let x133 = k.k140 * s3;
+    let x134 = k.k141 * s3;
+    let x135 = s5 * x34;
+    let x136 = c3 * x45;
+    let x137 = k.k14 * x52 + k.k4 * x136;
+    let x138 = c5 * x137 + k.k7 * x135;
+    let x139 = x124 * x80;
+    let x140 = k.k140 * x139;
+    let x141 = k.k32 * x52 + k.k33 * x136;
+    let x142 = c5 * x141 + k.k34 * x135;
+    let x143 = k.k141 * x139;
+    let x144 = u6 + x6;
+    let x145 = x10 * x144;
+    let x146 = k.k148 * x145 + k.k194 * (u6 * x10 + x98) + k.k47 * x145;
+    let x147 = c3 * s4;
+    let x148 = x13 * x144;
+    let x149 = k.k142 * x148 + k.k148 * (u6 * x13 + x97) + k.k84 * x148;
+    let x150 = c3 * c4;
+    let x151 = k.k7 * x52;
+    let x152 = k.k34 * x52;
+    let x153 = k.k195 * x13 + k.k82 * x10;
+    let x154 = k.k196 * x13 + k.k86 * x10;
+    let x155 = k.k143 * x1 - x10 * x154 - x13 * x153;
+    let x156 = k.k197 * x95 + k.k83 * x97 + k.k87 * x98 + x153 * x6;
+    let x157 = k.k143 * x96 + k.k149 * x97 + k.k83 * x98 - x154 * x6;
+    let x158 = k.k12 * x32;
+    let x159 = k.k7 * x57;
+    let x160 = k.k35 * x32;
+    let x161 = k.k34 * x57;
+    let x162 = x48 + x66;
+    let x163 = u5 * x162;
+    let x164 = u5 * x6;
+    let x165 = u2 * u3;
+    let x166 = c5 * x163 + s5 * x164 - x108 * x165;
+    let x167 = k.k150 * (x0 * x27 * x37 + x166 - x37 * x41);
+    let x168 = x34 * x45;
+    let x169 = c5 * x51;
+    let x170 = x169 * x34;
+    let x171 = s5 * x137;
+    let x172 = k.k132 * x87;
+    let x173 = s5 * x141;
+    let x174 = k.k133 * x87;
+    let x175 = c5 * x34;
+    let x176 = k.k132 * x22;
+    let x177 = k.k133 * x22;
+    let x178 = k.k132 * x102;
+    let x179 = k.k133 * x102;
+    let x180 = x29 * x45;
+    let x181 = u7 + x35;
+    let x182 = x181 * x53;
+    let x183 = u4 * x0;
+    let x184 = k.k150 * x182 + k.k198 * (-u7 * x53 + x183 * x32 - x65 + x67) + k.k44 * x182;
+    let x185 = k.k120 * s3;
+    let x186 = k.k160 * x55;
+    let x187 = k.k161 * x59;
+    let x188 = k.k61 * x29 + k.k62 * x29 + x120 * x33;
+    let x189 = k.k38 * x61;
+    let x190 = k.k39 * x63;
+    let x191 = x181 * x47;
+    let x192 = c5 * x164;
+    let x193 = u3 * x51;
+    let x194 = s5 * x163;
+    let x195 = k.k144 * x191
+        + k.k198 * (u7 * x47 - x106 * x165 - x192 - x193 * x24 + x194 + x24 * x46)
+        + k.k45 * x191;
+    let x196 = x27 * x40;
+    let x197 = k.k56 * x40 + k.k57 * x40 + x120 * x39;
+    let x198 = c5 * s3 - x33 * x51;
+    let x199 = k.k2 * u5;
+    let x200 = k.k0 * x57 + k.k2 * x32;
+    let x201 = k.k2 * x45;
+    let x202 = c3 * x201 + k.k0 * x52;
+    let x203 = k.k0 * x37 + u2 * x202 + u3 * x200 + x199;
+    let x204 = k.k9 * u5;
+    let x205 = c5 * x201 + k.k9 * x32;
+    let x206 = k.k9 * x45;
+    let x207 = c3 * x206 + k.k2 * x52;
+    let x208 = k.k2 * x37 + u2 * x207 + u3 * x205 + x204;
+    let x209 = k.k79 * x208 + k.k80 * x203;
+    let x210 = k.k80 * x208 + k.k81 * x203;
+    let x211 = k.k91 * (x166 + x193 * x37 - x37 * x46) + x203 * x209 - x208 * x210;
+    let x212 = -s5 * x48 + u2 * x198 + x24;
+    let x213 = u3 * u4;
+    let x214 = s3 * x27;
+    let x215 = x29 * x32 + x33;
+    let x216 = c5 * x199 * x6 + k.k1 * x194 + x165 * (k.k2 * x215 + k.k9 * x214) - x183 * x205
+        + x213 * (k.k2 * x169 + x206);
+    let x217 = k.k0 * x192 + s5 * x162 * x204 + x165 * (k.k0 * x215 + k.k2 * x214) - x183 * x200
+        + x213 * (k.k0 * x169 + x201);
+    let x218 = k.k146 * x216 + k.k147 * x217 + k.k91 * x208 * x212 + x209 * x212;
+    let x219 = k.k145 * x216 + k.k146 * x217 + k.k46 * x203 * x212 - x210 * x212;
+    let x220 = c3 * lateral_force;
+    let x221 = c4 * k.k41 + k.k40 * s4;
+    let x222 = c4 * k.k5 + k.k15 * s4;
+    let x223 = s3 * x222;
+    let x224 = c3 * x80;
+    let x225 = x223 * x224;
+    let x226 = s5.powi(2);
+    let x227 = x226 * x27;
+    let x228 = k.k14 * x57 + k.k4 * x32;
+    let x229 = c5 * x228 + k.k7 * x227;
+    let x230 = k.k32 * x57 + k.k33 * x32;
+    let x231 = c5 * x230 + k.k34 * x227;
+    let x232 = u2 * x27 * x72;
+    let x233 = x27 * x45;
+    let x234 = k.k12 * x233;
+    let x235 = x169 * x27;
+    let x236 = k.k35 * x233;
+    let x237 = c5 * x27;
+    let x238 = s5 * x222;
+    let x239 = c5 * x222;
+    let x240 = x39 * x45;
+    let x241 = c3 * x123;
+    let x242 = c5.powi(2);
+    let x243 = c5 * k.k124;
+    let x244 = x242 * x51;
+    let x245 = x226 * x32;
+    let x246 = k.k123 * s5;
+    let x247 = x242 * x45;
+    let x248 = s5 * x18;
+    let x249 = s5 * x22;
+    let x250 = c5 * x102;
+    let x251 = x224 * x29;
+    let x252 = s5 * x32 * x87;
     let mut out = [0.0; 8];
-    out[0] = k.k134 * x35
-        + k.k134 * x37
-        + k.k135 * x35
-        + k.k135 * x37
-        + k.k136 * x3 * x9
-        + k.k137 * x7
-        + k.k138 * x7
-        + k.k139 * x7
-        + k.k140 * x2
-        + k.k141 * x2
-        + k.k142 * x2
-        + k.k143 * x2
-        + k.k202 * x45
-        + k.k203 * x45
-        + k.k204 * x42 * x43
-        + k.k38 * x7
-        - lateral_force * s2
-        + x10 * x3
-        + x104 * x93
-        + x106 * x93
-        + x11 * x3
-        + x12 * x3
-        + x15 * x27
-        + x30 * x32
-        + x53 * x80
-        + x53 * x83
+    out[0] = c4 * x16
+        + k.k131 * x21
+        + k.k132 * x19
+        + k.k132 * x23
+        + k.k133 * x19
+        + k.k133 * x23
+        + k.k137 * x1
+        + x2
+        + x28 * x76
+        + x28 * x78
+        + x3
+        + x32 * x62
+        + x32 * x64
+        + x4
+        + x56 * x57
+        + x57 * x60;
+    out[1] = c4 * x20 * x89
+        + k.k138 * x88
+        + k.k31 * x107 * x61
+        + k.k31 * x88
+        + k.k31 * x94
+        + k.k36 * x107 * x63
+        + k.k36 * x88
+        + k.k36 * x94
+        + k.k42 * x83
+        + lateral_force
+        - x101
+        - x104
+        - x105
+        + x106 * x56
+        + x106 * x60
+        + x108 * x76
+        + x108 * x78
+        + x16 * x90
+        + x79 * x82
+        + x84
+        + x85
         + x87 * x89
-        + x87 * x91;
-    out[1] = c2 * lateral_force
-        + c2 * x108 * x6
-        + k.k134 * x113
-        + k.k135 * x113
-        + k.k140 * x107
-        + k.k141 * x107
-        + k.k142 * x107
-        + k.k143 * x107
-        + k.k144 * x111
-        + k.k146 * x110
-        + k.k147 * x110
-        + k.k205 * x115
-        + k.k206 * x115
-        + k.k31 * x111
-        + k.k32 * x111
-        + k.k37 * x111
-        + k.k42 * x110
-        + x104 * x122
-        + x106 * x122
-        + x112 * x27
-        - x114 * x32
-        - x116 * x117
-        - x117 * x118
-        - x117 * x119
-        + x120 * x89
-        + x120 * x91
-        - x121 * x80
-        - x121 * x83;
-    out[2] = -c3 * x116 * x131
-        + c3 * x136 * (x131 + x135)
-        + k.k141 * x128
-        + k.k142 * x128
-        + k.k145 * x148 * x26
-        + k.k146 * x103 * x215
-        + k.k146 * x134
-        + k.k146 * x149
-        + k.k146 * x150
-        + k.k146 * x198 * x88
-        + k.k146 * x206 * x79
-        + k.k147 * x105 * x215
-        + k.k147 * x134
-        + k.k147 * x149
-        + k.k147 * x150
-        + k.k147 * x198 * x90
-        + k.k147 * x206 * x82
-        + k.k158 * x139
-        + k.k158 * x61 * (k.k12 * x152 + x153 + x167)
-        + k.k159 * x139
-        + k.k159 * x61 * (k.k36 * x152 + x157 + x168)
-        + k.k161 * x147
-        + k.k162 * x147
-        + k.k166 * x123
-        + k.k167 * x123
-        + k.k168 * x123
-        + k.k169 * x123
-        + lateral_force * (x129 * x8 + x130 * x8 + x132)
-        + s3 * x125
-        + s3 * x140
-        + s3 * x141
-        + s3 * x142
-        + s3 * x143
-        + s3 * x144
-        + s3 * x145
-        + s3 * x146
-        + s3 * (drive_torque + x171)
-        + s4 * x108 * x31
-        + x104 * x153
-        + x104 * x216
-        + x106 * x157
-        + x106 * x216
-        + x108 * x132 * x4
-        + x11 * (k.k12 * x188 + k.k7 * x190 + x191 * x48)
-        - x118 * x154
-        - x118 * x172
-        - x119 * x158
-        - x119 * x172
-        + x12 * (k.k35 * x190 + k.k36 * x188 + x192 * x48)
-        + x123 * x126
-        + x152 * x202
-        + x154 * x156
-        + x158 * x159
-        - x162 * x163
-        + x163 * x173
-        - x165 * x166
-        - x166 * x174
-        + x178 * (x153 * x58 + x175 * x61 + x177 * x61)
-        + x181 * (x157 * x58 + x179 * x61 + x180 * x61)
-        - x187 * x61
-        + x194 * (k.k1 * x191 + k.k59 * x61 + k.k60 * x193)
-        + x195 * (k.k1 * x192 + k.k73 * x61 + k.k74 * x193)
-        + x196 * (k.k64 * x61 + k.k65 * x193 + k.k9 * x191)
-        + x197 * (k.k75 * x61 + k.k76 * x193 + k.k9 * x192)
-        + x203 * x80
-        + x203 * x83
-        + x204 * x61
-        + x205 * x61
-        + x207 * x89
-        + x207 * x91
-        + x208 * x61
-        + x209 * x61
-        + x214 * x74
-        - x217 * x230
-        + x221 * x237
-        + x226 * x238;
-    out[3] = c4 * x162 - c4 * x173
-        + c5 * k.k138 * x103
-        + c5 * k.k139 * x105
-        + k.k138 * s5 * x88
-        + k.k139 * s5 * x90
-        + k.k141 * x251 * (x175 + x177 + x247)
-        + k.k142 * x251 * (x179 + x180 + x249)
-        + k.k145 * x155 * x240
-        + k.k146 * x244
-        + k.k147 * x244
-        + k.k158 * x242
-        + k.k158 * (x167 * x58 + x247 * x61 + x253 * x60)
-        + k.k159 * x242
-        + k.k159 * (x168 * x58 + x249 * x61 + x255 * x60)
+        + x90 * x91
+        + x90 * x92;
+    out[2] = c3 * x122 * (x117 + x121)
+        + c4 * x15 * x79
+        + k.k132 * x127
+        + k.k133 * x127
+        + k.k134 * x109 * x112
+        + k.k135 * x114
+        + k.k136 * x114
+        + k.k140 * x132
+        + k.k140 * x180 * x55
+        + k.k140 * x196 * x75
+        + k.k141 * x132
+        + k.k141 * x180 * x59
+        + k.k141 * x196 * x77
+        + k.k152 * x125
+        + k.k152 * x34 * (k.k12 * x136 + x137 + x151)
+        + k.k153 * x125
+        + k.k153 * x34 * (k.k35 * x136 + x141 + x152)
+        + k.k155 * x93
+        + k.k156 * x93
+        + k.k162 * x109
+        + k.k163 * x109
+        + k.k164 * x109
+        + k.k165 * x109
+        + lateral_force * (x115 * x86 + x116 * x86 + x118)
+        + s3 * x111
+        + s3 * x128
+        + s3 * x129
+        + s3 * x130
+        + s3 * x131
+        + s3 * (drive_torque + x155)
+        - x101 * x117
+        - x104 * x120
+        - x105 * x120
+        + x118 * x119
+        + x120 * x84
+        + x120 * x85
+        + x126 * x88
+        + x133 * x23
+        + x133 * x32 * x61
+        + x134 * x23
+        + x134 * x32 * x63
+        + x136 * x184
+        + x137 * x76
+        + x138 * x140
+        - x138 * x178
+        + x141 * x78
+        + x142 * x143
+        - x142 * x179
+        - x146 * x147
+        + x147 * x156
+        - x149 * x150
+        - x150 * x157
+        - x167 * x34
+        + x172 * (k.k12 * x168 + k.k7 * x170 + x171 * x32)
+        + x174 * (k.k34 * x170 + k.k35 * x168 + x173 * x32)
+        + x176 * (k.k64 * x34 + k.k65 * x175 + k.k9 * x171)
+        + x177 * (k.k75 * x34 + k.k76 * x175 + k.k9 * x173)
+        + x185 * x62
+        + x185 * x64
+        + x186 * x34
+        + x187 * x34
+        + x188 * x56
+        + x188 * x60
+        + x189 * x34
+        + x190 * x34
+        + x195 * x52
+        + x197 * x76
+        + x197 * x78
+        - x198 * x211
+        + x202 * x218
+        + x207 * x219
+        + x21 * x79
+        + x3 * (x137 * x28 + x158 * x34 + x159 * x34)
+        + x4 * (x141 * x28 + x160 * x34 + x161 * x34)
+        + x91 * (k.k1 * x171 + k.k59 * x34 + k.k60 * x175)
+        + x92 * (k.k1 * x173 + k.k73 * x34 + k.k74 * x175);
+    out[3] = c3 * x119 * x221 + c4 * x146 - c4 * x156
+        + c5 * k.k158 * x75
+        + c5 * k.k159 * x77
+        + k.k135 * x232 * (x158 + x159 + x228)
+        + k.k136 * x232 * (x160 + x161 + x230)
+        + k.k140 * x225
+        + k.k141 * x225
+        + k.k152 * x223
+        + k.k152 * (x151 * x28 + x228 * x34 + x234 * x33)
+        + k.k153 * x223
+        + k.k153 * (x152 * x28 + x230 * x34 + x236 * x33)
+        + k.k158 * s5 * x55
+        + k.k159 * s5 * x59
+        + k.k167 * s3
+        + k.k168 * s3
+        + k.k169 * s3
         + k.k170 * s3
-        + k.k171 * s3
-        + k.k172 * s3
-        + k.k173 * s3
-        + k.k174 * x155
-        + k.k175 * x155
-        + k.k176 * x155
-        + k.k207 * x42
-        + k.k208 * x44
-        + k.k209 * x44
-        + k.k6 * x239
-        + k.k85 * x155
+        + k.k171 * x139
+        + k.k172 * x139
+        + k.k173 * x139
+        + k.k199 * x102
+        + k.k200 * x102
+        + k.k201 * x99
+        + k.k6 * x220
+        + k.k85 * x139
         + roll_torque
-        - s4 * x165
-        - s4 * x174
-        + s5 * x11 * (k.k7 * x254 + x247 * x48 + x253)
-        + s5 * x12 * (k.k35 * x254 + x249 * x48 + x255)
-        + s5 * x194 * (k.k1 * x247 + k.k59 * x57 + k.k60 * x256)
-        + s5 * x195 * (k.k1 * x249 + k.k73 * x57 + k.k74 * x256)
-        + s5 * x196 * (k.k64 * x57 + k.k65 * x256 + k.k9 * x247)
-        + s5 * x197 * (k.k75 * x57 + k.k76 * x256 + k.k9 * x249)
-        + s5 * x230 * x51
-        + x104 * x247
-        + x104 * x258
-        + x106 * x249
-        + x106 * x258
-        - x116 * x240
-        - x118 * x241
-        - x118 * x248
-        - x119 * x241
-        - x119 * x250
-        + x136 * x240
-        + x156 * x248
-        + x159 * x250
-        + x176 * x214
-        - x187 * x58
-        + x202 * x48
-        + x204 * x58
-        + x205 * x58
-        + x208 * x58
-        + x209 * x58
-        + x219 * x237
-        + x224 * x238
-        + x239 * x240
-        + x257 * x89
-        + x257 * x91;
-    out[4] = c3 * k.k157 * x135 - c5 * x187 + c5 * x204 + c5 * x205 + c5 * x208 + c5 * x209
-        - c5 * x230
-        + k.k0 * s5 * x237
-        + k.k158 * x260
-        + k.k158 * (c5 * x167 + k.k12 * x259 + k.k14 * x151)
-        + k.k159 * x260
-        + k.k159 * (c5 * x168 + k.k33 * x151 + k.k36 * x259)
-        + k.k177 * x36
-        + k.k178 * x79
-        + k.k179 * x36
-        + k.k180 * x82
-        + k.k181 * s5 * x103
-        + k.k182 * s5 * x105
-        + k.k2 * s5 * x238
-        + lateral_force * s3 * x131
-        + s5 * x214
-        + x1 * x126
-        + x104 * x265
-        + x106 * x265
-        + x11 * (k.k12 * x176 + k.k14 * x264 + k.k7 * x263)
-        + x12 * (k.k33 * x264 + k.k35 * x263 + k.k36 * x176)
-        + x124
-        + x127 * x178
-        + x127 * x181
-        + x140
-        + x141
-        + x142
-        + x143
-        + x144
-        + x145
-        + x146
-        + x171
-        + x178 * (c5 * x175 + k.k14 * x246 + k.k7 * x266)
-        + x181 * (c5 * x179 + k.k33 * x246 + k.k35 * x266)
-        + x194 * (c5 * k.k59 + k.k60 * x245 + k.k60 * x261)
-        + x195 * (c5 * k.k73 + k.k74 * x245 + k.k74 * x261)
-        + x196 * (c5 * k.k64 + k.k65 * x245 + k.k65 * x261)
-        + x197 * (c5 * k.k75 + k.k76 * x245 + k.k76 * x261)
-        + x262 * x89
-        + x262 * x91;
-    out[5] = k.k183 * x103
-        + k.k183 * x271
-        + k.k184 * x105
-        + k.k184 * x271
-        + k.k185 * x61
-        + k.k186 * x61
-        + k.k187 * x267
-        + k.k188 * x267
-        + k.k189 * x268
-        + k.k190 * x268
-        + k.k191 * x270
-        + k.k192 * x270
-        + k.k193 * x251
-        + k.k194 * x251
-        + k.k2 * x237
-        + k.k210 * x269
-        + k.k211 * x269
-        + k.k9 * x238
+        - s4 * x149
+        - s4 * x157
+        + s5 * x172 * (k.k7 * x235 + x228 * x32 + x234)
+        + s5 * x174 * (k.k34 * x235 + x230 * x32 + x236)
+        + s5 * x176 * (k.k64 * x27 + k.k65 * x237 + k.k9 * x228)
+        + s5 * x177 * (k.k75 * x27 + k.k76 * x237 + k.k9 * x230)
+        + s5 * x211 * x45
+        + s5 * x91 * (k.k1 * x228 + k.k59 * x27 + k.k60 * x237)
+        + s5 * x92 * (k.k1 * x230 + k.k73 * x27 + k.k74 * x237)
+        - x100 * x221
+        + x122 * x221
+        + x140 * x229
+        + x143 * x231
+        - x167 * x28
+        - x178 * x222
+        - x178 * x229
+        - x179 * x222
+        - x179 * x231
+        + x184 * x32
+        + x186 * x28
+        + x187 * x28
+        + x189 * x28
+        + x190 * x28
+        + x195 * x57
+        + x200 * x218
+        + x205 * x219
+        + x220 * x221
+        + x228 * x76
+        + x230 * x78
+        + x238 * x56
+        + x238 * x60
+        + x239 * x76
+        + x239 * x78;
+    out[4] = c3 * k.k151 * x121 - c5 * x167 + c5 * x186 + c5 * x187 + c5 * x189 + c5 * x190
+        - c5 * x211
+        + k.k0 * s5 * x218
+        + k.k152 * x241
+        + k.k152 * (c5 * x151 + k.k12 * x240 + k.k14 * x135)
+        + k.k153 * x241
+        + k.k153 * (c5 * x152 + k.k32 * x135 + k.k35 * x240)
+        + k.k174 * x22
+        + k.k175 * x61
+        + k.k176 * x22
+        + k.k177 * x63
+        + k.k178 * s5 * x75
+        + k.k179 * s5 * x77
+        + k.k2 * s5 * x219
+        + lateral_force * s3 * x117
+        + s5 * x195
+        + x110
+        + x112 * x2
+        + x113 * x3
+        + x113 * x4
+        + x123 * x172
+        + x123 * x174
+        + x126 * x87
+        + x128
+        + x129
+        + x130
+        + x131
+        + x155
+        + x172 * (k.k12 * x57 + k.k14 * x245 + k.k7 * x244)
+        + x174 * (k.k32 * x245 + k.k34 * x244 + k.k35 * x57)
+        + x176 * (c5 * k.k64 + k.k65 * x226 + k.k65 * x242)
+        + x177 * (c5 * k.k75 + k.k76 * x226 + k.k76 * x242)
+        + x243 * x56
+        + x243 * x60
+        + x246 * x76
+        + x246 * x78
+        + x3 * (c5 * x158 + k.k14 * x227 + k.k7 * x247)
+        + x4 * (c5 * x160 + k.k32 * x227 + k.k34 * x247)
+        + x91 * (c5 * k.k59 + k.k60 * x226 + k.k60 * x242)
+        + x92 * (c5 * k.k73 + k.k74 * x226 + k.k74 * x242);
+    out[5] = k.k180 * x252
+        + k.k180 * x75
+        + k.k181 * x252
+        + k.k181 * x77
+        + k.k182 * x34
+        + k.k183 * x34
+        + k.k184 * x248
+        + k.k185 * x248
+        + k.k186 * x249
+        + k.k187 * x249
+        + k.k188 * x251
+        + k.k189 * x251
+        + k.k190 * x232
+        + k.k191 * x232
+        + k.k2 * x218
+        + k.k202 * x250
+        + k.k203 * x250
+        + k.k9 * x219
         + steer_torque
-        + x202;
-    out[6] = x125;
-    out[7] = -x187;
+        + x184;
+    out[6] = x111;
+    out[7] = -x167;
     out
 }
 
@@ -2044,8 +1954,6 @@ pub(crate) fn forcing(
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
 pub(crate) fn energy(k: &Constants, a: &Angles, q: &[f64; 8], u: &[f64; 8]) -> [f64; 1] {
-    let s2 = a.sin[2];
-    let c2 = a.cos[2];
     let s3 = a.sin[3];
     let c3 = a.cos[3];
     let s4 = a.sin[4];
@@ -2057,8 +1965,8 @@ pub(crate) fn energy(k: &Constants, a: &Angles, q: &[f64; 8], u: &[f64; 8]) -> [
     let x0 = s3 * u2;
     let x1 = u4 + x0;
     let x2 = u6 + x1;
-    let x3 = k.k219 * x2;
-    let x4 = c4 * k.k28 + k.k30 * s4;
+    let x3 = k.k211 * x2;
+    let x4 = c4 * k.k28 + k.k29 * s4;
     let x5 = c4 * k.k9 + k.k2 * s4;
     let x6 = c4 * k.k2 + k.k0 * s4;
     let x7 = c3 * u2;
@@ -2066,204 +1974,191 @@ pub(crate) fn energy(k: &Constants, a: &Angles, q: &[f64; 8], u: &[f64; 8]) -> [
     let x9 = -c4 * u3 + s4 * x7;
     let x10 = c4 * x7 + s4 * u3;
     let x11 = (1_f64 / 2.0) * u3;
-    let x12 = c5 * u4;
-    let x13 = s5 * (c4 * k.k1 + k.k9 * s4);
-    let x14 = c5 * s3;
-    let x15 = c3 * s5;
-    let x16 = x14 + x15 * x5;
-    let x17 = u2 * x16 + u3 * x13 + x12;
-    let x18 = u7 + x17;
-    let x19 = c3 * c4;
-    let x20 = c3 * s4;
-    let x21 = (1_f64 / 2.0) * u2;
-    let x22 = s3 * s5;
-    let x23 = c4 * k.k0 + k.k1 * s4;
-    let x24 = c3 * c5;
-    let x25 = x22 + x23 * x24;
-    let x26 = c3 * x6;
-    let x27 = c4 * k.k6;
-    let x28 = k.k8 * s4;
-    let x29 = c3 * k.k5 + c3 * x27 + c3 * x28;
-    let x30 = k.k199 * x9 + k.k86 * x10;
-    let x31 = k.k198 * x9 + k.k82 * x10;
-    let x32 = k.k5 * x0;
-    let x33 = c3 * s2;
-    let x34 = c2 * u1 - s2 * u0;
-    let x35 = k.k6 * u3;
-    let x36 = c3 * x35;
-    let x37 = k.k48 * s3.powi(2) * u2.powi(2)
+    let x12 = k.k109 * u3;
+    let x13 = c3 * u1 * x12
+        + k.k16 * u0 * x0
+        + k.k48 * s3.powi(2) * u2.powi(2)
         + k.k48 * u3.powi(2)
-        + k.k5 * u0 * (c2 * x0 + u3 * x33)
         + u0.powi(2)
-        + u1.powi(2)
-        + u1 * (c2 * x36 + s2 * x32)
-        + x32 * (c2 * u0 + s2 * u1)
-        + x34 * x36;
-    let x38 = s5 * u4;
-    let x39 = c5 * x6;
-    let x40 = u2 * x25 + u3 * x39 + x38;
-    let x41 = k.k44 * x40;
-    let x42 = k.k45 * x18;
-    let x43 = (1_f64 / 2.0) * u4;
-    let x44 = k.k44 * x8;
-    let x45 = k.k2 * x39 + k.k9 * x5;
-    let x46 = k.k2 * x25 + k.k9 * x26;
-    let x47 = k.k2 * x38 + k.k9 * u5 + u2 * x46 + u3 * x45;
-    let x48 = k.k0 * x39 + k.k2 * x5;
-    let x49 = k.k0 * x25 + k.k2 * x26;
-    let x50 = k.k0 * x38 + k.k2 * u5 + u2 * x49 + u3 * x48;
-    let x51 = k.k80 * x47 + k.k81 * x50;
-    let x52 = k.k79 * x47 + k.k80 * x50;
-    let x53 = s5 * x6;
-    let x54 = c5 * s3 - x15 * x23;
-    let x55 = u2 * x54 - u3 * x53 + x12;
-    let x56 = k.k46 * x55;
-    let x57 = k.k195 * x9 + k.k29 * x10;
-    let x58 = x1.powi(2);
-    let x59 = c2 * s4;
-    let x60 = c4 * s2;
-    let x61 = s3 * x60 + x59;
-    let x62 = k.k30 * x1;
-    let x63 = c2 * c4;
-    let x64 = s2 * s4;
-    let x65 = -s3 * x64 + x63;
-    let x66 = k.k28 * x1;
-    let x67 = c3 * x57;
-    let x68 = s3 * x59 + x60;
-    let x69 = s3 * x63 - x64;
-    let x70 = k.k109 * u3;
-    let x71 = u0 * x65 + u1 * x68;
-    let x72 = u0 * x61 - u1 * x69;
-    let x73 = x0 * x1;
-    let x74 = c4 * x73;
-    let x75 = x1 * x32;
-    let x76 = s4 * x73;
-    let x77 = k.k14 * x40 + k.k4 * x8;
-    let x78 = x17.powi(2);
-    let x79 = s3 * x6;
-    let x80 = c2 * x5 + s2 * x79;
-    let x81 = k.k12 * x17;
-    let x82 = -x14 * x23 + x15;
-    let x83 = c2 * x39 - s2 * x82;
-    let x84 = k.k7 * x17;
-    let x85 = -x22 * x5 + x24;
-    let x86 = c2 * x13 - s2 * x85;
-    let x87 = c2 * x79 - s2 * x5;
-    let x88 = c2 * x82 + s2 * x39;
-    let x89 = c2 * x85 + s2 * x13;
-    let x90 = k.k15 * x10 + k.k17 * x9;
-    let x91 = c5 * x77 + s5 * x84;
-    let x92 = u0 * x86 + u1 * x89;
-    let x93 = c5 * x35 + x13 * x32;
-    let x94 = s5 * x1;
-    let x95 = c5 * x90 + k.k56 * x94 + k.k57 * x94;
-    let x96 = u0 * x80 - u1 * x87;
-    let x97 = c5 * x17;
-    let x98 = s5 * x77;
-    let x99 = k.k6 * x1;
-    let x100 = u0 * x83 + u1 * x88;
-    let x101 = s5 * x35 + x32 * x39;
-    let x102 = c5 * x1;
-    let x103 = k.k61 * x102 + k.k62 * x102 + s5 * x90;
-    let x104 = k.k8 * x1;
-    let x105 = k.k122 * x1;
-    let x106 = x0 * x17 * x5;
-    let x107 = c3 * x90;
-    let x108 = k.k48 * x58
-        + k.k53 * x58
-        + k.k63 * x74
-        + k.k68 * x76
-        + u0 * (x104 * x61 - x33 * x90 + x65 * x99)
-        + u1 * (c2 * x107 - x104 * x69 + x68 * x99)
-        + x104 * x72
-        + x107 * x34
-        + x37
-        + x70 * x90
-        + x71 * x99
-        + x75 * (x27 + x28)
-        + x90.powi(2);
-    let x109 = k.k33 * x40 + k.k34 * x8;
-    let x110 = k.k36 * x17;
-    let x111 = k.k35 * x17;
-    let x112 = c5 * x109 + s5 * x111;
-    let x113 = s5 * x109;
+        + u1.powi(2);
+    let x14 = c5 * u4;
+    let x15 = s5 * (c4 * k.k1 + k.k9 * s4);
+    let x16 = c5 * s3;
+    let x17 = c3 * s5;
+    let x18 = x16 + x17 * x5;
+    let x19 = u2 * x18 + u3 * x15 + x14;
+    let x20 = u7 + x19;
+    let x21 = c3 * c4;
+    let x22 = c3 * s4;
+    let x23 = (1_f64 / 2.0) * u2;
+    let x24 = s3 * s5;
+    let x25 = c4 * k.k0 + k.k1 * s4;
+    let x26 = c3 * c5;
+    let x27 = x24 + x25 * x26;
+    let x28 = c3 * x6;
+    let x29 = c4 * k.k6;
+    let x30 = k.k8 * s4;
+    let x31 = c3 * k.k5 + c3 * x29 + c3 * x30;
+    let x32 = k.k196 * x9 + k.k86 * x10;
+    let x33 = k.k195 * x9 + k.k82 * x10;
+    let x34 = s3 * x1;
+    let x35 = s5 * u4;
+    let x36 = c5 * u3;
+    let x37 = u2 * x27 + x35 + x36 * x6;
+    let x38 = k.k44 * x37;
+    let x39 = k.k45 * x20;
+    let x40 = (1_f64 / 2.0) * u4;
+    let x41 = k.k44 * x8;
+    let x42 = c5 * x6;
+    let x43 = k.k2 * x42 + k.k9 * x5;
+    let x44 = k.k2 * x27 + k.k9 * x28;
+    let x45 = k.k2 * x35 + k.k9 * u5 + u2 * x44 + u3 * x43;
+    let x46 = k.k0 * x42 + k.k2 * x5;
+    let x47 = k.k0 * x27 + k.k2 * x28;
+    let x48 = k.k0 * x35 + k.k2 * u5 + u2 * x47 + u3 * x46;
+    let x49 = k.k80 * x45 + k.k81 * x48;
+    let x50 = k.k79 * x45 + k.k80 * x48;
+    let x51 = k.k192 * x9 + k.k40 * x10;
+    let x52 = x1.powi(2);
+    let x53 = c4 * x34;
+    let x54 = c3 * x51;
+    let x55 = s3 * u1;
+    let x56 = x1 * (c4 * u0 + s4 * x55);
+    let x57 = u0 * x1;
+    let x58 = x1 * (c4 * x55 - s4 * u0);
+    let x59 = x0 * x1;
+    let x60 = c4 * x59;
+    let x61 = k.k5 * x0;
+    let x62 = x1 * x61;
+    let x63 = s4 * x59;
+    let x64 = s5 * x6;
+    let x65 = c5 * s3 - x17 * x25;
+    let x66 = u2 * x65 - u3 * x64 + x14;
+    let x67 = k.k46 * x66;
+    let x68 = k.k14 * x37 + k.k4 * x8;
+    let x69 = x19.powi(2);
+    let x70 = k.k12 * x19;
+    let x71 = k.k7 * x19;
+    let x72 = x15 * x68 + x42 * x71 + x5 * x70;
+    let x73 = s3 * x19 * x6;
+    let x74 = -x16 * x25 + x17;
+    let x75 = -x24 * x5 + x26;
+    let x76 = k.k15 * x10 + k.k17 * x9;
+    let x77 = c5 * x68 + s5 * x71;
+    let x78 = u0 * x15 + u1 * x75;
+    let x79 = k.k6 * x36 + x15 * x61;
+    let x80 = s5 * x1;
+    let x81 = c5 * x76 + k.k56 * x80 + k.k57 * x80;
+    let x82 = k.k6 * u3;
+    let x83 = c5 * x19;
+    let x84 = s5 * x68;
+    let x85 = k.k6 * x1;
+    let x86 = u0 * x42 + u1 * x74;
+    let x87 = s5 * x82 + x42 * x61;
+    let x88 = c5 * x1;
+    let x89 = k.k61 * x88 + k.k62 * x88 + s5 * x76;
+    let x90 = k.k8 * x1;
+    let x91 = -u0 * x5 + x55 * x6;
+    let x92 = k.k120 * x1;
+    let x93 = x0 * x19 * x5;
+    let x94 = c3 * x76;
+    let x95 = x29 + x30;
+    let x96 = k.k215 * x58
+        + k.k48 * x52
+        + k.k53 * x52
+        + k.k6 * x56
+        + k.k63 * x60
+        + k.k68 * x63
+        + u1 * x94
+        + u1 * (k.k15 * x53 + s3 * s4 * x85 + x94)
+        + x12 * x76
+        + x13
+        + x57 * x95
+        + x62 * x95
+        + x76.powi(2);
+    let x97 = k.k32 * x37 + k.k33 * x8;
+    let x98 = k.k35 * x19;
+    let x99 = k.k34 * x6 * x83 + x15 * x97 + x5 * x98;
+    let x100 = k.k34 * x19;
+    let x101 = c5 * x97 + s5 * x100;
+    let x102 = s5 * x97;
     let mut out = [0.0; 1];
-    out[0] = c3 * k.k173
-        + c3 * k.k220 * (k.k5 + x4)
-        + k.k212
-            * (k.k49 * x58
-                + k.k50 * x58
-                + k.k51 * x76
-                + k.k52 * x74
-                + u0 * (-s2 * x67 + x61 * x62 + x65 * x66)
-                + u1 * (c2 * x67 - x62 * x69 + x66 * x68)
-                + x34 * x67
-                + x37
-                + x4 * x75
-                + x57.powi(2)
-                + x57 * x70
-                + x62 * x72
-                + x66 * x71)
-        + k.k213
-            * (k.k54 * x78
-                + k.k55 * x78
-                + k.k69 * x106
-                + u0 * (x77 * x86 + x80 * x81 + x83 * x84)
-                + u1 * (x77 * x89 - x81 * x87 + x84 * x88)
-                + x100 * x84
-                + x101 * x84
-                + x103 * x84
-                + x104 * (k.k64 * x17 + k.k65 * x97 + k.k9 * x98)
-                + x105 * x81
-                + x108
-                + x32 * (x13 * x77 + x39 * x84 + x5 * x81)
-                + x35 * x91
-                + x77.powi(2)
-                + x77 * x92
-                + x77 * x93
-                + x77 * x95
-                + x81 * x96
-                + x90 * x91
-                + x99 * (k.k1 * x98 + k.k59 * x17 + k.k60 * x97))
-        + k.k214
-            * (k.k71 * x78
-                + k.k72 * x78
-                + k.k77 * x106
-                + u0 * (x109 * x86 + x110 * x80 + x111 * x83)
-                + u1 * (x109 * x89 - x110 * x87 + x111 * x88)
-                + x100 * x111
-                + x101 * x111
-                + x103 * x111
-                + x104 * (k.k75 * x17 + k.k76 * x97 + k.k9 * x113)
-                + x105 * x110
-                + x108
-                + x109.powi(2)
-                + x109 * x92
-                + x109 * x93
-                + x109 * x95
-                + x110 * x96
-                + x112 * x35
-                + x112 * x90
-                + x32 * (x109 * x13 + x110 * x5 + x111 * x39)
-                + x99 * (k.k1 * x113 + k.k73 * x17 + k.k74 * x97))
-        + k.k215 * x37
-        + k.k216 * u4 * x1
-        + k.k217 * u5 * x8
-        + k.k218 * u7 * x18
-        + k.k221 * (k.k4 * x25 + k.k7 * x26 + x29)
-        + k.k222 * (k.k34 * x25 + k.k35 * x26 + x29)
-        + k.k223 * x11 * (c4 * x9 - s4 * x10)
+    out[0] = c3 * k.k170
+        + c3 * k.k212 * (k.k5 + x4)
+        + k.k204
+            * (k.k216 * x58
+                + k.k28 * x56
+                + k.k49 * x52
+                + k.k50 * x52
+                + k.k51 * x63
+                + k.k52 * x60
+                + u1 * x54
+                + u1 * (k.k28 * s4 * x34 + k.k40 * x53 + x54)
+                + x12 * x51
+                + x13
+                + x4 * x57
+                + x4 * x62
+                + x51.powi(2))
+        + k.k205
+            * (k.k54 * x69
+                + k.k55 * x69
+                + k.k69 * x93
+                + u0 * x72
+                + u1 * (k.k4 * x73 + x68 * x75 + x71 * x74)
+                + x61 * x72
+                + x68.powi(2)
+                + x68 * x78
+                + x68 * x79
+                + x68 * x81
+                - x70 * x91
+                + x70 * x92
+                + x71 * x86
+                + x71 * x87
+                + x71 * x89
+                + x76 * x77
+                + x77 * x82
+                + x85 * (k.k1 * x84 + k.k59 * x19 + k.k60 * x83)
+                + x90 * (k.k64 * x19 + k.k65 * x83 + k.k9 * x84)
+                + x96)
+        + k.k206
+            * (k.k71 * x69
+                + k.k72 * x69
+                + k.k77 * x93
+                + u0 * x99
+                + u1 * (k.k33 * x73 + x100 * x74 + x75 * x97)
+                + x100 * x86
+                + x100 * x87
+                + x100 * x89
+                + x101 * x76
+                + x101 * x82
+                + x61 * x99
+                + x78 * x97
+                + x79 * x97
+                + x81 * x97
+                + x85 * (k.k1 * x102 + k.k73 * x19 + k.k74 * x83)
+                + x90 * (k.k75 * x19 + k.k76 * x83 + k.k9 * x102)
+                - x91 * x98
+                + x92 * x98
+                + x96
+                + x97.powi(2))
+        + k.k207 * x13
+        + k.k208 * u4 * x1
+        + k.k209 * u5 * x8
+        + k.k210 * u7 * x20
+        + k.k213 * (k.k4 * x27 + k.k7 * x28 + x31)
+        + k.k214 * (k.k33 * x27 + k.k34 * x28 + x31)
+        + k.k217 * x11 * (c4 * x9 - s4 * x10)
         + u4 * x3
-        + (1_f64 / 2.0) * u5 * (k.k2 * x51 + k.k9 * x52)
+        + (1_f64 / 2.0) * u5 * (k.k2 * x49 + k.k9 * x50)
         + u6 * x3
-        + x11 * (c4 * x30 + s4 * x31)
-        + x11 * (x13 * x42 + x39 * x41 + x44 * x5)
-        + x11 * (k.k91 * x53 * x55 + x45 * x52 + x48 * x51)
-        + x21 * (x16 * x42 + x25 * x41 + x26 * x44)
-        + x21 * (x46 * x52 + x49 * x51 + x54 * x56)
-        + x21 * (k.k197 * x20 * x9 + k.k47 * s3 * x2 + k.k84 * x10 * x19)
-        + x21 * (k.k43 * s3 * x1 + x19 * x31 - x20 * x30)
-        + x43 * (c5 * x42 + s5 * x41)
-        + x43 * (c5 * x56 + k.k0 * s5 * x51 + k.k2 * s5 * x52);
+        + x11 * (c4 * x32 + s4 * x33)
+        + x11 * (x15 * x39 + x38 * x42 + x41 * x5)
+        + x11 * (k.k91 * x64 * x66 + x43 * x50 + x46 * x49)
+        + x23 * (k.k43 * x34 + x21 * x33 - x22 * x32)
+        + x23 * (x18 * x39 + x27 * x38 + x28 * x41)
+        + x23 * (x44 * x50 + x47 * x49 + x65 * x67)
+        + x23 * (k.k194 * x22 * x9 + k.k47 * s3 * x2 + k.k84 * x10 * x21)
+        + x40 * (c5 * x39 + s5 * x38)
+        + x40 * (c5 * x67 + k.k0 * s5 * x49 + k.k2 * s5 * x50);
     out
 }

@@ -290,7 +290,10 @@ impl NonlinearWhipple {
     /// independent ones `[roll_rate, steer_rate, rear_wheel_rate]`.
     pub fn rates(&self, q: &[f64; 8], independent: &[f64; 3]) -> Result<[f64; 8]> {
         let a = gen::constraint(&self.constants, &gen::Angles::new(q), q);
-        Ok(Constraints::new(&a)?.rates(independent))
+        Ok(from_yaw_frame(
+            q[2],
+            Constraints::new(&a)?.rates(independent),
+        ))
     }
 
     fn singular() -> Error {
@@ -371,7 +374,7 @@ impl NonlinearWhipple {
             }
         };
         let mut derivative = [0.0; 11];
-        derivative[..8].copy_from_slice(&u);
+        derivative[..8].copy_from_slice(&from_yaw_frame(q[2], u));
         derivative[8..].copy_from_slice(&accelerations);
         if derivative.iter().any(|v| !v.is_finite()) || !drive_torque.is_finite() {
             return Err(Error::Numerical(format!(
@@ -393,13 +396,12 @@ impl NonlinearWhipple {
         inputs: &[f64; 4],
     ) -> Result<[f64; 8]> {
         let evaluation = self.evaluate(state, inputs)?;
-        let mut q = [0.0; 8];
-        q.copy_from_slice(&state[..8]);
-        q[4] = evaluation.pitch;
-        let mut u = [0.0; 8];
-        u.copy_from_slice(&evaluation.derivative[..8]);
-        let angles = gen::Angles::new(&q);
-        let constraints = Constraints::new(&gen::constraint(&self.constants, &angles, &q))?;
+        let Configuration {
+            q,
+            angles,
+            constraints,
+            u,
+        } = self.configuration(state)?;
         let b = gen::bias(&self.constants, &angles, &q, &u);
         let mut udot = [0.0; 8];
         for (k, &i) in INDEPENDENT.iter().enumerate() {
@@ -415,7 +417,9 @@ impl NonlinearWhipple {
         for (k, &i) in DEPENDENT.iter().enumerate() {
             udot[i] = solved[k];
         }
-        Ok(udot)
+        // The yaw is constant in the rotation: the yaw frame's accelerations
+        // rotate as its rates do.
+        Ok(from_yaw_frame(q[2], udot))
     }
 
     /// Total mechanical energy of `state` [J]: kinetic plus gravitational, the
@@ -494,15 +498,45 @@ struct Configuration {
     angles: gen::Angles,
     /// The contact constraints at `q`, factored.
     constraints: Constraints,
-    /// All eight rates.
+    /// All eight rates, x' and y' along the yaw frame's axes as the generated
+    /// equations take them ([`from_yaw_frame`]).
     u: [f64; 8],
+}
+
+/// `v` (eight rates or accelerations) with its first two entries, along the yaw
+/// frame's x and y axes, turned to the ground's by the `yaw` [rad]. The generated
+/// equations are printed at yaw zero: a bicycle on flat level ground turned about
+/// the vertical moves the same in its own yaw frame.
+fn from_yaw_frame(yaw: f64, mut v: [f64; 8]) -> [f64; 8] {
+    let (sin, cos) = yaw.sin_cos();
+    let (along, across) = (v[0], v[1]);
+    v[0] = cos * along - sin * across;
+    v[1] = sin * along + cos * across;
+    v
 }
 
 /// The contact constraints A(q) u = 0 at one configuration: the columns of the
 /// dependent rates factored, the columns of the independent ones.
 struct Constraints {
-    dependent: Lu<5>,
+    dependent: DependentSolve,
     independent: [[f64; 3]; 5],
+}
+
+/// How A_dep is solved. At yaw zero (how the equations are generated) the rear
+/// contact's two rows read x' + … = 0 and y' + … = 0: A_dep = [[I, E], [F, G]]
+/// with the identity on x', y'. Eliminating them leaves the 3 × 3 Schur
+/// complement S = G − F E for yaw rate, pitch rate and front wheel rate, whose
+/// inverse (its adjugate over its determinant: no sequence of pivots to wait on)
+/// is cheaper than factoring the 5 × 5. Any other A_dep is factored whole.
+enum DependentSolve {
+    /// E (2 × 3), F (3 × 2) and S⁻¹.
+    Block {
+        e: [[f64; 3]; 2],
+        f: [[f64; 2]; 3],
+        schur_inverse: [[f64; 3]; 3],
+    },
+    /// The factors of A_dep.
+    Whole(Lu<5>),
 }
 
 impl Constraints {
@@ -510,7 +544,23 @@ impl Constraints {
         let dependent: [[f64; 5]; 5] =
             std::array::from_fn(|r| std::array::from_fn(|k| a[r][DEPENDENT[k]]));
         let independent = std::array::from_fn(|r| std::array::from_fn(|k| a[r][INDEPENDENT[k]]));
-        let dependent = Lu::new(dependent).ok_or_else(NonlinearWhipple::singular)?;
+        let d = &dependent;
+        let identity = d[0][0] == 1.0 && d[0][1] == 0.0 && d[1][0] == 0.0 && d[1][1] == 1.0;
+        let dependent = if identity {
+            let e: [[f64; 3]; 2] = std::array::from_fn(|r| std::array::from_fn(|c| d[r][2 + c]));
+            let f: [[f64; 2]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| d[2 + r][c]));
+            let schur = std::array::from_fn(|r| {
+                std::array::from_fn(|c| d[2 + r][2 + c] - f[r][0] * e[0][c] - f[r][1] * e[1][c])
+            });
+            let schur_inverse = inverse3(&schur).ok_or_else(NonlinearWhipple::singular)?;
+            DependentSolve::Block {
+                e,
+                f,
+                schur_inverse,
+            }
+        } else {
+            DependentSolve::Whole(Lu::new(dependent).ok_or_else(NonlinearWhipple::singular)?)
+        };
         Ok(Self {
             dependent,
             independent,
@@ -519,7 +569,23 @@ impl Constraints {
 
     /// x with A_dep x = rhs.
     fn solve(&self, rhs: &[f64; 5]) -> [f64; 5] {
-        self.dependent.solve(rhs)
+        match &self.dependent {
+            DependentSolve::Block {
+                e,
+                f,
+                schur_inverse,
+            } => {
+                let reduced: [f64; 3] =
+                    std::array::from_fn(|r| rhs[2 + r] - f[r][0] * rhs[0] - f[r][1] * rhs[1]);
+                let bottom: [f64; 3] =
+                    std::array::from_fn(|r| (0..3).map(|c| schur_inverse[r][c] * reduced[c]).sum());
+                let top: [f64; 2] = std::array::from_fn(|r| {
+                    rhs[r] - e[r][0] * bottom[0] - e[r][1] * bottom[1] - e[r][2] * bottom[2]
+                });
+                [top[0], top[1], bottom[0], bottom[1], bottom[2]]
+            }
+            DependentSolve::Whole(lu) => lu.solve(rhs),
+        }
     }
 
     /// All eight rates from the independent ones (A u = 0).
@@ -546,6 +612,25 @@ impl Constraints {
             std::array::from_fn(|k| self.solve(&std::array::from_fn(|r| -self.independent[r][k])));
         std::array::from_fn(|r| std::array::from_fn(|k| columns[k][r]))
     }
+}
+
+/// The inverse of a 3 × 3 matrix, its adjugate over its determinant; None when
+/// the determinant is zero or not finite (singular).
+fn inverse3(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    let cofactor = |r: usize, c: usize| {
+        let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
+        let (c1, c2) = ((c + 1) % 3, (c + 2) % 3);
+        m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1]
+    };
+    let det = m[0][0] * cofactor(0, 0) + m[0][1] * cofactor(0, 1) + m[0][2] * cofactor(0, 2);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let scale = det.recip();
+    // The inverse's (r, c) entry is the cofactor of (c, r) over the determinant.
+    Some(std::array::from_fn(|r| {
+        std::array::from_fn(|c| cofactor(c, r) * scale)
+    }))
 }
 
 /// Kane's equations over all eight rates, M u' = f + Aᵀλ, projected onto the
@@ -831,7 +916,9 @@ mod tests {
     /// The equations as first written, kept to check the structured evaluation
     /// against: pitch by Newton's method to a step below 1e-15 rad, nalgebra's LU
     /// of the constraints' dependent columns and the dense products Cᵀ M C and
-    /// Cᵀ (f − M d).
+    /// Cᵀ (f − M d). (The generated equations at yaw zero and the rotation by the
+    /// yaw are shared; tests/test_nonlinear_whipple.py checks them against the
+    /// NumPy reference's at any yaw.)
     fn dense_evaluate(bike: &NonlinearWhipple, state: &[f64; 11], inputs: &[f64; 4]) -> [f64; 12] {
         use nalgebra::{SMatrix, Vector2};
         let k = &bike.constants;
@@ -884,7 +971,7 @@ mod tests {
             .expect("regular");
         let torque = rhs[2] - reduced[(2, 0)] * solved[0] - reduced[(2, 1)] * solved[1];
         let mut out = [0.0; 12];
-        out[..8].copy_from_slice(&u);
+        out[..8].copy_from_slice(&from_yaw_frame(q[2], u));
         out[8] = solved[0];
         out[9] = solved[1];
         out[10] = q[4];
@@ -941,6 +1028,49 @@ mod tests {
             }
         }
         println!("largest difference from the dense evaluation {worst:e} of the largest entry");
+    }
+
+    #[test]
+    fn the_constraints_solve_by_blocks_or_whole() {
+        // The generated constraints at yaw zero take the block elimination; a
+        // matrix without the identity block the whole LU. Both solve A_dep x = b.
+        let bike = NonlinearWhipple::benchmark();
+        let mut q = [0.0; 8];
+        q[3] = 0.4;
+        q[5] = -0.3;
+        q[4] = bike.solve_pitch(q[3], q[5], 0.0).expect("pitch");
+        let generated = gen::constraint(&bike.constants, &gen::Angles::new(&q), &q);
+        let mut other = generated;
+        other[0][0] = 0.7;
+        other[1][0] = 0.2;
+        for (a, block) in [(generated, true), (other, false)] {
+            let constraints = Constraints::new(&a).expect("regular");
+            assert_eq!(
+                matches!(constraints.dependent, DependentSolve::Block { .. }),
+                block
+            );
+            let x = [0.3, -1.2, 0.8, 0.05, -2.0];
+            let rhs: [f64; 5] =
+                std::array::from_fn(|r| (0..5).map(|k| a[r][DEPENDENT[k]] * x[k]).sum());
+            let solved = constraints.solve(&rhs);
+            for k in 0..5 {
+                assert!((solved[k] - x[k]).abs() < 1e-13, "{solved:?} vs {x:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_three_by_three_inverse() {
+        let m = [[2.0, -1.0, 0.5], [0.0, 3.0, 1.0], [4.0, 1.0, -2.0]];
+        let inverse = inverse3(&m).expect("regular");
+        for (r, row) in m.iter().enumerate() {
+            for c in 0..3 {
+                let product: f64 = row.iter().zip(&inverse).map(|(a, i)| a * i[c]).sum();
+                let identity = if r == c { 1.0 } else { 0.0 };
+                assert!((product - identity).abs() < 1e-15, "{r} {c}: {product}");
+            }
+        }
+        assert!(inverse3(&[[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 1.0, 1.0]]).is_none());
     }
 
     #[test]
