@@ -2,10 +2,34 @@
 //!
 //! * `nonlinear_whipple/evaluate_held` — one evaluation of the equations of motion
 //!   with the speed held, at a leaned, steered, turning state at 4 m/s (pitch by
-//!   Newton from the previous pitch, as an integrator calls it);
+//!   Newton from the solved pitch, as after the integrator's projection);
+//! * `nonlinear_whipple/evaluate_held_stage` — the same with the state's pitch
+//!   1e-6 rad off the contact, as an RK4 stage gives it;
 //! * `nonlinear_whipple/linearised` — the linearisation at 5 m/s (24 evaluations).
 //!
 //! Run with `cargo bench --bench nonlinear`. An RK4 step costs four evaluations.
+//!
+//! One run (2026-12-18, the shared 2-core machine under a load average of 2.5–3,
+//! so the absolute times are high), criterion's mean, before the speed-up (commit
+//! febe062, saved as a baseline) and after it, minutes apart:
+//!
+//! | benchmark | before | after | change |
+//! |---|---|---|---|
+//! | `evaluate_held` | 2.51 µs | 1.64 µs | −27 % |
+//! | `evaluate_held_stage` | 3.00 µs | 1.94 µs | −37 % |
+//! | `linearised` | 58.7 µs | 38.3 µs | −35 % |
+//!
+//! Criterion's means move with the other processes; the two evaluations of one
+//! process, interleaved (best of 300 batches of 500 calls, three rounds, with the
+//! old code compiled beside the new), give old/new 1.70–1.95 at the solved pitch
+//! (about 2.4–2.6 µs against 1.29–1.45 µs) and 1.70–2.24 with the pitch 1e-6 rad off.
+//! Where an evaluation goes now (the same harness, ns): the three sines and
+//! cosines 36, Newton from the solved pitch 15 (one height evaluation), the
+//! constraints 46 and their block factors 42, C's columns 34, the bias 69, the mass
+//! matrix 327, the forcing 386, the projection 55. Before: two height and two
+//! constraint evaluations, two 5 × 5 LUs (142 ns each), the dense projection
+//! (330 ns) and each generated function taking its own sines, cosines and
+//! parameter products.
 
 use std::hint::black_box;
 
@@ -25,9 +49,15 @@ fn nonlinear(c: &mut Criterion) {
         .evaluate(&state, &[0.0; 4])
         .expect("the benchmark state evaluates")
         .pitch;
+    let mut stage = state;
+    stage[4] += 1e-6;
+    let inputs = [0.0, 1.0, 0.0, 0.0];
     let mut group = c.benchmark_group("nonlinear_whipple");
     group.bench_function("evaluate_held", |b| {
-        b.iter(|| bike.evaluate(black_box(&state), black_box(&[0.0, 1.0, 0.0, 0.0])))
+        b.iter(|| bike.evaluate(black_box(&state), black_box(&inputs)))
+    });
+    group.bench_function("evaluate_held_stage", |b| {
+        b.iter(|| bike.evaluate(black_box(&stage), black_box(&inputs)))
     });
     group.bench_function("linearised", |b| b.iter(|| bike.linearised(black_box(5.0))));
     group.finish();

@@ -23,10 +23,13 @@
 //!    method from the state's pitch (bounded iterations; failure is an error);
 //! 2. the dependent rates (x', y', yaw rate, pitch rate, front wheel rate) from the
 //!    five contact constraints A(q) u = 0 (A's dependent columns factored once per
-//!    evaluation and used for u, C and d below);
+//!    evaluation, by blocks, and used for u, C and d below); the generated
+//!    equations are written at yaw zero, so x' and y' are the yaw frame's here and
+//!    are turned to the ground's only in the result;
 //! 3. Kane's equations over all eight rates, M u' = f + Aᵀλ, projected onto the
 //!    independent rates with u = C u_i, u' = C u_i' + d (A d = −b), which removes
-//!    the contact forces λ: (Cᵀ M C) u_i' = Cᵀ (f − M d);
+//!    the contact forces λ: (Cᵀ M C) u_i' = Cᵀ (f − M d), from C's dependent rows
+//!    (its others are the identity);
 //! 4. held speed: the rear wheel's rate is constant and the drive torque is the
 //!    unknown of the third equation (the drive torque's generalised force is −1 per
 //!    N m on the rear wheel's rate and nothing else, so it enters that equation
