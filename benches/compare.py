@@ -32,8 +32,9 @@ Extra measurements (each adds keys to the JSON line):
   setting, ``exact`` at the rider's sample time) and of the former default
   ``WHIPPLE_STUDY`` (RK4, 1 ms), side by side, with their ratio;
 * ``--nonlinear N``: samples per second of the default study (speed grid 2–5
-  m/s, drawn riders and masses) on the nonlinear Whipple bicycle (RK4 at its
-  default step, the rider's 10 ms) and on the linear Whipple plant (``exact`` at
+  m/s, drawn riders and masses) on the nonlinear Whipple bicycle and the
+  nonlinear extended plant (RK4 at the default step, the rider's 10 ms) and on
+  the linear Whipple plant (``exact`` at
   the rider's sample time, and RK4 at 1 ms) on the same draws, one after the
   other, with the ratios;
 * ``--accuracy``: the largest relative difference of each metric of the
@@ -299,6 +300,7 @@ def nonlinear(n: int, threads: int | None) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for label, plant, simulation in [
         ("nonlinear_whipple_rk4_10ms", "nonlinear_whipple", None),
+        ("nonlinear_extended_rk4_10ms", "nonlinear_extended", None),
         ("whipple_exact_10ms", "whipple", None),
         ("whipple_rk4_1ms", "whipple", {"integrator": "rk4"}),
     ]:
@@ -310,7 +312,7 @@ def nonlinear(n: int, threads: int | None) -> dict[str, Any]:
         out[f"{label}_samples_per_second"] = r.samples_per_second
         out[f"{label}_fell_fraction"] = r.fell_fraction()["estimate"]
     base = out["nonlinear_whipple_rk4_10ms_samples_per_second"]
-    for label in ("whipple_exact_10ms", "whipple_rk4_1ms"):
+    for label in ("nonlinear_extended_rk4_10ms", "whipple_exact_10ms", "whipple_rk4_1ms"):
         out[f"{label}_over_nonlinear"] = out[f"{label}_samples_per_second"] / base
     return out
 

@@ -11,9 +11,9 @@
 //! * `design/<plant>` — the rider's LQ preview design alone;
 //! * `metrics/nonlinear_whipple/rk4_10ms` — the nonlinear Whipple bicycle at its
 //!   default step (the rider's 10 ms), RK4 with the pitch solved at every stage;
-//!   after the Criterion groups the run prints it beside the linear Whipple
-//!   plant (rk4 at 1 ms and exact at 10 ms), timed back to back in one run, and
-//!   their ratios.
+//!   after the Criterion groups the run prints it beside the nonlinear extended
+//!   plant and the linear Whipple plant (rk4 at 1 ms and exact at 10 ms), timed
+//!   back to back in one run, and their ratios.
 //!
 //! Run with `cargo bench --bench simulate`; `benches/README.md` has the figures.
 
@@ -28,8 +28,12 @@ use std::time::Instant;
 use bikerider::closed_loop::config::NONLINEAR_PLANT_STEP;
 use bikerider::closed_loop::{self, ClosedLoop, InternalModel, Plant, SimulationConfig};
 use bikerider::integrate::Integrator;
-use bikerider::models::nonlinear::{NonlinearPlant, NonlinearWhipple};
+use bikerider::models::nonlinear::{
+    NonlinearExtended, NonlinearPlant, NonlinearWhipple, SpeedMode,
+};
+use bikerider::models::torso::{split_torso, TorsoParameters};
 use bikerider::models::{DetailedModel, ExtendedModel};
+use bikerider::params::WhippleParameters;
 use bikerider::path::Path;
 use bikerider::rider::{design, RiderProperties};
 use bikerider::{LinearModel, WhippleModel};
@@ -130,6 +134,15 @@ fn nonlinear(c: &mut Criterion) {
     let rider = RiderProperties::default();
     let rider_design = design(&internal, &rider, SPEED).expect("design");
     let bike: Arc<dyn NonlinearPlant> = Arc::new(NonlinearWhipple::benchmark());
+    let torso = TorsoParameters::default_rider();
+    let with_torso: Arc<dyn NonlinearPlant> = Arc::new(
+        NonlinearExtended::new(
+            split_torso(&WhippleParameters::benchmark(), &torso).expect("split"),
+            torso,
+            SpeedMode::Held,
+        )
+        .expect("plant"),
+    );
     let prepared = |plant: Plant<'_>, integrator: Integrator, step: f64| {
         ClosedLoop::build(
             plant,
@@ -144,6 +157,14 @@ fn nonlinear(c: &mut Criterion) {
             "nonlinear_whipple/rk4_10ms",
             prepared(
                 Plant::Nonlinear(&bike),
+                Integrator::Rk4,
+                NONLINEAR_PLANT_STEP,
+            ),
+        ),
+        (
+            "nonlinear_extended/rk4_10ms",
+            prepared(
+                Plant::Nonlinear(&with_torso),
                 Integrator::Rk4,
                 NONLINEAR_PLANT_STEP,
             ),
@@ -167,7 +188,7 @@ fn nonlinear(c: &mut Criterion) {
     group.finish();
 
     // Back to back, interleaved, the best of several rounds of each.
-    let mut best = [f64::INFINITY; 3];
+    let mut best = [f64::INFINITY; 4];
     for _ in 0..7 {
         for (k, (_, run)) in runs.iter().enumerate() {
             let start = Instant::now();
