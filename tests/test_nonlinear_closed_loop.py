@@ -235,8 +235,9 @@ def test_bad_input_names_the_value() -> None:
 
 
 def test_a_lost_contact_ends_the_run_with_its_status() -> None:
-    # Released far over and steered at a crawl, the bicycle falls onto its side:
-    # the run ends with a status (contact lost or fell), never NaN.
+    # Released far over and steered at a crawl, the bicycle goes over until no pitch
+    # puts the front wheel on the ground (0.17 s in): the run ends with its own
+    # status, the last state on the contact, never NaN.
     start = PLANT.state(0.5, roll=0.9, steer=1.4)
     run = simulate(
         PLANT,
@@ -247,7 +248,7 @@ def test_a_lost_contact_ends_the_run_with_its_status() -> None:
         fall_limit=10.0,
         steer_limit=math.inf,
     )
-    assert run.metrics.status in ("contact_lost", "fell"), run.metrics
+    assert run.metrics.status == "contact_lost", run.metrics
     assert run.metrics.fell and np.isfinite(run.states).all()
 
 

@@ -411,9 +411,9 @@ mod tests {
 
     #[test]
     fn a_contact_that_cannot_be_kept_ends_the_run_with_its_status() {
-        // An uncontrolled bicycle released steered far over at a crawl falls
-        // until no pitch puts the front wheel on the ground, or beyond the roll
-        // limit: never NaN.
+        // An uncontrolled bicycle released steered far over at a crawl goes over
+        // until no pitch puts the front wheel on the ground: its own status, never
+        // NaN.
         let plant = benchmark();
         let mut initial = plant.upright_state(0.5);
         initial[3] = 0.9;
@@ -437,10 +437,7 @@ mod tests {
             &config,
         )
         .expect("run");
-        assert!(
-            matches!(m.status, Status::ContactLost | Status::Fell),
-            "{m:?}"
-        );
+        assert_eq!(m.status, Status::ContactLost, "{m:?}");
         assert!(m.peak_roll.is_finite() && m.fall_time.is_some());
     }
 }
