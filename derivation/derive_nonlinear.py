@@ -490,73 +490,11 @@ def _used(subexpressions, reduced):
     return used
 
 
-def _rust_function(name: str, mat: sp.Matrix, target: Target = WHIPPLE_TARGET) -> list[str]:
-    args, doc = target.functions[name]
-    rename = {S[k]: sp.Symbol(f"p_{field}") for k, field in WHIPPLE.items()}
-    rename.update({S[k]: sp.Symbol(f"t_{field}") for k, (field, _) in TORSO.items()})
-    # The arrays' entries as plain symbols (no assumptions) of the same names.
-    rename.update({v: sp.Symbol(str(v)) for a in target.arrays.values() for v in a})
-    flat = list(mat)
-    subexpressions, reduced = _cse(flat, rename)
-    used = _used(subexpressions, reduced)
-    sig = ["p: &WhippleParameters", *(["t: &TorsoParameters"] if target.torso else [])]
-    sig += [f"{a}: &[f64; {len(target.arrays[a])}]" for a in args]
-    if mat.cols == 1:
-        ret = f"[f64; {mat.rows}]"
-    else:
-        ret = f"[[f64; {mat.cols}]; {mat.rows}]"
-    lines = [f"/// {line}" for line in doc.splitlines()]
-    lines += [
-        "#[allow(clippy::too_many_lines, clippy::excessive_precision)]",
-        "#[allow(unused_mut, unused_variables, clippy::unreadable_literal)]",
-        f"pub(crate) fn {name}({', '.join(sig)}) -> {ret} {{",
-    ]
-    for field in WHIPPLE.values():
-        if sp.Symbol(f"p_{field}") in used:
-            lines.append(f"    let p_{field} = p.{field};")
-    for field, _ in TORSO.values():
-        if sp.Symbol(f"t_{field}") in used:
-            lines.append(f"    let t_{field} = t.{field};")
-    # The arrays' entries by their symbols' names (q0..q7, u0..u7, the inputs').
-    for a in args:
-        names = ", ".join(str(v) for v in target.arrays[a])
-        lines.append(f"    let [{names}] = *{a};")
-    for sub, e in subexpressions:
-        lines.append(f"    let {sub} = {_rust(e)};")
-    if mat.cols == 1:
-        lines.append(f"    let mut out = [0.0; {mat.rows}];")
-        for i, e in enumerate(reduced):
-            if e != 0:
-                lines.append(f"    out[{i}] = {_rust(e)};")
-    else:
-        lines.append(f"    let mut out = [[0.0; {mat.cols}]; {mat.rows}];")
-        for k, e in enumerate(reduced):
-            if e != 0:
-                lines.append(f"    out[{k // mat.cols}][{k % mat.cols}] = {_rust(e)};")
-    lines += ["    out", "}", ""]
-    return lines
-
-
-def rust_module(results: dict[str, sp.Matrix], target: Target = WHIPPLE_TARGET) -> str:
-    lines = [
-        f"//! {HEADER}",
-        "//!",
-        *[f"//! {line}" for line in target.rust_doc],
-        "",
-        *(["use crate::models::torso::TorsoParameters;"] if target.torso else []),
-        "use crate::params::WhippleParameters;",
-        "",
-    ]
-    for name, mat in results.items():
-        lines += _rust_function(name, mat, target)
-    return "\n".join(lines)
-
-
 # ---------------------------------------------------------------------------
 # The cached Rust printer: per-bicycle constants, per-configuration angles
 # ---------------------------------------------------------------------------
 #
-# The plain printer above gives each output its own function that reads the
+# A plain printer would give each output its own function that reads the
 # parameters and takes the sines and cosines of the coordinates afresh. Evaluated
 # thousands of times per run with the same bicycle, that repeats two kinds of work,
 # which the cached printer moves out:
@@ -572,8 +510,8 @@ def rust_module(results: dict[str, sp.Matrix], target: Target = WHIPPLE_TARGET) 
 # (the NumPy twin keeps the plain form). Printing the bias, mass matrix and forcing
 # as one function with one cse has fewer operations but measured slower than the
 # three apart (1.14 us against 0.70 us at the benchmark state, best of 300 batches
-# in one run), so each output keeps its own function. The plain printer stays for a
-# system not moved onto this one.
+# in one run), so each output keeps its own function. Both plants, the Whipple
+# bicycle (printed at yaw zero) and the extended plant (at any yaw), use it.
 
 
 class RustSystem(NamedTuple):
@@ -622,6 +560,28 @@ WHIPPLE_RUST = RustSystem(
     ),
     uses=("use crate::params::WhippleParameters;",),
     fixed={Q[2]: 0},
+)
+
+
+EXTENDED_RUST = RustSystem(
+    parameters={
+        **{S[k]: f"p.{field}" for k, field in WHIPPLE.items()},
+        **{S[k]: f"torso.{field}" for k, (field, _) in TORSO.items()},
+    },
+    constructor=("p: &WhippleParameters", "torso: &TorsoParameters"),
+    coordinates=Q_EXT,
+    arrays={"q": Q_EXT, "u": U_EXT, "inputs": F_IN_EXT},
+    functions=EXTENDED_FUNCTIONS,
+    doc=(
+        *EXTENDED_TARGET.rust_doc,
+        "The functions take the plant's `Constants` (built once) and the coordinates'",
+        "`Angles` (computed once per configuration).",
+    ),
+    uses=(
+        "use crate::models::torso::TorsoParameters;",
+        "use crate::params::WhippleParameters;",
+    ),
+    fixed={},
 )
 
 
@@ -894,7 +854,7 @@ def generate() -> dict[Path, str]:
     return {
         rust_dir / "generated.rs": rust_cached_module(results, WHIPPLE_RUST),
         py_dir / "_generated_nonlinear.py": python_module(results),
-        rust_dir / "generated_extended.rs": rust_module(extended, EXTENDED_TARGET),
+        rust_dir / "generated_extended.rs": rust_cached_module(extended, EXTENDED_RUST),
         py_dir / "_generated_nonlinear_extended.py": python_module(extended, EXTENDED_TARGET),
     }
 

@@ -36,7 +36,8 @@ for speed in (4.0, 7.0):
             f"{speed:g} m/s {name:>9}: {m.status}, peak roll {math.degrees(m.peak_roll):.2f} deg, "
             f"steady roll {math.degrees(m.steady_roll):.2f} deg "
             f"(atan(v^2/(gR)) {math.degrees(m.expected_steady_roll):.2f} deg), peak steer "
-            f"{math.degrees(m.peak_steer):.2f} deg, peak steer torque {m.peak_steer_torque:.3f} N m, "
+            f"{math.degrees(m.peak_steer):.2f} deg, "
+            f"peak steer torque {m.peak_steer_torque:.3f} N m, "
             f"max lateral deviation {100 * m.max_lateral_deviation:.2f} cm"
         )
 

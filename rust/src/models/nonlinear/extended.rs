@@ -84,6 +84,8 @@ pub struct NonlinearExtended {
     speed: SpeedMode,
     /// [`ExtendedModel`]'s system-lean row's coefficients of roll, lean and steer.
     lean_row: [f64; 3],
+    /// The equations' parameter-only subexpressions, computed once.
+    constants: gen::Constants,
 }
 
 impl NonlinearExtended {
@@ -103,6 +105,7 @@ impl NonlinearExtended {
             torso,
             speed,
             lean_row: [row[0], row[1], row[2]],
+            constants: gen::Constants::new(&rear_frame, &torso),
         })
     }
 
@@ -119,7 +122,7 @@ impl NonlinearExtended {
     /// The front contact's height above the ground [m] (positive down) for the
     /// coordinates `q` (9 entries); zero where the constraint holds.
     pub fn contact_height(&self, q: &[f64; 9]) -> f64 {
-        gen::height(&self.rear_frame, &self.torso, q)[0]
+        gen::height(&self.constants, &gen::Angles::new(q), q)[0]
     }
 
     /// The pitch [rad] at which the front wheel touches the ground at `roll` and
@@ -128,10 +131,13 @@ impl NonlinearExtended {
         let mut q = [0.0; 9];
         q[3] = roll;
         q[5] = steer;
+        let angles = gen::Angles::new(&q);
         let height = |pitch: f64| {
             let mut q = q;
             q[4] = pitch;
-            gen::height(&self.rear_frame, &self.torso, &q)
+            let mut angles = angles;
+            angles.set(4, pitch);
+            gen::height(&self.constants, &angles, &q)
         };
         constrained::solve_pitch(height, roll, steer, guess)
     }
@@ -155,7 +161,7 @@ impl NonlinearExtended {
         constrained::require_finite(&EXTENDED_STATE_NAMES, state)?;
         let mut q = coordinates(state);
         q[4] = self.solve_pitch(q[3], q[5], q[4])?;
-        let a = gen::constraint(&self.rear_frame, &self.torso, &q);
+        let a = gen::constraint(&self.constants, &gen::Angles::new(&q), &q);
         let u = LAYOUT.rates(&a, &[state[9], state[10], state[11], state[12]])?;
         Ok((q, u))
     }
@@ -164,17 +170,18 @@ impl NonlinearExtended {
     /// the solved pitch and the drive torque (computed when held).
     pub fn evaluate(&self, state: &[f64; 13], inputs: &[f64; 5]) -> Result<Evaluation<13>> {
         constrained::require_finite(&EXTENDED_INPUT_NAMES, inputs)?;
-        let (p, t) = (&self.rear_frame, &self.torso);
+        let k = &self.constants;
         let (q, u) = self.configuration(state)?;
+        let a = gen::Angles::new(&q);
         let mut forces = *inputs;
         if self.speed == SpeedMode::Held {
             forces[DRIVE] = 0.0;
         }
         let projected = LAYOUT.project(
-            &gen::constraint(p, t, &q),
-            &gen::bias(p, t, &q, &u),
-            &gen::mass(p, t, &q),
-            &gen::forcing(p, t, &q, &u, &forces),
+            &gen::constraint(k, &a, &q),
+            &gen::bias(k, &a, &q, &u),
+            &gen::mass(k, &a, &q),
+            &gen::forcing(k, &a, &q, &u, &forces),
             self.speed,
             inputs[DRIVE],
         )?;
@@ -200,7 +207,7 @@ impl NonlinearExtended {
         inputs: &[f64; 5],
     ) -> Result<[f64; 9]> {
         let e = self.evaluate(state, inputs)?;
-        let (p, t) = (&self.rear_frame, &self.torso);
+        let k = &self.constants;
         let mut q = coordinates(state);
         q[4] = e.pitch;
         let mut u = [0.0; 9];
@@ -211,9 +218,10 @@ impl NonlinearExtended {
             e.derivative[11],
             e.derivative[12],
         ];
+        let a = gen::Angles::new(&q);
         LAYOUT.accelerations(
-            &gen::constraint(p, t, &q),
-            &gen::bias(p, t, &q, &u),
+            &gen::constraint(k, &a, &q),
+            &gen::bias(k, &a, &q, &u),
             &independent,
         )
     }
@@ -222,7 +230,7 @@ impl NonlinearExtended {
     /// at zero) and the hinge spring's (pitch and dependent rates solved first).
     pub fn energy(&self, state: &[f64; 13]) -> Result<f64> {
         let (q, u) = self.configuration(state)?;
-        Ok(gen::energy(&self.rear_frame, &self.torso, &q, &u)[0])
+        Ok(gen::energy(&self.constants, &gen::Angles::new(&q), &q, &u)[0])
     }
 
     /// Upright straight running at `speed` [m/s]: all zero but the rear wheel's

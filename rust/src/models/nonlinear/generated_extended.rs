@@ -5,56 +5,1042 @@
 //! q = [x, y, yaw, roll, pitch, steer, lean, rear wheel, front wheel], u = q':
 //! M u' = f + A^T lambda with the contact constraints A u = 0, A u' + b = 0 (see
 //! the derivation's docstring and `super::extended` for their use).
+//! The functions take the plant's `Constants` (built once) and the coordinates'
+//! `Angles` (computed once per configuration).
 
 use crate::models::torso::TorsoParameters;
 use crate::params::WhippleParameters;
+
+/// The equations' subexpressions that depend on the parameters only, computed
+/// once per bicycle.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Constants {
+    k0: f64,
+    k1: f64,
+    k2: f64,
+    k3: f64,
+    k4: f64,
+    k5: f64,
+    k6: f64,
+    k7: f64,
+    k8: f64,
+    k9: f64,
+    k10: f64,
+    k11: f64,
+    k12: f64,
+    k13: f64,
+    k14: f64,
+    k15: f64,
+    k16: f64,
+    k17: f64,
+    k18: f64,
+    k19: f64,
+    k20: f64,
+    k21: f64,
+    k22: f64,
+    k23: f64,
+    k24: f64,
+    k25: f64,
+    k26: f64,
+    k27: f64,
+    k28: f64,
+    k29: f64,
+    k30: f64,
+    k31: f64,
+    k32: f64,
+    k33: f64,
+    k34: f64,
+    k35: f64,
+    k36: f64,
+    k37: f64,
+    k38: f64,
+    k39: f64,
+    k40: f64,
+    k41: f64,
+    k42: f64,
+    k43: f64,
+    k44: f64,
+    k45: f64,
+    k46: f64,
+    k47: f64,
+    k48: f64,
+    k49: f64,
+    k50: f64,
+    k51: f64,
+    k52: f64,
+    k53: f64,
+    k54: f64,
+    k55: f64,
+    k56: f64,
+    k57: f64,
+    k58: f64,
+    k59: f64,
+    k60: f64,
+    k61: f64,
+    k62: f64,
+    k63: f64,
+    k64: f64,
+    k65: f64,
+    k66: f64,
+    k67: f64,
+    k68: f64,
+    k69: f64,
+    k70: f64,
+    k71: f64,
+    k72: f64,
+    k73: f64,
+    k74: f64,
+    k75: f64,
+    k76: f64,
+    k77: f64,
+    k78: f64,
+    k79: f64,
+    k80: f64,
+    k81: f64,
+    k82: f64,
+    k83: f64,
+    k84: f64,
+    k85: f64,
+    k86: f64,
+    k87: f64,
+    k88: f64,
+    k89: f64,
+    k90: f64,
+    k91: f64,
+    k92: f64,
+    k93: f64,
+    k94: f64,
+    k95: f64,
+    k96: f64,
+    k97: f64,
+    k98: f64,
+    k99: f64,
+    k100: f64,
+    k101: f64,
+    k102: f64,
+    k103: f64,
+    k104: f64,
+    k105: f64,
+    k106: f64,
+    k107: f64,
+    k108: f64,
+    k109: f64,
+    k110: f64,
+    k111: f64,
+    k112: f64,
+    k113: f64,
+    k114: f64,
+    k115: f64,
+    k116: f64,
+    k117: f64,
+    k118: f64,
+    k119: f64,
+    k120: f64,
+    k121: f64,
+    k122: f64,
+    k123: f64,
+    k124: f64,
+    k125: f64,
+    k126: f64,
+    k127: f64,
+    k128: f64,
+    k129: f64,
+    k130: f64,
+    k131: f64,
+    k132: f64,
+    k133: f64,
+    k134: f64,
+    k135: f64,
+    k136: f64,
+    k137: f64,
+    k138: f64,
+    k139: f64,
+    k140: f64,
+    k141: f64,
+    k142: f64,
+    k143: f64,
+    k144: f64,
+    k145: f64,
+    k146: f64,
+    k147: f64,
+    k148: f64,
+    k149: f64,
+    k150: f64,
+    k151: f64,
+    k152: f64,
+    k153: f64,
+    k154: f64,
+    k155: f64,
+    k156: f64,
+    k157: f64,
+    k158: f64,
+    k159: f64,
+    k160: f64,
+    k161: f64,
+    k162: f64,
+    k163: f64,
+    k164: f64,
+    k165: f64,
+    k166: f64,
+    k167: f64,
+    k168: f64,
+    k169: f64,
+    k170: f64,
+    k171: f64,
+    k172: f64,
+    k173: f64,
+    k174: f64,
+    k175: f64,
+    k176: f64,
+    k177: f64,
+    k178: f64,
+    k179: f64,
+    k180: f64,
+    k181: f64,
+    k182: f64,
+    k183: f64,
+    k184: f64,
+    k185: f64,
+    k186: f64,
+    k187: f64,
+    k188: f64,
+    k189: f64,
+    k190: f64,
+    k191: f64,
+    k192: f64,
+    k193: f64,
+    k194: f64,
+    k195: f64,
+    k196: f64,
+    k197: f64,
+    k198: f64,
+    k199: f64,
+    k200: f64,
+    k201: f64,
+    k202: f64,
+    k203: f64,
+    k204: f64,
+    k205: f64,
+    k206: f64,
+    k207: f64,
+    k208: f64,
+    k209: f64,
+    k210: f64,
+    k211: f64,
+    k212: f64,
+    k213: f64,
+    k214: f64,
+    k215: f64,
+    k216: f64,
+    k217: f64,
+    k218: f64,
+    k219: f64,
+    k220: f64,
+    k221: f64,
+    k222: f64,
+    k223: f64,
+    k224: f64,
+    k225: f64,
+    k226: f64,
+    k227: f64,
+    k228: f64,
+    k229: f64,
+    k230: f64,
+    k231: f64,
+    k232: f64,
+    k233: f64,
+    k234: f64,
+    k235: f64,
+    k236: f64,
+    k237: f64,
+    k238: f64,
+    k239: f64,
+    k240: f64,
+    k241: f64,
+    k242: f64,
+    k243: f64,
+    k244: f64,
+    k245: f64,
+    k246: f64,
+    k247: f64,
+    k248: f64,
+    k249: f64,
+    k250: f64,
+    k251: f64,
+    k252: f64,
+    k253: f64,
+    k254: f64,
+    k255: f64,
+    k256: f64,
+    k257: f64,
+    k258: f64,
+    k259: f64,
+    k260: f64,
+    k261: f64,
+    k262: f64,
+    k263: f64,
+    k264: f64,
+    k265: f64,
+    k266: f64,
+    k267: f64,
+    k268: f64,
+    k269: f64,
+    k270: f64,
+    k271: f64,
+    k272: f64,
+    k273: f64,
+    k274: f64,
+    k275: f64,
+    k276: f64,
+    k277: f64,
+    k278: f64,
+    k279: f64,
+    k280: f64,
+    k281: f64,
+    k282: f64,
+    k283: f64,
+    k284: f64,
+    k285: f64,
+    k286: f64,
+    k287: f64,
+    k288: f64,
+    k289: f64,
+    k290: f64,
+    k291: f64,
+    k292: f64,
+    k293: f64,
+    k294: f64,
+    k295: f64,
+    k296: f64,
+    k297: f64,
+    k298: f64,
+    k299: f64,
+    k300: f64,
+}
+
+impl Constants {
+    #[allow(clippy::too_many_lines, clippy::excessive_precision)]
+    #[allow(clippy::unreadable_literal)]
+    pub(crate) fn new(p: &WhippleParameters, torso: &TorsoParameters) -> Self {
+        let p_w = p.w;
+        let p_c = p.c;
+        let p_lam = p.lam;
+        let p_g = p.g;
+        let p_r_r = p.r_r;
+        let p_m_r = p.m_r;
+        let p_i_rxx = p.i_rxx;
+        let p_i_ryy = p.i_ryy;
+        let p_x_b = p.x_b;
+        let p_z_b = p.z_b;
+        let p_m_b = p.m_b;
+        let p_i_bxx = p.i_bxx;
+        let p_i_byy = p.i_byy;
+        let p_i_bzz = p.i_bzz;
+        let p_i_bxz = p.i_bxz;
+        let p_x_h = p.x_h;
+        let p_z_h = p.z_h;
+        let p_m_h = p.m_h;
+        let p_i_hxx = p.i_hxx;
+        let p_i_hyy = p.i_hyy;
+        let p_i_hzz = p.i_hzz;
+        let p_i_hxz = p.i_hxz;
+        let p_r_f = p.r_f;
+        let p_m_f = p.m_f;
+        let p_i_fxx = p.i_fxx;
+        let p_i_fyy = p.i_fyy;
+        let torso_mass = torso.mass;
+        let torso_x = torso.x;
+        let torso_z = torso.z;
+        let torso_i_xx = torso.i_xx;
+        let torso_i_xz = torso.i_xz;
+        let torso_i_zz = torso.i_zz;
+        let torso_hinge_height = torso.hinge_height;
+        let torso_stiffness = torso.stiffness;
+        let torso_damping = torso.damping;
+        let k0 = -p_lam.sin();
+        let k1 = -p_lam.cos();
+        let k2 = p_lam.cos();
+        let k3 = p_r_f;
+        let k4 = -p_c * p_lam.cos() + p_r_f * p_lam.sin();
+        let k5 = -p_r_r;
+        let k6 = p_r_r;
+        let k7 = -p_c * p_lam.sin() - p_r_f * p_lam.cos();
+        let k8 = -p_c - p_w;
+        let k9 = p_lam.sin();
+        let k10 = -2.0 * p_lam.sin();
+        let k11 = -2.0 * p_lam.cos();
+        let k12 = p_c * p_lam.cos() - p_r_f * p_lam.sin();
+        let k13 = -p_r_f;
+        let k14 = p_c * p_lam.sin() + p_r_f * p_lam.cos();
+        let k15 = p_c + p_w;
+        let k16 = -2.0 * p_r_r;
+        let k17 = -k5;
+        let k18 = 2.0 * k14;
+        let k19 = 2.0 * k4;
+        let k20 = (1_f64 / 2.0) * k12;
+        let k21 = -1_f64 / 2.0 * k13;
+        let k22 = (1_f64 / 2.0) * k7;
+        let k23 = (1_f64 / 2.0) * k3;
+        let k24 = (1_f64 / 2.0) * k14;
+        let k25 = (1_f64 / 2.0) * k4;
+        let k26 = -k6;
+        let k27 = p_m_b + p_m_f + p_m_h + p_m_r + torso_mass;
+        let k28 = p_r_r + p_z_b;
+        let k29 = p_x_b;
+        let k30 = -p_x_b;
+        let k31 = p_m_b;
+        let k32 = p_m_f;
+        let k33 = -p_z_h * p_lam.cos() - (-p_c - p_w + p_x_h) * p_lam.sin();
+        let k34 = -p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos();
+        let k35 = p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin();
+        let k36 = p_z_h * p_lam.sin() - (-p_c - p_w + p_x_h) * p_lam.cos();
+        let k37 = p_m_h;
+        let k38 = p_r_r - torso_hinge_height;
+        let k39 = torso_hinge_height + torso_z;
+        let k40 = torso_x;
+        let k41 = -torso_x;
+        let k42 = torso_mass;
+        let k43 = -p_m_r * p_r_r;
+        let k44 = -p_r_r - p_z_b;
+        let k45 = -p_r_r + torso_hinge_height;
+        let k46 = -torso_hinge_height - torso_z;
+        let k47 = p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k48 = p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k49 = torso_mass * (-torso_hinge_height - torso_z);
+        let k50 = p_m_r * p_r_r;
+        let k51 = p_i_byy;
+        let k52 = p_i_fxx;
+        let k53 = p_i_fyy;
+        let k54 = p_i_hyy;
+        let k55 = p_i_ryy;
+        let k56 = p_r_r.powi(2);
+        let k57 = p_x_b.powi(2);
+        let k58 = (p_r_r + p_z_b).powi(2);
+        let k59 = p_r_r * p_x_b;
+        let k60 = -p_r_r * (p_r_r + p_z_b);
+        let k61 = (p_c + p_w).powi(2);
+        let k62 = (-p_c * p_lam.cos() + p_r_f * p_lam.sin()).powi(2);
+        let k63 = (-p_c * p_lam.sin() - p_r_f * p_lam.cos()).powi(2);
+        let k64 = -p_r_r * p_lam.cos();
+        let k65 = -(p_c + p_w) * p_lam.sin();
+        let k66 = 2.0 * p_r_r.powi(2);
+        let k67 = -(-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
+        let k68 = (-p_c * p_lam.sin() - p_r_f * p_lam.cos()) * p_lam.cos();
+        let k69 = p_r_r * p_lam.cos();
+        let k70 = (p_c + p_w) * p_lam.sin();
+        let k71 = -p_r_r.powi(2);
+        let k72 = -(-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.cos();
+        let k73 = -(-p_c * p_lam.sin() - p_r_f * p_lam.cos()) * p_lam.sin();
+        let k74 = p_r_r * p_lam.sin();
+        let k75 = -(p_c + p_w) * p_lam.cos();
+        let k76 = p_r_r * (p_c + p_w);
+        let k77 = p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k78 = -p_r_r * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k79 = (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin()).powi(2);
+        let k80 = (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()).powi(2);
+        let k81 = -(-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.sin();
+        let k82 = (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin()) * p_lam.cos();
+        let k83 = -(-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.cos();
+        let k84 = -(p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin()) * p_lam.sin();
+        let k85 = p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k86 = -p_r_r * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k87 = torso_x.powi(2);
+        let k88 = (p_r_r - torso_hinge_height).powi(2);
+        let k89 = (torso_hinge_height + torso_z).powi(2);
+        let k90 = p_r_r * torso_x;
+        let k91 = -p_r_r * (p_r_r - torso_hinge_height);
+        let k92 = 2.0 * (p_r_r - torso_hinge_height) * (torso_hinge_height + torso_z);
+        let k93 = -p_r_r * (torso_hinge_height + torso_z);
+        let k94 = -torso_x * (torso_hinge_height + torso_z);
+        let k95 = torso_i_xx + torso_i_zz;
+        let k96 = p_i_hxx;
+        let k97 = p_i_hxz;
+        let k98 = p_i_hzz;
+        let k99 = torso_i_zz;
+        let k100 = -torso_i_xz;
+        let k101 = p_i_bzz;
+        let k102 = -p_i_bxz;
+        let k103 = p_i_rxx;
+        let k104 = p_m_r * p_r_r.powi(2);
+        let k105 = torso_i_xz;
+        let k106 = -torso_i_xx;
+        let k107 = p_i_bxz;
+        let k108 = -p_i_bxx;
+        let k109 = p_r_r * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k110 = p_r_r * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k111 = -(torso_hinge_height + torso_z).powi(2);
+        let k112 = p_r_r * (torso_hinge_height + torso_z);
+        let k113 = torso_x * (torso_hinge_height + torso_z);
+        let k114 = (p_r_r - torso_hinge_height) * (torso_hinge_height + torso_z);
+        let k115 = p_i_bxx;
+        let k116 = torso_i_xx;
+        let k117 = -p_i_hyy;
+        let k118 = (-p_c - p_w) * p_lam.sin();
+        let k119 = -(-p_c - p_w) * p_lam.sin();
+        let k120 = -(-p_c - p_w) * (p_c + p_w);
+        let k121 = -(-p_c * p_lam.cos() + p_r_f * p_lam.sin())
+            * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
+        let k122 = -(p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos())
+            * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k123 = p_i_hxx * p_lam.cos();
+        let k124 = -p_i_hxz * p_lam.sin();
+        let k125 = p_i_hxz * p_lam.cos();
+        let k126 = -p_i_hzz * p_lam.sin();
+        let k127 = -torso_i_zz;
+        let k128 = -p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k129 = -p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.cos();
+        let k130 = -(p_c + p_w) * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
+        let k131 = -p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k132 =
+            -p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.cos();
+        let k133 = -(p_c + p_w)
+            * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos())
+            * p_lam.sin();
+        let k134 = p_i_hxx * p_lam.sin() + p_i_hxz * p_lam.cos();
+        let k135 = p_i_hxz * p_lam.sin() + p_i_hzz * p_lam.cos();
+        let k136 = (-torso_hinge_height - torso_z) * (torso_hinge_height + torso_z);
+        let k137 = -torso_x * (-torso_hinge_height - torso_z);
+        let k138 = -p_r_r * (-torso_hinge_height - torso_z);
+        let k139 = 2.0 * p_r_r;
+        let k140 = -2.0 * p_r_r * (torso_hinge_height + torso_z);
+        let k141 = -2.0 * torso_hinge_height - 2.0 * torso_z;
+        let k142 = p_r_r * (-torso_hinge_height - torso_z);
+        let k143 = -(-torso_hinge_height - torso_z) * (torso_hinge_height + torso_z);
+        let k144 = p_r_r.powi(2) + (-p_c - p_w).powi(2);
+        let k145 = torso_x.powi(2) + (p_r_r - torso_hinge_height).powi(2);
+        let k146 = p_i_byy + p_i_ryy + p_m_b * (p_x_b.powi(2) + (p_r_r + p_z_b).powi(2));
+        let k147 = -(-p_c * p_lam.sin() - p_r_f * p_lam.cos())
+            * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k148 = (-p_c - p_w) * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
+        let k149 = -(-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos())
+            * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k150 = (-p_c - p_w)
+            * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos())
+            * p_lam.sin();
+        let k151 = (p_i_hxx * p_lam.sin() + p_i_hxz * p_lam.cos()) * p_lam.cos();
+        let k152 = -(p_i_hxz * p_lam.sin() + p_i_hzz * p_lam.cos()) * p_lam.sin();
+        let k153 = -torso_mass * torso_x * (-torso_hinge_height - torso_z);
+        let k154 = p_i_fxx
+            + p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()).powi(2)
+            + p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()).powi(2)
+            + (p_i_hxx * p_lam.sin() + p_i_hxz * p_lam.cos()) * p_lam.sin()
+            + (p_i_hxz * p_lam.sin() + p_i_hzz * p_lam.cos()) * p_lam.cos();
+        let k155 = torso_i_xx + torso_mass * (-torso_hinge_height - torso_z).powi(2);
+        let k156 = k47 + k48;
+        let k157 = -k12;
+        let k158 = -k36;
+        let k159 = k74 + k75;
+        let k160 = k123 + k124;
+        let k161 = k125 + k126;
+        let k162 = k118 + k64;
+        let k163 = k119 + k69;
+        let k164 = k163 * k35;
+        let k165 = k57 + k58;
+        let k166 = k163 * k7;
+        let k167 = k151 + k152 + k32 * (k129 + k147 + k148) + k37 * (k132 + k149 + k150);
+        let k168 = k100 + k153;
+        let k169 = k0 * k161;
+        let k170 = k160 * k2;
+        let k171 = -p_m_b;
+        let k172 = -p_m_f;
+        let k173 = -p_m_h;
+        let k174 = -torso_mass;
+        let k175 = -p_m_r;
+        let k176 = -p_m_b * p_r_r;
+        let k177 = -p_m_f * p_r_r;
+        let k178 = -p_m_h * p_r_r;
+        let k179 = -p_r_r * torso_mass;
+        let k180 = 2.0 * p_m_b * p_r_r;
+        let k181 = 2.0 * p_m_f * p_r_r;
+        let k182 = 2.0 * p_m_h * p_r_r;
+        let k183 = 2.0 * p_m_r * p_r_r;
+        let k184 = 2.0 * p_r_r * torso_mass;
+        let k185 = p_m_r;
+        let k186 = p_m_b * p_r_r;
+        let k187 = p_m_f * p_r_r;
+        let k188 = p_m_h * p_r_r;
+        let k189 = p_r_r * torso_mass;
+        let k190 = -p_i_ryy;
+        let k191 = -p_i_byy;
+        let k192 = -p_i_fxx;
+        let k193 = -torso_i_xx - torso_i_zz;
+        let k194 = -p_i_hxx;
+        let k195 = -p_i_hxz;
+        let k196 = -p_i_hzz;
+        let k197 = -p_i_rxx;
+        let k198 = -p_i_bzz;
+        let k199 = -p_i_fyy;
+        let k200 = p_g * p_m_b;
+        let k201 = p_g * p_m_f;
+        let k202 = p_g * p_m_h;
+        let k203 = p_g * torso_mass;
+        let k204 = -torso_damping;
+        let k205 = -torso_stiffness;
+        let k206 = torso_damping;
+        let k207 = torso_stiffness;
+        let k208 = p_m_b * p_x_b;
+        let k209 = p_m_f * (p_c + p_w);
+        let k210 = p_m_h * (p_c + p_w);
+        let k211 = torso_mass * torso_x;
+        let k212 = -p_m_b * (p_r_r + p_z_b);
+        let k213 = -torso_mass * (p_r_r - torso_hinge_height);
+        let k214 = -p_m_f * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k215 = -p_m_h * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k216 = -torso_mass * (torso_hinge_height + torso_z);
+        let k217 = -2.0 * p_m_b * p_r_r.powi(2);
+        let k218 = -2.0 * p_m_f * p_r_r.powi(2);
+        let k219 = -2.0 * p_m_h * p_r_r.powi(2);
+        let k220 = -2.0 * p_m_r * p_r_r.powi(2);
+        let k221 = -2.0 * p_r_r.powi(2) * torso_mass;
+        let k222 = p_r_r * torso_mass * (torso_hinge_height + torso_z);
+        let k223 = torso_mass * (torso_hinge_height + torso_z);
+        let k224 = p_g * p_m_b * p_r_r;
+        let k225 = p_g * p_m_f * p_r_r;
+        let k226 = p_g * p_m_h * p_r_r;
+        let k227 = p_g * p_m_r * p_r_r;
+        let k228 = p_g * p_r_r * torso_mass;
+        let k229 = p_m_b * p_r_r.powi(2);
+        let k230 = p_m_f * p_r_r.powi(2);
+        let k231 = p_m_h * p_r_r.powi(2);
+        let k232 = p_r_r.powi(2) * torso_mass;
+        let k233 = -p_r_r * torso_mass * (torso_hinge_height + torso_z);
+        let k234 = -p_m_f * (-p_c - p_w);
+        let k235 = -p_m_f * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
+        let k236 = -p_m_h * (-p_c - p_w);
+        let k237 = -p_m_h * (p_r_r * p_lam.sin() + (-p_c - p_w) * p_lam.cos());
+        let k238 = p_m_f * (-p_c * p_lam.sin() - p_r_f * p_lam.cos());
+        let k239 = p_m_h * (p_z_h * p_lam.cos() + (-p_c - p_w + p_x_h) * p_lam.sin());
+        let k240 = -p_g * torso_mass * (torso_hinge_height + torso_z);
+        let k241 = 2.0 * p_r_r * torso_mass * (torso_hinge_height + torso_z);
+        let k242 = -p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k243 = -p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k244 = p_g * p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k245 = p_g * p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k246 = p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.cos();
+        let k247 =
+            p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.cos();
+        let k248 = -p_m_f * (-p_c * p_lam.cos() + p_r_f * p_lam.sin()) * p_lam.sin();
+        let k249 =
+            -p_m_h * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos()) * p_lam.sin();
+        let k250 = p_m_f * p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k251 = p_m_h * p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k252 = 2.0 * p_m_f * p_r_r * (-p_c * p_lam.cos() + p_r_f * p_lam.sin());
+        let k253 =
+            2.0 * p_m_h * p_r_r * (-p_z_h * p_lam.sin() + (-p_c - p_w + p_x_h) * p_lam.cos());
+        let k254 = -torso_mass * (-torso_hinge_height - torso_z);
+        let k255 = p_g * torso_mass * (-torso_hinge_height - torso_z);
+        let k256 = p_r_r * torso_mass * (-torso_hinge_height - torso_z);
+        let k257 = 2.0 * p_r_r * torso_mass * (-torso_hinge_height - torso_z);
+        let k258 = -k44;
+        let k259 = -k45;
+        let k260 = -k28;
+        let k261 = -k38;
+        let k262 = -k46;
+        let k263 = -k197;
+        let k264 = -k107;
+        let k265 = -k115;
+        let k266 = -k206;
+        let k267 = -k207;
+        let k268 = -k51;
+        let k269 = -k193;
+        let k270 = -k192;
+        let k271 = -k32;
+        let k272 = -k37;
+        let k273 = -k31;
+        let k274 = -k42;
+        let k275 = -k172;
+        let k276 = -k173;
+        let k277 = -k216;
+        let k278 = -k176;
+        let k279 = -k177;
+        let k280 = -k178;
+        let k281 = -k179;
+        let k282 = k203 * k46;
+        let k283 = -k242;
+        let k284 = -k243;
+        let k285 = -k254;
+        let k286 = (1_f64 / 2.0) * torso_stiffness;
+        let k287 = (1_f64 / 2.0) * p_m_b;
+        let k288 = (1_f64 / 2.0) * p_m_f;
+        let k289 = (1_f64 / 2.0) * p_m_h;
+        let k290 = (1_f64 / 2.0) * p_m_r;
+        let k291 = (1_f64 / 2.0) * torso_mass;
+        let k292 = (1_f64 / 2.0) * p_i_byy;
+        let k293 = (1_f64 / 2.0) * p_i_fxx;
+        let k294 = (1_f64 / 2.0) * p_i_fyy;
+        let k295 = (1_f64 / 2.0) * p_i_ryy;
+        let k296 = -p_g * p_m_b;
+        let k297 = -p_g * p_m_f;
+        let k298 = -p_g * p_m_h;
+        let k299 = -p_g * torso_mass;
+        let k300 = -k103;
+        Self {
+            k0,
+            k1,
+            k2,
+            k3,
+            k4,
+            k5,
+            k6,
+            k7,
+            k8,
+            k9,
+            k10,
+            k11,
+            k12,
+            k13,
+            k14,
+            k15,
+            k16,
+            k17,
+            k18,
+            k19,
+            k20,
+            k21,
+            k22,
+            k23,
+            k24,
+            k25,
+            k26,
+            k27,
+            k28,
+            k29,
+            k30,
+            k31,
+            k32,
+            k33,
+            k34,
+            k35,
+            k36,
+            k37,
+            k38,
+            k39,
+            k40,
+            k41,
+            k42,
+            k43,
+            k44,
+            k45,
+            k46,
+            k47,
+            k48,
+            k49,
+            k50,
+            k51,
+            k52,
+            k53,
+            k54,
+            k55,
+            k56,
+            k57,
+            k58,
+            k59,
+            k60,
+            k61,
+            k62,
+            k63,
+            k64,
+            k65,
+            k66,
+            k67,
+            k68,
+            k69,
+            k70,
+            k71,
+            k72,
+            k73,
+            k74,
+            k75,
+            k76,
+            k77,
+            k78,
+            k79,
+            k80,
+            k81,
+            k82,
+            k83,
+            k84,
+            k85,
+            k86,
+            k87,
+            k88,
+            k89,
+            k90,
+            k91,
+            k92,
+            k93,
+            k94,
+            k95,
+            k96,
+            k97,
+            k98,
+            k99,
+            k100,
+            k101,
+            k102,
+            k103,
+            k104,
+            k105,
+            k106,
+            k107,
+            k108,
+            k109,
+            k110,
+            k111,
+            k112,
+            k113,
+            k114,
+            k115,
+            k116,
+            k117,
+            k118,
+            k119,
+            k120,
+            k121,
+            k122,
+            k123,
+            k124,
+            k125,
+            k126,
+            k127,
+            k128,
+            k129,
+            k130,
+            k131,
+            k132,
+            k133,
+            k134,
+            k135,
+            k136,
+            k137,
+            k138,
+            k139,
+            k140,
+            k141,
+            k142,
+            k143,
+            k144,
+            k145,
+            k146,
+            k147,
+            k148,
+            k149,
+            k150,
+            k151,
+            k152,
+            k153,
+            k154,
+            k155,
+            k156,
+            k157,
+            k158,
+            k159,
+            k160,
+            k161,
+            k162,
+            k163,
+            k164,
+            k165,
+            k166,
+            k167,
+            k168,
+            k169,
+            k170,
+            k171,
+            k172,
+            k173,
+            k174,
+            k175,
+            k176,
+            k177,
+            k178,
+            k179,
+            k180,
+            k181,
+            k182,
+            k183,
+            k184,
+            k185,
+            k186,
+            k187,
+            k188,
+            k189,
+            k190,
+            k191,
+            k192,
+            k193,
+            k194,
+            k195,
+            k196,
+            k197,
+            k198,
+            k199,
+            k200,
+            k201,
+            k202,
+            k203,
+            k204,
+            k205,
+            k206,
+            k207,
+            k208,
+            k209,
+            k210,
+            k211,
+            k212,
+            k213,
+            k214,
+            k215,
+            k216,
+            k217,
+            k218,
+            k219,
+            k220,
+            k221,
+            k222,
+            k223,
+            k224,
+            k225,
+            k226,
+            k227,
+            k228,
+            k229,
+            k230,
+            k231,
+            k232,
+            k233,
+            k234,
+            k235,
+            k236,
+            k237,
+            k238,
+            k239,
+            k240,
+            k241,
+            k242,
+            k243,
+            k244,
+            k245,
+            k246,
+            k247,
+            k248,
+            k249,
+            k250,
+            k251,
+            k252,
+            k253,
+            k254,
+            k255,
+            k256,
+            k257,
+            k258,
+            k259,
+            k260,
+            k261,
+            k262,
+            k263,
+            k264,
+            k265,
+            k266,
+            k267,
+            k268,
+            k269,
+            k270,
+            k271,
+            k272,
+            k273,
+            k274,
+            k275,
+            k276,
+            k277,
+            k278,
+            k279,
+            k280,
+            k281,
+            k282,
+            k283,
+            k284,
+            k285,
+            k286,
+            k287,
+            k288,
+            k289,
+            k290,
+            k291,
+            k292,
+            k293,
+            k294,
+            k295,
+            k296,
+            k297,
+            k298,
+            k299,
+            k300,
+        }
+    }
+}
+
+/// The sines and cosines of the coordinates that enter the functions below
+/// (q2, q3, q4, q5, q6); the other entries are zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Angles {
+    pub(crate) sin: [f64; 9],
+    pub(crate) cos: [f64; 9],
+}
+
+impl Angles {
+    pub(crate) fn new(q: &[f64; 9]) -> Self {
+        let mut sin = [0.0; 9];
+        let mut cos = [0.0; 9];
+        for i in [2, 3, 4, 5, 6] {
+            (sin[i], cos[i]) = q[i].sin_cos();
+        }
+        Self { sin, cos }
+    }
+
+    /// Coordinate `i` set to `angle` (its sine and cosine).
+    pub(crate) fn set(&mut self, i: usize, angle: f64) {
+        (self.sin[i], self.cos[i]) = angle.sin_cos();
+    }
+}
 
 /// Height of the front contact point above the ground [m] (positive down: the
 /// ground's z) and its derivative with respect to pitch [m/rad]; the contact
 /// constraint is height = 0. Only roll, pitch and steer enter.
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn height(p: &WhippleParameters, t: &TorsoParameters, q: &[f64; 9]) -> [f64; 2] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_r_r = p.r_r;
-    let p_r_f = p.r_f;
+pub(crate) fn height(k: &Constants, a: &Angles, q: &[f64; 9]) -> [f64; 2] {
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = *q;
-    let x0 = q3.cos();
-    let x1 = q4.cos();
-    let x2 = q4.sin();
-    let x3 = p_c + p_w;
-    let x4 = p_lam.sin();
-    let x5 = p_lam.cos();
-    let x6 = -x1 * x5 + x2 * x4;
-    let x7 = x0.powi(2);
-    let x8 = x6.powi(2) * x7;
-    let x9 = q5.cos();
-    let x10 = x1 * x4 + x2 * x5;
-    let x11 = x0 * x10;
-    let x12 = x11 * x9 - q3.sin() * q5.sin();
-    let x13 = -x12;
-    let x14 = x13.powi(2);
-    let x15 = x14 + x8;
-    let x16 = p_r_f / x15.sqrt();
-    let x17 = x0 * x16 * x6;
-    let x18 = p_c * x4 + p_r_f * x5;
-    let x19 = p_c * x5;
-    let x20 = -x6;
-    let x21 = x13 * x16;
-    let x22 = x6 * x9;
-    let x23 = x15.recip();
-    let x24 = -x11 * x20 + x13 * x6 * x9;
+    let x0 = c4 * k.k2 + k.k0 * s4;
+    let x1 = c4 * k.k0;
+    let x2 = k.k1 * s4;
+    let x3 = x1 + x2;
+    let x4 = c3 * c5 * x3 + s3 * s5;
+    let x5 = c3.powi(2) * x0.powi(2) + x4.powi(2);
+    let x6 = k.k3 / x5.sqrt();
+    let x7 = c3 * x0;
+    let x8 = x6 * x7;
+    let x9 = k.k7 + x8;
+    let x10 = x4 * x6;
+    let x11 = k.k4 + x10;
+    let x12 = c5 * (c4 * k.k1 + k.k9 * s4);
+    let x13 = 2.0 * x12;
+    let x14 = (x13 * x4 + x7 * (c4 * k.k10 + k.k11 * s4)) / x5;
     let mut out = [0.0; 2];
-    out[0] = p_r_r * x0 * x1 - p_r_r * x0 - x0 * x2 * x3 + x0 * x6 * (x17 + x18)
-        - x12 * (-p_r_f * x12 / (x12.powi(2) + x8).sqrt() + p_r_f * x4 - x19);
-    out[1] = x0
-        * (-p_r_r * x2 - x1 * x3
-            + x10 * (-p_r_f * x0 * x20 / (x14 + x20.powi(2) * x7).sqrt() + x18)
-            - x17 * (x0 * x23 * x24 * x6 - x10)
-            + x21 * (-x13 * x23 * x24 + x22)
-            + x22 * (p_r_f * x4 - x19 + x21));
+    out[0] = c3 * c4 * k.k6 + c3 * k.k5 + c3 * k.k8 * s4 + x11 * x4 + x7 * x9;
+    out[1] = c3
+        * (c4 * k.k8
+            + k.k5 * s4
+            + (1_f64 / 2.0) * x10 * (x13 - x14 * x4)
+            + x11 * x12
+            + x3 * x9
+            + (1_f64 / 2.0) * x8 * (2.0 * x1 - x14 * x7 + 2.0 * x2));
     out
 }
 
@@ -62,281 +1048,223 @@ pub(crate) fn height(p: &WhippleParameters, t: &TorsoParameters, q: &[f64; 9]) -
 /// the yaw frame's x and y, the front contact's along x, y and the ground's z.
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn constraint(
-    p: &WhippleParameters,
-    t: &TorsoParameters,
-    q: &[f64; 9],
-) -> [[f64; 9]; 5] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_r_r = p.r_r;
-    let p_r_f = p.r_f;
+pub(crate) fn constraint(k: &Constants, a: &Angles, q: &[f64; 9]) -> [[f64; 9]; 5] {
+    let s2 = a.sin[2];
+    let c2 = a.cos[2];
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = *q;
-    let x0 = q2.cos();
-    let x1 = q2.sin();
-    let x2 = -x1;
-    let x3 = q3.sin();
-    let x4 = p_r_r * x3;
-    let x5 = q4.cos();
-    let x6 = q4.sin();
-    let x7 = p_c + p_w;
-    let x8 = x6 * x7;
-    let x9 = p_lam.cos();
-    let x10 = p_c * x9;
-    let x11 = p_lam.sin();
-    let x12 = -p_r_f * x11 + x10;
-    let x13 = q3.cos();
-    let x14 = x11 * x6 - x5 * x9;
-    let x15 = -x14;
-    let x16 = p_c * x11 + p_r_f * x9;
-    let x17 = q5.sin();
-    let x18 = x11 * x5 + x6 * x9;
-    let x19 = q5.cos();
-    let x20 = x13 * x19;
-    let x21 = -x17 * x3 + x18 * x20;
-    let x22 = -x21;
-    let x23 = x16 * x22;
-    let x24 = -x12 * x13 * x15 + x23;
-    let x25 = x14 * x17;
-    let x26 = x19 * x3;
-    let x27 = x13 * x17;
-    let x28 = x18 * x27 + x26;
-    let x29 = x13.powi(2);
-    let x30 = x14.powi(2);
-    let x31 = x29 * x30;
-    let x32 = x22.powi(2);
-    let x33 = (x31 + x32).sqrt().recip();
-    let x34 = p_r_f * x33;
-    let x35 = x13 * x14;
-    let x36 = x16 + x34 * x35;
-    let x37 = x14 * x19;
-    let x38 = (x15.powi(2) * x29 + x32).sqrt().recip();
-    let x39 = p_r_f * x22;
-    let x40 = p_r_f * x11 - x10;
-    let x41 = x38 * x39 + x40;
-    let x42 = x18 * x41;
-    let x43 = x20 * x30;
-    let x44 = -p_r_f * x18 * x22 * x33 + x12 * x18 + x16 * x37 + x34 * x43;
-    let x45 = p_r_f * x13 * x15 * x38 - x16;
-    let x46 = p_r_f / (x21.powi(2) + x31).sqrt();
-    let x47 = -x12 - x21 * x46;
-    let x48 = x3.powi(2);
-    let x49 = p_r_r * x6;
-    let x50 = x5 * x7;
-    let x51 = x49 + x50;
-    let x52 = x17 * x3;
-    let x53 = x18 * x52 - x20;
-    let x54 = x18 * x26 + x27;
-    let x55 = x36 * x54;
-    let x56 = x33 * x39 + x40;
-    let x57 = x14 * x56;
-    let x58 = p_r_r * x5 - x8;
-    let x59 = x22 * x36;
+    let x0 = -s2;
+    let x1 = k.k5 * s3;
+    let x2 = c4 * k.k6;
+    let x3 = k.k8 * s4;
+    let x4 = c4 * k.k2 + k.k0 * s4;
+    let x5 = c3 * x4;
+    let x6 = s3 * s5;
+    let x7 = c4 * k.k0 + k.k1 * s4;
+    let x8 = c3 * c5;
+    let x9 = x6 + x7 * x8;
+    let x10 = k.k14 * x9 + k.k4 * x5;
+    let x11 = c4 * k.k1 + k.k9 * s4;
+    let x12 = s5 * x11;
+    let x13 = c5 * s3;
+    let x14 = c4 * k.k9 + k.k2 * s4;
+    let x15 = c3 * s5;
+    let x16 = x13 + x14 * x15;
+    let x17 = c3.powi(2);
+    let x18 = x4.powi(2);
+    let x19 = (x17 * x18 + x9.powi(2)).sqrt().recip();
+    let x20 = x19 * x5;
+    let x21 = k.k3 * x20 + k.k7;
+    let x22 = c5 * x4;
+    let x23 = x21 * x22;
+    let x24 = x19 * x9;
+    let x25 = k.k12 + k.k13 * x24;
+    let x26 = x14 * x25;
+    let x27 = x18 * x8;
+    let x28 = k.k3 * x24;
+    let x29 = k.k13 * x19 * x27 + k.k14 * x22 + k.k4 * x14 + x14 * x28;
+    let x30 = k.k13 * x20 + k.k14;
+    let x31 = k.k4 + x28;
+    let x32 = s3.powi(2);
+    let x33 = c4 * k.k15;
+    let x34 = k.k6 * s4;
+    let x35 = x33 + x34;
+    let x36 = -x14 * x6 + x8;
+    let x37 = -x13 * x7 + x15;
+    let x38 = x21 * x37;
+    let x39 = x25 * x4;
+    let x40 = c4 * k.k5 + k.k15 * s4;
+    let x41 = x11 * x39;
+    let x42 = s5 * x30;
+    let x43 = c3 * s3;
+    let x44 = c4 * k.k8;
+    let x45 = c3 * s4;
+    let x46 = x21 * x9;
     let mut out = [[0.0; 9]; 5];
-    out[0][0] = x0;
-    out[0][1] = x1;
-    out[0][4] = p_r_r;
-    out[0][7] = p_r_r;
-    out[1][0] = x2;
-    out[1][1] = x0;
-    out[2][0] = x0;
-    out[2][1] = x1;
-    out[2][2] = x24 * x25 + x28 * x36 * x37 - x28 * x42 - x3 * x8 + x4 * x5 - x4;
-    out[2][3] = x25 * (x14 * x19 * x36 - x42 - x44);
-    out[2][4] = p_r_r * x5 - x14 * x17.powi(2) * x45 + x14 * x19.powi(2) * x36 - x19 * x42 - x8;
-    out[2][5] = x25 * x47;
-    out[2][8] = x34 * (-x18 * x22 + x43);
-    out[3][0] = x2;
-    out[3][1] = x0;
-    out[3][2] =
-        -x28 * x3 * x57 - x28 * x55 + x29 * x51 + x48 * x49 + x48 * x50 - x53 * (x12 * x35 + x23);
-    out[3][3] = p_r_r * x13 - x13 * x58 - x25 * x55 - x30 * x41 * x52 + x44 * x53;
-    out[3][4] = p_r_r * x3 * x6 - x17 * x36 * x53 - x19 * x55 - x26 * x57 + x3 * x5 * x7;
-    out[3][5] = -x47 * x53;
-    out[3][8] = x14 * x46 * (-x13 * x54 + x21 * x3);
-    out[4][2] = x13 * x14 * x28 * x41 - x13 * x3 * x50 + x13 * x3 * x51 - x13 * x4 * x6 + x24 * x28
-        - x28 * x59;
-    out[4][3] = x21 * x25 * x36 + x27 * x30 * x56 - x28 * x44 - x3 * x58 + x4;
-    out[4][4] = x13 * x14 * x19 * x41 - x13 * x49 - x13 * x50 - x17 * x28 * x45 - x19 * x59;
-    out[4][5] = x28 * x47;
+    out[0][0] = c2;
+    out[0][1] = s2;
+    out[0][4] = k.k6;
+    out[0][7] = k.k6;
+    out[1][0] = x0;
+    out[1][1] = c2;
+    out[2][0] = c2;
+    out[2][1] = s2;
+    out[2][2] = s3 * x2 + s3 * x3 + x1 + x10 * x12 + x16 * x23 + x16 * x26;
+    out[2][3] = x12 * (x23 + x26 + x29);
+    out[2][4] = c5.powi(2) * x21 * x4 + c5 * x26 + s5.powi(2) * x11 * x30 + x2 + x3;
+    out[2][5] = x12 * x31;
+    out[2][8] = x19 * (k.k13 * x14 * x9 + k.k3 * x27);
+    out[3][0] = x0;
+    out[3][1] = c2;
+    out[3][2] = -s3 * x16 * x39 + x10 * x36 + x16 * x38 + x17 * x35 + x32 * x33 + x32 * x34;
+    out[3][3] = c3 * k.k6 + c3 * x40 + x12 * x38 + x29 * x36 - x41 * x6;
+    out[3][4] = c5 * x38 + s3 * x33 + s3 * x34 - x13 * x39 + x36 * x42;
+    out[3][5] = x31 * x36;
+    out[3][8] = k.k3 * x19 * x4 * (c3 * x37 + s3 * x9);
+    out[4][2] = x1 * x45 + x10 * x16 + x16 * x25 * x5 + x16 * x46 + x35 * x43 + x43 * x44;
+    out[4][3] = k.k6 * s3 + s3 * x40 + x12 * x46 + x15 * x41 + x16 * x29;
+    out[4][4] = c3 * x44 + c5 * x46 + k.k5 * x45 + x16 * x42 + x39 * x8;
+    out[4][5] = x16 * x31;
     out
 }
 
 /// b = (dA/dt) u, so that A u' + b = 0 [m/s^2].
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn bias(
-    p: &WhippleParameters,
-    t: &TorsoParameters,
-    q: &[f64; 9],
-    u: &[f64; 9],
-) -> [f64; 5] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_r_r = p.r_r;
-    let p_r_f = p.r_f;
+pub(crate) fn bias(k: &Constants, a: &Angles, q: &[f64; 9], u: &[f64; 9]) -> [f64; 5] {
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = *q;
     let [u0, u1, u2, u3, u4, u5, u6, u7, u8] = *u;
-    let x0 = q3.sin();
-    let x1 = x0.powi(2);
-    let x2 = q3.cos();
-    let x3 = x2.powi(2);
-    let x4 = u2 * x2;
+    let x0 = c3.powi(2);
+    let x1 = s3.powi(2);
+    let x2 = s3 * u2;
+    let x3 = u4 + x2;
+    let x4 = c3 * u2;
     let x5 = u3 * x4;
-    let x6 = p_r_r * x5;
-    let x7 = q4.cos();
-    let x8 = p_c + p_w;
-    let x9 = u2 * x0;
-    let x10 = u4 + x9;
-    let x11 = x10.powi(2);
-    let x12 = q4.sin();
-    let x13 = u3 * x12;
-    let x14 = x4 * x7;
-    let x15 = x13 + x14;
-    let x16 = x12 * x4;
-    let x17 = -u3 * x7 + x16;
-    let x18 = -x17;
-    let x19 = p_r_r * x18 - x15 * x8;
-    let x20 = -x19;
-    let x21 = x11 * x8 + x15 * x20 - x6;
-    let x22 = p_r_r * x11 + x5 * x8;
-    let x23 = -x18 * x20 + x22;
-    let x24 = p_lam.sin();
-    let x25 = x24 * x7;
-    let x26 = p_lam.cos();
-    let x27 = x12 * x26;
-    let x28 = x25 + x27;
-    let x29 = p_c * x26 - p_r_f * x24;
-    let x30 = -x29;
-    let x31 = q5.sin();
-    let x32 = u4 * x31;
-    let x33 = u5 * x32;
-    let x34 = x12 * x24;
-    let x35 = q5.cos();
-    let x36 = u5 * x35;
-    let x37 = x26 * x7;
-    let x38 = x25 * x32 + x27 * x32 + x34 * x36 - x36 * x37;
-    let x39 = x0 * x31;
-    let x40 = u3 * x28;
-    let x41 = -u3 * x2 * x35 + u5 * x39 - x2 * (x25 * x36 + x27 * x36 - x32 * x34 + x32 * x37)
-        + x39 * x40;
-    let x42 = -u2 * x41 + u3 * x38 - x33;
-    let x43 = x34 - x37;
-    let x44 = -x43;
-    let x45 = x44.powi(2);
-    let x46 = x2 * x35;
-    let x47 = -x0 * x31 + x28 * x46;
-    let x48 = -x47;
-    let x49 = x48.powi(2);
-    let x50 = x3 * x45 + x49;
-    let x51 = p_r_f / x50.sqrt();
-    let x52 = x2 * x31;
-    let x53 = x0 * x35;
-    let x54 = u4 * x35;
-    let x55 = u5 * x31;
-    let x56 =
-        u3 * x52 + u5 * x53 + x2 * (x25 * x55 + x27 * x55 + x34 * x54 - x37 * x54) + x40 * x53;
-    let x57 = u3 * x43;
-    let x58 = x28 * x52 + x53;
-    let x59 = u2 * x58 + x31 * x57 + x54;
-    let x60 = u8 + x59;
-    let x61 = x48 * x51;
-    let x62 = p_c * x24 + p_r_f * x26;
-    let x63 = x59 * x62;
-    let x64 = x2 * x60;
-    let x65 = x44 * x51;
-    let x66 = u3 * x0 * x2;
-    let x67 = u4 * x28;
-    let x68 = x3 * x67;
-    let x69 = x48 * x56;
-    let x70 = x44 * x68 + x45 * x66 - x69;
-    let x71 = p_r_f * x48;
-    let x72 = x60 * x71;
-    let x73 = u2 * x48 + x32;
-    let x74 = u3 * x35 * x44 + x73;
-    let x75 = u5 + x40;
-    let x76 = x4 * x44 + x75;
-    let x77 = x30 * x42 + x42 * x61 + x51 * x56 * x60 + x59 * (-x63 + x64 * x65)
-        - x74 * (-x2 * x65 * x74 + x30 * x76 + x61 * x76 + x62 * x74)
-        + x70 * x72 / x50.powf(3_f64 / 2.0);
-    let x78 = x43.powi(2);
-    let x79 = x3 * x78;
-    let x80 = x49 + x79;
-    let x81 = x80.sqrt().recip();
-    let x82 = p_r_f * x81;
-    let x83 = -u2 * x41 + u3 * x38 - x33;
-    let x84 = x2 * x43;
-    let x85 = x82 * x84;
-    let x86 = x30 * x59 + x60 * x61;
-    let x87 = x80.powf(-3_f64 / 2.0);
-    let x88 = -x70;
-    let x89 = -x4 * x43 + x75;
-    let x90 = x35 * x57;
-    let x91 = x73 - x90;
-    let x92 = x48 * x82;
-    let x93 = -x29 * x89 + x62 * x91 + x85 * x91 + x89 * x92;
-    let x94 = -p_r_f * u3 * x0 * x43 * x60 * x81 - p_r_f * x2 * x43 * x60 * x87 * x88
-        + x59 * x86
-        + x62 * x83
-        + x64 * x67 * x82
-        + x83 * x85
-        + x89 * x93;
-    let x95 = -x94;
-    let x96 = -u2 * u3 * x0 * x43 + u4 * x57 + x4 * x67;
-    let x97 = -x96;
-    let x98 = x56 * x89;
-    let x99 = u2 * x56 - u3 * (x25 * x54 + x27 * x54 - x34 * x55 + x37 * x55) + u5 * x54;
-    let x100 = x87 * x88;
-    let x101 = x82 * x91;
-    let x102 = x2 * x67;
-    let x103 = x0 * x57;
-    let x104 = x60 * x85 + x63;
-    let x105 = -x104 * x89 + x62 * x99;
-    let x106 = -p_r_f * x100 * x84 * x91 - x100 * x71 * x89 + x101 * x102 - x101 * x103 + x105
-        - x29 * x97
-        + x82 * x98
-        + x85 * x99
-        + x86 * x91
-        + x92 * x97;
-    let x107 = u2.powi(2);
-    let x108 = x1 * x107;
-    let x109 = p_r_r * (u3.powi(2) + x108);
-    let x110 = u3 * x7;
-    let x111 = p_r_r * x10 * x15 + p_r_r * (u4 * x13 + u4 * x14 - x13 * x9)
-        - x10 * x17 * x8
-        - x8 * (-u4 * x110 + u4 * x16 + x110 * x9);
-    let x112 = -u2 * x47 + u4 * x31 - x90;
-    let x113 = x47.powi(2) + x79;
-    let x114 = p_r_f / x113.sqrt();
-    let x115 = p_r_f * (x43 * x68 - x66 * x78 + x69) / x113.powf(3_f64 / 2.0);
-    let x116 = x112 * x114;
+    let x6 = x3.powi(2);
+    let x7 = s4 * u3;
+    let x8 = c4 * x4;
+    let x9 = x7 + x8;
+    let x10 = c4 * u3;
+    let x11 = s4 * x4;
+    let x12 = -x10 + x11;
+    let x13 = k.k15 * x9 + k.k17 * x12;
+    let x14 = k.k6 * x5 + k.k8 * x6 - x13 * x9;
+    let x15 = k.k5 * x6 + k.k8 * x5 - x12 * x13;
+    let x16 = c4 * k.k9;
+    let x17 = k.k2 * s4;
+    let x18 = x16 + x17;
+    let x19 = s5 * u4;
+    let x20 = c4 * k.k1;
+    let x21 = c5 * u5;
+    let x22 = k.k9 * s4;
+    let x23 = c3 * c5;
+    let x24 = s3 * s5;
+    let x25 = u3 * x18;
+    let x26 = c4 * k.k2;
+    let x27 = k.k0 * s4;
+    let x28 = 2.0
+        * u2
+        * (c3 * (x16 * x21 + x17 * x21 + x19 * x26 + x19 * x27) + u3 * x23 - u5 * x24 - x24 * x25)
+        + 2.0 * u3 * (x16 * x19 + x17 * x19 + x20 * x21 + x21 * x22)
+        - 2.0 * u5 * x19;
+    let x29 = c3 * s5;
+    let x30 = c5 * s3;
+    let x31 = c4 * k.k0;
+    let x32 = k.k1 * s4;
+    let x33 = x31 + x32;
+    let x34 = x30 * x33;
+    let x35 = c5 * u4;
+    let x36 = s5 * u5;
+    let x37 = c3 * (x16 * x36 + x17 * x36 + x20 * x35 + x22 * x35) + u3 * x29 - u3 * x34 + u5 * x30;
+    let x38 = 2.0 * x37;
+    let x39 = x26 + x27;
+    let x40 = x39.powi(2);
+    let x41 = x23 * x33 + x24;
+    let x42 = x0 * x40 + x41.powi(2);
+    let x43 = x42.sqrt().recip();
+    let x44 = s5 * (x20 + x22);
+    let x45 = x18 * x29 + x30;
+    let x46 = u2 * x45 + u3 * x44 + x35;
+    let x47 = u8 + x46;
+    let x48 = x43 * x47;
+    let x49 = k.k13 * x48;
+    let x50 = x41 * x43;
+    let x51 = k.k13 * x50;
+    let x52 = c3 * x39;
+    let x53 = k.k3 * x52;
+    let x54 = k.k7 * x46 + x48 * x53;
+    let x55 = 2.0 * x46;
+    let x56 = ((x42) * (x42).sqrt()).recip();
+    let x57 = 2.0 * c3;
+    let x58 = -s3 * u3 * x40 * x57 + u4 * x0 * x39 * (c4 * k.k10 + k.k11 * s4) + x38 * x41;
+    let x59 = x41 * x56 * x58;
+    let x60 = u3 * x39;
+    let x61 = c5 * x60 + u2 * x41 + x19;
+    let x62 = u5 + x25 + x39 * x4;
+    let x63 = k.k3 * x50;
+    let x64 = k.k13 * x43;
+    let x65 = x52 * x64;
+    let x66 = k.k18 * x61 + k.k19 * x62 + 2.0 * x61 * x65 + 2.0 * x62 * x63;
+    let x67 =
+        k.k20 * x28 + k.k21 * x47 * x59 + (1_f64 / 2.0) * x28 * x51 + (1_f64 / 2.0) * x38 * x49
+            - 1_f64 / 2.0 * x54 * x55
+            + (1_f64 / 2.0) * x61 * x66;
+    let x68 = u4 * x33;
+    let x69 = s3 * x60;
+    let x70 = k.k12 * x46 + x47 * x51;
+    let x71 = x56 * x58;
+    let x72 = k.k22 * x28 + k.k23 * x48 * x57 * x68 + (1_f64 / 2.0) * x28 * x43 * x53
+        - 1_f64 / 2.0 * x47 * x53 * x71
+        + x49 * x69
+        + (1_f64 / 2.0) * x55 * x70
+        - 1_f64 / 2.0 * x62 * x66;
+    let x73 = 2.0 * u4 * x60 - 2.0 * x2 * x60 + 2.0 * x4 * x68;
+    let x74 = 2.0 * x61;
+    let x75 = 2.0 * u2 * x37
+        + 2.0 * u3 * (x20 * x36 + x22 * x36 + x31 * x35 + x32 * x35)
+        + 2.0 * u5 * x35;
+    let x76 = k.k3 * x62;
+    let x77 = (1_f64 / 2.0) * c3 * x64 * x68 * x74
+        + k.k21 * x52 * x61 * x71
+        + k.k23 * x43 * x69 * x74
+        + k.k24 * x75
+        + k.k25 * x73
+        + (1_f64 / 2.0) * x38 * x43 * x76
+        + x54 * x62
+        - 1_f64 / 2.0 * x59 * x76
+        + (1_f64 / 2.0) * x63 * x73
+        + (1_f64 / 2.0) * x65 * x75
+        - 1_f64 / 2.0 * x70 * x74;
+    let x78 = u2.powi(2);
+    let x79 = x1 * x78;
+    let x80 = k.k6 * (u3.powi(2) + x79);
+    let x81 = s4 * x14;
+    let x82 = c4 * x15;
+    let x83 = k.k15 * x12 * x3
+        + k.k15 * (-u4 * x10 + u4 * x11 + x10 * x2)
+        + k.k26 * x3 * x9
+        + k.k5 * (u4 * x7 + u4 * x8 - x2 * x7);
+    let x84 = x39 * x67;
     let mut out = [0.0; 5];
-    out[1] = -p_r_r * u2 * (-u4 - u7) * (x1 + x3);
-    out[2] = x106 * x31 * x43 - x12 * x23 - x21 * x7 - x28 * x77 - x35 * x43 * x95 - 2.0 * x6;
-    out[3] = -p_r_r * x0 * x107 * x3 - x0 * x109 - x0 * x12 * x21 + x0 * x23 * x7
-        - x0 * x43 * x77
-        - x106 * (x28 * x39 - x46)
-        + x111 * x2
-        + x95 * (x28 * x53 + x52);
-    out[4] = -p_r_r * x108 * x2 + x0 * x111 + x109 * x2 + x12 * x2 * (x11 * x8 - x15 * x19 - x6)
-        - x2 * x7 * (-x17 * x19 + x22)
-        + x47 * x94
-        + x58
-            * (x102 * x116 - x103 * x116 + x105 - x112 * x115 * x84
-                + x112 * (-x29 * x59 + x60 * x92)
-                + x114 * x47 * x96
-                + x114 * x84 * x99
-                + x114 * x98
-                + x115 * x47 * x89
-                + x29 * x96)
-        + x84
-            * (p_r_f * x48 * x81 * x83 + p_r_f * x56 * x60 * x81
-                - x100 * x72
-                - x104 * x59
-                - x29 * x83
-                - x91 * x93);
+    out[1] = u2 * (x0 + x1) * (k.k5 * x2 + k.k6 * (u7 + x3));
+    out[2] = c4 * x14 + c5 * x39 * x72 + k.k16 * x5 + s4 * x15 + x18 * x67 + x44 * x77;
+    out[3] = -c3 * x83 + k.k5 * s3 * x0 * x78 - s3 * x80 + s3 * x81 - s3 * x82 - s3 * x84
+        + x72 * (x29 - x34)
+        + x77 * (-x18 * x24 + x23);
+    out[4] = c3 * k.k5 * x79 + c3 * x80 - c3 * x81 + c3 * x82 + c3 * x84 - s3 * x83
+        + x41 * x72
+        + x45 * x77;
     out
 }
 
@@ -344,667 +1272,586 @@ pub(crate) fn bias(
 /// constraints (9 x 9).
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn mass(p: &WhippleParameters, t: &TorsoParameters, q: &[f64; 9]) -> [[f64; 9]; 9] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_r_r = p.r_r;
-    let p_m_r = p.m_r;
-    let p_i_rxx = p.i_rxx;
-    let p_i_ryy = p.i_ryy;
-    let p_x_b = p.x_b;
-    let p_z_b = p.z_b;
-    let p_m_b = p.m_b;
-    let p_i_bxx = p.i_bxx;
-    let p_i_byy = p.i_byy;
-    let p_i_bzz = p.i_bzz;
-    let p_i_bxz = p.i_bxz;
-    let p_x_h = p.x_h;
-    let p_z_h = p.z_h;
-    let p_m_h = p.m_h;
-    let p_i_hxx = p.i_hxx;
-    let p_i_hyy = p.i_hyy;
-    let p_i_hzz = p.i_hzz;
-    let p_i_hxz = p.i_hxz;
-    let p_r_f = p.r_f;
-    let p_m_f = p.m_f;
-    let p_i_fxx = p.i_fxx;
-    let p_i_fyy = p.i_fyy;
-    let t_mass = t.mass;
-    let t_x = t.x;
-    let t_z = t.z;
-    let t_i_xx = t.i_xx;
-    let t_i_xz = t.i_xz;
-    let t_i_zz = t.i_zz;
-    let t_hinge_height = t.hinge_height;
+pub(crate) fn mass(k: &Constants, a: &Angles, q: &[f64; 9]) -> [[f64; 9]; 9] {
+    let s2 = a.sin[2];
+    let c2 = a.cos[2];
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
+    let s6 = a.sin[6];
+    let c6 = a.cos[6];
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = *q;
-    let x0 = p_m_b + p_m_f + p_m_h + p_m_r + t_mass;
-    let x1 = q2.cos();
-    let x2 = q3.sin();
-    let x3 = p_r_r * x2;
-    let x4 = x1 * x3;
-    let x5 = q4.sin();
-    let x6 = x1 * x5;
-    let x7 = q2.sin();
-    let x8 = q4.cos();
-    let x9 = x7 * x8;
-    let x10 = x2 * x9 + x6;
-    let x11 = p_x_b * x10;
-    let x12 = p_r_r + p_z_b;
-    let x13 = p_x_b * x8 + x12 * x5;
-    let x14 = q3.cos();
-    let x15 = x14.powi(2);
-    let x16 = x15 * x7;
-    let x17 = x5 * x7;
-    let x18 = -x1 * x8 + x17 * x2;
-    let x19 = -x18;
-    let x20 = x19 * x2;
-    let x21 = t_x * x10;
-    let x22 = t_x * x8;
-    let x23 = p_r_r - t_hinge_height;
-    let x24 = x23 * x5;
-    let x25 = x22 + x24;
-    let x26 = q6.cos();
-    let x27 = x2 * x26;
-    let x28 = q6.sin();
-    let x29 = x14 * x28;
-    let x30 = x27 + x29 * x8;
-    let x31 = t_hinge_height + t_z;
-    let x32 = x30 * x31;
-    let x33 = x2 * x28;
-    let x34 = -x14 * x26 + x33 * x8;
-    let x35 = x1 * x28 * x5 + x34 * x7;
-    let x36 = x14 * x5;
-    let x37 = x31 * x36;
-    let x38 = q5.sin();
-    let x39 = p_lam.sin();
-    let x40 = p_lam.cos();
-    let x41 = x39 * x5 - x40 * x8;
-    let x42 = x38 * x41;
-    let x43 = x1 * x42;
-    let x44 = q5.cos();
-    let x45 = x39 * x8 + x40 * x5;
-    let x46 = x2 * x38;
-    let x47 = -x14 * x44 + x45 * x46;
-    let x48 = x43 + x47 * x7;
-    let x49 = p_c * x40 - p_r_f * x39;
-    let x50 = -x49;
-    let x51 = -x41;
-    let x52 = x14 * x51;
-    let x53 = x50 * x52;
-    let x54 = p_c * x39 + p_r_f * x40;
-    let x55 = x14 * x44;
-    let x56 = -x2 * x38 + x45 * x55;
-    let x57 = -x56;
-    let x58 = x54 * x57;
-    let x59 = x53 + x58;
-    let x60 = x2 * x44;
-    let x61 = x14 * x38;
-    let x62 = x45 * x61 + x60;
-    let x63 = x44 * x51;
-    let x64 = x45 * x60 + x61;
-    let x65 = x1 * x63 - x64 * x7;
-    let x66 = x62 * x65;
-    let x67 = x2 * x7;
-    let x68 = x1 * x45 + x51 * x67;
-    let x69 = x62 * x68;
-    let x70 = p_r_r * x5;
-    let x71 = p_c + p_w;
-    let x72 = x70 + x71 * x8;
-    let x73 = x10 * x71;
-    let x74 = x16 * x72 - x19 * x3 + x2 * x73 + x4;
-    let x75 = p_z_h * x39;
-    let x76 = -p_x_h + x71;
-    let x77 = -x76;
-    let x78 = -x40 * x77 + x75;
-    let x79 = -x78;
-    let x80 = x52 * x79;
-    let x81 = p_z_h * x40;
-    let x82 = x39 * x77 + x81;
-    let x83 = x57 * x82;
-    let x84 = -p_m_b * (x11 * x2 - x12 * x20 + x13 * x16 + x4)
-        - p_m_f * (-x48 * x59 + x50 * x69 + x54 * x66 + x74)
-        - p_m_h * (-x48 * (x80 - x83) - x66 * x82 + x69 * x79 + x74)
-        - p_m_r * x4
-        - t_mass * (x16 * x25 - x19 * x32 + x2 * x21 - x20 * x23 - x35 * x37 + x4);
-    let x85 = x14 * x7;
-    let x86 = p_r_r * x85;
-    let x87 = p_x_b * x5 - x12 * x8;
-    let x88 = p_m_b * (p_r_r + x87);
-    let x89 = t_x * x5;
-    let x90 = -x23 * x8 + x89;
-    let x91 = x28 * x5;
-    let x92 = x31 * x91;
-    let x93 = x31 * x8;
-    let x94 = x45 * x50 + x54 * x63;
-    let x95 = x42 * x65;
-    let x96 = x42 * x68;
-    let x97 = p_r_r * x8;
-    let x98 = -x5 * x71 + x97;
-    let x99 = -x85 * x98 + x86;
-    let x100 = -p_m_f * (-x48 * x94 + x50 * x96 + x54 * x95 + x99)
-        - p_m_h * (-x48 * (x45 * x79 - x63 * x82) + x79 * x96 - x82 * x95 + x99)
-        - p_m_r * x86
-        - t_mass * (-x19 * x92 + x35 * x93 + x85 * x90 + x86)
-        - x85 * x88;
-    let x101 = x26 * x31;
-    let x102 = -x38 * x48;
-    let x103 = x44 * (x1 * x45 - x41 * x67);
-    let x104 = -x44 * x65;
-    let x105 = p_r_r * x18 + x73;
-    let x106 = -x39 * x76 + x81;
-    let x107 = -p_m_b * (x11 + x12 * x18)
-        - p_m_f * (x102 * x54 - x103 * x49 - x104 * x54 + x105)
-        - p_m_h * (-x102 * x106 - x103 * x78 + x104 * x106 + x105)
-        - t_mass * (x101 * x18 + x18 * x23 + x21);
-    let x108 = p_m_f * x49;
-    let x109 = x40 * x76 + x75;
-    let x110 = -(x43 + x47 * x7) * (p_m_h * x109 + x108);
-    let x111 = t_mass * x31;
-    let x112 = -x111 * (x28 * x6 + x34 * x7);
-    let x113 = x3 * x7;
-    let x114 = -x1 * x2 * x8 + x17;
-    let x115 = p_x_b * x114;
-    let x116 = x1 * x15;
-    let x117 = x2 * x6 + x9;
-    let x118 = x117 * x12;
-    let x119 = t_x * x114;
-    let x120 = x1 * x34 - x17 * x28;
-    let x121 = -x1 * x47 + x42 * x7;
-    let x122 = x45 * x7;
-    let x123 = x1 * x2;
-    let x124 = -x122 + x123 * x51;
-    let x125 = x124 * x49;
-    let x126 = x41 * x44;
-    let x127 = -x1 * x64 + x126 * x7;
-    let x128 = -x127;
-    let x129 = x128 * x54;
-    let x130 = x114 * x71;
-    let x131 = p_r_r * x117;
-    let x132 = x113 - x116 * x72 + x130 * x2 - x131 * x2;
-    let x133 = -x121;
-    let x134 = x14 * x41;
-    let x135 = x106 * x56 + x109 * x134;
-    let x136 = x106 * x62;
-    let x137 = x122 + x123 * x41;
-    let x138 = -p_m_b * (x113 + x115 * x2 - x116 * x13 - x118 * x2)
-        - p_m_f * (-x121 * x59 + x125 * x62 + x129 * x62 + x132)
-        + p_m_h * (x109 * x137 * x62 - x127 * x136 - x132 - x133 * x135)
-        - p_m_r * x113
-        + t_mass
-            * (x1 * x15 * x25 - x113 + x117 * x2 * x23 + x117 * x30 * x31 - x119 * x2 - x120 * x37);
-    let x139 = x1 * x14;
-    let x140 = p_r_r * x139;
-    let x141 = x139 * x98;
-    let x142 = x45 * x78;
-    let x143 = x106 * x126;
-    let x144 = x142 - x143;
-    let x145 = -p_m_f * (-x121 * x94 + x125 * x42 + x129 * x42 - x140 + x141)
-        + p_m_h * (-x106 * x127 * x42 + x109 * x137 * x42 + x133 * x144 + x140 - x141)
-        + p_m_r * x140
-        + t_mass * (x117 * x92 + x120 * x93 + x139 * x90 + x140)
-        + x139 * x88;
-    let x146 = x121 * x38;
-    let x147 = x130 - x131;
-    let x148 = x44 * x78;
-    let x149 = -p_m_b * (x115 - x118)
-        - p_m_f * (x125 * x44 + x129 * x44 - x146 * x54 + x147)
-        - p_m_h * (-x106 * x128 * x44 + x106 * x146 + x124 * x148 + x147)
-        + t_mass * (x101 * x117 + x117 * x23 - x119);
-    let x150 = p_m_h * x78;
-    let x151 = -x121 * (x108 + x150);
-    let x152 = x111 * x120;
-    let x153 = x2.powi(2);
-    let x154 = p_r_r.powi(2);
-    let x155 = x153 * x154;
-    let x156 = x5.powi(2);
-    let x157 = p_i_rxx * x156;
-    let x158 = x8.powi(2);
-    let x159 = p_i_rxx * x158;
-    let x160 = p_i_bxz * x8;
-    let x161 = x15 * x5;
-    let x162 = p_i_bxz * x5;
-    let x163 = t_i_xx + t_i_zz;
-    let x164 = x30.powi(2);
-    let x165 = x41.powi(2);
-    let x166 = p_i_fxx * x165;
-    let x167 = x62.powi(2);
-    let x168 = x14 * x26;
-    let x169 = -x168 * x8 + x33;
-    let x170 = t_i_xx * x36 + t_i_xz * x169;
-    let x171 = t_i_zz * x169;
-    let x172 = p_x_b.powi(2);
-    let x173 = x153 * x70;
-    let x174 = x12.powi(2);
-    let x175 = x153 * x97;
-    let x176 = p_r_r * x87;
-    let x177 = x134 * x39;
-    let x178 = x177 + x40 * x56;
-    let x179 = x134 * x40 + x39 * x57;
-    let x180 = t_x.powi(2);
-    let x181 = x23.powi(2);
-    let x182 = x31.powi(2);
-    let x183 = x156 * x182;
-    let x184 = x31 * x33;
-    let x185 = x14 * x184;
-    let x186 = p_r_r * x153;
-    let x187 = x23 * x32;
-    let x188 = x168 * x25;
-    let x189 = t_x * x33 - x188;
-    let x190 = x155 * x8;
-    let x191 = x71.powi(2);
-    let x192 = x186 * x98;
-    let x193 = x72.powi(2);
-    let x194 = x54.powi(2);
-    let x195 = x49.powi(2);
-    let x196 = x45 * x49;
-    let x197 = x196 * x62;
-    let x198 = p_r_r * x39 - x40 * x71;
-    let x199 = x54 * x62;
-    let x200 = p_r_r * x41 * x60;
-    let x201 = x134 * x49 + x58;
-    let x202 = p_r_r * x40;
-    let x203 = x39 * x71;
-    let x204 = x202 * x60 + x203 * x60 + x61 * x72;
-    let x205 = p_r_r * x46;
-    let x206 = x205 * x41;
-    let x207 = x202 * x46 + x203 * x46 - x55 * x72;
-    let x208 = x199 * x38;
-    let x209 = x14 * x72;
-    let x210 = x49 * x62;
-    let x211 = x199 * x44;
-    let x212 = x38 * x59;
-    let x213 = x2 * x71;
-    let x214 = x109.powi(2);
-    let x215 = x106.powi(2);
-    let x216 = x109 * x198 * x62;
-    let x217 = x109 * x45 * x62;
-    let x218 = x136 * x38;
-    let x219 = x135 * x44;
-    let x220 = x62 * x78;
-    let x221 = x136 * x44;
-    let x222 = -x106 * x57 + x134 * x78;
-    let x223 = p_i_bzz * x5 + x160;
-    let x224 = p_i_bxx * x8 + x162;
-    let x225 = x26 * x5;
-    let x226 = t_i_xx * x8 + t_i_xz * x225;
-    let x227 = x30 * x91;
-    let x228 = t_i_xz * x8;
-    let x229 = t_i_zz * x225;
-    let x230 = x228 + x229;
-    let x231 = p_i_fxx * x45;
-    let x232 = p_i_fyy * x62;
-    let x233 = x42 * x62;
-    let x234 = p_i_fxx * x56;
-    let x235 = x126 * x40 - x39 * x45;
-    let x236 = x126 * x39 + x40 * x45;
-    let x237 = -p_i_hxx * x235 + p_i_hxz * x236;
-    let x238 = -p_i_hxz * x235 + p_i_hzz * x236;
-    let x239 = x168 * x31;
-    let x240 = x14 * x25;
-    let x241 = x209 * x98;
-    let x242 = x44 * x98;
-    let x243 = x38.powi(2);
-    let x244 = x243 * x41;
-    let x245 = x244 * x54;
-    let x246 = x245 - x44 * x94;
-    let x247 = x126 * x54;
-    let x248 = x196 + x247;
-    let x249 = x41 * x49;
-    let x250 = x46 * x71;
-    let x251 = x106 * x244;
-    let x252 = x144 * x44;
-    let x253 = x251 - x252;
-    let x254 = x41 * x78;
-    let x255 = -x144;
-    let x256 = p_i_hyy * x233
-        + p_m_f
-            * (p_r_r * x14 * x72 + p_r_r * x201 * x44 - p_r_r * x208
-                + x194 * x38 * x41 * x62
-                + x195 * x38 * x41 * x62
-                - x201 * x242
-                - x201 * x248
-                - x205 * (x247 * x40 - x249 * x39 + x40 * x94)
-                - x209 * x246
-                - x241
-                - x250 * (x247 * x39 + x249 * x40 + x39 * x94)
-                + x38 * x54 * x62 * x98)
-        + p_m_h
-            * (p_r_r * x209 + p_r_r * x218 + p_r_r * x219
-                - x135 * x144
-                - x205 * (-x143 * x40 - x254 * x39 + x255 * x40)
-                - x206 * (x109 * x45 - x142)
-                + x209 * x253
-                + x214 * x233
-                + x215 * x233
-                - x218 * x98
-                - x219 * x98
-                - x241
-                + x250 * (x106 * x39 * x41 * x44 - x254 * x40 - x255 * x39))
-        + t_mass
-            * (p_r_r * x240 + x182 * x227 - x182 * x36 * x8 + x184 * x22 + x184 * x24 - x188 * x93
-                + x239 * x5 * x90
-                + x239 * x70
-                + x240 * x90)
-        + x126 * x234
-        + x13 * x14 * x88
-        - x134 * x231
-        + x14 * x223 * x8
-        + x163 * x227
-        - x169 * x230
-        - x178 * x237
-        - x179 * x238
-        - x224 * x36
-        - x226 * x36
-        + x232 * x42;
-    let x257 = p_i_ryy * x2;
-    let x258 = x26 * x30;
-    let x259 = x44 * x62;
-    let x260 = x172 + x174;
-    let x261 = p_i_hxz * x39;
-    let x262 = p_i_hxx * x40 - x261;
-    let x263 = x262 * x38;
-    let x264 = p_i_hxz * x40;
-    let x265 = -p_i_hzz * x39 + x264;
-    let x266 = x265 * x38;
-    let x267 = x27 * x31;
-    let x268 = x201 * x38;
-    let x269 = x44.powi(2);
-    let x270 = x269 * x54;
-    let x271 = x243 * x54;
-    let x272 = x44 * x49;
-    let x273 = p_r_r * (x270 * x40 + x271 * x40 - x272 * x39);
-    let x274 = x71 * (x270 * x39 + x271 * x39 + x272 * x40);
-    let x275 = x202 + x203;
-    let x276 = x154 * x2 + x191 * x2 - x3 * x98;
-    let x277 = x106 * x269;
-    let x278 = x109 * x44;
-    let x279 = x106 * x243;
-    let x280 = p_r_r * (x277 * x40 + x278 * x39 + x279 * x40);
-    let x281 = x71 * (-x148 * x40 + x277 * x39 + x279 * x39);
-    let x282 = x135 * x38;
-    let x283 = p_i_byy * x2
-        + p_i_hyy * x259
-        + p_m_b * x2 * (x176 + x260)
-        + p_m_f
-            * (x194 * x259 + x195 * x259 + x198 * x210
-                - x2 * x273
-                - x2 * x274
-                - x211 * x275
-                - x268 * x275
-                + x268 * x54
-                + x276
-                - x3 * (x196 * x44 + x245 + x270 * x41))
-        + p_m_h
-            * (-x106 * x282
-                + x2 * x280
-                + x2 * x281
-                + x214 * x259
-                + x215 * x259
-                + x216
-                + x221 * x275
-                - x275 * x282
-                + x276
-                + x3 * (-x142 * x44 + x251 + x277 * x41))
-        + t_i_xz * x29 * x5
-        + t_mass
-            * (x180 * x2 + x181 * x2 + x182 * x258 + x187 + x23 * x267
-                - x267 * x97
-                - x29 * x31 * x89
-                + x3 * x90)
-        + x163 * x258
-        + x171 * x28
-        - x178 * x263
-        - x179 * x266
-        + x232 * x44
-        - x234 * x38
-        + x257;
-    let x284 = p_i_hzz * x40 + x261;
-    let x285 = p_i_hxx * x39 + x264;
-    let x286 = x206 + x207;
-    let x287 = p_m_f * x50;
-    let x288 = p_m_h * x79;
-    let x289 = -p_i_fxx * x134 - x284 * (x39 * x57 - x40 * x52) + x285 * (-x177 + x40 * x57)
-        - x287 * (x286 - x53 - x58)
-        - x288 * (x286 - x80 + x83);
-    let x290 = -x111 * (x14 * x31 * x5 - x189 - x33 * x70) - x170;
-    let x291 = x28.powi(2);
-    let x292 = x165 * x243;
-    let x293 = 2.0 * x101;
-    let x294 = 2.0 * p_r_r;
-    let x295 = x26 * x90;
-    let x296 = x194 * x243;
-    let x297 = p_r_r * x44;
-    let x298 = x154 - x294 * x98 + x98.powi(2);
-    let x299 = x215 * x243;
-    let x300 = p_i_fyy * x44;
-    let x301 = x42 * x44;
-    let x302 = -p_i_fxx * x301
-        + p_i_hyy * x301
-        + p_m_f
-            * x38
-            * (x126 * x194 + x126 * x195 + x198 * x249 - x247 * x275 + x248 * x275 - x248 * x54)
-        + p_m_h
-            * x38
-            * (x106 * x144
-                + x109 * x198 * x41
-                + x126 * x214
-                + x126 * x215
-                + x143 * x275
-                + x144 * x275)
-        + x111 * x28 * (x101 * x5 + x25)
-        + x163 * x225 * x28
-        - x228 * x28
-        - x229 * x28
-        - x235 * x263
-        + x236 * x266
-        + x300 * x42;
-    let x303 = x108 * (x242 + x248 - x297) - x150 * (-x142 + x143 - x242 + x297) + x231
-        - x235 * x285
-        + x236 * x284;
-    let x304 = -x111 * (p_r_r * x26 + x295 - x93) + x226;
-    let x305 = p_i_fyy * x42;
-    let x306 = x26.powi(2);
-    let x307 = x154 + x191;
-    let x308 = x38
-        * (-x284 * x39 + x285 * x40 - x287 * (p_r_r * x40 + x39 * x71 - x54) - x288 * (x275 + x82));
-    let x309 = x28 * (-t_i_xz + t_mass * t_x * x31);
+    let x0 = c2 * s3;
+    let x1 = k.k5 * x0;
+    let x2 = c2 * s4;
+    let x3 = c4 * s2;
+    let x4 = s3 * x3 + x2;
+    let x5 = k.k30 * x4;
+    let x6 = c2 * c4;
+    let x7 = s2 * s4;
+    let x8 = -s3 * x7 + x6;
+    let x9 = k.k28 * x8;
+    let x10 = c4 * k.k29 + k.k28 * s4;
+    let x11 = c3.powi(2);
+    let x12 = s2 * x11;
+    let x13 = k.k41 * x4;
+    let x14 = k.k38 * x8;
+    let x15 = c4 * k.k40 + k.k38 * s4;
+    let x16 = c6 * s3;
+    let x17 = c3 * s6;
+    let x18 = c4 * x17 + x16;
+    let x19 = k.k39 * x8;
+    let x20 = c3 * c6;
+    let x21 = s3 * s6;
+    let x22 = -c4 * x21 + x20;
+    let x23 = -s2 * x22 + s6 * x2;
+    let x24 = c3 * s4;
+    let x25 = k.k39 * x24;
+    let x26 = c4 * k.k2 + k.k0 * s4;
+    let x27 = c3 * x26;
+    let x28 = s3 * s5;
+    let x29 = c4 * k.k0 + k.k1 * s4;
+    let x30 = c3 * c5;
+    let x31 = x28 + x29 * x30;
+    let x32 = k.k14 * x31 + k.k4 * x27;
+    let x33 = c4 * k.k1 + k.k9 * s4;
+    let x34 = s5 * x33;
+    let x35 = c4 * k.k9 + k.k2 * s4;
+    let x36 = -x28 * x35 + x30;
+    let x37 = c2 * x34 - s2 * x36;
+    let x38 = c5 * s3;
+    let x39 = c3 * s5;
+    let x40 = x35 * x39 + x38;
+    let x41 = s2 * s3;
+    let x42 = c2 * x35 + x26 * x41;
+    let x43 = x40 * x42;
+    let x44 = c5 * x26;
+    let x45 = -x29 * x38 + x39;
+    let x46 = c2 * x44 - s2 * x45;
+    let x47 = x40 * x46;
+    let x48 = k.k6 * x8;
+    let x49 = k.k8 * x4;
+    let x50 = c4 * k.k15 + k.k6 * s4;
+    let x51 = s3 * x48 + s3 * x49 + x1 - x12 * x50;
+    let x52 = k.k33 * x31 + k.k34 * x27;
+    let x53 = k.k31 * (s3 * x5 + s3 * x9 + x1 - x10 * x12)
+        + k.k32 * (k.k12 * x43 + k.k7 * x47 + x32 * x37 + x51)
+        + k.k37 * (k.k35 * x47 + k.k36 * x43 + x37 * x52 + x51)
+        + k.k42 * (s3 * x13 + s3 * x14 + x1 - x12 * x15 + x18 * x19 + x23 * x25)
+        + k.k43 * x0;
+    let x54 = c3 * s2;
+    let x55 = c4 * k.k44 + k.k29 * s4;
+    let x56 = k.k5 * x54;
+    let x57 = c4 * k.k45 + k.k40 * s4;
+    let x58 = s4 * s6;
+    let x59 = c4 * k.k46;
+    let x60 = k.k14 * x44 + k.k4 * x35;
+    let x61 = x34 * x42;
+    let x62 = x34 * x46;
+    let x63 = c4 * k.k5 + k.k15 * s4;
+    let x64 = -x54 * x63 + x56;
+    let x65 = k.k33 * x44 + k.k34 * x35;
+    let x66 = k.k31 * x54 * (k.k5 - x55)
+        + k.k32 * (k.k12 * x61 + k.k7 * x62 + x37 * x60 + x64)
+        + k.k37 * (k.k35 * x62 + k.k36 * x61 + x37 * x65 + x64)
+        + k.k42 * (x19 * x58 + x23 * x59 - x54 * x57 + x56)
+        + k.k43 * x54;
+    let x67 = c5 * x42;
+    let x68 = c5 * x46;
+    let x69 = s5 * x37;
+    let x70 = x48 + x49;
+    let x71 = k.k31 * (x5 + x9)
+        + k.k32 * (k.k12 * x67 + k.k14 * x69 + k.k7 * x68 + x70)
+        + k.k37 * (k.k33 * x69 + k.k35 * x68 + k.k36 * x67 + x70)
+        + k.k42 * (c6 * x19 + x13 + x14);
+    let x73 = k.k156 * x37;
+    let x74 = k.k49 * x23;
+    let x75 = k.k5 * x41;
+    let x76 = s3 * x2 + x3;
+    let x77 = k.k28 * x76;
+    let x78 = c2 * x11;
+    let x79 = s3 * x6 - x7;
+    let x80 = k.k30 * x79;
+    let x81 = k.k38 * x76;
+    let x82 = k.k41 * x79;
+    let x83 = k.k39 * x76;
+    let x84 = c2 * x22 + s6 * x7;
+    let x85 = c2 * x36 + s2 * x34;
+    let x86 = c2 * x45 + s2 * x44;
+    let x87 = x40 * x86;
+    let x88 = -s2 * x35 + x0 * x26;
+    let x89 = x40 * x88;
+    let x90 = k.k6 * x76;
+    let x91 = k.k8 * x79;
+    let x92 = s3 * x90 - s3 * x91 + x50 * x78 + x75;
+    let x93 = k.k31 * (s3 * x77 - s3 * x80 + x10 * x78 + x75)
+        + k.k32 * (k.k157 * x89 + k.k7 * x87 + x32 * x85 + x92)
+        + k.k37 * (k.k158 * x89 + k.k35 * x87 + x52 * x85 + x92)
+        + k.k42 * (s3 * x81 - s3 * x82 + x15 * x78 + x18 * x83 + x25 * x84 + x75)
+        + k.k43 * x41;
+    let x94 = c2 * c3;
+    let x95 = k.k31 * (k.k6 + x55);
+    let x96 = k.k6 * x94;
+    let x97 = x34 * x86;
+    let x98 = x34 * x88;
+    let x99 = x63 * x94 + x96;
+    let x100 = k.k32 * (k.k157 * x98 + k.k7 * x97 + x60 * x85 + x99)
+        + k.k37 * (k.k158 * x98 + k.k35 * x97 + x65 * x85 + x99)
+        + k.k42 * (x57 * x94 + x58 * x83 + x59 * x84 + x96)
+        + k.k50 * x94
+        + x94 * x95;
+    let x101 = c5 * x86;
+    let x102 = s5 * x85;
+    let x103 = c5 * x88;
+    let x104 = x90 - x91;
+    let x105 = k.k31 * (x77 - x80)
+        + k.k32 * (k.k14 * x102 + k.k157 * x103 + k.k7 * x101 + x104)
+        + k.k37 * (k.k158 * x103 + k.k33 * x102 + k.k35 * x101 + x104)
+        + k.k42 * (c6 * x83 + x81 - x82);
+    let x106 = k.k156 * x85;
+    let x107 = k.k49 * x84;
+    let x108 = s3.powi(2);
+    let x109 = c4.powi(2);
+    let x110 = k.k103 * x109;
+    let x111 = s4.powi(2);
+    let x112 = k.k103 * x111;
+    let x113 = x18.powi(2);
+    let x114 = c4 * k.k107;
+    let x115 = s4 * x11;
+    let x116 = x26.powi(2);
+    let x117 = k.k52 * x116;
+    let x118 = x40.powi(2);
+    let x119 = c5 * s3 - x29 * x39;
+    let x120 = c4 * x20 - x21;
+    let x121 = k.k105 * x120 + k.k106 * x24;
+    let x122 = k.k56 * x108;
+    let x123 = c4 * x108;
+    let x124 = s4 * x108;
+    let x125 = k.k5 * (c4 * k.k28 + k.k30 * s4);
+    let x126 = k.k2 * x31 + k.k9 * x27;
+    let x127 = k.k0 * x31 + k.k2 * x27;
+    let x128 = k.k89 * x111;
+    let x129 = c4 * k.k38 + k.k41 * s4;
+    let x130 = k.k5 * x108;
+    let x131 = c4 * x18;
+    let x132 = x15 * x20;
+    let x133 = k.k5 * s3;
+    let x134 = x30 * x50;
+    let x135 = k.k64 * x28 + k.k65 * x28 + x134;
+    let x136 = k.k7 * x40;
+    let x137 = s5 * x136;
+    let x138 = c5 * x32;
+    let x139 = c3 * x50;
+    let x140 = k.k12 * x35;
+    let x141 = c5 * x40;
+    let x142 = s5 * x32;
+    let x143 = k.k6 * s3;
+    let x144 = k.k69 * x38 + k.k70 * x38 + x39 * x50;
+    let x145 = k.k8 * s3;
+    let x146 = s3 * x40;
+    let x147 = k.k159 * x146;
+    let x148 = x146 * x35;
+    let x149 = x26 * x38 * x40;
+    let x150 = x28 * x33;
+    let x151 = k.k5 * x150;
+    let x152 = c4 * k.k6 + k.k8 * s4;
+    let x153 =
+        k.k61 * x108 + k.k66 * x108 + k.k71 * x123 + k.k76 * x124 + x11 * x50.powi(2) + x130 * x152;
+    let x154 = k.k35 * x40;
+    let x155 = s5 * x154;
+    let x156 = c5 * x52;
+    let x157 = k.k36 * x35;
+    let x158 = s5 * x52;
+    let x159 = k.k101 * s4 + x114;
+    let x160 = c4 * k.k115 + k.k107 * s4;
+    let x161 = c6 * s4;
+    let x162 = c4 * k.k116 + k.k105 * x161;
+    let x163 = x18 * x58;
+    let x164 = k.k52 * x35;
+    let x165 = c4 * k.k105 + k.k99 * x161;
+    let x166 = k.k52 * x31;
+    let x167 = k.k53 * x40;
+    let x168 = k.k117 * s5;
+    let x169 = k.k2 * x44 + k.k9 * x35;
+    let x170 = k.k0 * x44 + k.k2 * x35;
+    let x171 = k.k96 * x169 + k.k97 * x170;
+    let x172 = k.k97 * x169 + k.k98 * x170;
+    let x173 = s4 * x20;
+    let x174 = c4 * k.k113;
+    let x175 = k.k114 * s4;
+    let x176 = c3 * x15;
+    let x177 = s5.powi(2);
+    let x178 = x177 * x33;
+    let x179 = k.k7 * x178;
+    let x180 = c5 * x60;
+    let x181 = x179 + x180;
+    let x182 = s5 * x40;
+    let x183 = c5 * x33;
+    let x184 = k.k6 * x28;
+    let x185 = x34 * x40;
+    let x186 = k.k8 * x28;
+    let x187 = k.k6 * x139 + x139 * x63;
+    let x188 = k.k35 * x178;
+    let x189 = c5 * x65;
+    let x190 = x188 + x189;
+    let x191 = c3 * c4 * x159
+        + c3 * x10 * x95
+        + k.k32
+            * (k.k109 * x182
+                + k.k6 * x138
+                + k.k62 * x185
+                + k.k63 * x185
+                + x137 * x63
+                + x138 * x63
+                + x139 * x181
+                + x151 * (k.k7 * x44 + x140 + x60)
+                + x184 * (k.k1 * x60 + k.k67 * x33 + k.k68 * x183)
+                + x186 * (k.k72 * x33 + k.k73 * x183 + k.k9 * x60)
+                + x187
+                + x32 * x60)
+        + k.k37
+            * (k.k110 * x182
+                + k.k6 * x156
+                + k.k79 * x185
+                + k.k80 * x185
+                + x139 * x190
+                + x151 * (k.k35 * x44 + x157 + x65)
+                + x155 * x63
+                + x156 * x63
+                + x184 * (k.k1 * x65 + k.k81 * x33 + k.k82 * x183)
+                + x186 * (k.k83 * x33 + k.k84 * x183 + k.k9 * x65)
+                + x187
+                + x52 * x65)
+        + k.k42
+            * (c4 * k.k111 * x24
+                + k.k112 * x173
+                + k.k39 * x173 * x57
+                + k.k6 * x176
+                + k.k89 * x163
+                + x132 * x59
+                + x174 * x21
+                + x175 * x21
+                + x176 * x57)
+        + k.k95 * x163
+        + x119 * x168 * x26
+        + x120 * x165
+        + x126 * x171
+        + x127 * x172
+        - x160 * x24
+        - x162 * x24
+        + x164 * x27
+        + x166 * x44
+        + x167 * x34;
+    let x192 = k.k55 * s3;
+    let x193 = s4 * x17;
+    let x194 = c6 * x18;
+    let x195 = k.k127 * s6;
+    let x197 = k.k160 * s5;
+    let x199 = k.k161 * s5;
+    let x200 = c5.powi(2);
+    let x201 = x200 * x26;
+    let x202 = k.k6 * (c5 * k.k67 + k.k68 * x177 + k.k68 * x200);
+    let x203 = k.k8 * (c5 * k.k72 + k.k73 * x177 + k.k73 * x200);
+    let x206 = k.k120 * s3 + k.k56 * s3 + x133 * x152;
+    let x207 = k.k6 * (c5 * k.k81 + k.k82 * x177 + k.k82 * x200);
+    let x208 = k.k8 * (c5 * k.k83 + k.k84 * x177 + k.k84 * x200);
+    let x210 = c5 * k.k54 * x119
+        + c5 * x167
+        + k.k105 * x193
+        + k.k31 * s3 * (k.k165 + x125)
+        + k.k32
+            * (c5 * k.k163 * x136
+                + k.k121 * x40
+                + k.k14 * x142
+                + k.k162 * x142
+                + k.k62 * x141
+                + k.k63 * x141
+                + s3 * x202
+                + s3 * x203
+                + x133 * (c5 * x140 + k.k14 * x178 + k.k7 * x201)
+                + x206)
+        + k.k37
+            * (k.k122 * x40
+                + k.k162 * x158
+                + k.k164 * x141
+                + k.k33 * x158
+                + k.k79 * x141
+                + k.k80 * x141
+                + s3 * x207
+                + s3 * x208
+                + x133 * (c5 * x157 + k.k33 * x178 + k.k35 * x201)
+                + x206)
+        + k.k42
+            * (c4 * k.k93 * x16
+                + k.k114 * x16
+                + k.k114 * x18
+                + k.k87 * s3
+                + k.k88 * s3
+                + k.k89 * x194
+                + k.k94 * x193
+                + x129 * x133)
+        + k.k51 * s3
+        + k.k95 * x194
+        + s5 * x166
+        + x120 * x195
+        + x126 * x197
+        + x127 * x199
+        + x192;
+    let x211 = k.k134 * x126
+        + k.k135 * x127
+        + k.k32 * (k.k128 * x150 + k.k129 * x28 + k.k130 * x28 + k.k4 * x134 + k.k4 * x32)
+        + k.k37 * (k.k131 * x150 + k.k132 * x28 + k.k133 * x28 + k.k34 * x134 + k.k34 * x52)
+        + k.k52 * x27;
+    let x212 = k.k42 * (k.k136 * x24 + k.k137 * x21 + k.k138 * s4 * x21 + k.k46 * x132) + x121;
+    let x213 = s6.powi(2);
+    let x214 = x33.powi(2);
+    let x215 = x177 * x214;
+    let x216 = c4 * c6;
+    let x217 = k.k63 * x177;
+    let x218 = k.k139 * x63 + k.k56 + x63.powi(2);
+    let x219 = k.k79 * x177;
+    let x220 = c5 * k.k53;
+    let x221 = c4 * k.k100 * s6
+        + k.k32
+            * s5
+            * (k.k121 * x33
+                + k.k14 * x60
+                + k.k162 * x60
+                + k.k166 * x183
+                + k.k62 * x183
+                + k.k63 * x183)
+        + k.k37
+            * s5
+            * (k.k122 * x33
+                + k.k162 * x65
+                + k.k164 * x183
+                + k.k33 * x65
+                + k.k79 * x183
+                + k.k80 * x183)
+        + k.k42 * s6 * (k.k89 * x161 + x174 + x175)
+        + k.k52 * s5 * x44
+        + k.k95 * s6 * x161
+        + x161 * x195
+        + x168 * x44
+        + x169 * x197
+        + x170 * x199
+        + x220 * x34;
+    let x222 = c5 * x63;
+    let x223 = k.k134 * x169
+        + k.k135 * x170
+        + k.k32 * (c5 * k.k77 + k.k4 * x222 + k.k4 * x60)
+        + k.k37 * (c5 * k.k85 + k.k34 * x222 + k.k34 * x65)
+        + x164;
+    let x224 = k.k42 * (c4 * k.k143 + c6 * k.k142 + c6 * k.k46 * x57) + x162;
+    let x225 = k.k53 * x34;
+    let x226 = c6.powi(2);
+    let x227 = k.k163 * x200;
+    let x228 = k.k162 * x177;
+    let x229 = k.k167 * s5;
+    let x230 = k.k168 * s6;
     let mut out = [[0.0; 9]; 9];
-    out[0][0] = x0;
-    out[0][2] = x84;
-    out[0][3] = x100;
-    out[0][4] = x107;
-    out[0][5] = x110;
-    out[0][6] = x112;
-    out[1][1] = x0;
-    out[1][2] = x138;
-    out[1][3] = x145;
-    out[1][4] = x149;
-    out[1][5] = x151;
-    out[1][6] = x152;
-    out[2][0] = x84;
-    out[2][1] = x138;
-    out[2][2] = p_i_byy * x153
-        + p_i_fxx * x56.powi(2)
-        + p_i_fyy * x167
-        + p_i_hyy * x167
-        + p_i_ryy * x153
-        + p_m_b
-            * (p_x_b * x173 - x12 * x175
-                + x13.powi(2) * x15
-                + x153 * x172
-                + x153 * x174
-                + x153 * x176
-                + x155)
-        + p_m_f
-            * (p_r_r * x153 * x5 * x71
-                + x15 * x193
-                + 2.0 * x153 * x154
-                + x153 * x191
-                + x167 * x194
-                + x167 * x195
-                - x190
-                - x192
-                - x197 * x3
-                + x198 * x2 * x49 * x62
-                - x199 * x200
-                - x199 * x204
-                + x201.powi(2)
-                - x201 * x206
-                - x201 * x207
-                - x209 * (x208 - x44 * x59)
-                - x213 * (x210 * x40 + x211 * x39 + x212 * x39)
-                - x3 * (x126 * x199 + x197 + x201 * x42)
-                - x3 * (-x210 * x39 + x211 * x40 + x212 * x40))
-        + p_m_h
-            * (x135.powi(2) - x135 * x206 - x135 * x207
-                + x136 * x200
-                + x136 * x204
-                + x15 * x193
-                + x153 * x191
-                + 2.0 * x155
-                + x167 * x214
-                + x167 * x215
-                + x173 * x71
-                - x190
-                - x192
-                + x2 * x216
-                + x209 * (x218 + x219)
-                + x213 * (x106 * x39 * x44 * x62 - x220 * x40 - x222 * x38 * x39)
-                - x217 * x3
-                - x3 * (-x126 * x136 + x135 * x42 + x217)
-                - x3 * (-x220 * x39 - x221 * x40 + x222 * x38 * x40))
-        + p_m_r * x155
-        + t_mass
-            * (-p_r_r * x156 * x185
-                + t_x * x173
-                + x101 * x161 * x25
-                + x15 * x183
-                + x15 * x25.powi(2)
-                + x153 * x180
-                + x153 * x181
-                + x155
-                + x164 * x182
-                - x175 * x23
-                - x185 * x89
-                + x186 * x90
-                + 2.0 * x187 * x2
-                - x189 * x37
-                - x2 * x32 * x97
-                - x3 * x31 * (x156 * x29 + x30 * x8))
-        + x15 * x157
-        + x15 * x159
-        + x15 * x166
-        - x15 * x8 * (-p_i_bzz * x8 + x162)
-        + x161 * (p_i_bxx * x5 - x160)
-        + x163 * x164
-        + x169 * (t_i_xz * x36 + x171)
-        + x170 * x36
-        + x178 * (p_i_hxx * x178 + p_i_hxz * x179)
-        + x179 * (p_i_hxz * x178 + p_i_hzz * x179);
-    out[2][3] = x256;
-    out[2][4] = x283;
-    out[2][5] = x289;
-    out[2][6] = x290;
-    out[2][7] = x257;
-    out[2][8] = x232;
-    out[3][0] = x100;
-    out[3][1] = x145;
-    out[3][2] = x256;
-    out[3][3] = p_i_fxx * x45.powi(2)
-        + p_i_fyy * x292
-        + p_i_hyy * x292
-        + p_m_b * (x154 + 2.0 * x176 + x87.powi(2))
-        + p_m_f
-            * (-p_r_r * x245 - p_r_r * x246
-                + x165 * x296
-                + x195 * x292
-                + x242 * x248
-                + x245 * x98
-                + x246 * x98
-                + x248.powi(2)
-                - x248 * x297
-                + x298)
-        + p_m_h
-            * (p_r_r * x251 - p_r_r * x252
-                + p_r_r * x253
-                + x144.powi(2)
-                + x165 * x299
-                + x214 * x292
-                - x251 * x98
-                + x252 * x98
-                - x253 * x98
-                + x298)
-        + p_m_r * x154
-        + t_mass
-            * (x154 + x158 * x182 + x183 * x291 - x293 * x97 + x294 * x90 - 2.0 * x295 * x93
-                + x90.powi(2))
-        + x156 * x163 * x291
-        + x157
-        + x159
-        + x166 * x269
-        + x223 * x5
-        + x224 * x8
-        + x225 * x230
-        + x226 * x8
-        - x235 * x237
-        + x236 * x238;
-    out[3][4] = x302;
-    out[3][5] = x303;
-    out[3][6] = x304;
-    out[3][8] = x305;
-    out[4][0] = x107;
-    out[4][1] = x149;
-    out[4][2] = x283;
-    out[4][3] = x302;
-    out[4][4] = p_i_byy
-        + p_i_fxx * x243
-        + p_i_fyy * x269
-        + p_i_hyy * x269
-        + p_i_ryy
-        + p_m_b * x260
-        + p_m_f
-            * (x194 * x269 + x195 * x269 + x198 * x272 - x270 * x275 - x271 * x275 - x273 - x274
-                + x296
-                + x307)
-        + p_m_h
-            * (x198 * x278
-                + x214 * x269
-                + x215 * x269
-                + x275 * x277
-                + x275 * x279
-                + x280
-                + x281
-                + x299
-                + x307)
-        + t_i_zz * x291
-        + t_mass * (x180 + x181 + x182 * x306 + x23 * x293)
-        + x163 * x306
-        + x243 * x262 * x40
-        - x243 * x265 * x39;
-    out[4][5] = x308;
-    out[4][6] = x309;
-    out[4][7] = p_i_ryy;
-    out[4][8] = x300;
-    out[5][0] = x110;
-    out[5][1] = x151;
-    out[5][2] = x289;
-    out[5][3] = x303;
-    out[5][4] = x308;
-    out[5][5] = p_i_fxx + p_m_f * x195 + p_m_h * x214 + x284 * x40 + x285 * x39;
-    out[6][0] = x112;
-    out[6][1] = x152;
-    out[6][2] = x290;
-    out[6][3] = x304;
-    out[6][4] = x309;
-    out[6][6] = t_i_xx + t_mass * x182;
-    out[7][2] = x257;
-    out[7][4] = p_i_ryy;
-    out[7][7] = p_i_ryy;
-    out[8][2] = x232;
-    out[8][3] = x305;
-    out[8][4] = x300;
-    out[8][8] = p_i_fyy;
+    out[0][0] = k.k27;
+    out[0][2] = x53;
+    out[0][3] = x66;
+    out[0][4] = x71;
+    out[0][5] = x73;
+    out[0][6] = x74;
+    out[1][1] = k.k27;
+    out[1][2] = x93;
+    out[1][3] = x100;
+    out[1][4] = x105;
+    out[1][5] = x106;
+    out[1][6] = x107;
+    out[2][0] = x53;
+    out[2][1] = x93;
+    out[2][2] = c4 * x11 * (c4 * k.k101 + k.k102 * s4)
+        + k.k104 * x108
+        + k.k31
+            * (k.k57 * x108
+                + k.k58 * x108
+                + k.k59 * x124
+                + k.k60 * x123
+                + x10.powi(2) * x11
+                + x108 * x125
+                + x122)
+        + k.k32
+            * (k.k12 * x147
+                + k.k62 * x118
+                + k.k63 * x118
+                + k.k77 * x148
+                + k.k78 * x149
+                + x133 * (x136 * x44 + x140 * x40 + x32 * x34)
+                + x135 * x32
+                + x136 * x144
+                + x139 * (x137 + x138)
+                + x143 * (k.k1 * x142 + k.k67 * x40 + k.k68 * x141)
+                + x145 * (k.k72 * x40 + k.k73 * x141 + k.k9 * x142)
+                + x151 * x32
+                + x153
+                + x32.powi(2))
+        + k.k37
+            * (k.k36 * x147
+                + k.k79 * x118
+                + k.k80 * x118
+                + k.k85 * x148
+                + k.k86 * x149
+                + x133 * (x154 * x44 + x157 * x40 + x34 * x52)
+                + x135 * x52
+                + x139 * (x155 + x156)
+                + x143 * (k.k1 * x158 + k.k81 * x40 + k.k82 * x141)
+                + x144 * x154
+                + x145 * (k.k83 * x40 + k.k84 * x141 + k.k9 * x158)
+                + x151 * x52
+                + x153
+                + x52.powi(2))
+        + k.k42
+            * (c3 * k.k93 * x111 * x21
+                + c6 * k.k39 * x115 * x15
+                + k.k39 * x133 * (x111 * x17 + x131)
+                + k.k87 * x108
+                + k.k88 * x108
+                + k.k89 * x113
+                + k.k90 * x124
+                + k.k91 * x123
+                + k.k92 * s3 * x18
+                + k.k93 * s3 * x131
+                + k.k94 * x21 * x24
+                + x11 * x128
+                + x11 * x15.powi(2)
+                + x122
+                + x129 * x130
+                + x25 * (k.k41 * x21 + x132))
+        + k.k51 * x108
+        + k.k52 * x31.powi(2)
+        + k.k53 * x118
+        + k.k54 * x119.powi(2)
+        + k.k55 * x108
+        + k.k95 * x113
+        + x11 * x110
+        + x11 * x112
+        + x11 * x117
+        - x115 * (k.k108 * s4 + x114)
+        + x120 * (k.k100 * x24 + k.k99 * x120)
+        - x121 * x24
+        + x126 * (k.k96 * x126 + k.k97 * x127)
+        + x127 * (k.k97 * x126 + k.k98 * x127);
+    out[2][3] = x191;
+    out[2][4] = x210;
+    out[2][5] = x211;
+    out[2][6] = x212;
+    out[2][7] = x192;
+    out[2][8] = x167;
+    out[3][0] = x66;
+    out[3][1] = x100;
+    out[3][2] = x191;
+    out[3][3] = c4 * x160
+        + c4 * x162
+        + k.k104
+        + k.k31 * (k.k139 * x55 + k.k56 + x55.powi(2))
+        + k.k32
+            * (k.k109 * x178
+                + k.k6 * x180
+                + k.k6 * x181
+                + k.k62 * x215
+                + x179 * x63
+                + x180 * x63
+                + x181 * x63
+                + x214 * x217
+                + x218
+                + x60.powi(2))
+        + k.k37
+            * (k.k110 * x178
+                + k.k6 * x189
+                + k.k6 * x190
+                + k.k80 * x215
+                + x188 * x63
+                + x189 * x63
+                + x190 * x63
+                + x214 * x219
+                + x218
+                + x65.powi(2))
+        + k.k42
+            * (k.k139 * x57
+                + k.k140 * x216
+                + k.k141 * x216 * x57
+                + k.k56
+                + k.k89 * x109
+                + x128 * x213
+                + x57.powi(2))
+        + k.k52 * x35.powi(2)
+        + k.k53 * x215
+        + k.k54 * x116 * x177
+        + k.k95 * x111 * x213
+        + s4 * x159
+        + x110
+        + x112
+        + x117 * x200
+        + x161 * x165
+        + x169 * x171
+        + x170 * x172;
+    out[3][4] = x221;
+    out[3][5] = x223;
+    out[3][6] = x224;
+    out[3][8] = x225;
+    out[4][0] = x71;
+    out[4][1] = x105;
+    out[4][2] = x210;
+    out[4][3] = x221;
+    out[4][4] = k.k146
+        + k.k169 * x177
+        + k.k170 * x177
+        + k.k32
+            * (c5 * k.k121
+                + k.k14 * x228
+                + k.k144
+                + k.k62 * x200
+                + k.k63 * x200
+                + k.k7 * x227
+                + x202
+                + x203
+                + x217)
+        + k.k37
+            * (c5 * k.k122
+                + k.k144
+                + k.k33 * x228
+                + k.k35 * x227
+                + k.k79 * x200
+                + k.k80 * x200
+                + x207
+                + x208
+                + x219)
+        + k.k42 * (c6 * k.k92 + k.k145 + k.k89 * x226)
+        + k.k52 * x177
+        + k.k53 * x200
+        + k.k54 * x200
+        + k.k95 * x226
+        + k.k99 * x213;
+    out[4][5] = x229;
+    out[4][6] = x230;
+    out[4][7] = k.k55;
+    out[4][8] = x220;
+    out[5][0] = x73;
+    out[5][1] = x106;
+    out[5][2] = x211;
+    out[5][3] = x223;
+    out[5][4] = x229;
+    out[5][5] = k.k154;
+    out[6][0] = x74;
+    out[6][1] = x107;
+    out[6][2] = x212;
+    out[6][3] = x224;
+    out[6][4] = x230;
+    out[6][6] = k.k155;
+    out[7][2] = x192;
+    out[7][4] = k.k55;
+    out[7][7] = k.k55;
+    out[8][2] = x167;
+    out[8][3] = x225;
+    out[8][4] = x220;
+    out[8][8] = k.k53;
     out
 }
 
@@ -1015,896 +1862,744 @@ pub(crate) fn mass(p: &WhippleParameters, t: &TorsoParameters, q: &[f64; 9]) -> 
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
 pub(crate) fn forcing(
-    p: &WhippleParameters,
-    t: &TorsoParameters,
+    k: &Constants,
+    a: &Angles,
     q: &[f64; 9],
     u: &[f64; 9],
     inputs: &[f64; 5],
 ) -> [f64; 9] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_g = p.g;
-    let p_r_r = p.r_r;
-    let p_m_r = p.m_r;
-    let p_i_rxx = p.i_rxx;
-    let p_i_ryy = p.i_ryy;
-    let p_x_b = p.x_b;
-    let p_z_b = p.z_b;
-    let p_m_b = p.m_b;
-    let p_i_bxx = p.i_bxx;
-    let p_i_byy = p.i_byy;
-    let p_i_bzz = p.i_bzz;
-    let p_i_bxz = p.i_bxz;
-    let p_x_h = p.x_h;
-    let p_z_h = p.z_h;
-    let p_m_h = p.m_h;
-    let p_i_hxx = p.i_hxx;
-    let p_i_hyy = p.i_hyy;
-    let p_i_hzz = p.i_hzz;
-    let p_i_hxz = p.i_hxz;
-    let p_r_f = p.r_f;
-    let p_m_f = p.m_f;
-    let p_i_fxx = p.i_fxx;
-    let p_i_fyy = p.i_fyy;
-    let t_mass = t.mass;
-    let t_x = t.x;
-    let t_z = t.z;
-    let t_i_xx = t.i_xx;
-    let t_i_xz = t.i_xz;
-    let t_i_zz = t.i_zz;
-    let t_hinge_height = t.hinge_height;
-    let t_stiffness = t.stiffness;
-    let t_damping = t.damping;
+    let s2 = a.sin[2];
+    let c2 = a.cos[2];
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
+    let s6 = a.sin[6];
+    let c6 = a.cos[6];
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = *q;
     let [u0, u1, u2, u3, u4, u5, u6, u7, u8] = *u;
     let [roll_torque, steer_torque, lean_torque, drive_torque, lateral_force] = *inputs;
-    let x0 = q2.sin();
-    let x1 = q2.cos();
-    let x2 = q3.cos();
-    let x3 = u2 * x2;
-    let x4 = u3 * x3;
-    let x5 = p_r_r * x4;
-    let x6 = 2.0 * x5;
-    let x7 = x1 * x6;
-    let x8 = x2.powi(2);
-    let x9 = x0 * x8;
-    let x10 = u2.powi(2);
-    let x11 = q3.sin();
-    let x12 = p_m_b * x11;
-    let x13 = p_r_r * x10 * x12;
-    let x14 = p_r_r * x11;
-    let x15 = x10 * x14;
-    let x16 = x15 * x9;
-    let x17 = x11.powi(2);
-    let x18 = u3.powi(2) + x10 * x17;
-    let x19 = p_r_r * x18;
-    let x20 = x0 * x19;
-    let x21 = p_m_f * x19;
-    let x22 = x0 * x11;
-    let x23 = p_m_h * x19;
-    let x24 = p_m_r * x11;
-    let x25 = t_mass * x11;
-    let x26 = q6.cos();
-    let x27 = q4.sin();
-    let x28 = x1 * x27;
-    let x29 = q6.sin();
-    let x30 = x2 * x29;
-    let x31 = q4.cos();
-    let x32 = x11 * x26;
-    let x33 = x30 + x31 * x32;
-    let x34 = u3 * x31;
-    let x35 = x27 * x3;
-    let x36 = u6 + x34 - x35;
-    let x37 = u4 * x26;
-    let x38 = u3 * x27;
-    let x39 = x30 * x31 + x32;
-    let x40 = u2 * x39 + x29 * x38 + x37;
-    let x41 = t_hinge_height + t_z;
-    let x42 = t_mass * x41;
-    let x43 = x42 * (x36.powi(2) + x40.powi(2));
-    let x44 = x0 * x31;
-    let x45 = x11 * x44 + x28;
-    let x46 = -u3 * x31 + x35;
-    let x47 = -x46;
-    let x48 = x3 * x31;
-    let x49 = x38 + x48;
-    let x50 = p_x_b * x49;
-    let x51 = p_r_r + p_z_b;
-    let x52 = -x47 * x51 + x50;
-    let x53 = u2 * x11;
-    let x54 = u4 + x53;
-    let x55 = x54.powi(2);
-    let x56 = p_x_b * x4 + x51 * x55;
-    let x57 = p_m_b * (-x47 * x52 + x56);
-    let x58 = p_c + p_w;
-    let x59 = p_r_r * x47 - x49 * x58;
-    let x60 = -x59;
-    let x61 = p_r_r * x55 + x4 * x58;
-    let x62 = -x47 * x60 + x61;
-    let x63 = x45 * x62;
-    let x64 = x1 * x31;
-    let x65 = x0 * x27;
-    let x66 = x11 * x65 - x64;
-    let x67 = p_x_b * x55 - x4 * x51;
-    let x68 = p_m_b * (x49 * x52 + x67);
-    let x69 = x49 * x60 - x5 + x55 * x58;
-    let x70 = x66 * x69;
-    let x71 = t_x * x49;
-    let x72 = p_r_r - t_hinge_height;
-    let x73 = -x47 * x72 + x71;
-    let x74 = t_x * x4 + x55 * x72;
-    let x75 = t_mass * (-x47 * x73 + x74);
-    let x76 = t_x * x55 - x4 * x72;
-    let x77 = x49 * x73 + x76;
-    let x78 = t_mass * x77;
-    let x79 = x46 * x54;
-    let x80 = -u4 * x34 + u4 * x35 + x34 * x53;
-    let x81 = u4 * x38;
-    let x82 = u4 * x48;
-    let x83 = x38 * x53;
-    let x84 = x81 + x82 - x83;
-    let x85 = p_x_b * x79 + p_x_b * x80 - x49 * x51 * x54 - x51 * x84;
-    let x86 = -p_m_b * x85;
-    let x87 = x0 * x2;
-    let x88 = x49 * x54;
-    let x89 = p_r_r * x84 + p_r_r * x88 - x58 * x79 - x58 * x80;
-    let x90 = p_m_f * x89;
-    let x91 = p_m_h * x89;
-    let x92 = t_x * x79 + t_x * x80 - x49 * x54 * x72 - x72 * x84;
-    let x93 = -x92;
-    let x94 = t_mass * x93;
-    let x95 = x11 * x29;
-    let x96 = -x2 * x26 + x31 * x95;
-    let x97 = -x96;
-    let x98 = u4 * x29;
-    let x99 = x2 * x26;
-    let x100 = x31 * x99;
-    let x101 = -x100 + x95;
-    let x102 = u2 * x101 - u3 * x26 * x27 + x98;
-    let x103 = -x102;
-    let x104 = x103 * x40;
-    let x105 = x104 + x84;
-    let x106 = t_mass * x105 * x41;
-    let x107 = u6 * x98;
-    let x108 = x34 * x98;
-    let x109 = x26 * x38;
-    let x110 = u6 * x109;
-    let x111 = x27 * x30;
-    let x112 = u4 * x111;
-    let x113 = u2 * (-u3 * x99 - u6 * x100 + u6 * x95 + x112 + x34 * x95);
-    let x114 = x103 * x36 - x107 + x108 + x110 - x113;
-    let x115 = x114 * x42;
-    let x116 = q5.cos();
-    let x117 = p_lam.sin();
-    let x118 = x117 * x27;
-    let x119 = p_lam.cos();
-    let x120 = x119 * x31;
-    let x121 = x118 - x120;
-    let x122 = -x121;
-    let x123 = x1 * x122;
-    let x124 = q5.sin();
-    let x125 = x124 * x2;
-    let x126 = x117 * x31;
-    let x127 = x119 * x27;
-    let x128 = x126 + x127;
-    let x129 = x11 * x116;
-    let x130 = x125 + x128 * x129;
-    let x131 = x0 * x130 - x116 * x123;
-    let x132 = p_c * x119 - p_r_f * x117;
-    let x133 = -x132;
-    let x134 = u3 * x121;
-    let x135 = x125 * x128 + x129;
-    let x136 = u4 * x116;
-    let x137 = u2 * x135 + x136;
-    let x138 = x124 * x134 + x137;
-    let x139 = x138.powi(2);
-    let x140 = p_c * x117 + p_r_f * x119;
-    let x141 = u4 * x124;
-    let x142 = u5 * x141;
-    let x143 = u5 * x116;
-    let x144 = x118 * x143 - x120 * x143 + x126 * x141 + x127 * x141;
-    let x145 = x11 * x124;
-    let x146 = u3 * x128;
-    let x147 = -u3 * x116 * x2 + u5 * x145 + x145 * x146
-        - x2 * (-x118 * x141 + x120 * x141 + x126 * x143 + x127 * x143);
-    let x148 = -u2 * x147 + u3 * x144 - x142;
-    let x149 = x122 * x3;
-    let x150 = u5 + x146;
-    let x151 = x149 + x150;
-    let x152 = u3 * x122;
-    let x153 = x116 * x2;
-    let x154 = -x11 * x124 + x128 * x153;
-    let x155 = -x154;
-    let x156 = u2 * x155 + x141;
-    let x157 = x116 * x152 + x156;
-    let x158 = x133 * x151 + x140 * x157;
-    let x159 = x133 * x139 + x140 * x148 + x151 * x158;
-    let x160 = p_m_f * x159;
-    let x161 = x0 * x121;
-    let x162 = x1 * x128 - x11 * x161;
-    let x163 = x139 * x140;
-    let x164 = x133 * x148 - x157 * x158 - x163;
-    let x165 = p_m_f * x164;
-    let x166 = p_z_h * x117;
-    let x167 = -p_x_h + x58;
-    let x168 = -x167;
-    let x169 = -x119 * x168 + x166;
-    let x170 = -x169;
-    let x171 = p_z_h * x119;
-    let x172 = x117 * x168 + x171;
-    let x173 = x151 * x170 - x157 * x172;
-    let x174 = x139 * x170 - x148 * x172 + x151 * x173;
-    let x175 = p_m_h * x174;
-    let x176 = x139 * x172 + x148 * x170 - x157 * x173;
-    let x177 = p_m_h * x176;
-    let x178 = x121 * x124;
-    let x179 = -x116 * x2 + x128 * x145;
-    let x180 = -x179;
-    let x181 = x0 * x180 - x1 * x178;
-    let x182 = x128 * x3;
-    let x183 = u4 * x182;
-    let x184 = u2 * u3 * x11 * x121 - u4 * x134 - x183;
-    let x185 = x121 * x3;
-    let x186 = x150 - x185;
-    let x187 = -x116 * x134 + x156;
-    let x188 = x138 * x187;
-    let x189 = u5 * x124;
-    let x190 = u2
-        * (u3 * x125
-            + u5 * x129
-            + x129 * x146
-            + x2 * (x118 * x136 - x120 * x136 + x126 * x189 + x127 * x189))
-        - u3 * (-x118 * x189 + x120 * x189 + x126 * x136 + x127 * x136)
-        + u5 * x136;
-    let x191 = x132 * x184 + x132 * x188 + x138 * x140 * x186 - x140 * x190;
-    let x192 = -x191;
-    let x193 = p_m_f * x192;
-    let x194 = -x117 * x167 + x171;
-    let x195 = -x138 * x186 * x194 + x169 * x184 + x169 * x188 + x190 * x194;
-    let x196 = -x195;
-    let x197 = p_m_h * x196;
-    let x198 = x0 * x6;
-    let x199 = x1 * x8;
-    let x200 = x15 * x199;
-    let x201 = x1 * x19;
-    let x202 = x1 * x11;
-    let x203 = x11 * x28 + x44;
-    let x204 = x203 * x69;
-    let x205 = -x11 * x64 + x65;
-    let x206 = x205 * x62;
-    let x207 = x1 * x2;
-    let x208 = x1 * x130 - x116 * x161;
-    let x209 = -x0 * x128 + x11 * x123;
-    let x210 = -x1 * x179 + x124 * x161;
-    let x211 = p_i_ryy * x4;
-    let x212 = drive_torque + x211;
-    let x213 = p_r_r.powi(2);
-    let x214 = 2.0 * u3 * x53;
-    let x215 = x2 * x213 * x214;
-    let x216 = q6 * t_stiffness;
-    let x217 = t_damping * u6;
-    let x218 = -lean_torque + x216 + x217;
-    let x219 = x2 * x27;
-    let x220 = p_r_r * x27;
-    let x221 = x220 * x42;
-    let x222 = p_x_b * x27 - x31 * x51;
-    let x223 = p_r_r * x214;
-    let x224 = p_r_r * x31;
-    let x225 = x224 - x27 * x58;
-    let x226 = x2 * x223 * x225;
-    let x227 = p_x_b * x31 + x27 * x51;
-    let x228 = x12 * x227;
-    let x229 = p_r_r * x10;
-    let x230 = p_m_f * x15;
-    let x231 = x220 + x31 * x58;
-    let x232 = x231 * x8;
-    let x233 = p_m_h * x15;
-    let x234 = t_x * x27 - x31 * x72;
-    let x235 = x18 * x221;
-    let x236 = t_x * x31;
-    let x237 = x27 * x72;
-    let x238 = x236 + x237;
-    let x239 = x238 * x8;
-    let x240 = x21 * x231;
-    let x241 = x23 * x231;
-    let x242 = x11 * x238;
-    let x243 = x27.powi(2);
-    let x244 = x243 * x30 + x31 * x39;
-    let x245 = x46 * x51 + x50;
-    let x246 = x12 * (x245 * x46 + x56);
-    let x247 = x12 * (x245 * x49 + x67);
-    let x248 = -x49 * x59 - x5 + x55 * x58;
-    let x249 = p_m_f * x248;
-    let x250 = p_m_h * x248;
-    let x251 = -x46 * x59 + x61;
-    let x252 = p_m_f * x251;
-    let x253 = x11 * x58;
-    let x254 = p_m_h * x251;
-    let x255 = x46 * x72 + x71;
-    let x256 = x255 * x46 + x74;
-    let x257 = x25 * x256;
-    let x258 = x11 * x220;
-    let x259 = x11 * x224;
-    let x260 = x255 * x49 + x76;
-    let x261 = x25 * x260;
-    let x262 = x122 * x133;
-    let x263 = x2 * x262;
-    let x264 = p_g * p_m_f;
-    let x265 = u7 + x54;
-    let x266 = x265 * x49;
-    let x267 = p_i_ryy * x266;
-    let x268 = u7 * x49 + x84;
-    let x269 = x39 * x42;
-    let x270 = -u7 * x47 + x80;
-    let x271 = x2 * x31;
-    let x272 = -x102 * x40 + x81 + x82 - x83;
-    let x273 = x41.powi(2);
-    let x274 = t_mass * x273;
-    let x275 = x272 * x42;
-    let x276 = p_i_byy * x4;
-    let x277 = -p_i_bxx * x46 + p_i_bxz * x49;
-    let x278 = x277 * x49;
-    let x279 = -p_i_bxz * x46 + p_i_bzz * x49;
-    let x280 = x279 * x46;
-    let x281 = p_m_b * x227;
-    let x282 = x2 * x281;
-    let x283 = x27 * x99;
-    let x284 = x2 * x231;
-    let x285 = x124 * x135;
-    let x286 = x140 * x285;
-    let x287 = x140 * x155;
-    let x288 = x263 + x287;
-    let x289 = -x116 * x288 + x286;
-    let x290 = x2 * x230;
-    let x291 = t_mass * x238;
-    let x292 = x2 * x291;
-    let x293 = -x108;
-    let x294 = x102 * x36 + x107 - x110 + x113 + x293;
-    let x295 = x11 * x294 * x42;
-    let x296 = p_i_byy * x88;
-    let x297 = x119 * x167 + x166;
-    let x298 = x121 * x2;
-    let x299 = x154 * x194 + x297 * x298;
-    let x300 = x116 * x299 + x194 * x285;
-    let x301 = x2 * x233;
-    let x302 = u2 * u3;
-    let x303 = x134 + x182;
-    let x304 = u5 * x303;
-    let x305 = u5 * x54;
-    let x306 = x141 * x146;
-    let x307 = x124 * x305 + x141 * x185 - x306;
-    let x308 = p_i_fyy * (-x116 * x304 + x179 * x302 + x307);
-    let x309 = x128 * x132;
-    let x310 = x116 * x121;
-    let x311 = x140 * x310;
-    let x312 = x132 * x298 + x287;
-    let x313 = p_m_f * x6;
-    let x314 = x128 * x135;
-    let x315 = x116 * x314;
-    let x316 = x124 * x288;
-    let x317 = x194 * x310;
-    let x318 = p_m_h * x6;
-    let x319 = x132 * x135;
-    let x320 = x116 * x117;
-    let x321 = x119 * x140;
-    let x322 = x116 * x135;
-    let x323 = x135 * x169;
-    let x324 = x155 * x194;
-    let x325 = x169 * x298 - x324;
-    let x326 = x124 * x325;
-    let x327 = t_i_xx + t_i_zz;
-    let x328 = u6 * x26;
-    let x329 = u6 * x29;
-    let x330 = x302 * x33 + x328 * x54 + x329 * x49 - x34 * x37 + x35 * x37;
-    let x331 = t_i_xx * x36;
-    let x332 = t_i_xz * x103 + x331;
-    let x333 = t_i_xz * x36;
-    let x334 = t_i_zz * x103 + x333;
-    let x335 = u2 * x112;
-    let x336 = x329 * x54;
-    let x337 = t_i_xx * x84;
-    let x338 = x104 * x327;
-    let x339 = t_i_xz * x330;
-    let x340 = x334 * x40;
-    let x341 = x119 * x194;
-    let x342 = u8 + x138;
-    let x343 = x187 * x342;
-    let x344 = p_i_fxx * x343;
-    let x345 = p_i_fyy * x343;
-    let x346 = -u4 * x152 - u8 * x157 + x152 * x53 + x183;
-    let x347 = p_i_fxx * x346;
-    let x348 = x186 * x342;
-    let x349 = x136 * x146;
-    let x350 = -u2 * x147 + u3 * x144 - x142;
-    let x351 = p_m_f * (-x132 * x139 + x140 * x350 + x158 * x186);
-    let x352 = p_r_r * x121;
-    let x353 = x129 * x352;
-    let x354 = p_m_f * (x132 * x350 + x158 * x187 + x163);
-    let x355 = x128 * x14;
-    let x356 = p_r_r * x117 - x119 * x58;
-    let x357 = x11 * x356;
-    let x358 = p_r_r * x119;
-    let x359 = x117 * x58;
-    let x360 = x125 * x231 + x129 * x358 + x129 * x359;
-    let x361 = x169 * x186 + x187 * x194;
-    let x362 = p_m_h * (x139 * x169 + x186 * x361 + x194 * x350);
-    let x363 = p_m_h * (x139 * x194 - x169 * x350 + x187 * x361);
-    let x364 = p_m_f * x191;
-    let x365 = x145 * x352;
-    let x366 = x145 * x358 + x145 * x359 - x153 * x231;
-    let x367 = p_m_h * x195;
-    let x368 = x180 * x302;
-    let x369 = u3 * x122 - x182;
-    let x370 = -u5 * x116 * x369 - u5 * x124 * x54 + x141 * x149 + x306 + x368;
-    let x371 = x117 * x121;
-    let x372 = x2 * x371;
-    let x373 = x119 * x121;
-    let x374 = x116 * x373;
-    let x375 = x117 * x128 - x374;
-    let x376 = u5 * x117;
-    let x377 = x119 * x141 + x376;
-    let x378 = u2 * (x119 * x155 - x372) + u3 * x375 + x377;
-    let x379 = x117 * x141;
-    let x380 = x119 * x128;
-    let x381 = x117 * x122;
-    let x382 = x116 * x381 - x380;
-    let x383 = x119 * x122;
-    let x384 = -x117 * x155 + x2 * x383;
-    let x385 = u2 * x384 - u3 * x382 + u5 * x119 - x379;
-    let x386 = p_i_hxz * x378 + p_i_hzz * x385;
-    let x387 = p_i_hxx * x378 + p_i_hxz * x385;
-    let x388 = p_i_hyy * x138;
-    let x389 = x116 * x380;
-    let x390 = u3 * u4;
-    let x391 = u5 * x119;
-    let x392 = x124 * x303;
-    let x393 = u4 * x3;
-    let x394 = x116 * x54;
-    let x395 = x302 * (x11 * x371 + x119 * x130) + x391 * x394;
-    let x396 = -x375 * x393 - x390 * (x371 + x389) + x391 * x392 + x395;
-    let x397 = x376 * x394;
-    let x398 = x11 * x373 - x117 * x130;
-    let x399 = u2 * u4 * x2 * x382 + u3 * u4 * (x116 * x117 * x128 - x373) + x302 * x398
-        - x376 * x392
-        - x397;
-    let x400 = x11 * x225;
-    let x401 = p_g * p_m_h;
-    let x402 = x32 * x42;
-    let x403 = p_g * x42;
-    let x404 = x29 * x43;
-    let x405 = x29 * x41 * x75;
-    let x406 = x265 * x47;
-    let x407 = x106 * x26;
-    let x408 = x124.powi(2);
-    let x409 = x121 * x408;
-    let x410 = x140 * x409;
-    let x411 = x128 * x133;
-    let x412 = x116 * x122;
-    let x413 = x140 * x412 + x411;
-    let x414 = x116 * x413 - x410;
-    let x415 = -x84;
-    let x416 = -x80;
-    let x417 = x116 * x121 * x194 - x128 * x169;
-    let x418 = x116 * x417 + x194 * x409;
-    let x419 = x27 * x29;
-    let x420 = x114 * x274;
-    let x421 = u5 * x369;
-    let x422 = x116 * x421 + x307 - x368;
-    let x423 = x121.powi(2);
-    let x424 = x132 * x423;
-    let x425 = x169 * x423;
-    let x426 = p_m_f * x69;
-    let x427 = x116 * x140;
-    let x428 = p_m_f * x62;
-    let x429 = x128 * x170;
-    let x430 = -x172 * x412 + x429;
-    let x431 = p_m_h * x69;
-    let x432 = x116 * x172;
-    let x433 = p_m_h * x62;
-    let x434 = -u2 * x101 + x109 - x98;
-    let x435 = t_i_zz * x434 + x333;
-    let x436 = t_i_xz * x434 + x331;
-    let x437 = x327 * (x108 + x302 * x97 + x328 * x49 - x335 - x336) - x36 * x435 + x434 * x436;
-    let x438 = x327 * x40;
-    let x439 = -x330;
-    let x440 = t_i_xz * x415 + t_i_zz * x439 + x36 * x438 - x40 * x436;
-    let x441 = x157 * x342;
-    let x442 = x151 * x342;
-    let x443 = p_i_fxx * x442
-        + p_i_fxx
-            * (u2 * u3 * x130 + u5 * x116 * x54 - u8 * x151 - x124 * x421 - x136 * x149 - x349)
-        - p_i_fyy * x442;
-    let x444 = x124 * x225;
-    let x445 = p_r_r * x116;
-    let x446 = x117 * x128;
-    let x447 = x116 * x383 + x446;
-    let x448 = u2 * (x119 * x155 + x2 * x381) + u3 * x447 + x377;
-    let x449 = -x382;
-    let x450 = u2 * x384 + u3 * x449 - x379 + x391;
-    let x451 = p_i_hxz * x448 + p_i_hzz * x450;
-    let x452 = p_i_hxx * x448 + p_i_hxz * x450;
-    let x453 = p_i_hyy * x370 - x448 * x451 + x450 * x452;
-    let x454 = -x124 * x152 + x137;
-    let x455 = p_i_hyy * x454;
-    let x456 = x124 * x369;
-    let x457 = x390 * (x381 - x389) - x391 * x456 - x393 * x447 + x395;
-    let x458 = x302 * x398 + x376 * x456 + x390 * (x116 * x446 + x383) - x393 * x449 - x397;
-    let x459 = p_i_hxz * x457 + p_i_hzz * x458 + x448 * x455 - x452 * x454;
-    let x460 = p_i_hxx * x457 + p_i_hxz * x458 - x450 * x455 + x451 * x454;
-    let x461 = 2.0 * p_r_r * u2;
-    let x462 = x42 * x461;
-    let x463 = x116.powi(2);
-    let x464 = x122 * x463;
-    let x465 = x128 * x140;
-    let x466 = x128 * x172;
-    let x467 = x117 * x140;
-    let x468 = x117 * x172;
-    let x469 = x358 + x359;
-    let x470 = x116 * x469;
-    let x471 = x124 * x469;
-    let x472 = x117 * x124;
-    let x473 = p_m_f * x132;
-    let x474 = x2 * x229;
-    let x475 = x129 * x474;
-    let x476 = p_m_h * x169;
-    let x477 = x125 * x134 * x461;
+    let x0 = c3 * u2;
+    let x1 = u3 * x0;
+    let x2 = c2 * x1;
+    let x3 = s2 * s3;
+    let x4 = u2.powi(2);
+    let x5 = c3.powi(2);
+    let x6 = x4 * x5;
+    let x7 = x3 * x6;
+    let x8 = s3.powi(2);
+    let x9 = u3.powi(2) + x4 * x8;
+    let x10 = k.k6 * x9;
+    let x11 = k.k171 * x10;
+    let x12 = k.k172 * x10;
+    let x13 = k.k173 * x10;
+    let x14 = k.k174 * x10;
+    let x15 = c2 * s4;
+    let x16 = c3 * s6;
+    let x17 = c6 * s3;
+    let x18 = c4 * x17;
+    let x19 = x16 + x18;
+    let x20 = c4 * u3;
+    let x21 = s4 * x0;
+    let x22 = u6 + x20 - x21;
+    let x23 = c6 * u4;
+    let x24 = s4 * u3;
+    let x25 = c4 * x16;
+    let x26 = x17 + x25;
+    let x27 = s6 * x24 + u2 * x26 + x23;
+    let x28 = k.k46 * (x22.powi(2) + x27.powi(2));
+    let x29 = k.k174 * x28;
+    let x30 = c2 * c4;
+    let x31 = s2 * s4;
+    let x32 = -s3 * x31 + x30;
+    let x33 = s3 * u2;
+    let x34 = u4 + x33;
+    let x35 = x34.powi(2);
+    let x36 = c4 * x0;
+    let x37 = x24 + x36;
+    let x38 = -x20 + x21;
+    let x39 = k.k258 * x38 + k.k29 * x37;
+    let x40 = k.k28 * x1 + k.k30 * x35 - x37 * x39;
+    let x41 = k.k171 * x40;
+    let x42 = c4 * s2;
+    let x43 = s3 * x42 + x15;
+    let x44 = k.k30 * x1 + k.k44 * x35 - x38 * x39;
+    let x45 = k.k171 * x44;
+    let x46 = k.k15 * x37 + k.k17 * x38;
+    let x47 = k.k6 * x1 + k.k8 * x35 - x37 * x46;
+    let x48 = x32 * x47;
+    let x49 = k.k5 * x35 + k.k8 * x1 - x38 * x46;
+    let x50 = x43 * x49;
+    let x51 = k.k259 * x38 + k.k40 * x37;
+    let x52 = k.k38 * x1 + k.k41 * x35 - x37 * x51;
+    let x53 = k.k174 * x52;
+    let x54 = k.k41 * x1 + k.k45 * x35 - x38 * x51;
+    let x55 = k.k174 * x54;
+    let x56 = x34 * x37;
+    let x57 = x34 * x38;
+    let x58 = -u4 * x20 + u4 * x21 + x20 * x33;
+    let x59 = u4 * x24 + u4 * x36 - x24 * x33;
+    let x60 = k.k260 * x56 + k.k29 * x57 + k.k29 * x58 + k.k44 * x59;
+    let x61 = c3 * s2;
+    let x62 = k.k15 * x57 + k.k15 * x58 + k.k26 * x56 + k.k5 * x59;
+    let x63 = x61 * x62;
+    let x64 = k.k261 * x56 + k.k40 * x57 + k.k40 * x58 + k.k45 * x59;
+    let x65 = c3 * c6;
+    let x66 = s3 * s6;
+    let x67 = -c4 * x66 + x65;
+    let x68 = s6 * u4;
+    let x69 = c6 * x24;
+    let x70 = c4 * x65;
+    let x71 = -x66 + x70;
+    let x72 = u2 * x71 - x68 + x69;
+    let x73 = x27 * x72;
+    let x74 = k.k262 * x59 + k.k39 * x73;
+    let x75 = k.k174 * x74;
+    let x76 = x20 * x68;
+    let x77 = c3 * s4;
+    let x78 = k.k39
+        * (-u2 * (-u3 * x65 + u6 * x66 - u6 * x70 + x20 * x66 + x68 * x77) - u6 * x68
+            + u6 * x69
+            + x22 * x72
+            + x76);
+    let x79 = k.k174 * x78;
+    let x80 = c4 * k.k9;
+    let x81 = k.k2 * s4;
+    let x82 = x80 + x81;
+    let x83 = c4 * k.k2;
+    let x84 = k.k0 * s4;
+    let x85 = x83 + x84;
+    let x86 = s2 * x85;
+    let x87 = c2 * x82 + s3 * x86;
+    let x88 = c5 * u4;
+    let x89 = c4 * k.k1;
+    let x90 = k.k9 * s4;
+    let x91 = x89 + x90;
+    let x92 = s5 * x91;
+    let x93 = c5 * s3;
+    let x94 = c3 * s5;
+    let x95 = x82 * x94 + x93;
+    let x96 = u2 * x95 + u3 * x92 + x88;
+    let x97 = x96.powi(2);
+    let x98 = s5 * u4;
+    let x99 = c5 * u5;
+    let x100 = c3 * c5;
+    let x101 = s3 * s5;
+    let x102 = u3 * x82;
+    let x103 = u2
+        * (c3 * (x80 * x99 + x81 * x99 + x83 * x98 + x84 * x98) + u3 * x100
+            - u5 * x101
+            - x101 * x102)
+        + u3 * (x80 * x98 + x81 * x98 + x89 * x99 + x90 * x99)
+        - u5 * x98;
+    let x104 = u3 * x85;
+    let x105 = c4 * k.k0;
+    let x106 = k.k1 * s4;
+    let x107 = x105 + x106;
+    let x108 = x100 * x107 + x101;
+    let x109 = c5 * x104 + u2 * x108 + x98;
+    let x110 = x0 * x85;
+    let x111 = u5 + x102 + x110;
+    let x112 = k.k14 * x109 + k.k4 * x111;
+    let x113 = k.k12 * x103 + k.k14 * x97 + x109 * x112;
+    let x114 = k.k172 * x113;
+    let x115 = k.k33 * x109 + k.k34 * x111;
+    let x116 = k.k33 * x97 + k.k36 * x103 + x109 * x115;
+    let x117 = k.k173 * x116;
+    let x118 = c2 * x85;
+    let x119 = x107 * x93;
+    let x120 = -x119 + x94;
+    let x121 = c5 * x118 - s2 * x120;
+    let x122 = k.k12 * x97 + k.k7 * x103 - x111 * x112;
+    let x123 = k.k172 * x122;
+    let x124 = k.k35 * x103 + k.k36 * x97 - x111 * x115;
+    let x125 = k.k173 * x124;
+    let x126 = x100 - x101 * x82;
+    let x127 = c2 * x92 - s2 * x126;
+    let x128 = u4 * x104;
+    let x129 = x0 * x107;
+    let x130 = x104 * x33;
+    let x131 = u4 * x129 + x128 - x130;
+    let x132 = x111 * x96;
+    let x133 = x109 * x96;
+    let x134 = s5 * u5;
+    let x135 = u3 * x94;
+    let x136 = u2
+        * (c3 * (x134 * x80 + x134 * x81 + x88 * x89 + x88 * x90) - u3 * x119 + u5 * x93 + x135)
+        + u3 * (x105 * x88 + x106 * x88 + x134 * x89 + x134 * x90)
+        + u5 * x88;
+    let x137 = k.k14 * x136 + k.k4 * x131 + k.k4 * x133 + k.k7 * x132;
+    let x138 = k.k172 * x137;
+    let x139 = k.k33 * x136 + k.k34 * x131 + k.k34 * x133 + k.k35 * x132;
+    let x140 = k.k173 * x139;
+    let x141 = s2 * x1;
+    let x142 = c2 * s3;
+    let x143 = x142 * x6;
+    let x144 = x10 * x142;
+    let x145 = s3 * x15 + x42;
+    let x146 = x145 * x47;
+    let x147 = s3 * x30 - x31;
+    let x148 = x147 * x49;
+    let x149 = k.k171 * x60;
+    let x150 = c2 * c3;
+    let x151 = k.k172 * x62;
+    let x152 = k.k173 * x62;
+    let x153 = k.k174 * x64;
+    let x154 = c2 * x120 + c5 * x86;
+    let x155 = -s2 * x82 + s3 * x118;
+    let x156 = c2 * x126 + s2 * x92;
+    let x157 = c3 * u3 * x33;
+    let x158 = k.k190 * x1;
+    let x159 = -drive_torque + x158;
+    let x160 = k.k204 * u6 + k.k205 * q6 + lean_torque;
+    let x161 = k.k180 * (c4 * k.k28 + k.k30 * s4);
+    let x162 = c4 * k.k6;
+    let x163 = k.k8 * s4 + x162;
+    let x164 = x157 * x163;
+    let x165 = c4 * k.k38 + k.k41 * s4;
+    let x166 = c4 * k.k29 + k.k28 * s4;
+    let x167 = s3 * x6;
+    let x168 = k.k6 * s4;
+    let x169 = c4 * k.k15 + x168;
+    let x170 = x167 * x169;
+    let x171 = c4 * k.k40;
+    let x172 = k.k38 * s4;
+    let x173 = x171 + x172;
+    let x174 = x173 * x5;
+    let x175 = c4 * k.k30 + k.k44 * s4;
+    let x176 = k.k200 * s3;
+    let x177 = c4 * k.k8 + k.k5 * s4;
+    let x178 = c3 * s3;
+    let x179 = x178 * (x169 + x177);
+    let x180 = c4 * k.k41 + k.k45 * s4;
+    let x181 = k.k203 * s3;
+    let x182 = x11 * x175;
+    let x183 = x12 * x177;
+    let x184 = x13 * x177;
+    let x185 = x14 * x180;
+    let x186 = s4.powi(2);
+    let x187 = c4 * x26 + x16 * x186;
+    let x188 = k.k184 * x1;
+    let x189 = x168 * x9;
+    let x190 = k.k189 * s4;
+    let x191 = k.k177 * x47;
+    let x192 = k.k178 * x47;
+    let x193 = k.k212 * x40;
+    let x194 = k.k213 * x52;
+    let x195 = k.k208 * x44;
+    let x196 = s3 * x49;
+    let x197 = k.k211 * x54;
+    let x198 = c4 * s3;
+    let x199 = x198 * x47;
+    let x200 = k.k189 * x198;
+    let x201 = s3 * s4;
+    let x202 = s4 * x196;
+    let x203 = s5 * x95;
+    let x204 = c3 * x85;
+    let x205 = k.k14 * x108 + k.k4 * x204;
+    let x206 = c5 * x205 + k.k7 * x203;
+    let x207 = x178 * x4;
+    let x208 = k.k187 * x207;
+    let x209 = k.k33 * x108 + k.k34 * x204;
+    let x210 = c5 * x209 + k.k35 * x203;
+    let x211 = k.k188 * x207;
+    let x212 = k.k216 * x52;
+    let x213 = u7 + x34;
+    let x214 = x213 * x37;
+    let x215 = k.k197 * x214 + k.k263 * (u7 * x37 + x59) + k.k55 * x214;
+    let x216 = x213 * x38;
+    let x217 = k.k103 * x216 + k.k190 * x216 + k.k197 * (u7 * x38 + x58);
+    let x218 = c3 * c4;
+    let x219 = k.k7 * x108;
+    let x220 = k.k35 * x108;
+    let x221 = s4 * x65;
+    let x222 = k.k101 * x37 + k.k264 * x38;
+    let x223 = k.k107 * x37 + k.k265 * x38;
+    let x224 = k.k191 * x1 - x222 * x38 - x223 * x37;
+    let x225 = c3 * x169;
+    let x226 = k.k213 * x78;
+    let x227 = k.k102 * x59 + k.k191 * x57 + k.k198 * x58 - x223 * x34;
+    let x228 = k.k216 * x78;
+    let x229 = k.k12 * x82;
+    let x230 = c5 * x85;
+    let x231 = k.k7 * x230;
+    let x232 = k.k181 * x1;
+    let x233 = k.k36 * x82;
+    let x234 = k.k35 * x230;
+    let x235 = k.k182 * x1;
+    let x236 = x104 + x129;
+    let x237 = u5 * x236;
+    let x238 = u5 * x34;
+    let x239 = u2 * u3;
+    let x240 = c5 * x237 + s5 * x238 - x126 * x239;
+    let x241 = k.k199 * (x0 * x91 * x98 - x102 * x98 + x240);
+    let x242 = k.k102 * x58
+        + k.k108 * x59
+        + k.k266 * u6
+        + k.k267 * q6
+        + k.k268 * x56
+        + lean_torque
+        + x222 * x34;
+    let x243 = x85 * x95;
+    let x244 = c5 * x107;
+    let x245 = x244 * x95;
+    let x246 = s5 * x205;
+    let x247 = s5 * x209;
+    let x248 = c5 * x95;
+    let x249 = k.k172 * x47;
+    let x250 = k.k173 * x47;
+    let x251 = k.k172 * x49;
+    let x252 = k.k173 * x49;
+    let x253 = k.k105 * x22 + k.k99 * x72;
+    let x254 = s6 * u6;
+    let x255 = c6 * u6;
+    let x256 = k.k105 * x72 + k.k116 * x22;
+    let x257 = k.k193 * (-x21 * x68 + x239 * x67 - x254 * x34 + x255 * x37 + x76) + x22 * x253
+        - x256 * x72;
+    let x258 = x19 * x239 - x20 * x23 + x21 * x23 + x254 * x37 + x255 * x34;
+    let x259 = k.k100 * x59 + k.k127 * x258 + k.k269 * x22 * x27 - x256 * x27;
+    let x260 = k.k106 * x59;
+    let x261 = k.k95 * x73;
+    let x262 = k.k100 * x258;
+    let x263 = x253 * x27;
+    let x264 = x260 - x261 + x262 + x263;
+    let x265 = x85 * x93;
+    let x266 = u8 + x96;
+    let x267 = x109 * x266;
+    let x268 = u4 * x0;
+    let x269 = k.k199 * x267 + k.k270 * (-u8 * x109 - x128 + x130 + x268 * x82) + k.k52 * x267;
+    let x270 = k.k159 * s3;
+    let x271 = k.k214 * x122;
+    let x272 = k.k215 * x124;
+    let x273 = s3 * x82;
+    let x274 = k.k69 * x93 + k.k70 * x93 + x169 * x94;
+    let x275 = k.k47 * x113;
+    let x276 = k.k48 * x116;
+    let x277 = x111 * x266;
+    let x278 = c5 * x238;
+    let x279 = u3 * x107;
+    let x280 = s5 * x237;
+    let x281 = k.k192 * x277
+        + k.k270 * (u8 * x111 + x110 * x88 - x120 * x239 - x278 - x279 * x88 + x280)
+        + k.k53 * x277;
+    let x282 = x101 * x91;
+    let x283 = k.k64 * x101 + k.k65 * x101 + x100 * x169;
+    let x284 = c5 * s3 - x107 * x94;
+    let x285 = k.k2 * u5;
+    let x286 = k.k0 * x230 + k.k2 * x82;
+    let x287 = k.k2 * x85;
+    let x288 = c3 * x287 + k.k0 * x108;
+    let x289 = k.k0 * x98 + u2 * x288 + u3 * x286 + x285;
+    let x290 = k.k9 * u5;
+    let x291 = c5 * x287 + k.k9 * x82;
+    let x292 = k.k9 * x85;
+    let x293 = c3 * x292 + k.k2 * x108;
+    let x294 = k.k2 * x98 + u2 * x293 + u3 * x291 + x290;
+    let x295 = k.k96 * x294 + k.k97 * x289;
+    let x296 = k.k97 * x294 + k.k98 * x289;
+    let x297 = k.k117 * (-x110 * x98 + x240 + x279 * x98) + x289 * x295 - x294 * x296;
+    let x298 = -s5 * x104 + u2 * x284 + x88;
+    let x299 = u3 * u4;
+    let x300 = s3 * x91;
+    let x301 = x82 * x93 + x94;
+    let x302 = c5 * x285 * x34 + k.k1 * x280 + x239 * (k.k2 * x301 + k.k9 * x300) - x268 * x291
+        + x299 * (k.k2 * x244 + x292);
+    let x303 = k.k0 * x278 + s5 * x236 * x290 + x239 * (k.k0 * x301 + k.k2 * x300) - x268 * x286
+        + x299 * (k.k0 * x244 + x287);
+    let x304 = k.k117 * x294 * x298 + k.k195 * x302 + k.k196 * x303 + x295 * x298;
+    let x305 = k.k194 * x302 + k.k195 * x303 + k.k54 * x289 * x298 - x296 * x298;
+    let x306 = c3 * lateral_force;
+    let x307 = c3 * x4;
+    let x308 = c4 * k.k45 + k.k40 * s4;
+    let x309 = c4 * k.k44 + k.k29 * s4;
+    let x310 = c4 * k.k5 + k.k15 * s4;
+    let x311 = s3 * x310;
+    let x312 = x307 * x311;
+    let x313 = s6 * x28;
+    let x314 = s5.powi(2);
+    let x315 = x314 * x91;
+    let x316 = k.k14 * x230 + k.k4 * x82;
+    let x317 = c5 * x316 + k.k7 * x315;
+    let x318 = k.k33 * x230 + k.k34 * x82;
+    let x319 = c5 * x318 + k.k35 * x315;
+    let x320 = s4 * s6;
+    let x321 = u2 * x135 * x91;
+    let x322 = c4 * k.k223;
+    let x323 = s6 * x54;
+    let x324 = c6 * x64;
+    let x325 = x85 * x91;
+    let x326 = k.k12 * x325;
+    let x327 = x244 * x91;
+    let x328 = k.k36 * x325;
+    let x329 = c5 * x91;
+    let x330 = s5 * x310;
+    let x331 = c5 * x310;
+    let x332 = x100 * x85;
+    let x333 = c3 * x177;
+    let x334 = c5.powi(2);
+    let x335 = c5 * k.k163;
+    let x336 = x107 * x334;
+    let x337 = x314 * x82;
+    let x338 = k.k162 * s5;
+    let x339 = x334 * x85;
+    let x340 = s5 * x47;
+    let x341 = s5 * x49;
+    let x342 = c5 * x62;
+    let x343 = x307 * x93;
+    let x344 = s5 * x10 * x82;
     let mut out = [0.0; 9];
-    out[0] = -lateral_force * x0 + p_m_b * x7 - p_m_f * x16 + p_m_f * x63 + p_m_f * x7
-        - p_m_f * x70
-        - p_m_h * x16
-        + p_m_h * x63
-        + p_m_h * x7
-        - p_m_h * x70
-        - p_m_r * x16
-        + p_m_r * x7
-        - t_mass * x16
-        + t_mass * x7
-        + x106 * (x0 * x97 - x28 * x29)
-        + x115 * x66
-        - x12 * x20
-        - x13 * x9
-        - x131 * x160
-        - x131 * x175
-        + x162 * x165
-        + x162 * x177
-        + x181 * x193
-        + x181 * x197
-        - x20 * x24
-        - x20 * x25
-        - x21 * x22
-        - x22 * x23
-        + x43 * (x0 * x33 + x26 * x28)
-        + x45 * x57
-        + x45 * x75
-        - x66 * x68
-        - x66 * x78
-        + x86 * x87
-        + x87 * x90
-        + x87 * x91
-        + x87 * x94;
-    out[1] = lateral_force * x1
-        + p_m_b * x198
-        + p_m_f * x198
-        + p_m_f * x200
-        + p_m_f * x204
-        + p_m_f * x206
-        + p_m_h * x198
-        + p_m_h * x200
-        + p_m_h * x204
-        + p_m_h * x206
-        + p_m_r * x198
-        + p_m_r * x200
-        + t_mass * x198
-        + t_mass * x200
-        - x106 * (x0 * x27 * x29 - x1 * x96)
-        - x115 * x203
-        + x12 * x201
-        + x13 * x199
-        + x160 * x208
-        - x165 * x209
-        + x175 * x208
-        - x177 * x209
-        - x193 * x210
-        - x197 * x210
-        + x201 * x24
-        + x201 * x25
-        + x202 * x21
-        + x202 * x23
-        + x203 * x68
-        + x203 * x78
-        + x205 * x57
-        + x205 * x75
-        - x207 * x86
-        - x207 * x90
-        - x207 * x91
-        - x207 * x94
-        + x43 * (x0 * x26 * x27 - x1 * x33);
-    out[2] = lateral_force * (x17 * x236 + x17 * x237 + x239)
-        - p_m_b * x2 * x222 * x223
-        - p_m_b * x215
-        - p_m_f * x215
-        + p_m_f * x226
-        - p_m_h * x215
-        + p_m_h * x226
-        - p_m_r * x215
-        - p_x_b * x246
-        + t_mass * x15 * x239
-        + t_mass * x19 * x242
-        - t_mass * x2 * x223 * x234
-        - t_mass * x215
-        - t_x * x257
-        + x10 * x221 * x32 * x8
-        + x101 * (-t_i_xz * x84 - t_i_zz * x330 + x327 * x36 * x40 - x332 * x40)
-        - x11 * x212
-        + x11 * x240
-        + x11 * x241
-        - x11 * (-drive_torque + x276 + x278 + x280)
-        + x111 * x256 * x42
-        - x135 * x140 * x351
-        - x135 * x194 * x362
-        - x135 * x264 * (x121 * x132 * x2 - x263)
-        + x135 * x297 * x363
-        + x135 * x308
-        - x135 * (p_i_hyy * x370 - x378 * x386 + x385 * x387)
-        + x14 * x249
-        + x14 * x250
-        + x154
-            * (p_i_fxx * x348
-                + p_i_fxx
-                    * (-u8 * x186 + x116 * x305 + x124 * x304 + x130 * x302 + x136 * x185 - x349)
-                - p_i_fyy * x348)
-        + x19 * x228
-        + x21 * (x121 * x132 * x135 - x128 * x316 - x140 * x315)
-        + x218 * x219
-        - x219 * x272 * x274
-        + x219 * (p_i_rxx * x265 * x49 - p_i_rxx * x268 - x267)
-        + x219 * (-x337 - x338 - x339 + x340)
-        + x219 * (-p_i_bxx * x84 - p_i_bxz * x80 - x218 + x279 * x54 - x296)
-        - x220 * x246
-        - x220 * x257
-        + x220 * x275 * x95
-        - x220 * x32 * x43
-        - x224 * x247
-        - x224 * x261
-        - x224 * x295
-        + x228 * x229 * x8
-        + x23 * (x121 * x323 - x128 * x326 + x194 * x315)
-        + x230 * x232
-        + x232 * x233
-        + x235 * x32
-        + x244 * x42 * x6
-        + x247 * x51
-        - x249 * x259
-        - x249 * (-x117 * x319 + x119 * x316 + x321 * x322)
-        - x250 * x259
-        - x250 * (-x117 * x323 + x119 * x124 * x325 - x322 * x341)
-        - x252 * x253
-        - x252 * x258
-        + x252 * (x117 * x316 + x119 * x319 + x135 * x140 * x320)
-        - x253 * x254
-        - x254 * x258
-        - x254 * (x116 * x117 * x135 * x194 - x117 * x326 - x119 * x323)
-        + x260 * x269
-        + x261 * x72
-        - x271 * (p_i_rxx * x265 * x46 - p_i_rxx * x270 - p_i_ryy * x265 * x46)
-        + x271 * (p_i_bxz * x84 + p_i_byy * x79 + p_i_bzz * x80 + x277 * x54)
-        + x274 * x294 * x39
-        + x275 * (t_x * x95 - x238 * x99)
-        + x282 * x85
-        + x283 * x42 * x92
-        - x284 * x90
-        - x284 * x91
-        - x289 * x290
-        + x289 * x90
-        + x292 * x92
-        + x295 * x72
-        + x298 * (-x344 + x345 - x347)
-        + x299 * x367
-        + x300 * x301
-        - x300 * x91
-        + x312 * x364
-        + x313 * (x135 * x309 + x135 * x311 + x178 * x312)
-        + x318 * (-x135 * x317 + x178 * x299 + x297 * x314)
-        - x319 * x354
-        + x351 * x353
-        + x351 * x360
-        - x353 * x362
-        + x354 * x355
-        - x354 * x357
-        - x355 * x363
-        + x357 * x363
-        - x360 * x362
-        - x364 * x365
-        - x364 * x366
-        - x365 * x367
-        - x366 * x367
-        - x39
-            * (x103 * x332 + x327 * (u6 * x26 * x49 - x293 - x302 * x96 - x335 - x336)
-                - x334 * x36)
-        - x43 * (t_x * x32 + x238 * x30)
-        + (x117 * x155 + x2 * x373) * (p_i_hxz * x396 + p_i_hzz * x399 - x138 * x387 + x378 * x388)
-        + (x119 * x154 + x372) * (p_i_hxx * x396 + p_i_hxz * x399 + x138 * x386 - x385 * x388);
-    out[3] = lateral_force * p_r_r * x2
-        + lateral_force * x2 * x234
-        + p_g * p_m_b * p_r_r * x11
-        + p_g * p_m_b * x11 * x222
-        + p_g * p_m_f * p_r_r * x11
-        + p_g * p_m_f * (-x125 * x424 + x135 * x413 - x178 * x287)
-        + p_g * p_m_h * p_r_r * x11
-        + p_g * p_m_h * (-x125 * x425 + x135 * x417 + x178 * x324)
-        + p_g * p_m_r * p_r_r * x11
-        + p_g * p_r_r * t_mass * x11
-        + p_g * t_mass * x11 * x234
-        + p_i_fyy * x121 * x124 * x422
-        + p_m_b * p_r_r * x10 * x11 * x2 * x222
-        + p_m_b * x10 * x11 * x2 * x213
-        + 2.0 * p_m_f * p_r_r * u2 * u3 * x121 * x124 * x2 * (x309 + x311 + x413)
-        + p_m_f * p_r_r * x10 * x11 * x2 * x414
-        + p_m_f * p_r_r * x124 * x159
-        + p_m_f * x10 * x11 * x2 * x213
-        + p_m_f * x116 * x192 * x225
-        + p_m_f * x121 * x124 * x132 * x164
-        + p_m_f * x225 * x89
-        + p_m_h * p_r_r * x10 * x11 * x2 * x418
-        + p_m_h * p_r_r * x124 * x174
-        + p_m_h * x10 * x11 * x2 * x213
-        + p_m_h * x116 * x196 * x225
-        + p_m_h * x121 * x124 * x169 * x176
-        + p_m_h * x121 * x124 * x174 * x194
-        + p_m_h * x225 * x89
-        + p_m_r * x10 * x11 * x2 * x213
-        + p_r_r * t_mass * x10 * x11 * x2 * x234
-        + p_r_r * t_mass * x18 * x29 * x41 * (x243 + x31.powi(2))
-        - p_r_r * x404
-        - p_r_r * x407
-        - p_r_r * x86
-        - p_r_r * x90
-        - p_r_r * x91
-        - p_r_r * x94
+    out[0] = k.k172 * x48
+        + k.k172 * x50
+        + k.k173 * x48
+        + k.k173 * x50
+        + k.k175 * x10 * x3
+        + k.k176 * x7
+        + k.k177 * x7
+        + k.k178 * x7
+        + k.k179 * x7
+        + k.k180 * x2
+        + k.k181 * x2
+        + k.k182 * x2
+        + k.k183 * x2
+        + k.k184 * x2
+        + k.k271 * x63
+        + k.k272 * x63
+        + k.k273 * x60 * x61
+        + k.k274 * x61 * x64
+        + k.k43 * x7
+        - lateral_force * s2
+        + x11 * x3
+        + x114 * x87
+        + x117 * x87
+        + x12 * x3
+        + x121 * x123
+        + x121 * x125
+        + x127 * x138
+        + x127 * x140
+        + x13 * x3
+        + x14 * x3
+        + x29 * (c6 * x15 + s2 * x19)
+        + x32 * x41
+        + x32 * x53
+        + x32 * x79
+        + x43 * x45
+        + x43 * x55
+        + x75 * (-s2 * x67 + s6 * x15);
+    out[1] = c2 * lateral_force
+        + k.k172 * x146
+        + k.k173 * x146
+        + k.k180 * x141
+        + k.k181 * x141
+        + k.k182 * x141
+        + k.k183 * x141
+        + k.k184 * x141
+        + k.k185 * x144
+        + k.k186 * x143
+        + k.k187 * x143
+        + k.k188 * x143
+        + k.k189 * x143
+        + k.k275 * x148
+        + k.k276 * x148
+        + k.k31 * x144
+        + k.k32 * x144
+        + k.k37 * x144
+        + k.k42 * x144
+        + k.k50 * x143
+        - x114 * x155
+        - x117 * x155
+        + x123 * x154
+        + x125 * x154
+        + x138 * x156
+        + x140 * x156
+        + x145 * x41
+        + x145 * x53
+        + x145 * x79
+        - x147 * x45
+        - x147 * x55
+        - x149 * x150
+        - x150 * x151
+        - x150 * x152
+        - x150 * x153
+        - x29 * (c2 * x19 - c6 * x31)
+        + x75 * (c2 * x67 + s6 * x31);
+    out[2] = -c3 * x149 * x166 - c3 * x153 * x173
+        + c3 * x176 * (x166 + x175)
+        + c3 * x181 * (x173 + x180)
+        + k.k174 * x189 * (k.k39 * x25 + k.k46 * x26)
+        + k.k181 * x164
+        + k.k182 * x164
+        + k.k184 * x157 * x165
+        + k.k186 * x166 * x167
+        + k.k186 * x198 * x40
+        + k.k186 * x201 * x44
+        + k.k187 * x113 * x273
+        + k.k187 * x122 * x265
+        + k.k187 * x137 * x282
+        + k.k187 * x170
+        + k.k187 * x199
+        + k.k187 * x202
+        + k.k188 * x116 * x273
+        + k.k188 * x124 * x265
+        + k.k188 * x139 * x282
+        + k.k188 * x170
+        + k.k188 * x199
+        + k.k188 * x202
+        + k.k189 * s3 * x174 * x4
+        + k.k189 * x201 * x54
+        + k.k201 * x179
+        + k.k201 * x95 * (k.k12 * x204 + x205 + x219)
+        + k.k202 * x179
+        + k.k202 * x95 * (k.k36 * x204 + x209 + x220)
+        + k.k209 * x196
+        + k.k210 * x196
+        + k.k216 * s4 * x16 * x54
+        + k.k216 * x74 * x77
+        + k.k217 * x157
+        + k.k218 * x157
+        + k.k219 * x157
+        + k.k220 * x157
+        + k.k221 * x157
+        + k.k222 * s4 * x17 * x6
+        + k.k277 * x221 * x64
+        + k.k39 * x187 * x188
+        + lateral_force * (x171 * x8 + x172 * x8 + x174)
+        + s3 * x159
+        + s3 * x182
+        + s3 * x183
+        + s3 * x184
+        + s3 * x185
+        + s3 * x191
+        + s3 * x192
+        + s3 * x193
+        + s3 * x194
+        + s3 * x195
+        + s3 * x197
+        + s3 * x226
+        + s3 * (drive_torque + x224)
+        + x108 * x281
+        + x114 * x270
+        + x117 * x270
+        + x12 * (k.k12 * x243 + k.k7 * x245 + x246 * x82)
+        + x123 * x274
+        + x125 * x274
+        + x13 * (k.k35 * x245 + k.k36 * x243 + x247 * x82)
+        + x138 * x205
+        + x138 * x283
+        + x140 * x209
+        + x140 * x283
+        - x151 * x206
+        - x151 * x225
+        - x152 * x210
+        - x152 * x225
+        + x157 * x161
+        - x160 * x77
+        + x17 * x190 * x28
+        + x190 * x66 * x74
+        + x200 * x52
+        + x200 * x78
+        + x204 * x269
+        + x206 * x208
+        + x210 * x211
+        + x212 * x26
+        - x215 * x77
+        - x217 * x218
+        - x218 * x227
+        + x228 * x26
+        + x232 * (x205 * x92 + x229 * x95 + x231 * x95)
+        + x235 * (x209 * x92 + x233 * x95 + x234 * x95)
+        - x241 * x95
+        + x242 * x77
+        + x249 * (k.k1 * x246 + k.k67 * x95 + k.k68 * x248)
+        + x250 * (k.k1 * x247 + k.k81 * x95 + k.k82 * x248)
+        + x251 * (k.k72 * x95 + k.k73 * x248 + k.k9 * x246)
+        + x252 * (k.k83 * x95 + k.k84 * x248 + k.k9 * x247)
+        + x257 * x26
+        - x259 * x71
+        + x264 * x77
+        + x271 * x95
+        + x272 * x95
+        + x275 * x95
+        + x276 * x95
+        - x284 * x297
+        + x288 * x304
+        + x29 * (c6 * k.k41 * s3 - x16 * x173)
+        + x293 * x305
+        + x75 * (k.k41 * x66 + x173 * x65);
+    out[3] = c4 * x160 + c4 * x215 - c4 * x242 - c4 * x264
+        + c5 * k.k177 * x137
+        + c5 * k.k178 * x139
+        + c6 * k.k179 * x74
+        - c6 * s4 * x259
+        + c6 * x308 * x75
+        + k.k104 * x207
+        + k.k177 * s5 * x122
+        + k.k178 * s5 * x124
+        + k.k181 * x321 * (x229 + x231 + x316)
+        + k.k182 * x321 * (x233 + x234 + x318)
+        + k.k186 * x207 * x309
+        + k.k187 * x312
+        + k.k188 * x312
+        + k.k189 * x207 * x308
+        + k.k189 * x313
+        + k.k201 * x311
+        + k.k201 * (x219 * x92 + x316 * x95 + x326 * x94)
+        + k.k202 * x311
+        + k.k202 * (x220 * x92 + x318 * x95 + x328 * x94)
+        + k.k224 * s3
+        + k.k225 * s3
+        + k.k226 * s3
+        + k.k227 * s3
+        + k.k228 * s3
+        + k.k229 * x207
+        + k.k230 * x207
+        + k.k231 * x207
+        + k.k232 * x207
+        + k.k233 * x18 * x307
+        + k.k278 * x60
+        + k.k279 * x62
+        + k.k280 * x62
+        + k.k281 * x64
+        + k.k282 * x187
+        + k.k42 * x308 * x313
+        + k.k46 * s6 * x14 * (c4.powi(2) + x186)
+        + k.k6 * x306
         + roll_torque
-        + t_mass * x10 * x11 * x2 * x213
-        + t_mass * x105 * x273 * x31
-        + t_mass * x26 * x31 * x41 * x93
-        + t_mass * x27 * x29 * x41 * x77
-        - x10 * x2 * x224 * x402
-        + x116 * x121 * x443
-        - x124 * x21 * (x128 * x311 + x128 * x413 - x424)
-        - x124 * x23 * (-x128 * x317 + x128 * x417 - x425)
-        - x124 * x426 * (x119 * x413 + x133 * x371 + x140 * x374)
-        - x124 * x428 * (-x117 * x413 + x119 * x121 * x133 - x371 * x427)
-        - x124 * x431 * (x119 * x430 + x170 * x371 - x172 * x374)
-        - x124 * x433 * (-x117 * x430 + x170 * x373 + x371 * x432)
-        - x128 * (-p_i_fxx * x346 - p_i_fxx * x441 + p_i_fyy * x441)
-        - x140 * x160 * x178
-        - x160 * x444
-        - x175 * x444
-        - x178 * x453
-        - x193 * x413
-        - x193 * x445
-        - x197 * x417
-        - x197 * x445
-        - x218 * x31
-        - x222 * x86
-        - x225 * x290
-        - x225 * x301
-        - x234 * x404
-        - x234 * x407
-        - x234 * x94
-        - x244 * x403
-        - x26 * x27 * x440
-        - x264 * x400
-        - x27 * (-p_i_rxx * x270 - p_i_rxx * x406 + p_i_ryy * x406)
-        - x27
-            * (p_i_bxz * x415 + p_i_byy * x47 * x54 + p_i_bzz * x416
-                - x54 * (p_i_bxx * x47 + p_i_bxz * x49))
-        - x31 * x405
-        - x31 * (p_i_rxx * x266 - p_i_rxx * x268 - x267)
-        - x31 * (t_i_xx * x415 + t_i_xz * x439 + x40 * x435 - x434 * x438)
-        - x31
-            * (lean_torque + p_i_bxx * x415 + p_i_bxz * x416 - x216 - x217 - x296
-                + x54 * (p_i_bxz * x47 + p_i_bzz * x49))
-        - x375 * x460
-        + x382 * x459
-        - x400 * x401
-        - x414 * x90
-        - x418 * x91
-        - x419 * x420
-        - x419 * x437;
-    out[4] = lateral_force * x242 - p_g * x282 - p_g * x292 + p_i_fyy * x116 * x422
-        - p_m_b * x222 * x6
-        + p_r_r * x426
-        + p_r_r * x431
-        - p_x_b * x57
-        - t_mass * x234 * x6
-        + t_x * x106 * x29
-        - t_x * x26 * x43
-        - t_x * x75
-        - x115 * x72
-        + x116 * x132 * x165
-        + x116 * x169 * x177
-        + x116 * x175 * x194
-        - x116 * x453
-        - x119 * x124 * x460
-        - x124 * x140 * x193
-        + x124 * x194 * x197
-        - x124 * x443
-        - x160 * x427
-        + x160 * x470
-        + x165 * x356
-        + x175 * x470
-        + x177 * x356
-        + x19 * x281
-        + x19 * x291
-        + x193 * x471
-        + x197 * x471
-        + x21 * (x116 * x122 * x133 - x408 * x465 - x463 * x465)
-        - x211
-        + x225 * x313
-        + x225 * x318
-        + x23 * (x170 * x412 + x408 * x466 + x463 * x466)
-        + x235 * x26
-        + x240
-        + x241
-        + x26 * x41 * x78
-        - x26 * x420
-        - x26 * x437
-        - x264 * x284
-        - x264 * (x116 * x287 + x153 * x262 - x286)
-        - x276
-        - x278
-        - x280
-        - x283 * x403
-        - x284 * x401
-        + x29 * x440
-        - x313 * (x116 * x411 + x140 * x464 - x410)
-        - x318 * (x116 * x429 + x172 * x409 - x172 * x464)
-        + x34 * x462 * x99
-        - x401 * (x122 * x153 * x170 - x155 * x432 + x172 * x285)
-        + x426 * (x116 * x117 * x132 - x321 * x408 - x321 * x463)
-        - x428 * x58
-        - x428 * (x116 * x119 * x133 - x408 * x467 - x463 * x467)
-        + x431 * (x169 * x320 + x341 * x408 + x341 * x463)
-        - x433 * x58
-        - x433 * (x116 * x119 * x170 + x408 * x468 + x463 * x468)
-        + x459 * x472
-        + x51 * x68
-        + x72 * x78;
-    out[5] = p_m_f * p_r_r * x124 * x128 * x132 * x18
-        + p_m_f * x116 * x132 * x89
-        + p_m_f * x119 * x124 * x132 * x69
-        + p_m_f * x132 * x192
-        + p_m_h * p_r_r * x124 * x128 * x169 * x18
-        + p_m_h * x116 * x169 * x89
-        + p_m_h * x119 * x124 * x169 * x69
-        + p_m_h * x169 * x196
+        - s4 * x217
+        - s4 * x227
+        + s5 * x12 * (k.k7 * x327 + x316 * x82 + x326)
+        + s5 * x13 * (k.k35 * x327 + x318 * x82 + x328)
+        + s5 * x249 * (k.k1 * x316 + k.k67 * x91 + k.k68 * x329)
+        + s5 * x250 * (k.k1 * x318 + k.k81 * x91 + k.k82 * x329)
+        + s5 * x251 * (k.k72 * x91 + k.k73 * x329 + k.k9 * x316)
+        + s5 * x252 * (k.k83 * x91 + k.k84 * x329 + k.k9 * x318)
+        + s5 * x297 * x85
+        + x123 * x330
+        + x125 * x330
+        + x138 * x316
+        + x138 * x331
+        + x140 * x318
+        + x140 * x331
+        - x149 * x309
+        - x151 * x310
+        - x151 * x317
+        - x152 * x310
+        - x152 * x319
+        - x153 * x308
+        + x176 * x309
+        + x181 * x308
+        + x208 * x317
+        + x211 * x319
+        + x212 * x320
+        + x228 * x320
+        + x230 * x281
+        - x241 * x92
+        + x257 * x320
+        + x269 * x82
+        + x271 * x92
+        + x272 * x92
+        + x275 * x92
+        + x276 * x92
+        + x286 * x304
+        + x291 * x305
+        + x306 * x308
+        + x322 * x323
+        - x322 * x324
+        + x322 * x74;
+    out[4] = c3 * k.k200 * x175 + c3 * k.k203 * x180 - c5 * x241
+        + c5 * x271
+        + c5 * x272
+        + c5 * x275
+        + c5 * x276
+        - c5 * x297
+        + c6 * k.k211 * x28
+        + c6 * k.k223 * x189
+        + c6 * x212
+        + c6 * x228
+        + c6 * x257
+        + k.k0 * s5 * x304
+        + k.k2 * s5 * x305
+        + k.k201 * x333
+        + k.k201 * (c5 * x219 + k.k12 * x332 + k.k14 * x203)
+        + k.k202 * x333
+        + k.k202 * (c5 * x220 + k.k33 * x203 + k.k36 * x332)
+        + k.k211 * s6 * x74
+        + k.k234 * x49
+        + k.k235 * x113
+        + k.k236 * x49
+        + k.k237 * x116
+        + k.k238 * s5 * x137
+        + k.k239 * s5 * x139
+        + k.k240 * x221
+        + k.k241 * u2 * x20 * x65
+        + lateral_force * s3 * x173
+        + s5 * x281
+        + s6 * x259
+        + x1 * x161
+        + x12 * (k.k12 * x230 + k.k14 * x337 + k.k7 * x336)
+        + x123 * x335
+        + x125 * x335
+        + x13 * (k.k33 * x337 + k.k35 * x336 + k.k36 * x230)
+        + x138 * x338
+        + x140 * x338
+        + x158
+        + x163 * x232
+        + x163 * x235
+        + x165 * x188
+        + x182
+        + x183
+        + x184
+        + x185
+        + x191
+        + x192
+        + x193
+        + x194
+        + x195
+        + x197
+        + x224
+        + x226
+        + x232 * (c5 * x229 + k.k14 * x315 + k.k7 * x339)
+        + x235 * (c5 * x233 + k.k33 * x315 + k.k35 * x339)
+        + x249 * (c5 * k.k67 + k.k68 * x314 + k.k68 * x334)
+        + x250 * (c5 * k.k81 + k.k82 * x314 + k.k82 * x334)
+        + x251 * (c5 * k.k72 + k.k73 * x314 + k.k73 * x334)
+        + x252 * (c5 * k.k83 + k.k84 * x314 + k.k84 * x334);
+    out[5] = k.k2 * x304
+        + k.k242 * x137
+        + k.k242 * x344
+        + k.k243 * x139
+        + k.k243 * x344
+        + k.k244 * x95
+        + k.k245 * x95
+        + k.k246 * x340
+        + k.k247 * x340
+        + k.k248 * x341
+        + k.k249 * x341
+        + k.k250 * x343
+        + k.k251 * x343
+        + k.k252 * x321
+        + k.k253 * x321
+        + k.k283 * x342
+        + k.k284 * x342
+        + k.k9 * x305
         + steer_torque
-        - x117 * x460
-        - x119 * x459
-        - x132 * x428 * x472
-        - x169 * x433 * x472
-        - x264 * x319
-        - x323 * x401
-        + x344
-        - x345
-        + x347
-        - x473 * x475
-        - x473 * x477
-        - x475 * x476
-        - x476 * x477;
-    out[6] = -p_g * x269 + p_r_r * t_mass * x18 * x29 * x31 * x41 - steer_torque * x117
-        + t_mass * x105 * x273
-        + t_mass * x26 * x41 * x93
-        - x218
-        - x30 * x38 * x462
-        + x337
-        + x338
-        + x339
-        - x340
-        - x402 * x474
-        - x405;
-    out[7] = -x212;
-    out[8] = x308;
+        + x269;
+    out[6] = k.k0 * steer_torque
+        + k.k254 * s6 * x162 * x9
+        + k.k254 * x323
+        + k.k254 * x74
+        + k.k255 * x26
+        + k.k256 * x17 * x307
+        + k.k257 * u2 * x16 * x24
+        + k.k285 * x324
+        + x160
+        - x260
+        + x261
+        - x262
+        - x263;
+    out[7] = x159;
+    out[8] = -x241;
     out
 }
 
@@ -1912,400 +2607,290 @@ pub(crate) fn forcing(
 /// plus the hinge spring's [J].
 #[allow(clippy::too_many_lines, clippy::excessive_precision)]
 #[allow(unused_mut, unused_variables, clippy::unreadable_literal)]
-pub(crate) fn energy(
-    p: &WhippleParameters,
-    t: &TorsoParameters,
-    q: &[f64; 9],
-    u: &[f64; 9],
-) -> [f64; 1] {
-    let p_w = p.w;
-    let p_c = p.c;
-    let p_lam = p.lam;
-    let p_g = p.g;
-    let p_r_r = p.r_r;
-    let p_m_r = p.m_r;
-    let p_i_rxx = p.i_rxx;
-    let p_i_ryy = p.i_ryy;
-    let p_x_b = p.x_b;
-    let p_z_b = p.z_b;
-    let p_m_b = p.m_b;
-    let p_i_bxx = p.i_bxx;
-    let p_i_byy = p.i_byy;
-    let p_i_bzz = p.i_bzz;
-    let p_i_bxz = p.i_bxz;
-    let p_x_h = p.x_h;
-    let p_z_h = p.z_h;
-    let p_m_h = p.m_h;
-    let p_i_hxx = p.i_hxx;
-    let p_i_hyy = p.i_hyy;
-    let p_i_hzz = p.i_hzz;
-    let p_i_hxz = p.i_hxz;
-    let p_r_f = p.r_f;
-    let p_m_f = p.m_f;
-    let p_i_fxx = p.i_fxx;
-    let p_i_fyy = p.i_fyy;
-    let t_mass = t.mass;
-    let t_x = t.x;
-    let t_z = t.z;
-    let t_i_xx = t.i_xx;
-    let t_i_xz = t.i_xz;
-    let t_i_zz = t.i_zz;
-    let t_hinge_height = t.hinge_height;
-    let t_stiffness = t.stiffness;
+pub(crate) fn energy(k: &Constants, a: &Angles, q: &[f64; 9], u: &[f64; 9]) -> [f64; 1] {
+    let s2 = a.sin[2];
+    let c2 = a.cos[2];
+    let s3 = a.sin[3];
+    let c3 = a.cos[3];
+    let s4 = a.sin[4];
+    let c4 = a.cos[4];
+    let s5 = a.sin[5];
+    let c5 = a.cos[5];
+    let s6 = a.sin[6];
+    let c6 = a.cos[6];
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = *q;
     let [u0, u1, u2, u3, u4, u5, u6, u7, u8] = *u;
-    let x0 = q3.cos();
-    let x1 = p_r_r * x0;
-    let x2 = q3.sin();
-    let x3 = u2 * x2;
-    let x4 = u4 + x3;
-    let x5 = p_i_byy * x4;
-    let x6 = (1_f64 / 2.0) * u4;
-    let x7 = p_i_ryy * (u7 + x4);
-    let x8 = q4.sin();
-    let x9 = p_x_b * x8;
-    let x10 = q4.cos();
-    let x11 = p_r_r + p_z_b;
-    let x12 = x10 * x11;
-    let x13 = -x12 + x9;
-    let x14 = u3 * x10;
-    let x15 = u2 * x0;
-    let x16 = x15 * x8;
-    let x17 = -x14 + x16;
-    let x18 = u3 * x8;
-    let x19 = x10 * x15 + x18;
+    let x0 = s3 * u2;
+    let x1 = u4 + x0;
+    let x2 = u7 + x1;
+    let x3 = k.k295 * x2;
+    let x4 = c4 * k.k28 + k.k30 * s4;
+    let x5 = c4 * k.k9 + k.k2 * s4;
+    let x6 = c4 * k.k2 + k.k0 * s4;
+    let x7 = c3 * u2;
+    let x8 = u3 * x5 + u5 + x6 * x7;
+    let x9 = c3 * k.k5;
+    let x10 = c4 * k.k38;
+    let x11 = k.k41 * s4;
+    let x12 = s3 * s6;
+    let x13 = c3 * c6;
+    let x14 = c4 * x13 - x12;
+    let x15 = c4 * u3;
+    let x16 = s4 * x7;
+    let x17 = -x15 + x16;
+    let x18 = s4 * u3;
+    let x19 = c4 * x7 + x18;
     let x20 = (1_f64 / 2.0) * u3;
-    let x21 = p_lam.sin();
-    let x22 = p_lam.cos();
-    let x23 = -x10 * x22 + x21 * x8;
-    let x24 = x10 * x21 + x22 * x8;
-    let x25 = u3 * x24 + u5;
-    let x26 = -x15 * x23 + x25;
-    let x27 = p_i_fxx * x26;
-    let x28 = (1_f64 / 2.0) * u5;
-    let x29 = t_x * x8;
-    let x30 = p_r_r - t_hinge_height;
-    let x31 = x10 * x30;
-    let x32 = t_hinge_height + t_z;
-    let x33 = q6.sin();
-    let x34 = x2 * x33;
-    let x35 = q6.cos();
-    let x36 = -x0 * x10 * x35 + x34;
-    let x37 = x0 * x10;
-    let x38 = x0 * x8;
-    let x39 = (1_f64 / 2.0) * u2;
-    let x40 = u6 + x14 - x16;
-    let x41 = t_i_xx * x40;
-    let x42 = u2 * x36 + u4 * x33 - x18 * x35;
-    let x43 = -t_i_xz * x42 + x41;
-    let x44 = q5.cos();
-    let x45 = q5.sin();
-    let x46 = u3 * x45;
-    let x47 = x2 * x44;
-    let x48 = x0 * x45;
-    let x49 = x24 * x48 + x47;
-    let x50 = u2 * x49 + u4 * x44 + x23 * x46;
-    let x51 = u8 + x50;
-    let x52 = p_i_fyy * x51;
-    let x53 = p_i_bxx * x17 - p_i_bxz * x19;
-    let x54 = p_i_bxz * x17 - p_i_bzz * x19;
-    let x55 = p_c * x22 - p_r_f * x21;
-    let x56 = x0 * x44;
-    let x57 = -x2 * x45 + x24 * x56;
-    let x58 = -x57;
-    let x59 = p_c * x21 + p_r_f * x22;
-    let x60 = x0 * x23;
-    let x61 = p_c + p_w;
-    let x62 = x61 * x8;
-    let x63 = p_r_r * x10;
-    let x64 = x0 * x62 - x0 * x63 + x1;
-    let x65 = x2 * x35 + x33 * x37;
-    let x66 = u2 * x65 + u4 * x35 + x18 * x33;
-    let x67 = x66 * (t_i_xx + t_i_zz);
-    let x68 = t_i_xz * x40;
-    let x69 = -t_i_zz * x42 + x68;
-    let x70 = u0.powi(2);
-    let x71 = u1.powi(2);
-    let x72 = p_r_r.powi(2);
-    let x73 = u3.powi(2);
-    let x74 = u2.powi(2);
-    let x75 = x2.powi(2);
-    let x76 = q2.cos();
-    let x77 = q2.sin();
-    let x78 = p_r_r * x3;
-    let x79 = x78 * (u0 * x76 + u1 * x77);
-    let x80 = u0 * x77 - u1 * x76;
-    let x81 = u3 * x1 * x80;
-    let x82 = u3 * x0;
-    let x83 = p_r_r * u0 * (x3 * x76 + x77 * x82);
-    let x84 = p_r_r * u1 * (x3 * x77 - x76 * x82);
-    let x85 = x70 + x71 + x72 * x73 + x72 * x74 * x75 - x79 - x81 - x83 - x84;
-    let x86 = p_z_h * x21;
-    let x87 = -p_x_h + x61;
-    let x88 = x22 * x87 + x86;
-    let x89 = p_z_h * x22 - x21 * x87;
-    let x90 = u3 * x44;
-    let x91 = x23 * x90;
-    let x92 = p_i_fxx * (-u2 * x57 + u4 * x45 - x91);
-    let x93 = x33 * x8;
-    let x94 = -x42;
-    let x95 = x23 * x45;
-    let x96 = x23 * x44;
-    let x97 = x22 * x44;
-    let x98 = -x21 * x24 + x23 * x97;
-    let x99 = x21 * x23;
-    let x100 = x0 * x99;
-    let x101 = -u2 * (x100 + x22 * x57) - u3 * x98 + u4 * x22 * x45 + u5 * x21;
-    let x102 = u4 * x45;
-    let x103 = x22 * x24;
-    let x104 = -x23;
-    let x105 = x21 * x44;
-    let x106 = -x0 * x104 * x22 + x21 * x58;
-    let x107 = u2 * x106 + u3 * (-x103 + x104 * x105) - u5 * x22 + x102 * x21;
-    let x108 = p_i_hxx * x101 - p_i_hxz * x107;
-    let x109 = p_i_hxz * x101 - p_i_hzz * x107;
-    let x110 = p_i_hyy * x50;
-    let x111 = x22 * x45;
-    let x112 = x21 * x45;
-    let x113 = p_x_b * x19 + x11 * x17;
-    let x114 = x77 * x8;
-    let x115 = x10 * x76;
-    let x116 = x114 - x115 * x2;
-    let x117 = p_x_b * x4;
-    let x118 = x10 * x77;
-    let x119 = x76 * x8;
-    let x120 = x118 + x119 * x2;
-    let x121 = x11 * x4;
-    let x122 = x0 * x113;
-    let x123 = x4.powi(2);
-    let x124 = x118 * x2 + x119;
-    let x125 = x114 * x2 - x115;
-    let x126 = u0 * x124 + u1 * x116;
-    let x127 = u0 * x125 - u1 * x120;
-    let x128 = p_r_r * u3;
-    let x129 = 2.0 * x128;
-    let x130 = p_r_r * x4;
-    let x131 = x130 * x3;
-    let x132 = -x100 + x22 * x58;
-    let x133 = u2 * x132 - u3 * x98 + u5 * x21 + x102 * x22;
-    let x134 = -x107;
-    let x135 = t_x * x19 + x17 * x30;
-    let x136 = t_x * x4;
-    let x137 = x30 * x4;
-    let x138 = x0 * x135;
-    let x139 = x32.powi(2);
-    let x140 = -x0 * x35 + x10 * x34;
-    let x141 = -x119 * x33 - x140 * x77;
-    let x142 = -x140 * x76 + x33 * x77 * x8;
-    let x143 = x32 * x40;
-    let x144 = x136 * x33;
-    let x145 = x135 * x35;
-    let x146 = x32 * x66;
-    let x147 = x0 * x80;
-    let x148 = u3 * x35;
-    let x149 = p_r_r * x143;
-    let x150 = x3 * x63;
-    let x151 = x61.powi(2);
-    let x152 = x10 * x3 * x4 * x72;
-    let x153 = x131 * (-x62 + x63);
-    let x154 = x19 * x61;
-    let x155 = p_r_r * x17 + x154;
-    let x156 = x155.powi(2);
-    let x157 = x127 * x130;
-    let x158 = x4 * x61;
-    let x159 = x126 * x158;
-    let x160 = x147 * x155;
-    let x161 = x50.powi(2);
-    let x162 = x50 * x55;
-    let x163 = x162 * x24;
-    let x164 = p_r_r * x21 - x22 * x61;
-    let x165 = x50 * x59;
-    let x166 = p_r_r * (x3 * x96 + x46);
-    let x167 = -p_r_r * x17 - x154;
-    let x168 = x0 * x167;
-    let x169 = u0 * (x124 * x158 + x125 * x130 - x168 * x77);
-    let x170 = u1 * (x116 * x158 - x120 * x130 + x168 * x76);
-    let x171 = u2 * x58 + x102;
-    let x172 = x171 - x91;
-    let x173 = -x172 * x59 + x26 * x55;
-    let x174 = x105 * x158 + x130 * x97 + x155 * x45;
-    let x175 = x23 * x77;
-    let x176 = x175 * x2 - x24 * x76;
-    let x177 = x24 * x77;
-    let x178 = x23 * x76;
-    let x179 = x177 + x178 * x2;
-    let x180 = -u0 * x176 + u1 * x179;
-    let x181 = x3 * x95 - x90;
-    let x182 = x104 * x76;
-    let x183 = x24 * x47 + x48;
-    let x184 = -x182 * x44 + x183 * x77;
-    let x185 = x175 * x44 - x183 * x76;
-    let x186 = -x185;
-    let x187 = u0 * x184 - u1 * x186;
-    let x188 = -x55 * (x104 * x15 + x25) + x59 * (x104 * x90 + x171);
-    let x189 = x165 * x45 - x188 * x44;
-    let x190 = x111 * x130 + x112 * x158 + x167 * x44;
-    let x191 = x178 * x45;
-    let x192 = x2 * x24 * x45 - x56;
-    let x193 = -x191 - x192 * x77;
-    let x194 = x175 * x45 - x192 * x76;
-    let x195 = u0 * x193 - u1 * x194;
-    let x196 = x188 * x45;
-    let x197 = x172 * x89 + x26 * x88;
-    let x198 = x22 * x87 + x86;
-    let x199 = x198 * x50;
-    let x200 = x50 * x89;
-    let x201 = -x197 * x44 + x200 * x45;
-    let x202 = x50 * x88;
-    let x203 = x197 * x45;
+    let x21 = c5 * u4;
+    let x22 = s5 * (c4 * k.k1 + k.k9 * s4);
+    let x23 = c5 * s3;
+    let x24 = c3 * s5;
+    let x25 = x23 + x24 * x5;
+    let x26 = u2 * x25 + u3 * x22 + x21;
+    let x27 = u8 + x26;
+    let x28 = u6 + x15 - x16;
+    let x29 = c6 * x18 - s6 * u4 + u2 * x14;
+    let x30 = k.k105 * x29 + k.k116 * x28;
+    let x31 = c3 * c4;
+    let x32 = c3 * s4;
+    let x33 = (1_f64 / 2.0) * u2;
+    let x34 = s3 * s5;
+    let x35 = c4 * k.k0 + k.k1 * s4;
+    let x36 = c3 * c5;
+    let x37 = x34 + x35 * x36;
+    let x38 = c3 * x6;
+    let x39 = c4 * k.k6;
+    let x40 = k.k8 * s4;
+    let x41 = c3 * x39 + c3 * x40 + x9;
+    let x42 = k.k107 * x19 + k.k265 * x17;
+    let x43 = k.k101 * x19 + k.k264 * x17;
+    let x44 = c6 * s3 + s6 * x31;
+    let x45 = c6 * u4 + s6 * x18 + u2 * x44;
+    let x46 = k.k95 * x45;
+    let x47 = k.k105 * x28 + k.k99 * x29;
+    let x48 = (1_f64 / 2.0) * u4;
+    let x49 = k.k5 * x0;
+    let x50 = c3 * s2;
+    let x51 = c2 * u1 - s2 * u0;
+    let x52 = k.k6 * u3;
+    let x53 = c3 * x52;
+    let x54 = k.k5 * u0 * (c2 * x0 + u3 * x50)
+        + k.k56 * s3.powi(2) * u2.powi(2)
+        + k.k56 * u3.powi(2)
+        + u0.powi(2)
+        + u1.powi(2)
+        + u1 * (c2 * x53 + s2 * x49)
+        + x49 * (c2 * u0 + s2 * u1)
+        + x51 * x53;
+    let x55 = s5 * u4;
+    let x56 = c5 * x6;
+    let x57 = u2 * x37 + u3 * x56 + x55;
+    let x58 = k.k52 * x57;
+    let x59 = k.k53 * x27;
+    let x60 = s4 * s6;
+    let x61 = k.k52 * x8;
+    let x62 = k.k2 * x56 + k.k9 * x5;
+    let x63 = k.k2 * x37 + k.k9 * x38;
+    let x64 = k.k2 * x55 + k.k9 * u5 + u2 * x63 + u3 * x62;
+    let x65 = k.k0 * x56 + k.k2 * x5;
+    let x66 = k.k0 * x37 + k.k2 * x38;
+    let x67 = k.k0 * x55 + k.k2 * u5 + u2 * x66 + u3 * x65;
+    let x68 = k.k97 * x64 + k.k98 * x67;
+    let x69 = k.k96 * x64 + k.k97 * x67;
+    let x70 = s5 * x6;
+    let x71 = c5 * s3 - x24 * x35;
+    let x72 = u2 * x71 - u3 * x70 + x21;
+    let x73 = k.k54 * x72;
+    let x74 = k.k258 * x17 + k.k29 * x19;
+    let x75 = x1.powi(2);
+    let x76 = c2 * s4;
+    let x77 = c4 * s2;
+    let x78 = s3 * x77 + x76;
+    let x79 = k.k30 * x1;
+    let x80 = c2 * c4;
+    let x81 = s2 * s4;
+    let x82 = -s3 * x81 + x80;
+    let x83 = k.k28 * x1;
+    let x84 = c3 * x74;
+    let x85 = s3 * x76 + x77;
+    let x86 = s3 * x80 - x81;
+    let x87 = k.k139 * u3;
+    let x88 = u0 * x82 + u1 * x85;
+    let x89 = u0 * x78 - u1 * x86;
+    let x90 = x0 * x1;
+    let x91 = c4 * x90;
+    let x92 = x1 * x49;
+    let x93 = s4 * x90;
+    let x94 = k.k259 * x17 + k.k40 * x19;
+    let x95 = k.k39 * x45;
+    let x96 = -c4 * x12 + x13;
+    let x97 = -s2 * x96 + s6 * x76;
+    let x98 = k.k46 * x28;
+    let x99 = k.k41 * x1;
+    let x100 = k.k38 * x1;
+    let x101 = c2 * x96 + s6 * x81;
+    let x102 = c3 * x94;
+    let x103 = c6 * x94;
+    let x104 = k.k14 * x57 + k.k4 * x8;
+    let x105 = x26.powi(2);
+    let x106 = s3 * x6;
+    let x107 = c2 * x5 + s2 * x106;
+    let x108 = k.k12 * x26;
+    let x109 = -x23 * x35 + x24;
+    let x110 = c2 * x56 - s2 * x109;
+    let x111 = k.k7 * x26;
+    let x112 = -x34 * x5 + x36;
+    let x113 = c2 * x22 - s2 * x112;
+    let x114 = c2 * x106 - s2 * x5;
+    let x115 = c2 * x109 + s2 * x56;
+    let x116 = c2 * x112 + s2 * x22;
+    let x117 = k.k15 * x19 + k.k17 * x17;
+    let x118 = c5 * x104 + s5 * x111;
+    let x119 = u0 * x113 + u1 * x116;
+    let x120 = c5 * x52 + x22 * x49;
+    let x121 = s5 * x1;
+    let x122 = c5 * x117 + k.k64 * x121 + k.k65 * x121;
+    let x123 = u0 * x107 - u1 * x114;
+    let x124 = c5 * x26;
+    let x125 = s5 * x104;
+    let x126 = k.k6 * x1;
+    let x127 = u0 * x110 + u1 * x115;
+    let x128 = s5 * x52 + x49 * x56;
+    let x129 = c5 * x1;
+    let x130 = k.k69 * x129 + k.k70 * x129 + s5 * x117;
+    let x131 = k.k8 * x1;
+    let x132 = k.k159 * x1;
+    let x133 = x0 * x26 * x5;
+    let x134 = c3 * x117;
+    let x135 = k.k56 * x75
+        + k.k61 * x75
+        + k.k71 * x91
+        + k.k76 * x93
+        + u0 * (-x117 * x50 + x126 * x82 + x131 * x78)
+        + u1 * (c2 * x134 + x126 * x85 - x131 * x86)
+        + x117.powi(2)
+        + x117 * x87
+        + x126 * x88
+        + x131 * x89
+        + x134 * x51
+        + x54
+        + x92 * (x39 + x40);
+    let x136 = k.k33 * x57 + k.k34 * x8;
+    let x137 = k.k36 * x26;
+    let x138 = k.k35 * x26;
+    let x139 = c5 * x136 + s5 * x138;
+    let x140 = s5 * x136;
     let mut out = [0.0; 1];
-    out[0] = p_g * p_m_b * x0 * (p_r_r + x13)
-        + p_g * p_m_f * (x55 * x58 - x59 * x60 + x64)
-        + p_g * p_m_h * (x58 * x88 + x60 * x89 + x64)
-        + p_g * p_m_r * x1
-        + p_g * t_mass * (x0 * x29 - x0 * x31 + x1 + x32 * x36)
-        - p_i_rxx * x20 * (x10 * x17 - x19 * x8)
-        + (1_f64 / 2.0)
-            * p_m_b
-            * (p_x_b.powi(2) * x123 - u0 * (x117 * x124 + x121 * x125 + x122 * x77)
-                + u1 * (-x116 * x117 + x120 * x121 + x122 * x76)
-                + x11.powi(2) * x123
-                + x113.powi(2)
-                + x113 * x129
-                - x117 * x126
-                - x12 * x131
-                - x121 * x127
-                - x122 * x80
-                + x13 * x131
-                + x131 * x9
-                + x85)
-        + (1_f64 / 2.0)
-            * p_m_f
-            * (p_r_r * u2 * x2 * x4 * x61 * x8
-                + 2.0 * p_r_r * u3 * x155
-                + p_r_r * x173 * x181
-                + u0 * (-x162 * x176 - x173 * (x191 + x192 * x77)
-                    + x50 * x59 * (x178 * x44 + x183 * x77))
-                - u1 * (x162 * (-x177 + x182 * x2) + x165 * x186 - x188 * x194)
-                + x123 * x151
-                + x123 * x72
-                - x128 * x189
-                - x130 * (-x162 * x21 + x165 * x97 + x196 * x22)
-                - x152
-                - x153
-                - x155 * x189
-                + x156
-                - x157
-                - x158 * (x105 * x165 + x162 * x22 + x196 * x21)
-                - x159
-                - x160
-                + x161 * x55.powi(2)
-                + x161 * x59.powi(2)
-                - x163 * x78
-                + x164 * x4 * x50 * x55
-                - x165 * x166
-                - x165 * x174
-                - x169
-                - x170
-                + x173.powi(2)
-                + x173 * x190
-                + x173 * x195
-                + x180 * x50 * x55
-                + x187 * x50 * x59
-                + x70
-                + x71
-                + x72 * x73
-                + x72 * x74 * x75
-                - x78 * (x163 + x165 * x96 - x173 * x95)
-                - x79
-                - x81
-                - x83
-                - x84)
-        + (1_f64 / 2.0)
-            * p_m_h
-            * (p_r_r * x181 * x197 - u0 * (x176 * x202 + x184 * x50 * x89 - x193 * x197)
-                + u1 * (x179 * x199 - x185 * x200 - x194 * x197)
-                + x123 * x151
-                + x123 * x72
-                + x128 * x201
-                + x129 * x155
-                + x130 * (x200 * x97 + x202 * x21 + x203 * x22)
-                + x131 * x62
-                - x152
-                - x153
-                + x155 * x201
-                + x156
-                - x157
-                + x158 * (x105 * x200 - x202 * x22 + x203 * x21)
-                - x159
-                - x160
-                + x161 * x198.powi(2)
-                + x161 * x89.powi(2)
-                + x164 * x199 * x4
-                + x166 * x200
-                - x169
-                - x170
-                + x174 * x200
-                + x180 * x199
-                - x187 * x200
-                + x190 * x197
-                + x195 * x197
-                + x197.powi(2)
-                - x199 * x24 * x78
-                - x78 * (-x197 * x95 + x198 * x24 * x50 - x200 * x96)
-                + x85)
-        + (1_f64 / 2.0) * p_m_r * x85
-        + (1_f64 / 2.0) * q6.powi(2) * t_stiffness
-        + (1_f64 / 2.0)
-            * t_mass
-            * (t_x.powi(2) * x123
-                - u0 * x32 * (x125 * x66 - x141 * x40)
-                - u0 * (x124 * x136 + x125 * x137 + x138 * x77)
-                - u1 * x32 * (-x120 * x66 + x142 * x40)
-                + u1 * (-x116 * x136 + x120 * x137 + x138 * x76)
-                + x123 * x30.powi(2)
-                - x126 * x136
-                - x127 * x137
-                - x127 * x146
-                + x129 * x135
-                + x131 * x29
-                + x131 * (x29 - x31)
-                + x135.powi(2)
-                - x135 * x147
-                + 2.0 * x137 * x146
-                - x137 * x150
-                + x139 * x40.powi(2)
-                + x139 * x66.powi(2)
-                + x143 * x144
-                - x143 * x145
-                + x143 * (x144 - x145)
-                + x143 * (u0 * x141 - u1 * x142)
-                - x146 * x150
-                - x148 * x149
-                + x149 * (-x148 + x3 * x93)
-                - x32 * x78 * (x10 * x66 - x40 * x93)
-                + x85)
-        + (1_f64 / 2.0) * u6 * x43
-        + (1_f64 / 2.0) * u7 * x7
-        + (1_f64 / 2.0) * u8 * x52
-        - x20 * (x10 * x53 + x54 * x8)
-        + x20 * (x10 * x43 + x35 * x69 * x8 + x67 * x93)
-        + x20 * (-x108 * x98 + x109 * (x103 + x44 * x99) + x110 * x95)
-        + x20 * (x24 * x27 + x52 * x95 - x92 * x96)
-        + x27 * x28
-        + x28 * (x108 * x21 + x109 * x22)
-        - x39
-            * (x106 * (p_i_hxz * x133 + p_i_hzz * x134)
-                - x110 * x49
-                - x132 * (p_i_hxx * x133 + p_i_hxz * x134))
-        + x39 * (x2 * x5 - x37 * x54 + x38 * x53)
-        - x39 * (x36 * (t_i_zz * x94 + x68) + x38 * (t_i_xz * x94 + x41) - x65 * x67)
-        + x39 * (p_i_fyy * x49 * x51 - x27 * x60 - x57 * x92)
-        + x39 * (p_i_rxx * x17 * x38 + p_i_rxx * x19 * x37 + x2 * x7)
-        + x5 * x6
-        + x6 * x7
-        + x6 * (-x33 * x69 + x35 * x67)
-        + x6 * (x44 * x52 + x45 * x92)
-        + x6 * (x108 * x111 - x109 * x112 + x110 * x44);
+    out[0] = c3 * k.k227
+        + c3 * k.k296 * (k.k5 + x4)
+        + k.k286 * q6.powi(2)
+        + k.k287
+            * (k.k57 * x75
+                + k.k58 * x75
+                + k.k59 * x93
+                + k.k60 * x91
+                + u0 * (-s2 * x84 + x78 * x79 + x82 * x83)
+                + u1 * (c2 * x84 - x79 * x86 + x83 * x85)
+                + x4 * x92
+                + x51 * x84
+                + x54
+                + x74.powi(2)
+                + x74 * x87
+                + x79 * x89
+                + x83 * x88)
+        + k.k288
+            * (k.k62 * x105
+                + k.k63 * x105
+                + k.k77 * x133
+                + u0 * (x104 * x113 + x107 * x108 + x110 * x111)
+                + u1 * (x104 * x116 - x108 * x114 + x111 * x115)
+                + x104.powi(2)
+                + x104 * x119
+                + x104 * x120
+                + x104 * x122
+                + x108 * x123
+                + x108 * x132
+                + x111 * x127
+                + x111 * x128
+                + x111 * x130
+                + x117 * x118
+                + x118 * x52
+                + x126 * (k.k1 * x125 + k.k67 * x26 + k.k68 * x124)
+                + x131 * (k.k72 * x26 + k.k73 * x124 + k.k9 * x125)
+                + x135
+                + x49 * (x104 * x22 + x108 * x5 + x111 * x56))
+        + k.k289
+            * (k.k79 * x105
+                + k.k80 * x105
+                + k.k85 * x133
+                + u0 * (x107 * x137 + x110 * x138 + x113 * x136)
+                + u1 * (-x114 * x137 + x115 * x138 + x116 * x136)
+                + x117 * x139
+                + x119 * x136
+                + x120 * x136
+                + x122 * x136
+                + x123 * x137
+                + x126 * (k.k1 * x140 + k.k81 * x26 + k.k82 * x124)
+                + x127 * x138
+                + x128 * x138
+                + x130 * x138
+                + x131 * (k.k83 * x26 + k.k84 * x124 + k.k9 * x140)
+                + x132 * x137
+                + x135
+                + x136.powi(2)
+                + x139 * x52
+                + x49 * (x136 * x22 + x137 * x5 + x138 * x56))
+        + k.k290 * x54
+        + k.k291
+            * (c4 * k.k93 * x0 * x45
+                + c6 * k.k93 * u3 * x28
+                + k.k113 * s6 * x1 * x28
+                + k.k87 * x75
+                + k.k88 * x75
+                + k.k89 * x28.powi(2)
+                + k.k89 * x45.powi(2)
+                + k.k90 * x93
+                + k.k91 * x91
+                + k.k92 * x1 * x45
+                + u0 * (x82 * x95 + x97 * x98)
+                + u0 * (x100 * x82 - x50 * x94 + x78 * x99)
+                + u1 * (x101 * x98 + x85 * x95)
+                + u1 * (c2 * x102 + x100 * x85 - x86 * x99)
+                + x100 * x88
+                + x102 * x51
+                + x103 * x98
+                + x49 * (c4 * x95 + x60 * x98)
+                + x54
+                + x87 * x94
+                + x88 * x95
+                + x89 * x99
+                + x92 * (x10 + x11)
+                + x94.powi(2)
+                + x98 * (c6 * x52 + x49 * x60)
+                + x98 * (s6 * x99 + x103)
+                + x98 * (u0 * x97 + u1 * x101))
+        + k.k292 * u4 * x1
+        + k.k293 * u5 * x8
+        + k.k294 * u8 * x27
+        + k.k297 * (k.k4 * x37 + k.k7 * x38 + x41)
+        + k.k298 * (k.k34 * x37 + k.k35 * x38 + x41)
+        + k.k299 * (c3 * x10 + c3 * x11 + k.k39 * x14 + x9)
+        + k.k300 * x20 * (c4 * x17 - s4 * x19)
+        + u4 * x3
+        + (1_f64 / 2.0) * u5 * (k.k2 * x68 + k.k9 * x69)
+        + (1_f64 / 2.0) * u6 * x30
+        + u7 * x3
+        + x20 * (c4 * x42 + s4 * x43)
+        + x20 * (c4 * x30 + c6 * s4 * x47 + x46 * x60)
+        + x20 * (x22 * x59 + x5 * x61 + x56 * x58)
+        + x20 * (k.k117 * x70 * x72 + x62 * x69 + x65 * x68)
+        + x33 * (x14 * x47 - x30 * x32 + x44 * x46)
+        + x33 * (x25 * x59 + x37 * x58 + x38 * x61)
+        + x33 * (x63 * x69 + x66 * x68 + x71 * x73)
+        + x33 * (k.k103 * x19 * x31 + k.k263 * x17 * x32 + k.k55 * s3 * x2)
+        + x33 * (k.k51 * s3 * x1 + x31 * x43 - x32 * x42)
+        + x48 * (c5 * x59 + s5 * x58)
+        + x48 * (c6 * x46 - s6 * x47)
+        + x48 * (c5 * x73 + k.k0 * s5 * x68 + k.k2 * s5 * x69);
     out
 }
