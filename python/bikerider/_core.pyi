@@ -251,7 +251,6 @@ __all__ += [
     "NONLINEAR_INPUT_NAMES",
     "EXTENDED_STATE_NAMES",
     "EXTENDED_INPUT_NAMES",
-    "nonlinear_whipple_check",
     "nonlinear_whipple_check_state",
     "nonlinear_whipple_evaluate",
     "nonlinear_whipple_accelerations",
@@ -295,7 +294,6 @@ class NonlinearModel:
     def energy(self, state: Sequence[float]) -> float: ...
     def linearised(self, speed: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 
-def nonlinear_whipple_check(parameters: dict[str, float], speed: str = "held") -> None: ...
 def nonlinear_whipple_check_state(parameters: dict[str, float], state: Sequence[float]) -> None: ...
 def nonlinear_whipple_evaluate(
     parameters: dict[str, float],

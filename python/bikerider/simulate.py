@@ -300,7 +300,7 @@ def _run(
         raise TypeError(f"integrator = {integrator!r:.80}: must be one of {INTEGRATORS}")
     if dt is None:
         dt = NONLINEAR_PLANT_STEP if isinstance(plant, NonlinearModel) else PLANT_STEP
-    internal = None if rider is None or rider.internal_model is None else rider.internal_model
+    internal = None if rider is None else rider.internal_model
     arrays, metrics = _core.simulate(
         plant._core,
         None if internal is None else internal._core,

@@ -55,8 +55,9 @@ impl std::fmt::Debug for NonlinearStepper {
     }
 }
 
-/// Buffers of one run's steps, allocated once.
-#[derive(Debug, Clone)]
+/// Buffers of one run's steps, allocated once (empty for a linear plant, which
+/// needs none).
+#[derive(Debug, Clone, Default)]
 pub struct Scratch {
     k: [Vec<f64>; 4],
     stage: Vec<f64>,
@@ -182,11 +183,6 @@ impl NonlinearStepper {
         self.plant
             .project(&mut next[..self.n_p])
             .map_err(|e| StepFailure::Contact(e.to_string()))
-    }
-
-    /// The plant.
-    pub fn plant(&self) -> &Arc<dyn NonlinearPlant> {
-        &self.plant
     }
 }
 

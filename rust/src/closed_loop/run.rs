@@ -22,6 +22,8 @@
 //! [`ClosedLoop::new`]; [`ClosedLoop::run`] allocates its buffers once and
 //! nothing per step.
 
+use std::sync::Arc;
+
 use super::augment::{augment, Augmentation, Neuromuscular};
 use super::config::{SimulationConfig, Status, MAX_HISTORY_VALUES};
 use super::history::{History, MetricsOnly, Observer, Snapshot, SCALAR_CHANNELS};
@@ -125,12 +127,21 @@ enum Dynamics {
 }
 
 /// The lean of the whole bicycle–rider system.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 enum SystemLean {
     /// A row over the plant states.
     Row(Vec<f64>),
-    /// The nonlinear plant's own ([`crate::models::nonlinear::NonlinearPlant::system_lean`]).
-    Plant,
+    /// The nonlinear plant's own ([`NonlinearPlant::system_lean`]).
+    Plant(Arc<dyn NonlinearPlant>),
+}
+
+impl std::fmt::Debug for SystemLean {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SystemLean::Row(row) => f.debug_tuple("Row").field(row).finish(),
+            SystemLean::Plant(plant) => f.debug_tuple("Plant").field(&plant.name()).finish(),
+        }
+    }
 }
 
 /// The rear wheel's rate of a nonlinear plant's initial `state` must be the one
@@ -301,7 +312,7 @@ impl ClosedLoop {
             (None, Plant::Linear(model)) => {
                 SystemLean::Row(model.system_lean_row().iter().copied().collect())
             }
-            (None, Plant::Nonlinear(_)) => SystemLean::Plant,
+            (None, Plant::Nonlinear(model)) => SystemLean::Plant(model.clone()),
         };
         let start = path.start();
         let initial_state = match (&config.initial_state, plant) {
@@ -509,9 +520,9 @@ impl ClosedLoop {
                 x_index, y_index, ..
             } => (z[*x_index], z[*y_index]),
         };
-        let mut scratch: Option<Scratch> = match &self.dynamics {
-            Dynamics::Nonlinear { stepper, .. } => Some(stepper.scratch()),
-            Dynamics::Linear(_) => None,
+        let mut scratch = match &self.dynamics {
+            Dynamics::Nonlinear { stepper, .. } => stepper.scratch(),
+            Dynamics::Linear(_) => Scratch::default(),
         };
 
         let first = self.path.project(position.0, position.1, z[psi], 0.0);
@@ -638,18 +649,15 @@ impl ClosedLoop {
             if last {
                 break;
             }
-            match (&self.dynamics, scratch.as_mut()) {
-                (Dynamics::Linear(stepper), _) => {
+            match &self.dynamics {
+                Dynamics::Linear(stepper) => {
                     stepper.step(&z, &mut next, &mut position, &w, v, &mut heading_trig);
                 }
-                (
-                    Dynamics::Nonlinear {
-                        stepper,
-                        x_index,
-                        y_index,
-                    },
-                    Some(scratch),
-                ) => match stepper.step(&z, &mut next, &w, scratch) {
+                Dynamics::Nonlinear {
+                    stepper,
+                    x_index,
+                    y_index,
+                } => match stepper.step(&z, &mut next, &w, &mut scratch) {
                     Ok(()) => position = (next[*x_index], next[*y_index]),
                     Err(StepFailure::Contact(_)) => {
                         status = Status::ContactLost;
@@ -658,9 +666,6 @@ impl ClosedLoop {
                         break;
                     }
                 },
-                (Dynamics::Nonlinear { .. }, None) => {
-                    return Err(Error::Numerical("the nonlinear step has no buffers".into()))
-                }
             }
             std::mem::swap(&mut z, &mut next);
             // One sum tells whether anything is non-finite (a NaN or an
@@ -695,12 +700,9 @@ impl ClosedLoop {
     /// The lean of the whole system at plant state `x`.
     #[inline]
     fn system_lean(&self, x: &[f64]) -> f64 {
-        match (&self.lean, &self.dynamics) {
-            (SystemLean::Row(row), _) => row.iter().zip(x).map(|(a, b)| a * b).sum(),
-            (SystemLean::Plant, Dynamics::Nonlinear { stepper, .. }) => {
-                stepper.plant().system_lean(x)
-            }
-            (SystemLean::Plant, Dynamics::Linear(_)) => x[self.roll_index],
+        match &self.lean {
+            SystemLean::Row(row) => row.iter().zip(x).map(|(a, b)| a * b).sum(),
+            SystemLean::Plant(plant) => plant.system_lean(x),
         }
     }
 

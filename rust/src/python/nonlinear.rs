@@ -231,14 +231,6 @@ fn check_length(name: &str, values: &[f64], n: usize) -> Result<(), Error> {
     }
 }
 
-/// Checks that the parameters and the speed mode make a nonlinear Whipple bicycle.
-#[pyfunction]
-#[pyo3(signature = (parameters, speed = "held"))]
-fn nonlinear_whipple_check(parameters: BTreeMap<String, f64>, speed: &str) -> PyResult<()> {
-    plant(&parameters, speed)?;
-    Ok(())
-}
-
 /// Checks a state from outside: finite, and the front wheel on the ground at its
 /// pitch.
 #[pyfunction]
@@ -313,7 +305,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NONLINEAR_INPUT_NAMES", NONLINEAR_INPUT_NAMES.to_vec())?;
     m.add("EXTENDED_STATE_NAMES", EXTENDED_STATE_NAMES.to_vec())?;
     m.add("EXTENDED_INPUT_NAMES", EXTENDED_INPUT_NAMES.to_vec())?;
-    m.add_function(wrap_pyfunction!(nonlinear_whipple_check, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_check_state, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(nonlinear_whipple_accelerations, m)?)?;
