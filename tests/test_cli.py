@@ -266,7 +266,7 @@ def test_every_subcommand_prints_strict_json(tmp_path, name):
 def test_non_finite_numbers_are_null():
     import io
 
-    from bikerider.clitools import dump_json
+    from bikerider.cli.tools import dump_json
 
     stream = io.StringIO()
     dump_json({"a": float("inf"), "b": [float("nan"), 1.5], "c": np.float64(-np.inf)}, stream)
@@ -345,7 +345,7 @@ def test_plot_into_a_missing_folder_names_the_path(tmp_path):
 
 
 def test_a_failed_write_leaves_no_partial_file(tmp_path, monkeypatch):
-    from bikerider import clitools
+    from bikerider.cli import tools as clitools
 
     target = tmp_path / "figure.png"
     target.write_bytes(b"old")
@@ -397,7 +397,7 @@ def test_missing_optional_dependency_is_one_line_naming_the_extra(tmp_path, modu
 
 
 def test_missing_extra_message_for_every_optional_import():
-    from bikerider.clitools import missing_extra
+    from bikerider.cli.tools import missing_extra
 
     for module, extra in [
         ("matplotlib.figure", "plot"),
@@ -435,8 +435,8 @@ def test_ctrl_c_exits_130_with_one_line():
 
 
 def test_interrupt_inside_a_command_is_exit_130(capsys):
-    from bikerider.clitools import EXIT_INTERRUPTED
-    from bikerider.clitools import run as run_command
+    from bikerider.cli.tools import EXIT_INTERRUPTED
+    from bikerider.cli.tools import run as run_command
 
     def interrupted(args):
         raise KeyboardInterrupt

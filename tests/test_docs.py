@@ -48,11 +48,7 @@ def test_api_reference_covers_every_public_module():
     text = (DOCS / "api.rst").read_text(encoding="utf-8")
     documented = set(re.findall(r"^\.\. automodule:: (\S+)", text, flags=re.M))
     package = ROOT / "python" / "bikerider"
-    public = {
-        f"bikerider.{p.stem}"
-        for p in package.glob("*.py")
-        if not p.stem.startswith("_") and p.stem not in {"cli", "cli_simulate", "cli_montecarlo"}
-    }
+    public = {f"bikerider.{p.stem}" for p in package.glob("*.py") if not p.stem.startswith("_")}
     assert public <= documented, sorted(public - documented)
 
 

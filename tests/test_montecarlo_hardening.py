@@ -479,7 +479,7 @@ BAD_NUMBERS = ["１２", "٣", "8_5", " 4 ", "4 ", "0x10", "1e", ""]
 
 def _numeric_options() -> list[tuple[list[str], str]]:
     """(subcommand path, option) of every option of every command whose value
-    is a number: those parsed by clitools' number parsers (marked ``numeric``)
+    is a number: those parsed by bikerider.cli.tools' number parsers (marked ``numeric``)
     and the simulate command's own wrappers of them."""
     wrappers = {"_number", "_non_negative", "_positive", "_seed", "parse_speeds"}
     found: list[tuple[list[str], str]] = []

@@ -23,7 +23,7 @@ SCRIPT = textwrap.dedent(
     matplotlib.use("template")
     import numpy as np
     from bikerider import DetailedModel, ExtendedModel, WhippleModel, analysis, plotting
-    from bikerider.clitools import save_figure
+    from bikerider.cli.tools import save_figure
     from bikerider.report import write_report
 
     calls = []

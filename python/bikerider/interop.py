@@ -14,7 +14,7 @@ import math
 import re
 from typing import Any
 
-from .clitools import require
+from .cli.tools import require
 
 __all__ = ["control_module", "identifier", "signal_module", "speed_tag", "system_name"]
 

@@ -71,8 +71,8 @@ def new_figure(figsize: tuple[float, float] = (7.0, 4.5)) -> Figure:
 
 def headless_pyplot() -> Any:
     """matplotlib.pyplot, or ValueError naming the extra when matplotlib is
-    missing. Kept for ``cli_simulate``; new code writes figures with
-    :func:`bikerider.clitools.save_figure`, which needs no pyplot. The backend
+    missing. Kept for ``bikerider.cli.simulate``; new code writes figures with
+    :func:`bikerider.cli.tools.save_figure`, which needs no pyplot. The backend
     is left as it is: without a display matplotlib picks Agg by itself."""
     try:
         import matplotlib.pyplot as plt

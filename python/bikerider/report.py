@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import analysis
-from .clitools import save_figure, write_bytes
+from .cli.tools import save_figure, write_bytes
 from .models import LinearModel
 
 __all__ = ["NOT_COMPUTABLE", "REPORT_SPEEDS", "report_data", "write_report"]

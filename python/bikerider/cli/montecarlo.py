@@ -9,7 +9,7 @@ prints strict JSON (non-finite numbers as null) with ``n``, ``fell_fraction``
 ``complete`` and the study.
 
 Every path is checked before the study runs; ``--out`` and ``--plot`` are
-written through :func:`bikerider.clitools.write_bytes` (a temporary file
+written through :func:`bikerider.cli.tools.write_bytes` (a temporary file
 renamed at the end), so a failed write leaves no partial file. Ctrl-C ends
 the command with exit status 130 and one line on stderr; it writes nothing
 unless ``--partial`` asks for the finished samples, which are then marked
@@ -27,9 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, montecarlo
-from .cli_simulate import plant_name
-from .clitools import (
+from .. import _core, montecarlo
+from ..models import MODELS
+from ..nonlinear import NONLINEAR_MODELS, load_nonlinear
+from .simulate import plant_name
+from .tools import (
     Interrupted,
     dump_json,
     integer_type,
@@ -40,8 +42,6 @@ from .clitools import (
     strict_json,
     write_bytes,
 )
-from .models import MODELS
-from .nonlinear import NONLINEAR_MODELS, load_nonlinear
 
 __all__ = ["TABLE_FORMATS", "add_montecarlo_parser", "strict_json"]
 

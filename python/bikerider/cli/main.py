@@ -4,7 +4,7 @@ Every subcommand prints a readable summary, or strict JSON on stdout with
 ``--json`` (non-finite numbers as ``null``); ``--plot FILE`` writes a figure.
 Bad input ends the program with one line on stderr naming the bad value and
 exit status 2; Ctrl-C ends it with one line and exit status 130. The shared
-plumbing is in :mod:`bikerider.clitools`.
+plumbing is in :mod:`bikerider.cli.tools`.
 """
 
 from __future__ import annotations
@@ -19,10 +19,12 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from . import _core
-from .cli_montecarlo import add_montecarlo_parser
-from .cli_simulate import add_simulate_parser, plant_name
-from .clitools import (
+from .. import _core
+from ..models import MODELS as MODEL_CLASSES
+from ..models import load_model
+from .montecarlo import add_montecarlo_parser
+from .simulate import add_simulate_parser, plant_name
+from .tools import (
     EXIT_INTERRUPTED,
     CommandError,
     dump_json,
@@ -33,8 +35,6 @@ from .clitools import (
     run,
     save_figure,
 )
-from .models import MODELS as MODEL_CLASSES
-from .models import load_model
 
 __all__ = ["build_parser", "main", "parse_speeds"]
 
@@ -305,7 +305,7 @@ def _run_eig(args: argparse.Namespace) -> None:
     speeds: np.ndarray = args.speeds
     values = model.eigenvalues(speeds)
     if args.plot and args.compare:
-        from .plotting import plot_eigenvalue_comparison
+        from ..plotting import plot_eigenvalue_comparison
 
         # The paper's three models (Fig. 2); the torso-free detailed model of the
         # benchmark would lie on the Whipple model's curves but for its tyre modes.
@@ -365,12 +365,12 @@ def _run_speeds(args: argparse.Namespace) -> None:
 
 
 def _run_tf(args: argparse.Namespace) -> None:
-    from .analysis import bode, transfer_function
+    from ..analysis import bode, transfer_function
 
     model = load_model(args.model, args.parameters)
     tf = transfer_function(model, args.input, args.output, args.speed)
     if args.plot:
-        from .plotting import plot_bode
+        from ..plotting import plot_bode
 
         response = {f"{args.speed:g} m/s": bode(model, args.input, args.output, args.speed)}
         save_figure(
@@ -413,12 +413,12 @@ def _run_tf(args: argparse.Namespace) -> None:
 
 
 def _run_controllability(args: argparse.Namespace) -> None:
-    from .analysis import controllability
+    from ..analysis import controllability
 
     model = load_model(args.model, args.parameters)
     result = controllability(model, args.speeds, horizon=args.horizon)
     if args.plot:
-        from .plotting import plot_controllability
+        from ..plotting import plot_controllability
 
         save_figure(
             args.plot,
@@ -443,8 +443,8 @@ def _run_controllability(args: argparse.Namespace) -> None:
 
 
 def _run_report(args: argparse.Namespace) -> None:
-    from .clitools import require
-    from .report import report_data, write_report
+    from ..report import report_data, write_report
+    from .tools import require
 
     require("matplotlib", "report")
     model = load_model(args.model, args.parameters)

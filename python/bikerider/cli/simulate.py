@@ -13,12 +13,11 @@ import math
 import textwrap
 from typing import Any
 
-from . import paths
-from .clitools import dump_json, parse_integer, parse_real, plot_path, save_figure
-from .models import LinearModel, WhippleModel, default_plant_choice, load_model
-from .nonlinear import NONLINEAR_MODELS, NonlinearModel, load_nonlinear
-from .rider import RIDER_DEFAULTS, Rider
-from .simulate import (
+from .. import paths
+from ..models import LinearModel, WhippleModel, default_plant_choice, load_model
+from ..nonlinear import NONLINEAR_MODELS, NonlinearModel, load_nonlinear
+from ..rider import RIDER_DEFAULTS, Rider
+from ..simulate import (
     INTEGRATORS,
     NONLINEAR_PLANT_STEP,
     PATH_LIMIT,
@@ -27,6 +26,7 @@ from .simulate import (
     SimulationResult,
     simulate,
 )
+from .tools import dump_json, parse_integer, parse_real, plot_path, save_figure
 
 __all__ = ["PLANTS", "add_simulate_parser", "plant_name"]
 

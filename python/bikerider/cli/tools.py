@@ -1,4 +1,4 @@
-"""Plumbing shared by every ``bikerider`` subcommand (``cli.py``, ``cli_simulate.py``).
+"""Plumbing shared by every ``bikerider`` subcommand (:mod:`bikerider.cli`).
 
 One place for the command line's contract:
 
