@@ -35,8 +35,10 @@ __all__ = [
     "Section",
     "Straight",
     "curve_entry",
+    "double_lane_change",
     "lane_change",
     "s_bend",
+    "single_lane_change",
     "straight_with_impulse",
 ]
 
@@ -222,11 +224,19 @@ class Path:
 #: them (``direction`` as -1 left, +1 right).
 MANOEUVRE_DEFAULTS: dict[str, dict[str, float]] = {
     kind: dict(_core.manoeuvre_defaults(kind))
-    for kind in ("curve_entry", "lane_change", "s_bend", "straight_with_impulse")
+    for kind in (
+        "curve_entry",
+        "lane_change",
+        "s_bend",
+        "straight_with_impulse",
+        "single_lane_change",
+        "double_lane_change",
+    )
 }
 _CURVE, _LANE, _BEND, _PULSE = (
     MANOEUVRE_DEFAULTS[k] for k in ("curve_entry", "lane_change", "s_bend", "straight_with_impulse")
 )
+_SINGLE, _DOUBLE = (MANOEUVRE_DEFAULTS[k] for k in ("single_lane_change", "double_lane_change"))
 _DIRECTION = {-1.0: "left", 1.0: "right"}
 
 
@@ -511,6 +521,121 @@ def straight_with_impulse(
         },
     )
     return Manoeuvre("straight_with_impulse", path, speed, duration, impulse)
+
+
+_HUMANCONTROL_NOTE = """
+    The path is HumanControl's lane change (``lane_change.m``, as
+    ``generate_data.m`` calls it: ``lane_change(35, 2, 0.2, 250, speed, 500,
+    laneType, 60)``; Hess, Moore & Hubbard 2012): the lateral offset against
+    the distance x is 0 up to ``start``, then rises at ``slope`` to ``width``
+    metres to the ``direction`` (HumanControl's positive y is to the right, as
+    here){lane}. The path ends at x = ``length``; the run lasts until the
+    rider is ``PATH_MARGIN_TIME`` seconds of path from its end (the margin the
+    loop's delay and preview need), and the manoeuvre must be over by then.
+
+    The sharp corners of that piecewise-linear profile cannot be ridden by a
+    rider who previews the path's curvature, so each becomes a symmetric pair
+    of clothoids (curvature 0 → κ → 0) of total length ``rounding`` turning by
+    atan(slope), joined by exact straights at the ramp's heading: the peak
+    curvature is κ = 2 atan(slope) / rounding (0.0790 1/m, a radius of 12.7 m,
+    at the defaults), and the straights' lengths are solved so that outside
+    the blends the path lies exactly on ``lane_change.m``'s profile (each blend
+    spans its corner's tangent length T ≈ rounding/2 either side, 2.506 m at
+    the defaults). Inside a blend the path is within atan(slope)·rounding/12
+    of the profile (0.082 m at the defaults, measured across it) and within
+    atan(slope)·rounding·√(1 + slope²)/12 in y at the same x (0.084 m; the
+    largest, at the corner, is 0.0830 m at the defaults).
+
+    HumanControl also filters this path in time (a second-order low pass at
+    2.4 rad/s) and previews it 2.75 s ahead: those belong to its rider, the
+    crossover model of :mod:`bikerider.crossover`, not to the path, which is
+    the same for every rider. Bad values raise a ValueError naming them: a
+    non-positive width, slope, start, rounding or length{bad}; a rounding
+    that leaves no straight on a ramp{lane_bad}, or before the first corner
+    (``start``); a path too short for the manoeuvre and the margin at this
+    speed (``length``).
+    """
+
+
+def _humancontrol_lane_change(
+    kind: str, speed: float, direction: str, options: dict[str, float]
+) -> Manoeuvre:
+    speed = _speed(speed)
+    sign = _turn(direction)
+    checked = {name: _positive(name, value) for name, value in options.items()}
+    _check_path_length(checked["length"], {"length": checked["length"]})
+    path, duration = _built(kind, speed, {**checked, "direction": sign})
+    return Manoeuvre(kind, path, speed, duration)
+
+
+def single_lane_change(
+    speed: float = 4.0,
+    width: float = _SINGLE["width"],
+    slope: float = _SINGLE["slope"],
+    start: float = _SINGLE["start"],
+    length: float = _SINGLE["length"],
+    rounding: float = _SINGLE["rounding"],
+    direction: str = _DIRECTION[_SINGLE["direction"]],
+) -> Manoeuvre:
+    """HumanControl's single lane change: a ramp over to a lane ``width``
+    metres to the ``direction``, held to the end of the path.
+
+    >>> m = single_lane_change(speed=5.0)
+    >>> x, y, _ = m.path.pose(m.path.length)
+    >>> round(float(x[0]), 9), round(float(y[0]), 9), round(m.duration, 3)
+    (250.0, 2.0, 44.011)
+    """
+    return _humancontrol_lane_change(
+        "single_lane_change",
+        speed,
+        direction,
+        {"width": width, "slope": slope, "start": start, "length": length, "rounding": rounding},
+    )
+
+
+def double_lane_change(
+    speed: float = 4.0,
+    width: float = _DOUBLE["width"],
+    slope: float = _DOUBLE["slope"],
+    start: float = _DOUBLE["start"],
+    lane_length: float = _DOUBLE["lane_length"],
+    length: float = _DOUBLE["length"],
+    rounding: float = _DOUBLE["rounding"],
+    direction: str = _DIRECTION[_DOUBLE["direction"]],
+) -> Manoeuvre:
+    """HumanControl's double lane change (its default manoeuvre): a ramp over
+    to a lane ``width`` metres to the ``direction``, along it, and a ramp back
+    to the original line, ``lane_length`` metres after ``start``.
+
+    >>> m = double_lane_change(speed=5.0)
+    >>> x, y, _ = m.path.pose(np.array([60.0, m.path.length]))
+    >>> np.round(y, 9).tolist()
+    [2.0, 0.0]
+    """
+    return _humancontrol_lane_change(
+        "double_lane_change",
+        speed,
+        direction,
+        {
+            "width": width,
+            "slope": slope,
+            "start": start,
+            "lane_length": lane_length,
+            "length": length,
+            "rounding": rounding,
+        },
+    )
+
+
+single_lane_change.__doc__ = (single_lane_change.__doc__ or "") + _HUMANCONTROL_NOTE.format(
+    lane=", held to the end of the path", bad="", lane_bad=""
+)
+double_lane_change.__doc__ = (double_lane_change.__doc__ or "") + _HUMANCONTROL_NOTE.format(
+    lane=", runs along that lane, and falls back at the same slope to 0 at x = "
+    "``start`` + ``lane_length`` (the lane, ramps included, is ``lane_length`` long)",
+    bad=" or lane_length; a lane shorter than its two ramps, 2 width/slope",
+    lane_bad=" or on the lane between them",
+)
 
 
 def _rebuilt(kind: str, speed: float, options: dict[str, float]) -> Path:

@@ -10,7 +10,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["ReferencePath", "curve_entry_segments"]
+__all__ = [
+    "ReferencePath",
+    "corner_tangent",
+    "curve_entry_segments",
+    "humancontrol_lane_change",
+    "lane_change_blends",
+]
 
 MAX_CELL = 0.25
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
@@ -28,6 +34,71 @@ def curve_entry_segments(
         ("clothoid", clothoid, 0.0, kappa),
         ("arc", arc, kappa, kappa),
     ]
+
+
+def humancontrol_lane_change(
+    x: np.ndarray,
+    start: float = 35.0,
+    width: float = 2.0,
+    slope: float = 0.2,
+    lane_length: float | None = None,
+) -> np.ndarray:
+    """The lateral offset y(x) [m] of HumanControl's ``lane_change.m`` (Hess,
+    Moore & Hubbard 2012), as a function of x rather than at its samples: 0
+    up to ``start``; ``slope`` (x − start) up to x = start + width/slope;
+    then ``width`` to the end (``lane_length`` None, its 'single'), or, for
+    its 'double', ``width`` up to start + lane_length − width/slope and
+    slope (start + lane_length − x) down to 0 at start + lane_length, and 0
+    beyond. Positive y is to the right, in HumanControl as here."""
+    x = np.asarray(x, dtype=float)
+    up = np.clip(slope * (x - start), 0.0, width)
+    if lane_length is None:
+        return up
+    down = np.clip(slope * (start + lane_length - x), 0.0, width)
+    return np.minimum(up, down)
+
+
+def corner_tangent(turn: float, rounding: float) -> float:
+    """The tangent length [m] of a corner turning by ``turn`` [rad] through
+    a symmetric pair of clothoids (curvature 0 → κ → 0) of total length
+    ``rounding``: the distance from the sharp corner to either end of the
+    blend, Y / sin(turn) with Y the blend's lateral end offset in the frame
+    of its incoming line. Y by 64-point Gauss–Legendre over each clothoid,
+    whose heading is quadratic in arc length: κ u²/L on the first half, turn
+    − κ (L − u)²/L on the second, κ = 2 turn / L."""
+    nodes, weights = np.polynomial.legendre.leggauss(64)
+    half = 0.5 * rounding
+    u = 0.5 * half * (nodes + 1.0)
+    w = 0.5 * half * weights
+    kappa = 2.0 * turn / rounding
+    first = kappa * u * u / rounding
+    second = turn - kappa * (half - u) ** 2 / rounding  # u measured from the middle
+    lateral = float(np.dot(w, np.sin(first)) + np.dot(w, np.sin(second)))
+    return lateral / math.sin(turn)
+
+
+def lane_change_blends(
+    start: float,
+    width: float,
+    slope: float,
+    rounding: float,
+    lane_length: float | None = None,
+) -> list[tuple[float, float]]:
+    """The x intervals [m] over which the rounded lane change of
+    ``bikerider.paths.single_lane_change`` / ``double_lane_change`` leaves
+    :func:`humancontrol_lane_change`'s profile: each corner's blend spans its
+    tangent length T (:func:`corner_tangent`) along the incoming and the
+    outgoing line, i.e. T cos(heading) in x on the ramps and T on the level."""
+    turn = math.atan(slope)
+    tangent = corner_tangent(turn, rounding)
+    across = tangent * math.cos(turn)
+    corners = [(start, tangent, across), (start + width / slope, across, tangent)]
+    if lane_length is not None:
+        corners += [
+            (start + lane_length - width / slope, tangent, across),
+            (start + lane_length, across, tangent),
+        ]
+    return [(x - before, x + after) for x, before, after in corners]
 
 
 class ReferencePath:
