@@ -280,6 +280,14 @@ MANOEUVRES = {
     "lane_change": (paths.lane_change, ["speed", "offset", "straight", "length", "after"]),
     "s_bend": (paths.s_bend, ["speed", "radius", "straight", "clothoid", "arc", "after"]),
     "straight_with_impulse": (paths.straight_with_impulse, ["speed", "duration"]),
+    "single_lane_change": (
+        paths.single_lane_change,
+        ["speed", "width", "slope", "start", "length", "rounding"],
+    ),
+    "double_lane_change": (
+        paths.double_lane_change,
+        ["speed", "width", "slope", "start", "lane_length", "length", "rounding"],
+    ),
 }
 
 

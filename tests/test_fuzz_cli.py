@@ -54,7 +54,18 @@ def _command(draw: st.DrawFn) -> list[str]:
         ]
     if kind == "controllability":
         return ["controllability", *model, "--speeds", draw(SPEEDS), "--horizon", draw(NUMBER)]
-    manoeuvre = draw(st.sampled_from(["curve-entry", "impulse", "lane-change", "s-bend"]))
+    manoeuvre = draw(
+        st.sampled_from(
+            [
+                "curve-entry",
+                "impulse",
+                "lane-change",
+                "s-bend",
+                "single-lane-change",
+                "double-lane-change",
+            ]
+        )
+    )
     args = ["simulate", manoeuvre, "--plant", model[1], "--speed", draw(NUMBER)]
     for option in ("--delay", "--dt", "--sensory-noise", "--motor-noise", "--seed"):
         if draw(st.booleans()):

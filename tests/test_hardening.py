@@ -90,6 +90,12 @@ REFUSED = [
     ("paths.straight_with_impulse(duration=-1)", "ValueError", ["duration = -1"]),
     ("paths.lane_change(speed=1e9)", "ValueError", ["speed", "1e+09"]),
     ("paths.lane_change(length=-20)", "ValueError", ["length = -20"]),
+    ("paths.double_lane_change(speed=1e9)", "ValueError", ["speed", "1e+09"]),
+    ("paths.double_lane_change(length=1e12)", "ValueError", ["length=1e+12"]),
+    ("paths.single_lane_change(slope=1e-300)", "ValueError", ["manoeuvre.slope", "1e-300"]),
+    ("paths.double_lane_change(width=1e6, slope=1e6)", "ValueError", ["manoeuvre.width", "1000000 m"]),
+    ("paths.double_lane_change(width=1e300)", "ValueError", ["manoeuvre.width", "1e+300"]),
+    ("simulate(path=paths.double_lane_change(speed=1e-3))", "ValueError", ["plant steps"]),
     (
         "paths.Path.from_waypoints([[0, 0], [10, 0], [20, 1]], spacing=1e-6)",
         "ValueError",

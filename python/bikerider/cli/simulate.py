@@ -1,7 +1,8 @@
 """``bikerider simulate``: closed-loop manoeuvres from the command line.
 
 Hook into the main parser with :func:`add_simulate_parser`. Each manoeuvre
-(``curve-entry``, ``lane-change``, ``s-bend``, ``impulse``) prints the run's
+(``curve-entry``, ``lane-change``, ``single-lane-change``, ``double-lane-change``,
+``s-bend``, ``impulse``) prints the run's
 metrics (``--json``: strict JSON with the settings, the metrics and the rider's
 internal model) and can draw the run (``--plot FILE``).
 """
@@ -77,6 +78,31 @@ def _lane_change(args: argparse.Namespace) -> paths.Manoeuvre:
     )
 
 
+def _single_lane_change(args: argparse.Namespace) -> paths.Manoeuvre:
+    return paths.single_lane_change(
+        speed=args.speed,
+        width=args.width,
+        slope=args.slope,
+        start=args.start,
+        length=args.length,
+        rounding=args.rounding,
+        direction=args.direction,
+    )
+
+
+def _double_lane_change(args: argparse.Namespace) -> paths.Manoeuvre:
+    return paths.double_lane_change(
+        speed=args.speed,
+        width=args.width,
+        slope=args.slope,
+        start=args.start,
+        lane_length=args.lane_length,
+        length=args.length,
+        rounding=args.rounding,
+        direction=args.direction,
+    )
+
+
 def _s_bend(args: argparse.Namespace) -> paths.Manoeuvre:
     return paths.s_bend(speed=args.speed, radius=args.radius, direction=args.direction)
 
@@ -100,6 +126,21 @@ MANOEUVRES: dict[str, tuple[Any, str, str]] = {
         _lane_change,
         "Change lanes: 20 m straight, a smooth lateral offset over --length metres, 20 m straight.",
         "bikerider simulate lane-change --offset 2 --length 20 --speed 5",
+    ),
+    "single-lane-change": (
+        _single_lane_change,
+        "HumanControl's single lane change (Hess, Moore & Hubbard 2012): straight to "
+        "--start, a ramp at --slope over to a lane --width metres aside, held to the end of "
+        "the path (--length); the corners rounded by clothoids over --rounding metres.",
+        "bikerider simulate single-lane-change --width 2 --speed 5 --plot single.png",
+    ),
+    "double-lane-change": (
+        _double_lane_change,
+        "HumanControl's double lane change (Hess, Moore & Hubbard 2012): straight to "
+        "--start, a ramp at --slope over to a lane --width metres aside, and back at the "
+        "same slope, --lane-length metres after --start; the corners rounded by clothoids "
+        "over --rounding metres.",
+        "bikerider simulate double-lane-change --width 2 --speed 5 --plant whipple",
     ),
     "s-bend": (
         _s_bend,
@@ -203,9 +244,31 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
                 "--radius", type=_positive, default=15.0, help="arc radius [m] (default: 15)"
             )
         if name != "impulse":
+            side = paths.MANOEUVRE_DEFAULTS.get(name.replace("-", "_"), {}).get("direction", -1)
+            default = "right" if side > 0 else "left"
             parser.add_argument(
-                "--direction", choices=("left", "right"), default="left", help="turn (left)"
+                "--direction",
+                choices=("left", "right"),
+                default=default,
+                help=f"turn ({default})",
             )
+        if name in ("single-lane-change", "double-lane-change"):
+            defaults = paths.MANOEUVRE_DEFAULTS[name.replace("-", "_")]
+            for option, text in (
+                ("width", "lateral offset of the lane [m]"),
+                ("slope", "slope of the ramps, lateral over forward"),
+                ("start", "where the first ramp begins [m]"),
+                ("lane_length", "length of the lane from --start, ramps included [m]"),
+                ("length", "length of the path in x [m]"),
+                ("rounding", "length of the clothoids rounding each corner [m]"),
+            ):
+                if option in defaults:
+                    parser.add_argument(
+                        "--" + option.replace("_", "-"),
+                        type=_positive,
+                        default=defaults[option],
+                        help=f"{text} ({defaults[option]:g})",
+                    )
         if name == "lane-change":
             parser.add_argument(
                 "--offset", type=_positive, default=2.0, help="lateral offset [m] (default: 2)"

@@ -5,8 +5,8 @@
 //! Python. The parameters' defaults are defined here too.
 
 use crate::error::{fmt_value, Error, Result};
-use crate::limits::{MAX_PATH_CURVATURE, MIN_SEGMENT_LENGTH};
-use crate::path::{check_length, Path, Pose, Segment};
+use crate::limits::{MAX_PATH_CELLS, MAX_PATH_CURVATURE, MIN_SEGMENT_LENGTH};
+use crate::path::{check_length, Path, Pose, Segment, MAX_CELL_LENGTH};
 
 /// Extra path beyond the end of a run, covering the rider's delay and preview
 /// [s] (`bikerider.paths.PATH_MARGIN_TIME`).
@@ -484,11 +484,26 @@ impl LaneChange {
         // The ramp's extent in x and its length along the path.
         let run = width / slope;
         let ramp = width.hypot(run);
-        if !ramp.is_finite() {
+        let longest_path = MAX_PATH_CELLS as f64 * MAX_CELL_LENGTH;
+        if !(ramp <= longest_path) {
+            // Long because shallow (a width that would fit at slope 1), or
+            // because wide.
+            let (name, value) = if width.hypot(width) <= longest_path {
+                ("manoeuvre.slope", fmt_value(slope))
+            } else {
+                ("manoeuvre.width", m(width))
+            };
             return Err(Error::argument(
-                "manoeuvre.slope",
-                fmt_value(slope),
-                &format!("makes a ramp of width/slope = {} too long to build", m(run)),
+                name,
+                value,
+                &format!(
+                    "makes ramps of {} (width {} at slope {}), longer than a path may be \
+                     ({})",
+                    m(ramp),
+                    m(width),
+                    fmt_value(slope),
+                    m(longest_path)
+                ),
             ));
         }
         let turn = slope.atan();
@@ -516,10 +531,13 @@ impl LaneChange {
                 ),
             ));
         }
-        let tangent = corner_tangent(turn, rounding)?;
-        // T is proportional to the rounding at a given turn: the longest
-        // rounding that leaves `room` metres of straight between two corners.
-        let longest = |room: f64| (room - MIN_SEGMENT_LENGTH) * rounding / (2.0 * tangent);
+        // T is proportional to the rounding at a given turn (the blend scales
+        // with it), so it is found once per metre of rounding, without building
+        // a blend as long as any rounding asked for; and the longest rounding
+        // that leaves `room` metres of straight between two corners follows.
+        let ratio = corner_tangent(turn, 1.0)?;
+        let tangent = ratio * rounding;
+        let longest = |room: f64| (room - MIN_SEGMENT_LENGTH) / (2.0 * ratio);
         let first = start - tangent;
         if first < MIN_SEGMENT_LENGTH {
             return Err(Error::argument(
@@ -527,7 +545,7 @@ impl LaneChange {
                 m(start),
                 &format!(
                     "leaves no straight before the first corner's blend, which begins {} \
-                     before it (rounding = {}); start at least {} later or round less",
+                     before it (rounding = {}): start must be at least {}, or round less",
                     m(tangent),
                     m(rounding),
                     m(tangent + MIN_SEGMENT_LENGTH)
