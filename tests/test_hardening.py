@@ -93,7 +93,11 @@ REFUSED = [
     ("paths.double_lane_change(speed=1e9)", "ValueError", ["speed", "1e+09"]),
     ("paths.double_lane_change(length=1e12)", "ValueError", ["length=1e+12"]),
     ("paths.single_lane_change(slope=1e-300)", "ValueError", ["manoeuvre.slope", "1e-300"]),
-    ("paths.double_lane_change(width=1e6, slope=1e6)", "ValueError", ["manoeuvre.width", "1000000 m"]),
+    (
+        "paths.double_lane_change(width=1e6, slope=1e6)",
+        "ValueError",
+        ["manoeuvre.width", "1000000 m"],
+    ),
     ("paths.double_lane_change(width=1e300)", "ValueError", ["manoeuvre.width", "1e+300"]),
     ("simulate(path=paths.double_lane_change(speed=1e-3))", "ValueError", ["plant steps"]),
     (

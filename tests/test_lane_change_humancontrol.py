@@ -169,9 +169,12 @@ def test_the_numbers_the_docstring_states_at_the_defaults(kind, sign) -> None:
     assert turn * 5.0 * math.sqrt(1.04) / 12.0 == pytest.approx(0.084, abs=5e-4)
     # The largest offset, level with a corner.
     assert largest == pytest.approx(0.0830, abs=5e-5)
-    doc = BUILDERS[kind].__doc__ or ""
-    for text in ("0.0790 1/m", "12.7 m", "2.506 m", "0.082 m", "0.084 m", "0.0830 m", "2.4 rad/s"):
-        assert text in doc
+    doc = " ".join((BUILDERS[kind].__doc__ or "").split())
+    stated = ["0.0790 1/m", "12.7 m", "0.084 m", "0.0830 m", "2.4 rad/s", "2.75 s"]
+    if kind == "double":
+        stated += ["2.506 m", "0.082 m"]
+    for text in stated:
+        assert text in doc, text
 
 
 def test_the_tangent_length_reference_is_the_clothoids_own_geometry() -> None:
@@ -261,6 +264,11 @@ def test_the_papers_rider_completes_the_double_lane_change(plant, speed) -> None
     run = simulate(model, Rider(), paths.double_lane_change(speed=speed))
     m = run.metrics
     assert m.status == "completed" and not m.fell, (plant, speed, m.status)
+    # What docs/rider.rst states of these six runs.
+    assert m.max_lateral_deviation <= 0.072
+    assert m.peak_steer_torque <= 1.3
+    assert m.peak_roll <= math.radians(7.1)
+    assert not m.within_linear_range
     # It rode the whole manoeuvre: past the last blend, the margin short of
     # the path's end.
     assert run.arc_length[-1] > 97.51

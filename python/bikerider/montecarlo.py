@@ -15,10 +15,11 @@ A *study* is plain data (a dict, or a JSON/YAML/TOML file), checked by the core:
 
 Keys (all optional; see ``default_study()`` for the default):
 
-- ``manoeuvre``: ``curve_entry`` (default), ``lane_change``, ``s_bend`` or
-  ``straight_with_impulse``, or ``{"kind": ..., <parameter>: <distribution>}``
-  with the parameters of the functions of :mod:`bikerider.paths` (``radius``,
-  ``direction`` = ``left``/``right``, ``offset`` (the lane-change width), ...);
+- ``manoeuvre``: ``curve_entry`` (default), ``lane_change``, ``s_bend``,
+  ``straight_with_impulse``, ``single_lane_change`` or ``double_lane_change``,
+  or ``{"kind": ..., <parameter>: <distribution>}`` with the parameters of the
+  functions of :mod:`bikerider.paths` (``radius``, ``direction`` =
+  ``left``/``right``, ``offset`` (the lane-change width), ``width``...);
 - ``plant``: ``whipple`` (default), ``extended``, ``detailed`` or
   ``detailed_no_torso`` (slipping tyres, the bicycle's rear body as given);
 - ``speed`` [m/s]: a distribution (default 4);

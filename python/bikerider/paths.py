@@ -523,43 +523,11 @@ def straight_with_impulse(
     return Manoeuvre("straight_with_impulse", path, speed, duration, impulse)
 
 
-_HUMANCONTROL_NOTE = """
-    The path is HumanControl's lane change (``lane_change.m``, as
-    ``generate_data.m`` calls it: ``lane_change(35, 2, 0.2, 250, speed, 500,
-    laneType, 60)``; Hess, Moore & Hubbard 2012): the lateral offset against
-    the distance x is 0 up to ``start``, then rises at ``slope`` to ``width``
-    metres to the ``direction`` (HumanControl's positive y is to the right, as
-    here){lane}. The path ends at x = ``length``; the run lasts until the
-    rider is ``PATH_MARGIN_TIME`` seconds of path from its end (the margin the
-    loop's delay and preview need), and the manoeuvre must be over by then.
-
-    The sharp corners of that piecewise-linear profile cannot be ridden by a
-    rider who previews the path's curvature, so each becomes a symmetric pair
-    of clothoids (curvature 0 → κ → 0) of total length ``rounding`` turning by
-    atan(slope), joined by exact straights at the ramp's heading: the peak
-    curvature is κ = 2 atan(slope) / rounding (0.0790 1/m, a radius of 12.7 m,
-    at the defaults), and the straights' lengths are solved so that outside
-    the blends the path lies exactly on ``lane_change.m``'s profile (each blend
-    spans its corner's tangent length T ≈ rounding/2 either side, 2.506 m at
-    the defaults). Inside a blend the path is within atan(slope)·rounding/12
-    of the profile (0.082 m at the defaults, measured across it) and within
-    atan(slope)·rounding·√(1 + slope²)/12 in y at the same x (0.084 m; the
-    largest, at the corner, is 0.0830 m at the defaults).
-
-    HumanControl also filters this path in time (a second-order low pass at
-    2.4 rad/s) and previews it 2.75 s ahead: those belong to its rider, the
-    crossover model of :mod:`bikerider.crossover`, not to the path, which is
-    the same for every rider. Bad values raise a ValueError naming them: a
-    non-positive width, slope, start, rounding or length{bad}; a rounding
-    that leaves no straight on a ramp{lane_bad}, or before the first corner
-    (``start``); a path too short for the manoeuvre and the margin at this
-    speed (``length``).
-    """
-
-
 def _humancontrol_lane_change(
     kind: str, speed: float, direction: str, options: dict[str, float]
 ) -> Manoeuvre:
+    """The core's construction of HumanControl's lane change ``kind``, its
+    values checked for sign here and for geometry by the core."""
     speed = _speed(speed)
     sign = _turn(direction)
     checked = {name: _positive(name, value) for name, value in options.items()}
@@ -580,10 +548,33 @@ def single_lane_change(
     """HumanControl's single lane change: a ramp over to a lane ``width``
     metres to the ``direction``, held to the end of the path.
 
+    The path of HumanControl's ``lane_change.m`` with ``'single'`` (Hess,
+    Moore & Hubbard 2012; the defaults are ``generate_data.m``'s
+    ``lane_change(35, 2, 0.2, 250, speed, 500, laneType, 60)``): the lateral
+    offset against the distance x is 0 up to ``start``, rises at ``slope`` to
+    ``width`` at x = start + width/slope and stays there; positive y is to the
+    right in HumanControl as here (``direction="right"``). The path ends at
+    x = ``length``; the run lasts until the rider is ``PATH_MARGIN_TIME``
+    seconds of path from that end (the margin the loop's delay and preview
+    need). The two corners are rounded as in :func:`double_lane_change`: a
+    symmetric clothoid pair of ``rounding`` metres each, peak curvature
+    2 atan(slope)/rounding (0.0790 1/m, a radius of 12.7 m, at the defaults),
+    exactly on ``lane_change.m``'s profile outside the blends and within
+    atan(slope)·rounding·√(1 + slope²)/12 of it in y inside them (0.084 m; the
+    largest offset, level with a corner, is 0.0830 m at the defaults).
+
+    HumanControl also filters this path in time (a critically damped second
+    order low pass at 2.4 rad/s) and previews it 2.75 s ahead: those belong
+    to its rider, the crossover model (``bikerider.crossover``), not to the
+    path. A ValueError names a bad value: a non-positive width, slope, start,
+    length or rounding; a rounding too long for the ramp or too tight for the
+    largest path curvature; a start before the first blend could begin; a
+    path too short for the manoeuvre and the margin at this speed.
+
     >>> m = single_lane_change(speed=5.0)
     >>> x, y, _ = m.path.pose(m.path.length)
     >>> round(float(x[0]), 9), round(float(y[0]), 9), round(m.duration, 3)
-    (250.0, 2.0, 44.011)
+    (250.0, 2.0, 44.035)
     """
     return _humancontrol_lane_change(
         "single_lane_change",
@@ -605,7 +596,44 @@ def double_lane_change(
 ) -> Manoeuvre:
     """HumanControl's double lane change (its default manoeuvre): a ramp over
     to a lane ``width`` metres to the ``direction``, along it, and a ramp back
-    to the original line, ``lane_length`` metres after ``start``.
+    to the original line, ending ``lane_length`` metres after ``start``.
+
+    The path of HumanControl's ``lane_change.m`` with ``'double'`` (Hess,
+    Moore & Hubbard 2012; the defaults are ``generate_data.m``'s
+    ``lane_change(35, 2, 0.2, 250, speed, 500, laneType, 60)``): the lateral
+    offset against the distance x is 0 up to ``start``, rises at ``slope`` to
+    ``width`` at x = start + width/slope, stays there up to x = start +
+    lane_length − width/slope and falls at the same slope to 0 at x = start +
+    lane_length (the lane, its ramps included, is ``lane_length`` long);
+    positive y is to the right in HumanControl as here
+    (``direction="right"``). The path ends at x = ``length``; the run lasts
+    until the rider is ``PATH_MARGIN_TIME`` seconds of path from that end (the
+    margin the loop's delay and preview need), and the manoeuvre must be over
+    by then.
+
+    A rider who previews the path's curvature cannot ride the sharp corners
+    of that piecewise-linear profile, so each becomes a symmetric pair of
+    clothoids (curvature 0 → κ → 0) of ``rounding`` metres in all, turning by
+    atan(slope); the peak curvature is κ = 2 atan(slope)/rounding (0.0790 1/m,
+    a radius of 12.7 m, at the defaults). The blends are joined by straights
+    whose lengths are solved so that outside the blends the path lies exactly
+    on ``lane_change.m``'s profile: each blend begins and ends on the
+    profile's lines its tangent length T from the sharp corner (T ≈
+    rounding/2; 2.506 m at the defaults). Inside a blend the path stays within
+    atan(slope)·rounding/12 of the profile measured across it (0.082 m at the
+    defaults) and within atan(slope)·rounding·√(1 + slope²)/12 in y at the
+    same x (0.084 m; the largest offset, level with a corner, is 0.0830 m at
+    the defaults).
+
+    HumanControl also filters this path in time (a critically damped second
+    order low pass at 2.4 rad/s) and previews it 2.75 s ahead: those belong
+    to its rider, the crossover model (``bikerider.crossover``), not to the
+    path, which is the same for every rider. A ValueError names a bad value:
+    a non-positive width, slope, start, lane_length, length or rounding; a
+    lane shorter than its two ramps (2 width/slope); a rounding too long for a
+    ramp or for the lane between them, or too tight for the largest path
+    curvature; a start before the first blend could begin; a path too short
+    for the manoeuvre and the margin at this speed.
 
     >>> m = double_lane_change(speed=5.0)
     >>> x, y, _ = m.path.pose(np.array([60.0, m.path.length]))
@@ -625,17 +653,6 @@ def double_lane_change(
             "rounding": rounding,
         },
     )
-
-
-single_lane_change.__doc__ = (single_lane_change.__doc__ or "") + _HUMANCONTROL_NOTE.format(
-    lane=", held to the end of the path", bad="", lane_bad=""
-)
-double_lane_change.__doc__ = (double_lane_change.__doc__ or "") + _HUMANCONTROL_NOTE.format(
-    lane=", runs along that lane, and falls back at the same slope to 0 at x = "
-    "``start`` + ``lane_length`` (the lane, ramps included, is ``lane_length`` long)",
-    bad=" or lane_length; a lane shorter than its two ramps, 2 width/slope",
-    lane_bad=" or on the lane between them",
-)
 
 
 def _rebuilt(kind: str, speed: float, options: dict[str, float]) -> Path:

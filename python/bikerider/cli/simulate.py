@@ -245,12 +245,9 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
             )
         if name != "impulse":
             side = paths.MANOEUVRE_DEFAULTS.get(name.replace("-", "_"), {}).get("direction", -1)
-            default = "right" if side > 0 else "left"
+            turn = "right" if side > 0 else "left"
             parser.add_argument(
-                "--direction",
-                choices=("left", "right"),
-                default=default,
-                help=f"turn ({default})",
+                "--direction", choices=("left", "right"), default=turn, help=f"turn ({turn})"
             )
         if name in ("single-lane-change", "double-lane-change"):
             defaults = paths.MANOEUVRE_DEFAULTS[name.replace("-", "_")]

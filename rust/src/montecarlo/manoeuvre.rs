@@ -485,7 +485,7 @@ impl LaneChange {
         let run = width / slope;
         let ramp = width.hypot(run);
         let longest_path = MAX_PATH_CELLS as f64 * MAX_CELL_LENGTH;
-        if !(ramp <= longest_path) {
+        if ramp > longest_path {
             // Long because shallow (a width that would fit at slope 1), or
             // because wide.
             let (name, value) = if width.hypot(width) <= longest_path {
@@ -605,7 +605,7 @@ impl LaneChange {
         // before the run ends, speed x PATH_MARGIN_TIME before the path does.
         let margin = speed * PATH_MARGIN_TIME;
         let last = length - (end + tangent);
-        if !(last >= margin) {
+        if last < margin {
             return Err(Error::argument(
                 "manoeuvre.length",
                 m(length),

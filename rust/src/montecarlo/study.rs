@@ -3,7 +3,8 @@
 //!
 //! Keys of a study (all optional):
 //! - `manoeuvre`: a name (`curve_entry`, `lane_change`, `s_bend`,
-//!   `straight_with_impulse`) or a mapping `{kind: name, <parameter>: dist...}`
+//!   `straight_with_impulse`, `single_lane_change`, `double_lane_change`; the
+//!   names and parameters of [`Kind`]) or a mapping `{kind: name, <parameter>: dist...}`
 //!   with the parameters of `bikerider.paths` (radius, direction, offset...);
 //! - `plant`: `whipple`, `extended`, `detailed` or `detailed_no_torso` (the
 //!   detailed model without the torso: the bicycle's rear body as given). By
