@@ -368,3 +368,12 @@ def test_the_command_line_refuses_a_bad_lane_change_in_one_line() -> None:
     assert status == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "manoeuvre.rounding = 12 m" in lines[0], err
+
+
+@pytest.mark.parametrize("kind", ["single", "double"])
+def test_a_crawl_too_slow_for_the_margin_is_refused_by_speed(kind) -> None:
+    # As tests/test_paths.py checks the other manoeuvres: at 1e-5 m/s the
+    # path's margin (speed x 6 s) is below the shortest segment, 1 mm.
+    with pytest.raises(ValueError, match=r"^speed = .*too slow for a manoeuvre"):
+        BUILDERS[kind](speed=1e-5)
+    assert BUILDERS[kind](speed=2e-4).path.length > 0.0
