@@ -319,3 +319,33 @@ def test_a_lateral_impulse_is_shaded_while_it_acts():
     # A straight has no segment start to mark, and the legend does not claim one.
     texts = [t.get_text() for t in panels["run:path"].get_legend().get_texts()]
     assert not any("segment" in t for t in texts)
+
+
+def test_a_long_narrow_path_is_drawn_not_to_scale_with_crowded_labels_shared():
+    # HumanControl's double lane change: 2 m of offset over 220 m, each corner a
+    # pair of 2.5 m clothoids. Drawn to scale its lateral motion would vanish;
+    # its twelve segment starts keep their markers but not twelve labels.
+    from bikerider import paths
+    from bikerider.rider import Rider
+    from bikerider.simulate import simulate
+
+    run = simulate(WhippleModel(), Rider(), paths.double_lane_change(speed=5.0))
+    panels = _panels(run.plot())
+    ax = panels["run:path"]
+    assert ax.get_aspect() == "auto"
+    assert ax.get_xlabel().endswith("(not to scale)")
+    markers = [ln for ln in ax.lines if str(ln.get_gid()).startswith("section:")]
+    labels = [t for t in ax.texts if t.get_text().endswith("begins")]
+    assert len(markers) == len(run.path.sections) - 1
+    assert 1 <= len(labels) < len(markers)
+    # Labels above the time panels: none closer than the shared spacing.
+    times = sorted(float(t.xy[0]) for t in panels["run:torque"].texts)
+    assert np.all(np.diff(times) >= 0.04 * float(run.time[-1]) - 1e-9)
+
+
+def test_a_curve_entry_is_drawn_to_scale_with_every_segment_labelled(runs):
+    panels = _panels(runs[0].plot())
+    ax = panels["run:path"]
+    assert ax.get_aspect() == 1.0
+    labels = {t.get_text() for t in ax.texts}
+    assert labels == {"clothoid begins", "arc begins"}

@@ -429,6 +429,12 @@ RUN_PANELS: tuple[str, ...] = (
 #: Unit of the lateral deviation and other path-tracking lengths in figures,
 #: and its factor from metres: centimetres, as the command line's summary.
 DEVIATION_UNIT: tuple[str, float] = ("cm", 100.0)
+#: Segment starts closer than this fraction of the path (or of the run's
+#: duration) share one label.
+_LABEL_SPACING = 0.04
+#: The ground plane is drawn to scale unless the path's lateral extent is below
+#: this fraction of its length.
+_SCALE_RATIO = 0.05
 
 
 @dataclass
@@ -546,6 +552,7 @@ def _draw_reference(axes: dict[str, Axes], state: _RunFigure, run: SimulationRes
             py, px, "k--", lw=1.0, label="reference path" if not state.references else None
         )
     state.references[key] = (line, end)
+    labelled = -math.inf
     for section in run.path.sections[1:]:
         if section.start > end or (previous is not None and section.start <= previous[1]):
             continue
@@ -561,6 +568,11 @@ def _draw_reference(axes: dict[str, Axes], state: _RunFigure, run: SimulationRes
             zorder=5,
             gid=f"section:{section.kind}",
         )
+        # Segments closer than a label's height (the lane changes' blends: a
+        # few metres each) keep their markers and share the first one's label.
+        if section.start - labelled < _LABEL_SPACING * end:
+            continue
+        labelled = section.start
         ax.annotate(
             f"{section.kind} begins",
             (float(my[0]), float(mx[0])),
@@ -618,6 +630,7 @@ def _draw_run(
             color=colour,
         )
     # Where the rider reaches the start of each segment after the first.
+    labelled = -math.inf
     for section in run.path.sections[1:]:
         when = _reached(run, section.start)
         if when is None:
@@ -629,7 +642,9 @@ def _draw_run(
         # One label per segment start and time (to 10 ms): runs that reach it
         # together share it.
         key = (section.kind, round(when, 2))
-        if key not in state.marked_times:
+        crowded = when - labelled < _LABEL_SPACING * float(t[-1])
+        if key not in state.marked_times and not crowded:
+            labelled = when
             state.marked_times.add(key)
             # Above the top panel, where it hides no curve.
             axes["run:torque"].annotate(
@@ -662,7 +677,15 @@ def _finish_run_figure(fig: Figure, axes: dict[str, Axes], state: _RunFigure) ->
     ax = axes["run:path"]
     ax.set_xlabel("Y, to the right [m]")
     ax.set_ylabel("X, forward [m]")
-    ax.set_aspect("equal", adjustable="datalim")
+    # True to scale, unless the path is so long and narrow (HumanControl's
+    # 2 m lane change over 250 m) that its lateral motion would vanish.
+    xs = np.concatenate([np.asarray(ln.get_xdata(), float) for ln in ax.lines])
+    ys = np.concatenate([np.asarray(ln.get_ydata(), float) for ln in ax.lines])
+    lateral, forward = float(np.ptp(xs)), float(np.ptp(ys))
+    if lateral >= _SCALE_RATIO * max(forward, lateral):
+        ax.set_aspect("equal", adjustable="datalim")
+    else:
+        ax.set_xlabel("Y, to the right [m] (not to scale)")
     handles, labels = ax.get_legend_handles_labels()
     from matplotlib.lines import Line2D
 
