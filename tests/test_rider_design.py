@@ -153,3 +153,27 @@ def test_gain_schedule_has_one_design_per_speed() -> None:
     schedule = Rider().gain_schedule([2.0, 4.0, 6.0])
     assert schedule["K"].shape == (3, 1, 8)
     assert schedule["preview_gains"].shape == (3, 200, 1)
+
+
+@pytest.mark.parametrize("speed", [3.0, 5.0, 7.0])
+def test_the_rider_loop_gain_is_python_controls_and_crosses_once_where_stated(speed):
+    # The loop broken at the command, K (zI - A_d)^-1 B_d, against python-control's
+    # frequency response of the same discrete system; the crossover frequency
+    # lies where its magnitude is 1 and above it the loop stays below 1.
+    control = pytest.importorskip("control")
+    design = Rider().design(speed, WhippleModel())
+    omegas = np.geomspace(0.05, 100.0, 40)
+    loop = control.ss(design.A_d, design.B_d, design.K, 0.0, dt=design.sample_time)
+    expected = np.asarray(control.frequency_response(loop, omegas).complex).ravel()
+    np.testing.assert_allclose(design.loop_gain(omegas), expected, rtol=1e-10)
+    crossover = design.crossover_frequency()
+    assert abs(abs(design.loop_gain([crossover])[0]) - 1.0) < 1e-8
+    above = np.geomspace(crossover * 1.01, 0.99 * np.pi / design.sample_time, 200)
+    assert np.all(np.abs(design.loop_gain(above)) < 1.0)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.nan, 1e4])
+def test_the_rider_loop_gain_refuses_frequencies_naming_them(bad):
+    design = Rider().design(5.0, WhippleModel())
+    with pytest.raises(ValueError, match="frequencies"):
+        design.loop_gain([1.0, bad])

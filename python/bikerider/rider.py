@@ -117,6 +117,54 @@ class RiderDesign:
         """Eigenvalues of A_d − B_d K (all inside the unit circle)."""
         return np.linalg.eigvals(self.A_d - self.B_d @ self.K)
 
+    def loop_gain(self, frequencies: Any) -> NDArray[np.complex128]:
+        """The rider's loop broken at its command, L(z) = K (zI − A_d)⁻¹ B_d at
+        z = exp(jωTs), on its internal model, for one channel: (frequencies,)
+        complex. With prediction the perception delay drops out of this loop
+        (the rider feeds back its prediction); without it a delay τ multiplies
+        L by exp(−jωτ), which moves the phase and not the magnitude, so the
+        crossover frequency holds either way."""
+        if self.B_d.shape[1] != 1:
+            raise ValueError(
+                f"inputs = {self.input_names}: the loop gain is defined for one channel"
+            )
+        omegas = np.atleast_1d(np.asarray(frequencies, dtype=float))
+        if omegas.ndim != 1 or not np.all(np.isfinite(omegas)) or np.any(omegas <= 0.0):
+            raise ValueError(f"frequencies = {frequencies!r:.80}: must be positive and finite")
+        nyquist = math.pi / self.sample_time
+        if np.any(omegas >= nyquist):
+            raise ValueError(
+                f"frequencies up to {float(omegas.max()):g} rad/s: must stay below the "
+                f"Nyquist frequency π/Ts = {nyquist:g} rad/s"
+            )
+        n = self.A_d.shape[0]
+        out = np.empty(omegas.size, dtype=complex)
+        for i, omega in enumerate(omegas):
+            z = np.exp(1j * omega * self.sample_time)
+            x = np.linalg.solve(z * np.eye(n) - self.A_d, self.B_d[:, 0])
+            out[i] = complex(self.K[0] @ x)
+        return out
+
+    def crossover_frequency(self) -> float:
+        """The frequency [rad/s] at which the loop gain :meth:`loop_gain` falls
+        through 1 (the highest such crossing below the Nyquist frequency, to
+        1e-10 relative), comparable with the crossover frequencies of Hess's
+        loops (:mod:`bikerider.crossover`); NaN when |L| stays below or above 1."""
+        nyquist = math.pi / self.sample_time
+        grid = np.geomspace(1e-3, 0.999 * nyquist, 2000)
+        excess = np.abs(self.loop_gain(grid)) - 1.0
+        falls = np.flatnonzero((excess[:-1] > 0.0) & (excess[1:] <= 0.0))
+        if falls.size == 0:
+            return math.nan
+        lo, hi = float(grid[falls[-1]]), float(grid[falls[-1] + 1])
+        while hi - lo > 1e-10 * hi:
+            mid = 0.5 * (lo + hi)
+            if abs(self.loop_gain([mid])[0]) > 1.0:
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
     def to_control(self) -> Any:
         """The rider's discrete design model x_{k+1} = A_d x_k + [B_d E_d] [u; κ]
         with every internal state as an output, as a python-control
