@@ -10,6 +10,7 @@ Modelling for Path Tracking" (IFAC-PapersOnLine 48-1, 2015) on a Rust core.
 """
 
 from . import _core, analysis
+from .crossover import CrossoverGains, CrossoverRider
 from .models import (
     CanonicalMatrices,
     CriticalSpeeds,
@@ -48,6 +49,8 @@ __all__ = [
     "CanonicalMatrices",
     "CriticalSpeeds",
     "Crossing",
+    "CrossoverGains",
+    "CrossoverRider",
     "DetailedModel",
     "DetailedNoTorsoModel",
     "Eigen",

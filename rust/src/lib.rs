@@ -7,6 +7,7 @@
 
 pub mod closed_loop;
 pub mod controllability;
+pub mod crossover;
 pub mod eigen;
 pub mod error;
 pub mod integrate;

@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 
 use crate::error::Error;
 
+mod crossover;
 mod models;
 mod montecarlo;
 mod nonlinear;
@@ -28,6 +29,7 @@ impl From<Error> for PyErr {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     models::register(m)?;
+    crossover::register(m)?;
     simulation::register(m)?;
     montecarlo::register(m)?;
     nonlinear::register(m)?;
