@@ -14,10 +14,19 @@
 //! the δ loop is absent.
 //!
 //! * [`properties`]: what a crossover rider is, with the defaults;
-//! * [`design`]: the gains by successive loop closure at one speed.
+//! * [`loops`]: the loop plant, its outputs and its loops;
+//! * [`design`]: the gains by successive loop closure at one speed;
+//! * [`handling`]: the handling-quality metric;
+//! * [`system`]: the whole closed loop and each loop's open and closed loop.
 
 pub mod design;
+pub mod handling;
+pub mod loops;
 pub mod properties;
+pub mod system;
 
-pub use design::design_gains;
+pub use design::{design_gains, design_on};
+pub use handling::{handling_quality, HandlingQuality};
+pub use loops::LoopPlant;
 pub use properties::{ControlInput, CrossoverGains, CrossoverProperties};
+pub use system::{closed_loop, loop_systems, ClosedLoopSystem, LoopSystem};

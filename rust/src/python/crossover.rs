@@ -1,11 +1,18 @@
 //! Python bindings of the crossover rider (Hess, Moore & Hubbard 2012): its
 //! defaults, the validation of its properties and its gain design.
 
+use numpy::ndarray::Array1;
+use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
-use super::models::Model;
-use crate::crossover::{design_gains, ControlInput, CrossoverGains, CrossoverProperties};
+use super::models::{matrix_to_array, Model};
+use crate::crossover::handling::{LEVEL_BOUNDS, PEAK_GRID};
+use crate::crossover::loops::OUTPUT_NAMES;
+use crate::crossover::{
+    closed_loop, design_gains, design_on, handling_quality, loop_systems, ControlInput,
+    CrossoverGains, CrossoverProperties, LoopPlant,
+};
 use crate::error::Error;
 
 /// Cuts a value's text for a message.
@@ -213,7 +220,99 @@ fn crossover_gains<'py>(
     gains_to_py(py, &gains)
 }
 
+fn vector<'py>(py: Python<'py>, v: &nalgebra::DVector<f64>) -> Bound<'py, PyArray1<f64>> {
+    Array1::from(v.iter().copied().collect::<Vec<f64>>()).into_pyarray(py)
+}
+
+/// The gains (designed unless given) with the loop plant, the whole closed
+/// loop and each loop's open and closed loop, as a dict of arrays.
+#[pyfunction]
+fn crossover_system<'py>(
+    py: Python<'py>,
+    plant: &Model,
+    properties: &Bound<'py, PyDict>,
+    speed: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let properties = crossover_properties_from_dict(properties)?;
+    let model = &*plant.inner;
+    let (loop_plant, gains, whole, loops) = py.detach(|| -> crate::error::Result<_> {
+        let loop_plant = LoopPlant::new(model, speed, &properties)?;
+        let gains = design_on(&loop_plant, &properties)?;
+        let whole = closed_loop(&loop_plant, &gains);
+        let loops = loop_systems(&loop_plant, &gains);
+        Ok((loop_plant, gains, whole, loops))
+    })?;
+    let out = PyDict::new(py);
+    out.set_item("speed", speed)?;
+    out.set_item("input", loop_plant.input.name())?;
+    out.set_item("model_input", loop_plant.input_name)?;
+    out.set_item("gains", gains_to_py(py, &gains)?)?;
+    out.set_item("state_names", loop_plant.state_names.clone())?;
+    out.set_item("A", matrix_to_array(&whole.a).into_pyarray(py))?;
+    out.set_item("B", matrix_to_array(&whole.b).into_pyarray(py))?;
+    out.set_item("C", matrix_to_array(&whole.c).into_pyarray(py))?;
+    out.set_item("D", matrix_to_array(&whole.d).into_pyarray(py))?;
+    out.set_item("input_names", whole.input_names.clone())?;
+    out.set_item("output_names", whole.output_names.clone())?;
+    out.set_item("plant_A", matrix_to_array(&loop_plant.a).into_pyarray(py))?;
+    out.set_item("plant_b", vector(py, &loop_plant.b))?;
+    let rows = nalgebra::DMatrix::from_fn(5, loop_plant.n_states(), |i, j| loop_plant.c[i][j]);
+    out.set_item("plant_C", matrix_to_array(&rows).into_pyarray(py))?;
+    out.set_item("plant_outputs", OUTPUT_NAMES.to_vec())?;
+    let list = PyList::empty(py);
+    for l in &loops {
+        let d = PyDict::new(py);
+        d.set_item("name", l.name)?;
+        d.set_item("output", l.output)?;
+        d.set_item("open_A", matrix_to_array(&l.open_a).into_pyarray(py))?;
+        d.set_item("closed_A", matrix_to_array(&l.closed_a).into_pyarray(py))?;
+        d.set_item("b", vector(py, &l.b))?;
+        d.set_item("c", vector(py, &l.c))?;
+        list.append(d)?;
+    }
+    out.set_item("loops", list)?;
+    Ok(out)
+}
+
+/// The handling-quality metric at `frequencies` (None: HumanControl's grid
+/// linspace(0.01, 40, 200)), with its peak, its frequency, its level and the gains.
+#[pyfunction]
+#[pyo3(signature = (plant, properties, speed, frequencies=None))]
+fn crossover_handling<'py>(
+    py: Python<'py>,
+    plant: &Model,
+    properties: &Bound<'py, PyDict>,
+    speed: f64,
+    frequencies: Option<Vec<f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let properties = crossover_properties_from_dict(properties)?;
+    let model = &*plant.inner;
+    let frequencies = frequencies.unwrap_or_else(|| {
+        let (lo, hi, n) = PEAK_GRID;
+        (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect()
+    });
+    let hq = py.detach(|| -> crate::error::Result<_> {
+        let loop_plant = LoopPlant::new(model, speed, &properties)?;
+        let gains = design_on(&loop_plant, &properties)?;
+        handling_quality(&loop_plant, &gains, &frequencies)
+    })?;
+    let out = PyDict::new(py);
+    out.set_item("speed", speed)?;
+    out.set_item("frequencies", Array1::from(hq.frequencies).into_pyarray(py))?;
+    out.set_item("magnitude", Array1::from(hq.magnitude).into_pyarray(py))?;
+    out.set_item("peak", hq.peak)?;
+    out.set_item("peak_frequency", hq.peak_frequency)?;
+    out.set_item("level", hq.level)?;
+    out.set_item("gains", gains_to_py(py, &hq.gains)?)?;
+    Ok(out)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("HANDLING_LEVEL_BOUNDS", LEVEL_BOUNDS)?;
+    m.add_function(wrap_pyfunction!(crossover_system, m)?)?;
+    m.add_function(wrap_pyfunction!(crossover_handling, m)?)?;
     m.add_function(wrap_pyfunction!(crossover_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(validate_crossover_properties, m)?)?;
     m.add_function(wrap_pyfunction!(crossover_gains, m)?)?;
