@@ -308,3 +308,26 @@ def test_the_roll_rider_keeps_a_unit_delta_gain() -> None:
         reference_plant(WhippleModel(), 6.0, CrossoverRider(input="roll")), (1.5, 0.75, 0.375)
     )
     np.testing.assert_allclose(list(gains.as_dict().values()), theirs, rtol=RTOL)
+
+
+def test_the_plots_draw_the_metric_and_its_levels() -> None:
+    pytest.importorskip("matplotlib")
+    from bikerider import plotting
+
+    assert plotting._HQM_LEVELS == cx.HANDLING_LEVEL_BOUNDS
+    model = WhippleModel()
+    hq = [cx.handling_quality(model, v) for v in (4.0, 6.0)]
+    ax = plotting.plot_handling_quality(hq)
+    lines = [line for line in ax.get_lines() if line.get_label() in ("4 m/s", "6 m/s")]
+    assert len(lines) == 2
+    np.testing.assert_array_equal(lines[0].get_ydata(), hq[0].magnitude)
+    levels = {line.get_ydata()[0] for line in ax.get_lines() if line.get_linestyle() == "--"}
+    assert levels == {5.0, 8.0}
+    result = cx.handling_vs_speed(model, [2.0, 4.0, 6.0])
+    ax = plotting.plot_handling_vs_speed(result)
+    peaks = next(line for line in ax.get_lines() if line.get_label() == "HQM peak")
+    np.testing.assert_array_equal(peaks.get_xdata(), [4.0, 6.0])
+    failed = next(line for line in ax.get_lines() if line.get_label() == "no design")
+    np.testing.assert_array_equal(failed.get_xdata(), [2.0])
+    with pytest.raises(ValueError, match="results is empty"):
+        plotting.plot_handling_quality([])

@@ -43,6 +43,8 @@ __all__ = [
     "plot_controllability",
     "plot_eigenvalue_comparison",
     "plot_eigenvalues",
+    "plot_handling_quality",
+    "plot_handling_vs_speed",
     "plot_runs",
     "plot_zeros_vs_speed",
 ]
@@ -765,3 +767,79 @@ def plot_runs(
         _draw_run(axes, state, run, label)
     _finish_run_figure(fig, axes, state)
     return fig
+
+
+#: Handling-quality levels' upper bounds (Hess, Moore & Hubbard 2012; the core's
+#: ``HANDLING_LEVEL_BOUNDS``, repeated here because this module imports nothing
+#: of bikerider and checked equal to it by the tests).
+_HQM_LEVELS = (5.0, 8.0)
+_LEVEL_COLOURS = ("tab:green", "tab:orange", "tab:red")
+
+
+def _level_bands(ax: Axes, top: float, horizontal: bool = True) -> None:
+    edges = [0.0, _HQM_LEVELS[0], _HQM_LEVELS[1], max(top, _HQM_LEVELS[1] * 1.25)]
+    for level, (lo, hi) in enumerate(zip(edges[:-1], edges[1:], strict=True), start=1):
+        ax.axhspan(lo, hi, color=_LEVEL_COLOURS[level - 1], alpha=0.08, lw=0)
+        ax.text(
+            0.99,
+            min(hi, top) - 0.02 * top if hi < top else lo + 0.02 * top,
+            f"level {level}",
+            transform=ax.get_yaxis_transform(),
+            ha="right",
+            va="top" if hi < top else "bottom",
+            fontsize="small",
+            color=_LEVEL_COLOURS[level - 1],
+        )
+    for bound in _HQM_LEVELS:
+        ax.axhline(bound, color="0.4", lw=0.8, ls="--")
+
+
+def plot_handling_quality(results: Any, ax: Axes | None = None, labels: Any = None) -> Axes:
+    """The handling-quality metric against frequency, one line per result (a
+    :class:`~bikerider.crossover.HandlingQuality` or a sequence of them), its
+    peak marked, with the level bounds 5 and 8 drawn (Hess et al. 2012)."""
+    items = [results] if hasattr(results, "magnitude") else list(results)
+    if not items:
+        raise ValueError("results is empty: give at least one HandlingQuality")
+    names = [None] * len(items) if labels is None else list(labels)
+    if len(names) != len(items):
+        raise ValueError(f"labels: {len(names)} given for {len(items)} results")
+    ax = _new_axes(ax)
+    top = 0.0
+    for item, name in zip(items, names, strict=True):
+        label = name if name is not None else f"{item.speed:g} m/s"
+        (line,) = ax.plot(item.frequencies, item.magnitude, label=label)
+        ax.plot([item.peak_frequency], [item.peak], "o", color=line.get_color(), ms=4)
+        top = max(top, float(np.nanmax(item.magnitude)), item.peak)
+    ax.set_ylim(0.0, 1.1 * max(top, _HQM_LEVELS[1] * 1.1))
+    _level_bands(ax, ax.get_ylim()[1])
+    ax.set_xlabel("angular frequency ω [rad/s]")
+    ax.set_ylabel("handling-quality metric HQM [-]")
+    ax.set_title("Crossover rider: handling-quality metric (Hess et al. 2012)")
+    ax.legend(fontsize="small", loc="upper left")
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def plot_handling_vs_speed(result: Any, ax: Axes | None = None, label: str | None = None) -> Axes:
+    """The metric's peak against speed (a
+    :class:`~bikerider.crossover.HandlingVsSpeed`), on the level bands; speeds
+    whose design failed are left out and marked along the bottom."""
+    ax = _new_axes(ax)
+    speeds = np.asarray(result.speeds, float)
+    peaks = np.asarray(result.peaks, float)
+    ok = np.isfinite(peaks)
+    top = 1.1 * max(float(np.nanmax(peaks)) if ok.any() else 0.0, _HQM_LEVELS[1] * 1.1)
+    ax.set_ylim(0.0, top)
+    _level_bands(ax, top)
+    ax.plot(speeds[ok], peaks[ok], "o-", ms=3, label=label or "HQM peak")
+    if (~ok).any():
+        ax.plot(
+            speeds[~ok], np.zeros((~ok).sum()), "x", color="k", clip_on=False, label="no design"
+        )
+    ax.set_xlabel("speed v [m/s]")
+    ax.set_ylabel("peak of HQM [-]")
+    ax.set_title("Crossover rider: handling quality against speed")
+    ax.legend(fontsize="small", loc="upper right")
+    ax.grid(True, alpha=0.3)
+    return ax

@@ -22,6 +22,7 @@ import numpy as np
 from .. import _core
 from ..models import MODELS as MODEL_CLASSES
 from ..models import load_model
+from .handling import add_handling_parser
 from .montecarlo import add_montecarlo_parser
 from .simulate import add_simulate_parser, plant_name
 from .tools import (
@@ -291,6 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_simulate_parser(sub)
     add_montecarlo_parser(sub)
+    add_handling_parser(sub)
     return parser
 
 
