@@ -19,10 +19,11 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from physics_sets import near_benchmark_sets
 from scipy.optimize import linear_sum_assignment
 
 import bikerider
-from bikerider import CrossoverGains, CrossoverRider, ExtendedModel, WhippleModel
+from bikerider import CrossoverGains, CrossoverRider, DetailedModel, ExtendedModel, WhippleModel
 from bikerider import crossover as cx
 from bikerider.reference import crossover as ref
 
@@ -125,6 +126,24 @@ def test_design_and_metric_match_the_reference_over_random_bicycles(p, speed) ->
     )
 
 
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sets=near_benchmark_sets(), speed=st.floats(3.0, 9.0), detailed=st.booleans())
+def test_design_matches_the_reference_on_riders_with_torsos_and_tyres(sets, speed, detailed):
+    rear, torso, tyres = sets
+    model = DetailedModel(rear, torso, tyres) if detailed else ExtendedModel(rear, torso)
+    try:
+        theirs = ref.design(reference_plant(model, speed))
+    except ValueError:
+        theirs = None
+    try:
+        ours = CrossoverRider().design(model, speed)
+    except ValueError as error:
+        assert theirs is None, f"core: {error}; reference: {theirs}"
+        return
+    assert theirs is not None, f"core {ours}, reference failed"
+    np.testing.assert_allclose(list(ours.as_dict().values()), theirs, rtol=RTOL)
+
+
 def _feedback_eigenvalues(model, speed: float, gains: dict[str, float], rider: CrossoverRider):
     """Closed-loop poles by python-control: the plant's state space with the
     heading and lateral kinematics written here, the neuromuscular low pass as
@@ -193,6 +212,7 @@ def _assert_same_eigenvalues(got: np.ndarray, want: np.ndarray) -> None:
         (WhippleModel(), 10.0, CrossoverRider()),
         (ExtendedModel(), 5.0, CrossoverRider()),
         (ExtendedModel(), 8.0, CrossoverRider()),
+        (DetailedModel(), 6.0, CrossoverRider()),
         (WhippleModel(), 6.0, CrossoverRider(input="roll")),
     ],
 )

@@ -250,22 +250,35 @@ def peak_ratio(
     return float(top / _evaluate(plant, gains, loop, flat)[0])
 
 
-def _markov_sign(plant: LoopPlant, gains: Sequence[float], loop: int) -> float:
-    """Sign of the high-frequency gain (first non-zero Markov parameter) of the
-    loop's transfer function at unit gain, inner loops closed."""
-    p = _products(gains, plant.active)
+def _resonance(
+    plant: LoopPlant, gains: Sequence[float], loop: int, grid: tuple[np.ndarray, Any]
+) -> tuple[float, float]:
+    """The sign and magnitude of the gain at which the loop's neuromuscular
+    resonance reaches the imaginary axis: at the highest phase crossover of the
+    unit-gain open loop L below the neuromuscular frequency (Im L changes sign
+    between grid points), 1 + k L = 0 for k = −1/L there."""
+    omegas, h = grid
+    g = list(gains)
+    g[loop] = 1.0
+    p = _products(g, plant.active)
     inner = [q for q in plant.active if q < loop]
-    a = plant.a - np.outer(
-        plant.b, sum((p[q] * plant.c[q] for q in inner), np.zeros(plant.a.shape[0]))
-    )
-    forward = p[inner[-1]] if inner else 1.0
-    row = plant.c[loop].copy()
-    for _ in range(a.shape[0]):
-        markov = float(row @ plant.b)
-        if abs(markov) > 1e-9 * float(np.linalg.norm(row) * np.linalg.norm(plant.b)):
-            return math.copysign(1.0, markov * forward)
-        row = row @ a
-    raise ValueError(f"loop {LOOPS[loop]}: zero transfer function")
+    den = 1.0 + sum(p[q] * h[0][q] for q in inner)
+    unit = p[loop] * h[0][loop] / den
+    n = plant.a.shape[0]
+    omega_nm = math.sqrt(-plant.a[n - 3, n - 4])
+    crossings = [
+        i
+        for i in range(omegas.size - 1)
+        if omegas[i + 1] < omega_nm and (unit[i].imag < 0.0) != (unit[i + 1].imag < 0.0)
+    ]
+    if not crossings:
+        raise ValueError(
+            f"the {LOOPS[loop]} loop has no phase crossover below the neuromuscular frequency"
+        )
+    i = crossings[-1]
+    t = unit[i].imag / (unit[i].imag - unit[i + 1].imag)
+    at = unit[i] + t * (unit[i + 1] - unit[i])
+    return -math.copysign(1.0, at.real), 1.0 / abs(at.real)
 
 
 def _closed_matrix(plant: LoopPlant, gains: Sequence[float], upto: int) -> np.ndarray:
@@ -294,10 +307,10 @@ def _unit_open(plant: LoopPlant, gains: Sequence[float], loop: int, omega: float
 def _inner_gain(
     plant: LoopPlant, gains: list[float], loop: int, target: float, method: str
 ) -> float:
-    sign = _markov_sign(plant, gains, loop)
+    grid = (GRID, _responses(plant, GRID))
+    sign, critical = _resonance(plant, gains, loop, grid)
     scale = 1.0 / abs(_unit_open(plant, gains, loop, 30.0))
     exponents = np.arange(-SCAN_DECADES, SCAN_DECADES + 1e-9, 1.0 / SCAN_PER_DECADE)
-    grid = (GRID, _responses(plant, GRID))
 
     def excess(k: float, refine: bool) -> float:
         g = list(gains)
@@ -310,7 +323,11 @@ def _inner_gain(
     # The rising crossing of the target at the largest gain: just below the
     # gain at which the neuromuscular resonance reaches the imaginary axis (the
     # ratio's pole), above which the ratio only falls.
-    rising = [i for i in range(len(values) - 1) if values[i] < 0.0 <= values[i + 1]]
+    rising = [
+        i
+        for i in range(len(values) - 1)
+        if values[i] < 0.0 <= values[i + 1] and abs(candidates[i]) < critical
+    ]
     if not rising:
         raise ValueError(f"no {LOOPS[loop]} gain meets the peak criterion")
     i = rising[-1]

@@ -12,19 +12,22 @@
 //!   negative to positive further down — refined to that zero. Without such a
 //!   crossing the δ loop takes the steepest descent of |T| below the peak (the
 //!   minimum of d|T|/d ln ω) and the φ̇ loop |T| at 3 rad/s, as HumanControl does.
-//! * the gain's sign is that of negative feedback at high frequency, where the
-//!   neuromuscular mode lives: the sign of the loop's first non-zero Markov
-//!   parameter (kδ > 0; kφ̇ < 0 for the benchmark with steer input, > 0 with roll
-//!   input). Its magnitude is scanned over eight decades around 1/|L(j ω_nm)|
-//!   (ten per decade); the ratio rises with the gain to a pole as the
-//!   neuromuscular mode reaches the imaginary axis, and only falls beyond (the
-//!   loop then unstable at that mode). The gain is the crossing of the target
-//!   with the ratio rising that lies at the largest gain — the one just below
-//!   that pole — bracketed by the scan and narrowed by Brent's method. That is
-//!   the root HumanControl's `fzero` finds from its gains file: at 3.6 m/s a
-//!   second, spurious crossing exists at kδ ≈ 2, on the weave's peak, and near
-//!   the weave speed (4.3 m/s) the lightly damped weave makes the ratio huge at
-//!   small gains; this rule takes neither.
+//! * the resonance the criterion shapes reaches the imaginary axis at the
+//!   highest phase crossover ω* of the unit-gain open loop L below the
+//!   neuromuscular frequency, at the gain k* = −1/L(jω*): that fixes the gain's
+//!   sign (kδ > 0; kφ̇ < 0 with steer input, > 0 with roll input) and bounds its
+//!   magnitude. The magnitude is scanned over eight decades around 1/|L(j ω_nm)|
+//!   (ten per decade); the ratio rises with the gain to a pole at k* and only
+//!   falls beyond (the loop then unstable at that mode). The gain is the
+//!   crossing of the target with the ratio rising at the largest scanned gain
+//!   below |k*| — the one just below that pole — bracketed by the scan and
+//!   narrowed by Brent's method. That is the root HumanControl's `fzero` finds
+//!   from its gains file: at 3.6 m/s a second, spurious crossing exists at
+//!   kδ ≈ 2, on the weave's peak; near the weave speed (4.3 m/s) the lightly
+//!   damped weave makes the ratio huge at small gains; on slipping tyres (the
+//!   detailed model) the steer torque's high-frequency effect on the roll rate
+//!   has the other sign and a tyre mode near 55 rad/s peaks at larger gains;
+//!   this rule takes none of them.
 //! * φ, ψ, y loops: k = 1/|L(j ω_c)|, L the loop's open loop at unit gain with
 //!   the inner loops closed, ω_c the loop's crossover.
 //!
@@ -200,26 +203,30 @@ fn peak_ratio(
     Ok(Some(top / low))
 }
 
-/// Sign of the loop's high-frequency gain at unit gain, inner loops closed.
-fn markov_sign(plant: &LoopPlant, gains: &[f64; 5], j: usize) -> Result<f64> {
-    let inner = plant.loops().iter().copied().filter(|&l| l < j).max();
-    let (a, forward) = match inner {
-        Some(l) => (plant.closed_matrix(gains, l), plant.products(gains)[l]),
-        None => (plant.a.clone(), 1.0),
-    };
-    let mut row = plant.c[j].clone();
-    let b_norm = plant.b.norm();
-    for _ in 0..a.nrows() {
-        let markov = row.dot(&plant.b);
-        if markov.abs() > 1e-9 * row.norm() * b_norm {
-            return Ok((markov * forward).signum());
-        }
-        row = a.tr_mul(&row);
-    }
-    Err(Error::Numerical(format!(
-        "the {} loop's transfer function is zero",
-        LOOP_NAMES[j]
-    )))
+/// The sign and magnitude of the gain at which the loop's neuromuscular
+/// resonance reaches the imaginary axis: at the highest phase crossover of the
+/// unit-gain open loop L below the neuromuscular frequency (Im L changes sign
+/// between grid points, interpolated linearly), 1 + k L = 0 for k = −1/L.
+fn resonance(
+    plant: &LoopPlant,
+    grid: &GridResponses,
+    gains: &[f64; 5],
+    j: usize,
+    neuromuscular_frequency: f64,
+) -> Option<(f64, f64)> {
+    let unit: Vec<_> = grid
+        .at
+        .iter()
+        .map(|h| unit_open_response(plant, gains, j, h))
+        .collect();
+    let limit = neuromuscular_frequency.ln();
+    let i = (0..unit.len() - 1)
+        .rev()
+        .find(|&i| grid.log_omega[i + 1] < limit && (unit[i].im < 0.0) != (unit[i + 1].im < 0.0))?;
+    let t = unit[i].im / (unit[i].im - unit[i + 1].im);
+    let at = unit[i] + (unit[i + 1] - unit[i]) * t;
+    let critical = 1.0 / at.re.abs();
+    critical.is_finite().then(|| (-at.re.signum(), critical))
 }
 
 fn no_gain(plant: &LoopPlant, j: usize, why: &str) -> Error {
@@ -239,7 +246,15 @@ fn inner_gain(
     target: f64,
     neuromuscular_frequency: f64,
 ) -> Result<f64> {
-    let sign = markov_sign(plant, gains, j)?;
+    let (sign, critical) =
+        resonance(plant, grid, gains, j, neuromuscular_frequency).ok_or_else(|| {
+            no_gain(
+                plant,
+                j,
+                "its open loop has no phase crossover below the neuromuscular frequency \
+                 (no resonance for the criterion to shape)",
+            )
+        })?;
     let at_nm = unit_open_response(plant, gains, j, &responses.at(neuromuscular_frequency)?);
     let scale = 1.0 / at_nm.norm();
     if !(scale.is_finite() && scale > 0.0) {
@@ -270,7 +285,7 @@ fn inner_gain(
         .collect::<Result<Vec<f64>>>()?;
     let i = (0..steps)
         .rev()
-        .find(|&i| values[i] < 0.0 && values[i + 1] >= 0.0)
+        .find(|&i| values[i] < 0.0 && values[i + 1] >= 0.0 && candidates[i].abs() < critical)
         .ok_or_else(|| {
             let largest = values.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
             no_gain(
