@@ -232,6 +232,7 @@ JSON_COMMANDS = {
     "report": ["report", "--model", "detailed", "--json"],
     "simulate": ["simulate", "curve-entry", "--json"],
     "montecarlo": ["montecarlo", "--n", "16", "--seed", "1", "--json"],
+    "handling": ["handling", "--speeds", "2:5:2", "--json"],
 }
 
 EXTREME_TYRES = {
