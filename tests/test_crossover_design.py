@@ -351,3 +351,28 @@ def test_the_plots_draw_the_metric_and_its_levels() -> None:
     np.testing.assert_array_equal(failed.get_xdata(), [2.0])
     with pytest.raises(ValueError, match="results is empty"):
         plotting.plot_handling_quality([])
+
+
+def test_the_roll_rider_s_metric_is_the_reference_s() -> None:
+    # With roll input kφ is moved to a 2 rad/s crossover first and the output is
+    # (1/kφ) φ̇ (HumanControl).
+    rider = CrossoverRider(input="roll")
+    model = WhippleModel()
+    omegas = np.array([0.5, 2.0, 5.0, 9.24, 20.0])
+    hq = cx.handling_quality(model, 6.0, rider, frequencies=omegas)
+    plant = reference_plant(model, 6.0, rider)
+    want = ref.handling_quality(plant, list(hq.gains.as_dict().values()), omegas)
+    np.testing.assert_allclose(hq.magnitude, want, rtol=RTOL)
+    assert hq.gains.roll == pytest.approx(rider.design(model, 6.0).roll, rel=0.0)
+
+
+def test_the_closed_loop_exports_to_python_control() -> None:
+    control = pytest.importorskip("control")
+    loop = cx.crossover_closed_loop(DetailedModel(), 5.0)
+    assert loop.input_names == ["commanded_lateral_position", "lateral_force"]
+    assert loop.output_names[-2:] == ["front_lateral_position", "rider_command"]
+    system = loop.to_control()
+    _assert_same_eigenvalues(np.asarray(control.poles(system)), loop.eigenvalues())
+    # A constant command is tracked: the front contact settles on it.
+    gain = control.dcgain(system)
+    assert gain[loop.output_names.index("front_lateral_position"), 0] == pytest.approx(1.0)
