@@ -105,6 +105,12 @@ __all__ += [
     "Path",
     "RIDER_PROPERTIES",
     "rider_defaults",
+    "crossover_defaults",
+    "validate_crossover_properties",
+    "crossover_gains",
+    "crossover_system",
+    "crossover_handling",
+    "HANDLING_LEVEL_BOUNDS",
     "validate_rider_properties",
     "rider_design",
     "closed_loop_system",
@@ -155,6 +161,19 @@ class Path:
     ) -> tuple[float, float, float, float, float, float]: ...
 
 def rider_defaults() -> dict[str, Any]: ...
+def crossover_defaults() -> dict[str, Any]: ...
+def validate_crossover_properties(properties: dict[str, Any]) -> None: ...
+def crossover_gains(plant: Model, properties: dict[str, Any], speed: float) -> dict[str, float]: ...
+def crossover_system(plant: Model, properties: dict[str, Any], speed: float) -> dict[str, Any]: ...
+def crossover_handling(
+    plant: Model,
+    properties: dict[str, Any],
+    speed: float,
+    frequencies: list[float] | None = None,
+) -> dict[str, Any]: ...
+
+HANDLING_LEVEL_BOUNDS: tuple[float, float]
+
 def validate_rider_properties(properties: dict[str, Any]) -> None: ...
 def rider_design(internal: Model, properties: dict[str, Any], speed: float) -> dict[str, Any]: ...
 def closed_loop_system(
