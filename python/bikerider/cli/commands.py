@@ -10,7 +10,6 @@ plumbing is in :mod:`bikerider.cli.tools`.
 from __future__ import annotations
 
 import argparse
-import math
 import re
 import sys
 import textwrap
@@ -29,8 +28,7 @@ from .tools import (
     EXIT_INTERRUPTED,
     CommandError,
     dump_json,
-    parse_integer,
-    parse_real,
+    parse_speeds,
     plot_path,
     real_type,
     run,
@@ -40,9 +38,6 @@ from .tools import (
 __all__ = ["build_parser", "main", "parse_speeds"]
 
 MODELS = tuple(MODEL_CLASSES)
-
-#: Most speeds one sweep may ask for.
-MAX_SPEEDS = 1_000_000
 
 
 class _Parser(argparse.ArgumentParser):
@@ -55,30 +50,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"bikerider: error: {message}\n")
-
-
-def parse_speeds(text: str) -> np.ndarray:
-    """``START:STOP:N`` → N evenly spaced speeds from START to STOP [m/s]."""
-    parts = text.split(":")
-    bad = f"invalid speeds '{text[:80]}': expected START:STOP:N, e.g. 0:10:11"
-    if len(parts) != 3:
-        raise argparse.ArgumentTypeError(bad)
-    try:
-        start, stop = parse_real(parts[0]), parse_real(parts[1])
-        count = parse_integer(parts[2])
-    except argparse.ArgumentTypeError as error:
-        if "finite" in str(error):
-            raise argparse.ArgumentTypeError(
-                f"invalid speeds '{text[:80]}': START and STOP must be finite"
-            ) from None
-        raise argparse.ArgumentTypeError(bad) from None
-    if not (math.isfinite(start) and math.isfinite(stop)):
-        raise argparse.ArgumentTypeError(f"invalid speeds '{text}': START and STOP must be finite")
-    if not 1 <= count <= MAX_SPEEDS:
-        raise argparse.ArgumentTypeError(
-            f"invalid speeds '{text}': N must be an integer from 1 to {MAX_SPEEDS}"
-        )
-    return np.linspace(start, stop, count)
 
 
 #: A value that starts like a negative number but which argparse would take for

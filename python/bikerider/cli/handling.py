@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .tools import CommandError, dump_json, plot_path, save_figure
+from .tools import CommandError, dump_json, parse_speeds, plot_path, save_figure
 
 __all__ = ["add_handling_parser"]
 
@@ -26,8 +26,6 @@ GAINS = ("delta", "roll_rate", "roll", "heading", "lateral")
 
 def add_handling_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Adds ``handling`` to ``subparsers``."""
-    from .main import parse_speeds
-
     parser = subparsers.add_parser(
         "handling",
         help="crossover rider's gains and handling quality vs speed",

@@ -191,6 +191,34 @@ def parse_integer(text: str) -> int:
     return int(text)
 
 
+#: Most speeds one sweep may ask for.
+MAX_SPEEDS = 1_000_000
+
+
+def parse_speeds(text: str) -> np.ndarray:
+    """``START:STOP:N`` → N evenly spaced speeds from START to STOP [m/s]."""
+    parts = text.split(":")
+    bad = f"invalid speeds '{text[:80]}': expected START:STOP:N, e.g. 0:10:11"
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(bad)
+    try:
+        start, stop = parse_real(parts[0]), parse_real(parts[1])
+        count = parse_integer(parts[2])
+    except argparse.ArgumentTypeError as error:
+        if "finite" in str(error):
+            raise argparse.ArgumentTypeError(
+                f"invalid speeds '{text[:80]}': START and STOP must be finite"
+            ) from None
+        raise argparse.ArgumentTypeError(bad) from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise argparse.ArgumentTypeError(f"invalid speeds '{text}': START and STOP must be finite")
+    if not 1 <= count <= MAX_SPEEDS:
+        raise argparse.ArgumentTypeError(
+            f"invalid speeds '{text}': N must be an integer from 1 to {MAX_SPEEDS}"
+        )
+    return np.linspace(start, stop, count)
+
+
 def real_type(
     low: float | None = None, *, strict: bool = False, high: float | None = None
 ) -> Callable[[str], float]:
