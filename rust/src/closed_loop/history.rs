@@ -3,6 +3,19 @@
 use super::metrics::Metrics;
 use crate::path::Projection;
 
+/// What the crossover rider ([`super::crossover`]) measures and commands at
+/// a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrossoverSignals {
+    /// Lateral deviation e_Q of the front contact from the path [m].
+    pub front_lateral_deviation: f64,
+    /// Commanded roll φ_c held over the step [rad].
+    pub roll_command: f64,
+}
+
+/// Number of values [`CrossoverSignals`] adds to a recorded time.
+pub(crate) const CROSSOVER_CHANNELS: usize = 2;
+
 /// What the loop shows an observer at each plant step.
 #[derive(Debug, Clone, Copy)]
 pub struct Snapshot<'a> {
@@ -26,6 +39,8 @@ pub struct Snapshot<'a> {
     pub projection: &'a Projection,
     /// Lean of the whole system [rad].
     pub system_lean: f64,
+    /// The crossover rider's signals (None for another rider or none).
+    pub crossover: Option<CrossoverSignals>,
 }
 
 /// Something that watches a run step by step.
@@ -67,7 +82,8 @@ pub struct History {
     pub time: Vec<f64>,
     /// Plant states, N x n_states.
     pub states: Vec<f64>,
-    /// Commanded torques, N x channels [N m].
+    /// Commanded torques, N x channels [N m] (the crossover rider's: U_nm, the
+    /// input of its neuromuscular low pass).
     pub commanded: Vec<f64>,
     /// Applied (neuromuscular) torques, N x channels [N m].
     pub applied: Vec<f64>,
@@ -93,6 +109,12 @@ pub struct History {
     pub curvature: Vec<f64>,
     /// Lean of the whole system [rad].
     pub system_lean: Vec<f64>,
+    /// The crossover rider's front-contact lateral deviation e_Q [m], N (empty
+    /// for another rider).
+    pub front_lateral_deviation: Vec<f64>,
+    /// The crossover rider's commanded roll φ_c [rad], N (empty for another
+    /// rider).
+    pub roll_command: Vec<f64>,
 }
 
 /// Number of values a history holds per recorded time, besides the plant
@@ -122,6 +144,8 @@ impl History {
             reference_y: v(),
             curvature: v(),
             system_lean: v(),
+            front_lateral_deviation: Vec::new(),
+            roll_command: Vec::new(),
         }
     }
 
@@ -158,6 +182,15 @@ impl Observer for History {
         self.reference_y.push(s.projection.reference.y);
         self.curvature.push(s.projection.curvature);
         self.system_lean.push(s.system_lean);
+        if let Some(c) = s.crossover {
+            if self.front_lateral_deviation.capacity() == 0 {
+                let rows = self.time.capacity();
+                self.front_lateral_deviation.reserve_exact(rows);
+                self.roll_command.reserve_exact(rows);
+            }
+            self.front_lateral_deviation.push(c.front_lateral_deviation);
+            self.roll_command.push(c.roll_command);
+        }
     }
 }
 
@@ -209,6 +242,7 @@ mod tests {
                 heading: 0.3,
                 projection: &projection,
                 system_lean: -0.1,
+                crossover: None,
             };
             if history.wants(step, step == 10) {
                 history.observe(&snapshot, step == 10);

@@ -5,6 +5,8 @@
 //!   pass, heading) that the rider's design, the loop and the transfer
 //!   functions share;
 //! * [`config`]: the settings of a run and how it can end;
+//! * [`crossover`]: the crossover rider of Hess, Moore & Hubbard (2012) at run
+//!   time, the second rider the loop rides;
 //! * [`preview`]: windowed sums of the path curvature for preview and prediction;
 //! * [`run`]: the loop itself, prepared once and run without allocating;
 //! * [`linear_loop`]: the whole loop at one speed as one linear discrete-time
@@ -14,6 +16,7 @@
 
 pub mod augment;
 pub mod config;
+pub mod crossover;
 pub mod history;
 pub mod linear_loop;
 pub mod metrics;
@@ -29,6 +32,7 @@ pub use metrics::Metrics;
 pub use plant::Plant;
 pub use run::ClosedLoop;
 
+use crate::crossover::{design_gains, CrossoverGains, CrossoverProperties};
 use crate::error::Result;
 use crate::models::{LinearModel, WhippleModel};
 use crate::path::Path;
@@ -163,6 +167,62 @@ pub fn simulate_plant_metrics(
     config: &SimulationConfig,
 ) -> Result<Metrics> {
     prepare(plant, internal, properties, path, config)?.run_metrics()
+}
+
+/// The gains the crossover rider with `properties` rides `plant` with at
+/// `speed`: the properties' own when they give them, else designed by
+/// [`design_gains`] on the plant itself (a nonlinear plant: on its
+/// linearisation, [`crate::models::nonlinear::NonlinearPlant::linear_model`]).
+pub fn crossover_gains(
+    plant: Plant<'_>,
+    properties: &CrossoverProperties,
+    speed: f64,
+) -> Result<CrossoverGains> {
+    properties.validate()?;
+    if let Some(gains) = properties.gains {
+        crossover::check_gains(&gains)?;
+        return Ok(gains);
+    }
+    match plant {
+        Plant::Linear(model) => design_gains(model, speed, properties),
+        Plant::Nonlinear(model) => design_gains(&*model.linear_model()?, speed, properties),
+    }
+}
+
+/// Runs `plant` ridden by the crossover rider with `properties` along `path`
+/// once, with histories of every `record_every`-th step; returns the run and
+/// the gains it rode with ([`crossover_gains`]).
+pub fn simulate_crossover(
+    plant: Plant<'_>,
+    properties: &CrossoverProperties,
+    path: &Path,
+    config: &SimulationConfig,
+    record_every: usize,
+    interrupted: &mut dyn FnMut() -> bool,
+) -> Result<(SimulationResult, CrossoverGains)> {
+    let gains = crossover_gains(plant, properties, config.speed)?;
+    let run = ClosedLoop::build_crossover(plant, properties, gains, path, config)?;
+    let mut history = run.history(record_every)?;
+    let metrics = run.run(&mut history, interrupted)?;
+    let result = SimulationResult {
+        state_names: run.state_names().to_vec(),
+        input_names: run.input_names().to_vec(),
+        history,
+        metrics,
+    };
+    Ok((result, gains))
+}
+
+/// As [`simulate_crossover`] keeping only the metrics.
+pub fn simulate_crossover_metrics(
+    plant: Plant<'_>,
+    properties: &CrossoverProperties,
+    path: &Path,
+    config: &SimulationConfig,
+) -> Result<(Metrics, CrossoverGains)> {
+    let gains = crossover_gains(plant, properties, config.speed)?;
+    let run = ClosedLoop::build_crossover(plant, properties, gains, path, config)?;
+    Ok((run.run_metrics()?, gains))
 }
 
 /// Whether the rider's internal model is an exact copy of `plant` at `speed`:

@@ -6,6 +6,9 @@
 //! loop's augmentation ([`super::augment`]). The applied torques drive the
 //! plant's inputs of the same names; an optional disturbance drives one more
 //! input directly; the command u_c and the disturbance are held over the step.
+//! With inner loops ([`super::crossover::InnerLoops`], the crossover rider) the
+//! one channel's command is not held but a linear function of the stage's own
+//! state plus a held reference, u_c = f · z + g w₀, evaluated at every stage.
 //!
 //! Classical fourth-order Runge–Kutta on z; each stage's plant rates come from
 //! [`NonlinearPlant::derivative`], which solves the dependent coordinate (pitch)
@@ -17,6 +20,7 @@
 
 use std::sync::Arc;
 
+use super::crossover::InnerLoops;
 use crate::error::{Error, Result};
 use crate::models::nonlinear::NonlinearPlant;
 
@@ -42,6 +46,8 @@ pub struct NonlinearStepper {
     omega: f64,
     zeta: f64,
     h: f64,
+    /// Inner loops closed inside every stage (the crossover rider), if any.
+    inner: Option<InnerLoops>,
 }
 
 impl std::fmt::Debug for NonlinearStepper {
@@ -97,7 +103,24 @@ impl NonlinearStepper {
             omega,
             zeta,
             h,
+            inner: None,
         })
+    }
+
+    /// The same stepper with `inner` closed inside every stage: the first
+    /// channel's command is `inner`'s U_nm of the stage state under the held
+    /// reference w₀. Needs exactly one channel.
+    pub fn with_inner_loops(mut self, inner: InnerLoops) -> Result<Self> {
+        let n = self.n_z();
+        if self.commanded.len() != 1 || inner.terms.iter().any(|&(row, _)| row >= n) {
+            return Err(Error::argument(
+                "inner loops",
+                format!("{:?}", inner.terms),
+                &format!("need one rider channel and rows below the loop's {n} states"),
+            ));
+        }
+        self.inner = Some(inner);
+        Ok(self)
     }
 
     /// Length of z.
@@ -142,7 +165,11 @@ impl NonlinearStepper {
             .map_err(|e| StepFailure::Contact(e.to_string()))?;
         let w2 = self.omega * self.omega;
         let damping = 2.0 * self.zeta * self.omega;
-        for (j, command) in w.iter().take(self.commanded.len()).enumerate() {
+        for (j, held) in w.iter().take(self.commanded.len()).enumerate() {
+            let command = match &self.inner {
+                Some(inner) => inner.command(z, *held),
+                None => *held,
+            };
             let t = n_p + 2 * j;
             out[t] = z[t + 1];
             out[t + 1] = w2 * (command - z[t]) - damping * z[t + 1];

@@ -26,13 +26,17 @@ use std::sync::Arc;
 
 use super::augment::{augment, Augmentation, Neuromuscular};
 use super::config::{SimulationConfig, Status, MAX_HISTORY_VALUES};
-use super::history::{History, MetricsOnly, Observer, Snapshot, SCALAR_CHANNELS};
+use super::crossover::{channel, FrontContact, InnerLoops, OuterLoops};
+use super::history::{
+    CrossoverSignals, History, MetricsOnly, Observer, Snapshot, CROSSOVER_CHANNELS, SCALAR_CHANNELS,
+};
 use super::metrics::{
     CounterSteerWindow, Metrics, MetricsAccumulator, Sample, TURN_IN_FRACTION, TURN_SIGNIFICANCE,
 };
 use super::nonlinear_step::{NonlinearStepper, Scratch, StepFailure};
 use super::plant::Plant;
 use super::preview::CurvatureProfile;
+use crate::crossover::{CrossoverGains, CrossoverProperties};
 use crate::error::{fmt_value, Error, Result};
 use crate::integrate::{HeadingTrig, Stepper};
 use crate::models::nonlinear::{NonlinearPlant, SpeedMode};
@@ -170,11 +174,32 @@ fn check_initial_speed(plant: &dyn NonlinearPlant, state: &[f64], speed: f64) ->
     Ok(())
 }
 
+/// The crossover rider of a run ([`super::crossover`]).
+#[derive(Debug, Clone)]
+struct CrossoverRun {
+    outer: OuterLoops,
+    inner: InnerLoops,
+    /// Row of the steer angle in the loop state.
+    steer: usize,
+}
+
+/// The rider of a run being prepared.
+#[derive(Clone, Copy)]
+enum RiderSpec<'a> {
+    /// No rider: an uncontrolled run.
+    None,
+    /// The rider of Edelmann, Haudum & Plöchl (2015): its design and properties.
+    Paper(&'a RiderDesign, &'a RiderProperties),
+    /// The crossover rider of Hess, Moore & Hubbard (2012) with its gains.
+    Crossover(&'a CrossoverProperties, CrossoverGains),
+}
+
 /// A closed loop ready to run: plant, rider (or none: an uncontrolled run) and
 /// path at one speed.
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
     controller: Option<RiderController>,
+    crossover: Option<CrossoverRun>,
     dynamics: Dynamics,
     n_z: usize,
     profile: CurvatureProfile,
@@ -236,10 +261,49 @@ impl ClosedLoop {
         path: &Path,
         config: &SimulationConfig,
     ) -> Result<Self> {
+        let spec = match rider {
+            Some((design, properties)) => RiderSpec::Paper(design, properties),
+            None => RiderSpec::None,
+        };
+        Self::build_spec(plant, spec, path, config)
+    }
+
+    /// Prepares `plant` ridden by the crossover rider of Hess, Moore & Hubbard
+    /// (2012) with `properties` and `gains` (designed for `config.speed` or
+    /// given) along `path` ([`super::crossover`]). The rider's outer loops are
+    /// sampled at every plant step.
+    pub fn build_crossover(
+        plant: Plant<'_>,
+        properties: &CrossoverProperties,
+        gains: CrossoverGains,
+        path: &Path,
+        config: &SimulationConfig,
+    ) -> Result<Self> {
+        Self::build_spec(plant, RiderSpec::Crossover(properties, gains), path, config)
+    }
+
+    fn build_spec(
+        plant: Plant<'_>,
+        spec: RiderSpec<'_>,
+        path: &Path,
+        config: &SimulationConfig,
+    ) -> Result<Self> {
         let v = config.speed;
         let h = config.plant_step;
-        let (steps, per_sample, lookahead) = match rider {
-            Some((design, properties)) => {
+        let rider = match spec {
+            RiderSpec::Paper(design, properties) => Some((design, properties)),
+            _ => None,
+        };
+        let front = FrontContact::of(&plant.whipple_reduction());
+        let (steps, per_sample, lookahead) = match spec {
+            RiderSpec::Crossover(properties, _) => {
+                properties.validate()?;
+                let (steps, _) = config.check(h)?;
+                // The front contact runs the wheelbase ahead of the rear, and
+                // previews v τ_p beyond it.
+                (steps, 1, properties.preview() + front.wheelbase / v)
+            }
+            RiderSpec::Paper(design, properties) => {
                 properties.validate()?;
                 let (steps, per_sample) = config.check(properties.sample_time)?;
                 if (design.speed - v).abs() > 1e-12 * v
@@ -260,7 +324,7 @@ impl ClosedLoop {
                     properties.perception_delay + properties.preview_time,
                 )
             }
-            None => {
+            RiderSpec::None => {
                 let (steps, _) = config.check(h)?;
                 (steps, 1, 0.0)
             }
@@ -277,9 +341,15 @@ impl ClosedLoop {
             ));
         }
         let n_p = plant.n_states();
+        let crossover_inputs: Vec<String> = match spec {
+            RiderSpec::Crossover(properties, _) => {
+                vec![channel(properties.input, plant)?.to_string()]
+            }
+            _ => Vec::new(),
+        };
         let inputs: &[String] = match rider {
             Some((_, properties)) => &properties.inputs,
-            None => &[],
+            None => &crossover_inputs,
         };
         let m = inputs.len();
         let measure_rows: Vec<usize> = match rider {
@@ -338,10 +408,36 @@ impl ClosedLoop {
                 x
             }
         };
-        let neuromuscular = rider.map(|(_, properties)| Neuromuscular {
-            frequency: properties.neuromuscular_frequency,
-            damping: properties.neuromuscular_damping,
-        });
+        let neuromuscular = match spec {
+            RiderSpec::Paper(_, properties) => Some(Neuromuscular {
+                frequency: properties.neuromuscular_frequency,
+                damping: properties.neuromuscular_damping,
+            }),
+            RiderSpec::Crossover(properties, _) => Some(Neuromuscular {
+                frequency: properties.neuromuscular_frequency,
+                damping: properties.neuromuscular_damping,
+            }),
+            RiderSpec::None => None,
+        };
+        let crossover = match spec {
+            RiderSpec::Crossover(properties, gains) => {
+                let steer = plant.state_row("steer", "crossover rider's steer")?;
+                let inner = InnerLoops::new(
+                    &gains,
+                    properties.input,
+                    plant.state_row("roll", "crossover rider's roll")?,
+                    plant.state_row("roll_rate", "crossover rider's roll rate")?,
+                    steer,
+                );
+                let outer = OuterLoops::new(properties, gains, front, v, h)?;
+                Some(CrossoverRun {
+                    outer,
+                    inner,
+                    steer,
+                })
+            }
+            _ => None,
+        };
 
         let (dynamics, n_z, heading_index) = match plant {
             Plant::Linear(model) => {
@@ -363,6 +459,22 @@ impl ClosedLoop {
                 let heading_index = system.heading_index.unwrap_or(n_z - 1);
                 let mut b = nalgebra::DMatrix::zeros(n_z, m + direct.len());
                 b.view_mut((0, 0), (n_z, m)).copy_from(&system.b);
+                // The crossover rider's inner loops closed: its one channel's
+                // command U_nm = f · z + g φ_c, so A + b f and the column b g
+                // of φ_c.
+                let mut a = system.a.clone();
+                if let Some(c) = &crossover {
+                    let row = c.inner.row(n_z);
+                    for i in 0..n_z {
+                        let bi = system.b[(i, 0)];
+                        if bi != 0.0 {
+                            for (j, f) in row.iter().enumerate() {
+                                a[(i, j)] += bi * f;
+                            }
+                        }
+                        b[(i, 0)] = bi * c.inner.gain;
+                    }
+                }
                 if !direct.is_empty() {
                     b.view_mut((0, m), (n_z, direct.len())).copy_from(&system.d);
                 }
@@ -372,8 +484,7 @@ impl ClosedLoop {
                 for (i, value) in model.lateral_velocity_row().iter().enumerate() {
                     lateral[i] = *value;
                 }
-                let stepper =
-                    Stepper::new(config.integrator, &system.a, &b, h, &heading, &lateral)?;
+                let stepper = Stepper::new(config.integrator, &a, &b, h, &heading, &lateral)?;
                 (Dynamics::Linear(stepper), n_z, heading_index)
             }
             Plant::Nonlinear(model) => {
@@ -392,7 +503,7 @@ impl ClosedLoop {
                     frequency: 0.0,
                     damping: 0.0,
                 });
-                let stepper = NonlinearStepper::new(
+                let mut stepper = NonlinearStepper::new(
                     model.clone(),
                     commanded,
                     direct,
@@ -400,6 +511,9 @@ impl ClosedLoop {
                     low_pass.damping,
                     h,
                 )?;
+                if let Some(c) = &crossover {
+                    stepper = stepper.with_inner_loops(c.inner.clone())?;
+                }
                 let n_z = stepper.n_z();
                 let dynamics = Dynamics::Nonlinear {
                     stepper,
@@ -411,13 +525,18 @@ impl ClosedLoop {
         };
 
         let profile = CurvatureProfile::new(path);
-        let preview_time = rider.map_or(0.0, |(_, p)| p.preview_time);
+        let preview_time = match spec {
+            RiderSpec::Paper(_, p) => p.preview_time,
+            RiderSpec::Crossover(p, _) => p.preview(),
+            RiderSpec::None => 0.0,
+        };
         let (direction, window) = counter_steer_window(path, v, preview_time, plant.gravity());
         let final_curvature = path.curvature(path.length());
         let channel = |name: &str| inputs.iter().position(|s| s == name);
         Ok(ClosedLoop {
             controller: rider
                 .map(|(design, properties)| RiderController::new(design.clone(), properties)),
+            crossover,
             dynamics,
             n_z,
             profile,
@@ -430,7 +549,7 @@ impl ClosedLoop {
             steer_limit: config.steer_limit,
             // Without a rider there is nobody to lose the path: the path is
             // only measured against.
-            path_limit: if rider.is_some() {
+            path_limit: if !matches!(spec, RiderSpec::None) {
                 config.path_limit
             } else {
                 f64::INFINITY
@@ -475,14 +594,17 @@ impl ClosedLoop {
             return Err(Error::argument("record_every", 0, "must be at least 1"));
         }
         let rows = self.steps / every + 2;
-        let values = rows.saturating_mul(self.n_p + 2 * self.m + SCALAR_CHANNELS);
+        let extra = if self.crossover.is_some() {
+            CROSSOVER_CHANNELS
+        } else {
+            0
+        };
+        let per_row = self.n_p + 2 * self.m + SCALAR_CHANNELS + extra;
+        let values = rows.saturating_mul(per_row);
         if values > MAX_HISTORY_VALUES {
             return Err(Error::argument(
                 "history",
-                format!(
-                    "{rows} rows of {} values",
-                    self.n_p + 2 * self.m + SCALAR_CHANNELS
-                ),
+                format!("{rows} rows of {per_row} values"),
                 &format!(
                     "exceeds {MAX_HISTORY_VALUES} values; record every k-th step \
                      (record_every), shorten the run or lengthen the step"
@@ -531,6 +653,11 @@ impl ClosedLoop {
             .controller
             .as_ref()
             .map(|c| RiderRuntime::new(c, &measured, first.arc_length));
+        let mut outer = self.crossover.as_ref().map(|c| {
+            c.outer
+                .start(&self.path, position, z[psi], z[c.steer], first.arc_length)
+        });
+        let mut crossover_command = [0.0];
         let mut metrics =
             MetricsAccumulator::new(self.direction, self.window, self.steps as f64 * h);
 
@@ -575,6 +702,11 @@ impl ClosedLoop {
                     self.measure(&z, &p, &mut measured);
                     let command = rider.sample(controller, &measured, p.arc_length, &self.profile);
                     w[..m].copy_from_slice(command);
+                }
+                if let (Some(state), Some(c)) = (outer.as_mut(), &self.crossover) {
+                    w[0] = c
+                        .outer
+                        .sample(state, &self.path, position, z[psi], z[c.steer]);
                 }
                 Some(p)
             } else {
@@ -624,6 +756,21 @@ impl ClosedLoop {
                 system_lean,
             });
             if wanted {
+                // The crossover rider's command into the low pass is U_nm of
+                // the state under the held φ_c (w₀).
+                let (commanded, crossover_signals) = match (&self.crossover, &outer) {
+                    (Some(c), Some(state)) => {
+                        crossover_command[0] = c.inner.command(&z, w[0]);
+                        (
+                            &crossover_command[..],
+                            Some(CrossoverSignals {
+                                front_lateral_deviation: state.front_deviation,
+                                roll_command: w[0],
+                            }),
+                        )
+                    }
+                    _ => (&w[..m], None),
+                };
                 let projection = projection.unwrap_or_else(|| Projection {
                     lateral_deviation,
                     ..self
@@ -636,12 +783,13 @@ impl ClosedLoop {
                         time: t,
                         plant: &z[..n_p],
                         applied: &applied,
-                        commanded: &w[..m],
+                        commanded,
                         disturbance: if self.n_w > m { w[m] } else { 0.0 },
                         position,
                         heading: z[psi],
                         projection: &projection,
                         system_lean,
+                        crossover: crossover_signals,
                     },
                     last,
                 );

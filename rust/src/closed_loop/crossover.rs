@@ -1,0 +1,677 @@
+//! The crossover rider of Hess, Moore & Hubbard, "Modeling the Manually
+//! Controlled Bicycle" (IEEE Trans. SMC-A 42(3), 2012), at run time: its gains
+//! (designed by [`crate::crossover::design_gains`] or given) closed around any
+//! plant of the loop along any path.
+//!
+//! Five nested loops. With steer-torque input
+//!
+//! ```text
+//! U_nm = kδ (kφ̇ (kφ (φ_c − φ) − φ̇) − δ),   T'' = ω² (U_nm − T) − 2 ζ ω T',
+//! φ_c  = kψ (ψ_c − ψ_r),                  ψ_c = kY (y_c − e_Q),
+//! ```
+//!
+//! T the applied steer torque (the neuromuscular low pass of the loop's
+//! augmentation, [`super::augment`]); with roll-torque input there is no δ loop,
+//! U_nm = kφ̇ (kφ (φ_c − φ) − φ̇), and T drives the plant's `roll_torque`.
+//!
+//! The outer signals are measured in the path's frame at the front contact, so
+//! that the rider rides every path, not only HumanControl's lateral coordinate
+//! y(x) about a straight line:
+//!
+//! * the front contact Q is the rear contact plus the wheelbase w along the
+//!   heading ψ plus its lateral offset −c cos λ δ (c the trail, λ the steer
+//!   axis tilt; roll does not move it to first order) — HumanControl's output
+//!   y_Q = y_P + w ψ − c cos λ δ of `whipple_pull_force_abcd.m`, with the
+//!   geometry of the plant's Whipple reduction;
+//! * Q projected onto the path gives its station s_Q, the tangent heading θ_Q
+//!   and the lateral deviation e_Q (> 0 right of the path); ψ_r = wrap(ψ − θ_Q);
+//! * the previewed point is the path's pose at s_Q + v τ_p, and p its lateral
+//!   coordinate in the frame at the path point s_Q (x along θ_Q, y to the
+//!   right): p = −sin θ_Q ΔX + cos θ_Q ΔY;
+//! * y_c is p through the path filter y_c'' = ω_f² (p − y_c) − 2 ζ_f ω_f y_c',
+//!   from y_c = p(0), y_c' = 0.
+//!
+//! On a straight path this is HumanControl's loop exactly.
+//!
+//! Sampling. The inner loops (δ, φ̇, φ) and the neuromuscular low pass are
+//! continuous: U_nm is a linear function of the loop state plus kδ kφ̇ kφ φ_c,
+//! evaluated inside every integrator stage from the stage's state. For a linear
+//! plant that makes the loop with the inner loops closed LTI with φ_c its input;
+//! every integrator of [`crate::integrate`] steps that system with φ_c held
+//! over the step (`exact`: its zero-order-hold discretisation, exact). For a
+//! nonlinear plant the RK4 stages evaluate U_nm from their own states. The outer
+//! loops (ψ and y, crossovers at most 1 rad/s) and the path filter are
+//! evaluated once a plant step, at the step's start, and φ_c held over it; the
+//! path filter is advanced by its exact zero-order-hold discretisation with p
+//! held. The published model has no perception delay (HumanControl's "Preview
+//! Time" block delays only the plotted path), and this rider has none.
+
+use nalgebra::DMatrix;
+
+use super::plant::Plant;
+use crate::crossover::{ControlInput, CrossoverGains, CrossoverProperties};
+use crate::error::{Error, Result};
+use crate::numerics::discretise;
+use crate::params::WhippleParameters;
+use crate::path::{Path, Projection};
+
+/// The front contact's place relative to the rear contact, linearised about
+/// upright straight running: the wheelbase w ahead along the heading and the
+/// lateral offset −c cos λ δ to the right.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrontContact {
+    /// Wheelbase w [m].
+    pub wheelbase: f64,
+    /// Lateral offset of the front contact per unit steer, −c cos λ [m/rad].
+    pub steer_offset: f64,
+}
+
+impl FrontContact {
+    /// The front contact of the bicycle with parameters `p`.
+    pub fn of(p: &WhippleParameters) -> Self {
+        FrontContact {
+            wheelbase: p.w,
+            steer_offset: -p.c * p.lam.cos(),
+        }
+    }
+
+    /// The front contact Q (x, y) of a bicycle whose rear contact is at
+    /// `(x, y)` with heading `heading` and steer angle `steer`.
+    #[inline]
+    pub fn point(&self, (x, y): (f64, f64), heading: f64, steer: f64) -> (f64, f64) {
+        let (sin, cos) = heading.sin_cos();
+        let offset = self.steer_offset * steer;
+        (
+            x + self.wheelbase * cos - offset * sin,
+            y + self.wheelbase * sin + offset * cos,
+        )
+    }
+}
+
+/// The plant input the rider's torque drives: the first of
+/// [`ControlInput::model_inputs`] the plant has (steer torque; roll torque, or
+/// the rider's lean torque on a plant with a torso), or an error naming the
+/// plant's inputs.
+pub fn channel(input: ControlInput, plant: Plant<'_>) -> Result<&'static str> {
+    let wanted = input.model_inputs();
+    wanted
+        .iter()
+        .copied()
+        .find(|name| plant.input_index(name).is_some())
+        .ok_or_else(|| {
+            Error::argument(
+                "crossover rider input",
+                format!("'{}'", input.name()),
+                &format!(
+                    "needs one of the plant inputs {} (the {} plant has {})",
+                    wanted.join(", "),
+                    plant.name(),
+                    plant.input_names().join(", ")
+                ),
+            )
+        })
+}
+
+/// The inner loops as one linear function of the loop state:
+/// U_nm = Σ coefficient · z[row] + gain · φ_c.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InnerLoops {
+    /// (row of the loop state, coefficient).
+    pub terms: Vec<(usize, f64)>,
+    /// Coefficient of the commanded roll φ_c.
+    pub gain: f64,
+}
+
+impl InnerLoops {
+    /// The inner loops of `gains` for `input`, with the roll, roll rate and
+    /// steer at rows `roll`, `roll_rate`, `steer` of the loop state.
+    pub fn new(
+        gains: &CrossoverGains,
+        input: ControlInput,
+        roll: usize,
+        roll_rate: usize,
+        steer: usize,
+    ) -> Self {
+        let (k_delta, k_rate, k_roll) = (gains.delta, gains.roll_rate, gains.roll);
+        match input {
+            ControlInput::Steer => InnerLoops {
+                terms: vec![
+                    (roll, -k_delta * k_rate * k_roll),
+                    (roll_rate, -k_delta * k_rate),
+                    (steer, -k_delta),
+                ],
+                gain: k_delta * k_rate * k_roll,
+            },
+            ControlInput::Roll => InnerLoops {
+                terms: vec![(roll, -k_rate * k_roll), (roll_rate, -k_rate)],
+                gain: k_rate * k_roll,
+            },
+        }
+    }
+
+    /// U_nm at loop state `z` under the commanded roll `roll_command`.
+    #[inline]
+    pub fn command(&self, z: &[f64], roll_command: f64) -> f64 {
+        self.terms
+            .iter()
+            .fold(self.gain * roll_command, |u, &(row, k)| u + k * z[row])
+    }
+
+    /// The row over an n-state loop state (dense).
+    pub fn row(&self, n: usize) -> Vec<f64> {
+        let mut row = vec![0.0; n];
+        for &(i, k) in &self.terms {
+            row[i] += k;
+        }
+        row
+    }
+}
+
+/// Refuses gains that are not finite numbers, by name.
+pub fn check_gains(gains: &CrossoverGains) -> Result<()> {
+    for (name, value) in [
+        ("delta", gains.delta),
+        ("roll_rate", gains.roll_rate),
+        ("roll", gains.roll),
+        ("heading", gains.heading),
+        ("lateral", gains.lateral),
+    ] {
+        if !value.is_finite() {
+            return Err(Error::argument(
+                &format!("crossover gain {name}"),
+                value,
+                "must be finite",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The outer loops and the path filter, prepared for one run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OuterLoops {
+    /// The rider's gains.
+    pub gains: CrossoverGains,
+    /// Where the front contact is.
+    pub front: FrontContact,
+    /// Preview distance v τ_p [m].
+    pub preview_distance: f64,
+    /// Distance ridden in one plant step, v h [m].
+    pub step_distance: f64,
+    /// The path filter's step map (state y_c, y_c'), row-major, and its input
+    /// column.
+    filter_phi: [f64; 4],
+    filter_gamma: [f64; 2],
+}
+
+/// The outer loops' state during a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OuterState {
+    /// Filtered previewed path y_c [m] and its rate [m/s].
+    pub filtered: f64,
+    /// Rate of y_c [m/s].
+    pub filtered_rate: f64,
+    /// Station of the front contact's projection [m].
+    pub station: f64,
+    /// Cell guess of the front contact's projection.
+    cell: usize,
+    /// The front contact's lateral deviation e_Q at the last sample [m].
+    pub front_deviation: f64,
+    /// The commanded roll φ_c of the last sample [rad].
+    pub roll_command: f64,
+}
+
+/// What the outer loops measure at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OuterMeasurement {
+    /// The front contact's projection on the path.
+    pub projection: Projection,
+    /// The previewed point's lateral coordinate p in the frame at s_Q [m].
+    pub preview: f64,
+}
+
+impl OuterLoops {
+    /// The outer loops of `properties` with `gains` on a bicycle whose front
+    /// contact is `front`, at `speed` [m/s] and plant step `step` [s].
+    pub fn new(
+        properties: &CrossoverProperties,
+        gains: CrossoverGains,
+        front: FrontContact,
+        speed: f64,
+        step: f64,
+    ) -> Result<Self> {
+        check_gains(&gains)?;
+        let omega = properties.path_filter_frequency;
+        let zeta = properties.path_filter_damping;
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -omega * omega, -2.0 * zeta * omega]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, omega * omega]);
+        let (phi, gamma) = discretise(&a, &b, step);
+        if !phi.iter().chain(gamma.iter()).all(|x| x.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "the path filter's step map at h = {step} s is not finite"
+            )));
+        }
+        Ok(OuterLoops {
+            gains,
+            front,
+            preview_distance: speed * properties.preview(),
+            step_distance: speed * step,
+            filter_phi: [phi[(0, 0)], phi[(0, 1)], phi[(1, 0)], phi[(1, 1)]],
+            filter_gamma: [gamma[(0, 0)], gamma[(1, 0)]],
+        })
+    }
+
+    /// The front contact's projection (from the station `hint`) and the
+    /// previewed lateral coordinate, for the rear contact at `position` with
+    /// `heading` and `steer`.
+    #[inline]
+    pub fn measure(
+        &self,
+        path: &Path,
+        position: (f64, f64),
+        heading: f64,
+        steer: f64,
+        hint: f64,
+        cell: &mut usize,
+    ) -> OuterMeasurement {
+        let (qx, qy) = self.front.point(position, heading, steer);
+        let projection = path.project_near(qx, qy, heading, hint, cell);
+        let ahead = path.pose(projection.arc_length + self.preview_distance);
+        let foot = projection.reference;
+        let (sin, cos) = foot.heading.sin_cos();
+        let preview = -sin * (ahead.x - foot.x) + cos * (ahead.y - foot.y);
+        OuterMeasurement {
+            projection,
+            preview,
+        }
+    }
+
+    /// The state at the start of a run whose rear contact projects at station
+    /// `rear_station`: the filter at rest on the first previewed point.
+    pub fn start(
+        &self,
+        path: &Path,
+        position: (f64, f64),
+        heading: f64,
+        steer: f64,
+        rear_station: f64,
+    ) -> OuterState {
+        let mut cell = 0;
+        let first = self.measure(
+            path,
+            position,
+            heading,
+            steer,
+            rear_station + self.front.wheelbase,
+            &mut cell,
+        );
+        OuterState {
+            filtered: first.preview,
+            filtered_rate: 0.0,
+            station: first.projection.arc_length,
+            cell,
+            front_deviation: first.projection.lateral_deviation,
+            roll_command: 0.0,
+        }
+    }
+
+    /// One outer sample at the start of a plant step: measures, returns φ_c to
+    /// hold over the step, and advances the path filter over it.
+    #[inline]
+    pub fn sample(
+        &self,
+        state: &mut OuterState,
+        path: &Path,
+        position: (f64, f64),
+        heading: f64,
+        steer: f64,
+    ) -> f64 {
+        let hint = state.station + self.step_distance;
+        let m = self.measure(path, position, heading, steer, hint, &mut state.cell);
+        let e = m.projection.lateral_deviation;
+        let heading_error = m.projection.heading_error;
+        let heading_command = self.gains.lateral * (state.filtered - e);
+        let roll_command = self.gains.heading * (heading_command - heading_error);
+        let [p00, p01, p10, p11] = self.filter_phi;
+        let [g0, g1] = self.filter_gamma;
+        let (y, r) = (state.filtered, state.filtered_rate);
+        state.filtered = p00 * y + p01 * r + g0 * m.preview;
+        state.filtered_rate = p10 * y + p11 * r + g1 * m.preview;
+        state.station = m.projection.arc_length;
+        state.front_deviation = e;
+        state.roll_command = roll_command;
+        roll_command
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::closed_loop::config::NONLINEAR_PLANT_STEP;
+    use crate::closed_loop::{
+        simulate_crossover, simulate_crossover_metrics, Metrics, SimulationConfig, Status,
+    };
+    use crate::integrate::Integrator;
+    use crate::models::nonlinear::{NonlinearPlant, NonlinearWhipple};
+    use crate::models::{DetailedModel, LinearModel, WhippleModel};
+    use crate::montecarlo::manoeuvre::{build_named, Built, Kind};
+    use crate::path::{Pose, Segment};
+
+    /// HumanControl's gains for the benchmark bicycle at 5 m/s
+    /// (`gains/BenchmarkSteerGains.txt`).
+    const BENCHMARK_5: CrossoverGains = CrossoverGains {
+        delta: 46.5457,
+        roll_rate: -0.0522,
+        roll: 12.6611,
+        heading: 0.1849,
+        lateral: 0.0959,
+    };
+
+    fn rider() -> CrossoverProperties {
+        CrossoverProperties {
+            gains: Some(BENCHMARK_5),
+            ..CrossoverProperties::default()
+        }
+    }
+
+    fn manoeuvre(kind: Kind, speed: f64) -> Built {
+        build_named(kind, speed, &[]).expect("manoeuvre")
+    }
+
+    fn config(speed: f64, duration: f64) -> SimulationConfig {
+        SimulationConfig {
+            speed,
+            duration,
+            ..Default::default()
+        }
+    }
+
+    fn straight(length: f64) -> Path {
+        Path::from_segments(Pose::default(), &[Segment::Straight { length }]).expect("path")
+    }
+
+    #[test]
+    fn the_front_contact_is_humancontrols_y_q() {
+        // whipple_pull_force_abcd.m's output y_Q = y_P + w ψ − c cos λ δ for the
+        // benchmark (evaluated from its generated code at 5 m/s: ψ 1.02,
+        // δ −0.0760845213, roll 0).
+        let front = FrontContact::of(&WhippleParameters::benchmark());
+        assert!((front.wheelbase - 1.02).abs() < 1e-15);
+        assert!((front.steer_offset + 0.076_084_521_3).abs() < 1e-10);
+        // Small heading and steer: y_Q to first order.
+        let (psi, delta) = (1e-5, 2e-5);
+        let (_, y) = front.point((0.0, 0.3), psi, delta);
+        assert!((y - (0.3 + 1.02 * psi - 0.076_084_521_3 * delta)).abs() < 1e-12);
+        // Any heading: the point turns with the rear frame.
+        let (x, y) = front.point((1.0, 2.0), std::f64::consts::FRAC_PI_2, 0.5);
+        let o = front.steer_offset * 0.5;
+        assert!((x - (1.0 - o)).abs() < 1e-15 && (y - 3.02).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_straight_run_from_a_lean_comes_upright() {
+        // 5 m/s on a straight from 0.05 rad of roll: the rider rights the
+        // bicycle and returns to the line.
+        let plant = WhippleModel::benchmark();
+        let run = |x0: Vec<f64>| {
+            let config = SimulationConfig {
+                initial_state: Some(x0),
+                ..config(5.0, 20.0)
+            };
+            simulate_crossover(
+                Plant::Linear(&plant),
+                &rider(),
+                &straight(5.0 * 30.0),
+                &config,
+                1,
+                &mut || false,
+            )
+            .expect("run")
+            .0
+        };
+        let r = run(vec![0.05, 0.0, 0.0, 0.0]);
+        assert_eq!(r.metrics.status, Status::Completed, "{:?}", r.metrics);
+        let n = r.history.len();
+        let last = &r.history.states[(n - 1) * 4..];
+        assert!(last.iter().all(|x| x.abs() < 2e-3), "{last:?}");
+        assert!(r.history.lateral_deviation[n - 1].abs() < 0.05);
+        assert!(r.metrics.peak_roll < 0.06, "{:?}", r.metrics);
+        // Upright and on the line, nothing happens at all.
+        let quiet = run(vec![0.0; 4]);
+        assert!(quiet.history.states.iter().all(|x| *x == 0.0));
+        assert!(quiet.history.applied.iter().all(|x| *x == 0.0));
+        assert_eq!(quiet.metrics.max_lateral_deviation, 0.0);
+    }
+
+    #[test]
+    fn the_lane_change_and_the_curve_entry_are_tracked() {
+        // HumanControl's 5 m/s gains at 5 m/s on the Whipple and the detailed
+        // plants: the 2 m cosine lane change within 0.7 m (the lateral loop's
+        // crossover is 0.5 rad/s), the 15 m curve entry within 2.5 m (the
+        // previewed point 13.75 m ahead lies 5.9 m inside the curve: the rider
+        // cuts it, riding a 12.6 m circle, steady roll 0.203 rad against the
+        // path's 0.168).
+        let whipple = WhippleModel::benchmark();
+        let detailed = DetailedModel::benchmark_with_rider();
+        for plant in [&whipple as &dyn LinearModel, &detailed] {
+            for (kind, bound) in [(Kind::LaneChange, 0.7), (Kind::CurveEntry, 2.5)] {
+                let built = manoeuvre(kind, 5.0);
+                let (m, gains) = simulate_crossover_metrics(
+                    Plant::Linear(plant),
+                    &rider(),
+                    &built.path,
+                    &config(5.0, built.duration),
+                )
+                .expect("run");
+                assert_eq!(gains, BENCHMARK_5);
+                let name = plant.name();
+                assert_eq!(m.status, Status::Completed, "{name} {kind:?}: {m:?}");
+                assert!(m.max_lateral_deviation < bound, "{name} {kind:?}: {m:?}");
+                assert!(
+                    m.max_lateral_deviation > 0.1 * bound,
+                    "{name} {kind:?}: {m:?}"
+                );
+            }
+        }
+    }
+
+    /// Every metric as (name, value) pairs, the optional ones where present.
+    fn values(m: &Metrics) -> Vec<(&'static str, f64)> {
+        let mut out = vec![
+            ("max_lateral_deviation", m.max_lateral_deviation),
+            ("rms_lateral_deviation", m.rms_lateral_deviation),
+            ("peak_steer_torque", m.peak_steer_torque),
+            ("peak_roll", m.peak_roll),
+            ("peak_steer", m.peak_steer),
+            ("counter_steer_angle", m.counter_steer_angle),
+            ("outward_excursion", m.outward_excursion),
+            ("counter_steer_torque", m.counter_steer_torque),
+        ];
+        out.extend(m.steady_roll.map(|x| ("steady_roll", x)));
+        out.extend(m.steady_steer_torque.map(|x| ("steady_steer_torque", x)));
+        out
+    }
+
+    fn lane_change_metrics(plant: Plant<'_>, step: f64, integrator: Integrator) -> Metrics {
+        let built = manoeuvre(Kind::LaneChange, 5.0);
+        let config = SimulationConfig {
+            plant_step: step,
+            integrator,
+            ..config(5.0, built.duration)
+        };
+        simulate_crossover_metrics(plant, &rider(), &built.path, &config)
+            .expect("run")
+            .0
+    }
+
+    #[test]
+    fn the_integrators_agree() {
+        // The loop with the inner loops closed is LTI with φ_c held: RK4 and
+        // the trapezoidal rule at 1 ms against the exact step map, every metric.
+        let plant = WhippleModel::benchmark();
+        let exact = lane_change_metrics(Plant::Linear(&plant), 0.001, Integrator::Exact);
+        for (integrator, bound) in [(Integrator::Rk4, 1e-9), (Integrator::Trapezoidal, 1e-5)] {
+            let other = lane_change_metrics(Plant::Linear(&plant), 0.001, integrator);
+            assert_eq!(other.status, exact.status);
+            for ((name, a), (_, b)) in values(&exact).into_iter().zip(values(&other)) {
+                assert!(
+                    (a - b).abs() <= bound * (1.0 + b.abs()),
+                    "{integrator:?} {name}: {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn halving_the_step_changes_no_metric_by_more_than_its_bound() {
+        // The outer loops and the path filter are sampled at the plant step
+        // with φ_c and p held over it, so the step enters the run to first
+        // order beyond the integration error (the exact integrator has none):
+        // halving the default 1 ms moves every metric of the 5 m/s lane change
+        // by less than 2e-3 relative (measured: at most 1.4e-3, the steady
+        // roll; 9.8e-4 the largest deviation), and the differences halve with
+        // the step (first order: 1.318, 0.658, 0.329 mm from 2 ms down). The
+        // nonlinear plant's default 10 ms against 5 ms: less than 2e-2
+        // relative.
+        let plant = WhippleModel::benchmark();
+        let at = |h: f64| lane_change_metrics(Plant::Linear(&plant), h, Integrator::Exact);
+        let (coarse, fine, finer) = (at(0.001), at(0.0005), at(0.00025));
+        for ((name, a), (_, b)) in values(&coarse).into_iter().zip(values(&fine)) {
+            assert!((a - b).abs() <= 2e-3 * b.abs(), "{name}: {a} vs {b}");
+        }
+        let first = coarse.max_lateral_deviation - fine.max_lateral_deviation;
+        let second = fine.max_lateral_deviation - finer.max_lateral_deviation;
+        assert!((first / second - 2.0).abs() < 0.05, "{first} {second}");
+        let nonlinear: Arc<dyn NonlinearPlant> = Arc::new(NonlinearWhipple::benchmark());
+        let coarse = lane_change_metrics(
+            Plant::Nonlinear(&nonlinear),
+            NONLINEAR_PLANT_STEP,
+            Integrator::Rk4,
+        );
+        let fine = lane_change_metrics(
+            Plant::Nonlinear(&nonlinear),
+            NONLINEAR_PLANT_STEP / 2.0,
+            Integrator::Rk4,
+        );
+        assert_eq!(coarse.status, Status::Completed, "{coarse:?}");
+        for ((name, a), (_, b)) in values(&coarse).into_iter().zip(values(&fine)) {
+            assert!((a - b).abs() <= 2e-2 * b.abs(), "{name}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn the_nonlinear_plant_rides_like_the_linear_one_in_small_motions() {
+        // A lane change of 5 mm at 5 m/s: the nonlinear Whipple bicycle and
+        // its linearisation under the same gains agree to 1 % in the peaks.
+        let built = build_named(Kind::LaneChange, 5.0, &[("offset".to_string(), 0.005)])
+            .expect("manoeuvre");
+        let linear = WhippleModel::benchmark();
+        let nonlinear: Arc<dyn NonlinearPlant> = Arc::new(NonlinearWhipple::benchmark());
+        let config = SimulationConfig {
+            plant_step: NONLINEAR_PLANT_STEP,
+            ..config(5.0, built.duration)
+        };
+        let (a, _) =
+            simulate_crossover_metrics(Plant::Linear(&linear), &rider(), &built.path, &config)
+                .expect("linear");
+        let (b, _) = simulate_crossover_metrics(
+            Plant::Nonlinear(&nonlinear),
+            &rider(),
+            &built.path,
+            &config,
+        )
+        .expect("nonlinear");
+        for (name, x, y) in [
+            (
+                "max_lateral_deviation",
+                a.max_lateral_deviation,
+                b.max_lateral_deviation,
+            ),
+            ("peak_roll", a.peak_roll, b.peak_roll),
+            ("peak_steer", a.peak_steer, b.peak_steer),
+            (
+                "peak_steer_torque",
+                a.peak_steer_torque,
+                b.peak_steer_torque,
+            ),
+        ] {
+            assert!((x / y - 1.0).abs() < 0.01, "{name}: {x} vs {y}");
+        }
+    }
+
+    #[test]
+    fn the_roll_input_drives_the_roll_torque() {
+        // Roll-torque input on the Whipple plant: the torque goes to
+        // roll_torque and the steer is left to the bicycle.
+        let plant = WhippleModel::benchmark();
+        let properties = CrossoverProperties {
+            input: ControlInput::Roll,
+            gains: Some(CrossoverGains {
+                delta: 0.0,
+                roll_rate: 20.0,
+                roll: 5.0,
+                heading: 0.15,
+                lateral: 0.08,
+            }),
+            ..CrossoverProperties::default()
+        };
+        let config = SimulationConfig {
+            initial_state: Some(vec![0.02, 0.0, 0.0, 0.0]),
+            ..config(5.0, 2.0)
+        };
+        let (r, _) = simulate_crossover(
+            Plant::Linear(&plant),
+            &properties,
+            &straight(60.0),
+            &config,
+            1,
+            &mut || false,
+        )
+        .expect("run");
+        assert_eq!(r.input_names, ["roll_torque"]);
+        assert!(r.history.applied.iter().any(|x| x.abs() > 1e-3));
+        assert_eq!(r.history.roll_command.len(), r.history.len());
+    }
+
+    #[test]
+    fn bad_properties_are_errors() {
+        let plant = WhippleModel::benchmark();
+        let built = manoeuvre(Kind::LaneChange, 5.0);
+        let run = |p: CrossoverProperties, config: SimulationConfig| {
+            simulate_crossover_metrics(Plant::Linear(&plant), &p, &built.path, &config)
+        };
+        let ok = config(5.0, built.duration);
+        for bad in [f64::NAN, f64::INFINITY] {
+            let gains = CrossoverGains {
+                heading: bad,
+                ..BENCHMARK_5
+            };
+            let p = CrossoverProperties {
+                gains: Some(gains),
+                ..rider()
+            };
+            let error = run(p, ok.clone()).expect_err("bad gain").to_string();
+            assert!(error.contains("heading"), "{error}");
+        }
+        let p = CrossoverProperties {
+            neuromuscular_damping: -0.1,
+            ..rider()
+        };
+        assert!(run(p, ok.clone()).is_err());
+        // A path too short for the run plus the wheelbase and the preview.
+        let short = straight(5.0 * (10.0 + 2.75));
+        let error =
+            simulate_crossover_metrics(Plant::Linear(&plant), &rider(), &short, &config(5.0, 10.0))
+                .expect_err("short")
+                .to_string();
+        assert!(error.contains("path length"), "{error}");
+        // RK4 beyond its stability limit is refused, not run.
+        let fast = SimulationConfig {
+            plant_step: 0.2,
+            ..ok.clone()
+        };
+        assert!(run(rider(), fast).is_err());
+    }
+}
