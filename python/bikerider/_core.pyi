@@ -184,6 +184,7 @@ def simulate(
     system_lean: list[float] | None = None,
     record_every: int = 1,
     path_limit: float | None = None,
+    crossover: dict[str, Any] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 def internal_model_is_exact(
     plant: Model | NonlinearModel, internal: Model | None, speed: float

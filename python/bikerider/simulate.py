@@ -29,6 +29,13 @@ one (:class:`~bikerider.rider.Rider`); each result says which it used, and
 whether it is an exact copy of the plant — then, with prediction and without
 noise, the rider's prediction cancels its perception delay (up to its
 sample-and-hold of the path curvature): no delay makes it fall.
+
+Two riders ride the loop: the paper's (:class:`~bikerider.rider.Rider`, the LQ
+preview rider of Edelmann, Haudum & Plöchl 2015; the default) and the crossover
+rider of Hess, Moore & Hubbard (2012) (:class:`~bikerider.crossover.CrossoverRider`,
+HumanControl's five nested loops, its gains designed at the run's speed on the
+plant ridden unless given; docs/crossover_loop.rst). Each result names the rider
+(:attr:`SimulationResult.rider_model`) and, for the crossover rider, its gains.
 """
 
 from __future__ import annotations
@@ -42,6 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import integer, real
+from .crossover import CrossoverGains, CrossoverRider
 from .models import LinearModel, default_plant, default_plant_choice
 from .nonlinear import NonlinearModel
 from .paths import LateralImpulse, Manoeuvre, Path, Straight, curve_entry
@@ -53,6 +61,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "DEFAULT_RIDER",
     "INTEGRATORS",
+    "RIDER_MODELS",
     "NONLINEAR_PLANT_STEP",
     "PATH_LIMIT",
     "PLANT_STEP",
@@ -80,6 +89,10 @@ DEFAULT_RIDER: Rider = Rider()
 
 #: A plant :func:`simulate` rides: a linear model or a nonlinear one.
 Plant = LinearModel | NonlinearModel
+#: A rider :func:`simulate` rides: the paper's or the crossover rider.
+AnyRider = Rider | CrossoverRider
+#: :attr:`SimulationResult.rider_model` of each rider (``"none"`` without one).
+RIDER_MODELS: dict[type, str] = {Rider: "lq_preview", CrossoverRider: "crossover"}
 #: Default |lateral deviation| beyond which a run has lost the path [m].
 PATH_LIMIT: float = float(_core.PATH_LIMIT)
 #: Largest roll and steer angle in magnitude of the linear range [rad] (0.051993
@@ -169,7 +182,8 @@ class SimulationResult:
     """Plant states, (N x n_states)."""
     input_names: list[str]
     commanded_torque: NDArray[np.float64]
-    """Rider commands, (N x channels) [N m]."""
+    """Rider commands, (N x channels) [N m]; the crossover rider's is U_nm, the
+    input of its neuromuscular low pass."""
     applied_torque: NDArray[np.float64]
     """Torques after the neuromuscular low pass, (N x channels) [N m]."""
     disturbance: NDArray[np.float64]
@@ -196,7 +210,8 @@ class SimulationResult:
     """The rider's internal model in this run (None without a rider)."""
     internal_model_source: str
     """``"plant"`` (the Whipple reduction of the plant's own bicycle),
-    ``"rider"`` (the model the rider brought) or ``"none"`` (no rider)."""
+    ``"rider"`` (the model the rider brought) or ``"none"`` (no rider, or the
+    crossover rider, which has no internal model)."""
     exact_internal_model: bool
     """Whether the rider's internal model is an exact copy of the plant (a Whipple
     plant ridden with its own reduction)."""
@@ -213,6 +228,18 @@ class SimulationResult:
     """Drive torque on the rear wheel [N m] of a nonlinear plant at each
     recorded step: the torque that holds the speed (``speed="held"``), else the
     input's (None on a linear plant)."""
+    rider_model: str = "lq_preview"
+    """Which rider rode: ``"lq_preview"`` (the paper's, :class:`Rider`),
+    ``"crossover"`` (:class:`~bikerider.crossover.CrossoverRider`) or ``"none"``."""
+    crossover_gains: CrossoverGains | None = None
+    """The crossover rider's gains in this run (designed at the run's speed on
+    the plant, or given); None for another rider."""
+    front_lateral_deviation: NDArray[np.float64] | None = None
+    """The crossover rider's measured lateral deviation of the front contact
+    from the path, e_Q [m], at each recorded step; None for another rider."""
+    roll_command: NDArray[np.float64] | None = None
+    """The crossover rider's commanded roll φ_c [rad] held over each recorded
+    step; None for another rider."""
 
     @property
     def plant_name(self) -> str:
@@ -256,7 +283,7 @@ class SimulationResult:
 
 def _run(
     plant: Plant | None,
-    rider: Rider | None,
+    rider: AnyRider | None,
     path: Path | Manoeuvre | None,
     speed: float | None,
     duration: float | None,
@@ -269,7 +296,7 @@ def _run(
     system_lean: ArrayLike | None,
     record_every: int,
     path_limit: float = _core.PATH_LIMIT,
-) -> tuple[dict[str, Any], Metrics, Plant, Rider | None, Path, float, str]:
+) -> tuple[dict[str, Any], Metrics, Plant, AnyRider | None, Path, float, str]:
     if plant is None:
         choice = default_plant_choice()
         plant, plant_reason = choice.model, choice.reason
@@ -277,8 +304,10 @@ def _run(
         plant_reason = f"{plant.description}: as given"
     else:
         raise TypeError(f"plant = {plant!r:.80}: must be a bikerider model or None")
-    if rider is not None and not isinstance(rider, Rider):
-        raise TypeError(f"rider = {rider!r:.80}: must be a Rider or None (no rider)")
+    if rider is not None and not isinstance(rider, (Rider, CrossoverRider)):
+        raise TypeError(
+            f"rider = {rider!r:.80}: must be a Rider, a CrossoverRider or None (no rider)"
+        )
     if path is None and rider is None:
         if speed is None or duration is None:
             raise ValueError("speed and duration are needed for a run without a rider")
@@ -300,11 +329,11 @@ def _run(
         raise TypeError(f"integrator = {integrator!r:.80}: must be one of {INTEGRATORS}")
     if dt is None:
         dt = NONLINEAR_PLANT_STEP if isinstance(plant, NonlinearModel) else PLANT_STEP
-    internal = None if rider is None else rider.internal_model
+    internal = rider.internal_model if isinstance(rider, Rider) else None
     arrays, metrics = _core.simulate(
         plant._core,
         None if internal is None else internal._core,
-        None if rider is None else rider.properties(),
+        rider.properties() if isinstance(rider, Rider) else None,
         path._core,
         real("speed", speed),
         real("duration", duration),
@@ -319,13 +348,14 @@ def _run(
         None if system_lean is None else [float(v) for v in np.ravel(system_lean)],
         integer("record_every", record_every, 0, 2**63 - 1),
         real("path_limit", path_limit),
+        rider.properties() if isinstance(rider, CrossoverRider) else None,
     )
     return arrays, Metrics(**metrics), plant, rider, path, float(speed), plant_reason
 
 
 def simulate(
     plant: Plant | None = None,
-    rider: Rider | None = DEFAULT_RIDER,
+    rider: AnyRider | None = DEFAULT_RIDER,
     path: Path | Manoeuvre | None = None,
     speed: float | None = None,
     duration: float | None = None,
@@ -352,7 +382,11 @@ def simulate(
     rider
         The rider (default :data:`DEFAULT_RIDER`: :class:`Rider` with the
         core's defaults, riding with the plant's own bicycle as its internal
-        model). None rides no rider: the plant runs from ``initial_state``
+        model), or the crossover rider of Hess, Moore & Hubbard (2012)
+        (:class:`~bikerider.crossover.CrossoverRider`: its gains designed at
+        ``speed`` on the plant, a nonlinear plant's linearisation, unless it
+        gives them; its outer loops sampled every plant step,
+        docs/crossover_loop.rst). None rides no rider: the plant runs from ``initial_state``
         under the disturbance alone (then ``speed`` and ``duration`` are needed,
         and the path, straight ahead by default, is only measured against).
     path
@@ -422,6 +456,7 @@ def simulate(
         record_every,
         path_limit,
     )
+    paper = rider if isinstance(rider, Rider) else None
     return SimulationResult(
         time=arrays["time"],
         state_names=list(arrays["state_names"]),
@@ -445,21 +480,36 @@ def simulate(
         speed=speed,
         integrator=str(integrator),
         plant_reason=plant_reason,
-        internal_model=None if rider is None else rider.internal_model_for(plant),
+        internal_model=None if paper is None else paper.internal_model_for(plant),
         internal_model_source=(
-            "none" if rider is None else "plant" if rider.internal_model is None else "rider"
+            "none" if paper is None else "plant" if paper.internal_model is None else "rider"
         ),
-        exact_internal_model=rider is not None
+        exact_internal_model=paper is not None
         and _core.internal_model_is_exact(
             plant._core,
-            None if rider.internal_model is None else rider.internal_model._core,
+            None if paper.internal_model is None else paper.internal_model._core,
             speed,
         ),
-        prediction=rider is not None and bool(rider.prediction),
-        noise=rider is not None and (rider.sensory_noise > 0.0 or rider.motor_noise > 0.0),
+        prediction=paper is not None and bool(paper.prediction),
+        noise=paper is not None and (paper.sensory_noise > 0.0 or paper.motor_noise > 0.0),
         plant=plant,
         **_nonlinear_channels(plant, arrays),
+        **_rider_channels(rider, arrays),
     )
+
+
+def _rider_channels(rider: AnyRider | None, arrays: dict[str, Any]) -> dict[str, Any]:
+    """Which rider rode, and the crossover rider's gains and signals."""
+    if rider is None:
+        return {"rider_model": "none"}
+    if not isinstance(rider, CrossoverRider):
+        return {"rider_model": RIDER_MODELS[Rider]}
+    return {
+        "rider_model": RIDER_MODELS[CrossoverRider],
+        "crossover_gains": CrossoverGains.from_mapping(arrays["crossover_gains"]),
+        "front_lateral_deviation": arrays["front_lateral_deviation"],
+        "roll_command": arrays["roll_command"],
+    }
 
 
 def _nonlinear_channels(plant: Plant, arrays: dict[str, Any]) -> dict[str, Any]:
@@ -480,7 +530,7 @@ def _nonlinear_channels(plant: Plant, arrays: dict[str, Any]) -> dict[str, Any]:
 
 def simulate_metrics(
     plant: Plant | None = None,
-    rider: Rider | None = DEFAULT_RIDER,
+    rider: AnyRider | None = DEFAULT_RIDER,
     path: Path | Manoeuvre | None = None,
     speed: float | None = None,
     duration: float | None = None,

@@ -8,6 +8,7 @@ use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
 
+use super::crossover::{crossover_properties_from_dict, gains_to_py};
 use super::models::{matrix_to_array, Model};
 use super::nonlinear::NonlinearModel;
 use crate::closed_loop::{self, Disturbance, InternalModel, Metrics, Plant, SimulationConfig};
@@ -466,11 +467,14 @@ pub(crate) fn plant_of<'a>(plant: &'a Bound<'_, PyAny>) -> PyResult<Plant<'a>> {
 /// `Model` or a `NonlinearModel`; `properties` None rides no rider (an
 /// uncontrolled run). `internal` None rides with the plant's own Whipple
 /// reduction as the internal model. `impulse` is a lateral force pulse at the
-/// seat: (start, duration, force, height).
+/// seat: (start, duration, force, height). `crossover` (the properties of the
+/// crossover rider of Hess, Moore & Hubbard 2012, instead of `properties`)
+/// rides that rider; the arrays then hold its `crossover_gains`, and with
+/// histories its `front_lateral_deviation` and `roll_command`.
 #[pyfunction]
 #[pyo3(signature = (plant, internal, properties, path, speed, duration, plant_step, integrator,
     fall_limit, steer_limit, impulse=None, initial_state=None, system_lean=None,
-    record_every=1, path_limit=None))]
+    record_every=1, path_limit=None, crossover=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -489,9 +493,19 @@ fn simulate<'py>(
     system_lean: Option<Vec<f64>>,
     record_every: usize,
     path_limit: Option<f64>,
+    crossover: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
     let plant = plant_of(plant)?;
     let properties = properties.map(properties_from_dict).transpose()?;
+    let crossover = crossover.map(crossover_properties_from_dict).transpose()?;
+    if crossover.is_some() && (properties.is_some() || internal.is_some()) {
+        return Err(Error::argument(
+            "rider",
+            "both the paper's rider and the crossover rider",
+            "ride one rider at a time",
+        )
+        .into());
+    }
     let disturbance = match impulse {
         Some((start, length, force, height)) => Some(Disturbance::lateral_impulse(
             plant, start, length, force, height,
@@ -521,22 +535,53 @@ fn simulate<'py>(
         config.disturbance.as_ref().map_or("", |d| d.input.as_str()),
     )?;
     if record_every == 0 {
-        let metrics = py.detach(|| {
-            closed_loop::simulate_plant_metrics(plant, internal, properties.as_ref(), path, &config)
-        })?;
+        let metrics = match &crossover {
+            Some(rider) => {
+                let (metrics, gains) = py.detach(|| {
+                    closed_loop::simulate_crossover_metrics(plant, rider, path, &config)
+                })?;
+                arrays.set_item("crossover_gains", gains_to_py(py, &gains)?)?;
+                metrics
+            }
+            None => py.detach(|| {
+                closed_loop::simulate_plant_metrics(
+                    plant,
+                    internal,
+                    properties.as_ref(),
+                    path,
+                    &config,
+                )
+            })?,
+        };
         return Ok((arrays, metrics_to_dict(py, &metrics)?));
     }
-    let r = py.detach(|| {
-        closed_loop::simulate_plant(
-            plant,
-            internal,
-            properties.as_ref(),
-            path,
-            &config,
-            record_every,
-            &mut python_interrupted,
-        )
-    })?;
+    let r = match &crossover {
+        Some(rider) => {
+            let (r, gains) = py.detach(|| {
+                closed_loop::simulate_crossover(
+                    plant,
+                    rider,
+                    path,
+                    &config,
+                    record_every,
+                    &mut python_interrupted,
+                )
+            })?;
+            arrays.set_item("crossover_gains", gains_to_py(py, &gains)?)?;
+            r
+        }
+        None => py.detach(|| {
+            closed_loop::simulate_plant(
+                plant,
+                internal,
+                properties.as_ref(),
+                path,
+                &config,
+                record_every,
+                &mut python_interrupted,
+            )
+        })?,
+    };
     let h = r.history;
     let n = h.time.len();
     arrays.set_item("state_names", r.state_names.clone())?;
@@ -559,6 +604,8 @@ fn simulate<'py>(
         ("reference_y", h.reference_y),
         ("curvature", h.curvature),
         ("system_lean", h.system_lean),
+        ("front_lateral_deviation", h.front_lateral_deviation),
+        ("roll_command", h.roll_command),
     ] {
         arrays.set_item(name, Array1::from_vec(values).into_pyarray(py))?;
     }

@@ -1,0 +1,202 @@
+"""The crossover rider of Hess, Moore & Hubbard (2012) in the closed loop: the
+Rust loop against the NumPy reference (``bikerider.reference.crossover_loop``)
+over random bicycles, speeds and gains on the Whipple, detailed and nonlinear
+Whipple plants; the result's rider; the acceptance runs of issue 19.
+
+The plant's yaw-rate and lateral-velocity rows handed to the reference loop are
+written by hand (``physics_sets.kinematic_rows``), its front contact from the
+bicycle's w, c and λ (HumanControl's y_Q = y_P + w ψ − c cos λ δ)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from physics_sets import kinematic_rows, rider_sets
+
+from bikerider import DetailedModel, NonlinearWhippleModel, WhippleModel, paths
+from bikerider.crossover import CrossoverGains, CrossoverRider
+from bikerider.paths import Clothoid, Path, Straight
+from bikerider.reference import crossover_loop as ref
+from bikerider.reference import detailed as ref_detailed
+from bikerider.reference import whipple as ref_whipple
+from bikerider.rider import Rider
+from bikerider.simulate import simulate, simulate_metrics
+
+from conftest import whipple_parameters
+
+#: HumanControl's gains for the benchmark bicycle at 5 m/s
+#: (``gains/BenchmarkSteerGains.txt``).
+BENCHMARK_5 = {
+    "delta": 46.5457,
+    "roll_rate": -0.0522,
+    "roll": 12.6611,
+    "heading": 0.1849,
+    "lateral": 0.0959,
+}
+
+#: A path with both signs of curvature and a clothoid in every cell kind:
+#: (kind, length, start curvature, end curvature) for the reference.
+SEGMENTS = [
+    ("straight", 6.0, 0.0, 0.0),
+    ("clothoid", 10.0, 0.0, 0.06),
+    ("clothoid", 12.0, 0.06, -0.05),
+    ("clothoid", 8.0, -0.05, 0.0),
+    ("straight", 80.0, 0.0, 0.0),
+]
+
+
+def core_path() -> Path:
+    pieces = []
+    for kind, length, k0, k1 in SEGMENTS:
+        pieces.append(Straight(length) if kind == "straight" else Clothoid(length, k0, k1))
+    return Path.from_segments(pieces)
+
+
+@st.composite
+def gains(draw) -> dict[str, float]:
+    """HumanControl's benchmark gains at 5 m/s, each scaled by its own factor."""
+    return {name: value * draw(st.floats(0.6, 1.4)) for name, value in BENCHMARK_5.items()}
+
+
+def reference_props(rider: CrossoverRider) -> dict:
+    props = dict(rider.properties())
+    props["preview_time"] = rider.preview()
+    return props
+
+
+def compare(got, want, tolerance: float) -> None:
+    assert len(got.time) == len(want["time"])
+    for name, ours in [
+        ("states", got.states),
+        ("applied", got.applied_torque),
+        ("commanded", got.commanded_torque),
+        ("x", got.x),
+        ("y", got.y),
+        ("heading", got.heading),
+        ("lateral_deviation", got.lateral_deviation),
+        ("front_lateral_deviation", got.front_lateral_deviation),
+        ("roll_command", got.roll_command),
+    ]:
+        theirs = want[name]
+        scale = max(1.0, float(np.abs(theirs).max()))
+        np.testing.assert_allclose(ours, theirs, rtol=0, atol=tolerance * scale, err_msg=name)
+
+
+NO_LIMITS = {"fall_limit": math.inf, "steer_limit": math.inf, "path_limit": math.inf}
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    p=whipple_parameters(),
+    speed=st.floats(3.0, 8.0),
+    k=gains(),
+    integrator=st.sampled_from(["rk4", "exact"]),
+    preview=st.floats(0.5, 3.0),
+)
+def test_the_whipple_loop_equals_the_reference(p, speed, k, integrator, preview):
+    # Same equations, same steps: the two agree to rounding (measured 1e-15 of
+    # the largest value on the benchmark), far inside 1e-8.
+    plant = WhippleModel(p)
+    rider = CrossoverRider(gains=k, preview_time=preview)
+    a, b = ref_whipple.state_space(p, speed)
+    yaw, lateral = kinematic_rows(plant, speed)
+    duration, dt = 2.0, 0.002
+    want = ref.simulate(
+        a, b, plant.state_names, plant.input_names, yaw, lateral, p, k,
+        reference_props(rider), "steer_torque", SEGMENTS, speed, duration, dt, integrator,
+    )  # fmt: skip
+    got = simulate(
+        plant, rider, core_path(), speed=speed, duration=duration, dt=dt,
+        integrator=integrator, **NO_LIMITS,
+    )  # fmt: skip
+    assert got.rider_model == "crossover"
+    assert got.crossover_gains == CrossoverGains(**k)
+    compare(got, want, 1e-8)
+
+
+@settings(max_examples=8, deadline=None)
+@given(sets=rider_sets(), speed=st.floats(3.0, 8.0), k=gains(), omega=st.floats(15.0, 50.0))
+def test_the_detailed_loop_equals_the_reference(sets, speed, k, omega):
+    rear, torso, tyres = sets
+    plant = DetailedModel(rear, torso, tyres)
+    rider = CrossoverRider(gains=k, neuromuscular_frequency=omega)
+    a, b = ref_detailed.state_space(rear, torso, tyres, speed)
+    yaw, lateral = kinematic_rows(plant, speed)
+    duration, dt = 2.0, 0.001
+    want = ref.simulate(
+        a, b, plant.state_names, plant.input_names, yaw, lateral, rear, k,
+        reference_props(rider), "steer_torque", SEGMENTS, speed, duration, dt, "rk4",
+    )  # fmt: skip
+    got = simulate(plant, rider, core_path(), speed=speed, duration=duration, dt=dt, **NO_LIMITS)
+    compare(got, want, 1e-8)
+
+
+@settings(max_examples=3, deadline=None)
+@given(speed=st.floats(4.0, 7.0), k=gains())
+def test_the_nonlinear_loop_equals_the_reference(speed, k):
+    # RK4 on the nonlinear Whipple bicycle, pitch solved after every step; the
+    # two Newton solves stop at their own tolerances (1e-12 m / 1e-15 rad), so
+    # the bound is looser than the linear plants' rounding.
+    plant = NonlinearWhippleModel()
+    p = plant.parameters.as_dict()
+    rider = CrossoverRider(gains=k)
+    duration, dt = 1.5, 0.01
+    want = ref.simulate(
+        None, None, plant.state_names, plant.input_names, None, None, p, k,
+        reference_props(rider), "steer_torque", SEGMENTS, speed, duration, dt, "rk4",
+        nonlinear=p,
+    )  # fmt: skip
+    got = simulate(plant, rider, core_path(), speed=speed, duration=duration, dt=dt, **NO_LIMITS)
+    compare(got, want, 1e-8)
+
+
+def test_the_result_names_the_rider():
+    manoeuvre = paths.lane_change(speed=5.0)
+    crossover = simulate(WhippleModel(), CrossoverRider(gains=BENCHMARK_5), manoeuvre)
+    assert crossover.rider_model == "crossover"
+    assert crossover.crossover_gains == CrossoverGains(**BENCHMARK_5)
+    assert crossover.input_names == ["steer_torque"]
+    assert crossover.internal_model is None and crossover.internal_model_source == "none"
+    assert crossover.front_lateral_deviation.shape == crossover.time.shape
+    assert crossover.roll_command.shape == crossover.time.shape
+    # The metrics alone are those of the run with histories.
+    assert simulate_metrics(WhippleModel(), CrossoverRider(gains=BENCHMARK_5), manoeuvre) == (
+        crossover.metrics
+    )
+    paper = simulate(WhippleModel(), Rider(), manoeuvre)
+    assert paper.rider_model == "lq_preview" and paper.crossover_gains is None
+    assert paper.front_lateral_deviation is None and paper.roll_command is None
+    nobody = simulate(WhippleModel(), None, speed=4.0, duration=1.0)
+    assert nobody.rider_model == "none"
+
+
+def test_the_commanded_torque_is_the_inner_loops_of_the_state():
+    # The recorded command is U_nm of the recorded state under the held φ_c:
+    # written here from the loop equations.
+    r = simulate(WhippleModel(), CrossoverRider(gains=BENCHMARK_5), paths.lane_change(speed=5.0))
+    k = BENCHMARK_5
+    roll, steer, rate = r.state("roll"), r.state("steer"), r.state("roll_rate")
+    u = k["delta"] * (k["roll_rate"] * (k["roll"] * (r.roll_command - roll) - rate) - steer)
+    np.testing.assert_allclose(r.commanded_torque[:, 0], u, rtol=0, atol=1e-12)
+    assert np.abs(u).max() > 0.1
+
+
+def test_bad_riders_are_refused_by_name():
+    with pytest.raises(TypeError, match="CrossoverRider"):
+        simulate(WhippleModel(), "crossover", paths.lane_change(speed=5.0))
+    with pytest.raises(ValueError, match="heading"):
+        simulate(
+            WhippleModel(),
+            CrossoverRider(gains={**BENCHMARK_5, "heading": math.inf}),
+            paths.lane_change(speed=5.0),
+        )
+    with pytest.raises(ValueError, match="path length"):
+        simulate(
+            WhippleModel(),
+            CrossoverRider(gains=BENCHMARK_5, preview_time=50.0),
+            paths.lane_change(speed=5.0),
+        )
