@@ -9,6 +9,7 @@ bicycle's w, c and λ (HumanControl's y_Q = y_P + w ψ − c cos λ δ)."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -200,3 +201,31 @@ def test_bad_riders_are_refused_by_name():
             CrossoverRider(gains=BENCHMARK_5, preview_time=50.0),
             paths.lane_change(speed=5.0),
         )
+
+
+def cli(capsys, *args: str) -> tuple[int, str, str]:
+    from bikerider.cli.main import main
+
+    status = main(list(args))
+    out = capsys.readouterr()
+    return status, out.out, out.err
+
+
+def test_the_command_line_names_the_paper_rider_by_default(capsys):
+    status, out, _ = cli(capsys, "simulate", "lane-change", "--plant", "whipple", "--json")
+    assert status == 0
+    data = json.loads(out)
+    assert data["rider"] == "lq_preview" and data["gains"] is None
+    assert data["internal_model"]["source"] == "plant"
+    status, out, _ = cli(capsys, "simulate", "lane-change", "--plant", "whipple")
+    assert "rider: lq-preview" in out
+
+
+def test_the_command_line_refuses_the_papers_options_with_the_crossover_rider(capsys):
+    status, _, err = cli(
+        capsys, "simulate", "lane-change", "--rider", "crossover", "--delay", "0.2", "--seed", "3"
+    )
+    assert status == 2
+    assert "--delay, --seed" in err and "lq-preview" in err
+    with pytest.raises(SystemExit):
+        cli(capsys, "simulate", "lane-change", "--rider", "pid")

@@ -26,7 +26,18 @@ Keys (all optional; see ``default_study()`` for the default):
   ``neuromuscular_frequency``, ``preview_time``, ``sensory_noise``,
   ``motor_noise``, ``torque_limit``, the Bryson scales...) as a distribution,
   and fixed settings (``prediction``, ``neuromuscular_model``, ``inputs``,
-  ``sample_time``, ``state_scales``);
+  ``sample_time``, ``state_scales``); ``model`` chooses the rider:
+  ``lq_preview`` (default, the paper's) or ``crossover`` (Hess, Moore & Hubbard
+  2012), whose properties are drawn the same way (``neuromuscular_frequency``,
+  ``neuromuscular_damping``, the crossover frequencies ``crossover_roll``,
+  ``crossover_heading``, ``crossover_lateral``, ``preview_time``,
+  ``path_filter_frequency``, ``path_filter_damping``, ``peak_ratio``) with the
+  settings ``input`` (``steer``/``roll``) and ``gains`` (the five, used as
+  given). A property of one rider under the other's model is refused by name.
+  The crossover rider's gains are designed on each sample's plant at its speed
+  (once per distinct plant, speed and design property); it has no internal
+  model, and keeps the plant's 1 ms step by default (its outer loops are
+  sampled at the step, docs/crossover_loop.rst);
 - ``bicycle``, ``torso``, ``tyres``: *relative* perturbations (value = nominal
   × (1 + draw)) of named parameters; ``bicycle.mass`` scales every mass and
   moment of inertia of the bicycle together; tyres take ``rear.<name>``,
@@ -177,6 +188,12 @@ COLUMN_UNITS: dict[str, str] = {
     "rider.lateral_deviation_scale": "m",
     "rider.heading_error_scale": "rad",
     "rider.torque_scale": "N m",
+    "rider.crossover_roll": "rad/s",
+    "rider.crossover_heading": "rad/s",
+    "rider.crossover_lateral": "rad/s",
+    "rider.path_filter_frequency": "rad/s",
+    "rider.path_filter_damping": "1",
+    "rider.peak_ratio": "1",
 }
 #: Units shown in figures instead of the stored ones: (unit, factor from stored).
 _SHOWN: dict[str, tuple[str, float]] = {
@@ -299,7 +316,8 @@ def check_study(study: Mapping[str, Any]) -> dict[str, Any]:
     returns what it resolves to: ``plant``, ``manoeuvre``, drawn ``columns`` and
     the ``varying`` ones, the ``grid`` and its ``cells``, ``n``, the rider's
     ``sample_time``, the ``integrator`` and plant step ``dt`` (by default
-    ``exact`` at the rider's sample time) and the ``internal_model`` rule.
+    ``exact`` at the rider's sample time) and the ``internal_model`` rule, and
+    the ``rider_model`` (``lq_preview`` or ``crossover``).
     ValueError names the first bad key or value."""
     if not isinstance(study, Mapping):
         raise TypeError(f"study = {study!r:.80}: must be a mapping")

@@ -240,10 +240,17 @@ def _print_summary(
         if info["internal_model"] == "follow"
         else "the Whipple reduction of the nominal bicycle (internal_model: fixed)"
     )
-    print(
-        f"  plant: {_description(info['plant'])}; rider's internal "
-        f"model: {internal}; {info['integrator']} at {info['dt']:g} s"
-    )
+    if info["rider_model"] == "crossover":
+        print(
+            f"  plant: {_description(info['plant'])}; rider: crossover (Hess, Moore & "
+            f"Hubbard 2012), gains designed on each sample's plant; "
+            f"{info['integrator']} at {info['dt']:g} s"
+        )
+    else:
+        print(
+            f"  plant: {_description(info['plant'])}; rider's internal "
+            f"model: {internal}; {info['integrator']} at {info['dt']:g} s"
+        )
     print(
         f"  fall probability:  {f['estimate']:.4f} (fell, diverged or lost the path)  "
         f"(95 % Wilson interval {f['low']:.4f} to {f['high']:.4f}; "

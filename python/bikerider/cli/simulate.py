@@ -2,8 +2,11 @@
 
 Hook into the main parser with :func:`add_simulate_parser`. Each manoeuvre
 (``curve-entry``, ``lane-change``, ``s-bend``, ``impulse``) prints the run's
-metrics (``--json``: strict JSON with the settings, the metrics and the rider's
-internal model) and can draw the run (``--plot FILE``).
+metrics (``--json``: strict JSON with the settings, the metrics, the rider
+and its internal model or gains) and can draw the run (``--plot FILE``).
+``--rider`` chooses the rider: ``lq-preview`` (default, the paper's: Edelmann,
+Haudum & Plöchl 2015) or ``crossover`` (Hess, Moore & Hubbard 2012, its gains
+designed at the speed on the plant).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import textwrap
 from typing import Any
 
 from .. import paths
+from ..crossover import CrossoverRider
 from ..models import LinearModel, WhippleModel, default_plant_choice, load_model
 from ..nonlinear import NONLINEAR_MODELS, NonlinearModel, load_nonlinear
 from ..rider import RIDER_DEFAULTS, Rider
@@ -32,6 +36,18 @@ __all__ = ["PLANTS", "add_simulate_parser", "plant_name"]
 
 
 PLANTS = ("whipple", "extended", "detailed", "detailed_no_torso", *NONLINEAR_MODELS)
+#: The riders ``--rider`` names, the paper's first (the default).
+RIDERS = ("lq-preview", "crossover")
+#: Options of the paper's rider only, with their defaults (refused with the
+#: crossover rider when set).
+_PAPER_RIDER_OPTIONS = (
+    ("delay", "--delay"),
+    ("no_prediction", "--no-prediction"),
+    ("sensory_noise", "--sensory-noise"),
+    ("motor_noise", "--motor-noise"),
+    ("seed", "--seed"),
+    ("rider_parameters", "--rider-parameters"),
+)
 
 
 def plant_name(text: str) -> str:
@@ -136,6 +152,15 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         help="parameter file of the bicycle the rider believes he rides (a Whipple "
         "bicycle; default: the plant's own bicycle, torso locked, tyres rigid)",
     )
+    parser.add_argument(
+        "--rider",
+        choices=RIDERS,
+        default=RIDERS[0],
+        help="the rider: lq-preview (default; Edelmann, Haudum & Ploechl 2015) or "
+        "crossover (Hess, Moore & Hubbard 2012: five nested loops, gains designed at "
+        "the speed on the plant); --delay, --no-prediction, the noise options and "
+        "--rider-parameters are the lq-preview rider's",
+    )
     parser.add_argument("--speed", type=_positive, default=4.0, help="speed [m/s] (default: 4)")
     delay = RIDER_DEFAULTS["perception_delay"]
     parser.add_argument(
@@ -231,6 +256,16 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
     return sim
 
 
+_PAPER_DEFAULTS: dict[str, Any] = {
+    "delay": RIDER_DEFAULTS["perception_delay"],
+    "no_prediction": False,
+    "sensory_noise": RIDER_DEFAULTS["sensory_noise"],
+    "motor_noise": RIDER_DEFAULTS["motor_noise"],
+    "seed": RIDER_DEFAULTS["seed"],
+    "rider_parameters": None,
+}
+
+
 def _internal_model(
     args: argparse.Namespace, plant: LinearModel | NonlinearModel
 ) -> tuple[LinearModel, str]:
@@ -264,14 +299,28 @@ def _run_manoeuvre(args: argparse.Namespace) -> None:
     if args.dt is None:
         args.dt = NONLINEAR_PLANT_STEP if isinstance(plant, NonlinearModel) else PLANT_STEP
     internal, source = _internal_model(args, plant)
-    rider = Rider(
-        internal_model=None if args.rider_parameters is None else internal,
-        perception_delay=args.delay,
-        prediction=not args.no_prediction,
-        sensory_noise=args.sensory_noise,
-        motor_noise=args.motor_noise,
-        seed=args.seed,
-    )
+    rider: Rider | CrossoverRider
+    if args.rider == "crossover":
+        given = [
+            option
+            for name, option in _PAPER_RIDER_OPTIONS
+            if getattr(args, name) != _PAPER_DEFAULTS[name]
+        ]
+        if given:
+            raise ValueError(
+                f"{', '.join(given)}: options of the lq-preview rider, not of the crossover "
+                "rider (--rider crossover)"
+            )
+        rider = CrossoverRider()
+    else:
+        rider = Rider(
+            internal_model=None if args.rider_parameters is None else internal,
+            perception_delay=args.delay,
+            prediction=not args.no_prediction,
+            sensory_noise=args.sensory_noise,
+            motor_noise=args.motor_noise,
+            seed=args.seed,
+        )
     manoeuvre = MANOEUVRES[args.manoeuvre][0](args)
     result = simulate(
         plant,
@@ -303,12 +352,17 @@ def _json(
         for key, value in vars(args).items()
         if key not in ("run", "command", "manoeuvre", "json", "plot")
     }
+    gains = result.crossover_gains
     return {
         "manoeuvre": args.manoeuvre.replace("-", "_"),
         **settings,
-        "prediction": not args.no_prediction,
+        "rider": result.rider_model,
+        "gains": None if gains is None else gains.as_dict(),
+        "prediction": not args.no_prediction if result.rider_model == "lq_preview" else None,
         "duration": manoeuvre.duration,
-        "internal_model": {
+        "internal_model": None
+        if result.rider_model == "crossover"
+        else {
             "source": source,
             "exact_copy_of_plant": result.exact_internal_model,
             "prediction_cancels_delay": result.prediction_cancels_delay,
@@ -323,6 +377,16 @@ def _json(
 
 def _print(args: argparse.Namespace, result: SimulationResult, source: str) -> None:
     m = result.metrics
+    gains = result.crossover_gains
+    if gains is not None:
+        print(f"{args.manoeuvre}: v = {args.speed:g} m/s, {args.integrator}")
+        print(f"  plant: {args.plant_reason}")
+        print(
+            "  rider: crossover (Hess, Moore & Hubbard 2012), gains "
+            + ", ".join(f"{name} {value:.4g}" for name, value in gains.as_dict().items())
+        )
+        _print_metrics(m)
+        return
     if source != "plant":
         internal = source
     elif result.exact_internal_model:
@@ -334,12 +398,17 @@ def _print(args: argparse.Namespace, result: SimulationResult, source: str) -> N
         f"({'without' if args.no_prediction else 'with'} prediction), {args.integrator}"
     )
     print(f"  plant: {args.plant_reason}; rider's internal model: {internal}")
+    print("  rider: lq-preview (Edelmann, Haudum & Ploechl 2015)")
     if result.prediction_cancels_delay:
         print(
             "  note: the rider plans on an exact copy of the plant without noise: its "
             "prediction cancels the delay, which then barely changes the run (ride the "
             "default detailed plant to see what delay does)"
         )
+    _print_metrics(m)
+
+
+def _print_metrics(m: Any) -> None:
     lost = f" (|lateral deviation| beyond {PATH_LIMIT:g} m)" if m.status == "lost_path" else ""
     print(
         f"  status:                 {m.status}"

@@ -11,8 +11,11 @@
 //!
 //! Reuse. The rider's design (DARE and preview gains) depends on the internal
 //! model, the speed and the design-relevant rider properties (see
-//! [`DesignKey`]); paths depend on the manoeuvre parameters and the speed. Both
-//! are cached per batch, up to [`CACHE_LIMIT`] entries each, and shared as `Arc`s.
+//! [`DesignKey`]); the crossover rider's gains on the plant, the speed and its
+//! design properties (see [`GainsKey`]: a study that draws none of them
+//! designs once per speed); paths depend on the manoeuvre parameters and the
+//! speed. All are cached per batch, up to [`CACHE_LIMIT`] entries each, and
+//! shared as `Arc`s.
 //!
 //! Invalid draws. A draw whose parameters fail validation, whose plant cannot
 //! be built or whose plant matrix the eigenvalue solver rejects, whose rider
@@ -30,6 +33,7 @@ use std::sync::{Arc, Mutex};
 use rayon::prelude::*;
 
 use crate::closed_loop::{ClosedLoop, Disturbance, Metrics, Plant, SimulationConfig, Status};
+use crate::crossover::{CrossoverGains, CrossoverProperties};
 use crate::eigen::eigenvalues;
 use crate::error::{Error, Result};
 use crate::models::nonlinear::{NonlinearExtended, NonlinearPlant, NonlinearWhipple, SpeedMode};
@@ -233,12 +237,60 @@ impl DesignKey {
     }
 }
 
+/// What the crossover rider's gains depend on: the plant (its kind and every
+/// parameter of bicycle, torso and tyres), the speed, and the properties
+/// [`crate::crossover::design_gains`] reads (input, neuromuscular frequency
+/// and damping, peak ratio, crossover frequencies, given gains). Preview and
+/// path filter act at run time only.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct GainsKey(Vec<u64>);
+
+impl GainsKey {
+    /// The key of the gains of `p` on the plant `plant` built from `setup`.
+    pub fn new(plant: PlantKind, setup: &study::SampleSetup, p: &CrossoverProperties) -> Self {
+        let mut k: Vec<u64> = vec![plant as u64, setup.speed.to_bits(), p.input as u64];
+        k.extend(setup.bicycle.to_array().iter().map(|x| x.to_bits()));
+        if plant.has_torso() {
+            k.extend(setup.torso.to_array().iter().map(|x| x.to_bits()));
+        }
+        if plant.has_tyres() {
+            for t in [&setup.tyres.rear, &setup.tyres.front] {
+                k.extend(
+                    [
+                        t.cornering_stiffness,
+                        t.camber_stiffness,
+                        t.relaxation_length,
+                    ]
+                    .iter()
+                    .map(|x| x.to_bits()),
+                );
+            }
+        }
+        k.extend(
+            [
+                p.neuromuscular_frequency,
+                p.neuromuscular_damping,
+                p.peak_ratio,
+            ]
+            .iter()
+            .chain(p.crossovers().iter())
+            .map(|x| x.to_bits()),
+        );
+        match p.gains {
+            Some(g) => k.extend(g.values().iter().map(|x| x.to_bits())),
+            None => k.push(u64::MAX),
+        }
+        GainsKey(k)
+    }
+}
+
 type PathKey = Vec<u64>;
 
 /// Bounded, thread-safe caches of one batch.
 #[derive(Default)]
 struct Caches {
     designs: Mutex<HashMap<DesignKey, Arc<RiderDesign>>>,
+    gains: Mutex<HashMap<GainsKey, Arc<CrossoverGains>>>,
     paths: Mutex<HashMap<PathKey, Arc<manoeuvre::Built>>>,
 }
 
@@ -329,10 +381,39 @@ fn build_models(study: &Study, setup: &study::SampleSetup) -> Result<Models> {
 /// Everything for one sample's run, or the reason it cannot run.
 struct Prepared {
     models: Models,
-    design: Arc<RiderDesign>,
+    rider: SampleRider,
     built: Arc<manoeuvre::Built>,
     config: SimulationConfig,
-    properties: RiderProperties,
+}
+
+/// The rider of one sample, designed.
+enum SampleRider {
+    /// The paper's rider: its design and properties.
+    Paper(Arc<RiderDesign>, RiderProperties),
+    /// The crossover rider: its properties and gains.
+    Crossover(CrossoverProperties, Arc<CrossoverGains>),
+}
+
+impl Prepared {
+    /// The sample's closed loop, ready to run.
+    fn closed_loop(&self) -> Result<ClosedLoop> {
+        let plant = self.models.plant.as_plant();
+        match &self.rider {
+            SampleRider::Paper(design, properties) => ClosedLoop::build(
+                plant,
+                Some((design, properties)),
+                &self.built.path,
+                &self.config,
+            ),
+            SampleRider::Crossover(properties, gains) => ClosedLoop::build_crossover(
+                plant,
+                properties,
+                **gains,
+                &self.built.path,
+                &self.config,
+            ),
+        }
+    }
 }
 
 fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
@@ -354,12 +435,23 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
             ));
         }
     }
-    let properties = setup.properties;
-    let design = cached(
-        &caches.designs,
-        DesignKey::new(&models.internal_parameters, &properties, speed),
-        || design(&models.internal, &properties, speed),
-    )?;
+    let rider = match &setup.crossover {
+        Some(p) => {
+            let gains = cached(&caches.gains, GainsKey::new(study.plant, &setup, p), || {
+                crate::closed_loop::crossover_gains(models.plant.as_plant(), p, speed)
+            })?;
+            SampleRider::Crossover(p.clone(), gains)
+        }
+        None => {
+            let properties = setup.properties.clone();
+            let design = cached(
+                &caches.designs,
+                DesignKey::new(&models.internal_parameters, &properties, speed),
+                || design(&models.internal, &properties, speed),
+            )?;
+            SampleRider::Paper(design, properties)
+        }
+    };
     let mut path_key: PathKey = vec![study.kind as u64, speed.to_bits()];
     path_key.extend(setup.manoeuvre.iter().map(|x| x.to_bits()));
     let built = cached(&caches.paths, path_key, || {
@@ -389,10 +481,9 @@ fn prepare(study: &Study, caches: &Caches, draw: &Draw) -> Result<Prepared> {
     };
     Ok(Prepared {
         models,
-        design,
+        rider,
         built,
         config,
-        properties,
     })
 }
 
@@ -404,13 +495,7 @@ pub(crate) fn check_runnable(study: &Study, values: &[f64]) -> Result<()> {
         noise_seed: 0,
         failure: None,
     };
-    let p = prepare(study, &Caches::default(), &draw)?;
-    ClosedLoop::build(
-        p.models.plant.as_plant(),
-        Some((&p.design, &p.properties)),
-        &p.built.path,
-        &p.config,
-    )?;
+    prepare(study, &Caches::default(), &draw)?.closed_loop()?;
     Ok(())
 }
 
@@ -454,21 +539,8 @@ fn run_one(
             return (draw, invalid(reason), None);
         }
     };
-    let Prepared {
-        models,
-        design,
-        built,
-        config,
-        properties,
-    } = prepared;
     if let Some(every) = history {
-        let run = ClosedLoop::build(
-            models.plant.as_plant(),
-            Some((&design, &properties)),
-            &built.path,
-            &config,
-        )
-        .and_then(|run| {
+        let run = prepared.closed_loop().and_then(|run| {
             let mut h = run.history(every)?;
             let metrics = run.run(&mut h, &mut || false)?;
             let roll = run
@@ -495,13 +567,16 @@ fn run_one(
             Err(e) => (draw, invalid(e.to_string()), None),
         };
     }
-    let metrics = run_sample(
-        models.plant.as_plant(),
-        &design,
-        &properties,
-        &built.path,
-        &config,
-    );
+    let metrics = match &prepared.rider {
+        SampleRider::Paper(design, properties) => run_sample(
+            prepared.models.plant.as_plant(),
+            design,
+            properties,
+            &prepared.built.path,
+            &prepared.config,
+        ),
+        SampleRider::Crossover(..) => prepared.closed_loop().and_then(|run| run.run_metrics()),
+    };
     (draw, outcome(metrics), None)
 }
 
@@ -736,5 +811,188 @@ mod tests {
             ..p.clone()
         };
         assert_ne!(DesignKey::new(&b, &p, 4.0), DesignKey::new(&b, &r, 4.0));
+    }
+
+    /// A crossover-rider study on the Whipple plant through the lane change at
+    /// 5 m/s with HumanControl's 5 m/s gains given (`rider` entries added).
+    fn crossover_study(rider: Vec<(&str, Value)>) -> Value {
+        let num = Value::Num;
+        let gains = BTreeMap::from(
+            [
+                ("delta", 46.5457),
+                ("roll_rate", -0.0522),
+                ("roll", 12.6611),
+                ("heading", 0.1849),
+                ("lateral", 0.0959),
+            ]
+            .map(|(k, v)| (k.to_string(), num(v))),
+        );
+        let mut r = BTreeMap::from([
+            ("model".to_string(), Value::Str("crossover".into())),
+            ("gains".to_string(), Value::Map(gains)),
+        ]);
+        for (k, v) in rider {
+            r.insert(k.into(), v);
+        }
+        Value::Map(BTreeMap::from([
+            ("manoeuvre".to_string(), Value::Str("lane_change".into())),
+            ("plant".to_string(), Value::Str("whipple".into())),
+            ("speed".to_string(), num(5.0)),
+            ("rider".to_string(), Value::Map(r)),
+        ]))
+    }
+
+    fn uniform(lo: f64, hi: f64) -> Value {
+        Value::Map(BTreeMap::from([(
+            "uniform".to_string(),
+            Value::List(vec![Value::Num(lo), Value::Num(hi)]),
+        )]))
+    }
+
+    #[test]
+    fn a_crossover_study_rides_the_crossover_rider() {
+        // Each sample's metrics are those of simulate_crossover_metrics with the
+        // drawn preview time, bit for bit.
+        let study = Study::parse(&crossover_study(vec![("preview_time", uniform(1.5, 3.0))]))
+            .expect("study");
+        assert!(study.crossover.is_some());
+        // The crossover rider keeps the plant's 1 ms step with the exact map.
+        assert_eq!(study.settings.dt, 0.001);
+        let batch = run_batch(&study, 3, 0, 3, Some(1), &[], 1).expect("batch");
+        let preview = study
+            .column_names()
+            .iter()
+            .position(|c| c == "rider.preview_time")
+            .expect("column");
+        for (draw, outcome) in batch.draws.iter().zip(&batch.outcomes) {
+            assert_eq!(outcome.status, SampleStatus::Completed, "{outcome:?}");
+            let p = CrossoverProperties {
+                preview_time: Some(draw.values[preview]),
+                ..study.crossover.clone().expect("crossover")
+            };
+            let built =
+                manoeuvre::build_named(manoeuvre::Kind::LaneChange, 5.0, &[]).expect("path");
+            let plant = WhippleModel::benchmark();
+            let config = SimulationConfig {
+                speed: 5.0,
+                duration: built.duration,
+                integrator: crate::integrate::Integrator::Exact,
+                ..Default::default()
+            };
+            let (m, _) = crate::closed_loop::simulate_crossover_metrics(
+                Plant::Linear(&plant),
+                &p,
+                &built.path,
+                &config,
+            )
+            .expect("run");
+            assert_eq!(
+                metric_values(&m).map(f64::to_bits),
+                outcome.metrics.map(f64::to_bits)
+            );
+        }
+    }
+
+    #[test]
+    fn a_crossover_study_is_strict_about_its_keys() {
+        let refused = |rider: Vec<(&str, Value)>| {
+            Study::parse(&crossover_study(rider))
+                .expect_err("refused")
+                .to_string()
+        };
+        // A property of the paper's rider under the crossover model, by name.
+        let e = refused(vec![("perception_delay", Value::Num(0.1))]);
+        assert!(
+            e.contains("'perception_delay'") && e.contains("paper"),
+            "{e}"
+        );
+        let e = refused(vec![("prediction", Value::Bool(false))]);
+        assert!(e.contains("'prediction'"), "{e}");
+        // An unknown key, by name.
+        let e = refused(vec![("crossover_yaw", Value::Num(1.0))]);
+        assert!(e.contains("crossover_yaw"), "{e}");
+        // A bad model, a bad input, a bad drawn value's range.
+        let e = refused(vec![("model", Value::Str("pid".into()))]);
+        assert!(e.contains("rider.model") && e.contains("'pid'"), "{e}");
+        let e = refused(vec![("input", Value::Str("lean".into()))]);
+        assert!(e.contains("'lean'"), "{e}");
+        // The crossover rider has no internal model to fix.
+        let mut with_internal = match crossover_study(vec![]) {
+            Value::Map(m) => m,
+            _ => unreachable!(),
+        };
+        with_internal.insert("internal_model".into(), Value::Str("fixed".into()));
+        let e = Study::parse(&Value::Map(with_internal))
+            .expect_err("refused")
+            .to_string();
+        assert!(e.contains("internal_model"), "{e}");
+        // A crossover property under the paper's rider, by name.
+        let paper = Value::Map(BTreeMap::from([(
+            "rider".to_string(),
+            Value::Map(BTreeMap::from([(
+                "crossover_roll".to_string(),
+                Value::Num(2.0),
+            )])),
+        )]));
+        let e = Study::parse(&paper).expect_err("refused").to_string();
+        assert!(
+            e.contains("'crossover_roll'") && e.contains("crossover"),
+            "{e}"
+        );
+        // The three crossovers are drawn one by one.
+        let study = Study::parse(&crossover_study(vec![
+            ("crossover_roll", uniform(1.5, 2.5)),
+            ("crossover_heading", uniform(0.8, 1.2)),
+            ("crossover_lateral", uniform(0.4, 0.6)),
+            ("neuromuscular_frequency", uniform(20.0, 40.0)),
+            ("neuromuscular_damping", uniform(0.5, 0.9)),
+        ]))
+        .expect("study");
+        let names = study.column_names();
+        for c in ["crossover_roll", "crossover_heading", "crossover_lateral"] {
+            assert!(names.contains(&format!("rider.{c}")), "{names:?}");
+        }
+        let draw = study.draw(1, 0);
+        let setup = study.sample_setup(&draw.values, 0).expect("setup");
+        let crossovers = setup.crossover.expect("crossover").crossovers();
+        let at = |name: &str| draw.values[names.iter().position(|c| c == name).expect("column")];
+        assert_eq!(
+            crossovers,
+            [
+                at("rider.crossover_roll"),
+                at("rider.crossover_heading"),
+                at("rider.crossover_lateral")
+            ]
+        );
+    }
+
+    #[test]
+    fn the_crossover_gains_are_designed_only_where_a_sample_changes_them() {
+        // The key of the gains: the plant's parameters, the speed and the
+        // design properties; not the preview or the path filter.
+        let study = Study::parse(&crossover_study(vec![
+            ("preview_time", uniform(1.5, 3.0)),
+            ("path_filter_frequency", uniform(2.0, 3.0)),
+        ]))
+        .expect("study");
+        let key = |index: u64| {
+            let draw = study.draw(9, index);
+            let setup = study.sample_setup(&draw.values, 0).expect("setup");
+            let p = setup.crossover.clone().expect("crossover");
+            GainsKey::new(study.plant, &setup, &p)
+        };
+        assert_eq!(key(0), key(1));
+        let drawn = Study::parse(&crossover_study(vec![(
+            "neuromuscular_frequency",
+            uniform(20.0, 40.0),
+        )]))
+        .expect("study");
+        let key = |index: u64| {
+            let draw = drawn.draw(9, index);
+            let setup = drawn.sample_setup(&draw.values, 0).expect("setup");
+            let p = setup.crossover.clone().expect("crossover");
+            GainsKey::new(drawn.plant, &setup, &p)
+        };
+        assert_ne!(key(0), key(1));
     }
 }

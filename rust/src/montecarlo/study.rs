@@ -15,6 +15,16 @@
 //! - `rider`: rider properties, each a distribution (perception_delay,
 //!   preview_time, neuromuscular_frequency, ...), or fixed settings
 //!   (prediction, neuromuscular_model, inputs, sample_time, state_scales);
+//!   `model` chooses the rider: `lq_preview` (default, the paper's) or
+//!   `crossover` (Hess, Moore & Hubbard 2012), whose properties
+//!   ([`CROSSOVER_DRAWN`]: neuromuscular frequency and damping, the three
+//!   crossover frequencies `crossover_roll`, `crossover_heading`,
+//!   `crossover_lateral`, preview time, path filter, peak ratio) are drawn the
+//!   same way, with the settings `input` (steer, roll) and `gains` (the five,
+//!   used as given); a property of the one rider under the other's model is
+//!   refused by name. The crossover rider's gains are designed on each sample's
+//!   plant at its speed, once per distinct plant, speed and design property
+//!   (cached), and it has no internal model (`internal_model` is refused);
 //! - `bicycle`, `torso`, `tyres`: relative perturbations, value = nominal ×
 //!   (1 + draw), of the named parameters, or `{absolute: <distribution>}` to
 //!   draw the value itself in the parameter's unit (trail `c` in m, a mass in
@@ -53,6 +63,7 @@
 use std::collections::BTreeMap;
 
 use crate::closed_loop::config::{SimulationConfig, MIN_PLANT_STEP};
+use crate::crossover::{ControlInput, CrossoverGains, CrossoverProperties};
 use crate::error::{Error, Result};
 use crate::integrate::Integrator;
 use crate::models::tyres::TYRE_NAMES;
@@ -177,6 +188,45 @@ pub const RIDER_SETTINGS: [&str; 5] = [
     "state_scales",
 ];
 
+/// Crossover-rider properties a study can draw (`rider: {model: crossover}`),
+/// in the table's order; `crossover_roll`, `crossover_heading` and
+/// `crossover_lateral` are the three crossover frequencies (the others keep
+/// their defaults or given values).
+pub const CROSSOVER_DRAWN: [&str; 9] = [
+    "crossover_heading",
+    "crossover_lateral",
+    "crossover_roll",
+    "neuromuscular_damping",
+    "neuromuscular_frequency",
+    "path_filter_damping",
+    "path_filter_frequency",
+    "peak_ratio",
+    "preview_time",
+];
+/// Crossover-rider settings a study can fix (not drawn).
+pub const CROSSOVER_SETTINGS: [&str; 2] = ["gains", "input"];
+/// The riders a study can name under `rider.model`.
+pub const RIDER_MODELS: [&str; 2] = ["lq_preview", "crossover"];
+
+fn set_crossover(p: &mut CrossoverProperties, name: &str, x: f64) {
+    let mut crossovers = p.crossovers();
+    match name {
+        "crossover_roll" => crossovers[0] = x,
+        "crossover_heading" => crossovers[1] = x,
+        "crossover_lateral" => crossovers[2] = x,
+        "neuromuscular_damping" => p.neuromuscular_damping = x,
+        "neuromuscular_frequency" => p.neuromuscular_frequency = x,
+        "path_filter_damping" => p.path_filter_damping = x,
+        "path_filter_frequency" => p.path_filter_frequency = x,
+        "peak_ratio" => p.peak_ratio = x,
+        "preview_time" => p.preview_time = Some(x),
+        _ => unreachable!("names are checked against CROSSOVER_DRAWN"), // ok: checked at parse
+    }
+    if name.starts_with("crossover_") {
+        p.crossover_frequencies = Some(crossovers);
+    }
+}
+
 fn set_rider(p: &mut RiderProperties, name: &str, x: f64) {
     match name {
         "heading_error_scale" => p.heading_error_scale = x,
@@ -202,6 +252,8 @@ pub enum Target {
     Manoeuvre(usize),
     /// Rider property (one of [`RIDER_DRAWN`]).
     Rider(&'static str),
+    /// Crossover-rider property (one of [`CROSSOVER_DRAWN`]).
+    Crossover(&'static str),
     /// Relative perturbation of bicycle parameters (indices into the 26).
     Bicycle(Vec<usize>),
     /// Relative perturbation of a torso parameter (index into the 9).
@@ -253,6 +305,9 @@ pub struct Study {
     pub columns: Vec<Column>,
     /// Rider settings and the defaults of undrawn properties.
     pub rider: RiderProperties,
+    /// The crossover rider's settings and undrawn properties, when the study
+    /// rides it (`rider.model: crossover`) instead of the paper's.
+    pub crossover: Option<CrossoverProperties>,
     /// Nominal bicycle (rear frame without the torso for extended/detailed).
     pub bicycle: WhippleParameters,
     /// Nominal torso (extended/detailed).
@@ -470,10 +525,60 @@ impl Study {
 
         // Rider.
         let mut rider = RiderProperties::default();
-        if let Some(r) = top.get("rider") {
-            let r = r.map("rider")?;
+        let model = match top.get("rider") {
+            Some(r) => match r.map("rider")?.get("model") {
+                Some(m) => {
+                    let name = m.string("rider.model")?;
+                    if !RIDER_MODELS.contains(&name) {
+                        return Err(Error::argument(
+                            "rider.model",
+                            format!("'{name}'"),
+                            &format!("must be one of {}", RIDER_MODELS.join(", ")),
+                        ));
+                    }
+                    name
+                }
+                None => RIDER_MODELS[0],
+            },
+            None => RIDER_MODELS[0],
+        };
+        let crossover = if model == "crossover" {
+            let r = top.get("rider").map(|r| r.map("rider")).transpose()?;
+            let mut p = CrossoverProperties::default();
+            if let Some(r) = r {
+                parse_crossover(r, &mut p, &mut columns)?;
+            }
+            if top.get("internal_model").is_some() {
+                return Err(Error::argument(
+                    "internal_model",
+                    "given",
+                    "the crossover rider has no internal model (its gains are designed \
+                     on each sample's plant)",
+                ));
+            }
+            p.validate()?;
+            Some(p)
+        } else {
+            None
+        };
+        if let (Some(r), None) = (top.get("rider"), &crossover) {
+            let mut r = r.map("rider")?.clone();
+            r.remove("model");
+            let r = &r;
             let mut allowed: Vec<&str> = RIDER_DRAWN.to_vec();
             allowed.extend(RIDER_SETTINGS);
+            if let Some(name) = r.keys().find(|k| {
+                !allowed.contains(&k.as_str())
+                    && (CROSSOVER_DRAWN.contains(&k.as_str())
+                        || CROSSOVER_SETTINGS.contains(&k.as_str()))
+            }) {
+                return Err(Error::argument(
+                    "rider property",
+                    format!("'{name}'"),
+                    "is the crossover rider's (rider.model: crossover), not the paper's \
+                     lq_preview rider's",
+                ));
+            }
             check_keys(r, "rider property", &allowed)?;
             for (name, v) in r {
                 let full = format!("rider.{name}");
@@ -707,7 +812,9 @@ impl Study {
             if !dt_given {
                 settings.dt = crate::closed_loop::config::NONLINEAR_PLANT_STEP;
             }
-        } else if !dt_given && settings.integrator == Integrator::Exact {
+        } else if !dt_given && settings.integrator == Integrator::Exact && crossover.is_none() {
+            // The crossover rider samples its outer loops at the plant step:
+            // it keeps the plant's default step (docs/crossover_loop.rst).
             settings.dt = rider.sample_time;
         }
 
@@ -731,6 +838,7 @@ impl Study {
             plant,
             columns,
             rider,
+            crossover,
             bicycle,
             torso,
             tyres,
@@ -757,7 +865,7 @@ impl Study {
         let sample = self.sample_setup(&values, 0)?;
         manoeuvre::build(self.kind, sample.speed, &sample.manoeuvre)?;
         let h = self.settings.dt;
-        if h > sample.properties.sample_time * (1.0 + 1e-12) {
+        if self.crossover.is_none() && h > sample.properties.sample_time * (1.0 + 1e-12) {
             return Err(Error::argument(
                 "simulation.dt",
                 h,
@@ -834,6 +942,7 @@ impl Study {
         let mut manoeuvre: Vec<f64> = self.kind.parameters().iter().map(|(_, d)| *d).collect();
         let mut properties = self.rider.clone();
         properties.seed = noise_seed;
+        let mut crossover = self.crossover.clone();
         let mut bicycle = self.bicycle.to_array();
         let mut torso = self.torso.to_array();
         let mut rear = tyre_array(&self.tyres.rear);
@@ -843,6 +952,11 @@ impl Study {
                 Target::Speed => speed = x,
                 Target::Manoeuvre(i) => manoeuvre[*i] = x,
                 Target::Rider(name) => set_rider(&mut properties, name, x),
+                Target::Crossover(name) => {
+                    if let Some(p) = crossover.as_mut() {
+                        set_crossover(p, name, x);
+                    }
+                }
                 Target::Bicycle(indices) => {
                     for &i in indices {
                         perturb(&mut bicycle[i], x, column.absolute);
@@ -860,6 +974,9 @@ impl Study {
             }
         }
         properties.validate()?;
+        if let Some(p) = &crossover {
+            p.validate()?;
+        }
         if !(speed.is_finite() && speed > 0.0) {
             return Err(Error::InvalidSpeed {
                 value: speed,
@@ -884,11 +1001,67 @@ impl Study {
             speed,
             manoeuvre,
             properties,
+            crossover,
             bicycle,
             torso,
             tyres,
         })
     }
+}
+
+/// The crossover rider's entries of `rider` (`model: crossover`): drawn
+/// properties become columns, `input` and `gains` are set on `p`; a property of
+/// the paper's rider is refused by name.
+fn parse_crossover(
+    r: &BTreeMap<String, Value>,
+    p: &mut CrossoverProperties,
+    columns: &mut Vec<Column>,
+) -> Result<()> {
+    let mut allowed: Vec<&str> = CROSSOVER_DRAWN.to_vec();
+    allowed.extend(CROSSOVER_SETTINGS);
+    allowed.push("model");
+    if let Some(name) = r.keys().find(|k| {
+        !allowed.contains(&k.as_str())
+            && (RIDER_DRAWN.contains(&k.as_str()) || RIDER_SETTINGS.contains(&k.as_str()))
+    }) {
+        return Err(Error::argument(
+            "rider property",
+            format!("'{name}'"),
+            "is the paper's lq_preview rider's, not the crossover rider's (rider.model: \
+             crossover)",
+        ));
+    }
+    check_keys(r, "crossover rider property", &allowed)?;
+    // Settings first: the input decides the default crossovers the drawn
+    // ones replace.
+    if let Some(v) = r.get("input") {
+        p.input = ControlInput::from_name(v.string("rider.input")?)?;
+    }
+    if let Some(v) = r.get("gains") {
+        let m = v.map("rider.gains")?;
+        check_keys(m, "rider.gains", &CrossoverGains::NAMES)?;
+        let mut values = [0.0; 5];
+        for (slot, name) in values.iter_mut().zip(CrossoverGains::NAMES) {
+            let full = format!("rider.gains.{name}");
+            *slot = m
+                .get(name)
+                .ok_or_else(|| Error::argument(&full, "missing", "all five gains are needed"))?
+                .finite(&full)?;
+        }
+        p.gains = Some(CrossoverGains::from_values(values));
+    }
+    for (name, v) in r {
+        if let Some(key) = CROSSOVER_DRAWN.iter().find(|k| **k == name.as_str()) {
+            let full = format!("rider.{name}");
+            columns.push(Column {
+                name: full.clone(),
+                target: Target::Crossover(key),
+                distribution: Distribution::parse(v, &full, &no_label)?,
+                absolute: false,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// A drawn value applied to a nominal parameter: the value itself when drawn
@@ -923,6 +1096,8 @@ pub struct SampleSetup {
     pub manoeuvre: Vec<f64>,
     /// Rider properties (noise seed included).
     pub properties: RiderProperties,
+    /// The crossover rider's properties, when the study rides it.
+    pub crossover: Option<CrossoverProperties>,
     /// Bicycle (rear frame for extended/detailed).
     pub bicycle: WhippleParameters,
     /// Torso.

@@ -171,6 +171,14 @@ fn montecarlo_check<'py>(
     out.set_item("cells", s.cells)?;
     out.set_item("n", s.n)?;
     out.set_item("sample_time", s.rider.sample_time)?;
+    out.set_item(
+        "rider_model",
+        if s.crossover.is_some() {
+            "crossover"
+        } else {
+            "lq_preview"
+        },
+    )?;
     let absolute: Vec<String> = s
         .columns
         .iter()
