@@ -15,6 +15,13 @@
 //!   plant and the linear Whipple plant (rk4 at 1 ms and exact at 10 ms), timed
 //!   back to back in one run, and their ratios.
 //!
+//! * `crossover/<plant>/<rider>` — the cosine lane change (2 m over 20 m) at
+//!   5 m/s, metrics only, rk4 at 1 ms, on the Whipple and detailed plants,
+//!   ridden by the crossover rider of Hess, Moore & Hubbard (2012) (HumanControl's
+//!   benchmark gains at 5 m/s) and by the paper's rider; after the group the
+//!   run prints both timed back to back and the crossover / paper ratio
+//!   (`cargo bench --bench simulate -- crossover`).
+//!
 //! Run with `cargo bench --bench simulate`; `benches/README.md` has the figures.
 
 use std::hint::black_box;
@@ -27,12 +34,14 @@ use std::time::Instant;
 
 use bikerider::closed_loop::config::NONLINEAR_PLANT_STEP;
 use bikerider::closed_loop::{self, ClosedLoop, InternalModel, Plant, SimulationConfig};
+use bikerider::crossover::{CrossoverGains, CrossoverProperties};
 use bikerider::integrate::Integrator;
 use bikerider::models::nonlinear::{
     NonlinearExtended, NonlinearPlant, NonlinearWhipple, SpeedMode,
 };
 use bikerider::models::torso::{split_torso, TorsoParameters};
 use bikerider::models::{DetailedModel, ExtendedModel};
+use bikerider::montecarlo::manoeuvre::{build_named, Kind};
 use bikerider::params::WhippleParameters;
 use bikerider::path::Path;
 use bikerider::rider::{design, RiderProperties};
@@ -208,5 +217,94 @@ fn nonlinear(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, curve_entry, nonlinear);
+/// The lane change ridden by the crossover rider and by the paper's rider on
+/// the same plant and path, and their ratio timed in the same run.
+fn crossover(c: &mut Criterion) {
+    const V: f64 = 5.0;
+    let built = build_named(Kind::LaneChange, V, &[]).expect("lane change");
+    let config = SimulationConfig {
+        speed: V,
+        duration: built.duration,
+        ..Default::default()
+    };
+    let crossover = CrossoverProperties {
+        // HumanControl's gains for the benchmark at 5 m/s.
+        gains: Some(CrossoverGains {
+            delta: 46.5457,
+            roll_rate: -0.0522,
+            roll: 12.6611,
+            heading: 0.1849,
+            lateral: 0.0959,
+        }),
+        ..CrossoverProperties::default()
+    };
+    let paper = RiderProperties::default();
+    let internal = WhippleModel::benchmark();
+    let paper_design = design(&internal, &paper, V).expect("design");
+    let whipple = WhippleModel::benchmark();
+    let detailed = DetailedModel::benchmark_with_rider();
+    let mut runs = Vec::new();
+    for (name, plant) in [
+        ("whipple", &whipple as &dyn LinearModel),
+        ("detailed", &detailed),
+    ] {
+        let gains = crossover.gains.expect("given");
+        let by_crossover = ClosedLoop::build_crossover(
+            Plant::Linear(plant),
+            &crossover,
+            gains,
+            &built.path,
+            &config,
+        )
+        .expect("crossover loop");
+        let by_paper = ClosedLoop::build(
+            Plant::Linear(plant),
+            Some((&paper_design, &paper)),
+            &built.path,
+            &config,
+        )
+        .expect("paper loop");
+        runs.push((format!("crossover/{name}/crossover"), by_crossover));
+        runs.push((format!("crossover/{name}/lq_preview"), by_paper));
+    }
+    let mut group = c.benchmark_group("metrics");
+    group
+        .measurement_time(Duration::from_secs(3))
+        .sample_size(20);
+    for (name, run) in &runs {
+        group.bench_function(name.as_str(), |b| {
+            b.iter(|| black_box(run).run_metrics().expect("run"))
+        });
+    }
+    group.finish();
+
+    let mut best = vec![f64::INFINITY; runs.len()];
+    for _ in 0..7 {
+        for (k, (_, run)) in runs.iter().enumerate() {
+            let start = Instant::now();
+            for _ in 0..5 {
+                black_box(run.run_metrics().expect("run"));
+            }
+            best[k] = best[k].min(start.elapsed().as_secs_f64() / 5.0);
+        }
+    }
+    println!(
+        "\nlane change, 2 m over 20 m at {V} m/s, {:.1} s, rk4 at 1 ms, metrics only, one core \
+         (best of 7 rounds of 5):",
+        built.duration
+    );
+    for pair in 0..runs.len() / 2 {
+        let (crossover_time, paper_time) = (best[2 * pair], best[2 * pair + 1]);
+        for k in [2 * pair, 2 * pair + 1] {
+            println!("  {:<34} {:8.3} ms", runs[k].0, 1e3 * best[k]);
+        }
+        println!(
+            "  {:<34} {:8.2}",
+            "  crossover / lq_preview",
+            crossover_time / paper_time
+        );
+    }
+}
+
+criterion_group!(benches, curve_entry, nonlinear, crossover);
 criterion_main!(benches);
