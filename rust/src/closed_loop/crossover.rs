@@ -602,6 +602,50 @@ mod tests {
     }
 
     #[test]
+    fn every_plant_and_integrator_rides_the_lane_change() {
+        // The five plants of the loop, each linear one with every integrator:
+        // completed, within 0.8 m of the 2 m lane change.
+        use crate::models::nonlinear::NonlinearExtended;
+        use crate::models::{split_torso, ExtendedModel, TorsoParameters};
+        let whipple = WhippleModel::benchmark();
+        let extended = ExtendedModel::benchmark_with_rider();
+        let detailed = DetailedModel::benchmark_with_rider();
+        for plant in [&whipple as &dyn LinearModel, &extended, &detailed] {
+            for integrator in [Integrator::Rk4, Integrator::Trapezoidal, Integrator::Exact] {
+                let m = lane_change_metrics(Plant::Linear(plant), 0.001, integrator);
+                assert_eq!(
+                    m.status,
+                    Status::Completed,
+                    "{} {integrator:?}",
+                    plant.name()
+                );
+                assert!(m.max_lateral_deviation < 0.8, "{} {m:?}", plant.name());
+            }
+        }
+        let torso = TorsoParameters::default_rider();
+        let nonlinear: [Arc<dyn NonlinearPlant>; 2] = [
+            Arc::new(NonlinearWhipple::benchmark()),
+            Arc::new(
+                NonlinearExtended::new(
+                    split_torso(&WhippleParameters::benchmark(), &torso).expect("split"),
+                    torso,
+                    crate::models::nonlinear::SpeedMode::Held,
+                )
+                .expect("plant"),
+            ),
+        ];
+        for plant in &nonlinear {
+            let m = lane_change_metrics(
+                Plant::Nonlinear(plant),
+                NONLINEAR_PLANT_STEP,
+                Integrator::Rk4,
+            );
+            assert_eq!(m.status, Status::Completed, "{}", plant.name());
+            assert!(m.max_lateral_deviation < 0.8, "{} {m:?}", plant.name());
+        }
+    }
+
+    #[test]
     fn the_roll_input_drives_the_roll_torque() {
         // Roll-torque input on the Whipple plant: the torque goes to
         // roll_torque and the steer is left to the bicycle.
