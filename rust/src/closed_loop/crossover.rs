@@ -534,7 +534,7 @@ mod tests {
         // roll; 9.8e-4 the largest deviation), and the differences halve with
         // the step (first order: 1.318, 0.658, 0.329 mm from 2 ms down). The
         // nonlinear plant's default 10 ms against 5 ms: less than 2e-2
-        // relative.
+        // relative (measured: at most 1.4e-2, the steady roll).
         let plant = WhippleModel::benchmark();
         let at = |h: f64| lane_change_metrics(Plant::Linear(&plant), h, Integrator::Exact);
         let (coarse, fine, finer) = (at(0.001), at(0.0005), at(0.00025));
