@@ -229,3 +229,92 @@ def test_the_command_line_refuses_the_papers_options_with_the_crossover_rider(ca
     assert "--delay, --seed" in err and "lq-preview" in err
     with pytest.raises(SystemExit):
         cli(capsys, "simulate", "lane-change", "--rider", "pid")
+
+
+def test_on_a_straight_path_the_loop_is_humancontrols():
+    # HumanControl's closed loop (system_state_space.m, 'lateral'), built here
+    # from its formula: states [yP, psi, phi, delta, phiDot, deltaDot, T, T'],
+    # the T' row -kDelta w^2 (C_psi kPhi kPhiDot kPsi + C_phi kPhi kPhiDot +
+    # C_delta + C_phiDot kPhiDot + C_yQ kPhi kPhiDot kPsi kYQ) over the outputs
+    # psi, phi, delta, phiDot and yQ = yP + w psi - c cos(lam) delta (its
+    # whipple_pull_force_abcd.m), yc = 0. From a small lean on a straight path
+    # the Rust loop (nonlinear ground kinematics, front contact projected)
+    # follows it to within the kinematics' third-order terms.
+    from scipy.linalg import expm
+
+    p = WhippleModel().parameters.as_dict()
+    v, k = 5.0, BENCHMARK_5
+    a4, b4 = ref_whipple.state_space(p, v)  # [phi, delta, phiDot, deltaDot]
+    w, c, lam = p["w"], p["c"], p["lam"]
+    omega, zeta = 30.0, 0.707
+    a = np.zeros((8, 8))
+    a[0, 1] = v  # yP' = v psi
+    a[1, 3] = v * math.cos(lam) / w  # psi' = cos(lam) (v delta + c deltaDot) / w
+    a[1, 5] = c * math.cos(lam) / w
+    a[2:6, 2:6] = a4
+    a[2:6, 6] = b4[:, 1]  # steer torque T
+    a[6, 7] = 1.0
+    a[7, 6], a[7, 7] = -(omega**2), -2.0 * zeta * omega
+    rows = {
+        "psi": np.eye(8)[1],
+        "phi": np.eye(8)[2],
+        "delta": np.eye(8)[3],
+        "phiDot": np.eye(8)[4],
+        "yQ": np.eye(8)[0] + w * np.eye(8)[1] - c * math.cos(lam) * np.eye(8)[3],
+    }
+    kd, kr, kp, ks, ky = (k[n] for n in ("delta", "roll_rate", "roll", "heading", "lateral"))
+    a[7] += (
+        -kd
+        * omega**2
+        * (
+            rows["psi"] * kp * kr * ks
+            + rows["phi"] * kp * kr
+            + rows["delta"]
+            + rows["phiDot"] * kr
+            + rows["yQ"] * kp * kr * ks * ky
+        )
+    )
+    duration, roll0 = 6.0, 1e-3
+
+    def errors(dt: float) -> dict[str, float]:
+        """Largest difference of each signal relative to its largest value."""
+        step = expm(a * dt)
+        x = np.zeros(8)
+        x[2] = roll0
+        want = [x]
+        for _ in range(int(round(duration / dt))):
+            x = step @ x
+            want.append(x)
+        want = np.array(want)
+        assert np.abs(want[:, 0]).max() > 1e-4  # the lean moves the bicycle sideways
+        got = simulate(
+            WhippleModel(),
+            CrossoverRider(gains=k),
+            Path.from_segments([Straight(5.0 * duration + 20.0)]),
+            speed=v,
+            duration=duration,
+            dt=dt,
+            integrator="exact",
+            initial_state=[roll0, 0.0, 0.0, 0.0],
+        )
+        return {
+            name: float(np.abs(ours - theirs).max() / np.abs(theirs).max())
+            for name, ours, theirs in [
+                ("yP", got.y, want[:, 0]),
+                ("psi", got.heading, want[:, 1]),
+                ("phi", got.state("roll"), want[:, 2]),
+                ("delta", got.state("steer"), want[:, 3]),
+                ("T", got.applied_torque[:, 0], want[:, 6]),
+            ]
+        }
+
+    # The Rust loop holds phi_c over each step (the outer loops are sampled at
+    # the plant step); HumanControl's is continuous. The difference is that
+    # hold alone: first order in the step, halving with it (measured at 1 ms:
+    # 1.3e-3 of the largest heading, 9.8e-4 of yP, 6.5e-4 of the torque; the
+    # ratios 2.00).
+    coarse, fine, finer = errors(0.001), errors(0.0005), errors(0.00025)
+    for name in coarse:
+        assert coarse[name] < 1.5e-3, (name, coarse)
+        assert 1.9 < coarse[name] / fine[name] < 2.1, (name, coarse, fine)
+        assert 1.9 < fine[name] / finer[name] < 2.1, (name, fine, finer)
