@@ -108,6 +108,9 @@ __all__ += [
     "crossover_defaults",
     "validate_crossover_properties",
     "crossover_gains",
+    "crossover_system",
+    "crossover_handling",
+    "HANDLING_LEVEL_BOUNDS",
     "validate_rider_properties",
     "rider_design",
     "closed_loop_system",
@@ -161,6 +164,16 @@ def rider_defaults() -> dict[str, Any]: ...
 def crossover_defaults() -> dict[str, Any]: ...
 def validate_crossover_properties(properties: dict[str, Any]) -> None: ...
 def crossover_gains(plant: Model, properties: dict[str, Any], speed: float) -> dict[str, float]: ...
+def crossover_system(plant: Model, properties: dict[str, Any], speed: float) -> dict[str, Any]: ...
+def crossover_handling(
+    plant: Model,
+    properties: dict[str, Any],
+    speed: float,
+    frequencies: list[float] | None = None,
+) -> dict[str, Any]: ...
+
+HANDLING_LEVEL_BOUNDS: tuple[float, float]
+
 def validate_rider_properties(properties: dict[str, Any]) -> None: ...
 def rider_design(internal: Model, properties: dict[str, Any], speed: float) -> dict[str, Any]: ...
 def closed_loop_system(
