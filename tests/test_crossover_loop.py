@@ -318,3 +318,18 @@ def test_on_a_straight_path_the_loop_is_humancontrols():
         assert coarse[name] < 1.5e-3, (name, coarse)
         assert 1.9 < coarse[name] / fine[name] < 2.1, (name, coarse, fine)
         assert 1.9 < fine[name] / finer[name] < 2.1, (name, fine, finer)
+
+
+@pytest.mark.parametrize("manoeuvre", ["lane_change", "curve_entry"])
+@pytest.mark.parametrize("speed", [3.0, 5.0, 7.0])
+@pytest.mark.parametrize("plant", ["whipple", "detailed"])
+def test_the_crossover_rider_completes_the_issues_manoeuvres(plant, speed, manoeuvre):
+    # Issue 19's acceptance: with its gains designed at each speed on the
+    # benchmark plant, the crossover rider completes the cosine lane change and
+    # the curve entry (neither falls nor loses the path).
+    model = {"whipple": WhippleModel, "detailed": DetailedModel}[plant]()
+    result = simulate(model, CrossoverRider(), getattr(paths, manoeuvre)(speed=speed))
+    m = result.metrics
+    assert m.status == "completed", (plant, speed, manoeuvre, m)
+    assert result.crossover_gains is not None
+    assert m.max_lateral_deviation < 5.0

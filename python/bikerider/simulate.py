@@ -49,19 +49,21 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import integer, real
-from .crossover import CrossoverGains, CrossoverRider
 from .models import LinearModel, default_plant, default_plant_choice
 from .nonlinear import NonlinearModel
 from .paths import LateralImpulse, Manoeuvre, Path, Straight, curve_entry
 from .rider import Rider
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .crossover import CrossoverGains, CrossoverRider
+
+    #: A rider :func:`simulate` rides: the paper's or the crossover rider.
+    AnyRider = Rider | CrossoverRider
     from matplotlib.figure import Figure
 
 __all__ = [
     "DEFAULT_RIDER",
     "INTEGRATORS",
-    "RIDER_MODELS",
     "NONLINEAR_PLANT_STEP",
     "PATH_LIMIT",
     "PLANT_STEP",
@@ -89,10 +91,16 @@ DEFAULT_RIDER: Rider = Rider()
 
 #: A plant :func:`simulate` rides: a linear model or a nonlinear one.
 Plant = LinearModel | NonlinearModel
-#: A rider :func:`simulate` rides: the paper's or the crossover rider.
-AnyRider = Rider | CrossoverRider
-#: :attr:`SimulationResult.rider_model` of each rider (``"none"`` without one).
-RIDER_MODELS: dict[type, str] = {Rider: "lq_preview", CrossoverRider: "crossover"}
+
+
+def _crossover() -> Any:
+    """The crossover rider's module, imported when first needed: it imports the
+    analysis module, which imports the command line, which imports this one."""
+    from . import crossover
+
+    return crossover
+
+
 #: Default |lateral deviation| beyond which a run has lost the path [m].
 PATH_LIMIT: float = float(_core.PATH_LIMIT)
 #: Largest roll and steer angle in magnitude of the linear range [rad] (0.051993
@@ -304,7 +312,8 @@ def _run(
         plant_reason = f"{plant.description}: as given"
     else:
         raise TypeError(f"plant = {plant!r:.80}: must be a bikerider model or None")
-    if rider is not None and not isinstance(rider, (Rider, CrossoverRider)):
+    crossover_rider = _crossover().CrossoverRider
+    if rider is not None and not isinstance(rider, (Rider, crossover_rider)):
         raise TypeError(
             f"rider = {rider!r:.80}: must be a Rider, a CrossoverRider or None (no rider)"
         )
@@ -348,7 +357,7 @@ def _run(
         None if system_lean is None else [float(v) for v in np.ravel(system_lean)],
         integer("record_every", record_every, 0, 2**63 - 1),
         real("path_limit", path_limit),
-        rider.properties() if isinstance(rider, CrossoverRider) else None,
+        rider.properties() if isinstance(rider, crossover_rider) else None,
     )
     return arrays, Metrics(**metrics), plant, rider, path, float(speed), plant_reason
 
@@ -502,11 +511,12 @@ def _rider_channels(rider: AnyRider | None, arrays: dict[str, Any]) -> dict[str,
     """Which rider rode, and the crossover rider's gains and signals."""
     if rider is None:
         return {"rider_model": "none"}
-    if not isinstance(rider, CrossoverRider):
-        return {"rider_model": RIDER_MODELS[Rider]}
+    crossover = _crossover()
+    if not isinstance(rider, crossover.CrossoverRider):
+        return {"rider_model": "lq_preview"}
     return {
-        "rider_model": RIDER_MODELS[CrossoverRider],
-        "crossover_gains": CrossoverGains.from_mapping(arrays["crossover_gains"]),
+        "rider_model": "crossover",
+        "crossover_gains": crossover.CrossoverGains.from_mapping(arrays["crossover_gains"]),
         "front_lateral_deviation": arrays["front_lateral_deviation"],
         "roll_command": arrays["roll_command"],
     }

@@ -14,10 +14,9 @@ from __future__ import annotations
 import argparse
 import math
 import textwrap
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import paths
-from ..crossover import CrossoverRider
 from ..models import LinearModel, WhippleModel, default_plant_choice, load_model
 from ..nonlinear import NONLINEAR_MODELS, NonlinearModel, load_nonlinear
 from ..rider import RIDER_DEFAULTS, Rider
@@ -31,6 +30,9 @@ from ..simulate import (
     simulate,
 )
 from .tools import dump_json, parse_integer, parse_real, plot_path, save_figure
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..crossover import CrossoverRider
 
 __all__ = ["PLANTS", "add_simulate_parser", "plant_name"]
 
@@ -311,6 +313,10 @@ def _run_manoeuvre(args: argparse.Namespace) -> None:
                 f"{', '.join(given)}: options of the lq-preview rider, not of the crossover "
                 "rider (--rider crossover)"
             )
+        # Imported here: bikerider.crossover imports the analysis module, which
+        # imports the command line.
+        from ..crossover import CrossoverRider
+
         rider = CrossoverRider()
     else:
         rider = Rider(
