@@ -333,3 +333,17 @@ def test_the_crossover_rider_completes_the_issues_manoeuvres(plant, speed, manoe
     assert m.status == "completed", (plant, speed, manoeuvre, m)
     assert result.crossover_gains is not None
     assert m.max_lateral_deviation < 5.0
+
+
+def test_the_command_line_rides_the_crossover_rider(capsys):
+    args = ("simulate", "lane-change", "--plant", "whipple", "--speed", "5", "--rider", "crossover")
+    status, out, _ = cli(capsys, *args, "--json")
+    assert status == 0
+    data = json.loads(out)
+    assert data["rider"] == "crossover" and data["internal_model"] is None
+    designed = CrossoverRider().design(WhippleModel(), 5.0).as_dict()
+    assert data["gains"] == designed
+    single = simulate_metrics(WhippleModel(), CrossoverRider(), paths.lane_change(speed=5.0))
+    assert data["max_lateral_deviation"] == single.max_lateral_deviation
+    status, out, _ = cli(capsys, *args)
+    assert status == 0 and "rider: crossover (Hess, Moore & Hubbard 2012)" in out

@@ -120,3 +120,26 @@ def test_the_crossover_frequencies_are_drawn_one_by_one():
     result = montecarlo.run(study, n=2, rng=1, progress=False)
     assert list(result.table["status"]) == ["completed", "completed"]
     assert not math.isnan(result.table["max_lateral_deviation"][0])
+
+
+def test_designed_gains_are_those_of_the_single_run():
+    # Without given gains each sample's are designed at its speed on its plant:
+    # the metrics equal the single run's with the designed rider.
+    study = {
+        "manoeuvre": "lane_change",
+        "plant": "whipple",
+        "speed": [4.0, 6.0],
+        "rider": {"model": "crossover"},
+    }
+    result = montecarlo.run(study, n=2, rng=2, progress=False)
+    for i, speed in enumerate((4.0, 6.0)):
+        assert result.table["speed"][i] == speed
+        single = simulate_metrics(
+            WhippleModel(),
+            CrossoverRider(),
+            paths.lane_change(speed=speed),
+            dt=0.001,
+            integrator="exact",
+        )
+        for name in METRICS:
+            assert result.table[name][i] == getattr(single, name), name
