@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 from physics_sets import kinematic_rows, rider_sets
 
@@ -347,3 +347,115 @@ def test_the_command_line_rides_the_crossover_rider(capsys):
     assert data["max_lateral_deviation"] == single.max_lateral_deviation
     status, out, _ = cli(capsys, *args)
     assert status == 0 and "rider: crossover (Hess, Moore & Hubbard 2012)" in out
+
+
+_HOSTILE = st.sampled_from([math.nan, math.inf, -math.inf, 0.0, -1.0, 1e-300, 1e300, 1e6])
+_REAL = st.one_of(st.floats(1e-3, 1e3), _HOSTILE, st.just("0.1"), st.just(None))
+_CROSSOVER = st.fixed_dictionaries(
+    {},
+    optional={
+        "input": st.sampled_from(["steer", "roll", "lean", 1]),
+        "neuromuscular_frequency": _REAL,
+        "neuromuscular_damping": _REAL,
+        "peak_ratio": _REAL,
+        "crossover_frequencies": st.one_of(
+            st.none(), st.tuples(_REAL, _REAL, _REAL), st.just((1.0, 2.0))
+        ),
+        "preview_time": _REAL,
+        "path_filter_frequency": _REAL,
+        "path_filter_damping": _REAL,
+        "gains": st.one_of(
+            st.none(),
+            st.fixed_dictionaries({name: _REAL for name in BENCHMARK_5}),
+            gains(),
+        ),
+    },
+)
+
+
+@settings(max_examples=60, deadline=20_000, derandomize=True)
+@given(
+    properties=_CROSSOVER,
+    plant=st.sampled_from([WhippleModel, DetailedModel, NonlinearWhippleModel]),
+    speed=st.one_of(st.floats(0.5, 12.0), _HOSTILE),
+    dt=st.one_of(st.sampled_from([0.001, 0.005, 0.01]), _HOSTILE),
+    integrator=st.sampled_from(["rk4", "trapezoidal", "exact", "euler"]),
+)
+def test_any_crossover_rider_ends_in_a_result_or_a_clear_error(
+    properties, plant, speed, dt, integrator
+):
+    # Never a panic, a hang or NaN metrics: a result, or an error naming the
+    # bad value (ArithmeticError: a numerical failure named as such).
+    try:
+        rider = CrossoverRider(**properties)
+        m = simulate_metrics(
+            plant(),
+            rider,
+            paths.straight_with_impulse(speed=speed, duration=3.0),
+            dt=dt,
+            integrator=integrator,
+        )
+    except (ValueError, TypeError, ArithmeticError) as error:
+        text = str(error)
+        assert text and len(text) < 600, text
+        event(type(error).__name__)
+        return
+    event(f"ran: {m.status}")
+    assert m.status in ("completed", "fell", "diverged", "lost_path", "contact_lost")
+    for name in ("max_lateral_deviation", "rms_lateral_deviation", "peak_roll"):
+        value = getattr(m, name)
+        assert math.isfinite(value) or m.status == "diverged", (name, m)
+
+
+_PLAUSIBLE_CROSSOVER = st.fixed_dictionaries(
+    {
+        "input": st.sampled_from(["steer", "steer", "roll"]),
+        "neuromuscular_frequency": st.floats(10.0, 60.0),
+        "neuromuscular_damping": st.floats(0.3, 1.5),
+        "crossover_frequencies": st.one_of(
+            st.none(),
+            st.tuples(st.floats(0.5, 4.0), st.floats(0.2, 2.0), st.floats(0.1, 1.0)),
+        ),
+        "preview_time": st.one_of(st.none(), st.floats(0.5, 4.0)),
+        "path_filter_frequency": st.floats(1.0, 5.0),
+        "path_filter_damping": st.floats(0.5, 2.0),
+        "gains": st.one_of(st.none(), gains()),
+    }
+)
+
+
+@settings(max_examples=30, deadline=20_000, derandomize=True)
+@given(
+    properties=_PLAUSIBLE_CROSSOVER,
+    plant=st.sampled_from([WhippleModel, DetailedModel, NonlinearWhippleModel]),
+    speed=st.floats(2.0, 9.0),
+    integrator=st.sampled_from(["rk4", "trapezoidal", "exact"]),
+)
+def test_a_plausible_crossover_rider_rides_or_is_refused_by_name(
+    properties, plant, speed, integrator
+):
+    model = plant()
+    if isinstance(model, NonlinearWhippleModel):
+        integrator = "rk4"
+    try:
+        m = simulate_metrics(
+            model,
+            CrossoverRider(**properties),
+            paths.lane_change(speed=speed),
+            integrator=integrator,
+        )
+    except ValueError as error:
+        # A design with no gain meeting a loop's criterion names the speed.
+        assert "speed" in str(error) or "step" in str(error), error
+        event("refused")
+        return
+    except ArithmeticError as error:
+        # A numerical failure of the design, named as such (e.g. roll input,
+        # 56.5 rad/s, damping 0.42, 4.2 m/s on the benchmark: "refining the
+        # roll_rate loop's peak: the bracket holds no sign change").
+        assert "numerical failure" in str(error), error
+        event("numerical failure")
+        return
+    event(f"ran: {m.status}")
+    assert m.status in ("completed", "fell", "diverged", "lost_path", "contact_lost")
+    assert math.isfinite(m.max_lateral_deviation) or m.status == "diverged"
