@@ -349,3 +349,31 @@ def test_a_curve_entry_is_drawn_to_scale_with_every_segment_labelled(runs):
     assert ax.get_aspect() == 1.0
     labels = {t.get_text() for t in ax.texts}
     assert labels == {"clothoid begins", "arc begins"}
+
+
+def test_riders_side_by_side_one_column_per_speed_one_style_per_rider():
+    from bikerider import CrossoverRider, paths
+    from bikerider.plotting import RIDER_STYLES, plot_rider_comparison
+    from bikerider.rider import Rider
+    from bikerider.simulate import simulate
+
+    plant = WhippleModel()
+    runs = [
+        simulate(plant, rider, paths.double_lane_change(speed=v))
+        for v in (4.0, 6.0)
+        for rider in (Rider(), CrossoverRider())
+    ]
+    fig = plot_rider_comparison(runs, notes={4.0: "a note"})
+    axes = fig.axes
+    assert len(axes) == 6
+    top = axes[0]
+    assert "a note" in top.get_title() and "v = 4 m/s" in top.get_title()
+    # Reference dashed black, then one line per rider in its style.
+    reference, lq, crossover = top.lines
+    assert reference.get_linestyle() == "--" and reference.get_color() == "k"
+    assert lq.get_color() == RIDER_STYLES["lq_preview"]["color"]
+    assert crossover.get_color() == RIDER_STYLES["crossover"]["color"]
+    # Long and narrow: not to scale, Y to the right drawn downwards.
+    assert top.get_aspect() == "auto" and top.yaxis_inverted()
+    with pytest.raises(ValueError, match="second crossover run at 4 m/s"):
+        plot_rider_comparison([runs[1], runs[1]])

@@ -866,3 +866,104 @@ def plot_handling_vs_speed(result: Any, ax: Axes | None = None, label: str | Non
     ax.legend(fontsize="small", loc="upper right")
     ax.grid(True, alpha=0.3)
     return ax
+
+
+#: Line style of each rider in :func:`plot_rider_comparison`, by
+#: :attr:`~bikerider.simulate.SimulationResult.rider_model`.
+RIDER_STYLES: dict[str, dict[str, Any]] = {
+    "lq_preview": {"color": "tab:blue", "ls": "-", "lw": 1.8},
+    "crossover": {"color": "tab:red", "ls": "--", "lw": 1.8},
+    "none": {"color": "0.4", "ls": ":", "lw": 1.2},
+}
+#: Legend text of each rider.
+RIDER_LABELS: dict[str, str] = {
+    "lq_preview": "LQ preview rider (Edelmann et al. 2015)",
+    "crossover": "crossover rider (Hess et al. 2012)",
+    "none": "no rider",
+}
+
+
+def plot_rider_comparison(
+    runs: Iterable[SimulationResult],
+    fig: Figure | None = None,
+    notes: Mapping[float, str] | None = None,
+) -> Figure:
+    """Riders side by side: one column per speed, with the rear contact's path
+    (the reference dashed black), the applied steer torque [N m] and the
+    lateral deviation [cm] against time, each rider in its own style (:data:`RIDER_STYLES`). Runs of
+    the same rider and speed may not repeat; ``notes`` adds a line under a
+    column's title (per speed, e.g. the loops' crossover frequencies).
+
+    Positions are in the path's starting frame (X along the path's initial
+    heading, Y to its right), which for a lane change is the lane's axis; the
+    panel is to scale unless the path is long and narrow."""
+    runs = list(runs)
+    if not runs:
+        raise ValueError("runs is empty: give at least one SimulationResult")
+    columns: dict[float, list[Any]] = {}
+    for i, run in enumerate(runs):
+        if not all(hasattr(run, a) for a in ("path", "time", "rider_model", "speed", "x", "y")):
+            raise TypeError(f"runs[{i}] = {run!r:.80}: must be a SimulationResult")
+        column = columns.setdefault(float(run.speed), [])
+        if any(other.rider_model == run.rider_model for other in column):
+            raise ValueError(
+                f"runs[{i}]: a second {run.rider_model} run at {run.speed:g} m/s; "
+                "give one run per rider and speed"
+            )
+        column.append(run)
+    if fig is None:
+        fig = new_figure((4.2 * len(columns) + 1.0, 8.5))
+    grid = fig.subplots(3, len(columns), squeeze=False)
+    unit, factor = DEVIATION_UNIT
+    seen: dict[str, Any] = {}
+    for j, (speed, column) in enumerate(sorted(columns.items())):
+        top, middle, bottom = grid[0, j], grid[1, j], grid[2, j]
+        x0, y0, heading = (float(v[0]) for v in column[0].path.pose([0.0]))
+        c, s = math.cos(heading), math.sin(heading)
+        end = max(float(run.arc_length[-1]) for run in column)
+        arc = np.linspace(0.0, min(end + 2.0, column[0].path.length), 2000)
+        px, py, _ = column[0].path.pose(arc)
+        top.plot(c * (px - x0) + s * (py - y0), -s * (px - x0) + c * (py - y0), "k--", lw=1.0)
+        for run in column:
+            style = RIDER_STYLES.get(run.rider_model, RIDER_STYLES["none"])
+            dx, dy = np.asarray(run.x) - x0, np.asarray(run.y) - y0
+            (line,) = top.plot(c * dx + s * dy, -s * dx + c * dy, **style)
+            middle.plot(run.time, run.torque("steer_torque"), **style)
+            bottom.plot(run.time, factor * np.asarray(run.lateral_deviation), **style)
+            seen.setdefault(run.rider_model, line)
+        title = f"{_manoeuvre_text(column[0])}, v = {speed:g} m/s"
+        if notes is not None and speed in notes:
+            title += "\n" + notes[speed]
+        top.set_title(title, fontsize="medium")
+        top.set_xlabel("X, forward [m]")
+        # To scale unless the path is long and narrow (as the run figure).
+        reference = top.lines[0]
+        forward = float(np.ptp(reference.get_xdata()))
+        lateral = float(np.ptp(reference.get_ydata()))
+        if lateral >= _SCALE_RATIO * max(forward, lateral):
+            top.set_aspect("equal", adjustable="datalim")
+        else:
+            top.set_ylabel("Y, to the right [m]\n(not to scale)")
+        # Y to the right of travel along X, which runs left to right: downwards.
+        top.invert_yaxis()
+        bottom.set_xlabel("time t [s]")
+        for ax in (middle, bottom):
+            ax.axhline(0.0, color="black", lw=0.5)
+            ax.grid(True, alpha=0.3)
+        top.grid(True, alpha=0.3)
+        if j == 0:
+            if not top.get_ylabel():
+                top.set_ylabel("Y, to the right [m]")
+            middle.set_ylabel("steer torque T_δ [N m]")
+            bottom.set_ylabel(f"lateral deviation e_y [{unit}]\n(rear contact, + right)")
+    fig.legend(
+        [*seen.values(), grid[0, 0].lines[0]],
+        [*(RIDER_LABELS.get(name, name) for name in seen), "reference path"],
+        loc="lower center",
+        ncol=len(seen) + 1,
+        fontsize="small",
+    )
+    plant = _plant_text(column[0])
+    fig.suptitle(f"{plant[:1].upper() + plant[1:]}: two riders side by side")
+    fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))
+    return fig
