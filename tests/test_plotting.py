@@ -377,3 +377,12 @@ def test_riders_side_by_side_one_column_per_speed_one_style_per_rider():
     assert top.get_aspect() == "auto" and top.yaxis_inverted()
     with pytest.raises(ValueError, match="second crossover run at 4 m/s"):
         plot_rider_comparison([runs[1], runs[1]])
+
+
+def test_a_run_figure_names_the_crossover_rider_in_its_title():
+    from bikerider import CrossoverRider, paths
+    from bikerider.simulate import simulate
+
+    run = simulate(WhippleModel(), CrossoverRider(), paths.double_lane_change(speed=5.0))
+    title = run.plot()._suptitle.get_text()
+    assert title.endswith("whipple model, crossover rider (Hess et al. 2012)")

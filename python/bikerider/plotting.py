@@ -498,6 +498,9 @@ def _planner_text(run: SimulationResult) -> str:
     prediction cancels the delay."""
     plant = getattr(run, "plant", None)
     internal = getattr(run, "internal_model", None)
+    model = getattr(run, "rider_model", "lq_preview")
+    if plant is not None and model != "lq_preview":
+        return f"{plant.name} model, {RIDER_LABELS.get(model, model)}"
     if plant is None or internal is None:
         return _plant_text(run)
     if getattr(run, "exact_internal_model", False):
