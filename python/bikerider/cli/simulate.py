@@ -266,9 +266,16 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
             epilog=f"example:\n  {example}",
         )
         _add_common(parser)
+        # Every manoeuvre default is the core's (bikerider.paths.MANOEUVRE_DEFAULTS).
+        own = paths.MANOEUVRE_DEFAULTS.get(
+            "straight_with_impulse" if name == "impulse" else name.replace("-", "_"), {}
+        )
         if name in ("curve-entry", "s-bend"):
             parser.add_argument(
-                "--radius", type=_positive, default=15.0, help="arc radius [m] (default: 15)"
+                "--radius",
+                type=_positive,
+                default=own["radius"],
+                help=f"arc radius [m] (default: {own['radius']:g})",
             )
         if name != "impulse":
             side = paths.MANOEUVRE_DEFAULTS.get(name.replace("-", "_"), {}).get("direction", -1)
@@ -295,10 +302,16 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
                     )
         if name == "lane-change":
             parser.add_argument(
-                "--offset", type=_positive, default=2.0, help="lateral offset [m] (default: 2)"
+                "--offset",
+                type=_positive,
+                default=own["offset"],
+                help=f"lateral offset [m] (default: {own['offset']:g})",
             )
             parser.add_argument(
-                "--length", type=_positive, default=20.0, help="length of the change [m] (20)"
+                "--length",
+                type=_positive,
+                default=own["length"],
+                help=f"length of the change [m] ({own['length']:g})",
             )
         if name == "impulse":
             pulse = paths.LateralImpulse()
@@ -312,7 +325,10 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
                     option, type=kind, default=default, help=f"{text} ({default:g})"
                 )
             parser.add_argument(
-                "--duration", type=_positive, default=10.0, help="length of the run [s] (10)"
+                "--duration",
+                type=_positive,
+                default=own["duration"],
+                help=f"length of the run [s] ({own['duration']:g})",
             )
         parser.set_defaults(run=_run_manoeuvre)
     return sim
