@@ -7,7 +7,13 @@ Tolerances. The core and the reference refine every frequency to 1e-12 in ln ω
 and every gain to 1e-14 relative, from open-loop responses that agree to about
 1e-13 (Hessenberg against dense solves); the peak ratio moves about twice as
 fast as the gain (d ln R / d ln k ≈ 2 at the root), so the gains agree to about
-1e-12. 1e-9 leaves three decades for the conditioning of the bicycles drawn.
+1e-12 where the root is well conditioned; where the ratio is flat in the gain
+the gains are held to 1e-9 and the criterion itself, the reference's peak
+ratio at the core's gain, to 1e-9. A ratio that jumps across the target (the
+peak ceasing to be interior: a detailed bicycle at kδ = 6.6 went from no
+interior peak to 3.45 there) has no gain meeting the criterion, and both
+refuse it. Each
+loop is compared given the core's own inner gains (``assert_loop_by_loop``).
 """
 
 from __future__ import annotations
@@ -96,6 +102,29 @@ def test_the_continuous_design_is_the_references() -> None:
         np.testing.assert_allclose(ours, theirs, rtol=RTOL)
 
 
+def assert_loop_by_loop(plant, ours: CrossoverGains) -> None:
+    """Each of the core's gains is the reference's for that loop given the
+    core's own inner gains: the δ and φ̇ gains by the 10 dB criterion, the
+    outer ones by their crossovers. Comparing loop by loop keeps the inner
+    roots' tolerance from being amplified down the chain by the outer gains'
+    sensitivity (a detailed bicycle at kδ = 6.6 moves kφ by 1.07e-9 for the
+    inner gains' 1e-12), so every loop is held to RTOL on its own criterion."""
+    gains = list(ours.as_dict().values())
+    for loop in plant.active:
+        given = [*gains[:loop], *([1.0] * (5 - loop))]
+        if loop <= 1:
+            want = ref._inner_gain(plant, given, loop, math.sqrt(10.0), "continuous")
+
+            # The criterion itself, whatever the root's conditioning: the
+            # reference's peak ratio at the core's gain is 10 dB (a gain where
+            # the ratio jumps across it instead is refused by both).
+            ratio = ref.peak_ratio(plant, [*gains[: loop + 1], *([1.0] * (4 - loop))], loop)
+            assert ratio == pytest.approx(math.sqrt(10.0), rel=1e-9), (NAMES[loop], ratio)
+        else:
+            want = 1.0 / abs(ref._unit_open(plant, given, loop, (2.0, 1.0, 0.5)[loop - 2]))
+        assert gains[loop] == pytest.approx(want, rel=RTOL), (NAMES[loop], gains, want)
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(p=whipple_parameters(), speed=st.floats(2.5, 10.0))
 def test_design_and_metric_match_the_reference_over_random_bicycles(p, speed) -> None:
@@ -111,7 +140,7 @@ def test_design_and_metric_match_the_reference_over_random_bicycles(p, speed) ->
         assert theirs is None, f"core: {error}; reference: {theirs}"
         return
     assert theirs is not None, f"core {ours}, reference failed"
-    np.testing.assert_allclose(list(ours.as_dict().values()), theirs, rtol=RTOL)
+    assert_loop_by_loop(plant, ours)
     hq = cx.handling_quality(model, speed)
     grid = np.linspace(0.01, 40.0, 200)
     values = ref.handling_quality(plant, theirs, grid)
@@ -141,7 +170,7 @@ def test_design_matches_the_reference_on_riders_with_torsos_and_tyres(sets, spee
         assert theirs is None, f"core: {error}; reference: {theirs}"
         return
     assert theirs is not None, f"core {ours}, reference failed"
-    np.testing.assert_allclose(list(ours.as_dict().values()), theirs, rtol=RTOL)
+    assert_loop_by_loop(reference_plant(model, speed), ours)
 
 
 def _feedback_eigenvalues(model, speed: float, gains: dict[str, float], rider: CrossoverRider):
@@ -376,3 +405,49 @@ def test_the_closed_loop_exports_to_python_control() -> None:
     # A constant command is tracked: the front contact settles on it.
     gain = control.dcgain(system)
     assert gain[loop.output_names.index("front_lateral_position"), 0] == pytest.approx(1.0)
+
+
+def test_a_peak_ratio_that_jumps_across_the_target_is_no_gain():
+    # A light detailed bicycle hypothesis found: at kδ = 6.577 the δ loop's
+    # closed loop gains an interior peak whose ratio is already 3.45, so the
+    # ratio jumps from undefined to above √10 and no gain meets 10 dB; the core
+    # and the reference both refuse it instead of returning the jump.
+    rear = (
+        WhippleModel()
+        .parameters.replace(
+            lam=0.2748893571891069,
+            xB=0.345,
+            zB=-0.669375,
+            mB=34.0,
+            IBxx=3.86825,
+            IByy=4.1405,
+            IBzz=1.27225,
+            IBxz=1.30025,
+            xH=0.84375,
+            zH=-0.65625,
+            IFxx=0.13171875,
+            IFyy=0.2625,
+        )
+        .as_dict()
+    )
+    torso = {
+        "mass": 51.0,
+        "x": 0.27,
+        "z": -0.99,
+        "Ixx": 4.299,
+        "Izz": 1.413,
+        "Ixz": 1.444,
+        "hinge_height": 0.928125,
+        "stiffness": 128.0,
+        "damping": 10.0,
+    }
+    tyre = {"cornering_stiffness": 11.5, "camber_stiffness": 0.57, "relaxation_length": 0.175}
+    model = DetailedModel(rear, torso, {"rear": tyre, "front": tyre})
+    with pytest.raises(
+        ValueError,
+        match=r"speed = 6 m/s admits no crossover-rider delta gain: "
+        r"the peak ratio jumps across 3\.16",
+    ):
+        CrossoverRider().design(model, 6.0)
+    with pytest.raises(ValueError, match="jumps across the target"):
+        ref.design(reference_plant(model, 6.0))

@@ -204,7 +204,7 @@ def test_bad_riders_are_refused_by_name():
 
 
 def cli(capsys, *args: str) -> tuple[int, str, str]:
-    from bikerider.cli.main import main
+    from bikerider.cli import main
 
     status = main(list(args))
     out = capsys.readouterr()

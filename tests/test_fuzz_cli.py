@@ -1,7 +1,7 @@
 """Fuzzing the command line: any option values, ordinary or hostile, end with
 exit status 0 and strict JSON, or exit status 2 and one line on stderr naming
 what is wrong; never a traceback or another status. Run in-process through
-``bikerider.cli.main`` (fast); ``tests/test_cli.py`` runs the installed console
+:func:`bikerider.cli.main` (fast); ``tests/test_cli.py`` runs the installed console
 script. The example budget is fixed; ``BIKERIDER_FUZZ_SCALE=10`` multiplies it."""
 
 from __future__ import annotations

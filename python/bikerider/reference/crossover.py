@@ -345,6 +345,11 @@ def _inner_gain(
         i_hi += 1
     lo, hi = candidates[i_lo], candidates[i_hi]
     k = brentq(lambda x: excess(x, True), lo, hi, xtol=1e-14 * abs(hi), rtol=1e-14)
+    # A jump of the ratio across the target (the peak ceasing to be interior,
+    # the flat point switching minima) is no gain meeting the criterion.
+    miss = excess(k, True)
+    if not abs(miss) <= 1e-6 * target:
+        raise ValueError(f"the {LOOPS[loop]} loop's peak ratio jumps across the target at {k}")
     if method == "humancontrol":
         k = _humancontrol_polish(plant, gains, loop, k, target)
     return float(k)

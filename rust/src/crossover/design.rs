@@ -60,6 +60,9 @@ pub const SCAN_PER_DECADE: usize = 10;
 const LOG_OMEGA_TOL: f64 = 1e-12;
 /// Relative tolerance of the gain.
 const GAIN_RTOL: f64 = 1e-14;
+/// Largest relative miss of the peak ratio at the converged gain; a continuous
+/// crossing misses by about GAIN_RTOL, a jump across the target by far more.
+const JUMP_TOLERANCE: f64 = 1e-6;
 
 /// The locating grid [rad/s].
 pub fn grid() -> Vec<f64> {
@@ -346,7 +349,29 @@ fn inner_gain(
     if let Some(e) = failure {
         return Err(e);
     }
-    k.map_err(|e| no_gain(plant, j, &e.to_string()))
+    let k = k.map_err(|e| no_gain(plant, j, &e.to_string()))?;
+    // Brent's method also converges onto a jump of the ratio across the target
+    // (where the peak stops being interior, or the flat point switches between
+    // two minima of the slope): that gain meets no criterion, so it is refused.
+    let residual = excess(k, true)?;
+    if !(residual.abs() <= JUMP_TOLERANCE * target) {
+        return Err(no_gain(
+            plant,
+            j,
+            &format!(
+                "the peak ratio jumps across {} at the gain {} instead of reaching it \
+                 (it is {} there)",
+                fmt_value(target),
+                fmt_value(k),
+                if residual == -1.0 {
+                    "undefined: the peak is not interior".to_string()
+                } else {
+                    fmt_value(residual + target)
+                }
+            ),
+        ));
+    }
+    Ok(k)
 }
 
 /// The gains on a loop plant already built (for the bindings and the loop
