@@ -354,7 +354,7 @@ fn inner_gain(
     // (where the peak stops being interior, or the flat point switches between
     // two minima of the slope): that gain meets no criterion, so it is refused.
     let residual = excess(k, true)?;
-    if !(residual.abs() <= JUMP_TOLERANCE * target) {
+    if residual.is_nan() || residual.abs() > JUMP_TOLERANCE * target {
         return Err(no_gain(
             plant,
             j,
