@@ -97,12 +97,14 @@ NO_LIMITS = {"fall_limit": math.inf, "steer_limit": math.inf, "path_limit": math
     k=gains(),
     integrator=st.sampled_from(["rk4", "exact"]),
     preview=st.floats(0.5, 3.0),
+    frame=st.sampled_from(["path", "start"]),
 )
-def test_the_whipple_loop_equals_the_reference(p, speed, k, integrator, preview):
+def test_the_whipple_loop_equals_the_reference(p, speed, k, integrator, preview, frame):
     # Same equations, same steps: the two agree to rounding (measured 1e-15 of
-    # the largest value on the benchmark), far inside 1e-8.
+    # the largest value on the benchmark), far inside 1e-8. Both frames: the
+    # previewed point reaches the path's curves within the run.
     plant = WhippleModel(p)
-    rider = CrossoverRider(gains=k, preview_time=preview)
+    rider = CrossoverRider(gains=k, preview_time=preview, frame=frame)
     a, b = ref_whipple.state_space(p, speed)
     yaw, lateral = kinematic_rows(plant, speed)
     duration, dt = 2.0, 0.002
@@ -120,11 +122,17 @@ def test_the_whipple_loop_equals_the_reference(p, speed, k, integrator, preview)
 
 
 @settings(max_examples=8, deadline=None)
-@given(sets=rider_sets(), speed=st.floats(3.0, 8.0), k=gains(), omega=st.floats(15.0, 50.0))
-def test_the_detailed_loop_equals_the_reference(sets, speed, k, omega):
+@given(
+    sets=rider_sets(),
+    speed=st.floats(3.0, 8.0),
+    k=gains(),
+    omega=st.floats(15.0, 50.0),
+    frame=st.sampled_from(["path", "start"]),
+)
+def test_the_detailed_loop_equals_the_reference(sets, speed, k, omega, frame):
     rear, torso, tyres = sets
     plant = DetailedModel(rear, torso, tyres)
-    rider = CrossoverRider(gains=k, neuromuscular_frequency=omega)
+    rider = CrossoverRider(gains=k, neuromuscular_frequency=omega, frame=frame)
     a, b = ref_detailed.state_space(rear, torso, tyres, speed)
     yaw, lateral = kinematic_rows(plant, speed)
     duration, dt = 2.0, 0.001
@@ -137,14 +145,14 @@ def test_the_detailed_loop_equals_the_reference(sets, speed, k, omega):
 
 
 @settings(max_examples=3, deadline=None)
-@given(speed=st.floats(4.0, 7.0), k=gains())
-def test_the_nonlinear_loop_equals_the_reference(speed, k):
+@given(speed=st.floats(4.0, 7.0), k=gains(), frame=st.sampled_from(["path", "start"]))
+def test_the_nonlinear_loop_equals_the_reference(speed, k, frame):
     # RK4 on the nonlinear Whipple bicycle, pitch solved after every step; the
     # two Newton solves stop at their own tolerances (1e-12 m / 1e-15 rad), so
     # the bound is looser than the linear plants' rounding.
     plant = NonlinearWhippleModel()
     p = plant.parameters.as_dict()
-    rider = CrossoverRider(gains=k)
+    rider = CrossoverRider(gains=k, frame=frame)
     duration, dt = 1.5, 0.01
     want = ref.simulate(
         None, None, plant.state_names, plant.input_names, None, None, p, k,
@@ -204,7 +212,7 @@ def test_bad_riders_are_refused_by_name():
 
 
 def cli(capsys, *args: str) -> tuple[int, str, str]:
-    from bikerider.cli.main import main
+    from bikerider.cli import main
 
     status = main(list(args))
     out = capsys.readouterr()

@@ -66,6 +66,7 @@ _PROPERTY_NAMES = (
     "path_filter_frequency",
     "path_filter_damping",
     "gains",
+    "frame",
 )
 
 
@@ -142,6 +143,15 @@ class CrossoverRider:
     gains
         Gains used as given (a :class:`CrossoverGains` or a mapping of the five
         names); None (default) designs them at each speed.
+    frame
+        Where the outer loops measure the front contact, the heading and the
+        previewed point: ``"path"`` (default) in the path's frame at the front
+        contact, so that any path, curves included, is ridden;
+        ``"start"`` in HumanControl's ground frame, the path's starting pose (X
+        along its initial heading), as Hess, Moore & Hubbard (2012) ride their
+        lane changes: the previewed point is the path point v τ_p ahead of the
+        front contact along X, and a path that turns 90° from its start
+        heading within the run is refused (:doc:`crossover_loop`).
 
     Raises
     ------
@@ -161,6 +171,7 @@ class CrossoverRider:
     path_filter_frequency: float = _RAW_DEFAULTS["path_filter_frequency"]
     path_filter_damping: float = _RAW_DEFAULTS["path_filter_damping"]
     gains: CrossoverGains | Mapping[str, float] | None = _RAW_DEFAULTS["gains"]
+    frame: str = _RAW_DEFAULTS["frame"]
 
     def __post_init__(self) -> None:
         if isinstance(self.gains, Mapping):

@@ -41,6 +41,9 @@ __all__ = ["PLANTS", "add_simulate_parser", "plant_name"]
 PLANTS = ("whipple", "extended", "detailed", "detailed_no_torso", *NONLINEAR_MODELS)
 #: The riders ``--rider`` names, the paper's first (the default).
 RIDERS = ("lq-preview", "crossover")
+#: The crossover rider's frames ``--crossover-frame`` names (the core's
+#: CrossoverFrame names; the default is the core's).
+CROSSOVER_FRAMES = ("path", "start")
 #: Options of the paper's rider only, with their defaults (refused with the
 #: crossover rider when set).
 _PAPER_RIDER_OPTIONS = (
@@ -203,6 +206,14 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         "crossover (Hess, Moore & Hubbard 2012: five nested loops, gains designed at "
         "the speed on the plant); --delay, --no-prediction, the noise options and "
         "--rider-parameters are the lq-preview rider's",
+    )
+    parser.add_argument(
+        "--crossover-frame",
+        choices=CROSSOVER_FRAMES,
+        default=None,
+        help="the crossover rider's frame: path (default; the path's frame at the front "
+        "contact, rides any path) or start (HumanControl's ground frame, the path's "
+        "starting pose; refuses a path that turns 90 degrees from its start heading)",
     )
     parser.add_argument("--speed", type=_positive, default=4.0, help="speed [m/s] (default: 4)")
     delay = RIDER_DEFAULTS["perception_delay"]
@@ -377,8 +388,17 @@ def _run_manoeuvre(args: argparse.Namespace) -> None:
         # imports the command line.
         from ..crossover import CrossoverRider
 
-        rider = CrossoverRider()
+        rider = (
+            CrossoverRider()
+            if args.crossover_frame is None
+            else CrossoverRider(frame=args.crossover_frame)
+        )
     else:
+        if args.crossover_frame is not None:
+            raise ValueError(
+                "--crossover-frame: an option of the crossover rider (--rider crossover), "
+                "not of the lq-preview rider"
+            )
         rider = Rider(
             internal_model=None if args.rider_parameters is None else internal,
             perception_delay=args.delay,

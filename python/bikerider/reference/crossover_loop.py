@@ -9,6 +9,12 @@ step the front contact Q is projected onto the path, the previewed point's
 lateral coordinate in the frame at Q's foot point goes through the path filter
 (discretised by ``expm``, its input held over the step), and
 φ_c = kψ (kY (y_c − e_Q) − ψ_r) is held over the step.
+
+With ``frame="start"`` (HumanControl's ground frame: the path's start pose, X
+along its initial heading) the rider feeds back the front contact's lateral
+coordinate y_Q and the heading from the initial heading, and previews the path
+point whose longitudinal coordinate is X_Q + v τ_p (found by scipy's
+``brentq`` on arc length): φ_c = kψ (kY (y_c − y_Q) − ψ).
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
+from scipy.optimize import brentq
 
 from . import nonlinear as reference_nonlinear
 from .paths import ReferencePath
@@ -88,7 +95,9 @@ def simulate(
     after every step); the torque drives the plant input ``channel``.
     ``geometry`` holds w, c, lam; ``props`` the crossover properties
     (``input``, ``neuromuscular_frequency``, ``neuromuscular_damping``,
-    ``path_filter_frequency``, ``path_filter_damping``, ``preview_time``)."""
+    ``path_filter_frequency``, ``path_filter_damping``, ``preview_time``, and
+    optionally ``frame``, ``"path"`` or ``"start"``; the start frame assumes the
+    path's longitudinal coordinate increases along all of it)."""
     path = ReferencePath(segments)
     v, h = speed, dt
     steer_input = props["input"] == "steer"
@@ -168,14 +177,50 @@ def simulate(
     preview_distance = v * props["preview_time"]
     w, c, lam = geometry["w"], geometry["c"], geometry["lam"]
 
-    def outer(z: np.ndarray, q: np.ndarray, hint: float) -> tuple[float, float, float, float]:
-        """(station, e_Q, ψ_r, p) of the front contact."""
+    start_frame = props.get("frame", "path") == "start"
+    x0, y0, theta0 = path.pose(0.0)
+
+    def start_coordinates(x: float, y: float) -> tuple[float, float]:
+        dx, dy = x - x0, y - y0
+        return (
+            math.cos(theta0) * dx + math.sin(theta0) * dy,
+            -math.sin(theta0) * dx + math.cos(theta0) * dy,
+        )
+
+    def start_preview(target: float) -> float:
+        """The lateral coordinate of the path point at longitudinal coordinate
+        ``target`` (the start or the end of the path beyond them)."""
+
+        def along(s: float) -> float:
+            px, py, _ = path.pose(s)
+            return start_coordinates(px, py)[0] - target
+
+        lo = min(max(target, 0.0), path.length)
+        if along(path.length) <= 0.0:
+            s = path.length
+        elif along(lo) >= 0.0:
+            s = lo
+        else:
+            s = brentq(along, lo, path.length, xtol=1e-13, rtol=1e-15)
+        px, py, _ = path.pose(s)
+        return start_coordinates(px, py)[1]
+
+    def outer(
+        z: np.ndarray, q: np.ndarray, hint: float
+    ) -> tuple[float, float, float, float, float]:
+        """(station, e_Q, lateral coordinate fed back, heading fed back, p) of
+        the front contact."""
         qx, qy = front_contact(q[0], q[1], z[i_psi], z[i_steer], w, c, lam)
         s, e_q, psi_r, fx, fy, _ = path.project(qx, qy, z[i_psi], hint)
+        if start_frame:
+            xi, eta = start_coordinates(qx, qy)
+            p = start_preview(xi + preview_distance)
+            heading = math.remainder(z[i_psi] - theta0, 2.0 * math.pi)
+            return s, e_q, eta, heading, p
         foot_heading = path.pose(s)[2]
         ax, ay, _ = path.pose(s + preview_distance)
         p = -math.sin(foot_heading) * (ax - fx) + math.cos(foot_heading) * (ay - fy)
-        return s, e_q, psi_r, p
+        return s, e_q, e_q, psi_r, p
 
     z = np.zeros(n_z)
     q = np.zeros(2)
@@ -184,7 +229,7 @@ def simulate(
         z[:n_p] = reference_nonlinear.upright_state(nonlinear, v)
         q = z[:2].copy()
     rear = path.project(q[0], q[1], z[i_psi], 0.0)
-    station, _, _, p0 = outer(z, q, rear[0] + w)
+    station, _, _, _, p0 = outer(z, q, rear[0] + w)
     filtered = np.array([p0, 0.0])
     rear_hint = 0.0
     steps = int(round(duration / h))
@@ -204,8 +249,8 @@ def simulate(
     for k in range(steps + 1):
         rear = path.project(q[0], q[1], z[i_psi], rear_hint)
         rear_hint = rear[0]
-        station, e_q, psi_r, p = outer(z, q, station + v * h)
-        roll_command = gains["heading"] * (gains["lateral"] * (filtered[0] - e_q) - psi_r)
+        station, e_q, lateral, heading, p = outer(z, q, station + v * h)
+        roll_command = gains["heading"] * (gains["lateral"] * (filtered[0] - lateral) - heading)
         filtered = f_phi @ filtered + f_gam[:, 0] * p
         out["time"].append(k * h)
         out["states"].append(z[:n_p].copy())

@@ -49,11 +49,11 @@
 use nalgebra::DMatrix;
 
 use super::plant::Plant;
-use crate::crossover::{ControlInput, CrossoverGains, CrossoverProperties};
+use crate::crossover::{ControlInput, CrossoverFrame, CrossoverGains, CrossoverProperties};
 use crate::error::{Error, Result};
 use crate::numerics::discretise;
 use crate::params::WhippleParameters;
-use crate::path::{Path, Projection};
+use crate::path::{wrap_angle, Path, Projection};
 
 /// The front contact's place relative to the rear contact, linearised about
 /// upright straight running: the wheelbase w ahead along the heading and the
@@ -187,6 +187,140 @@ pub fn check_gains(gains: &CrossoverGains) -> Result<()> {
     Ok(())
 }
 
+/// Largest number of steps of the previewed point's search in the start frame
+/// (safeguarded Newton; it converges in 2–3 from the last step's point).
+const MAX_PREVIEW_STEPS: usize = 60;
+/// Arc-length change that ends the previewed point's search [m].
+const PREVIEW_TOLERANCE: f64 = 1e-12;
+
+/// HumanControl's ground frame (Hess, Moore & Hubbard 2012): the path's
+/// starting pose, X along its initial heading θ₀, Y to the right.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StartFrame {
+    /// The path's start pose.
+    pub origin: crate::path::Pose,
+    sin0: f64,
+    cos0: f64,
+    /// Arc length up to which the path's longitudinal coordinate increases
+    /// (its heading stays within 90° of θ₀) [m].
+    pub increasing_until: f64,
+}
+
+impl StartFrame {
+    /// The frame at the start of `path`.
+    pub fn of(path: &Path) -> Self {
+        let origin = path.start();
+        let (sin0, cos0) = origin.heading.sin_cos();
+        StartFrame {
+            origin,
+            sin0,
+            cos0,
+            increasing_until: increasing_until(path),
+        }
+    }
+
+    /// The longitudinal and lateral coordinates of the ground point (x, y).
+    #[inline]
+    pub fn coordinates(&self, x: f64, y: f64) -> (f64, f64) {
+        let (dx, dy) = (x - self.origin.x, y - self.origin.y);
+        (
+            self.cos0 * dx + self.sin0 * dy,
+            -self.sin0 * dx + self.cos0 * dy,
+        )
+    }
+
+    /// The path point whose longitudinal coordinate is `target`, by a
+    /// safeguarded Newton search on arc length over [0, increasing_until] from
+    /// `hint`: its arc length and lateral coordinate. A target behind the start
+    /// gives the start, one beyond the increasing part its end.
+    pub fn point_at(&self, path: &Path, target: f64, hint: f64) -> (f64, f64) {
+        let end = self.increasing_until;
+        let at = |s: f64| {
+            let pose = path.pose(s);
+            let (xi, eta) = self.coordinates(pose.x, pose.y);
+            (xi, eta, (pose.heading - self.origin.heading).cos())
+        };
+        // ξ(s) ≤ s (|dξ/ds| ≤ 1, ξ(0) = 0), so the root lies at or beyond the
+        // target.
+        let mut lo = target.clamp(0.0, end);
+        let mut hi = end;
+        let (xi_end, eta_end, _) = at(hi);
+        if xi_end <= target {
+            return (hi, eta_end);
+        }
+        let (xi_lo, eta_lo, _) = at(lo);
+        if xi_lo >= target {
+            return (lo, eta_lo);
+        }
+        let mut s = if hint.is_finite() {
+            hint.clamp(lo, hi)
+        } else {
+            lo
+        };
+        let (mut xi, mut eta, mut slope) = at(s);
+        for _ in 0..MAX_PREVIEW_STEPS {
+            let f = xi - target;
+            if f > 0.0 {
+                hi = s;
+            } else {
+                lo = s;
+            }
+            let newton = s - f / slope;
+            let next = if slope > 0.0 && newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            let moved = next - s;
+            s = next;
+            (xi, eta, slope) = at(s);
+            if moved.abs() <= PREVIEW_TOLERANCE || hi - lo <= PREVIEW_TOLERANCE {
+                break;
+            }
+        }
+        (s, eta)
+    }
+}
+
+/// The arc length up to which `path`'s longitudinal coordinate along its start
+/// heading θ₀ increases: the first s with |θ(s) − θ₀| = 90°, or the path's
+/// length. Each cell's heading is a quadratic in the distance into it, so its
+/// extremes lie at its ends or where its curvature vanishes; the crossing is
+/// found by bisection on the monotone piece that holds it.
+pub fn increasing_until(path: &Path) -> f64 {
+    let theta0 = path.start().heading;
+    let limit = std::f64::consts::FRAC_PI_2;
+    for (s0, length, k0, k1) in path.curvature_cells() {
+        let start = path.pose(s0).heading - theta0;
+        let slope = (k1 - k0) / length;
+        let turn = |sigma: f64| start + sigma * (k0 + 0.5 * slope * sigma);
+        let mut candidates = [length, length];
+        if slope != 0.0 {
+            let vertex = -k0 / slope;
+            if vertex > 0.0 && vertex < length {
+                candidates[0] = vertex;
+            }
+        }
+        let mut good = 0.0;
+        for sigma in candidates {
+            if turn(sigma).abs() >= limit {
+                let mut bad = sigma;
+                for _ in 0..64 {
+                    let mid = 0.5 * (good + bad);
+                    if turn(mid).abs() >= limit {
+                        bad = mid;
+                    } else {
+                        good = mid;
+                    }
+                }
+                return s0 + good;
+            }
+            good = sigma;
+        }
+    }
+    path.length()
+}
+
 /// The outer loops and the path filter, prepared for one run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OuterLoops {
@@ -198,6 +332,10 @@ pub struct OuterLoops {
     pub preview_distance: f64,
     /// Distance ridden in one plant step, v h [m].
     pub step_distance: f64,
+    /// HumanControl's ground frame, when the rider measures in it
+    /// ([`CrossoverFrame::Start`]); `None`: the path's frame at the front
+    /// contact.
+    pub start_frame: Option<StartFrame>,
     /// The path filter's step map (state y_c, y_c'), row-major, and its input
     /// column.
     filter_phi: [f64; 4],
@@ -213,9 +351,12 @@ pub struct OuterState {
     pub filtered_rate: f64,
     /// Station of the front contact's projection [m].
     pub station: f64,
+    /// Station of the previewed point (the start frame's search) [m].
+    pub preview_station: f64,
     /// Cell guess of the front contact's projection.
     cell: usize,
-    /// The front contact's lateral deviation e_Q at the last sample [m].
+    /// The front contact's lateral deviation e_Q from the path at the last
+    /// sample [m].
     pub front_deviation: f64,
     /// The commanded roll φ_c of the last sample [rad].
     pub roll_command: f64,
@@ -226,19 +367,32 @@ pub struct OuterState {
 pub struct OuterMeasurement {
     /// The front contact's projection on the path.
     pub projection: Projection,
-    /// The previewed point's lateral coordinate p in the frame at s_Q [m].
+    /// The front contact's lateral coordinate fed back [m]: e_Q in the path
+    /// frame, y_Q in the start frame.
+    pub lateral: f64,
+    /// The heading fed back [rad]: ψ − θ_Q in the path frame, ψ − θ₀ in the
+    /// start frame (wrapped).
+    pub heading: f64,
+    /// The previewed point's lateral coordinate p [m].
     pub preview: f64,
+    /// The previewed point's station [m].
+    pub preview_station: f64,
 }
 
 impl OuterLoops {
     /// The outer loops of `properties` with `gains` on a bicycle whose front
-    /// contact is `front`, at `speed` [m/s] and plant step `step` [s].
+    /// contact is `front`, at `speed` [m/s] and plant step `step` [s], along
+    /// `path` of which the run needs `reach` [m] of arc length. In the start
+    /// frame a path whose longitudinal coordinate stops increasing within
+    /// `reach` is refused.
     pub fn new(
         properties: &CrossoverProperties,
         gains: CrossoverGains,
         front: FrontContact,
         speed: f64,
         step: f64,
+        path: &Path,
+        reach: f64,
     ) -> Result<Self> {
         check_gains(&gains)?;
         let omega = properties.path_filter_frequency;
@@ -251,19 +405,42 @@ impl OuterLoops {
                 "the path filter's step map at h = {step} s is not finite"
             )));
         }
+        let start_frame = match properties.frame {
+            CrossoverFrame::Path => None,
+            CrossoverFrame::Start => {
+                let frame = StartFrame::of(path);
+                let until = frame.increasing_until;
+                if until < reach.min(path.length()) * (1.0 - 1e-12) {
+                    return Err(Error::argument(
+                        "frame",
+                        "'start'",
+                        &format!(
+                            "needs a path whose longitudinal coordinate (along its start \
+                             heading) increases over the run's {reach:.3} m, but the path \
+                             turns 90 degrees from its start heading at s = {until:.3} m \
+                             (it turns back); frame 'path' rides it"
+                        ),
+                    ));
+                }
+                Some(frame)
+            }
+        };
         Ok(OuterLoops {
             gains,
             front,
             preview_distance: speed * properties.preview(),
             step_distance: speed * step,
+            start_frame,
             filter_phi: [phi[(0, 0)], phi[(0, 1)], phi[(1, 0)], phi[(1, 1)]],
             filter_gamma: [gamma[(0, 0)], gamma[(1, 0)]],
         })
     }
 
-    /// The front contact's projection (from the station `hint`) and the
-    /// previewed lateral coordinate, for the rear contact at `position` with
-    /// `heading` and `steer`.
+    /// The front contact's projection (from the station `hint`), the lateral
+    /// coordinate and heading fed back and the previewed lateral coordinate
+    /// (its search from `preview_hint` in the start frame), for the rear
+    /// contact at `position` with `heading` and `steer`.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn measure(
         &self,
@@ -272,17 +449,37 @@ impl OuterLoops {
         heading: f64,
         steer: f64,
         hint: f64,
+        preview_hint: f64,
         cell: &mut usize,
     ) -> OuterMeasurement {
         let (qx, qy) = self.front.point(position, heading, steer);
         let projection = path.project_near(qx, qy, heading, hint, cell);
-        let ahead = path.pose(projection.arc_length + self.preview_distance);
-        let foot = projection.reference;
-        let (sin, cos) = foot.heading.sin_cos();
-        let preview = -sin * (ahead.x - foot.x) + cos * (ahead.y - foot.y);
-        OuterMeasurement {
-            projection,
-            preview,
+        match &self.start_frame {
+            None => {
+                let s = projection.arc_length + self.preview_distance;
+                let ahead = path.pose(s);
+                let foot = projection.reference;
+                let (sin, cos) = foot.heading.sin_cos();
+                let preview = -sin * (ahead.x - foot.x) + cos * (ahead.y - foot.y);
+                OuterMeasurement {
+                    projection,
+                    lateral: projection.lateral_deviation,
+                    heading: projection.heading_error,
+                    preview,
+                    preview_station: s.min(path.length()),
+                }
+            }
+            Some(frame) => {
+                let (xi, eta) = frame.coordinates(qx, qy);
+                let (s, preview) = frame.point_at(path, xi + self.preview_distance, preview_hint);
+                OuterMeasurement {
+                    projection,
+                    lateral: eta,
+                    heading: wrap_angle(heading - frame.origin.heading),
+                    preview,
+                    preview_station: s,
+                }
+            }
         }
     }
 
@@ -297,18 +494,21 @@ impl OuterLoops {
         rear_station: f64,
     ) -> OuterState {
         let mut cell = 0;
+        let station = rear_station + self.front.wheelbase;
         let first = self.measure(
             path,
             position,
             heading,
             steer,
-            rear_station + self.front.wheelbase,
+            station,
+            station + self.preview_distance,
             &mut cell,
         );
         OuterState {
             filtered: first.preview,
             filtered_rate: 0.0,
             station: first.projection.arc_length,
+            preview_station: first.preview_station,
             cell,
             front_deviation: first.projection.lateral_deviation,
             roll_command: 0.0,
@@ -327,18 +527,26 @@ impl OuterLoops {
         steer: f64,
     ) -> f64 {
         let hint = state.station + self.step_distance;
-        let m = self.measure(path, position, heading, steer, hint, &mut state.cell);
-        let e = m.projection.lateral_deviation;
-        let heading_error = m.projection.heading_error;
-        let heading_command = self.gains.lateral * (state.filtered - e);
-        let roll_command = self.gains.heading * (heading_command - heading_error);
+        let preview_hint = state.preview_station + self.step_distance;
+        let m = self.measure(
+            path,
+            position,
+            heading,
+            steer,
+            hint,
+            preview_hint,
+            &mut state.cell,
+        );
+        let heading_command = self.gains.lateral * (state.filtered - m.lateral);
+        let roll_command = self.gains.heading * (heading_command - m.heading);
         let [p00, p01, p10, p11] = self.filter_phi;
         let [g0, g1] = self.filter_gamma;
         let (y, r) = (state.filtered, state.filtered_rate);
         state.filtered = p00 * y + p01 * r + g0 * m.preview;
         state.filtered_rate = p10 * y + p11 * r + g1 * m.preview;
         state.station = m.projection.arc_length;
-        state.front_deviation = e;
+        state.preview_station = m.preview_station;
+        state.front_deviation = m.projection.lateral_deviation;
         state.roll_command = roll_command;
         roll_command
     }
@@ -408,6 +616,47 @@ mod tests {
         let (x, y) = front.point((1.0, 2.0), std::f64::consts::FRAC_PI_2, 0.5);
         let o = front.steer_offset * 0.5;
         assert!((x - (1.0 - o)).abs() < 1e-15 && (y - 3.02).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_start_frame_knows_where_the_path_turns_back() {
+        // The default curve entry: 20 m straight, a 10 m clothoid into a 15 m
+        // left arc (the clothoid turns 1/3 rad), 90° from the start heading
+        // at 20 + 10 + 15 (π/2 − 1/3) m.
+        let built = manoeuvre(Kind::CurveEntry, 5.0);
+        let want = 30.0 + 15.0 * (std::f64::consts::FRAC_PI_2 - 1.0 / 3.0);
+        let got = increasing_until(&built.path);
+        assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        let start = CrossoverProperties {
+            frame: CrossoverFrame::Start,
+            ..rider()
+        };
+        let plant = WhippleModel::benchmark();
+        let error = simulate_crossover_metrics(
+            Plant::Linear(&plant),
+            &start,
+            &built.path,
+            &config(5.0, built.duration),
+        )
+        .expect_err("turns back")
+        .to_string();
+        assert!(error.starts_with("frame = 'start'"), "{error}");
+        // A straight at an angle: the previewed point is found to rounding.
+        let line = Path::from_segments(
+            Pose {
+                x: 1.0,
+                y: -2.0,
+                heading: 0.6,
+            },
+            &[Segment::Straight { length: 50.0 }],
+        )
+        .expect("path");
+        let frame = StartFrame::of(&line);
+        assert_eq!(frame.increasing_until, 50.0);
+        let (s, eta) = frame.point_at(&line, 17.5, 0.0);
+        assert!((s - 17.5).abs() < 1e-12 && eta.abs() < 1e-12, "{s} {eta}");
+        assert_eq!(frame.point_at(&line, 80.0, 3.0).0, 50.0);
+        assert_eq!(frame.point_at(&line, -3.0, 3.0).0, 0.0);
     }
 
     #[test]

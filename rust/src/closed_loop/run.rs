@@ -429,7 +429,7 @@ impl ClosedLoop {
                     plant.state_row("roll_rate", "crossover rider's roll rate")?,
                     steer,
                 );
-                let outer = OuterLoops::new(properties, gains, front, v, h)?;
+                let outer = OuterLoops::new(properties, gains, front, v, h, path, needed)?;
                 Some(CrossoverRun {
                     outer,
                     inner,

@@ -28,5 +28,5 @@ pub mod system;
 pub use design::{design_gains, design_on};
 pub use handling::{handling_quality, HandlingQuality};
 pub use loops::LoopPlant;
-pub use properties::{ControlInput, CrossoverGains, CrossoverProperties};
+pub use properties::{ControlInput, CrossoverFrame, CrossoverGains, CrossoverProperties};
 pub use system::{closed_loop, loop_systems, ClosedLoopSystem, LoopSystem};

@@ -88,6 +88,46 @@ impl ControlInput {
     }
 }
 
+/// The frame the outer loops measure their signals in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CrossoverFrame {
+    /// The path's frame at the front contact Q (tangent at Q's projection):
+    /// rides every path, holds any straight line whatever its direction.
+    Path,
+    /// HumanControl's ground frame: the path's starting pose, X along its
+    /// initial heading, Y to the right; the previewed point is the path point
+    /// v τ_p ahead of Q along that X. Needs a path whose longitudinal
+    /// coordinate increases over the run.
+    Start,
+}
+
+impl CrossoverFrame {
+    /// Every frame, in the order of their names.
+    pub const ALL: [CrossoverFrame; 2] = [CrossoverFrame::Path, CrossoverFrame::Start];
+
+    /// The frame's name: `"path"` or `"start"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            CrossoverFrame::Path => "path",
+            CrossoverFrame::Start => "start",
+        }
+    }
+
+    /// The frame named `name` (`"path"` or `"start"`); an error names anything else.
+    pub fn from_name(name: &str) -> Result<CrossoverFrame> {
+        CrossoverFrame::ALL
+            .into_iter()
+            .find(|frame| frame.name() == name)
+            .ok_or_else(|| {
+                Error::argument(
+                    "frame",
+                    format!("'{name}'"),
+                    "is unknown (frames: path, start)",
+                )
+            })
+    }
+}
+
 /// The five loop gains, innermost first (units: N m/rad for δ with steer
 /// input; then rad/(rad/s), rad/rad, rad/rad, rad/m: each loop's command is the
 /// next inner loop's reference).
@@ -158,6 +198,8 @@ pub struct CrossoverProperties {
     pub path_filter_damping: f64,
     /// Gains used as given, without a design (default `None`: designed).
     pub gains: Option<CrossoverGains>,
+    /// The frame of the outer loops' signals (default [`CrossoverFrame::Path`]).
+    pub frame: CrossoverFrame,
 }
 
 impl Default for CrossoverProperties {
@@ -172,6 +214,7 @@ impl Default for CrossoverProperties {
             path_filter_frequency: 2.4,
             path_filter_damping: 1.0,
             gains: None,
+            frame: CrossoverFrame::Path,
         }
     }
 }
@@ -200,7 +243,7 @@ fn positive(name: &str, value: f64) -> Result<()> {
 
 impl CrossoverProperties {
     /// The property names, in the order the bindings present them.
-    pub const NAMES: [&'static str; 9] = [
+    pub const NAMES: [&'static str; 10] = [
         "input",
         "neuromuscular_frequency",
         "neuromuscular_damping",
@@ -210,6 +253,7 @@ impl CrossoverProperties {
         "path_filter_frequency",
         "path_filter_damping",
         "gains",
+        "frame",
     ];
 
     /// Checks every property; errors name the bad value.
@@ -310,6 +354,11 @@ mod tests {
         }
         let err = ControlInput::from_name("lean").expect_err("unknown");
         assert!(err.to_string().starts_with("input = 'lean'"), "{err}");
+        for frame in CrossoverFrame::ALL {
+            assert_eq!(CrossoverFrame::from_name(frame.name()), Ok(frame));
+        }
+        let err = CrossoverFrame::from_name("ground").expect_err("unknown");
+        assert!(err.to_string().starts_with("frame = 'ground'"), "{err}");
     }
 
     #[test]

@@ -21,8 +21,8 @@
 //!   ([`CROSSOVER_DRAWN`]: neuromuscular frequency and damping, the three
 //!   crossover frequencies `crossover_roll`, `crossover_heading`,
 //!   `crossover_lateral`, preview time, path filter, peak ratio) are drawn the
-//!   same way, with the settings `input` (steer, roll) and `gains` (the five,
-//!   used as given); a property of the one rider under the other's model is
+//!   same way, with the settings `input` (steer, roll), `frame` (path, start: the
+//!   frame of the outer loops' signals) and `gains` (the five, used as given); a property of the one rider under the other's model is
 //!   refused by name. The crossover rider's gains are designed on each sample's
 //!   plant at its speed, once per distinct plant, speed and design property
 //!   (cached), and it has no internal model (`internal_model` is refused);
@@ -64,7 +64,7 @@
 use std::collections::BTreeMap;
 
 use crate::closed_loop::config::{SimulationConfig, MIN_PLANT_STEP};
-use crate::crossover::{ControlInput, CrossoverGains, CrossoverProperties};
+use crate::crossover::{ControlInput, CrossoverFrame, CrossoverGains, CrossoverProperties};
 use crate::error::{Error, Result};
 use crate::integrate::Integrator;
 use crate::models::tyres::TYRE_NAMES;
@@ -205,7 +205,7 @@ pub const CROSSOVER_DRAWN: [&str; 9] = [
     "preview_time",
 ];
 /// Crossover-rider settings a study can fix (not drawn).
-pub const CROSSOVER_SETTINGS: [&str; 2] = ["gains", "input"];
+pub const CROSSOVER_SETTINGS: [&str; 3] = ["frame", "gains", "input"];
 /// The riders a study can name under `rider.model`.
 pub const RIDER_MODELS: [&str; 2] = ["lq_preview", "crossover"];
 
@@ -1037,6 +1037,9 @@ fn parse_crossover(
     // ones replace.
     if let Some(v) = r.get("input") {
         p.input = ControlInput::from_name(v.string("rider.input")?)?;
+    }
+    if let Some(v) = r.get("frame") {
+        p.frame = CrossoverFrame::from_name(v.string("rider.frame")?)?;
     }
     if let Some(v) = r.get("gains") {
         let m = v.map("rider.gains")?;

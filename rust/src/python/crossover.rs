@@ -11,7 +11,7 @@ use crate::crossover::handling::{LEVEL_BOUNDS, PEAK_GRID};
 use crate::crossover::loops::OUTPUT_NAMES;
 use crate::crossover::{
     closed_loop, design_gains, design_on, handling_quality, loop_systems, ControlInput,
-    CrossoverGains, CrossoverProperties, LoopPlant,
+    CrossoverFrame, CrossoverGains, CrossoverProperties, LoopPlant,
 };
 use crate::error::Error;
 
@@ -117,6 +117,17 @@ pub(crate) fn crossover_properties_from_dict(
                 }
                 p.input = ControlInput::from_name(&value.extract::<String>()?)?;
             }
+            "frame" => {
+                if !value.is_instance_of::<PyString>() {
+                    return Err(Error::argument(
+                        "frame",
+                        shown(&value),
+                        "must be 'path' or 'start'",
+                    )
+                    .into());
+                }
+                p.frame = CrossoverFrame::from_name(&value.extract::<String>()?)?;
+            }
             "neuromuscular_frequency" => p.neuromuscular_frequency = real(&key, &value)?,
             "neuromuscular_damping" => p.neuromuscular_damping = real(&key, &value)?,
             "peak_ratio" => p.peak_ratio = real(&key, &value)?,
@@ -188,6 +199,7 @@ fn crossover_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("path_filter_frequency", p.path_filter_frequency)?;
     d.set_item("path_filter_damping", p.path_filter_damping)?;
     d.set_item("gains", py.None())?;
+    d.set_item("frame", p.frame.name())?;
     let crossovers = PyDict::new(py);
     let previews = PyDict::new(py);
     for input in ControlInput::ALL {
