@@ -163,6 +163,35 @@ def test_the_nonlinear_loop_equals_the_reference(speed, k, frame):
     compare(got, want, 1e-8)
 
 
+def test_on_a_nonlinear_plant_the_run_is_fourth_order_in_the_step():
+    # Every RK4 stage evaluates φ_c and the previewed point from its own state
+    # and the path filter is integrated with the plant: the 5 m/s lane change on
+    # the nonlinear Whipple bicycle at 10 and 5 ms against 0.5 ms, on the 10 ms
+    # grid. Measured: states 2.08e-7 and 1.09e-8 (ratio 19), φ_c 1.22e-9 and
+    # 1.05e-10 (ratio 12); fourth order is 16, the old held φ_c was first
+    # order (2). The rear contact's deviation is bound by the same check.
+    manoeuvre = paths.lane_change(speed=5.0)
+    rider = CrossoverRider(gains=BENCHMARK_5)
+
+    def grid(dt: float) -> tuple[np.ndarray, np.ndarray]:
+        r = simulate(NonlinearWhippleModel(), rider, manoeuvre, dt=dt)
+        assert r.metrics.status == "completed"
+        every = round(0.01 / dt)
+        return np.asarray(r.states)[::every], np.asarray(r.roll_command)[::every]
+
+    fine = grid(0.0005)
+    errors = []
+    for dt in (0.01, 0.005):
+        states, command = grid(dt)
+        n = min(len(states), len(fine[0]))
+        errors.append(
+            (np.abs(states[:n] - fine[0][:n]).max(), np.abs(command[:n] - fine[1][:n]).max())
+        )
+    (s10, c10), (s5, c5) = errors
+    assert s10 < 1e-6 and c10 < 1e-8, errors
+    assert s10 / s5 > 10.0 and c10 / c5 > 8.0, errors
+
+
 def test_the_result_names_the_rider():
     manoeuvre = paths.lane_change(speed=5.0)
     crossover = simulate(WhippleModel(), CrossoverRider(gains=BENCHMARK_5), manoeuvre)

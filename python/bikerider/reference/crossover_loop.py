@@ -8,7 +8,9 @@ with them closed is discretised by scipy's ``expm`` (``exact``); once a plant
 step the front contact Q is projected onto the path, the previewed point's
 lateral coordinate in the frame at Q's foot point goes through the path filter
 (discretised by ``expm``, its input held over the step), and
-φ_c = kψ (kY (y_c − e_Q) − ψ_r) is held over the step.
+φ_c = kψ (kY (y_c − e_Q) − ψ_r) is held over the step. On the nonlinear plant
+nothing is held: every RK4 stage evaluates φ_c and p from its own state, the
+path filter's state integrated with the plant's.
 
 With ``frame="start"`` (HumanControl's ground frame: the path's start pose, X
 along its initial heading) the rider feeds back the front contact's lateral
@@ -222,6 +224,25 @@ def simulate(
         p = -math.sin(foot_heading) * (ax - fx) + math.cos(foot_heading) * (ay - fy)
         return s, e_q, e_q, psi_r, p
 
+    def staged_rates(za: np.ndarray, hint: float) -> np.ndarray:
+        """On a nonlinear plant the rates of the loop state with the path
+        filter's (y_c, y_c') appended, φ_c and p from the stage's own state."""
+        zz = za[:n_z]
+        _, _, lateral, heading, p = outer(zz, zz[:2], hint)
+        phi_c = gains["heading"] * (gains["lateral"] * (za[n_z] - lateral) - heading)
+        filter_rates = [za[n_z + 1], wf * wf * (p - za[n_z]) - 2.0 * zf * wf * za[n_z + 1]]
+        return np.concatenate([rates(zz, phi_c), filter_rates])
+
+    def staged_step(za: np.ndarray, station: float) -> np.ndarray:
+        k1 = staged_rates(za, station)
+        k2 = staged_rates(za + 0.5 * h * k1, station + 0.5 * v * h)
+        k3 = staged_rates(za + 0.5 * h * k2, station + 0.5 * v * h)
+        k4 = staged_rates(za + h * k3, station + v * h)
+        nxt = za + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        assert nonlinear is not None
+        nxt[4] = reference_nonlinear.solve_pitch(nonlinear, nxt[3], nxt[5], nxt[4])
+        return nxt
+
     z = np.zeros(n_z)
     q = np.zeros(2)
     if not linear:
@@ -251,7 +272,8 @@ def simulate(
         rear_hint = rear[0]
         station, e_q, lateral, heading, p = outer(z, q, station + v * h)
         roll_command = gains["heading"] * (gains["lateral"] * (filtered[0] - lateral) - heading)
-        filtered = f_phi @ filtered + f_gam[:, 0] * p
+        if linear:
+            filtered = f_phi @ filtered + f_gam[:, 0] * p
         out["time"].append(k * h)
         out["states"].append(z[:n_p].copy())
         out["applied"].append([z[t_idx]])
@@ -266,5 +288,10 @@ def simulate(
         out["roll_command"].append(roll_command)
         if k == steps:
             break
-        z, q = step(z, q, roll_command)
+        if linear:
+            z, q = step(z, q, roll_command)
+        else:
+            nxt = staged_step(np.concatenate([z, filtered]), station)
+            z, filtered = nxt[:n_z], nxt[n_z:]
+            q = z[:2].copy()
     return {key: np.array(val) for key, val in out.items()}

@@ -39,11 +39,14 @@
 //! plant that makes the loop with the inner loops closed LTI with φ_c its input;
 //! every integrator of [`crate::integrate`] steps that system with φ_c held
 //! over the step (`exact`: its zero-order-hold discretisation, exact). For a
-//! nonlinear plant the RK4 stages evaluate U_nm from their own states. The outer
-//! loops (ψ and y, crossovers at most 1 rad/s) and the path filter are
-//! evaluated once a plant step, at the step's start, and φ_c held over it; the
-//! path filter is advanced by its exact zero-order-hold discretisation with p
-//! held. The published model has no perception delay (HumanControl's "Preview
+//! nonlinear plant the RK4 stages evaluate U_nm from their own states. On a
+//! linear plant the outer loops (ψ and y, crossovers at most 1 rad/s) and the
+//! path filter are evaluated once a plant step, at the step's start, and φ_c
+//! held over it; the path filter is advanced by its exact zero-order-hold
+//! discretisation with p held. On a nonlinear plant every RK4 stage evaluates
+//! φ_c and p from its own state ([`OuterLoops::stage`]) and the path filter's
+//! state is integrated with the plant's, so nothing is held and the run is
+//! fourth order in the step. The published model has no perception delay (HumanControl's "Preview
 //! Time" block delays only the plotted path), and this rider has none.
 
 use nalgebra::DMatrix;
@@ -379,6 +382,13 @@ pub struct OuterMeasurement {
     pub preview_station: f64,
 }
 
+impl OuterState {
+    /// The cell guess of the front contact's projection.
+    pub fn cell(&self) -> usize {
+        self.cell
+    }
+}
+
 impl OuterLoops {
     /// The outer loops of `properties` with `gains` on a bicycle whose front
     /// contact is `front`, at `speed` [m/s] and plant step `step` [s], along
@@ -513,6 +523,76 @@ impl OuterLoops {
             front_deviation: first.projection.lateral_deviation,
             roll_command: 0.0,
         }
+    }
+
+    /// φ_c and p at one RK4 stage of a nonlinear plant's step (the outer loops
+    /// staged, the path filter's output `filtered` part of the stage state):
+    /// the projections start from the step's start (`state`, as
+    /// [`OuterLoops::sample_staged`] left it) advanced by `fraction` of a
+    /// step, on the cell guess `cell`. Records nothing.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn stage(
+        &self,
+        state: &OuterState,
+        cell: &mut usize,
+        path: &Path,
+        position: (f64, f64),
+        heading: f64,
+        steer: f64,
+        filtered: f64,
+        fraction: f64,
+    ) -> (f64, f64) {
+        let advance = fraction * self.step_distance;
+        let m = self.measure(
+            path,
+            position,
+            heading,
+            steer,
+            state.station + advance,
+            state.preview_station + advance,
+            cell,
+        );
+        let heading_command = self.gains.lateral * (filtered - m.lateral);
+        (
+            self.gains.heading * (heading_command - m.heading),
+            m.preview,
+        )
+    }
+
+    /// The outer sample at the start of a nonlinear plant's step with the
+    /// outer loops staged: measures at the step's start state (the path
+    /// filter's output `filtered` read from it), records the station, e_Q and
+    /// φ_c, and returns φ_c; the filter is integrated with the plant.
+    #[inline]
+    pub fn sample_staged(
+        &self,
+        state: &mut OuterState,
+        path: &Path,
+        position: (f64, f64),
+        heading: f64,
+        steer: f64,
+        filtered: f64,
+    ) -> f64 {
+        let hint = state.station + self.step_distance;
+        let preview_hint = state.preview_station + self.step_distance;
+        let m = self.measure(
+            path,
+            position,
+            heading,
+            steer,
+            hint,
+            preview_hint,
+            &mut state.cell,
+        );
+        let heading_command = self.gains.lateral * (filtered - m.lateral);
+        let roll_command = self.gains.heading * (heading_command - m.heading);
+        state.filtered = filtered;
+        state.station = m.projection.arc_length;
+        state.preview_station = m.preview_station;
+        state.front_deviation = m.projection.lateral_deviation;
+        state.roll_command = roll_command;
+        roll_command
     }
 
     /// One outer sample at the start of a plant step: measures, returns φ_c to
@@ -781,9 +861,13 @@ mod tests {
         // halving the default 1 ms moves every metric of the 5 m/s lane change
         // by less than 2e-3 relative (measured: at most 1.4e-3, the steady
         // roll; 9.8e-4 the largest deviation), and the differences halve with
-        // the step (first order: 1.318, 0.658, 0.329 mm from 2 ms down). The
-        // nonlinear plant's default 10 ms against 5 ms: less than 2e-2
-        // relative (measured: at most 1.4e-2, the steady roll).
+        // the step (first order: 1.318, 0.658, 0.329 mm from 2 ms down). On
+        // the nonlinear plant the outer loops are evaluated in every RK4 stage
+        // and nothing is held: its default 10 ms against 5 ms moves the largest
+        // deviation by less than 1e-8 relative (measured 1.0e-9) and every
+        // metric by less than 3e-3 (measured at most 2.1e-3, the steady roll,
+        // halving with the step: the metrics' own first-order quadrature, the
+        // mean of the final window's samples, not the run).
         let plant = WhippleModel::benchmark();
         let at = |h: f64| lane_change_metrics(Plant::Linear(&plant), h, Integrator::Exact);
         let (coarse, fine, finer) = (at(0.001), at(0.0005), at(0.00025));
@@ -806,14 +890,19 @@ mod tests {
         );
         assert_eq!(coarse.status, Status::Completed, "{coarse:?}");
         for ((name, a), (_, b)) in values(&coarse).into_iter().zip(values(&fine)) {
-            assert!((a - b).abs() <= 2e-2 * b.abs(), "{name}: {a} vs {b}");
+            assert!((a - b).abs() <= 3e-3 * b.abs(), "{name}: {a} vs {b}");
         }
+        let (a, b) = (coarse.max_lateral_deviation, fine.max_lateral_deviation);
+        assert!((a - b).abs() <= 1e-8 * b, "{a} vs {b}");
     }
 
     #[test]
     fn the_nonlinear_plant_rides_like_the_linear_one_in_small_motions() {
         // A lane change of 5 mm at 5 m/s: the nonlinear Whipple bicycle and
         // its linearisation under the same gains agree to 1 % in the peaks.
+        // The linear plant holds φ_c over a step (2 % of the largest deviation
+        // at 10 ms), the nonlinear one evaluates it in every stage: the linear
+        // plant at 0.1 ms (hold 2e-4), the nonlinear at its default 10 ms.
         let built = build_named(Kind::LaneChange, 5.0, &[("offset".to_string(), 0.005)])
             .expect("manoeuvre");
         let linear = WhippleModel::benchmark();
@@ -822,8 +911,12 @@ mod tests {
             plant_step: NONLINEAR_PLANT_STEP,
             ..config(5.0, built.duration)
         };
+        let fine = SimulationConfig {
+            plant_step: 1e-4,
+            ..config.clone()
+        };
         let (a, _) =
-            simulate_crossover_metrics(Plant::Linear(&linear), &rider(), &built.path, &config)
+            simulate_crossover_metrics(Plant::Linear(&linear), &rider(), &built.path, &fine)
                 .expect("linear");
         let (b, _) = simulate_crossover_metrics(
             Plant::Nonlinear(&nonlinear),

@@ -10,6 +10,14 @@
 //! one channel's command is not held but a linear function of the stage's own
 //! state plus a held reference, u_c = f · z + g w₀, evaluated at every stage.
 //!
+//! With the crossover rider's outer loops staged ([`NonlinearStepper::with_outer_loops`])
+//! z ends with the path filter's state (y_c, y_c'), and every stage asks the
+//! run for the commanded roll φ_c and the previewed lateral coordinate p at the
+//! stage's own state ([`super::crossover::OuterLoops::stage`]): φ_c replaces the
+//! held reference of the inner loops and p drives the filter,
+//! y_c'' = ω_f² (p − y_c) − 2 ζ_f ω_f y_c', so nothing of the rider is held
+//! over the step and the run is fourth order in it.
+//!
 //! Classical fourth-order Runge–Kutta on z; each stage's plant rates come from
 //! [`NonlinearPlant::derivative`], which solves the dependent coordinate (pitch)
 //! from the contact constraint by Newton's method from the stage's own. After the
@@ -48,7 +56,15 @@ pub struct NonlinearStepper {
     h: f64,
     /// Inner loops closed inside every stage (the crossover rider), if any.
     inner: Option<InnerLoops>,
+    /// The path filter's (ω_f, ζ_f) when the outer loops are staged: its two
+    /// states follow the neuromuscular ones.
+    outer_filter: Option<(f64, f64)>,
 }
+
+/// The stage callback of staged outer loops: at the stage's fraction of the
+/// step (0, ½, ½, 1) and its state z, the commanded roll φ_c and the previewed
+/// lateral coordinate p.
+pub type StageOuter<'a> = &'a mut dyn FnMut(f64, &[f64]) -> (f64, f64);
 
 impl std::fmt::Debug for NonlinearStepper {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -104,6 +120,7 @@ impl NonlinearStepper {
             zeta,
             h,
             inner: None,
+            outer_filter: None,
         })
     }
 
@@ -123,9 +140,31 @@ impl NonlinearStepper {
         Ok(self)
     }
 
+    /// The same stepper with the outer loops staged: z gains the path filter's
+    /// state (y_c, y_c') at rows [`Self::filter_row`] and the next, with natural
+    /// frequency `omega` [rad/s] and damping `zeta`; every stage of
+    /// [`Self::step_staged`] evaluates φ_c and p. Needs the inner loops.
+    pub fn with_outer_loops(mut self, omega: f64, zeta: f64) -> Result<Self> {
+        if self.inner.is_none() {
+            return Err(Error::argument(
+                "outer loops",
+                "staged",
+                "need the inner loops they command",
+            ));
+        }
+        self.outer_filter = Some((omega, zeta));
+        Ok(self)
+    }
+
+    /// Row of y_c in z when the outer loops are staged.
+    pub fn filter_row(&self) -> Option<usize> {
+        self.outer_filter
+            .map(|_| self.n_p + 2 * self.commanded.len())
+    }
+
     /// Length of z.
     pub fn n_z(&self) -> usize {
-        self.n_p + 2 * self.commanded.len()
+        self.n_p + 2 * self.commanded.len() + if self.outer_filter.is_some() { 2 } else { 0 }
     }
 
     /// Buffers for [`Self::step`].
@@ -150,25 +189,45 @@ impl NonlinearStepper {
         }
     }
 
-    /// z' at `z` under the held `w`.
+    /// z' at `z` under the held `w`; with staged outer loops φ_c and p from
+    /// `stage` at the step fraction `fraction` (without a callback the filter is
+    /// held and w₀ commands the inner loops).
     fn rates(
         &self,
         z: &[f64],
         w: &[f64],
         out: &mut [f64],
         inputs: &mut [f64],
+        stage: &mut Option<StageOuter<'_>>,
+        fraction: f64,
     ) -> std::result::Result<(), StepFailure> {
         self.plant_inputs(z, w, inputs);
         let n_p = self.n_p;
         self.plant
             .derivative(&z[..n_p], inputs, &mut out[..n_p])
             .map_err(|e| StepFailure::Contact(e.to_string()))?;
+        let staged = match (self.filter_row(), stage.as_mut()) {
+            (Some(row), Some(outer)) => Some((row, outer(fraction, z))),
+            _ => None,
+        };
+        if let Some(row) = self.filter_row() {
+            out[row] = 0.0;
+            out[row + 1] = 0.0;
+        }
+        if let (Some((row, (_, preview))), Some((omega, zeta))) = (staged, self.outer_filter) {
+            out[row] = z[row + 1];
+            out[row + 1] = omega * omega * (preview - z[row]) - 2.0 * zeta * omega * z[row + 1];
+        }
         let w2 = self.omega * self.omega;
         let damping = 2.0 * self.zeta * self.omega;
         for (j, held) in w.iter().take(self.commanded.len()).enumerate() {
+            let reference = match (j, staged) {
+                (0, Some((_, (roll_command, _)))) => roll_command,
+                _ => *held,
+            };
             let command = match &self.inner {
-                Some(inner) => inner.command(z, *held),
-                None => *held,
+                Some(inner) => inner.command(z, reference),
+                None => reference,
             };
             let t = n_p + 2 * j;
             out[t] = z[t + 1];
@@ -185,21 +244,45 @@ impl NonlinearStepper {
         w: &[f64],
         s: &mut Scratch,
     ) -> std::result::Result<(), StepFailure> {
+        self.step_with(z, next, w, s, None)
+    }
+
+    /// One step with the outer loops staged: `stage` gives φ_c and p at every
+    /// stage's state.
+    pub fn step_staged(
+        &self,
+        z: &[f64],
+        next: &mut [f64],
+        w: &[f64],
+        s: &mut Scratch,
+        stage: StageOuter<'_>,
+    ) -> std::result::Result<(), StepFailure> {
+        self.step_with(z, next, w, s, Some(stage))
+    }
+
+    fn step_with(
+        &self,
+        z: &[f64],
+        next: &mut [f64],
+        w: &[f64],
+        s: &mut Scratch,
+        mut stage: Option<StageOuter<'_>>,
+    ) -> std::result::Result<(), StepFailure> {
         let h = self.h;
         let [k1, k2, k3, k4] = &mut s.k;
-        self.rates(z, w, k1, &mut s.inputs)?;
+        self.rates(z, w, k1, &mut s.inputs, &mut stage, 0.0)?;
         for (stage, (x, k)) in s.stage.iter_mut().zip(z.iter().zip(k1.iter())) {
             *stage = x + 0.5 * h * k;
         }
-        self.rates(&s.stage, w, k2, &mut s.inputs)?;
+        self.rates(&s.stage, w, k2, &mut s.inputs, &mut stage, 0.5)?;
         for (stage, (x, k)) in s.stage.iter_mut().zip(z.iter().zip(k2.iter())) {
             *stage = x + 0.5 * h * k;
         }
-        self.rates(&s.stage, w, k3, &mut s.inputs)?;
+        self.rates(&s.stage, w, k3, &mut s.inputs, &mut stage, 0.5)?;
         for (stage, (x, k)) in s.stage.iter_mut().zip(z.iter().zip(k3.iter())) {
             *stage = x + h * k;
         }
-        self.rates(&s.stage, w, k4, &mut s.inputs)?;
+        self.rates(&s.stage, w, k4, &mut s.inputs, &mut stage, 1.0)?;
         for i in 0..z.len() {
             next[i] = z[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }

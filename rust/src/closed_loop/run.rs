@@ -511,8 +511,15 @@ impl ClosedLoop {
                     low_pass.damping,
                     h,
                 )?;
-                if let Some(c) = &crossover {
-                    stepper = stepper.with_inner_loops(c.inner.clone())?;
+                if let (Some(c), RiderSpec::Crossover(properties, _)) = (&crossover, spec) {
+                    // Inner and outer loops inside every RK4 stage: φ_c is
+                    // not held, the run is fourth order in the step.
+                    stepper = stepper
+                        .with_inner_loops(c.inner.clone())?
+                        .with_outer_loops(
+                            properties.path_filter_frequency,
+                            properties.path_filter_damping,
+                        )?;
                 }
                 let n_z = stepper.n_z();
                 let dynamics = Dynamics::Nonlinear {
@@ -657,6 +664,16 @@ impl ClosedLoop {
             c.outer
                 .start(&self.path, position, z[psi], z[c.steer], first.arc_length)
         });
+        // The path filter's state in the loop state when the outer loops are
+        // staged (nonlinear plants): at rest on the first previewed point.
+        let filter_row = match &self.dynamics {
+            Dynamics::Nonlinear { stepper, .. } => stepper.filter_row(),
+            Dynamics::Linear(_) => None,
+        };
+        if let (Some(row), Some(state)) = (filter_row, &outer) {
+            z[row] = state.filtered;
+            z[row + 1] = state.filtered_rate;
+        }
         let mut crossover_command = [0.0];
         let mut metrics =
             MetricsAccumulator::new(self.direction, self.window, self.steps as f64 * h);
@@ -704,9 +721,14 @@ impl ClosedLoop {
                     w[..m].copy_from_slice(command);
                 }
                 if let (Some(state), Some(c)) = (outer.as_mut(), &self.crossover) {
-                    w[0] = c
-                        .outer
-                        .sample(state, &self.path, position, z[psi], z[c.steer]);
+                    w[0] = match filter_row {
+                        Some(row) => c
+                            .outer
+                            .sample_staged(state, &self.path, position, z[psi], z[c.steer], z[row]),
+                        None => c
+                            .outer
+                            .sample(state, &self.path, position, z[psi], z[c.steer]),
+                    };
                 }
                 Some(p)
             } else {
@@ -757,7 +779,8 @@ impl ClosedLoop {
             });
             if wanted {
                 // The crossover rider's command into the low pass is U_nm of
-                // the state under the held φ_c (w₀).
+                // the state under φ_c at the step's start (w₀; held over the
+                // step on a linear plant).
                 let (commanded, crossover_signals) = match (&self.crossover, &outer) {
                     (Some(c), Some(state)) => {
                         crossover_command[0] = c.inner.command(&z, w[0]);
@@ -805,7 +828,26 @@ impl ClosedLoop {
                     stepper,
                     x_index,
                     y_index,
-                } => match stepper.step(&z, &mut next, &w, &mut scratch) {
+                } => match match (filter_row, &self.crossover, &outer) {
+                    (Some(row), Some(c), Some(state)) => {
+                        let mut cell = state.cell();
+                        let (xi, yi, steer) = (*x_index, *y_index, c.steer);
+                        let mut stage = |fraction: f64, zs: &[f64]| {
+                            c.outer.stage(
+                                state,
+                                &mut cell,
+                                &self.path,
+                                (zs[xi], zs[yi]),
+                                zs[psi],
+                                zs[steer],
+                                zs[row],
+                                fraction,
+                            )
+                        };
+                        stepper.step_staged(&z, &mut next, &w, &mut scratch, &mut stage)
+                    }
+                    _ => stepper.step(&z, &mut next, &w, &mut scratch),
+                } {
                     Ok(()) => position = (next[*x_index], next[*y_index]),
                     Err(StepFailure::Contact(_)) => {
                         status = Status::ContactLost;
