@@ -71,8 +71,9 @@ def test_on_a_long_ramp_the_start_frame_leaves_humancontrols_offset(speed, slope
     # the left). The path frame holds the line: p = 0 on a straight, e_Q → 0.
     # The transient has decayed by L + 10 m before the ramp's end (the last 0.5 s
     # change the offset by < 1e-9 m); what the formula leaves out is the
-    # sawtooth of the held sample through the filter, O(a v h² ω_f) ~ 1e-9 m:
-    # bound 1e-7 m.
+    # sawtooth of the held sample through the filter, O(a v h² ω_f) ~ 1e-9 m
+    # at most: bound 1e-9 m (measured 4.2e-12, 3.2e-12 and 6.9e-13 m; the
+    # first-order formula a (L − 1/kY) says +0.166, +0.066 and +0.136 m).
     ramp = 60.0 * speed
     width = slope * ramp
     manoeuvre = paths.double_lane_change(
@@ -103,9 +104,9 @@ def test_on_a_long_ramp_the_start_frame_leaves_humancontrols_offset(speed, slope
         front = np.asarray(r.front_lateral_deviation)
         rear = np.asarray(r.lateral_deviation)
         assert abs(front[i] - front[before]) < 1e-9, frame
-        assert abs(front[i] - want) < 1e-7, (frame, front[i], want)
+        assert abs(front[i] - want) < 1e-9, (frame, front[i], want)
         # Steady on a straight: the rear contact on the same parallel.
-        assert abs(rear[i] - want) < 1e-7, (frame, rear[i], want)
+        assert abs(rear[i] - want) < 1e-9, (frame, rear[i], want)
         assert abs(r.heading[i] - psi) < 1e-9
 
 
