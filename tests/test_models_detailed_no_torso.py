@@ -438,3 +438,41 @@ def test_the_benchmark_torque_weight_on_a_bare_bicycle_loses_it_to_a_limit_cycle
         integrator="exact",
     ).metrics
     assert m.fell or m.peak_steer_torque > 10 * SANE_TORQUE, m
+
+
+def test_a_split_that_breaks_the_triangle_inequality_is_no_rider():
+    # Hypothesis found this 53 kg rear body: splitting the default torso off it
+    # leaves a rear frame with principal moments 6.10, 0.60, 4.51 kg m^2, positive
+    # but no rigid body (6.10 > 0.60 + 4.51). The core once split it and chose the
+    # detailed model; like the reference it now rides it without the torso.
+    p = {
+        "w": 1.0,
+        "c": 0.0,
+        "lam": 0.5,
+        "g": 9.81,
+        "rR": 0.25,
+        "rF": 0.25,
+        "mR": 1.0,
+        "mF": 1.0,
+        "xB": 0.21875,
+        "zB": -1.0,
+        "mB": 53.0,
+        "xH": 1.0,
+        "zH": -0.5,
+        "mH": 1.0,
+        "IRxx": 0.03125,
+        "IRyy": 0.03125,
+        "IFxx": 0.03125,
+        "IFyy": 0.03125,
+        "IBxx": 10.0,
+        "IByy": 10.0,
+        "IBzz": 10.0,
+        "IBxz": 0.0,
+        "IHxx": 0.2,
+        "IHyy": 0.2,
+        "IHzz": 0.2,
+        "IHxz": 0.0,
+    }
+    choice = bikerider.default_plant_choice(p)
+    assert choice.name == "detailed_no_torso"
+    assert "breaks the triangle inequality" in choice.reason

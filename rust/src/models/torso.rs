@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use crate::error::{fmt_value, Error, Result};
 use crate::params::{
     check_inertia_tensor, invalid, require_finite, require_non_negative, require_positive,
-    values_from_map, Range, WhippleParameters, COORDINATE, INERTIA, MASS,
+    triangle_inequality, values_from_map, Range, WhippleParameters, COORDINATE, INERTIA, MASS,
 };
 
 /// Parameter names in files (table "torso"), in the order of
@@ -246,6 +246,14 @@ pub fn split_torso(
             "the rear frame left after splitting off the torso is not physical: {e}"
         ))
     })?;
+    // A remainder computed here must be a rigid body, whose principal moments
+    // obey the triangle inequality (given parameters that break it are only
+    // warned about; a split that breaks it is a torso this body cannot carry).
+    if let Some(e) = triangle_inequality("IB", rear.i_bxx, rear.i_byy, rear.i_bzz, rear.i_bxz) {
+        return Err(Error::NonPhysical(format!(
+            "the rear frame left after splitting off the torso is not physical: {e}"
+        )));
+    }
     Ok(rear)
 }
 
