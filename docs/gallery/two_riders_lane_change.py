@@ -2,20 +2,22 @@
 =================================================
 
 The paper's LQ preview rider (Edelmann, Haudum & Plöchl 2015) and the crossover
-rider of Hess, Moore & Hubbard (2012), its gains designed at each speed as
-HumanControl designs them, ride HumanControl's double lane change (2 m to the
-right at 35 m, a 60 m lane, ramps of slope 0.2, corners blended over 5 m) on
-the benchmark bicycle (linear Whipple model) at 3, 5 and 7 m/s. Top: the rear
-contact's lateral position against the distance (not to scale) with the path
-dashed; middle: the applied steer torque; bottom: the lateral deviation. The LQ
-rider, which previews the path's curvature and knows the bicycle, stays within
-a few centimetres; the crossover rider, a cascade of gains with a 2.75 s
-preview of the path's lateral position through a 2.4 rad/s filter, turns in
-early, overshoots the lane and settles after it, with steer torques of the same
-size. Each column's title gives the loops' crossover frequencies: the LQ
+rider of Hess, Moore & Hubbard (2012) as published — its gains designed at each
+speed as HumanControl designs them, its outer loops measured in HumanControl's
+ground frame fixed to the lane (``frame="start"``) — ride HumanControl's double
+lane change (2 m to the right at 35 m, a 60 m lane, ramps of slope 0.2, corners
+blended over 5 m) on the benchmark bicycle (linear Whipple model) at 3, 5 and
+7 m/s. Top: the rear contact's lateral position against the distance (not to
+scale) with the path dashed; middle: the applied steer torque; bottom: the
+lateral deviation. The LQ rider, which previews the path's curvature and knows
+the bicycle, follows the ramps within a few centimetres with sharp torque
+pulses at each corner; the crossover rider, a cascade of gains aiming at the
+path's lateral position 2.75 s ahead through a 2.4 rad/s filter, cuts every
+corner on a smooth curve, 19 to 45 cm off the path, with half the steer torque
+and roll. Each column's title gives the loops' crossover frequencies: the LQ
 rider's loop broken at its command, the crossover rider's steer-angle loop (at
 its command) and its roll, heading and lateral loops as designed. The script
-prints each run's status, peak steer torque and largest deviation.
+prints each run's status, peak steer torque, peak roll and largest deviation.
 """
 
 import math
@@ -32,7 +34,7 @@ plant = WhippleModel()
 runs, notes = [], {}
 for speed in (3.0, 5.0, 7.0):
     manoeuvre = paths.double_lane_change(speed=speed)
-    for rider in (Rider(), CrossoverRider()):
+    for rider in (Rider(), CrossoverRider(frame="start")):
         run = simulate(plant, rider, manoeuvre)
         runs.append(run)
         m = run.metrics

@@ -246,8 +246,10 @@ class SimulationResult:
     """The crossover rider's measured lateral deviation of the front contact
     from the path, e_Q [m], at each recorded step; None for another rider."""
     roll_command: NDArray[np.float64] | None = None
-    """The crossover rider's commanded roll φ_c [rad] held over each recorded
-    step; None for another rider."""
+    """The crossover rider's commanded roll φ_c [rad] at each recorded step's
+    start (on a linear plant held over the step; on a nonlinear plant evaluated
+    again in every integrator stage, docs/crossover_loop.rst); None for another
+    rider."""
 
     @property
     def plant_name(self) -> str:
