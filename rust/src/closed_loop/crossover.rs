@@ -560,6 +560,39 @@ impl OuterLoops {
         )
     }
 
+    /// Measures at a step's start from the last sample's stations, records the
+    /// station, e_Q and φ_c, and returns φ_c with the measurement; `filtered`
+    /// is the path filter's output y_c at that instant.
+    #[inline]
+    fn sample_at(
+        &self,
+        state: &mut OuterState,
+        path: &Path,
+        position: (f64, f64),
+        heading: f64,
+        steer: f64,
+        filtered: f64,
+    ) -> (f64, OuterMeasurement) {
+        let hint = state.station + self.step_distance;
+        let preview_hint = state.preview_station + self.step_distance;
+        let m = self.measure(
+            path,
+            position,
+            heading,
+            steer,
+            hint,
+            preview_hint,
+            &mut state.cell,
+        );
+        let heading_command = self.gains.lateral * (filtered - m.lateral);
+        let roll_command = self.gains.heading * (heading_command - m.heading);
+        state.station = m.projection.arc_length;
+        state.preview_station = m.preview_station;
+        state.front_deviation = m.projection.lateral_deviation;
+        state.roll_command = roll_command;
+        (roll_command, m)
+    }
+
     /// The outer sample at the start of a nonlinear plant's step with the
     /// outer loops staged: measures at the step's start state (the path
     /// filter's output `filtered` read from it), records the station, e_Q and
@@ -574,25 +607,9 @@ impl OuterLoops {
         steer: f64,
         filtered: f64,
     ) -> f64 {
-        let hint = state.station + self.step_distance;
-        let preview_hint = state.preview_station + self.step_distance;
-        let m = self.measure(
-            path,
-            position,
-            heading,
-            steer,
-            hint,
-            preview_hint,
-            &mut state.cell,
-        );
-        let heading_command = self.gains.lateral * (filtered - m.lateral);
-        let roll_command = self.gains.heading * (heading_command - m.heading);
         state.filtered = filtered;
-        state.station = m.projection.arc_length;
-        state.preview_station = m.preview_station;
-        state.front_deviation = m.projection.lateral_deviation;
-        state.roll_command = roll_command;
-        roll_command
+        self.sample_at(state, path, position, heading, steer, filtered)
+            .0
     }
 
     /// One outer sample at the start of a plant step: measures, returns φ_c to
@@ -606,28 +623,13 @@ impl OuterLoops {
         heading: f64,
         steer: f64,
     ) -> f64 {
-        let hint = state.station + self.step_distance;
-        let preview_hint = state.preview_station + self.step_distance;
-        let m = self.measure(
-            path,
-            position,
-            heading,
-            steer,
-            hint,
-            preview_hint,
-            &mut state.cell,
-        );
-        let heading_command = self.gains.lateral * (state.filtered - m.lateral);
-        let roll_command = self.gains.heading * (heading_command - m.heading);
+        let (roll_command, m) =
+            self.sample_at(state, path, position, heading, steer, state.filtered);
         let [p00, p01, p10, p11] = self.filter_phi;
         let [g0, g1] = self.filter_gamma;
         let (y, r) = (state.filtered, state.filtered_rate);
         state.filtered = p00 * y + p01 * r + g0 * m.preview;
         state.filtered_rate = p10 * y + p11 * r + g1 * m.preview;
-        state.station = m.projection.arc_length;
-        state.preview_station = m.preview_station;
-        state.front_deviation = m.projection.lateral_deviation;
-        state.roll_command = roll_command;
         roll_command
     }
 }
@@ -806,21 +808,9 @@ mod tests {
         }
     }
 
-    /// Every metric as (name, value) pairs, the optional ones where present.
+    /// Every metric as (name, value) pairs (Metrics::named_values).
     fn values(m: &Metrics) -> Vec<(&'static str, f64)> {
-        let mut out = vec![
-            ("max_lateral_deviation", m.max_lateral_deviation),
-            ("rms_lateral_deviation", m.rms_lateral_deviation),
-            ("peak_steer_torque", m.peak_steer_torque),
-            ("peak_roll", m.peak_roll),
-            ("peak_steer", m.peak_steer),
-            ("counter_steer_angle", m.counter_steer_angle),
-            ("outward_excursion", m.outward_excursion),
-            ("counter_steer_torque", m.counter_steer_torque),
-        ];
-        out.extend(m.steady_roll.map(|x| ("steady_roll", x)));
-        out.extend(m.steady_steer_torque.map(|x| ("steady_steer_torque", x)));
-        out
+        m.named_values()
     }
 
     fn lane_change_metrics(plant: Plant<'_>, step: f64, integrator: Integrator) -> Metrics {

@@ -100,6 +100,27 @@ pub struct Metrics {
     pub steady_steer_torque: Option<f64>,
 }
 
+impl Metrics {
+    /// The real-valued metrics as (name, value) pairs in a fixed order, the
+    /// optional ones (steady roll and steer torque) where present: for
+    /// comparing two runs metric by metric.
+    pub fn named_values(&self) -> Vec<(&'static str, f64)> {
+        let mut out = vec![
+            ("max_lateral_deviation", self.max_lateral_deviation),
+            ("rms_lateral_deviation", self.rms_lateral_deviation),
+            ("peak_steer_torque", self.peak_steer_torque),
+            ("peak_roll", self.peak_roll),
+            ("peak_steer", self.peak_steer),
+            ("counter_steer_angle", self.counter_steer_angle),
+            ("outward_excursion", self.outward_excursion),
+            ("counter_steer_torque", self.counter_steer_torque),
+        ];
+        out.extend(self.steady_roll.map(|x| ("steady_roll", x)));
+        out.extend(self.steady_steer_torque.map(|x| ("steady_steer_torque", x)));
+        out
+    }
+}
+
 /// Where counter-steering is looked for, from the path and the rider: from
 /// the time the rider first sees the path's first turn (where the path first
 /// curves by more than [`TURN_SIGNIFICANCE`] of its largest |curvature|),

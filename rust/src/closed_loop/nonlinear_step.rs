@@ -335,21 +335,9 @@ mod tests {
         .expect("run")
     }
 
-    /// The metrics as (name, value) pairs, the optional ones where present.
+    /// Every metric as (name, value) pairs (Metrics::named_values).
     fn values(m: &Metrics) -> Vec<(&'static str, f64)> {
-        let mut out = vec![
-            ("max_lateral_deviation", m.max_lateral_deviation),
-            ("rms_lateral_deviation", m.rms_lateral_deviation),
-            ("peak_steer_torque", m.peak_steer_torque),
-            ("peak_roll", m.peak_roll),
-            ("peak_steer", m.peak_steer),
-            ("counter_steer_angle", m.counter_steer_angle),
-            ("outward_excursion", m.outward_excursion),
-            ("counter_steer_torque", m.counter_steer_torque),
-        ];
-        out.extend(m.steady_roll.map(|x| ("steady_roll", x)));
-        out.extend(m.steady_steer_torque.map(|x| ("steady_steer_torque", x)));
-        out
+        m.named_values()
     }
 
     fn relative(a: f64, b: f64) -> f64 {

@@ -4,8 +4,9 @@
 use numpy::ndarray::Array1;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
+use super::convert::{real, shown};
 use super::models::{matrix_to_array, Model};
 use crate::crossover::handling::{LEVEL_BOUNDS, PEAK_GRID};
 use crate::crossover::loops::OUTPUT_NAMES;
@@ -14,29 +15,6 @@ use crate::crossover::{
     CrossoverFrame, CrossoverGains, CrossoverProperties, LoopPlant,
 };
 use crate::error::Error;
-
-/// Cuts a value's text for a message.
-fn shown(value: &Bound<'_, PyAny>) -> String {
-    let text = value
-        .repr()
-        .map(|r| r.to_string())
-        .unwrap_or_else(|_| "?".into());
-    if text.chars().count() > 80 {
-        format!("{}...", text.chars().take(77).collect::<String>())
-    } else {
-        text
-    }
-}
-
-/// A real number: a Python float or int, never a bool or a string.
-fn real(name: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
-    if value.is_instance_of::<PyBool>()
-        || !(value.is_instance_of::<PyFloat>() || value.is_instance_of::<PyInt>())
-    {
-        return Err(Error::argument(name, shown(value), "must be a real number").into());
-    }
-    value.extract::<f64>()
-}
 
 fn gains_from_py(value: &Bound<'_, PyAny>) -> PyResult<CrossoverGains> {
     let dict = value.cast::<PyDict>().map_err(|_| {
@@ -99,6 +77,14 @@ fn crossovers_from_py(value: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
 }
 
 /// Crossover properties from a dict of some or all of them (the others default).
+/// A setting given by name: a Python string, one of `choices` (for the message).
+fn name(key: &str, value: &Bound<'_, PyAny>, choices: &str) -> PyResult<String> {
+    if !value.is_instance_of::<PyString>() {
+        return Err(Error::argument(key, shown(value), &format!("must be {choices}")).into());
+    }
+    value.extract::<String>()
+}
+
 pub(crate) fn crossover_properties_from_dict(
     dict: &Bound<'_, PyDict>,
 ) -> PyResult<CrossoverProperties> {
@@ -107,26 +93,10 @@ pub(crate) fn crossover_properties_from_dict(
         let key: String = key.extract()?;
         match key.as_str() {
             "input" => {
-                if !value.is_instance_of::<PyString>() {
-                    return Err(Error::argument(
-                        "input",
-                        shown(&value),
-                        "must be 'steer' or 'roll'",
-                    )
-                    .into());
-                }
-                p.input = ControlInput::from_name(&value.extract::<String>()?)?;
+                p.input = ControlInput::from_name(&name(&key, &value, "'steer' or 'roll'")?)?;
             }
             "frame" => {
-                if !value.is_instance_of::<PyString>() {
-                    return Err(Error::argument(
-                        "frame",
-                        shown(&value),
-                        "must be 'path' or 'start'",
-                    )
-                    .into());
-                }
-                p.frame = CrossoverFrame::from_name(&value.extract::<String>()?)?;
+                p.frame = CrossoverFrame::from_name(&name(&key, &value, "'path' or 'start'")?)?;
             }
             "neuromuscular_frequency" => p.neuromuscular_frequency = real(&key, &value)?,
             "neuromuscular_damping" => p.neuromuscular_damping = real(&key, &value)?,

@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 
 use crate::error::Error;
 
+mod convert;
 mod crossover;
 mod models;
 mod montecarlo;

@@ -6,8 +6,9 @@ use std::collections::BTreeMap;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
+use pyo3::types::{PyBool, PyDict, PyInt, PyString};
 
+use super::convert::{real, shown};
 use super::crossover::{crossover_properties_from_dict, gains_to_py};
 use super::models::{matrix_to_array, Model};
 use super::nonlinear::NonlinearModel;
@@ -188,29 +189,6 @@ fn check_arc_lengths<'a>(values: impl Iterator<Item = &'a f64>) -> Result<(), Er
         }
     }
     Ok(())
-}
-
-/// Cuts a value's text for a message.
-fn shown(value: &Bound<'_, PyAny>) -> String {
-    let text = value
-        .repr()
-        .map(|r| r.to_string())
-        .unwrap_or_else(|_| "?".into());
-    if text.chars().count() > 80 {
-        format!("{}...", text.chars().take(77).collect::<String>())
-    } else {
-        text
-    }
-}
-
-/// A real number: a Python float or int, never a bool or a string.
-fn real(name: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
-    if value.is_instance_of::<PyBool>()
-        || !(value.is_instance_of::<PyFloat>() || value.is_instance_of::<PyInt>())
-    {
-        return Err(Error::argument(name, shown(value), "must be a real number").into());
-    }
-    value.extract::<f64>()
 }
 
 /// Converts a Python value to the kind of property `name` has, without coercion.
