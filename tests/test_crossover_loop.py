@@ -489,8 +489,9 @@ def test_a_plausible_crossover_rider_rides_or_is_refused_by_name(
     except ArithmeticError as error:
         # A numerical failure of the design, named as such (e.g. roll input,
         # 56.5 rad/s, damping 0.42, 4.2 m/s on the benchmark: "refining the
-        # roll_rate loop's peak: the bracket holds no sign change").
-        assert "numerical failure" in str(error), error
+        # roll_rate loop's peak at speed = 4.2 m/s: the bracket holds no sign
+        # change").
+        assert "numerical failure" in str(error) and "speed = " in str(error), error
         event("numerical failure")
         return
     event(f"ran: {m.status}")

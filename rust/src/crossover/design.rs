@@ -185,7 +185,13 @@ fn peak_ratio(
         if let Some(e) = failure {
             return Err(e);
         }
-        x.map_err(|e| Error::Numerical(format!("refining the {} loop's peak: {e}", LOOP_NAMES[j])))
+        x.map_err(|e| {
+            Error::Numerical(format!(
+                "refining the {} loop's peak at speed = {} m/s: {e}",
+                LOOP_NAMES[j],
+                fmt_value(plant.speed)
+            ))
+        })
     };
     let top = if mags[ip - 1][1] > 0.0 && mags[ip + 1][1] < 0.0 {
         at(root(1, u[ip - 1], u[ip + 1])?)?[0]
