@@ -8,6 +8,7 @@
 pub mod closed_loop;
 pub mod controllability;
 pub mod crossover;
+pub mod design;
 pub mod eigen;
 pub mod error;
 pub mod integrate;
