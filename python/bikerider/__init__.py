@@ -9,7 +9,7 @@ Modelling for Path Tracking" (IFAC-PapersOnLine 48-1, 2015) on a Rust core.
 4.292383
 """
 
-from . import _core, analysis
+from . import _core, analysis, design
 from .crossover import CrossoverGains, CrossoverRider
 from .models import (
     CanonicalMatrices,
@@ -72,6 +72,7 @@ __all__ = [
     "WhippleParameters",
     "__version__",
     "analysis",
+    "design",
     "default_plant",
     "default_plant_choice",
     "merge_torso",

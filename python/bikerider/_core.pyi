@@ -361,3 +361,41 @@ def steady_linear_range(
     tolerance: float,
     max_lateral_acceleration: float,
 ) -> tuple[float, list[tuple[float, str, float | None, float | None]]]: ...
+
+# Design variables (rust/src/python/design.rs).
+
+__all__ += [
+    "DESIGN_GEOMETRY_NAMES",
+    "DESIGN_BODIES",
+    "DESIGN_MOVES",
+    "design_geometry",
+    "design_with_geometry",
+    "DesignSpace",
+]
+
+DESIGN_GEOMETRY_NAMES: list[str]
+DESIGN_BODIES: list[str]
+DESIGN_MOVES: list[str]
+
+def design_geometry(
+    parameters: dict[str, float],
+) -> tuple[float, float, float, float, float, float]: ...
+def design_with_geometry(
+    parameters: dict[str, float], changes: dict[str, float]
+) -> dict[str, float]: ...
+
+@final
+class DesignSpace:
+    def __new__(
+        cls, base: dict[str, float], variables: Sequence[tuple[str, float, float]]
+    ) -> DesignSpace: ...
+    @property
+    def names(self) -> list[str]: ...
+    @property
+    def lower(self) -> list[float]: ...
+    @property
+    def upper(self) -> list[float]: ...
+    @property
+    def base(self) -> dict[str, float]: ...
+    def apply(self, x: Sequence[float]) -> dict[str, float]: ...
+    def infeasibility(self, x: Sequence[float]) -> str | None: ...

@@ -22,6 +22,7 @@
 //! geometric variable: each quantity has one variable.
 
 use crate::error::{fmt_value, Error, Result};
+use crate::models::WhippleModel;
 use crate::params::{WhippleParameters, WHIPPLE_NAMES};
 
 use super::geometry::{with_geometry, GeometryChange, GEOMETRY_NAMES};
@@ -243,7 +244,8 @@ impl DesignSpace {
         })
     }
 
-    /// None for a feasible candidate, else the reason it is not.
+    /// None for a feasible candidate (one [`Self::apply`] accepts), else the
+    /// reason it is not.
     pub fn infeasibility(&self, x: &[f64]) -> Option<String> {
         self.apply(x).err().map(|e| e.to_string())
     }
@@ -276,7 +278,10 @@ impl DesignSpace {
             }
         }
         p.validate()?;
-        with_geometry(&p, &change)
+        let candidate = with_geometry(&p, &change)?;
+        // As every parameter set: the mass matrix must be positive definite.
+        WhippleModel::new(candidate)?;
+        Ok(candidate)
     }
 }
 

@@ -10,6 +10,7 @@ use crate::error::Error;
 
 mod convert;
 mod crossover;
+mod design;
 mod models;
 mod montecarlo;
 mod nonlinear;
@@ -31,6 +32,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     models::register(m)?;
     crossover::register(m)?;
+    design::register(m)?;
     simulation::register(m)?;
     montecarlo::register(m)?;
     nonlinear::register(m)?;
