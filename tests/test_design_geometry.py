@@ -195,6 +195,8 @@ def test_other_changes_move_what_the_rule_says():
         ({"fork_offset": math.inf}, "fork_offset = inf"),
         ({"trail": 0.1}, "trail = 0.1: is derived"),
         ({"rake": 0.1}, "geometry change = rake: is unknown"),
+        ({"wheelbase": True}, "wheelbase = True: must be a real number"),
+        ({"wheelbase": "1.1"}, "wheelbase = '1.1': must be a real number"),
         # A valid value whose result is not: a 1e3 m fork offset.
         ({"fork_offset": 1e3}, "parameter 'c'"),
     ],
@@ -210,6 +212,15 @@ def test_a_design_space_applies_and_validates():
         {"head_angle": (1.0, 1.5), "front_frame.mass_scale": (0.5, 2.0), "mB": (50.0, 100.0)},
     )
     assert space.names == ("head_angle", "front_frame.mass_scale", "mB")
+    same = design.DesignSpace(
+        BENCH.as_dict(),
+        {
+            "head_angle": np.array([1.0, 1.5]),
+            "front_frame.mass_scale": [np.float64(0.5), 2],
+            "mB": (50.0, 100.0),
+        },
+    )
+    np.testing.assert_array_equal(same.bounds, space.bounds)
     np.testing.assert_array_equal(space.bounds, [[1.0, 1.5], [0.5, 2.0], [50.0, 100.0]])
     assert space.bounds.dtype == np.float64
     x = np.array([math.radians(70), 2.0, 70.0])
@@ -253,6 +264,9 @@ def test_an_invalid_candidate_is_a_named_constraint_violation():
         ({"mB": (0.0, math.inf)}, "must be finite"),
         ({"rear_body.inertia_scale": (-1.0, 2.0)}, "non-negative"),
         ({"mB": (1.0,)}, "bounds of mB = .*must be two numbers"),
+        ({"mB": "ab"}, "bounds of mB = .*must be two numbers"),
+        ({"mB": (1.0, "2")}, "bounds of mB = '2': must be a real number"),
+        ({"mB": (False, 2.0)}, "bounds of mB = False: must be a real number"),
         ({"lam": (0.1, 0.4), "head_angle": (1.0, 1.4)}, "head_angle: sets what 'lam' sets"),
         ({"xH": (0.8, 1.0), "front_frame.x_shift": (0.0, 1.0)}, "sets what 'xH' sets"),
         ({}, "at least one"),

@@ -25,6 +25,7 @@ candidate is validated like any parameter set, and an invalid one is a named
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -52,6 +53,13 @@ GEOMETRY_NAMES: tuple[str, ...] = tuple(_core.DESIGN_GEOMETRY_NAMES)
 BODIES: tuple[str, ...] = tuple(_core.DESIGN_BODIES)
 #: The frame moves: ``x_shift``, ``z_shift`` [m], ``mass_scale``, ``inertia_scale``.
 MOVES: tuple[str, ...] = tuple(_core.DESIGN_MOVES)
+
+
+def _real(name: str, value: Any) -> float:
+    """A real number (not a boolean, not a string), or a ValueError naming it."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} = {value!r:.80}: must be a real number")
+    return float(value)
 
 
 def _parameters(params: Mapping[str, Any]) -> WhippleParameters:
@@ -102,7 +110,7 @@ def with_geometry(params: Mapping[str, Any], **changes: float) -> WhippleParamet
     angle change turns it about the front wheel centre, a wheel base change moves
     it forward, a front wheel radius change lifts it), the rear body stays. An
     unknown name, ``trail`` (derived) or an invalid result is a ``ValueError``."""
-    values = {name: float(value) for name, value in changes.items()}
+    values = {name: _real(name, value) for name, value in changes.items()}
     return WhippleParameters(_core.design_with_geometry(_parameters(params).as_dict(), values))
 
 
@@ -145,12 +153,18 @@ class DesignSpace:
         for name, bounds in variables.items():
             if not isinstance(name, str):
                 raise ValueError(f"design variable = {name!r}: must be a name (a string)")
-            try:
-                lower, upper = (float(b) for b in bounds)
-            except (TypeError, ValueError) as exc:
+            if isinstance(bounds, np.ndarray):
+                bounds = bounds.tolist()
+            pair: Sequence[Any] = (
+                (bounds,)
+                if isinstance(bounds, (str, bytes)) or not isinstance(bounds, Sequence)
+                else bounds
+            )
+            if len(pair) != 2:
                 raise ValueError(
-                    f"bounds of {name} = {bounds!r}: must be two numbers (lower, upper)"
-                ) from exc
+                    f"bounds of {name} = {bounds!r:.80}: must be two numbers (lower, upper)"
+                )
+            lower, upper = (_real(f"bounds of {name}", b) for b in pair)
             triples.append((name, lower, upper))
         self._base = _parameters(base)
         self._core = _core.DesignSpace(self._base.as_dict(), triples)
