@@ -162,6 +162,20 @@ def test_round_trips(values, angle):
     assert design.with_geometry(p, head_angle=g.head_angle, wheelbase=p.w) == p
 
 
+@settings(max_examples=100, deadline=None)
+@given(values=whipple_parameters(), data=st.data())
+def test_the_result_depends_on_the_new_geometry_not_the_order(values, data):
+    p = _params(values)
+    names = data.draw(st.permutations(sorted(CHANGES)))
+    changes = {n: data.draw(CHANGES[n]) for n in names}
+    together = design.with_geometry(p, **changes)
+    one_by_one = p
+    for name in names:
+        one_by_one = design.with_geometry(one_by_one, **{name: changes[name]})
+    for name in p:
+        assert one_by_one[name] == pytest.approx(together[name], rel=1e-12, abs=1e-13), name
+
+
 def test_other_changes_move_what_the_rule_says():
     lam = math.pi / 10
     # Wheel base: the front wheel and front frame forward, trail kept.

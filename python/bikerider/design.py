@@ -205,7 +205,7 @@ class DesignSpace:
 
     def __repr__(self) -> str:
         inner = ", ".join(
-            f"{n}: ({lo!r}, {hi!r})"
+            f"{n!r}: ({lo!r}, {hi!r})"
             for n, (lo, hi) in zip(self.names, self.bounds.tolist(), strict=True)
         )
         return f"DesignSpace({{{inner}}})"
