@@ -1,4 +1,4 @@
-//! Design variables in a designer's units (issue 20): the geometry of a Whipple
+//! Design variables in a designer's units, for design studies: the geometry of a Whipple
 //! bicycle and how a change of it moves the bodies ([`geometry`]), moves of a
 //! body's mass centre and scalings of its mass and inertia, and a design space
 //! of named variables with absolute bounds over a base parameter set
