@@ -9,7 +9,7 @@ Modelling for Path Tracking" (IFAC-PapersOnLine 48-1, 2015) on a Rust core.
 4.292383
 """
 
-from . import _core, analysis, design
+from . import _core, analysis, design, optimise
 from .crossover import CrossoverGains, CrossoverRider
 from .models import (
     CanonicalMatrices,
@@ -76,6 +76,7 @@ __all__ = [
     "default_plant",
     "default_plant_choice",
     "merge_torso",
+    "optimise",
     "read_parameter_file",
     "split_torso",
     "steady_turn",

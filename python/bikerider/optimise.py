@@ -1,0 +1,358 @@
+"""Design optimisation over a :class:`~bikerider.design.DesignSpace` (see
+``docs/design.rst``, "Optimising").
+
+An :class:`Objective` is an open-loop property of the Whipple bicycle, declared
+by name and to be minimised or maximised:
+
+- ``stable_range_width``: the width of the self-stable speed range, capsize
+  speed − weave speed from the core's critical speeds, 0 when there is no
+  stable range (no weave speed, or a capsize speed at or below it); a range
+  still open at the top of the search is measured up to ``max_speed``;
+- ``weave_speed`` and ``capsize_speed`` [m/s] (undefined, so failing, for a
+  candidate without one);
+- ``max_real_part``: the largest real part of the eigenvalues over ``speeds``
+  [1/s].
+
+:func:`optimise` searches the space with SciPy's differential evolution
+(``bikerider[interop]``) and :func:`grid_search` evaluates a full grid. An
+infeasible candidate (:meth:`~bikerider.design.DesignSpace.is_feasible` false)
+or one whose objective fails or is undefined is given a penalty, counted and
+reported in the result; an objective undefined for every candidate is an error
+naming it.
+
+>>> import math
+>>> from bikerider import WhippleParameters, design, optimise
+>>> space = design.DesignSpace(
+...     WhippleParameters.benchmark(),
+...     {"head_angle": (math.radians(60), math.radians(80)), "fork_offset": (0.0, 0.08)},
+... )
+>>> width = optimise.Objective("stable_range_width", "maximise")
+>>> round(width.evaluate(WhippleParameters.benchmark()), 6)
+1.731879
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .design import DesignSpace
+from .models import WhippleModel
+from .parameters import WhippleParameters
+
+__all__ = [
+    "GOALS",
+    "OBJECTIVES",
+    "PENALTY",
+    "Objective",
+    "OptimisationResult",
+    "grid_search",
+    "optimise",
+]
+
+#: The objectives' names.
+OBJECTIVES: tuple[str, ...] = (
+    "stable_range_width",
+    "weave_speed",
+    "capsize_speed",
+    "max_real_part",
+)
+#: Whether an objective is minimised or maximised.
+GOALS: tuple[str, ...] = ("minimise", "maximise")
+#: The cost an optimiser sees for an infeasible or failing candidate; far above
+#: any cost of a feasible one (the objectives are speeds in m/s and rates in 1/s).
+PENALTY: float = 1.0e9
+
+_METHODS = ("differential_evolution",)
+
+
+def _scipy_optimize() -> Any:
+    try:
+        import scipy.optimize
+    except ImportError as error:  # pragma: no cover - scipy is in the test extra
+        raise ImportError(
+            "bikerider.optimise.optimise needs SciPy: pip install 'bikerider[interop]'"
+        ) from error
+    return scipy.optimize
+
+
+def _positive(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} = {value!r:.80}: must be a real number")
+    number = float(value)
+    if not (math.isfinite(number) and number > 0.0):
+        raise ValueError(f"{name} = {value!r:.80}: must be finite and positive")
+    return number
+
+
+@dataclass(frozen=True)
+class Objective:
+    """An open-loop objective by name (one of :data:`OBJECTIVES`), to be
+    minimised or maximised (``goal``, one of :data:`GOALS`).
+
+    ``speeds`` [m/s] are needed by ``max_real_part`` and by no other;
+    ``max_speed`` and ``step`` [m/s] are the critical-speed search's range and
+    grid (:meth:`bikerider.LinearModel.critical_speeds`)."""
+
+    name: str
+    goal: Literal["minimise", "maximise"] = "maximise"
+    speeds: tuple[float, ...] = ()
+    max_speed: float = 20.0
+    step: float = 0.01
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or self.name not in OBJECTIVES:
+            raise ValueError(
+                f"objective = {self.name!r:.80}: unknown; "
+                f"the objectives are {', '.join(OBJECTIVES)}"
+            )
+        if not isinstance(self.goal, str) or self.goal not in GOALS:
+            raise ValueError(f"goal = {self.goal!r:.80}: must be 'minimise' or 'maximise'")
+        object.__setattr__(self, "max_speed", _positive("max_speed", self.max_speed))
+        object.__setattr__(self, "step", _positive("step", self.step))
+        raw = self.speeds
+        if isinstance(raw, (str, bytes)):
+            raise ValueError(f"speeds = {raw!r:.80}: must be numbers [m/s]")
+        speeds = tuple(
+            float(v)
+            for v in np.atleast_1d(np.asarray(raw if raw is not None else (), dtype=np.float64))
+        )
+        if self.name == "max_real_part":
+            if not speeds:
+                raise ValueError("speeds = (): max_real_part needs the speeds it is taken at")
+            if not all(math.isfinite(v) and v >= 0.0 for v in speeds):
+                raise ValueError(f"speeds = {speeds!r:.80}: must be finite and non-negative")
+        elif speeds:
+            raise ValueError(f"speeds = {speeds!r:.80}: only max_real_part takes speeds")
+        object.__setattr__(self, "speeds", speeds)
+
+    def evaluate(self, parameters: WhippleParameters) -> float:
+        """The objective's value for a parameter set; NaN when it is undefined
+        (``weave_speed`` or ``capsize_speed`` of a bicycle without one). A
+        computation that fails raises."""
+        model = WhippleModel(parameters)
+        if self.name == "max_real_part":
+            return float(np.max(model.eigenvalues(np.asarray(self.speeds)).real))
+        found = model.critical_speeds(max_speed=self.max_speed, step=self.step)
+        if self.name == "weave_speed":
+            return math.nan if found.weave is None else found.weave
+        if self.name == "capsize_speed":
+            return math.nan if found.capsize is None else found.capsize
+        if found.weave is None:
+            return 0.0
+        top = self.max_speed if found.capsize is None else found.capsize
+        return max(top - found.weave, 0.0)
+
+    def cost(self, value: float) -> float:
+        """The value as a cost to be minimised: itself, or its negative when
+        maximised."""
+        return -value if self.goal == "maximise" else value
+
+
+ObjectiveLike = Objective | str
+
+
+def _objective(objective: Any) -> Objective:
+    if isinstance(objective, Objective):
+        return objective
+    if isinstance(objective, str):
+        return Objective(objective)
+    raise TypeError(
+        f"objective = {objective!r:.80}: must be an Objective or one of {', '.join(OBJECTIVES)}"
+    )
+
+
+def _space(space: Any) -> DesignSpace:
+    if not isinstance(space, DesignSpace):
+        raise TypeError(
+            f"space = {space!r:.80}: must be a bikerider.design.DesignSpace, "
+            f"got {type(space).__name__}"
+        )
+    return space
+
+
+@dataclass(frozen=True)
+class OptimisationResult:
+    """The best candidate found, and how it was found."""
+
+    #: The best candidate's values by variable name, in the space's order.
+    values: dict[str, float]
+    #: The best candidate's values as an array, in the space's order.
+    x: NDArray[np.float64]
+    #: The best candidate.
+    parameters: WhippleParameters
+    #: The objective's value at the best candidate (not the cost: a maximised
+    #: objective's value is positive when its cost is negative).
+    value: float
+    #: The objective.
+    objective: Objective
+    #: Best value so far after each generation (empty for a grid search).
+    history: NDArray[np.float64]
+    #: Candidates evaluated.
+    evaluations: int
+    #: Of those, the infeasible ones and those whose objective failed or was
+    #: undefined (each given :data:`PENALTY`).
+    infeasible: int
+    #: ``"differential_evolution"`` or ``"grid_search"``.
+    method: str
+    #: The optimiser's message.
+    message: str = ""
+    #: A grid search's axes, one array per variable (empty otherwise).
+    grid: tuple[NDArray[np.float64], ...] = field(default=())
+    #: A grid search's objective values, shape (len(axis), ...) in the order of
+    #: the variables, NaN where infeasible or failing (empty otherwise).
+    grid_values: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+
+
+class _Counter:
+    """The cost of candidates, counting evaluations and failures; an infeasible
+    or failing candidate costs :data:`PENALTY`."""
+
+    def __init__(self, space: DesignSpace, objective: Objective) -> None:
+        self.space = space
+        self.objective = objective
+        self.evaluations = 0
+        self.infeasible = 0
+        self.best_cost = math.inf
+        self.best_x: NDArray[np.float64] | None = None
+
+    def value(self, x: NDArray[np.float64]) -> float:
+        """The objective's value at x, NaN when infeasible or failing."""
+        self.evaluations += 1
+        value = math.nan
+        if self.space.is_feasible(x):
+            try:
+                value = self.objective.evaluate(self.space.apply(x))
+            except (ValueError, ArithmeticError):
+                value = math.nan
+        if not math.isfinite(value):
+            self.infeasible += 1
+            return math.nan
+        cost = self.objective.cost(value)
+        if cost < self.best_cost:
+            self.best_cost = cost
+            self.best_x = np.array(x, dtype=np.float64)
+        return value
+
+    def cost(self, x: NDArray[np.float64]) -> float:
+        value = self.value(x)
+        return PENALTY if math.isnan(value) else self.objective.cost(value)
+
+    def result(self, method: str, message: str = "", **extra: Any) -> OptimisationResult:
+        if self.best_x is None:
+            raise ValueError(
+                f"objective = {self.objective.name!r}: undefined or failing for every one of "
+                f"the {self.evaluations} candidates evaluated"
+            )
+        x = self.best_x
+        return OptimisationResult(
+            values=dict(zip(self.space.names, (float(v) for v in x), strict=True)),
+            x=x,
+            parameters=self.space.apply(x),
+            value=self.objective.cost(self.best_cost),
+            objective=self.objective,
+            evaluations=self.evaluations,
+            infeasible=self.infeasible,
+            method=method,
+            message=message,
+            **({"history": np.empty(0)} | extra),
+        )
+
+
+def _integer(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} = {value!r:.80}: must be an integer")
+    if int(value) < minimum:
+        raise ValueError(f"{name} = {value!r}: must be at least {minimum}")
+    return int(value)
+
+
+def optimise(
+    space: DesignSpace,
+    objective: ObjectiveLike,
+    method: str = "differential_evolution",
+    seed: int = 0,
+    maxiter: int = 100,
+    polish: bool = True,
+    popsize: int = 15,
+    tol: float = 0.01,
+) -> OptimisationResult:
+    """The best candidate of ``space`` for ``objective`` (an :class:`Objective`
+    or an objective's name, then maximised).
+
+    ``method`` is ``"differential_evolution"`` (SciPy's, with ``seed``,
+    ``maxiter``, ``popsize``, ``tol`` and ``polish`` passed on; one worker, so a
+    seed gives the same result every time). Needs SciPy (``bikerider[interop]``).
+    """
+    space = _space(space)
+    goal = _objective(objective)
+    if not isinstance(method, str) or method not in _METHODS:
+        raise ValueError(f"method = {method!r:.80}: must be one of {', '.join(_METHODS)}")
+    seed = _integer("seed", seed, 0)
+    maxiter = _integer("maxiter", maxiter, 1)
+    popsize = _integer("popsize", popsize, 1)
+    tol = _positive("tol", tol)
+    if not isinstance(polish, bool):
+        raise TypeError(f"polish = {polish!r:.80}: must be True or False")
+    scipy_optimize = _scipy_optimize()
+    counter = _Counter(space, goal)
+    history: list[float] = []
+
+    def record(intermediate_result: Any) -> None:
+        history.append(goal.cost(counter.best_cost) if counter.best_x is not None else math.nan)
+
+    found = scipy_optimize.differential_evolution(
+        counter.cost,
+        bounds=[tuple(b) for b in space.bounds.tolist()],
+        rng=np.random.default_rng(seed),
+        maxiter=maxiter,
+        popsize=popsize,
+        tol=tol,
+        polish=polish,
+        callback=record,
+        workers=1,
+        updating="immediate",
+    )
+    return counter.result(
+        "differential_evolution",
+        str(found.message),
+        history=np.asarray(history, dtype=np.float64),
+    )
+
+
+def grid_search(
+    space: DesignSpace,
+    objective: ObjectiveLike,
+    points_per_variable: int | Sequence[int],
+) -> OptimisationResult:
+    """The best point of a grid spanning the bounds of ``space``, with
+    ``points_per_variable`` points (≥ 2, one number for every variable or one
+    per variable) evenly spaced from lower to upper bound inclusive, and every
+    point's value (``grid_values``, NaN where infeasible or failing)."""
+    space = _space(space)
+    goal = _objective(objective)
+    n_vars = len(space.names)
+    if isinstance(points_per_variable, Sequence) and not isinstance(points_per_variable, str):
+        counts = [_integer("points_per_variable", n, 2) for n in points_per_variable]
+        if len(counts) != n_vars:
+            raise ValueError(
+                f"points_per_variable = {points_per_variable!r:.80}: must be one number "
+                f"or {n_vars} (one per variable)"
+            )
+    else:
+        counts = [_integer("points_per_variable", points_per_variable, 2)] * n_vars
+    axes = tuple(
+        np.linspace(lo, hi, n) for (lo, hi), n in zip(space.bounds.tolist(), counts, strict=True)
+    )
+    counter = _Counter(space, goal)
+    values = np.full(counts, np.nan)
+    for index in np.ndindex(*counts):
+        x = np.array([axis[i] for axis, i in zip(axes, index, strict=True)])
+        values[index] = counter.value(x)
+    return counter.result("grid_search", grid=axes, grid_values=values)

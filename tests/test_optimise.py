@@ -1,0 +1,168 @@
+"""bikerider.optimise: open-loop objectives checked against the published
+benchmark speeds and a NumPy reference, the optimiser against a dense grid
+search (issue 20's study (1): the widest self-stable speed range over head
+angle and fork offset), penalties counted, bad input named."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bikerider import WhippleModel, WhippleParameters, design, optimise
+from bikerider.reference import design as ref_design
+from bikerider.reference import whipple as ref_whipple
+
+pytest.importorskip("scipy")
+
+BENCH = WhippleParameters.benchmark()
+# Meijaard et al. (2007), Table 2: the benchmark's weave and capsize speeds.
+WEAVE, CAPSIZE = 4.292382536341, 6.024262015388
+# Study (1): head angle 60–80° (road and city bicycles lie within it, the
+# benchmark's 72° mid-way) and fork offset 0–0.08 m (straight to strongly raked).
+STUDY = {"head_angle": (math.radians(60.0), math.radians(80.0)), "fork_offset": (0.0, 0.08)}
+
+
+def study_space() -> design.DesignSpace:
+    return design.DesignSpace(BENCH, STUDY)
+
+
+def test_the_benchmarks_open_loop_objectives_are_the_published_speeds():
+    width = optimise.Objective("stable_range_width").evaluate(BENCH)
+    assert width == pytest.approx(CAPSIZE - WEAVE, abs=1e-9)
+    assert optimise.Objective("weave_speed").evaluate(BENCH) == pytest.approx(WEAVE, abs=1e-9)
+    assert optimise.Objective("capsize_speed").evaluate(BENCH) == pytest.approx(CAPSIZE, abs=1e-9)
+    # Stable between the two speeds, unstable outside: the largest real part
+    # changes sign there.
+    below = optimise.Objective("max_real_part", speeds=(WEAVE - 0.01,)).evaluate(BENCH)
+    inside = optimise.Objective("max_real_part", speeds=(5.0,)).evaluate(BENCH)
+    above = optimise.Objective("max_real_part", speeds=(CAPSIZE + 0.01, 3.0)).evaluate(BENCH)
+    assert below > 0 > inside and above > 0
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    head=st.floats(math.radians(60.0), math.radians(80.0)),
+    offset=st.floats(0.0, 0.08),
+)
+def test_objectives_agree_with_the_numpy_reference(head, offset):
+    params = design.DesignSpace(BENCH, STUDY).apply([head, offset])
+    ref = ref_design.with_geometry(BENCH.as_dict(), head_angle=head, fork_offset=offset)
+    speeds = np.arange(0.0, 20.0, 0.01)
+    real = np.array(
+        [np.linalg.eigvals(ref_whipple.state_space(ref, v)[0]).real.max() for v in speeds]
+    )
+    stable = speeds[real < 0]
+    width = optimise.Objective("stable_range_width").evaluate(params)
+    if stable.size == 0:
+        assert width == 0.0
+    else:
+        # One interval in this space; sampled at 0.01 m/s.
+        assert width == pytest.approx(stable[-1] - stable[0], abs=0.02)
+    at = (2.0, 5.0, 7.5)
+    expected = max(np.linalg.eigvals(ref_whipple.state_space(ref, v)[0]).real.max() for v in at)
+    got = optimise.Objective("max_real_part", speeds=at).evaluate(params)
+    assert got == pytest.approx(expected, rel=1e-8, abs=1e-10)
+
+
+def test_study_1_the_optimum_agrees_with_a_dense_grid_search():
+    space = study_space()
+    points = 41
+    grid = optimise.grid_search(space, "stable_range_width", points)
+    assert grid.evaluations == points**2 and grid.infeasible == 0
+    assert grid.value == np.nanmax(grid.grid_values)
+    found = optimise.optimise(space, "stable_range_width", seed=3, maxiter=60)
+    steps = [(hi - lo) / (points - 1) for lo, hi in STUDY.values()]
+    for name, step in zip(STUDY, steps, strict=True):
+        assert abs(found.values[name] - grid.values[name]) <= step, name
+    # No grid point beats the optimiser, and the optimum is no worse than the
+    # best grid point by more than the grid's resolution allows.
+    assert found.value >= grid.value - 1e-9
+    assert found.value > optimise.Objective("stable_range_width").evaluate(BENCH) + 1.0
+    # The result is the candidate it names, and its value is that candidate's.
+    g = design.geometry(found.parameters)
+    assert g.head_angle == pytest.approx(found.values["head_angle"], abs=1e-12)
+    assert g.fork_offset == pytest.approx(found.values["fork_offset"], abs=1e-12)
+    crit = WhippleModel(found.parameters).critical_speeds()
+    assert crit.weave is not None and crit.capsize is not None
+    assert found.value == pytest.approx(crit.capsize - crit.weave, abs=1e-12)
+    assert found.history.size >= 1 and np.all(np.diff(found.history) >= 0)
+    assert found.history[-1] <= found.value
+    assert found.evaluations > found.history.size and found.infeasible == 0
+
+
+def test_a_fixed_seed_gives_bit_identical_results():
+    space = study_space()
+    runs = [
+        optimise.optimise(space, "stable_range_width", seed=7, maxiter=8, popsize=6)
+        for _ in range(2)
+    ]
+    first, second = runs
+    np.testing.assert_array_equal(first.x, second.x)
+    np.testing.assert_array_equal(first.history, second.history)
+    assert first.value == second.value and first.evaluations == second.evaluations
+    other = optimise.optimise(space, "stable_range_width", seed=8, maxiter=8, popsize=6)
+    assert other.evaluations != first.evaluations or not np.array_equal(other.x, first.x)
+
+
+def test_minimising_and_maximising_are_the_grids_extremes():
+    space = study_space()
+    low = optimise.grid_search(space, optimise.Objective("weave_speed", "minimise"), [5, 4])
+    high = optimise.grid_search(space, optimise.Objective("weave_speed", "maximise"), [5, 4])
+    np.testing.assert_array_equal(low.grid_values, high.grid_values)
+    assert low.grid_values.shape == (5, 4)
+    assert low.value == np.nanmin(low.grid_values) < high.value == np.nanmax(high.grid_values)
+    assert low.value == optimise.Objective("weave_speed").evaluate(low.parameters)
+
+
+def test_infeasible_candidates_are_penalised_counted_and_reported():
+    # A rear body mass at or below zero is no bicycle: those candidates are
+    # refused by is_feasible and counted, never dropped.
+    space = design.DesignSpace(BENCH, {"mB": (-40.0, 80.0), "fork_offset": (0.0, 0.06)})
+    grid = optimise.grid_search(space, "capsize_speed", [7, 3])
+    refused = [not space.is_feasible([m, d]) for m in grid.grid[0] for d in grid.grid[1]]
+    assert sum(refused) == grid.infeasible > 0
+    assert np.isnan(grid.grid_values).sum() == grid.infeasible
+    found = optimise.optimise(space, "capsize_speed", seed=0, maxiter=5, popsize=5)
+    assert found.infeasible > 0 and space.is_feasible(found.x)
+    assert found.values["mB"] > 0
+
+
+def test_an_objective_undefined_everywhere_is_an_error_naming_it():
+    space = design.DesignSpace(BENCH, {"mB": (-40.0, -10.0)})
+    with pytest.raises(ValueError, match="objective = 'weave_speed'.*every one of the 4"):
+        optimise.grid_search(space, "weave_speed", 4)
+    with pytest.raises(ValueError, match="objective = 'stable_range_width'"):
+        optimise.optimise(space, "stable_range_width", maxiter=2, popsize=3, polish=False)
+
+
+def test_bad_input_is_named():
+    space = study_space()
+    with pytest.raises(ValueError, match="objective = 'stability'"):
+        optimise.optimise(space, "stability")
+    with pytest.raises(ValueError, match="objective = 'stability'"):
+        optimise.Objective("stability")
+    with pytest.raises(ValueError, match="goal = 'largest'"):
+        optimise.Objective("weave_speed", "largest")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="space = .*DesignSpace"):
+        optimise.optimise(STUDY, "weave_speed")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="space = "):
+        optimise.grid_search(BENCH, "weave_speed", 3)  # type: ignore[arg-type]
+    for seed in (1.5, "1", None, True):
+        with pytest.raises(TypeError, match="seed = "):
+            optimise.optimise(space, "weave_speed", seed=seed)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="method = 'nelder-mead'"):
+        optimise.optimise(space, "weave_speed", method="nelder-mead")
+    with pytest.raises(TypeError, match="objective = 3"):
+        optimise.optimise(space, 3)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="max_real_part needs the speeds"):
+        optimise.Objective("max_real_part")
+    with pytest.raises(ValueError, match="only max_real_part takes speeds"):
+        optimise.Objective("weave_speed", speeds=(3.0,))
+    with pytest.raises(ValueError, match="points_per_variable = 1"):
+        optimise.grid_search(space, "weave_speed", 1)
+    with pytest.raises(ValueError, match="one number or 2"):
+        optimise.grid_search(space, "weave_speed", [3, 3, 3])
