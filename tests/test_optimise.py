@@ -41,6 +41,9 @@ def test_the_benchmarks_open_loop_objectives_are_the_published_speeds():
     inside = optimise.Objective("max_real_part", speeds=(5.0,)).evaluate(BENCH)
     above = optimise.Objective("max_real_part", speeds=(CAPSIZE + 0.01, 3.0)).evaluate(BENCH)
     assert below > 0 > inside and above > 0
+    # A range still open at the top of the search is measured up to it.
+    short = optimise.Objective("stable_range_width", max_speed=5.5).evaluate(BENCH)
+    assert short == pytest.approx(5.5 - WEAVE, abs=1e-9)
 
 
 @settings(max_examples=20, deadline=None)
@@ -74,6 +77,13 @@ def test_study_1_the_optimum_agrees_with_a_dense_grid_search():
     grid = optimise.grid_search(space, "stable_range_width", points)
     assert grid.evaluations == points**2 and grid.infeasible == 0
     assert grid.value == np.nanmax(grid.grid_values)
+    # Where the range exists it narrows with either variable (both reduce the
+    # trail), so the optimum is the corner of the largest trail (docs/design.rst).
+    width = grid.grid_values
+    exists = width > 0
+    assert np.all(np.diff(width, axis=0)[exists[1:] & exists[:-1]] < 0)
+    assert np.all(np.diff(width, axis=1)[exists[:, 1:] & exists[:, :-1]] < 0)
+    assert (grid.values["head_angle"], grid.values["fork_offset"]) == (STUDY["head_angle"][0], 0.0)
     found = optimise.optimise(space, "stable_range_width", seed=3, maxiter=60)
     steps = [(hi - lo) / (points - 1) for lo, hi in STUDY.values()]
     for name, step in zip(STUDY, steps, strict=True):
@@ -160,6 +170,11 @@ def test_bad_input_is_named():
         optimise.optimise(space, 3)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="max_real_part needs the speeds"):
         optimise.Objective("max_real_part")
+    for speeds in ("fast", [[1.0, 2.0]], (float("nan"),), (-1.0,)):
+        with pytest.raises(ValueError, match="speeds = "):
+            optimise.Objective("max_real_part", speeds=speeds)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="max_speed = "):
+        optimise.Objective("weave_speed", max_speed=-1.0)
     with pytest.raises(ValueError, match="only max_real_part takes speeds"):
         optimise.Objective("weave_speed", speeds=(3.0,))
     with pytest.raises(ValueError, match="points_per_variable = 1"):

@@ -33,6 +33,7 @@ naming it.
 
 from __future__ import annotations
 
+import inspect
 import math
 import numbers
 from collections.abc import Sequence
@@ -119,10 +120,13 @@ class Objective:
         raw = self.speeds
         if isinstance(raw, (str, bytes)):
             raise ValueError(f"speeds = {raw!r:.80}: must be numbers [m/s]")
-        speeds = tuple(
-            float(v)
-            for v in np.atleast_1d(np.asarray(raw if raw is not None else (), dtype=np.float64))
-        )
+        try:
+            array = np.atleast_1d(np.asarray(raw if raw is not None else (), dtype=np.float64))
+        except (TypeError, ValueError):
+            raise ValueError(f"speeds = {raw!r:.80}: must be numbers [m/s]") from None
+        if array.ndim != 1:
+            raise ValueError(f"speeds = {raw!r:.80}: must be a sequence of speeds [m/s]")
+        speeds = tuple(float(v) for v in array)
         if self.name == "max_real_part":
             if not speeds:
                 raise ValueError("speeds = (): max_real_part needs the speeds it is taken at")
@@ -244,7 +248,14 @@ class _Counter:
         value = self.value(x)
         return PENALTY if math.isnan(value) else self.objective.cost(value)
 
-    def result(self, method: str, message: str = "", **extra: Any) -> OptimisationResult:
+    def result(
+        self,
+        method: str,
+        message: str = "",
+        history: NDArray[np.float64] | None = None,
+        grid: tuple[NDArray[np.float64], ...] = (),
+        grid_values: NDArray[np.float64] | None = None,
+    ) -> OptimisationResult:
         if self.best_x is None:
             raise ValueError(
                 f"objective = {self.objective.name!r}: undefined or failing for every one of "
@@ -261,7 +272,9 @@ class _Counter:
             infeasible=self.infeasible,
             method=method,
             message=message,
-            **({"history": np.empty(0)} | extra),
+            history=np.empty(0) if history is None else history,
+            grid=grid,
+            grid_values=np.empty(0) if grid_values is None else grid_values,
         )
 
 
@@ -304,13 +317,17 @@ def optimise(
     counter = _Counter(space, goal)
     history: list[float] = []
 
-    def record(intermediate_result: Any) -> None:
+    def record(*_: Any, **__: Any) -> None:
+        # Called after each generation (in either of SciPy's callback forms).
         history.append(goal.cost(counter.best_cost) if counter.best_x is not None else math.nan)
 
+    # SciPy 1.15 names the generator ``rng``; earlier versions ``seed``.
+    signature = inspect.signature(scipy_optimize.differential_evolution)
+    generator = "rng" if "rng" in signature.parameters else "seed"
     found = scipy_optimize.differential_evolution(
         counter.cost,
         bounds=[tuple(b) for b in space.bounds.tolist()],
-        rng=np.random.default_rng(seed),
+        **{generator: np.random.default_rng(seed)},
         maxiter=maxiter,
         popsize=popsize,
         tol=tol,
