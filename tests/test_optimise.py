@@ -181,3 +181,30 @@ def test_bad_input_is_named():
         optimise.grid_search(space, "weave_speed", 1)
     with pytest.raises(ValueError, match="one number or 2"):
         optimise.grid_search(space, "weave_speed", [3, 3, 3])
+
+
+def test_an_interior_optimum_is_where_two_modes_are_equally_damped():
+    # The largest real part at 5 m/s over the fork offset (head angle 72°) is
+    # least where the capsize root and the weave pair have the same real part,
+    # a kink inside the bounds: found here independently by a root search on
+    # the NumPy reference, then by the optimiser and a grid.
+    from scipy.optimize import brentq
+
+    def gap(offset: float) -> float:
+        ref = ref_design.with_geometry(BENCH.as_dict(), fork_offset=offset)
+        values = np.linalg.eigvals(ref_whipple.state_space(ref, 5.0)[0])
+        pair = values[np.abs(values.imag) > 1e-9].real.max()
+        root = values[np.abs(values.imag) <= 1e-9].real.max()
+        return float(root - pair)
+
+    expected = brentq(gap, 0.0, 0.03, xtol=1e-12)
+    assert 0.0 < expected < 0.08
+    space = design.DesignSpace(BENCH, {"fork_offset": (0.0, 0.08)})
+    least = optimise.Objective("max_real_part", "minimise", speeds=(5.0,))
+    points = 161
+    grid = optimise.grid_search(space, least, points)
+    found = optimise.optimise(space, least, seed=0, maxiter=60)
+    assert abs(grid.values["fork_offset"] - expected) <= 0.08 / (points - 1)
+    assert found.values["fork_offset"] == pytest.approx(expected, abs=1e-6)
+    assert found.value <= grid.value
+    assert found.history[-1] >= found.value
