@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .design import DesignSpace
-from .models import WhippleModel
+from .models import LinearModel, WhippleModel
 from .parameters import WhippleParameters
 
 __all__ = [
@@ -71,6 +71,8 @@ GOALS: tuple[str, ...] = ("minimise", "maximise")
 PENALTY: float = 1.0e9
 
 _METHODS = ("differential_evolution",)
+# The critical-speed search's defaults are the models' (one definition).
+_SEARCH = inspect.signature(LinearModel.critical_speeds).parameters
 
 
 def _scipy_optimize() -> Any:
@@ -104,8 +106,8 @@ class Objective:
     name: str
     goal: Literal["minimise", "maximise"] = "maximise"
     speeds: tuple[float, ...] = ()
-    max_speed: float = 20.0
-    step: float = 0.01
+    max_speed: float = _SEARCH["max_speed"].default
+    step: float = _SEARCH["step"].default
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or self.name not in OBJECTIVES:
