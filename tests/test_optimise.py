@@ -1,6 +1,6 @@
 """bikerider.optimise: open-loop objectives checked against the published
 benchmark speeds and a NumPy reference, the optimiser against a dense grid
-search (issue 20's study (1): the widest self-stable speed range over head
+search (the first worked study of docs/design.rst: the widest self-stable speed range over head
 angle and fork offset), penalties counted, bad input named."""
 
 from __future__ import annotations
