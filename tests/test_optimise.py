@@ -208,3 +208,207 @@ def test_an_interior_optimum_is_where_two_modes_are_equally_damped():
     assert found.values["fork_offset"] == pytest.approx(expected, abs=1e-6)
     assert found.value <= grid.value
     assert found.history[-1] >= found.value
+
+
+# Study (2) of docs/design.rst: the paper's rider's peak steer torque in the
+# cosine lane change at 4 m/s, over head angle, fork offset and front-frame mass,
+# subject to the bicycle being self-stable at 5 m/s. The metrics have no RMS
+# steer torque, so the peak is minimised.
+LANE = optimise.ClosedLoopObjective("peak_steer_torque", ["lane_change"], [4.0], self_stable_at=5.0)
+STUDY_2 = {
+    "head_angle": (math.radians(66.0), math.radians(84.0)),
+    "fork_offset": (0.0, 0.08),
+    "front_frame.mass_scale": (0.5, 2.0),
+}
+
+
+def lane_metrics(params: WhippleParameters, speed: float = 4.0, rider: str = "rider"):
+    from bikerider.crossover import CrossoverRider
+    from bikerider.paths import lane_change
+    from bikerider.rider import Rider
+    from bikerider.simulate import simulate
+
+    who = Rider() if rider == "rider" else CrossoverRider()
+    result = simulate(
+        WhippleModel(params), who, lane_change(speed=speed), dt=0.01, integrator="exact"
+    )
+    return result.metrics
+
+
+def test_a_closed_loop_objective_is_the_simulations_metric_aggregated():
+    # Computed independently by simulate (with histories) run by run.
+    runs = [lane_metrics(BENCH, v, rider) for rider in ("rider", "crossover") for v in (4.0, 6.0)]
+    assert all(m.status == "completed" for m in runs)
+    for i, rider in enumerate(("rider", "crossover")):
+        peaks = [m.peak_steer_torque for m in runs[2 * i : 2 * i + 2]]
+        for aggregate, expected in (("mean", np.mean(peaks)), ("max", max(peaks))):
+            objective = optimise.ClosedLoopObjective(
+                "peak_steer_torque",
+                [("lane_change", {})],
+                [4.0, 6.0],
+                rider=rider,  # type: ignore[arg-type]
+                aggregate=aggregate,  # type: ignore[arg-type]
+            )
+            assert objective.assess(BENCH) == (pytest.approx(expected, rel=1e-12), "")
+    deviation = optimise.ClosedLoopObjective("rms_lateral_deviation", "lane_change", 4.0)
+    assert deviation.evaluate(BENCH) == pytest.approx(runs[0].rms_lateral_deviation, rel=1e-12)
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    head=st.floats(math.radians(60.0), math.radians(80.0)),
+    offset=st.floats(0.0, 0.08),
+    speed=st.floats(1.0, 8.0),
+)
+def test_the_self_stability_constraint_agrees_with_the_numpy_reference(head, offset, speed):
+    params = study_space().apply([head, offset])
+    ref = ref_design.with_geometry(BENCH.as_dict(), head_angle=head, fork_offset=offset)
+    largest = np.linalg.eigvals(ref_whipple.state_space(ref, speed)[0]).real.max()
+    if abs(largest) < 1e-9:
+        return  # on the boundary: either answer is right
+    objective = optimise.ClosedLoopObjective("peak_roll", "lane_change", 4.0, self_stable_at=speed)
+    value, reason = objective.assess(params)
+    if largest < 0:
+        assert reason == "" and math.isfinite(value)
+    else:
+        assert math.isnan(value) and reason == f"not self-stable at {speed:g} m/s"
+
+
+def test_infeasible_closed_loop_candidates_are_counted_with_their_reasons():
+    # The benchmark is not self-stable below its weave speed (4.29 m/s).
+    value, reason = optimise.ClosedLoopObjective(
+        "peak_steer_torque", "lane_change", 4.0, self_stable_at=3.0
+    ).assess(BENCH)
+    assert math.isnan(value) and reason == "not self-stable at 3 m/s"
+    # The crossover rider's gains have no solution at 2 m/s on the benchmark.
+    slow = optimise.ClosedLoopObjective("peak_steer_torque", "lane_change", 2.0, rider="crossover")
+    value, reason = slow.assess(BENCH)
+    assert math.isnan(value) and reason.startswith("crossover in lane_change at 2 m/s: ")
+    space = design.DesignSpace(BENCH, {"head_angle": STUDY_2["head_angle"]})
+    grid = optimise.grid_search(space, LANE, 7)
+    stable = [
+        WhippleModel(space.apply([h])).eigenvalues(np.array([5.0])).real.max() < 0
+        for h in grid.grid[0]
+    ]
+    assert grid.infeasible == stable.count(False) > 0
+    assert grid.reasons == {"not self-stable at 5 m/s": grid.infeasible}
+    assert np.isnan(grid.grid_values[~np.array(stable)]).all()
+
+
+@pytest.mark.parametrize("suffix", [".json", ".toml", ".yaml", ".txt"])
+def test_the_written_optimum_reads_back_exactly(tmp_path, suffix):
+    if suffix == ".yaml":
+        pytest.importorskip("yaml")
+    space = design.DesignSpace(BENCH, STUDY)
+    found = optimise.grid_search(space, "stable_range_width", 3)
+    path = tmp_path / f"optimum{suffix}"
+    found.write(path)
+    read = WhippleParameters.from_file(path)
+    assert read.as_dict() == found.parameters.as_dict()
+    assert set(read.as_dict()) == set(BENCH.as_dict()) and len(read.as_dict()) == 26
+
+
+def test_study_2_least_steer_torque_in_a_lane_change_subject_to_self_stability(tmp_path):
+    space = design.DesignSpace(BENCH, STUDY_2)
+    found = optimise.optimise(space, LANE, seed=0, maxiter=30, popsize=8)
+    assert found.infeasible > 0
+    assert found.reasons == {"not self-stable at 5 m/s": found.infeasible}
+    # Re-evaluated from its written parameter file by simulate, the optimum's
+    # value is the one reported; it is self-stable at 5 m/s and beats the
+    # benchmark (0.0999 N m) by nearly half.
+    path = tmp_path / "optimum.json"
+    found.write(path)
+    written = WhippleParameters.from_file(path)
+    metrics = lane_metrics(written)
+    assert metrics.status == "completed"
+    assert metrics.peak_steer_torque == pytest.approx(found.value, rel=1e-12)
+    assert WhippleModel(written).eigenvalues(np.array([5.0])).real.max() < 0
+    benchmark = lane_metrics(BENCH).peak_steer_torque
+    assert found.value < 0.6 * benchmark
+    # Two variables sit on a bound, with the sign that holds them there (the
+    # objective rises into the space from the bound): the least fork offset and
+    # the heaviest front frame. The head angle is interior.
+    assert found.values["fork_offset"] == 0.0
+    assert found.values["front_frame.mass_scale"] == 2.0
+    lower, upper = STUDY_2["head_angle"]
+    assert lower + 0.01 < found.values["head_angle"] < upper - 0.01
+    step = 1.0e-4
+    sens = optimise.sensitivities(found, space, step=step)
+    assert sens.names == space.names and sens.scheme == ("central", "forward", "backward")
+    np.testing.assert_array_equal(sens.step, [step] * 3)
+    d_head, d_offset, d_mass = sens.gradient
+    assert d_offset > 0 and d_mass < 0
+    # At an interior minimum the derivative is f'' Δx, Δx the optimiser's
+    # distance from the true minimum (its L-BFGS-B polish converges far below
+    # 1e-4 rad = 0.006°), plus the O(h²) error of the central difference. So
+    # |f'| must be below f'' × 1e-4 rad, f'' > 0 measured here by a second
+    # difference 0.01 rad wide; and far below the derivative at the benchmark's
+    # head angle, where the head angle is not optimal.
+    x = found.x
+    wide = 0.01
+    values = [LANE.evaluate(space.apply(x + np.array([s * wide, 0.0, 0.0]))) for s in (-1, 0, 1)]
+    curvature = (values[0] - 2 * values[1] + values[2]) / wide**2
+    assert curvature > 0
+    assert abs(d_head) < curvature * 1e-4
+    benchmark_head = design.DesignSpace(BENCH, {"head_angle": STUDY_2["head_angle"]})
+    reference = optimise.sensitivities(
+        [math.radians(72.0)], benchmark_head, LANE, step=step
+    ).gradient[0]
+    assert abs(d_head) < 1e-3 * abs(reference)
+
+
+def test_sensitivities_are_the_derivatives_of_a_known_objective():
+    # The largest real part at 5 m/s over the fork offset, away from the kink,
+    # against a central difference of the NumPy reference.
+    space = design.DesignSpace(BENCH, {"fork_offset": (0.0, 0.08)})
+    least = optimise.Objective("max_real_part", "minimise", speeds=(5.0,))
+    h = 1e-5
+
+    def reference(offset: float) -> float:
+        ref = ref_design.with_geometry(BENCH.as_dict(), fork_offset=offset)
+        return float(np.linalg.eigvals(ref_whipple.state_space(ref, 5.0)[0]).real.max())
+
+    for offset, scheme in ((0.0, "forward"), (0.04, "central"), (0.08, "backward")):
+        sens = optimise.sensitivities([offset], space, least, step=h)
+        assert sens.scheme == (scheme,)
+        up = min(offset + h, 0.08)
+        down = max(offset - h, 0.0)
+        expected = (reference(up) - reference(down)) / (up - down)
+        assert sens.gradient[0] == pytest.approx(expected, rel=1e-6)
+
+
+def test_closed_loop_bad_input_is_named():
+    with pytest.raises(ValueError, match="metric = 'rms_steer_torque'"):
+        optimise.ClosedLoopObjective("rms_steer_torque", "lane_change", 4.0)
+    with pytest.raises(ValueError, match="manoeuvre = 'slalom'"):
+        optimise.ClosedLoopObjective("peak_roll", "slalom", 4.0)
+    with pytest.raises(ValueError, match="offset = "):
+        optimise.ClosedLoopObjective("peak_roll", [("lane_change", {"offset": -1.0})], 4.0)
+    with pytest.raises(ValueError, match="its speed is set by speeds"):
+        optimise.ClosedLoopObjective("peak_roll", [("lane_change", {"speed": 3.0})], 4.0)
+    with pytest.raises(ValueError, match="speeds = "):
+        optimise.ClosedLoopObjective("peak_roll", "lane_change", [])
+    with pytest.raises(ValueError, match="speeds = "):
+        optimise.ClosedLoopObjective("peak_roll", "lane_change", -4.0)
+    with pytest.raises(ValueError, match="rider = 'hess'"):
+        optimise.ClosedLoopObjective("peak_roll", "lane_change", 4.0, rider="hess")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="aggregate = 'median'"):
+        optimise.ClosedLoopObjective("peak_roll", "lane_change", 4.0, aggregate="median")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="plant = 'detailed'"):
+        optimise.ClosedLoopObjective("peak_roll", "lane_change", 4.0, plant="detailed")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="self_stable_at = "):
+        optimise.ClosedLoopObjective("peak_roll", "lane_change", 4.0, self_stable_at=0.0)
+    with pytest.raises(ValueError, match="integrator = 'euler'"):
+        optimise.ClosedLoopObjective("peak_roll", "lane_change", 4.0, integrator="euler")
+    space = study_space()
+    found = optimise.grid_search(space, "stable_range_width", 2)
+    with pytest.raises(ValueError, match="step = "):
+        optimise.sensitivities(found, space, step=[1e-3] * 3)
+    with pytest.raises(ValueError, match="step = "):
+        optimise.sensitivities(found, space, step="small")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="step = "):
+        optimise.sensitivities(found, space, step=0.0)
+    with pytest.raises(ValueError, match="objective = None"):
+        optimise.sensitivities([0.1, 0.01], space)
+    with pytest.raises(ValueError, match="result has 2 values"):
+        optimise.sensitivities(found, design.DesignSpace(BENCH, {"mB": (10.0, 90.0)}))

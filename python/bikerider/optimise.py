@@ -20,6 +20,18 @@ or one whose objective fails or is undefined is given a penalty, counted and
 reported in the result; an objective undefined for every candidate is an error
 naming it.
 
+A :class:`ClosedLoopObjective` is a metric of
+:func:`bikerider.simulate.simulate_metrics` (one of :data:`CLOSED_LOOP_METRICS`)
+for a rider — the paper's (:class:`bikerider.Rider`) or the crossover rider of
+Hess, Moore & Hubbard (2012) (:class:`bikerider.crossover.CrossoverRider`) —
+riding the candidate's Whipple model through manoeuvres of
+:mod:`bikerider.paths` (by function name and keyword options) at given speeds,
+aggregated by the mean or the maximum over the runs. A run that falls, diverges
+or loses the path, and a candidate not self-stable at ``self_stable_at``, is
+infeasible; the reasons are counted in :attr:`OptimisationResult.reasons`.
+:meth:`OptimisationResult.write` writes the best candidate's parameter file and
+:func:`sensitivities` differentiates an objective at the optimum.
+
 >>> import math
 >>> from bikerider import WhippleParameters, design, optimise
 >>> space = design.DesignSpace(
@@ -36,25 +48,32 @@ from __future__ import annotations
 import inspect
 import math
 import numbers
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from . import paths as _paths
 from .design import DesignSpace
 from .models import LinearModel, WhippleModel
-from .parameters import WhippleParameters
+from .parameters import PathLike, WhippleParameters
 
 __all__ = [
+    "AGGREGATES",
+    "CLOSED_LOOP_METRICS",
     "GOALS",
+    "RIDERS",
+    "ClosedLoopObjective",
+    "Sensitivities",
     "OBJECTIVES",
     "PENALTY",
     "Objective",
     "OptimisationResult",
     "grid_search",
     "optimise",
+    "sensitivities",
 ]
 
 #: The objectives' names.
@@ -161,16 +180,203 @@ class Objective:
         return -value if self.goal == "maximise" else value
 
 
-ObjectiveLike = Objective | str
+#: The metrics of :class:`bikerider.simulate.Metrics` a closed-loop objective can
+#: be (magnitudes: torques [N m], angles [rad], lengths [m]); the metrics have no
+#: RMS steer torque, so the steer-torque objective is its peak.
+CLOSED_LOOP_METRICS: tuple[str, ...] = (
+    "peak_steer_torque",
+    "peak_lean_torque",
+    "counter_steer_torque",
+    "peak_roll",
+    "peak_steer",
+    "max_lateral_deviation",
+    "rms_lateral_deviation",
+)
+#: How a closed-loop objective combines its runs.
+AGGREGATES: tuple[str, ...] = ("mean", "max")
+#: The riders of a closed-loop objective: the paper's :class:`bikerider.Rider`
+#: with its defaults (its internal model the candidate's own bicycle) or the
+#: crossover rider :class:`bikerider.crossover.CrossoverRider` (its gains designed
+#: on the candidate at each speed).
+RIDERS: tuple[str, ...] = ("rider", "crossover")
+# The manoeuvres a closed-loop objective can name: bikerider.paths' builders.
+_MANOEUVRES = (
+    "curve_entry",
+    "lane_change",
+    "s_bend",
+    "single_lane_change",
+    "double_lane_change",
+    "straight_with_impulse",
+)
 
 
-def _objective(objective: Any) -> Objective:
-    if isinstance(objective, Objective):
+def _speeds(raw: Any) -> tuple[float, ...]:
+    if isinstance(raw, (str, bytes)):
+        raise ValueError(f"speeds = {raw!r:.80}: must be numbers [m/s]")
+    try:
+        array = np.atleast_1d(np.asarray(raw, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise ValueError(f"speeds = {raw!r:.80}: must be numbers [m/s]") from None
+    if array.ndim != 1 or array.size == 0:
+        raise ValueError(f"speeds = {raw!r:.80}: must be a non-empty sequence of speeds [m/s]")
+    speeds = tuple(float(v) for v in array)
+    if not all(math.isfinite(v) and v > 0.0 for v in speeds):
+        raise ValueError(f"speeds = {speeds!r:.80}: must be finite and positive")
+    return speeds
+
+
+def _manoeuvres(raw: Any) -> tuple[tuple[str, tuple[tuple[str, Any], ...]], ...]:
+    if isinstance(raw, str):
+        raw = (raw,)
+    out = []
+    for item in raw:
+        name, options = (item, {}) if isinstance(item, str) else item
+        if not isinstance(name, str) or name not in _MANOEUVRES:
+            raise ValueError(
+                f"manoeuvre = {name!r:.80}: unknown; the manoeuvres are {', '.join(_MANOEUVRES)}"
+            )
+        if isinstance(options, Mapping):
+            options = tuple(sorted(options.items()))
+        options = tuple((str(k), v) for k, v in options)
+        if any(k == "speed" for k, _ in options):
+            raise ValueError(f"manoeuvre {name}: its speed is set by speeds, not an option")
+        # Built once here so that a bad option is named now, not as an
+        # infeasible candidate.
+        getattr(_paths, name)(**dict(options))
+        out.append((name, options))
+    if not out:
+        raise ValueError("manoeuvres = (): a closed-loop objective needs at least one")
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class ClosedLoopObjective:
+    """A closed-loop objective: ``metric`` (one of :data:`CLOSED_LOOP_METRICS`)
+    of :func:`bikerider.simulate.simulate_metrics`, for ``rider`` (one of
+    :data:`RIDERS`) riding the candidate's Whipple model through every one of
+    ``manoeuvres`` at every one of ``speeds`` [m/s], combined by ``aggregate``
+    (``"mean"`` or ``"max"`` over the runs); to be minimised by default.
+
+    A manoeuvre is the name of a :mod:`bikerider.paths` builder, or a pair
+    (name, options) of its keyword options other than ``speed``. The runs use
+    ``integrator`` and plant step ``dt`` [s] (default the exact discretisation at
+    the rider's 10 ms sample time). The plant is the Whipple model only
+    (``plant="whipple"``): the detailed model's rider and tyres are not design
+    variables of a :class:`~bikerider.design.DesignSpace`.
+
+    A candidate is infeasible — its value NaN, the reason kept — when it is not
+    self-stable at ``self_stable_at`` [m/s] (if given: the largest real part of
+    its Whipple model's eigenvalues there is not negative), or when a run falls,
+    diverges or loses the path (any status other than ``"completed"``), or when
+    the rider cannot be built for it (the crossover rider's gains have no
+    solution on that bicycle at that speed)."""
+
+    metric: str
+    manoeuvres: Any
+    speeds: Any
+    rider: Literal["rider", "crossover"] = "rider"
+    aggregate: Literal["mean", "max"] = "mean"
+    goal: Literal["minimise", "maximise"] = "minimise"
+    self_stable_at: float | None = None
+    plant: Literal["whipple"] = "whipple"
+    integrator: str = "exact"
+    dt: float = 0.01
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.metric, str) or self.metric not in CLOSED_LOOP_METRICS:
+            raise ValueError(
+                f"metric = {self.metric!r:.80}: unknown; "
+                f"the closed-loop metrics are {', '.join(CLOSED_LOOP_METRICS)}"
+            )
+        if not isinstance(self.rider, str) or self.rider not in RIDERS:
+            raise ValueError(f"rider = {self.rider!r:.80}: must be one of {', '.join(RIDERS)}")
+        if not isinstance(self.aggregate, str) or self.aggregate not in AGGREGATES:
+            raise ValueError(f"aggregate = {self.aggregate!r:.80}: must be 'mean' or 'max'")
+        if not isinstance(self.goal, str) or self.goal not in GOALS:
+            raise ValueError(f"goal = {self.goal!r:.80}: must be 'minimise' or 'maximise'")
+        if self.plant != "whipple":
+            raise ValueError(
+                f"plant = {self.plant!r:.80}: only 'whipple' (the candidate's Whipple model)"
+            )
+        if self.self_stable_at is not None:
+            object.__setattr__(
+                self, "self_stable_at", _positive("self_stable_at", self.self_stable_at)
+            )
+        from .simulate import INTEGRATORS
+
+        if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:
+            raise ValueError(
+                f"integrator = {self.integrator!r:.80}: must be one of {', '.join(INTEGRATORS)}"
+            )
+        object.__setattr__(self, "dt", _positive("dt", self.dt))
+        object.__setattr__(self, "speeds", _speeds(self.speeds))
+        object.__setattr__(self, "manoeuvres", _manoeuvres(self.manoeuvres))
+
+    @property
+    def name(self) -> str:
+        """The metric's name."""
+        return self.metric
+
+    def assess(self, parameters: WhippleParameters) -> tuple[float, str]:
+        """The objective's value for a parameter set and "" — or NaN and the
+        reason the candidate is infeasible."""
+        model = WhippleModel(parameters)
+        if self.self_stable_at is not None:
+            worst = float(np.max(model.eigenvalues(np.asarray([self.self_stable_at])).real))
+            if not worst < 0.0:
+                return math.nan, f"not self-stable at {self.self_stable_at:g} m/s"
+        from .crossover import CrossoverRider
+        from .rider import Rider
+        from .simulate import simulate_metrics
+
+        values = []
+        for name, options in self.manoeuvres:
+            for speed in self.speeds:
+                manoeuvre = getattr(_paths, name)(speed=speed, **dict(options))
+                rider = Rider() if self.rider == "rider" else CrossoverRider()
+                try:
+                    metrics = simulate_metrics(
+                        model, rider, manoeuvre, dt=self.dt, integrator=self.integrator
+                    )
+                except ValueError as error:
+                    # The crossover rider's gains cannot be designed on every
+                    # candidate (its loop-shaping criterion has no solution).
+                    return math.nan, f"{self.rider} in {name} at {speed:g} m/s: {error}"
+                if metrics.status != "completed":
+                    return math.nan, f"{metrics.status} in {name} at {speed:g} m/s"
+                values.append(float(getattr(metrics, self.metric)))
+        return (float(np.mean(values)) if self.aggregate == "mean" else max(values)), ""
+
+    def evaluate(self, parameters: WhippleParameters) -> float:
+        """The objective's value for a parameter set; NaN when the candidate is
+        infeasible (:meth:`assess` gives the reason)."""
+        return self.assess(parameters)[0]
+
+    def cost(self, value: float) -> float:
+        """The value as a cost to be minimised: itself, or its negative when
+        maximised."""
+        return -value if self.goal == "maximise" else value
+
+
+AnyObjective = Objective | ClosedLoopObjective
+ObjectiveLike = Objective | ClosedLoopObjective | str
+
+
+def _assess(objective: AnyObjective, parameters: WhippleParameters) -> tuple[float, str]:
+    if isinstance(objective, ClosedLoopObjective):
+        return objective.assess(parameters)
+    value = objective.evaluate(parameters)
+    return value, "" if math.isfinite(value) else f"{objective.name} undefined"
+
+
+def _objective(objective: Any) -> AnyObjective:
+    if isinstance(objective, (Objective, ClosedLoopObjective)):
         return objective
     if isinstance(objective, str):
         return Objective(objective)
     raise TypeError(
-        f"objective = {objective!r:.80}: must be an Objective or one of {', '.join(OBJECTIVES)}"
+        f"objective = {objective!r:.80}: must be an Objective, a ClosedLoopObjective "
+        f"or one of {', '.join(OBJECTIVES)}"
     )
 
 
@@ -197,7 +403,7 @@ class OptimisationResult:
     #: objective's value is positive when its cost is negative).
     value: float
     #: The objective.
-    objective: Objective
+    objective: AnyObjective
     #: Best value so far after each generation (empty for a grid search).
     history: NDArray[np.float64]
     #: Candidates evaluated.
@@ -214,17 +420,28 @@ class OptimisationResult:
     #: A grid search's objective values, shape (len(axis), ...) in the order of
     #: the variables, NaN where infeasible or failing (empty otherwise).
     grid_values: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    #: Why candidates were infeasible: reason → count (they sum to
+    #: :attr:`infeasible`).
+    reasons: dict[str, int] = field(default_factory=dict)
+
+    def write(self, path: PathLike) -> None:
+        """Writes the best candidate's parameter file, read back by
+        :meth:`bikerider.WhippleParameters.from_file`; the format follows the
+        suffix: ``.json``, ``.yaml``/``.yml``, ``.toml`` or BicycleParameters'
+        benchmark ``.txt`` (:meth:`bikerider.WhippleParameters.to_file`)."""
+        self.parameters.to_file(path)
 
 
 class _Counter:
     """The cost of candidates, counting evaluations and failures; an infeasible
     or failing candidate costs :data:`PENALTY`."""
 
-    def __init__(self, space: DesignSpace, objective: Objective) -> None:
+    def __init__(self, space: DesignSpace, objective: AnyObjective) -> None:
         self.space = space
         self.objective = objective
         self.evaluations = 0
         self.infeasible = 0
+        self.reasons: dict[str, int] = {}
         self.best_cost = math.inf
         self.best_x: NDArray[np.float64] | None = None
 
@@ -232,13 +449,18 @@ class _Counter:
         """The objective's value at x, NaN when infeasible or failing."""
         self.evaluations += 1
         value = math.nan
-        if self.space.is_feasible(x):
+        feasible = self.space.is_feasible(x)
+        if feasible:
             try:
-                value = self.objective.evaluate(self.space.apply(x))
-            except (ValueError, ArithmeticError):
-                value = math.nan
+                value, reason = _assess(self.objective, self.space.apply(x))
+            except (ValueError, ArithmeticError) as error:
+                value, reason = math.nan, f"{type(error).__name__}: {error}"
+        else:
+            reason = f"invalid candidate: {feasible.reason}"
         if not math.isfinite(value):
             self.infeasible += 1
+            reason = reason or "non-finite value"
+            self.reasons[reason] = self.reasons.get(reason, 0) + 1
             return math.nan
         cost = self.objective.cost(value)
         if cost < self.best_cost:
@@ -277,6 +499,7 @@ class _Counter:
             history=np.empty(0) if history is None else history,
             grid=grid,
             grid_values=np.empty(0) if grid_values is None else grid_values,
+            reasons=dict(self.reasons),
         )
 
 
@@ -375,3 +598,89 @@ def grid_search(
         x = np.array([axis[i] for axis, i in zip(axes, index, strict=True)])
         values[index] = counter.value(x)
     return counter.result("grid_search", grid=axes, grid_values=values)
+
+
+@dataclass(frozen=True)
+class Sensitivities:
+    """Finite-difference derivatives of an objective's value with respect to
+    each design variable at a point, in the value's units per variable unit."""
+
+    #: The variables' names, in the space's order.
+    names: tuple[str, ...]
+    #: The point (an optimum's values).
+    x: NDArray[np.float64]
+    #: d value / d variable, one per variable.
+    gradient: NDArray[np.float64]
+    #: The step of each variable, in its units.
+    step: NDArray[np.float64]
+    #: Per variable: ``"central"``, or ``"forward"``/``"backward"`` (one-sided)
+    #: where a central step would cross the lower/upper bound.
+    scheme: tuple[str, ...]
+
+
+def sensitivities(
+    result: OptimisationResult | ArrayLike,
+    space: DesignSpace,
+    objective: ObjectiveLike | None = None,
+    step: float | Sequence[float] = 1.0e-3,
+) -> Sensitivities:
+    """Derivatives of ``objective`` (default the result's) at ``result``'s best
+    candidate (or at the values ``result``, one per variable, when it is not an
+    :class:`OptimisationResult`; then ``objective`` is needed) with respect to
+    each variable of ``space`` (the space searched):
+    central differences (f(x + h) − f(x − h)) / 2h, or one-sided
+    (f(x + h) − f(x)) / h, (f(x) − f(x − h)) / h where x ∓ h would leave the
+    bounds. ``step`` is h in the variables' units: one number for all or one
+    per variable. A point of the differences that is infeasible is a
+    ``ValueError`` naming it."""
+    space = _space(space)
+    if isinstance(result, OptimisationResult):
+        goal = result.objective if objective is None else _objective(objective)
+        x = np.asarray(result.x, dtype=np.float64)
+    else:
+        if objective is None:
+            raise ValueError("objective = None: needed when result is not an OptimisationResult")
+        goal = _objective(objective)
+        x = np.atleast_1d(np.asarray(result, dtype=np.float64))
+    n_vars = len(space.names)
+    try:
+        raw = np.atleast_1d(np.asarray(step, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise ValueError(f"step = {step!r:.80}: must be numbers, in the variables' units") from None
+    if raw.size == 1:
+        raw = np.full(n_vars, raw[0])
+    if raw.shape != (n_vars,):
+        raise ValueError(f"step = {step!r:.80}: must be one number or {n_vars} (one per variable)")
+    steps = np.array([_positive("step", float(h)) for h in raw])
+    if x.shape != (n_vars,):
+        raise ValueError(
+            f"result has {x.size} values: the space has {n_vars} variables "
+            f"({', '.join(space.names)})"
+        )
+
+    def value(point: NDArray[np.float64]) -> float:
+        feasible = space.is_feasible(point)
+        if not feasible:
+            raise ValueError(f"x = {point.tolist()!r}: infeasible ({feasible.reason})")
+        found, reason = _assess(goal, space.apply(point))
+        if not math.isfinite(found):
+            raise ValueError(f"x = {point.tolist()!r}: infeasible ({reason})")
+        return found
+
+    centre = value(x)
+    gradient = np.empty(n_vars)
+    scheme = []
+    for i, ((lower, upper), h) in enumerate(zip(space.bounds.tolist(), steps, strict=True)):
+        up, down = x.copy(), x.copy()
+        up[i] += h
+        down[i] -= h
+        if down[i] < lower:
+            gradient[i] = (value(up) - centre) / h
+            scheme.append("forward")
+        elif up[i] > upper:
+            gradient[i] = (centre - value(down)) / h
+            scheme.append("backward")
+        else:
+            gradient[i] = (value(up) - value(down)) / (2.0 * h)
+            scheme.append("central")
+    return Sensitivities(space.names, x.copy(), gradient, steps, tuple(scheme))
