@@ -384,6 +384,10 @@ def test_closed_loop_bad_input_is_named():
         optimise.ClosedLoopObjective("peak_roll", "slalom", 4.0)
     with pytest.raises(ValueError, match="offset = "):
         optimise.ClosedLoopObjective("peak_roll", [("lane_change", {"offset": -1.0})], 4.0)
+    with pytest.raises(ValueError, match="manoeuvre = 3"):
+        optimise.ClosedLoopObjective("peak_roll", [3], 4.0)
+    with pytest.raises(ValueError, match="options of lane_change = "):
+        optimise.ClosedLoopObjective("peak_roll", [("lane_change", 2.0)], 4.0)
     with pytest.raises(ValueError, match="its speed is set by speeds"):
         optimise.ClosedLoopObjective("peak_roll", [("lane_change", {"speed": 3.0})], 4.0)
     with pytest.raises(ValueError, match="speeds = "):

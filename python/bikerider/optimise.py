@@ -22,7 +22,7 @@ naming it.
 
 A :class:`ClosedLoopObjective` is a metric of
 :func:`bikerider.simulate.simulate_metrics` (one of :data:`CLOSED_LOOP_METRICS`)
-for a rider — the paper's (:class:`bikerider.Rider`) or the crossover rider of
+for a rider — the paper's (:class:`bikerider.rider.Rider`) or the crossover rider of
 Hess, Moore & Hubbard (2012) (:class:`bikerider.crossover.CrossoverRider`) —
 riding the candidate's Whipple model through manoeuvres of
 :mod:`bikerider.paths` (by function name and keyword options) at given speeds,
@@ -194,7 +194,7 @@ CLOSED_LOOP_METRICS: tuple[str, ...] = (
 )
 #: How a closed-loop objective combines its runs.
 AGGREGATES: tuple[str, ...] = ("mean", "max")
-#: The riders of a closed-loop objective: the paper's :class:`bikerider.Rider`
+#: The riders of a closed-loop objective: the paper's :class:`bikerider.rider.Rider`
 #: with its defaults (its internal model the candidate's own bicycle) or the
 #: crossover rider :class:`bikerider.crossover.CrossoverRider` (its gains designed
 #: on the candidate at each speed).
@@ -225,25 +225,38 @@ def _speeds(raw: Any) -> tuple[float, ...]:
     return speeds
 
 
-def _manoeuvres(raw: Any) -> tuple[tuple[str, tuple[tuple[str, Any], ...]], ...]:
+def _manoeuvres(
+    raw: Any, speeds: tuple[float, ...]
+) -> tuple[tuple[str, tuple[tuple[str, Any], ...]], ...]:
     if isinstance(raw, str):
         raw = (raw,)
-    out = []
+    if not isinstance(raw, Sequence):
+        raise ValueError(f"manoeuvres = {raw!r:.80}: must be a sequence of manoeuvres")
+    out: list[tuple[str, tuple[tuple[str, Any], ...]]] = []
     for item in raw:
-        name, options = (item, {}) if isinstance(item, str) else item
+        options: Any
+        if isinstance(item, str):
+            name, options = item, {}
+        elif isinstance(item, Sequence) and len(item) == 2:
+            name, options = item
+        else:
+            raise ValueError(f"manoeuvre = {item!r:.80}: must be a name or a pair (name, options)")
         if not isinstance(name, str) or name not in _MANOEUVRES:
             raise ValueError(
                 f"manoeuvre = {name!r:.80}: unknown; the manoeuvres are {', '.join(_MANOEUVRES)}"
             )
-        if isinstance(options, Mapping):
-            options = tuple(sorted(options.items()))
-        options = tuple((str(k), v) for k, v in options)
-        if any(k == "speed" for k, _ in options):
+        if not isinstance(options, Mapping):
+            raise ValueError(
+                f"options of {name} = {options!r:.80}: must be a mapping of keyword options"
+            )
+        pairs = tuple(sorted((str(k), v) for k, v in options.items()))
+        if any(k == "speed" for k, _ in pairs):
             raise ValueError(f"manoeuvre {name}: its speed is set by speeds, not an option")
-        # Built once here so that a bad option is named now, not as an
-        # infeasible candidate.
-        getattr(_paths, name)(**dict(options))
-        out.append((name, options))
+        # Built here at every speed so that a bad option is named now, not
+        # counted as an infeasible candidate.
+        for speed in speeds:
+            getattr(_paths, name)(speed=speed, **dict(pairs))
+        out.append((name, pairs))
     if not out:
         raise ValueError("manoeuvres = (): a closed-loop objective needs at least one")
     return tuple(out)
@@ -310,7 +323,7 @@ class ClosedLoopObjective:
             )
         object.__setattr__(self, "dt", _positive("dt", self.dt))
         object.__setattr__(self, "speeds", _speeds(self.speeds))
-        object.__setattr__(self, "manoeuvres", _manoeuvres(self.manoeuvres))
+        object.__setattr__(self, "manoeuvres", _manoeuvres(self.manoeuvres, self.speeds))
 
     @property
     def name(self) -> str:
