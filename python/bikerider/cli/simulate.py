@@ -99,29 +99,13 @@ def _lane_change(args: argparse.Namespace) -> paths.Manoeuvre:
     )
 
 
-def _single_lane_change(args: argparse.Namespace) -> paths.Manoeuvre:
-    return paths.single_lane_change(
-        speed=args.speed,
-        width=args.width,
-        slope=args.slope,
-        start=args.start,
-        length=args.length,
-        rounding=args.rounding,
-        direction=args.direction,
-    )
-
-
-def _double_lane_change(args: argparse.Namespace) -> paths.Manoeuvre:
-    return paths.double_lane_change(
-        speed=args.speed,
-        width=args.width,
-        slope=args.slope,
-        start=args.start,
-        lane_length=args.lane_length,
-        length=args.length,
-        rounding=args.rounding,
-        direction=args.direction,
-    )
+def _humancontrol_lane_change(args: argparse.Namespace) -> paths.Manoeuvre:
+    """HumanControl's single or double lane change with every option the
+    command registered for it (the core's parameter table names them)."""
+    kind = args.manoeuvre.replace("-", "_")
+    build = paths.single_lane_change if kind == "single_lane_change" else paths.double_lane_change
+    options = {k: getattr(args, k) for k in paths.MANOEUVRE_DEFAULTS[kind] if k != "direction"}
+    return build(speed=args.speed, direction=args.direction, **options)
 
 
 def _s_bend(args: argparse.Namespace) -> paths.Manoeuvre:
@@ -149,14 +133,14 @@ MANOEUVRES: dict[str, tuple[Any, str, str]] = {
         "bikerider simulate lane-change --offset 2 --length 20 --speed 5",
     ),
     "single-lane-change": (
-        _single_lane_change,
+        _humancontrol_lane_change,
         "HumanControl's single lane change (Hess, Moore & Hubbard 2012): straight to "
         "--start, a ramp at --slope over to a lane --width metres aside, held to the end of "
         "the path (--length); the corners rounded by clothoids over --rounding metres.",
         "bikerider simulate single-lane-change --width 2 --speed 5 --plot single.png",
     ),
     "double-lane-change": (
-        _double_lane_change,
+        _humancontrol_lane_change,
         "HumanControl's double lane change (Hess, Moore & Hubbard 2012): straight to "
         "--start, a ramp at --slope over to a lane --width metres aside, and back at the "
         "same slope, --lane-length metres after --start; the corners rounded by clothoids "

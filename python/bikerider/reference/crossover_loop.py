@@ -26,11 +26,11 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from . import nonlinear as reference_nonlinear
 from .paths import ReferencePath
+from .rider import _discretise
 
 __all__ = ["front_contact", "inner_command", "simulate"]
 
@@ -62,15 +62,6 @@ def inner_command(
     if steer_input:
         u = gains["delta"] * (u - steer)
     return u
-
-
-def _zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    n, m = b.shape
-    block = np.zeros((n + m, n + m))
-    block[:n, :n] = a * dt
-    block[:n, n:] = b * dt
-    e = expm(block)
-    return e[:n, :n], e[:n, n:]
 
 
 def simulate(
@@ -148,8 +139,8 @@ def simulate(
         # the rates at unit states.
         a_cl = np.column_stack([rates(np.eye(n_z)[:, j], 0.0) for j in range(n_z)])
         b_cl = rates(np.zeros(n_z), 1.0)[:, None]
-        phi, gam = _zoh(a_cl, b_cl, h)
-        phi2, gam2 = _zoh(a_cl, b_cl, 0.5 * h)
+        phi, gam = _discretise(a_cl, b_cl, h)
+        phi2, gam2 = _discretise(a_cl, b_cl, 0.5 * h)
 
     def step(z: np.ndarray, q: np.ndarray, roll_command: float) -> tuple[np.ndarray, np.ndarray]:
         if integrator == "exact":
@@ -173,7 +164,7 @@ def simulate(
 
     # The path filter y_c'' = ω_f² (p − y_c) − 2 ζ_f ω_f y_c', p held over a step.
     wf, zf = props["path_filter_frequency"], props["path_filter_damping"]
-    f_phi, f_gam = _zoh(
+    f_phi, f_gam = _discretise(
         np.array([[0.0, 1.0], [-wf * wf, -2.0 * zf * wf]]), np.array([[0.0], [wf * wf]]), h
     )
     preview_distance = v * props["preview_time"]

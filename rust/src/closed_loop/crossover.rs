@@ -553,11 +553,15 @@ impl OuterLoops {
             state.preview_station + advance,
             cell,
         );
+        (self.roll_command(filtered, &m), m.preview)
+    }
+
+    /// The outer loops' command φ_c = kψ (kY (y_c − y_Q) − ψ) from a
+    /// measurement and the path filter's output `filtered` (y_c).
+    #[inline]
+    fn roll_command(&self, filtered: f64, m: &OuterMeasurement) -> f64 {
         let heading_command = self.gains.lateral * (filtered - m.lateral);
-        (
-            self.gains.heading * (heading_command - m.heading),
-            m.preview,
-        )
+        self.gains.heading * (heading_command - m.heading)
     }
 
     /// Measures at a step's start from the last sample's stations, records the
@@ -584,8 +588,7 @@ impl OuterLoops {
             preview_hint,
             &mut state.cell,
         );
-        let heading_command = self.gains.lateral * (filtered - m.lateral);
-        let roll_command = self.gains.heading * (heading_command - m.heading);
+        let roll_command = self.roll_command(filtered, &m);
         state.station = m.projection.arc_length;
         state.preview_station = m.preview_station;
         state.front_deviation = m.projection.lateral_deviation;

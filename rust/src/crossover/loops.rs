@@ -23,6 +23,7 @@
 //! H_l = C_l (sI − A)⁻¹ b the open plant's: the design evaluates the open plant's
 //! responses once and closes the loops on them.
 
+use crate::closed_loop::crossover::FrontContact;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
@@ -142,9 +143,10 @@ impl LoopPlant {
         let roll_rate = aug.model_offset + state(model, "roll_rate")?;
         let roll = aug.model_offset + state(model, "roll")?;
         let bicycle = model.whipple_reduction();
+        let contact = FrontContact::of(&bicycle);
         let mut front = one_hot(n, y);
-        front[psi] = bicycle.w;
-        front[steer] = -bicycle.c * bicycle.lam.cos();
+        front[psi] = contact.wheelbase;
+        front[steer] = contact.steer_offset;
         let b = aug.b.column(0).into_owned();
         Ok(LoopPlant {
             speed,

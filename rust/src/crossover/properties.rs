@@ -9,6 +9,7 @@
 //! damped filter 2.4²/(s² + 2·2.4 s + 2.4²).
 
 use crate::error::{fmt_value, Error, Result};
+use crate::rider::properties::within;
 
 /// Range of the neuromuscular natural frequency accepted [rad/s]: human
 /// neuromuscular dynamics lie near 10–100 rad/s. Below 0.1 rad/s the low pass
@@ -217,17 +218,6 @@ impl Default for CrossoverProperties {
             frame: CrossoverFrame::Path,
         }
     }
-}
-
-fn within(name: &str, value: f64, range: (f64, f64), unit: &str) -> Result<()> {
-    if !(range.0..=range.1).contains(&value) {
-        return Err(Error::argument(
-            name,
-            fmt_value(value),
-            &format!("must lie between {} and {} {unit}", range.0, range.1),
-        ));
-    }
-    Ok(())
 }
 
 fn positive(name: &str, value: f64) -> Result<()> {

@@ -194,7 +194,7 @@ fn positive_or_infinite(name: &str, value: f64) -> Result<()> {
 }
 
 /// Within `range`, inclusive; the message names the range and the unit.
-fn within(name: &str, value: f64, range: (f64, f64), unit: &str) -> Result<()> {
+pub(crate) fn within(name: &str, value: f64, range: (f64, f64), unit: &str) -> Result<()> {
     if !(range.0..=range.1).contains(&value) {
         return Err(Error::argument(
             name,
